@@ -1,0 +1,74 @@
+# povsky — daylight re-rendering for POV-Ray.
+# Fresh machine:  make demo   (set up, bake the bundled interior, a still and a day video in out/)
+#                 make test   (set up, run the test suite with real POV-Ray renders)
+
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+POVSKY := $(BIN)/povsky
+
+SCENE   ?= scenes/interior.pov
+DATE    ?= 2026-06-21
+LAT     ?= 39.95
+LON     ?= -75.19
+TZ_NAME ?= America/New_York
+TIME    ?= 12:00
+SIZE    ?= 320x240
+QUALITY ?= draft
+ORDER   ?= 2
+OUT     ?= out
+JOBS    ?=
+JOBS_OPT := $(if $(JOBS),--jobs $(JOBS),)
+
+.PHONY: setup povray test demo bake still animate basis lint bench clean
+
+setup: povray $(VENV)/.installed
+
+povray:
+	@command -v povray >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "povsky: POV-Ray not found, installing Debian's povray (apt-get)"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq povray povray-includes >/dev/null; \
+	  else \
+	    echo "povsky: POV-Ray is missing. Install it with: sudo apt-get install povray povray-includes" >&2; exit 1; \
+	  fi; }
+	@povray --version 2>&1 | grep -m1 'POV-Ray' || true
+
+$(VENV)/.installed: pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e '.[dev]'
+	@touch $@
+
+test: setup
+	$(BIN)/pytest -q
+
+lint: setup
+	$(BIN)/ruff check povsky tests bench scripts
+
+demo: setup
+	$(POVSKY) animate $(SCENE) --date $(DATE) --lat $(LAT) --lon $(LON) --tz $(TZ_NAME) \
+	  --size $(SIZE) --quality $(QUALITY) --order $(ORDER) $(JOBS_OPT) \
+	  --still-time $(TIME) --out-dir $(OUT)
+
+bake: setup
+	$(POVSKY) bake $(SCENE) --size $(SIZE) --quality $(QUALITY) --order $(ORDER) $(JOBS_OPT)
+
+still: setup
+	$(POVSKY) still $(basename $(SCENE)).povsky --date $(DATE) --time $(TIME) --lat $(LAT) \
+	  --lon $(LON) --tz $(TZ_NAME) -o $(OUT)/still.png
+
+animate: setup
+	$(POVSKY) animate $(SCENE) --date $(DATE) --lat $(LAT) --lon $(LON) --tz $(TZ_NAME) \
+	  --size $(SIZE) --quality $(QUALITY) --order $(ORDER) $(JOBS_OPT) -o $(OUT)/day.mp4
+
+basis: setup
+	$(POVSKY) basis --order $(ORDER) --directions paper
+
+bench: setup
+	$(BIN)/python bench/bench_weights.py
+	$(BIN)/python bench/bench_bake.py
+	$(BIN)/python bench/bench_compose.py
+
+clean:
+	rm -rf $(OUT) scenes/*.povsky .pytest_cache .ruff_cache .hypothesis
