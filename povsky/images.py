@@ -1,0 +1,190 @@
+"""EXR and PNG reading and writing through OpenImageIO; every write is atomic.
+
+Atomic: the image goes to a temporary file in the destination directory (same file system),
+which is renamed over the destination with :func:`os.replace` only once it is complete, so a
+reader never sees a half-written file and a failed write leaves the old file (if any) alone.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import tempfile
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import OpenImageIO as oiio  # noqa: N813 - the library's usual alias
+
+from povsky.errors import PovskyError
+
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
+__all__ = ["atomic_output", "read_exr", "read_exr_header", "write_exr", "write_png", "ExrHeader"]
+
+
+@contextlib.contextmanager
+def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
+    """Yield a temporary path next to ``path`` (same suffix); on success rename it to ``path``.
+
+    On an exception the temporary file is removed and the exception propagates.  An
+    unwritable or missing directory raises :class:`PovskyError`.
+    """
+    dest = Path(path)
+    directory = dest.parent if str(dest.parent) else Path(".")
+    if not directory.is_dir():
+        raise PovskyError(
+            f"cannot write {dest}: directory {directory} does not exist; create it first"
+        )
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{dest.stem}.", suffix=f".tmp{dest.suffix}",
+                                   dir=directory)
+    except OSError as exc:
+        raise PovskyError(
+            f"cannot write {dest}: directory {directory} is not writable ({exc.strerror}); "
+            "choose another output path or fix its permissions"
+        ) from None
+    os.close(fd)
+    tmp_path = Path(tmp)
+    try:
+        yield tmp_path
+        with contextlib.suppress(OSError):  # mkstemp makes 0600; give the usual permissions
+            os.chmod(tmp_path, 0o666 & ~_UMASK)
+        os.replace(tmp_path, dest)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp_path.unlink()
+        raise
+
+
+class ExrHeader(tuple):
+    """(width, height, nchannels, channel names, metadata dict) of an image file."""
+
+    __slots__ = ()
+
+    def __new__(cls, width: int, height: int, nchannels: int, channels: tuple, metadata: dict):
+        return super().__new__(cls, (width, height, nchannels, channels, metadata))
+
+    width = property(lambda self: self[0])
+    height = property(lambda self: self[1])
+    nchannels = property(lambda self: self[2])
+    channels = property(lambda self: self[3])
+    metadata = property(lambda self: self[4])
+
+
+def _open(path: Path, what: str) -> oiio.ImageInput:
+    if not path.exists():
+        raise PovskyError(f"{what} {path} does not exist")
+    if not path.is_file():
+        raise PovskyError(f"{what} {path} is not a file")
+    inp = oiio.ImageInput.open(str(path))
+    if inp is None:
+        msg = oiio.geterror().strip().splitlines()
+        detail = msg[0] if msg else "unknown error"
+        raise PovskyError(f"{what} {path} is not a readable image ({detail})")
+    return inp
+
+
+def _metadata(spec: oiio.ImageSpec) -> dict:
+    out = {}
+    for p in spec.extra_attribs:
+        v = p.value
+        out[p.name] = v if isinstance(v, str | int | float) else str(v)
+    return out
+
+
+def read_exr_header(path: str | os.PathLike, what: str = "image") -> ExrHeader:
+    """Open ``path`` and read only its header; :class:`PovskyError` if it is not an image."""
+    p = Path(path)
+    inp = _open(p, what)
+    try:
+        spec = inp.spec()
+        return ExrHeader(spec.width, spec.height, spec.nchannels, tuple(spec.channelnames),
+                         _metadata(spec))
+    finally:
+        inp.close()
+
+
+def _rgb_channels(names: tuple[str, ...], n: int) -> list[int]:
+    upper = [c.split(".")[-1].upper() for c in names]
+    if all(c in upper for c in "RGB"):
+        return [upper.index(c) for c in "RGB"]
+    if n >= 3:
+        return [0, 1, 2]
+    return [0, 0, 0]  # grey (Y) -> RGB
+
+
+def read_exr(path: str | os.PathLike, what: str = "image") -> np.ndarray:
+    """Read an image (any format OpenImageIO reads; EXR here) as linear float32 ``(H, W, 3)``.
+
+    RGB channels by name (R, G, B; alpha and others ignored), a single channel is replicated.
+    Missing, unreadable and truncated files raise :class:`PovskyError` naming the file.
+    """
+    p = Path(path)
+    inp = _open(p, what)
+    try:
+        spec = inp.spec()
+        pix = inp.read_image(0, 0, 0, spec.nchannels, "float")
+        if pix is None or inp.has_error:
+            err = inp.geterror().strip() or oiio.geterror().strip() or "read error"
+            raise PovskyError(
+                f"{what} {p} is incomplete or corrupt ({err.splitlines()[0]})"
+            )
+    finally:
+        inp.close()
+    pix = np.asarray(pix, dtype=np.float32).reshape(spec.height, spec.width, spec.nchannels)
+    idx = _rgb_channels(tuple(spec.channelnames), spec.nchannels)
+    if idx == [0, 1, 2] and spec.nchannels == 3:
+        return np.ascontiguousarray(pix)
+    return np.ascontiguousarray(pix[:, :, idx])
+
+
+def _write(path: Path, pixels: np.ndarray, spec: oiio.ImageSpec) -> None:
+    with atomic_output(path) as tmp:
+        out = oiio.ImageOutput.create(str(tmp))
+        if out is None:
+            raise PovskyError(f"cannot write {path}: {oiio.geterror().strip()}")
+        try:
+            if not out.open(str(tmp), spec):
+                raise PovskyError(f"cannot write {path}: {out.geterror().strip()}")
+            if not out.write_image(pixels):
+                raise PovskyError(f"cannot write {path}: {out.geterror().strip()}")
+        finally:
+            out.close()
+
+
+def write_exr(
+    path: str | os.PathLike,
+    rgb: np.ndarray,
+    metadata: dict | None = None,
+    *,
+    half: bool = True,
+    compression: str = "zip",
+) -> None:
+    """Write linear ``(H, W, 3)`` RGB as OpenEXR (half or float), atomically.
+
+    ``metadata`` values are stored as string attributes (non-strings are ``json``-ish ``str``);
+    keys without a namespace get ``povsky:``.
+    """
+    import json
+
+    a = np.ascontiguousarray(rgb, dtype=np.float32)
+    if a.ndim != 3 or a.shape[2] != 3:
+        raise ValueError(f"write_exr expects (H, W, 3), got {a.shape}")
+    spec = oiio.ImageSpec(a.shape[1], a.shape[0], 3, "half" if half else "float")
+    spec.attribute("compression", compression)
+    for k, v in (metadata or {}).items():
+        key = k if ":" in k else f"povsky:{k}"
+        spec.attribute(key, v if isinstance(v, str) else json.dumps(v, default=str))
+    _write(Path(path), a, spec)
+
+
+def write_png(path: str | os.PathLike, rgb8: np.ndarray) -> None:
+    """Write ``(H, W, 3)`` uint8 sRGB as PNG, atomically."""
+    a = np.ascontiguousarray(rgb8)
+    if a.dtype != np.uint8 or a.ndim != 3 or a.shape[2] != 3:
+        raise ValueError(f"write_png expects (H, W, 3) uint8, got {a.shape} {a.dtype}")
+    spec = oiio.ImageSpec(a.shape[1], a.shape[0], 3, "uint8")
+    spec.attribute("png:compressionLevel", 3)
+    _write(Path(path), a, spec)

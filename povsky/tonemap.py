@@ -1,0 +1,183 @@
+"""Tone curves, the sRGB transfer function and a fast lookup-table tone mapper.
+
+Pipeline for a linear, exposed frame ``x`` (scene-linear, 1.0 ~ white): clamp negatives at 0
+(steering weights can be negative, so a composite can dip below 0 by noise) -> tone curve
+(``linear`` = clip at 1; ``aces`` = Narkowicz's 2015 fit of the ACES RRT+ODT; ``hable`` =
+Hable's "Uncharted 2" filmic curve, white point 11.2) -> sRGB encoding (IEC 61966-2-1, the
+exact piecewise curve) -> 8 bit (round to nearest).
+
+:class:`ToneMapper` does all of it with one table of 65536 entries indexed by the input
+quantised uniformly on ``[0, x_white]``, ``x_white`` being the smallest input that already
+gives code 255.  Measured on this project's 2-core machine at 640x480: ~1.1 ms per frame
+(clip + cast + ``np.take``) against ~6 ms for the direct float32 formulas; the table's
+quantisation step is < 0.1 of an 8-bit code everywhere (tests check <= 1 code against
+the direct path).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+__all__ = [
+    "CURVES",
+    "srgb_encode",
+    "srgb_decode",
+    "tone_curve",
+    "to_uint8",
+    "tonemap_direct",
+    "ToneMapper",
+    "white_input",
+]
+
+
+def srgb_encode(x) -> np.ndarray:
+    """sRGB OETF (IEC 61966-2-1): ``12.92 x`` for ``x <= 0.0031308``, else
+    ``1.055 x^(1/2.4) - 0.055``; input clipped to [0, 1]."""
+    x = np.clip(np.asarray(x, dtype=np.float32), 0.0, 1.0)
+    return np.where(
+        x <= 0.0031308, 12.92 * x, 1.055 * np.power(x, np.float32(1 / 2.4)) - 0.055
+    ).astype(np.float32)
+
+
+def srgb_decode(v) -> np.ndarray:
+    """Inverse of :func:`srgb_encode` (sRGB values in [0, 1] -> linear)."""
+    v = np.clip(np.asarray(v, dtype=np.float64), 0.0, 1.0)
+    return np.where(v <= 0.04045, v / 12.92, ((v + 0.055) / 1.055) ** 2.4)
+
+
+def _linear(x: np.ndarray) -> np.ndarray:
+    return x
+
+
+def _aces(x: np.ndarray) -> np.ndarray:
+    # K. Narkowicz, "ACES Filmic Tone Mapping Curve" (2015)
+    return (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14)
+
+
+_HABLE_W = 11.2
+
+
+def _hable_raw(x):
+    a, b, c, d, e, f = 0.15, 0.50, 0.10, 0.20, 0.02, 0.30
+    return ((x * (a * x + c * b) + d * e) / (x * (a * x + b) + d * f)) - e / f
+
+
+def _hable(x: np.ndarray) -> np.ndarray:
+    # J. Hable, "Filmic Tonemapping Operators" (2010), exposure bias 2, white point 11.2
+    return _hable_raw(2.0 * x) / _hable_raw(_HABLE_W)
+
+
+CURVES: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    "linear": _linear,
+    "aces": _aces,
+    "hable": _hable,
+}
+
+
+def tone_curve(x, curve: str = "aces") -> np.ndarray:
+    """Display-linear values in [0, 1] from exposed scene-linear ``x`` (negatives -> 0)."""
+    try:
+        fn = CURVES[curve]
+    except KeyError:
+        from povsky.errors import PovskyError
+
+        raise PovskyError(
+            f"--tonemap: unknown tone curve {curve!r}; choose one of {', '.join(CURVES)}"
+        ) from None
+    x = np.maximum(np.asarray(x, dtype=np.float32), np.float32(0))
+    return np.clip(fn(x), 0.0, 1.0).astype(np.float32)
+
+
+def to_uint8(v) -> np.ndarray:
+    """[0, 1] -> uint8, rounding to nearest."""
+    return (np.clip(np.asarray(v, dtype=np.float32), 0.0, 1.0) * 255.0 + 0.5).astype(np.uint8)
+
+
+def tonemap_direct(x, curve: str = "aces", exposure: float = 1.0) -> np.ndarray:
+    """Reference path: exposure, curve, sRGB, 8 bit, all in float32 formulas (slow)."""
+    return to_uint8(srgb_encode(tone_curve(np.asarray(x, np.float32) * exposure, curve)))
+
+
+def white_input(curve: str, level: float = 254.5 / 255.0) -> float:
+    """Smallest exposed input whose sRGB-encoded tone-mapped value reaches ``level``
+    (default: the 8-bit code 255), by bisection (curves are monotone)."""
+    lo, hi = 0.0, 1.0
+    enc = lambda v: float(srgb_encode(tone_curve(np.float32(v), curve)))  # noqa: E731
+    while enc(hi) < level:
+        hi *= 2.0
+        if hi > 1e6:
+            return hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if enc(mid) >= level:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+def display_input(curve: str, display: float) -> float:
+    """Exposed input at which the tone curve's display-linear output equals ``display``."""
+    lo, hi = 0.0, 1.0
+    f = lambda v: float(tone_curve(np.float32(v), curve))  # noqa: E731
+    while f(hi) < display:
+        hi *= 2.0
+        if hi > 1e6:
+            return hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if f(mid) >= display:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+class ToneMapper:
+    """Curve + sRGB + 8 bit through a 65536-entry table on ``[0, x_white]``.
+
+    ``index_scale`` converts exposed linear values to table indices; the compositor folds it
+    (and the exposure) into the weights, so its matmul output is already in index units and
+    :meth:`map_indices` is all that is left per frame.
+    """
+
+    N = 65536
+
+    def __init__(self, curve: str = "aces") -> None:
+        tone_curve(np.zeros(1), curve)  # validates the name
+        self.curve = curve
+        self.x_white = white_input(curve)
+        self.step = self.x_white / (self.N - 1)
+        self.index_scale = 1.0 / self.step
+        # entry j covers inputs [j, j+1) * step (truncating cast): use its midpoint
+        mids = (np.arange(self.N, dtype=np.float64) + 0.5) * self.step
+        self.lut = tonemap_direct(mids.astype(np.float32), curve)
+        self.lut[-1] = 255
+        self._idx: np.ndarray | None = None
+
+    def map_indices(
+        self, values: np.ndarray, out: np.ndarray | None = None, negative_below: float | None = None
+    ) -> tuple[np.ndarray, int]:
+        """Map a flat float32 array already in index units (exposed value * ``index_scale``)
+        to uint8, **in place** on ``values`` (it is clipped).  Returns (uint8 array, count of
+        values below ``-negative_below`` index units before clamping, 0 if None)."""
+        neg = 0
+        if negative_below is not None:
+            neg = int(np.count_nonzero(values < -negative_below))
+        np.clip(values, 0.0, self.N - 1, out=values)
+        if self._idx is None or self._idx.shape != values.shape:
+            self._idx = np.empty(values.shape, dtype=np.uint16)
+        np.copyto(self._idx, values, casting="unsafe")
+        if out is None:
+            out = np.empty(values.shape, dtype=np.uint8)
+        np.take(self.lut, self._idx, out=out)
+        return out, neg
+
+    def __call__(self, x: np.ndarray, exposure: float = 1.0) -> np.ndarray:
+        """Tone map an exposed-linear array of any shape (not modified) -> uint8."""
+        a = np.asarray(x, dtype=np.float32)
+        v = (a * np.float32(exposure * self.index_scale)).reshape(-1)
+        out, _ = self.map_indices(v)
+        return out.reshape(a.shape)

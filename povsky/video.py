@@ -1,0 +1,228 @@
+"""MP4 (H.264, yuv420p) through imageio-ffmpeg's bundled ffmpeg, streamed and atomic.
+
+Frames go one by one down a pipe to ffmpeg (``imageio_ffmpeg.write_frames``), never all in
+memory.  The video is written to a temporary file next to the destination and renamed over it
+on :meth:`VideoWriter.close`; on an error the temporary file is removed.  yuv420p needs even
+sizes: an odd width or height is padded by repeating the last column/row (``size_note`` says
+so).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import queue
+import threading
+from pathlib import Path
+
+import numpy as np
+
+from povsky.errors import PovskyError
+from povsky.images import atomic_output
+
+__all__ = ["VideoWriter", "even_size", "DEFAULT_PRESET"]
+
+#: x264 preset.  Measured on the 2-core machine (bench/bench_compose.py, 640x480, with the
+#: compositor running): "ultrafast" ~200-250 frames/s end to end, "veryfast" ~150 (the
+#: encoder then needs more CPU than the compositor); the PSNR against the 8-bit frames was
+#: the same (46.3 dB, limited by yuv420p), ultrafast's files ~1.6x larger (0.6 KB/frame).
+DEFAULT_PRESET = "ultrafast"
+
+
+def _short(exc: BaseException) -> str:
+    lines = [ln for ln in str(exc).splitlines() if ln.strip()]
+    first = lines[0] if lines else type(exc).__name__
+    return f"{first}; see ffmpeg's own message above"
+
+
+def even_size(width: int, height: int) -> tuple[int, int]:
+    """The next even width and height (yuv420p subsamples chroma 2x2)."""
+    return width + (width & 1), height + (height & 1)
+
+
+class VideoWriter:
+    """Stream uint8 RGB frames ``(H, W, 3)`` into an H.264 MP4.
+
+    Use as a context manager; ``write(frame)`` per frame.  ``preset``/``crf`` go to x264,
+    ``threads`` to ffmpeg (None: ffmpeg's default).  With ``background`` (default) frames are
+    copied into a small ring of ``queue_frames`` buffers and piped to ffmpeg by a thread, so
+    the caller computes the next frame while the pipe write waits for the encoder.
+    """
+
+    def __init__(self, path: str | os.PathLike, width: int, height: int, fps: float = 24.0,
+                 *, preset: str = DEFAULT_PRESET, crf: int = 20, threads: int | None = None,
+                 background: bool = True, queue_frames: int = 4) -> None:
+        if not (float(fps) > 0):
+            raise PovskyError(f"--fps: frames per second must be positive, got {fps}")
+        if not str(path).lower().endswith(".mp4"):
+            raise PovskyError(f"{path}: the video output must end in .mp4")
+        self.path = Path(path)
+        self.width, self.height = int(width), int(height)
+        self.out_width, self.out_height = even_size(self.width, self.height)
+        self.fps = float(fps)
+        self.preset, self.crf, self.threads = preset, int(crf), threads
+        self.frames = 0
+        self._gen = None
+        self._cm = None
+        self._tmp: Path | None = None
+        self._pad: np.ndarray | None = None
+        self.background = bool(background)
+        self.queue_frames = max(1, int(queue_frames))
+        self._thread: threading.Thread | None = None
+        self._todo: queue.Queue | None = None
+        self._free: queue.Queue | None = None
+        self._error: BaseException | None = None
+        self._proc = None
+
+    @property
+    def size_note(self) -> str | None:
+        if (self.out_width, self.out_height) == (self.width, self.height):
+            return None
+        return (f"{self.width}x{self.height} is odd; padded to {self.out_width}x"
+                f"{self.out_height} for H.264 yuv420p (which needs even sizes)")
+
+    def open(self) -> VideoWriter:
+        import imageio_ffmpeg
+
+        self._cm = atomic_output(self.path)
+        self._tmp = self._cm.__enter__()
+        params = ["-preset", self.preset, "-crf", str(self.crf), "-movflags", "+faststart"]
+        if self.threads:
+            params += ["-threads", str(int(self.threads))]
+        try:
+            self._gen = imageio_ffmpeg.write_frames(
+                str(self._tmp), (self.out_width, self.out_height), pix_fmt_in="rgb24",
+                pix_fmt_out="yuv420p", fps=self.fps, codec="libx264", quality=None,
+                macro_block_size=1, ffmpeg_log_level="error", output_params=params,
+            )
+            self._gen.send(None)
+            # the ffmpeg process, to check its exit status on close (write_frames does not)
+            frame = getattr(self._gen, "gi_frame", None)
+            self._proc = frame.f_locals.get("p") if frame is not None else None
+        except Exception as exc:
+            self._fail(exc)
+            raise PovskyError(f"cannot start ffmpeg for {self.path}: {_short(exc)}") from None
+        shape = (self.out_height, self.out_width, 3)
+        if self.background:
+            self._todo = queue.Queue()
+            self._free = queue.Queue()
+            for _ in range(self.queue_frames + 1):
+                self._free.put(np.empty(shape, dtype=np.uint8))
+            self._thread = threading.Thread(target=self._pump, name="povsky-ffmpeg-pipe",
+                                            daemon=True)
+            self._thread.start()
+        elif (self.out_width, self.out_height) != (self.width, self.height):
+            self._pad = np.empty(shape, dtype=np.uint8)
+        return self
+
+    def _pump(self) -> None:
+        """Writer thread: send queued buffers down the pipe (the write releases the GIL)."""
+        assert self._todo is not None and self._free is not None
+        while True:
+            buf = self._todo.get()
+            if buf is None:
+                return
+            if self._error is None:
+                try:
+                    self._gen.send(buf)
+                except BaseException as exc:  # reported by the next write() or close()
+                    self._error = exc
+            self._free.put(buf)
+
+    def _stop_thread(self) -> None:
+        if self._thread is not None:
+            self._todo.put(None)
+            self._thread.join()
+            self._thread = None
+
+    def _copy_in(self, f: np.ndarray, dst: np.ndarray) -> np.ndarray:
+        dst[: self.height, : self.width] = f
+        if self.out_width != self.width:
+            dst[: self.height, -1] = f[:, -1]
+        if self.out_height != self.height:
+            dst[-1] = dst[-2]
+        return dst
+
+    def write(self, frame: np.ndarray) -> None:
+        """Send one ``(H, W, 3)`` uint8 frame to the encoder."""
+        if self._gen is None:
+            raise RuntimeError("VideoWriter is not open")
+        f = np.asarray(frame)
+        if f.shape != (self.height, self.width, 3) or f.dtype != np.uint8:
+            raise ValueError(f"expected ({self.height}, {self.width}, 3) uint8, got "
+                             f"{f.shape} {f.dtype}")
+        if self._error is not None:
+            exc = self._error
+            self._fail(exc)
+            raise PovskyError(f"ffmpeg failed while writing {self.path}: {_short(exc)}") from None
+        if self._thread is not None:
+            buf = self._free.get()
+            self._todo.put(self._copy_in(f, buf))
+            self.frames += 1
+            return
+        if self._pad is not None:
+            f = self._copy_in(f, self._pad)
+        elif not f.flags.c_contiguous:
+            f = np.ascontiguousarray(f)
+        try:
+            self._gen.send(f)
+        except Exception as exc:
+            self._fail(exc)
+            raise PovskyError(f"ffmpeg failed while writing {self.path}: {_short(exc)}") from None
+        self.frames += 1
+
+    def close(self) -> None:
+        """Finish the encode and move the video into place."""
+        if self._gen is None:
+            return
+        self._stop_thread()
+        if self._error is not None:
+            exc = self._error
+            self._fail(exc)
+            raise PovskyError(f"ffmpeg failed while writing {self.path}: {_short(exc)}") from None
+        gen, self._gen = self._gen, None
+        try:
+            gen.close()
+        except Exception as exc:
+            self._fail(exc)
+            raise PovskyError(f"ffmpeg failed finishing {self.path}: {_short(exc)}") from None
+        if self.frames == 0:
+            self._fail(PovskyError("no frames"))
+            raise PovskyError(f"no frames were written to {self.path}")
+        rc = self._proc.poll() if self._proc is not None else 0
+        size = self._tmp.stat().st_size if self._tmp is not None and self._tmp.exists() else 0
+        if rc or size == 0:
+            self._fail(PovskyError("ffmpeg failed"))
+            raise PovskyError(
+                f"ffmpeg failed writing {self.path} (exit status {rc}); see its message above"
+            )
+        cm, self._cm = self._cm, None
+        cm.__exit__(None, None, None)
+
+    def abort(self) -> None:
+        """Stop ffmpeg and remove the temporary file (the destination is left alone)."""
+        self._fail(RuntimeError("aborted"))
+
+    def _fail(self, exc: BaseException) -> None:
+        self._error = self._error or exc
+        self._stop_thread()
+        gen, self._gen = self._gen, None
+        if gen is not None:
+            with contextlib.suppress(Exception):  # already failing; ffmpeg's complaint is secondary
+                gen.close()
+        cm, self._cm = self._cm, None
+        if cm is not None:
+            try:
+                cm.__exit__(type(exc), exc, exc.__traceback__)
+            except BaseException as again:  # atomic_output re-raises the exception it gets
+                if again is not exc:
+                    raise
+
+    def __enter__(self) -> VideoWriter:
+        return self.open()
+
+    def __exit__(self, exc_type, exc, tb) -> None:
+        if exc_type is None:
+            self.close()
+        else:
+            self._fail(exc if exc is not None else RuntimeError("error"))
