@@ -1,0 +1,28 @@
+"""Everything POV-Ray-specific in povsky.
+
+Scene reading and rewriting:
+
+* :mod:`povsky.pov.tokenizer` — the SDL tokenizer (nested block comments, strings, directives,
+  byte offsets) and small token-level helpers (brace matching, literal values).
+* :mod:`povsky.pov.scene` — ``analyze(scene)``: what a scene and its local includes contain
+  (sky, radiosity, lights, camera up axis, emission, version, gamma...), with file:line.
+* :mod:`povsky.pov.rewrite` — ``rewrite(analysis, out_dir, lights)``: copies with the scene's
+  sky and radiosity removed and its lamps behind ``POVSKY_LAMPS``; the driver contract.
+* :mod:`povsky.pov.inspect_report` — the ``povsky inspect`` text and JSON.
+
+POV-Ray 3.7.0.10 behaviour these rely on, measured with tiny renders (the tests re-check it):
+
+* Block comments nest; ``//`` and ``"`` mean nothing inside one. Strings may span lines.
+* ``#include "name"`` is looked up relative to the current directory — also from a nested
+  include, never relative to the including file — then the ini ``Library_Path`` entries, then
+  ``+L``. ``name.inc`` is tried in every directory before ``name`` itself.
+* With radiosity on and no sky, finish ``ambient`` (default 0.1) is ignored when the scene's
+  final ``#version`` is >= 3.7, but lights surfaces in legacy scenes (< 3.7, and scenes without
+  ``#version``, which run as 3.62); ``emission 0`` does not stop it, ``ambient_light 0`` does.
+  Lamps layer + sky layer then add up to the render of both (to half-float precision).
+* A later ``emission`` in a finish (or media) overrides an earlier one.
+* ``assumed_gamma``: POV-Ray keeps the first and ignores later ones; anything but 1 (or the
+  legacy "gamma off") makes the image non-linear in the sky.
+* The last ``sky_sphere``/``background``/``ambient_light`` wins; a ``#declare``d sky_sphere does
+  nothing until used.
+"""

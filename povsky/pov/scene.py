@@ -1,0 +1,858 @@
+"""Scene analysis: what a user's POV-Ray scene contains that matters to povsky.
+
+``analyze(scene)`` tokenizes the main file and every local ``#include`` it reaches
+(recursively, each file once), and records, at any nesting depth and inside ``#if`` and
+``#macro`` bodies: sky_sphere, background, global_settings (and radiosity, assumed_gamma,
+ambient_light in them), light_source (looks_like), camera (its ``sky`` -> the scene's up
+axis), ``#version``, fog, media, emission/ambient in finishes, and big spheres or planes that
+look like a sky dome. It is static: macros are not expanded and ``#if`` branches are not
+evaluated, so everything in any branch counts.
+
+Include resolution follows POV-Ray 3.7.0.10 as measured: a name is looked up relative to
+the **current directory** (not the including file's directory, also for nested includes),
+then POV-Ray's ini ``Library_Path`` directories, then ``+L`` paths. ``name.inc`` is tried in
+every directory before the bare ``name`` (unless the name already ends in ``.inc``). povsky
+assumes the user renders from the scene's directory, so that is the "current directory";
+``library_paths`` are the user's ``+L`` paths. Files found in POV-Ray's own include
+directories are *standard*: used as they are, not followed, not copied.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import re
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+from povsky.errors import PovskyError
+from povsky.pov.tokenizer import (
+    OPENING_DIRECTIVES,
+    Token,
+    TokenKind,
+    Value,
+    eval_literal,
+    is_zero,
+    match_braces,
+    tokenize,
+)
+
+__all__ = [
+    "Finding",
+    "Include",
+    "Block",
+    "Span",
+    "SceneAnalysis",
+    "analyze",
+    "resolve_include",
+    "system_include_dirs",
+]
+
+Vec3 = tuple[float, float, float]
+IncludeStatus = Literal["local", "standard", "computed", "missing"]
+
+_INI_FILES = (Path("/etc/povray/3.7/povray.ini"), Path.home() / ".povray/3.7/povray.ini")
+_KNOWN_SYSTEM_DIRS = (
+    Path("/usr/share/povray-3.7"),
+    Path("/usr/share/povray-3.7/ini"),
+    Path("/usr/share/povray-3.7/include"),
+    Path("/usr/local/share/povray-3.7"),
+    Path("/usr/local/share/povray-3.7/ini"),
+    Path("/usr/local/share/povray-3.7/include"),
+)
+_LIBRARY_PATH_LINE = re.compile(r'^\s*Library_Path\s*=\s*"?([^";\r\n]+?)"?\s*(?:;.*)?$', re.I)
+
+#: Files larger than this that contain none of these words are copied without tokenizing
+#: (exported meshes): no token in them can matter to povsky.
+_FAST_PATH_BYTES = 1 << 20
+_INTERESTING_WORDS = (
+    b"light_source", b"sky_sphere", b"background", b"radiosity", b"global_settings",
+    b"camera", b"finish", b"media", b"fog", b"emission", b"ambient", b"looks_like",
+    b"include", b"version", b"sphere", b"plane", b"O_Cloud",
+)
+_CONDITIONAL = frozenset({"if", "ifdef", "ifndef", "switch", "while", "for"})
+_BIG_DOME = 1000.0  # a sphere this big encloses any ordinary scene
+_BIG_EMISSIVE = 100.0  # a hollow or glowing sphere/plane this big is probably a sky
+_DOME_PARENTS = frozenset({None, "union", "merge", "object"})
+
+
+@dataclass(frozen=True)
+class Finding:
+    """Something povsky found: ``kind`` (e.g. "sky_sphere"), where, and a short text."""
+
+    kind: str
+    file: Path
+    line: int
+    text: str
+
+    @property
+    def where(self) -> str:
+        """``file:line``."""
+        return f"{self.file}:{self.line}"
+
+
+@dataclass(frozen=True)
+class Include:
+    """One ``#include`` directive and how it resolved."""
+
+    file: Path  # the including file
+    line: int
+    name: str | None  # the literal file name; None when computed
+    resolved: Path | None
+    status: IncludeStatus
+    start: int  # byte span of the name's string token (or of the directive, if computed)
+    end: int
+    conditional: bool  # inside #if/#macro/#while...: it may never run
+
+
+@dataclass(frozen=True)
+class Block:
+    """A ``keyword { ... }`` block the rewriter may change, with byte offsets in ``file``."""
+
+    kind: str  # light_source, sky_sphere, background, radiosity, finish, media
+    file: Path
+    line: int
+    start: int  # the keyword
+    open: int  # the '{'
+    close: int  # the '}'
+    declared: str | None = None  # NAME in '#declare NAME = kind {...}'
+    macro: str | None = None  # enclosing #macro, if any
+    conditional: bool = False  # inside #if/#switch/#while/#for
+    looks_like: bool = False  # a light_source with a looks_like object
+
+    @property
+    def where(self) -> str:
+        """``file:line``."""
+        return f"{self.file}:{self.line}"
+
+
+@dataclass(frozen=True)
+class Span:
+    """A byte span of source text, e.g. a literal ``assumed_gamma 2.2`` statement."""
+
+    file: Path
+    line: int
+    start: int
+    end: int
+    text: str
+
+
+@dataclass
+class SceneAnalysis:
+    """Everything ``analyze`` found.
+
+    ``main`` is the scene file (absolute, in the resolved scene directory); ``files`` maps each
+    followed file, main first, by its resolved path to its sha256; ``sources`` keeps the bytes
+    that were analysed (same keys). Findings name files by these paths.
+    """
+
+    main: Path
+    scene_dir: Path
+    library_paths: tuple[Path, ...]
+    system_dirs: tuple[Path, ...]  # POV-Ray's own include directories (standard includes)
+    files: dict[Path, str]
+    findings: list[Finding]
+    includes: list[Include]
+    blocks: list[Block]
+    up: Vec3
+    up_source: str
+    has_lamps: bool
+    lamp_reasons: list[str]
+    version: float | None  # the last literal #version (None: no #version, POV-Ray 3.62 mode)
+    legacy_ambient: bool  # version < 3.7: finish ambient lights surfaces under radiosity
+    assumed_gamma: float | None  # the last literal assumed_gamma; None when absent/computed
+    warnings: list[str]
+    gamma_spans: list[Span] = field(default_factory=list)  # literal assumed_gamma statements
+    sources: dict[Path, bytes] = field(repr=False, default_factory=dict)
+
+    def of_kind(self, kind: str) -> list[Finding]:
+        """Findings of one kind, in scene order."""
+        return [f for f in self.findings if f.kind == kind]
+
+    def blocks_of(self, kind: str) -> list[Block]:
+        """Rewrite blocks of one kind, in scene order."""
+        return [b for b in self.blocks if b.kind == kind]
+
+    def rel(self, path: Path) -> str:
+        """``path`` relative to the scene directory when inside it, else absolute."""
+        return _rel(path, self.scene_dir)
+
+
+# --- include resolution --------------------------------------------------------------------
+
+
+def system_include_dirs() -> tuple[Path, ...]:
+    """POV-Ray's own library directories: the ini files' ``Library_Path`` entries that exist,
+    then the usual install locations."""
+    found: list[Path] = []
+    for ini in _INI_FILES:
+        try:
+            lines = ini.read_text(encoding="utf-8", errors="replace").splitlines()
+        except OSError:
+            continue
+        for line in lines:
+            m = _LIBRARY_PATH_LINE.match(line)
+            if m:
+                found.append(Path(m.group(1).strip()).expanduser())
+    found.extend(_KNOWN_SYSTEM_DIRS)
+    unique: list[Path] = []
+    for d in found:
+        if d.is_dir() and d.resolve() not in unique:
+            unique.append(d.resolve())
+    return tuple(unique)
+
+
+def include_candidates(name: str) -> list[str]:
+    """Names POV-Ray tries, in order: ``name.inc`` first unless ``name`` ends in ``.inc``."""
+    return [name] if name.lower().endswith(".inc") else [name + ".inc", name]
+
+
+def resolve_include(
+    name: str,
+    dirs: Sequence[Path],
+    exists: Callable[[Path], bool] = Path.is_file,
+) -> Path | None:
+    """Resolve an include name like POV-Ray: each candidate name over all ``dirs`` in order."""
+    for cand in include_candidates(name):
+        if os.path.isabs(cand):
+            path = Path(os.path.normpath(cand))
+            if exists(path):
+                return path
+            continue
+        for d in dirs:
+            path = Path(os.path.normpath(d / cand))
+            if exists(path):
+                return path
+    return None
+
+
+def _inside(path: Path, root: Path) -> bool:
+    try:
+        path.relative_to(root)
+    except ValueError:
+        return False
+    return True
+
+
+def _rel(path: Path, root: Path) -> str:
+    if _inside(path, root):
+        return path.relative_to(root).as_posix()
+    return str(path)
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+# --- the analyser ------------------------------------------------------------------------------
+
+
+@dataclass
+class _Camera:
+    file: Path
+    line: int
+    declared: str | None
+    sky: Value | None = None
+    sky_text: str = ""
+    sky_line: int = 0
+    sky_file: Path | None = None
+    has_sky: bool = False
+    ref: str | None = None  # camera { OtherCam ... }
+    transforms: list[str] = field(default_factory=list)  # ones that may tilt the sky
+    rotations: list[tuple[tuple[float, ...], int]] = field(default_factory=list)
+
+
+@dataclass
+class _Frame:
+    """An open (matched) brace while scanning: its owner keyword and its '}' token index."""
+
+    owner: str | None
+    close: int
+
+
+class _Analyzer:
+    def __init__(self, main: Path, library_paths: Sequence[Path]) -> None:
+        self.main = main
+        self.scene_dir = main.parent
+        self.library_paths = tuple(Path(p).resolve() for p in library_paths)
+        self.system_dirs = system_include_dirs()
+        self.search_dirs = (self.scene_dir, *self.system_dirs, *self.library_paths)
+        self.files: dict[Path, str] = {}
+        self.sources: dict[Path, bytes] = {}
+        self.visited: set[Path] = set()
+        self.findings: list[Finding] = []
+        self.includes: list[Include] = []
+        self.blocks: list[Block] = []
+        self.warnings: list[str] = []
+        self.cameras: list[_Camera] = []
+        self.declared_cameras: dict[str, _Camera] = {}
+        self.version: float | None = None
+        self.assumed_gamma: float | None = None
+        self.gamma_literal = True
+        self.ambient_light: Value | None = 1.0
+        self.lamp_reasons: list[str] = []
+        self.gamma_spans: list[Span] = []
+
+    # -- helpers --
+    def find(self, kind: str, tok: Token, text: str) -> None:
+        self.findings.append(Finding(kind, tok.file, tok.line, text))
+
+    def warn(self, text: str) -> None:
+        if text not in self.warnings:
+            self.warnings.append(text)
+
+    def rel(self, path: Path) -> str:
+        return _rel(path, self.scene_dir)
+
+    def loc(self, tok: Token) -> str:
+        return f"{self.rel(tok.file)}:{tok.line}"
+
+    # -- files --
+    def scan(self, path: Path) -> None:
+        key = path.resolve()
+        if key in self.visited:
+            return
+        self.visited.add(key)
+        data = self._read(path)
+        self.files[key] = _sha256(data)
+        self.sources[key] = data
+        if len(data) > _FAST_PATH_BYTES and not any(w in data for w in _INTERESTING_WORDS):
+            return
+        _FileScan(self, path, data, tokenize(data, path)).run()
+
+    @staticmethod
+    def _read(path: Path) -> bytes:
+        try:
+            return path.read_bytes()
+        except OSError as exc:
+            raise PovskyError(f"cannot read {path}: {exc.strerror or exc}") from exc
+
+    # -- results --
+    def up_axis(self) -> tuple[Vec3, str]:
+        statements = self.cameras
+        if not statements:
+            return (0.0, 1.0, 0.0), "default +y (the scene has no camera statement)"
+        cam = statements[-1]
+        chain = [cam]
+        while not chain[-1].has_sky and chain[-1].ref in self.declared_cameras:
+            nxt = self.declared_cameras[chain[-1].ref or ""]
+            if any(nxt is c for c in chain):
+                break
+            chain.append(nxt)
+        src = chain[-1]
+        where = f"{self.rel(cam.file)}:{cam.line}"
+        if len(statements) > 1:
+            self.warn(
+                f"the scene has {len(statements)} camera statements; POV-Ray uses the last one "
+                f"({where}), and so does povsky for the up axis"
+            )
+        vec = _unit3(src.sky) if src.has_sky else (0.0, 1.0, 0.0)
+        cams = [cam] if src is cam else [cam, src]
+        tilts = [t for c in cams for t in c.transforms]
+        for c in cams:
+            for rot, line in c.rotations:
+                about_up = vec is not None and all(
+                    r == 0 or abs(u) > 0.999999 for r, u in zip(rot, vec, strict=True))
+                if not about_up:
+                    tilts.append(f"'rotate' at line {line}")
+        for t in tilts:
+            self.warn(f"camera at {where}: {t} may tilt the camera's sky; povsky ignores "
+                      "camera transforms for the up axis")
+        if not src.has_sky:
+            return (0.0, 1.0, 0.0), f"default +y (the camera at {where} has no sky vector)"
+        sky_where = f"{self.rel(src.sky_file or src.file)}:{src.sky_line}"
+        if vec is None:
+            self.warn(
+                f"camera sky at {sky_where} ('{src.sky_text}') is not a literal vector; "
+                "povsky assumes +y up: set the up axis explicitly if that is wrong"
+            )
+            return (0.0, 1.0, 0.0), f"default +y (camera sky at {sky_where} is not a literal)"
+        text = f"camera sky at {sky_where}"
+        if src is not cam:
+            text += f" (declared camera {src.declared}, used at {where})"
+        return vec, text
+
+
+def _unit3(value: Value | None) -> Vec3 | None:
+    if not isinstance(value, tuple) or len(value) != 3:
+        return None
+    norm = math.sqrt(sum(v * v for v in value))
+    if norm == 0 or not math.isfinite(norm):
+        return None
+    return (value[0] / norm, value[1] / norm, value[2] / norm)
+
+
+class _FileScan:
+    """One pass over one file's tokens, following includes as they come (DFS order)."""
+
+    def __init__(self, an: _Analyzer, path: Path, data: bytes, tokens: list[Token]) -> None:
+        self.an = an
+        self.path = path
+        self.data = data
+        self.toks = tokens
+        self.pairs, unmatched = match_braces(tokens)
+        if unmatched:
+            first = unmatched[0]
+            an.warn(
+                f"{an.loc(first)}: unbalanced '{first.text}' ({len(unmatched)} unmatched braces "
+                "in this file, perhaps split across #if branches): blocks around it cannot be "
+                "rewritten"
+            )
+        self.cloud_seen: set[str] = set()
+        self.frames: list[_Frame] = []
+        self.directives: list[tuple[str, str | None]] = []  # (name, macro name)
+
+    # -- context --
+    def parent(self) -> str | None:
+        return self.frames[-1].owner if self.frames else None
+
+    def in_macro(self) -> str | None:
+        for name, macro in reversed(self.directives):
+            if name == "macro":
+                return macro or "?"
+        return None
+
+    def conditional(self) -> bool:
+        """Inside #if/#ifdef/#ifndef/#switch/#while/#for."""
+        return any(name in _CONDITIONAL for name, _ in self.directives)
+
+    def may_not_run(self) -> bool:
+        """Inside a conditional or a macro body."""
+        return any(name in _CONDITIONAL or name == "macro" for name, _ in self.directives)
+
+    def source(self, first: int, stop: int) -> str:
+        """The source text of tokens[first:stop]."""
+        if first >= stop:
+            return ""
+        return self.data[self.toks[first].start:self.toks[stop - 1].end].decode("latin-1")
+
+    def block_at(self, i: int) -> tuple[int, int] | None:
+        """(open, close) token indices of the block whose keyword is tokens[i]."""
+        if i + 1 < len(self.toks) and self.toks[i + 1].is_punct("{"):
+            close = self.pairs.get(i + 1)
+            if close is not None:
+                return i + 1, close
+        return None
+
+    def declared(self, i: int) -> str | None:
+        """NAME when tokens[i] starts the value of '#declare NAME = ...'."""
+        t = self.toks
+        if i >= 1 and t[i - 1].is_punct("="):
+            if i >= 3 and t[i - 3].is_directive("declare", "local"):
+                return t[i - 2].text
+            return "(array element)"
+        return None
+
+    # -- main loop --
+    def run(self) -> None:
+        t = self.toks
+        for i, tok in enumerate(t):
+            if tok.kind is TokenKind.PUNCT:
+                if tok.text == "{":
+                    owner = t[i - 1].text if i and t[i - 1].kind is TokenKind.IDENT else None
+                    close = self.pairs.get(i)
+                    if close is not None:  # unmatched braces give no context
+                        self.frames.append(_Frame(owner, close))
+                elif tok.text == "}" and self.frames and self.frames[-1].close == i:
+                    self.frames.pop()
+            elif tok.kind is TokenKind.DIRECTIVE:
+                self.directive(i, tok)
+            elif tok.kind is TokenKind.IDENT:
+                handler = _KEYWORDS.get(tok.text)
+                if handler is not None:
+                    handler(self, i, tok)
+                elif tok.text.startswith("O_Cloud") and tok.text not in self.cloud_seen:
+                    self.on_skies_inc_cloud(tok)
+
+    def directive(self, i: int, tok: Token) -> None:
+        name = str(tok.value)
+        if name in OPENING_DIRECTIVES:
+            macro = None
+            if name == "macro" and i + 1 < len(self.toks):
+                macro = self.toks[i + 1].text
+            self.directives.append((name, macro))
+        elif name == "end":
+            if self.directives:
+                self.directives.pop()
+        elif name == "include":
+            self.include(i, tok)
+        elif name == "version":
+            value, _ = eval_literal(self.toks, i + 1)
+            if isinstance(value, float):
+                self.an.version = value
+                self.an.find("version", tok, f"#version {value:g}")
+            else:
+                self.an.find("version", tok, "#version set from an expression (ignored)")
+
+    def include(self, i: int, tok: Token) -> None:
+        an = self.an
+        nxt = self.toks[i + 1] if i + 1 < len(self.toks) else None
+        cond = self.may_not_run()
+        if nxt is None or nxt.kind is not TokenKind.STRING:
+            an.includes.append(Include(tok.file, tok.line, None, None, "computed", tok.start,
+                                       tok.end, cond))
+            an.find("include", tok, "#include of a computed file name (not followed)")
+            an.warn(
+                f"{an.loc(tok)}: #include with a computed file name cannot be followed; the "
+                "included file is used unchanged (its lights, sky and radiosity are not "
+                "rewritten)"
+            )
+            return
+        name = str(nxt.value)
+        found = resolve_include(name, an.search_dirs)
+        path = found.resolve() if found is not None else None
+        if path is None:
+            an.includes.append(Include(tok.file, tok.line, name, None, "missing", nxt.start,
+                                       nxt.end, cond))
+            searched = ", ".join(str(d) for d in an.search_dirs)
+            msg = f"{an.loc(tok)}: #include \"{name}\" not found (searched: {searched})"
+            if not cond:
+                raise PovskyError(msg)
+            an.find("include", tok, f'#include "{name}" (missing, conditional)')
+            an.warn(msg + "; it is inside #if/#macro, so it may never be included")
+            return
+        standard = not _inside(path, an.scene_dir) and any(
+            _inside(path, d) for d in an.system_dirs
+        ) and not any(_inside(path, d) for d in an.library_paths if d not in an.system_dirs)
+        if standard:
+            an.includes.append(Include(tok.file, tok.line, name, path, "standard", nxt.start,
+                                       nxt.end, cond))
+            an.find("include", tok, f'#include "{name}" (standard: {path})')
+            return
+        an.includes.append(Include(tok.file, tok.line, name, path, "local", nxt.start, nxt.end,
+                                   cond))
+        an.find("include", tok, f'#include "{name}" -> {an.rel(path)}')
+        an.scan(path)
+
+    # -- keyword handlers --
+    def add_block(self, i: int, kind: str, **extra: object) -> Block | None:
+        span = self.block_at(i)
+        tok = self.toks[i]
+        if span is None:
+            self.an.warn(f"{self.an.loc(tok)}: '{kind}' without a matching '{{ }}' block; "
+                         "left as it is")
+            return None
+        block = Block(kind, tok.file, tok.line, tok.start, self.toks[span[0]].start,
+                      self.toks[span[1]].start, declared=self.declared(i),
+                      macro=self.in_macro(), conditional=self.conditional(), **extra)
+        self.an.blocks.append(block)
+        return block
+
+    def context_text(self, block: Block) -> str:
+        parts = []
+        if block.declared:
+            parts.append(f"declared as {block.declared}")
+        if block.macro:
+            parts.append(f"in macro {block.macro}")
+        if block.conditional:
+            parts.append("inside #if/#while/#switch")
+        return f" ({', '.join(parts)})" if parts else ""
+
+    def on_sky(self, i: int, tok: Token, kind: str) -> None:
+        block = self.add_block(i, kind)
+        if block is None:
+            return
+        what = "declaration kept; only statements are removed" if block.declared else "statement"
+        self.an.find(kind, tok, f"{kind}{self.context_text(block)}: {what}")
+
+    def on_global_settings(self, i: int, tok: Token) -> None:
+        if self.block_at(i) is not None:
+            self.an.find("global_settings", tok, "global_settings block")
+
+    def on_radiosity(self, i: int, tok: Token) -> None:
+        parent = self.parent()
+        span = self.block_at(i)
+        if parent is None and span is not None:
+            # a file included inside global_settings { }, unless it is an object's block
+            if any(t.is_ident("importance") for t in self.toks[span[0]:span[1]]):
+                return
+        elif parent != "global_settings":
+            return  # e.g. an object's radiosity { importance ... }
+        block = self.add_block(i, "radiosity")
+        if block is not None:
+            text = f"radiosity in global_settings{self.context_text(block)}"
+            self.an.find("radiosity", tok, text)
+
+    def on_assumed_gamma(self, i: int, tok: Token) -> None:
+        value, end = eval_literal(self.toks, i + 1)
+        an = self.an
+        if isinstance(value, float):
+            an.assumed_gamma, an.gamma_literal = value, True
+            an.find("assumed_gamma", tok, f"assumed_gamma {value:g}")
+            an.gamma_spans.append(Span(tok.file, tok.line, tok.start, self.toks[end - 1].end,
+                                       self.source(i, end)))
+            if value != 1.0:
+                an.warn(
+                    f"{an.loc(tok)}: assumed_gamma {value:g}: the sky images only add up with "
+                    "linear colours, so the rewritten scene sets assumed_gamma 1 and your "
+                    "colours will look different from your own renders"
+                )
+        else:
+            an.assumed_gamma, an.gamma_literal = None, False
+            an.find("assumed_gamma", tok, "assumed_gamma from an expression")
+            an.warn(f"{an.loc(tok)}: assumed_gamma is not a literal number; the rewritten "
+                    "scene sets assumed_gamma 1")
+
+    def on_ambient_light(self, i: int, tok: Token) -> None:
+        if self.parent() == "global_settings":
+            value, _ = eval_literal(self.toks, i + 1, color=True)
+            self.an.ambient_light = value
+
+    def on_light_source(self, i: int, tok: Token) -> None:
+        span = self.block_at(i)
+        looks = False
+        if span is not None:
+            looks = any(t.is_ident("looks_like") for t in self.toks[span[0]:span[1]])
+        block = self.add_block(i, "light_source", looks_like=looks)
+        if block is None:
+            return
+        self.an.find("light_source", tok, f"light_source{self.context_text(block)}")
+        self.an.lamp_reasons.append(f"light_source at {self.an.loc(tok)}")
+
+    def on_looks_like(self, i: int, tok: Token) -> None:
+        if self.parent() != "light_source":
+            return
+        self.an.find("looks_like", tok, "looks_like object of a light_source")
+        self.an.warn(
+            f"{self.an.loc(tok)}: a light_source with a looks_like object: povsky switches the "
+            "whole light off in the sky renders, so the object is missing from them (it is "
+            "visible only in the lamps render)"
+        )
+
+    def on_camera(self, i: int, tok: Token) -> None:
+        span = self.block_at(i)
+        if span is None:
+            return
+        cam = _Camera(tok.file, tok.line, self.declared(i))
+        t = self.toks
+        sky_tok = tok
+        j = span[0] + 1
+        if j < span[1] and t[j].kind is TokenKind.IDENT and t[j].text in self.an.declared_cameras:
+            cam.ref = t[j].text
+        while j < span[1]:
+            tj = t[j]
+            if tj.is_punct("{") and j in self.pairs:
+                j = self.pairs[j] + 1
+                continue
+            if tj.is_ident("sky"):
+                value, end = eval_literal(t, j + 1)
+                cam.has_sky, cam.sky, cam.sky_line, cam.sky_file = True, value, tj.line, tj.file
+                stop = end if value is not None else min(j + 6, span[1])
+                cam.sky_text = self.source(j + 1, stop)
+                sky_tok = tj
+            elif tj.is_ident("matrix", "transform"):
+                cam.transforms.append(f"'{tj.text}' at line {tj.line}")
+            elif tj.is_ident("rotate"):
+                value, _ = eval_literal(t, j + 1)
+                if isinstance(value, tuple) and len(value) == 3:
+                    cam.rotations.append((value, tj.line))
+                else:
+                    cam.transforms.append(f"'rotate' at line {tj.line}")
+            j += 1
+        if cam.declared:
+            self.an.declared_cameras[cam.declared] = cam
+            self.an.find("camera", tok, f"camera declared as {cam.declared}")
+        else:
+            self.an.cameras.append(cam)
+            self.an.find("camera", tok, "camera")
+        if cam.has_sky:
+            self.an.find("camera_sky", sky_tok, f"camera sky {cam.sky_text}")
+
+    def on_fog(self, i: int, tok: Token) -> None:
+        if self.block_at(i) is None:
+            return
+        self.an.find("fog", tok, "fog")
+        self.an.warn(
+            f"{self.an.loc(tok)}: fog adds its colour to every basis image, so the composite "
+            "counts it once per image: remove the fog or keep its colour black"
+        )
+
+    def on_media(self, i: int, tok: Token) -> None:
+        block = self.add_block(i, "media")
+        if block is None:
+            return
+        span = self.block_at(i)
+        assert span is not None
+        emits = False
+        for j in range(span[0] + 1, span[1]):
+            if self.toks[j].is_ident("emission"):
+                value, _ = eval_literal(self.toks, j + 1, color=True)
+                emits = emits or not is_zero(value)
+        self.an.find("media", tok, "media" + (" with emission" if emits else ""))
+        if emits:
+            self.an.lamp_reasons.append(f"emitting media at {self.an.loc(tok)}")
+
+    def on_finish(self, i: int, tok: Token) -> None:
+        self.add_block(i, "finish")
+
+    def on_emission(self, i: int, tok: Token) -> None:
+        if self.parent() not in ("finish", None):
+            return  # media: handled with its block; sky_sphere: removed anyway
+        value, _ = eval_literal(self.toks, i + 1, color=True)
+        zero = is_zero(value)
+        text = "emission 0" if zero else (
+            f"emission {_fmt(value)}" if value is not None else "emission (not a literal)")
+        self.an.find("emission", tok, text)
+        if not zero:
+            self.an.lamp_reasons.append(f"emission at {self.an.loc(tok)}")
+
+    def on_ambient(self, i: int, tok: Token) -> None:
+        if self.parent() not in ("finish", None):
+            return
+        value, _ = eval_literal(self.toks, i + 1, color=True)
+        zero = is_zero(value)
+        text = "ambient 0" if zero else (
+            f"ambient {_fmt(value)}" if value is not None else "ambient (not a literal)")
+        self.an.find("ambient", tok, text)
+
+    def on_sphere(self, i: int, tok: Token) -> None:
+        span = self.block_at(i)
+        if span is None or self.parent() not in _DOME_PARENTS:
+            return
+        t = self.toks
+        center, j = eval_literal(t, span[0] + 1)
+        if center is None:
+            return
+        if j < span[1] and t[j].is_punct(","):
+            j += 1
+        radius, _ = eval_literal(t, j)
+        if not isinstance(radius, float):
+            return
+        self._dome_check(tok, span, "sphere", abs(radius), True)
+
+    def on_plane(self, i: int, tok: Token) -> None:
+        span = self.block_at(i)
+        if span is None or self.parent() not in _DOME_PARENTS:
+            return
+        t = self.toks
+        normal, j = eval_literal(t, span[0] + 1)
+        if normal is None:
+            return
+        if j < span[1] and t[j].is_punct(","):
+            j += 1
+        dist, _ = eval_literal(t, j)
+        if isinstance(dist, float):
+            self._dome_check(tok, span, "plane", abs(dist), False)
+
+    def on_skies_inc_cloud(self, tok: Token) -> None:
+        """skies.inc's O_Cloud1/O_Cloud2 are big spheres/planes around the scene."""
+        self.cloud_seen.add(tok.text)
+        self.an.find("sky_dome", tok, f"{tok.text} (a cloud layer object from skies.inc)")
+        self.an.warn(f"{self.an.loc(tok)}: {tok.text} from skies.inc is a cloud layer around the "
+                     "scene: it would hide povsky's sky; remove it for the bake")
+
+    def _dome_check(self, tok: Token, span: tuple[int, int], kind: str, size: float,
+                    enclosing: bool) -> None:
+        t = self.toks
+        hollow = glow = False
+        scale = 1.0
+        depth = 0
+        for j in range(span[0] + 1, span[1]):
+            tj = t[j]
+            if tj.is_punct("{"):
+                depth += 1
+            elif tj.is_punct("}"):
+                depth -= 1
+            elif tj.is_ident("hollow"):
+                hollow = True
+            elif tj.is_ident("emission", "ambient"):
+                value, _ = eval_literal(t, j + 1, color=True)
+                if value is None or (not is_zero(value) and max(_components(value)) >= 0.3):
+                    glow = True
+            elif tj.is_ident("scale") and depth == 0:
+                value, _ = eval_literal(t, j + 1)
+                if value is not None:
+                    scale *= max(abs(v) for v in _components(value))
+        size *= scale
+        if (enclosing and size >= _BIG_DOME) or (size >= _BIG_EMISSIVE and (hollow or glow)):
+            what = "glowing " if glow else ""
+            self.an.find("sky_dome", tok, f"big {what}{kind} (size {size:g}) like a sky dome")
+            self.an.warn(
+                f"{self.an.loc(tok)}: a big {what}{kind} (size {size:g}"
+                f"{', hollow' if hollow else ''}) looks like a sky dome: it would hide "
+                "povsky's sky; remove it for the bake"
+            )
+
+
+def _components(value: Value) -> tuple[float, ...]:
+    return value if isinstance(value, tuple) else (value,)
+
+
+def _fmt(value: Value | None) -> str:
+    if isinstance(value, tuple):
+        return "<" + ", ".join(f"{v:g}" for v in value) + ">"
+    return f"{value:g}" if value is not None else "?"
+
+
+_KEYWORDS: dict[str, Callable[[_FileScan, int, Token], None]] = {
+    "sky_sphere": lambda s, i, t: s.on_sky(i, t, "sky_sphere"),
+    "background": lambda s, i, t: s.on_sky(i, t, "background"),
+    "global_settings": _FileScan.on_global_settings,
+    "radiosity": _FileScan.on_radiosity,
+    "assumed_gamma": _FileScan.on_assumed_gamma,
+    "ambient_light": _FileScan.on_ambient_light,
+    "light_source": _FileScan.on_light_source,
+    "looks_like": _FileScan.on_looks_like,
+    "camera": _FileScan.on_camera,
+    "fog": _FileScan.on_fog,
+    "media": _FileScan.on_media,
+    "finish": _FileScan.on_finish,
+    "emission": _FileScan.on_emission,
+    "ambient": _FileScan.on_ambient,
+    "sphere": _FileScan.on_sphere,
+    "plane": _FileScan.on_plane,
+}
+
+
+def analyze(scene: Path, library_paths: Sequence[Path] = ()) -> SceneAnalysis:
+    """Analyse a POV-Ray scene and the local files it includes (see the module docstring).
+
+    Raises ``PovskyError`` for a missing scene, a lexical error (unterminated string or
+    comment) or an unconditional ``#include`` that cannot be found.
+    """
+    given = Path(scene)
+    if not given.is_file():
+        raise PovskyError(f"scene file not found: {scene}")
+    main = given.absolute().parent.resolve() / given.name
+    an = _Analyzer(main, library_paths)
+    an.scan(main)
+    up, up_source = an.up_axis()
+    legacy = an.version is None or an.version < 3.7
+    if an.version is None:
+        an.warn(
+            "the scene has no #version: POV-Ray runs it in 3.62 compatibility mode, where "
+            "finish ambient (default 0.1) lights surfaces even with radiosity; povsky puts "
+            "that light in the lamps render"
+        )
+    if legacy and not is_zero(an.ambient_light):
+        why = "no #version" if an.version is None else f"#version {an.version:g}"
+        an.lamp_reasons.append(f"ambient ({why}: legacy ambient lights surfaces)")
+    if an.assumed_gamma is None and an.gamma_literal and legacy:
+        an.warn(
+            "assumed_gamma is not set and the scene is in legacy (< 3.7) mode, where gamma "
+            "handling is off; the sky images only add up with linear colours, so the rewritten "
+            "scene sets assumed_gamma 1 and colours will look different from your own renders"
+        )
+    return SceneAnalysis(
+        main=main,
+        scene_dir=an.scene_dir,
+        library_paths=an.library_paths,
+        system_dirs=an.system_dirs,
+        files=an.files,
+        findings=an.findings,
+        includes=an.includes,
+        blocks=an.blocks,
+        up=up,
+        up_source=up_source,
+        has_lamps=bool(an.lamp_reasons),
+        lamp_reasons=an.lamp_reasons,
+        version=an.version,
+        legacy_ambient=legacy,
+        assumed_gamma=an.assumed_gamma,
+        warnings=an.warnings,
+        gamma_spans=an.gamma_spans,
+        sources=an.sources,
+    )
