@@ -2,7 +2,9 @@
 
 POV-Ray is left-handed; with ``up`` and ``north`` given as scene axes, ``east = up x north``
 (the cross-product formula), which for the y-up default (north +z) is +x, as in POV-Ray's
-``sunpos.inc``.
+``sunpos.inc``. A scene whose camera is mirrored (right-handed, e.g. CAD exports with
+``right x`` for a z-up world) shows its world as a right-handed one, so there
+``east = north x up``: ``handedness = -1``.
 """
 
 from __future__ import annotations
@@ -56,9 +58,10 @@ class SceneFrame:
 
     up: np.ndarray
     north: np.ndarray
+    handedness: int = 1  # +1: POV-Ray's left-handed camera; -1: a mirrored camera
 
     @classmethod
-    def make(cls, up, north=None) -> SceneFrame:
+    def make(cls, up, north=None, handedness: int = 1) -> SceneFrame:
         up = np.asarray(up, dtype=float)
         up = up / np.linalg.norm(up)
         if north is None:
@@ -67,11 +70,12 @@ class SceneFrame:
         north = north - np.dot(north, up) * up  # make it horizontal
         if np.linalg.norm(north) < 1e-9:
             raise PovskyError("--north: north must not be parallel to the scene's up axis")
-        return cls(up=up, north=north / np.linalg.norm(north))
+        return cls(up=up, north=north / np.linalg.norm(north),
+                   handedness=1 if handedness >= 0 else -1)
 
     @property
     def east(self) -> np.ndarray:
-        return np.cross(self.up, self.north)
+        return self.handedness * np.cross(self.up, self.north)
 
     def to_scene(self, math_vectors) -> np.ndarray:
         """Map math-frame vectors (..., 3) = (east, north, up) components to scene axes."""

@@ -58,6 +58,7 @@ def format_inspection(analysis: SceneAnalysis, lights: Lights) -> str:
         out.append("Standard includes, used as they are: " + ", ".join(Path(s).name for s in std))
     out.append("")
     out.append(f"Up axis: {_fmt_vec(analysis.up)}, {analysis.up_source}")
+    out.append(f"Camera: {analysis.handedness_source}")
     version = f"{analysis.version:g}" if analysis.version is not None else "none (3.62 mode)"
     legacy = " (legacy ambient)" if analysis.legacy_ambient else ""
     out.append(f"#version: {version}{legacy}")
@@ -105,6 +106,8 @@ def inspection_json(analysis: SceneAnalysis, lights: Lights) -> dict:
         ],
         "up": list(analysis.up),
         "up_source": analysis.up_source,
+        "handedness": analysis.handedness,
+        "handedness_source": analysis.handedness_source,
         "version": analysis.version,
         "legacy_ambient": analysis.legacy_ambient,
         "assumed_gamma": analysis.assumed_gamma,

@@ -166,6 +166,9 @@ class SceneAnalysis:
     assumed_gamma: float | None  # the last literal assumed_gamma; None when absent/computed
     warnings: list[str]
     gamma_spans: list[Span] = field(default_factory=list)  # literal assumed_gamma statements
+    #: +1: POV-Ray's usual left-handed camera; -1: a mirrored (right-handed) camera
+    handedness: int = 1
+    handedness_source: str = "default"
     sources: dict[Path, bytes] = field(repr=False, default_factory=dict)
 
     def of_kind(self, kind: str) -> list[Finding]:
@@ -263,6 +266,8 @@ class _Camera:
     ref: str | None = None  # camera { OtherCam ... }
     transforms: list[str] = field(default_factory=list)  # ones that may tilt the sky
     rotations: list[tuple[tuple[float, ...], int]] = field(default_factory=list)
+    #: literal up/right/direction vectors (None: given but not literal); absent keys: default
+    axes: dict[str, Vec3 | None] = field(default_factory=dict)
 
 
 @dataclass
@@ -331,6 +336,31 @@ class _Analyzer:
             raise PovskyError(f"cannot read {path}: {exc.strerror or exc}") from exc
 
     # -- results --
+    def camera_handedness(self) -> tuple[int, str]:
+        """+1 for POV-Ray's usual left-handed camera ((up x direction) . right > 0), -1 for a
+        mirrored (right-handed, CAD-style) camera, with where that was read."""
+        if not self.cameras:
+            return 1, "default left-handed (no camera statement)"
+        cam = self.cameras[-1]
+        axes: dict[str, Vec3 | None] = {}
+        chain, seen = cam, set()
+        while chain is not None and id(chain) not in seen:
+            seen.add(id(chain))
+            for key, value in chain.axes.items():
+                axes.setdefault(key, value)
+            chain = self.declared_cameras.get(chain.ref or "")
+        where = f"{self.rel(cam.file)}:{cam.line}"
+        sign = _handedness_of(axes)
+        if sign is None:
+            self.warn(f"camera at {where}: its up/right/direction vectors are not literal, so "
+                      "povsky cannot tell whether the image is mirrored; it assumes POV-Ray's "
+                      "usual left-handed camera (east = up x north)")
+            return 1, f"assumed left-handed (camera at {where} not literal)"
+        if sign < 0:
+            return -1, (f"right-handed camera at {where} ((up x direction) . right < 0): the "
+                        "image is mirrored, so east = north x up")
+        return 1, f"left-handed camera at {where}"
+
     def up_axis(self) -> tuple[Vec3, str]:
         statements = self.cameras
         if not statements:
@@ -374,6 +404,43 @@ class _Analyzer:
         if src is not cam:
             text += f" (declared camera {src.declared}, used at {where})"
         return vec, text
+
+
+_DEFAULT_CAMERA_AXES: dict[str, Vec3] = {
+    "up": (0.0, 1.0, 0.0), "right": (1.33, 0.0, 0.0), "direction": (0.0, 0.0, 1.0)}
+_AXIS_NAMES: dict[str, Vec3] = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+def _handedness_of(axes: dict[str, Vec3 | None]) -> float | None:
+    up, right, direction = (axes.get(k, _DEFAULT_CAMERA_AXES[k])
+                            for k in ("up", "right", "direction"))
+    if up is None or right is None or direction is None:
+        return None
+    cross = (up[1] * direction[2] - up[2] * direction[1],
+             up[2] * direction[0] - up[0] * direction[2],
+             up[0] * direction[1] - up[1] * direction[0])
+    triple = sum(c * r for c, r in zip(cross, right, strict=True))
+    return None if abs(triple) < 1e-12 else math.copysign(1.0, triple)
+
+
+def _camera_vector(tokens: Sequence[Token], i: int) -> Vec3 | None:
+    """A camera vector after ``up``/``right``/``direction``: a literal, or ``[-]axis * ...``.
+
+    ``right -x*image_width/image_height`` is common; its scale is taken as positive.
+    """
+    value, _ = eval_literal(tokens, i)
+    if isinstance(value, tuple) and len(value) == 3:
+        return value
+    if isinstance(value, int | float):
+        return None
+    sign, j = 1.0, i
+    if j < len(tokens) and tokens[j].is_punct("-"):
+        sign, j = -1.0, j + 1
+    if j < len(tokens) and tokens[j].kind is TokenKind.IDENT and tokens[j].text in _AXIS_NAMES:
+        follows = tokens[j + 1] if j + 1 < len(tokens) else None
+        if follows is None or follows.is_punct("*") or follows.kind is not TokenKind.PUNCT:
+            return tuple(sign * v for v in _AXIS_NAMES[tokens[j].text])  # type: ignore[return-value]
+    return None
 
 
 def _unit3(value: Value | None) -> Vec3 | None:
@@ -643,6 +710,8 @@ class _FileScan:
                 stop = end if value is not None else min(j + 6, span[1])
                 cam.sky_text = self.source(j + 1, stop)
                 sky_tok = tj
+            elif tj.is_ident("up", "right", "direction"):
+                cam.axes[tj.text] = _camera_vector(t, j + 1)
             elif tj.is_ident("matrix", "transform"):
                 cam.transforms.append(f"'{tj.text}' at line {tj.line}")
             elif tj.is_ident("rotate"):
@@ -820,6 +889,7 @@ def analyze(scene: Path, library_paths: Sequence[Path] = ()) -> SceneAnalysis:
     an = _Analyzer(main, library_paths)
     an.scan(main)
     up, up_source = an.up_axis()
+    handedness, handedness_source = an.camera_handedness()
     legacy = an.version is None or an.version < 3.7
     if an.version is None:
         an.warn(
@@ -854,5 +924,7 @@ def analyze(scene: Path, library_paths: Sequence[Path] = ()) -> SceneAnalysis:
         assumed_gamma=an.assumed_gamma,
         warnings=an.warnings,
         gamma_spans=an.gamma_spans,
+        handedness=handedness,
+        handedness_source=handedness_source,
         sources=an.sources,
     )
