@@ -46,21 +46,25 @@ test: setup
 lint: setup
 	$(BIN)/ruff check povsky tests bench scripts
 
+BAKE_DIR = $(basename $(SCENE)).povsky
+PLACE_OPTS = --date $(DATE) --lat $(LAT) --lon $(LON) --tz $(TZ_NAME)
+
 demo: setup
-	$(POVSKY) animate $(SCENE) --date $(DATE) --lat $(LAT) --lon $(LON) --tz $(TZ_NAME) \
-	  --size $(SIZE) --quality $(QUALITY) --order $(ORDER) $(JOBS_OPT) \
-	  --still-time $(TIME) --out-dir $(OUT)
+	@start=$$(date +%s); \
+	$(POVSKY) animate $(SCENE) $(PLACE_OPTS) --size $(SIZE) --quality $(QUALITY) \
+	  --order $(ORDER) $(JOBS_OPT) -o $(OUT)/day.mp4 && \
+	$(POVSKY) still $(BAKE_DIR) $(PLACE_OPTS) --time $(TIME) --label -o $(OUT)/still.png && \
+	echo "demo: $(OUT)/day.mp4 and $(OUT)/still.png in $$(( $$(date +%s) - start )) s"
 
 bake: setup
 	$(POVSKY) bake $(SCENE) --size $(SIZE) --quality $(QUALITY) --order $(ORDER) $(JOBS_OPT)
 
 still: setup
-	$(POVSKY) still $(basename $(SCENE)).povsky --date $(DATE) --time $(TIME) --lat $(LAT) \
-	  --lon $(LON) --tz $(TZ_NAME) -o $(OUT)/still.png
+	$(POVSKY) still $(BAKE_DIR) $(PLACE_OPTS) --time $(TIME) --label -o $(OUT)/still.png
 
 animate: setup
-	$(POVSKY) animate $(SCENE) --date $(DATE) --lat $(LAT) --lon $(LON) --tz $(TZ_NAME) \
-	  --size $(SIZE) --quality $(QUALITY) --order $(ORDER) $(JOBS_OPT) -o $(OUT)/day.mp4
+	$(POVSKY) animate $(SCENE) $(PLACE_OPTS) --size $(SIZE) --quality $(QUALITY) \
+	  --order $(ORDER) $(JOBS_OPT) -o $(OUT)/day.mp4
 
 basis: setup
 	$(POVSKY) basis --order $(ORDER) --directions paper

@@ -193,6 +193,8 @@ def load_bake(path: str | os.PathLike, *, verify_pixels: bool = True) -> Bake:
     fmt = manifest.get("format")
     if fmt != 1:
         raise PovskyError(f"{mpath}: unsupported manifest format {fmt!r} (this povsky reads 1)")
+    if manifest.get("complete") is False:
+        raise PovskyError(f"{mpath}: the bake is incomplete; {_RERUN}")
     entries = manifest.get("images")
     if not isinstance(entries, list) or not entries:
         raise PovskyError(f"{mpath}: lists no images; {_RERUN}")

@@ -187,5 +187,202 @@ def render(scene, sun, kind, b, lamps_on, output, **kwargs):
                f"({'reused' if timings['reused'] else 'rendered'})", err=True)
 
 
+DEFAULT_PLACE = {"lat": 39.95, "lon": -75.19, "tz": "America/New_York"}  # Philadelphia
+
+
+def day_options(func):
+    """When and where: date, place, time range, step, cloudiness."""
+    options = [
+        click.option("--date", default=None, help="Day YYYY-MM-DD (default: today)."),
+        click.option("--lat", type=float, default=None,
+                     help="Latitude in degrees, north positive (default 39.95, Philadelphia)."),
+        click.option("--lon", type=float, default=None,
+                     help="Longitude in degrees, east positive (default -75.19)."),
+        click.option("--tz", default=None,
+                     help="Time zone: IANA name or UTC offset (default America/New_York)."),
+        click.option("--start", default=None, help="First frame HH:MM (default: sunrise)."),
+        click.option("--end", default=None, help="Last frame HH:MM (default: sunset)."),
+        click.option("--step", type=float, default=15.0, show_default=True,
+                     help="Minutes between frames."),
+        click.option("--cloudiness", default="1", show_default=True,
+                     help="b in [0,1] (1 clear, 0 overcast) or a CSV of time,b."),
+        click.option("--keep-night", is_flag=True,
+                     help="Keep frames with the sun below the horizon (dark)."),
+        click.option("--place", default=None, help="Place name for the clock label."),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+_DAY_KEYS = ("date", "lat", "lon", "tz", "start", "end", "step", "cloudiness", "keep_night",
+             "place")
+
+
+def _timeline(date, lat, lon, tz, start, end, step, cloudiness, keep_night, place):
+    import datetime as dt
+
+    from povsky.timeline import build_timeline
+
+    defaulted = lat is None and lon is None and tz is None
+    lat = DEFAULT_PLACE["lat"] if lat is None else lat
+    lon = DEFAULT_PLACE["lon"] if lon is None else lon
+    tz = tz or (DEFAULT_PLACE["tz"] if defaulted or lon == DEFAULT_PLACE["lon"] else "UTC")
+    if place is None and defaulted:
+        place = "Philadelphia"
+    try:
+        b: float | str = float(cloudiness)
+    except ValueError:
+        b = cloudiness
+    return build_timeline(date or dt.date.today().isoformat(), lat, lon, tz, start, end, step,
+                          b, keep_night, place=place)
+
+
+def _day_kwargs(kwargs: dict) -> dict:
+    return {key: kwargs.pop(key) for key in _DAY_KEYS}
+
+
+def _load(bake_dir: Path):
+    from povsky.bakedir import load_bake
+
+    return load_bake(bake_dir)
+
+
+@main.command()
+@click.argument("bake_dir", type=click.Path(path_type=Path))
+@day_options
+@click.option("--lamps", "lamps_gain", type=float, default=1.0, show_default=True,
+              help="Gain of the scene's own lamps layer.")
+@click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@click.option("--csv", "as_csv", is_flag=True, help="Print CSV.")
+@_fail_cleanly
+def weights(bake_dir, lamps_gain, as_json, as_csv, **kwargs):
+    """Per frame: time, sun azimuth/elevation, b and every basis image's weight."""
+    from povsky.timeline import weights_table, write_weights_csv
+
+    bake = _load(bake_dir)
+    timeline = _timeline(**_day_kwargs(kwargs))
+    table = weights_table(timeline, bake.weights(timeline.suns, timeline.b, lamps_gain),
+                          images=bake.kinds)
+    if as_csv:
+        write_weights_csv("/dev/stdout", table)
+    elif as_json:
+        click.echo(json.dumps(table, indent=2))
+    else:
+        for frame in table["frames"]:
+            w = " ".join(f"{v:+.4g}" for v in frame["weights"])
+            click.echo(f"{frame['time']}  az {frame['azimuth']:6.1f}  el {frame['elevation']:5.1f}"
+                       f"  b {frame['b']:.2f}  {w}")
+
+
+def compose_options(func):
+    options = [
+        click.option("--exposure", default=None,
+                     help="auto-day (one exposure for the day), auto (per frame) or an EV."),
+        click.option("--tonemap", default="aces", show_default=True,
+                     type=click.Choice(["aces", "hable", "linear"])),
+        click.option("--lamps", "lamps_gain", type=float, default=1.0, show_default=True,
+                     help="Gain of the scene's own lamps layer (0 = off)."),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+def _exposure(text: str | None, default: str) -> str | float:
+    if text is None:
+        return default
+    mode = {"auto": "frame", "auto-frame": "frame", "frame": "frame", "auto-day": "day",
+            "day": "day"}.get(text.lower())
+    if mode:
+        return mode
+    try:
+        return float(text)
+    except ValueError:
+        raise PovskyError(f"--exposure: expected auto, auto-day or a number (EV); got {text!r}"
+                          ) from None
+
+
+@main.command()
+@click.argument("bake_dir", type=click.Path(path_type=Path))
+@click.option("--sun", default=None, help="AZIMUTH,ELEVATION in degrees (instead of a time).")
+@click.option("--time", "clock", default=None, help="Local time HH:MM (with --date, --lat...).")
+@day_options
+@compose_options
+@click.option("--label", is_flag=True, help="Draw the clock on the PNG.")
+@click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
+              help="out.png (tone mapped) or out.exr (linear, with metadata).")
+@_fail_cleanly
+def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, label, output, **kwargs):
+    """One re-rendered image for a sun position or a date, time and place."""
+    from povsky.frames import compass_to_math
+    from povsky.render_frames import still as render_still
+
+    bake = _load(bake_dir)
+    day = _day_kwargs(kwargs)
+    if sun is not None:
+        if clock is not None:
+            raise PovskyError("give either --sun or --time, not both")
+        b = float(day["cloudiness"])
+        if not 0 <= b <= 1:
+            raise PovskyError(f"--cloudiness: {b} is outside [0, 1]")
+        target, when, place = compass_to_math(*_parse_sun(sun)), None, day["place"]
+    else:
+        if clock is None:
+            raise PovskyError("give --sun AZ,EL or --time HH:MM (with --date and --lat)")
+        day.update(start=clock, end=clock, keep_night=True)
+        timeline = _timeline(**day)
+        target, b, when, place = timeline.frame(0), None, timeline.times[0], timeline.place
+    info = render_still(bake, target, b, out_path=output, exposure=_exposure(exposure, "frame"),
+                        tonemap=tonemap, lamps_gain=lamps_gain, time=when, place=place,
+                        label=label)
+    click.echo(f"{output}: sun az {info['azimuth']:.1f} el {info['elevation']:.1f}, "
+               f"b {info['b']:.2f}, in {info['seconds']:.2f} s", err=True)
+
+
+@main.command()
+@click.argument("scene_or_bake", required=False, type=click.Path(path_type=Path))
+@day_options
+@compose_options
+@click.option("--fps", type=float, default=12.0, show_default=True)
+@click.option("--frames-dir", type=click.Path(path_type=Path), default=None,
+              help="Also write numbered PNG frames here.")
+@click.option("--show-date", is_flag=True, help="Put the date in the clock label.")
+@click.option("-o", "--output", type=click.Path(path_type=Path), default=Path("out/day.mp4"),
+              show_default=True, help="The MP4 to write.")
+@bake_options
+@_fail_cleanly
+def animate(scene_or_bake, exposure, tonemap, lamps_gain, fps, frames_dir, show_date, output,
+            **kwargs):
+    """A timed video of a day; given a .pov it bakes first (reusing a finished bake)."""
+    import time
+
+    from povsky.render_frames import animate as render_animate
+
+    start = time.perf_counter()
+    day = _day_kwargs(kwargs)
+    options = make_bake_options(**_split_bake_kwargs(kwargs))
+    timeline = _timeline(**day)  # check the request before any render
+    source = scene_or_bake or DEFAULT_SCENE
+    bake_seconds = 0.0
+    if source.suffix.lower() == ".pov":
+        from povsky.bake import bake as run_bake
+
+        result = run_bake(source, options)
+        click.echo(result.summary(), err=True)
+        bake_dir, bake_seconds = result.directory, result.timings["wall_seconds"]
+    else:
+        bake_dir = source
+    summary = render_animate(_load(bake_dir), timeline, output, fps=fps,
+                             exposure=_exposure(exposure, "day"), tonemap=tonemap,
+                             lamps_gain=lamps_gain, frames_dir=frames_dir,
+                             progress=not options.quiet, show_date=show_date,
+                             print_summary=False)
+    for note in summary["notes"]:
+        click.echo(f"note: {note}", err=True)
+    click.echo(f"{summary['line']}; total {time.perf_counter() - start:.1f} s "
+               f"(bake {bake_seconds:.1f} s)", err=True)
+
+
 if __name__ == "__main__":  # pragma: no cover
     main()
