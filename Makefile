@@ -13,8 +13,9 @@ LAT     ?= 39.95
 LON     ?= -75.19
 TZ_NAME ?= America/New_York
 TIME    ?= 12:00
+PLACE   ?= Philadelphia
 SIZE    ?= 320x240
-QUALITY ?= draft
+QUALITY ?= medium
 ORDER   ?= 2
 OUT     ?= out
 JOBS    ?=
@@ -47,7 +48,7 @@ lint: setup
 	$(BIN)/ruff check povsky tests bench scripts
 
 BAKE_DIR = $(basename $(SCENE)).povsky
-PLACE_OPTS = --date $(DATE) --lat $(LAT) --lon $(LON) --tz $(TZ_NAME)
+PLACE_OPTS = --date $(DATE) --lat $(LAT) --lon $(LON) --tz $(TZ_NAME) --place "$(PLACE)"
 
 demo: setup
 	@start=$$(date +%s); \

@@ -154,7 +154,7 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
     sky = parse_sky_model(options.sky)
     polynomial = fit_indicatrix(lambda t: indicatrix(sky, t), options.order, options.fit)
     directions = get_directions(options.direction_set, options.order)
-    directory = Path(options.out) if options.out else default_bake_dir(scene)
+    directory = (Path(options.out) if options.out else default_bake_dir(scene)).absolute()
     try:
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -242,6 +242,15 @@ def _day_kwargs(kwargs: dict) -> dict:
     return {key: kwargs.pop(key) for key in _DAY_KEYS}
 
 
+def _output_dir_for(output: Path) -> None:
+    """Create the output's folder (a fresh ``out/``); a clear error when that is impossible."""
+    try:
+        output.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise PovskyError(f"-o: cannot create {output.parent}: {exc.strerror}; choose a "
+                          f"writable location") from None
+
+
 def _load(bake_dir: Path):
     from povsky.bakedir import load_bake
 
@@ -320,6 +329,7 @@ def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, label, output, **
 
     bake = _load(bake_dir)
     day = _day_kwargs(kwargs)
+    _output_dir_for(output)
     if sun is not None:
         if clock is not None:
             raise PovskyError("give either --sun or --time, not both")
@@ -364,6 +374,7 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, fps, frames_dir, show_
     options = make_bake_options(**_split_bake_kwargs(kwargs))
     timeline = _timeline(**day)  # check the request before any render
     source = scene_or_bake or DEFAULT_SCENE
+    _output_dir_for(output)
     bake_seconds = 0.0
     if source.suffix.lower() == ".pov":
         from povsky.bake import bake as run_bake
