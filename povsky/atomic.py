@@ -1,11 +1,16 @@
-"""Atomic file writes: a temp file in the same directory, then ``os.replace``."""
+"""Atomic file writes: a temp file in the same directory, then ``os.replace``.
+
+A reader never sees a half-written file, and a failed write leaves the old file untouched.
+"""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import stat
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from povsky.errors import PovskyError
@@ -21,34 +26,63 @@ def _current_umask() -> int:
 _FILE_MODE = 0o666 & ~_current_umask()
 
 
-def atomic_write(path: Path, write: Callable[[Path], None], suffix: str = "") -> None:
-    """Call ``write(tmp)`` for a temp path beside ``path``, then rename it over ``path``.
+@contextlib.contextmanager
+def atomic_output(path: str | os.PathLike, make_dirs: bool = False) -> Iterator[Path]:
+    """Yield a temp path beside ``path`` (same suffix); on success rename it over ``path``.
 
-    ``suffix`` is kept on the temp name (some writers pick the format from the extension).
-    On any failure the temp file is removed and ``path`` is untouched.
+    On an exception the temp file is removed and the exception propagates. A missing (unless
+    ``make_dirs``) or unwritable directory, or a target that is not a regular file (a device,
+    say), raises :class:`PovskyError`.
     """
-    path = Path(path)
+    dest = Path(path)
+    directory = dest.parent if str(dest.parent) else Path(".")
+    if make_dirs:
+        with contextlib.suppress(OSError):
+            directory.mkdir(parents=True, exist_ok=True)
+    if not directory.is_dir():
+        raise PovskyError(f"cannot write {dest}: directory {directory} does not exist; "
+                          "create it first")
+    with contextlib.suppress(FileNotFoundError):
+        if not stat.S_ISREG(os.stat(dest).st_mode):
+            raise PovskyError(f"cannot write {dest}: it is not a regular file")
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=suffix or path.suffix,
-                                        dir=path.parent)
+        fd, tmp = tempfile.mkstemp(prefix=f".{dest.stem}.", suffix=f".tmp{dest.suffix}",
+                                   dir=directory)
     except OSError as exc:
-        raise PovskyError(f"cannot write {path}: {exc.strerror or exc}; choose a writable "
-                          f"location") from None
+        raise PovskyError(f"cannot write {dest}: directory {directory} is not writable "
+                          f"({exc.strerror}); choose another output path or fix its "
+                          "permissions") from None
     os.close(fd)
-    tmp = Path(tmp_name)
+    tmp_path = Path(tmp)
     try:
-        write(tmp)
-        os.chmod(tmp, _FILE_MODE)
-        os.replace(tmp, path)
+        yield tmp_path
+        os.chmod(tmp_path, _FILE_MODE)
+        os.replace(tmp_path, dest)
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            tmp_path.unlink()
         raise
 
 
-def write_text(path: Path, text: str) -> None:
-    atomic_write(Path(path), lambda tmp: tmp.write_text(text))
+def atomic_write(path: str | os.PathLike, write: Callable[[Path], None], suffix: str = "",
+                 make_dirs: bool = True) -> None:
+    """Call ``write(tmp)`` for a temp path beside ``path``, then rename it over ``path``.
+
+    ``suffix`` is accepted for callers that name the format by extension; the temp file keeps
+    the target's suffix either way.
+    """
+    del suffix
+    with atomic_output(path, make_dirs=make_dirs) as tmp:
+        write(tmp)
 
 
-def write_json(path: Path, data: object) -> None:
-    write_text(Path(path), json.dumps(data, indent=2, sort_keys=False) + "\n")
+def write_text(path: str | os.PathLike, text: str) -> None:
+    atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def write_bytes(path: str | os.PathLike, data: bytes) -> None:
+    atomic_write(path, lambda tmp: tmp.write_bytes(data))
+
+
+def write_json(path: str | os.PathLike, data: object) -> None:
+    write_text(path, json.dumps(data, indent=2) + "\n")

@@ -267,14 +267,14 @@ def _load(bake_dir: Path):
 @_fail_cleanly
 def weights(bake_dir, lamps_gain, as_json, as_csv, **kwargs):
     """Per frame: time, sun azimuth/elevation, b and every basis image's weight."""
-    from povsky.timeline import weights_table, write_weights_csv
+    from povsky.timeline import weights_csv_text, weights_table
 
     bake = _load(bake_dir)
     timeline = _timeline(**_day_kwargs(kwargs))
     table = weights_table(timeline, bake.weights(timeline.suns, timeline.b, lamps_gain),
                           images=bake.kinds)
     if as_csv:
-        write_weights_csv("/dev/stdout", table)
+        click.echo(weights_csv_text(table), nl=False)
     elif as_json:
         click.echo(json.dumps(table, indent=2))
     else:

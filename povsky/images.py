@@ -7,55 +7,19 @@ reader never sees a half-written file and a failed write leaves the old file (if
 
 from __future__ import annotations
 
-import contextlib
 import os
-import tempfile
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import OpenImageIO as oiio  # noqa: N813 - the library's usual alias
 
+from povsky.atomic import atomic_output
 from povsky.errors import PovskyError
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
 
 __all__ = ["atomic_output", "read_exr", "read_exr_header", "write_exr", "write_png", "ExrHeader"]
-
-
-@contextlib.contextmanager
-def atomic_output(path: str | os.PathLike) -> Iterator[Path]:
-    """Yield a temporary path next to ``path`` (same suffix); on success rename it to ``path``.
-
-    On an exception the temporary file is removed and the exception propagates.  An
-    unwritable or missing directory raises :class:`PovskyError`.
-    """
-    dest = Path(path)
-    directory = dest.parent if str(dest.parent) else Path(".")
-    if not directory.is_dir():
-        raise PovskyError(
-            f"cannot write {dest}: directory {directory} does not exist; create it first"
-        )
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{dest.stem}.", suffix=f".tmp{dest.suffix}",
-                                   dir=directory)
-    except OSError as exc:
-        raise PovskyError(
-            f"cannot write {dest}: directory {directory} is not writable ({exc.strerror}); "
-            "choose another output path or fix its permissions"
-        ) from None
-    os.close(fd)
-    tmp_path = Path(tmp)
-    try:
-        yield tmp_path
-        with contextlib.suppress(OSError):  # mkstemp makes 0600; give the usual permissions
-            os.chmod(tmp_path, 0o666 & ~_UMASK)
-        os.replace(tmp_path, dest)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp_path.unlink()
-        raise
 
 
 class ExrHeader(tuple):

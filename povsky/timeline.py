@@ -27,6 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
+from povsky import atomic
 from povsky.errors import PovskyError
 from povsky.sun import (
     HORIZON_DEG,
@@ -401,21 +402,13 @@ def _column_names(table: dict, n: int) -> list[str]:
     return names
 
 
-def _atomic_write_text(path: str | os.PathLike, text: str) -> None:
-    from povsky.images import atomic_output
-
-    with atomic_output(path) as tmp:
-        Path(tmp).write_text(text, encoding="utf-8")
-
-
 def write_weights_json(path: str | os.PathLike, table: dict) -> None:
     """Write :func:`weights_table` output as JSON, atomically."""
-    _atomic_write_text(path, json.dumps(table, indent=1) + "\n")
+    atomic.write_text(path, json.dumps(table, indent=1) + "\n")
 
 
-def write_weights_csv(path: str | os.PathLike, table: dict) -> None:
-    """Write the frames of :func:`weights_table` as CSV (time, azimuth, elevation, b, weights),
-    atomically."""
+def weights_csv_text(table: dict) -> str:
+    """The frames of :func:`weights_table` as CSV (time, azimuth, elevation, b, weights)."""
     frames = table["frames"]
     n = len(frames[0]["weights"]) if frames else len(table.get("images", []))
     buf = io.StringIO()
@@ -424,4 +417,9 @@ def write_weights_csv(path: str | os.PathLike, table: dict) -> None:
     for f in frames:
         wr.writerow([f["time"], f["azimuth"], f["elevation"], f["b"],
                      *(repr(float(v)) for v in f["weights"])])
-    _atomic_write_text(path, buf.getvalue())
+    return buf.getvalue()
+
+
+def write_weights_csv(path: str | os.PathLike, table: dict) -> None:
+    """Write :func:`weights_csv_text` to ``path``, atomically."""
+    atomic.write_text(path, weights_csv_text(table))

@@ -8,7 +8,7 @@ import json
 import imageio.v2 as iio
 import numpy as np
 import pytest
-from test_bakedir import make_bake
+from synthetic import make_bake
 
 from povsky.bakedir import load_bake
 from povsky.errors import PovskyError

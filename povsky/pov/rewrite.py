@@ -55,12 +55,12 @@ from __future__ import annotations
 
 import hashlib
 import os
-import tempfile
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
+from povsky import atomic
 from povsky.errors import PovskyError
 from povsky.pov.scene import Block, SceneAnalysis, resolve_include
 from povsky.pov.tokenizer import eval_literal, tokenize
@@ -287,18 +287,6 @@ def _apply(data: bytes, edits: Iterable[_Edit]) -> bytes:
     return b"".join(out)
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def rewrite(analysis: SceneAnalysis, out_dir: Path, lights: Lights) -> RewrittenScene:
     """Write the rewritten scene into ``out_dir`` (see the module docstring for the changes
     and the driver contract). The user's files are never written; a file that changed since
@@ -327,7 +315,7 @@ def rewrite(analysis: SceneAnalysis, out_dir: Path, lights: Lights) -> Rewritten
     written: list[Path] = []
     for src, rel in p.dest.items():
         dest = out_dir / rel
-        _write_atomic(dest, _apply(analysis.sources[src], p.edits.get(src, [])))
+        atomic.write_bytes(dest, _apply(analysis.sources[src], p.edits.get(src, [])))
         written.append(dest)
     return RewrittenScene(
         main=out_dir / p.dest[analysis.main.resolve()],
