@@ -13,13 +13,16 @@ day's suns lie on a circle of the sphere (constant declination), and the ``Y_lm`
 they span ``2N + 1`` dimensions, not ``(N + 1)^2``.  A day animation of order N then needs only
 ``2N + 1`` basis images.  Real sun paths are circles only approximately (the declination drifts
 up to 0.4 deg a day near the equinoxes and refraction lifts the sun near the horizon), so the
-rank is decided numerically, at a tolerance on the sky error:
+rank is decided numerically, at a tolerance on the sky error (measured: geometric solstice
+paths leave < 3e-5 beyond 2N + 1 directions; refracted paths ~1e-3, so at tolerance 1e-3 a
+day takes up to 2N + 3 images, fewer on short winter arcs; a year at 40 deg latitude takes
+all ``(N + 1)^2`` for N <= 2 and e.g. 22 of 25 for N = 4, 50 of 81 for N = 8):
 
 * :func:`steering_vectors` gives ``v(s) = T q(s)`` in a *metric* in which the Euclidean norm is
-  the L2 norm of the light: ``metric=None`` (``T = I``) the norm of ``P(u . s)`` on the whole
+  the L2 norm of the light: ``sky=None`` (``T = I``) the norm of ``P(u . s)`` on the whole
   sphere (rotation-invariant); ``sky=CieSky`` the norm of the basis light ``L2(u) P(u . s)`` on
   the upper hemisphere in solid angle (``T^T T`` = the Gram matrix of ``L2 Y_lm`` there), i.e.
-  of the sky that is actually rendered.
+  of the sky that is actually rendered (0 below the horizon, :mod:`povsky.sky`).
 * **Tolerance.**  A set of basis lights reproduces frame ``f`` with relative sky error
   ``rho_f = ||v(s_f) - sum_k w_k v(s_k)|| / ||v(s_f)||`` (least-squares ``w``, the best possible
   weights in this metric).  ``tolerance = 1e-3`` means: **every** requested frame has
@@ -29,8 +32,9 @@ rank is decided numerically, at a tolerance on the sky error:
 * :func:`numerical_rank` counts the directions of the best (SVD) subspace needed for that
   guarantee; :func:`select_key_suns` picks as many **requested suns** as needed by
   column-pivoted QR (greedy: each step takes the frame worst represented so far), refined by a
-  maximum-volume swap pass (which bounds the weights), so every basis light is a real,
-  non-negative sky ``L2(u) P(u . s_k)`` aimed at a real sun.
+  maximum-volume swap pass (which bounds the weights), so every basis light is a real sky
+  ``L2(u) P(u . s_k)`` aimed at a real sun (non-negative when ``P >= 0`` on [-1, 1], as
+  :func:`povsky.fit.fit_indicatrix` ensures by default).
 
 Frame weights are least squares onto the span of the key suns' vectors (the paper's
 ``M^#`` of eq. (13), restricted to the span); :meth:`KeySunBasis.residual` reports each frame's
