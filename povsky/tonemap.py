@@ -103,32 +103,25 @@ def tonemap_direct(x, curve: str = "aces", exposure: float = 1.0) -> np.ndarray:
 def white_input(curve: str, level: float = 254.5 / 255.0) -> float:
     """Smallest exposed input whose sRGB-encoded tone-mapped value reaches ``level``
     (default: the 8-bit code 255), by bisection (curves are monotone)."""
-    lo, hi = 0.0, 1.0
-    enc = lambda v: float(srgb_encode(tone_curve(np.float32(v), curve)))  # noqa: E731
-    while enc(hi) < level:
-        hi *= 2.0
-        if hi > 1e6:
-            return hi
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        if enc(mid) >= level:
-            hi = mid
-        else:
-            lo = mid
-    return hi
+    return _invert_increasing(
+        lambda v: float(srgb_encode(tone_curve(np.float32(v), curve))), level)
 
 
 def display_input(curve: str, display: float) -> float:
     """Exposed input at which the tone curve's display-linear output equals ``display``."""
+    return _invert_increasing(lambda v: float(tone_curve(np.float32(v), curve)), display)
+
+
+def _invert_increasing(f, target: float) -> float:
+    """The smallest input >= 0 (to bisection precision) with ``f(input) >= target``."""
     lo, hi = 0.0, 1.0
-    f = lambda v: float(tone_curve(np.float32(v), curve))  # noqa: E731
-    while f(hi) < display:
+    while f(hi) < target:
         hi *= 2.0
         if hi > 1e6:
             return hi
     for _ in range(60):
         mid = 0.5 * (lo + hi)
-        if f(mid) >= display:
+        if f(mid) >= target:
             hi = mid
         else:
             lo = mid

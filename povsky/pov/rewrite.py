@@ -152,20 +152,12 @@ def _destinations(analysis: SceneAnalysis) -> dict[Path, str]:
     for path in analysis.files:
         if path == main_key:
             dest[path] = analysis.main.name
-        elif _inside(path, analysis.scene_dir):
+        elif path.is_relative_to(analysis.scene_dir):
             dest[path] = path.relative_to(analysis.scene_dir).as_posix()
         else:
             n = ext_dirs.setdefault(path.parent, len(ext_dirs))
             dest[path] = f"{EXT_DIR}/{n}/{path.name}"
     return dest
-
-
-def _inside(path: Path, root: Path) -> bool:
-    try:
-        path.relative_to(root)
-    except ValueError:
-        return False
-    return True
 
 
 def plan(analysis: SceneAnalysis, lights: Lights, out_dir: Path | None = None) -> Plan:
@@ -255,7 +247,7 @@ def _plan_includes(p: Plan, analysis: SceneAnalysis, out_dir: Path) -> None:
     written = {Path(os.path.normpath(out_dir / rel)) for rel in p.dest.values()}
 
     def exists(path: Path) -> bool:
-        if _inside(path, out_dir):
+        if path.is_relative_to(out_dir):
             return path in written
         return path.is_file()
 

@@ -232,16 +232,8 @@ def resolve_include(
     return None
 
 
-def _inside(path: Path, root: Path) -> bool:
-    try:
-        path.relative_to(root)
-    except ValueError:
-        return False
-    return True
-
-
 def _rel(path: Path, root: Path) -> str:
-    if _inside(path, root):
+    if path.is_relative_to(root):
         return path.relative_to(root).as_posix()
     return str(path)
 
@@ -581,9 +573,9 @@ class _FileScan:
             an.find("include", tok, f'#include "{name}" (missing, conditional)')
             an.warn(msg + "; it is inside #if/#macro, so it may never be included")
             return
-        standard = not _inside(path, an.scene_dir) and any(
-            _inside(path, d) for d in an.system_dirs
-        ) and not any(_inside(path, d) for d in an.library_paths if d not in an.system_dirs)
+        standard = not path.is_relative_to(an.scene_dir) and any(
+            path.is_relative_to(d) for d in an.system_dirs
+        ) and not any(path.is_relative_to(d) for d in an.library_paths if d not in an.system_dirs)
         if standard:
             an.includes.append(Include(tok.file, tok.line, name, path, "standard", nxt.start,
                                        nxt.end, cond))
@@ -777,34 +769,30 @@ class _FileScan:
             f"ambient {_fmt(value)}" if value is not None else "ambient (not a literal)")
         self.an.find("ambient", tok, text)
 
-    def on_sphere(self, i: int, tok: Token) -> None:
+    def _second_literal(self, i: int) -> float | None:
+        """The number after the first literal of a block (a sphere's radius, a plane's
+        distance), or None when either is not a literal."""
         span = self.block_at(i)
         if span is None or self.parent() not in _DOME_PARENTS:
-            return
+            return None
         t = self.toks
-        center, j = eval_literal(t, span[0] + 1)
-        if center is None:
-            return
+        first, j = eval_literal(t, span[0] + 1)
+        if first is None:
+            return None
         if j < span[1] and t[j].is_punct(","):
             j += 1
-        radius, _ = eval_literal(t, j)
-        if not isinstance(radius, float):
-            return
-        self._dome_check(tok, span, "sphere", abs(radius), True)
+        second, _ = eval_literal(t, j)
+        return second if isinstance(second, float) else None
+
+    def on_sphere(self, i: int, tok: Token) -> None:
+        radius = self._second_literal(i)
+        if radius is not None:
+            self._dome_check(tok, self.block_at(i), "sphere", abs(radius), True)
 
     def on_plane(self, i: int, tok: Token) -> None:
-        span = self.block_at(i)
-        if span is None or self.parent() not in _DOME_PARENTS:
-            return
-        t = self.toks
-        normal, j = eval_literal(t, span[0] + 1)
-        if normal is None:
-            return
-        if j < span[1] and t[j].is_punct(","):
-            j += 1
-        dist, _ = eval_literal(t, j)
-        if isinstance(dist, float):
-            self._dome_check(tok, span, "plane", abs(dist), False)
+        distance = self._second_literal(i)
+        if distance is not None:
+            self._dome_check(tok, self.block_at(i), "plane", abs(distance), False)
 
     def on_skies_inc_cloud(self, tok: Token) -> None:
         """skies.inc's O_Cloud1/O_Cloud2 are big spheres/planes around the scene."""
