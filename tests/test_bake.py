@@ -230,3 +230,16 @@ sphere { <0,0,0>, 1 pigment { rgb 1 } finish { diffuse 1 } }
     img = read_exr(path).mean(axis=2)
     cols = np.mgrid[0:32, 0:32][1] - 15.5
     assert cols[img > 0.5 * img.max()].mean() > 3
+
+
+def test_still_exr_equals_direct_render_of_polynomial_sky(interior_bake, tmp_path):
+    """`povsky still` (library) for a sun: the linear EXR equals the direct poly:2 render."""
+    from povsky.bakedir import load_bake
+    from povsky.render_frames import still
+
+    result, options = interior_bake
+    out = tmp_path / "still.exr"
+    still(load_bake(result.directory), compass_to_math(215.0, 38.0), 1.0, out_path=out)
+    light = direct_sky_light(options, "poly:2", (215.0, 38.0), 1.0)
+    path, _ = render_light(REPO / "scenes" / "interior.pov", options, light)
+    assert rel_rms(read_exr(out), read_exr(path)) <= 1e-3
