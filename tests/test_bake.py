@@ -243,3 +243,27 @@ def test_still_exr_equals_direct_render_of_polynomial_sky(interior_bake, tmp_pat
     light = direct_sky_light(options, "poly:2", (215.0, 38.0), 1.0)
     path, _ = render_light(REPO / "scenes" / "interior.pov", options, light)
     assert rel_rms(read_exr(out), read_exr(path)) <= 1e-3
+
+
+@pytest.mark.parametrize("kind", ["clear", "poly:3", "overcast"])
+def test_sky_seen_directly_equals_the_model(tmp_path, kind):
+    """The SDL sky function, seen through a narrow camera, equals the Python sky model."""
+    from povsky.frames import SceneFrame
+
+    rng = np.random.default_rng(3)
+    sun = (rng.uniform(0, 360), 30.0)
+    options = tiny_options(tmp_path, size=(4, 4))
+    light = direct_sky_light(options, kind, sun, 1.0 if kind != "overcast" else 0.0)
+    frame = SceneFrame.make([0, 1, 0])
+    for view_az, view_el in [(sun[0], 31.0), (sun[0] + 90, 10.0), (sun[0] + 180, 60.0),
+                             (0.0, 89.0)]:
+        u = compass_to_math(view_az, view_el)
+        look = frame.to_scene(u)
+        scene = tmp_path / f"look_{view_az:.0f}_{view_el:.0f}.pov"
+        scene.write_text(f"#version 3.7;\nglobal_settings {{ assumed_gamma 1 }}\n"
+                         f"camera {{ location 0 look_at <{look[0]},{look[1]},{look[2]}> "
+                         f"angle 0.2 }}\n")
+        path, _ = render_light(scene, options, light)
+        seen = read_exr(path).mean()
+        expected = float(sum(term.evaluate(u[None])[0] for term in light.terms))
+        assert seen == pytest.approx(expected, rel=2e-3), (view_az, view_el)
