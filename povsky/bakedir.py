@@ -34,7 +34,9 @@ class Bake:
 
     ``images`` are the manifest's image entries in basis order (sky..., overcast, lamps);
     ``files`` the matching paths.  ``spec`` is the :class:`povsky.weights.BasisSpec` built
-    from the manifest's ``sky`` section (built on first use).
+    from the manifest's ``sky`` section (built on first use): a planned bake (``"directions":
+    "key-suns"``, ``"steering": "least-squares"``) gets least-squares weights at its
+    ``tolerance``, and :meth:`weights` refuses frames outside its basis.
     """
 
     path: Path
@@ -105,6 +107,17 @@ class Bake:
             kwargs = {}
             if "turbidity" in sky:
                 kwargs["turbidity"] = float(sky["turbidity"])
+            steering = str(sky.get("steering", "exact"))
+            if steering not in ("exact", "least-squares"):
+                raise PovskyError(f"{self.path / 'manifest.json'}: unknown steering "
+                                  f"{steering!r} (this povsky knows exact and least-squares)")
+            if steering == "least-squares":
+                metric = sky.get("metric", "sky")
+                if metric != "sky":
+                    raise PovskyError(f"{self.path / 'manifest.json'}: unknown key-sun metric "
+                                      f"{metric!r} (this povsky knows 'sky')")
+                kwargs["steering_mode"] = steering
+                kwargs["tolerance"] = float(sky.get("tolerance", 1e-3))
             try:
                 self._spec = BasisSpec(
                     sky=parse_sky_model(str(sky.get("model", "cie:12"))),
@@ -123,12 +136,76 @@ class Bake:
                 ) from None
         return self._spec
 
-    def weights(self, suns, b, lamps_gain: float = 1.0) -> np.ndarray:
-        """Per-frame image weights (F, K) (:func:`povsky.weights.image_weights`)."""
+    @property
+    def planned(self) -> bool:
+        """True for a request-aware bake (key suns, least-squares weights; ``povsky plan``)."""
+        return self.sky.get("steering", "exact") == "least-squares"
+
+    def coverage(self, suns, b) -> dict:
+        """How well this bake represents frames (suns (F, 3), b): per-frame sky residuals.
+
+        ``{"residual": (F,) relative error of the frame's clear sky in the key-sun basis (0 for
+        frames without a clear part, b = 0), "overcast_residual": (F,) the same for the
+        overcast part when there is no overcast image (else 0), "tolerance", "ok": (F,)}``.
+        For a bake of the paper's complete basis every residual is 0 (steering is exact).
+        """
+        from povsky.weights import sky_scales
+
+        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+        b = np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],))
+        F = suns.shape[0]
+        res = np.zeros(F)
+        over = np.zeros(F)
+        tol = math.inf
+        if self.planned:
+            spec = self.spec
+            tol = float(spec.tolerance)
+            clear, overcast = sky_scales(spec, suns, b)
+            need = clear > 0
+            if np.any(need):
+                res[need] = spec.steering.residual(suns[need])
+            if not spec.overcast_image:
+                over[overcast > 0] = float(spec.overcast_key_residual or 0.0)
+        # a relative slack of 1e-6 for rounding: the keys were chosen to meet ``tol`` exactly
+        ok = (res <= tol * (1 + 1e-6)) & (over <= tol * (1 + 1e-6))
+        return {"residual": res, "overcast_residual": over, "tolerance": tol, "ok": ok}
+
+    def check_coverage(self, suns, b) -> None:
+        """PovskyError (with what to do) when a frame is outside a planned bake's basis."""
+        cov = self.coverage(suns, b)
+        if np.all(cov["ok"]):
+            return
+        from povsky.frames import math_to_compass
+
+        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+        bad = np.nonzero(~cov["ok"])[0]
+        worst = int(bad[np.argmax(np.maximum(cov["residual"], cov["overcast_residual"])[bad])])
+        az, el = math_to_compass(suns[worst])
+        what = ("its overcast part (this bake has no overcast image: the request it was "
+                "planned for was clear, b = 1)" if cov["overcast_residual"][worst] > cov[
+                    "residual"][worst] else "its clear sky")
+        err = max(cov["residual"][worst], cov["overcast_residual"][worst])
+        raise PovskyError(
+            f"{self.path}: {len(bad)} of {len(suns)} frames are outside this bake's key-sun "
+            f"basis (planned for another request): frame {worst + 1} (sun az {az:.1f}, "
+            f"el {el:.1f}) has {what} off by {err:.2g} > tolerance {cov['tolerance']:g}. "
+            "Plan and bake for this request (`povsky animate SCENE.pov ...` or `povsky bake "
+            "SCENE.pov --date ...`: it extends the bake and reuses every image already "
+            "rendered), or bake the complete basis with `--full`"
+        )
+
+    def weights(self, suns, b, lamps_gain: float = 1.0, *, check: bool = True) -> np.ndarray:
+        """Per-frame image weights (F, K) (:func:`povsky.weights.image_weights`).
+
+        For a planned (key-sun) bake with ``check`` every frame must be within the bake's
+        tolerance (:meth:`check_coverage`); a bake of the complete basis covers every sun.
+        """
         from povsky.weights import image_weights
 
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
         b = np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],))
+        if check and self.planned:
+            self.check_coverage(suns, b)
         w = np.asarray(image_weights(self.spec, suns, b, lamps_gain=lamps_gain))
         if w.shape != (suns.shape[0], self.n_images):
             raise PovskyError(

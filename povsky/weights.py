@@ -15,11 +15,19 @@ overcast term is represented inside the steerable basis by :func:`povsky.steerin
 
 Suns below the horizon are allowed (the zenith luminances go to 0, see :mod:`povsky.sky`);
 every weight is finite for any finite non-zero sun vector.
+
+A *request-aware* bake (``povsky plan``) renders basis lights at key suns chosen among the
+requested ones (:mod:`povsky.keysuns`); they do not span all ``(N+1)^2`` harmonics, so its
+:class:`BasisSpec` has ``steering_mode="least-squares"``: the weights are the least-squares fit
+of :class:`povsky.keysuns.KeySunBasis` (exact for the requested suns to ``tolerance``, its
+``residual`` says by how much for any other sun).  A bake of an all-overcast request has no sky
+images at all (``directions`` of shape (0, 3)): its clear-sky weights are an empty block.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -36,15 +44,53 @@ from povsky.sky import (
 )
 from povsky.steering import Steering, make_steering, overcast_fit
 
-__all__ = ["BasisSpec", "basis_spec", "image_kinds", "sky_scales", "image_weights"]
+if TYPE_CHECKING:
+    from povsky.keysuns import KeySunBasis
+
+__all__ = ["BasisSpec", "NoSkySteering", "STEERING_MODES", "basis_spec", "image_kinds",
+           "sky_scales", "image_weights"]
+
+
+#: The steering modes of :class:`BasisSpec`.
+STEERING_MODES = ("exact", "least-squares")
+
+
+class NoSkySteering:
+    """The steering of a bake without sky images (every requested frame overcast, b = 0).
+
+    Quacks like :class:`povsky.keysuns.KeySunBasis` for what the weights need: no weight
+    columns, and a residual of 1 (nothing of a clear sky is represented) for every sun.
+    """
+
+    n_keys = 0
+
+    def __init__(self, tolerance: float) -> None:
+        self.tolerance = float(tolerance)
+
+    def weights(self, suns) -> np.ndarray:
+        s = np.asarray(suns, dtype=float)
+        return np.zeros(s.shape[:-1] + (0,))
+
+    def residual(self, suns) -> np.ndarray:
+        return np.ones(np.asarray(suns, dtype=float).shape[:-1])
+
+    def noise_gain(self, suns) -> np.ndarray:
+        return np.zeros(np.asarray(suns, dtype=float).shape[:-1])
 
 
 @dataclass(frozen=True, eq=False)
 class BasisSpec:
     """What a bake rendered: sky model, fitted polynomial, directions (K, 3), extra images.
 
-    The steering (and, without an overcast image, the overcast fit) is computed once here;
-    a direction set that cannot steer the polynomial raises RankDeficientError.
+    The steering (and, without an overcast image, the overcast fit) is computed once here.
+    ``steering_mode="exact"`` (the paper's fixed direction sets): a direction set that cannot
+    steer the polynomial raises RankDeficientError.  ``"least-squares"`` (key suns of a
+    request-aware bake, :mod:`povsky.keysuns`): ``steering`` is a
+    :class:`~povsky.keysuns.KeySunBasis` (weights by least squares in the rendered-sky metric,
+    ``steering.residual(suns)`` the relative sky error per sun, ``tolerance`` the error the
+    bake was planned for), or :class:`NoSkySteering` when there are no sky images;
+    ``overcast_key_residual`` is the key suns' error for the overcast sky (section 4.4's v0)
+    when there is no overcast image.
     """
 
     sky: CieSky
@@ -53,23 +99,45 @@ class BasisSpec:
     overcast_image: bool
     lamps_image: bool
     turbidity: float = 2.45
-    steering: Steering = field(init=False, repr=False)
+    steering_mode: str = "exact"
+    tolerance: float = 1e-3
+    steering: Steering | KeySunBasis | NoSkySteering = field(init=False, repr=False)
     overcast_beta: np.ndarray | None = field(init=False, repr=False)
     overcast_relative_rms: float | None = field(init=False, repr=False)
+    overcast_key_residual: float | None = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        dirs = np.array(unit_vectors(self.directions, "basis directions"))
+        if self.steering_mode not in STEERING_MODES:
+            raise PovskyError(f"steering mode must be one of {STEERING_MODES}, "
+                              f"got {self.steering_mode!r}")
+        dirs = np.array(unit_vectors(np.asarray(self.directions, dtype=float).reshape(-1, 3),
+                                     "basis directions"))
         dirs.setflags(write=False)
         object.__setattr__(self, "directions", dirs)
         zenith_luminance_clear(45.0, self.turbidity)  # validates the turbidity
-        st = make_steering(self.polynomial, dirs)
-        object.__setattr__(self, "steering", st)
-        beta, rel = None, None
-        if not self.overcast_image:
-            beta, rel = overcast_fit(st, self.sky)
+        beta, rel, key_res = None, None, None
+        if self.steering_mode == "exact":
+            st = make_steering(self.polynomial, dirs)
+            if not self.overcast_image:
+                beta, rel = overcast_fit(st, self.sky)
+        elif dirs.shape[0] == 0:
+            st = NoSkySteering(self.tolerance)
+            if not self.overcast_image:
+                beta, rel, key_res = np.zeros(0), None, 1.0
+        else:
+            from povsky.keysuns import KeySunBasis  # keysuns imports this module
+
+            st = KeySunBasis.from_directions(self.polynomial, dirs, sky=self.sky,
+                                             tolerance=self.tolerance)
+            if not self.overcast_image:
+                beta, rel, key_res = st.overcast_weights(self.sky)
+        if beta is not None:
+            beta = np.array(beta, dtype=float)
             beta.setflags(write=False)
+        object.__setattr__(self, "steering", st)
         object.__setattr__(self, "overcast_beta", beta)
         object.__setattr__(self, "overcast_relative_rms", rel)
+        object.__setattr__(self, "overcast_key_residual", key_res)
 
     @property
     def n_sky_images(self) -> int:
