@@ -51,7 +51,7 @@ class BakeOptions:
     quality: Quality = field(default_factory=lambda: get_quality("draft"))
     order: int = 2
     directions: str | None = None  # default: "paper" for order 2, else "optimal"
-    fit: str = "angle"
+    fit: str = "solid-angle"  # lower image error than the paper's angle fit (README)
     sky: str = "cie:12"
     overcast: str = "image"  # "image": exact extra light; "fit": the paper's v0 (section 4.4)
     lights: str = "keep"  # "keep": a lamps layer; "drop": remove the scene's light sources
@@ -227,7 +227,8 @@ def _finish_image(ctx: BakeContext, light: Light, result: RenderResult) -> dict:
               "file": path.relative_to(ctx.directory).as_posix(), "sha256": _sha256_file(path),
               "pixel_sha256": hashlib.sha256(pixels.tobytes()).hexdigest(),
               "seconds": round(result.seconds, 3), "label": light.label,
-              "light": light.to_dict()}
+              "light": light.to_dict(), "size": list(ctx.options.size),
+              "quality": ctx.options.quality.as_dict()}
     atomic.write_json(ctx.record_path(key), record)
     return record
 
@@ -244,9 +245,28 @@ def _existing_record(ctx: BakeContext, key: str) -> dict | None:
     return None
 
 
+#: POV-Ray 3.7 on a loaded machine sometimes gives up before it renders ("Timed out waiting
+#: for worker thread startup", exit status 1; seen with 8 tiny pilot renders on 2 cores):
+#: such a job is run again, this many times.
+TRANSIENT_RETRIES = 2
+_TRANSIENT_MARKERS = ("Timed out waiting for worker thread startup",)
+
+
+def _transient_failure(result: RenderResult) -> bool:
+    """True when a failed render's log shows a start-up hiccup rather than a scene error."""
+    try:
+        text = result.job.log.read_text(errors="replace")
+    except OSError:
+        return False
+    return any(marker in text for marker in _TRANSIENT_MARKERS)
+
+
 def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner | None = None,
                   what: str = "basis images") -> tuple[list[dict], dict]:
-    """Render the lights whose images are missing; return records (in order) and timings."""
+    """Render the lights whose images are missing; return records (in order) and timings.
+
+    A render that fails at POV-Ray's start-up (:data:`TRANSIENT_RETRIES`) is run again.
+    """
     start = time.perf_counter()
     keys = [ctx.key(light) for light in lights]
     records: dict[str, dict] = {}
@@ -262,13 +282,24 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
         jobs = {key: (_job(ctx, light, key), light) for light, key in missing}
         progress = RenderProgress(len(jobs), what, quiet=ctx.options.quiet)
         try:
-            for result in runner.run([job for job, _ in jobs.values()], progress.update):
-                if not result.ok:
-                    raise PovskyError(f"rendering {result.job.label} failed: {result.message}\n"
-                                      f"  full POV-Ray log: {result.job.log}")
-                records[result.job.key] = _finish_image(ctx, jobs[result.job.key][1], result)
-                rendered.append(result.seconds)
-                progress.finished(result.job, result.seconds)
+            pending = [job for job, _ in jobs.values()]
+            for attempt in range(1 + TRANSIENT_RETRIES):
+                retry = []
+                for result in runner.run(pending, progress.update):
+                    if not result.ok:
+                        if attempt < TRANSIENT_RETRIES and _transient_failure(result):
+                            retry.append(result.job.key)
+                            continue
+                        raise PovskyError(f"rendering {result.job.label} failed: "
+                                          f"{result.message}\n  full POV-Ray log: "
+                                          f"{result.job.log}")
+                    records[result.job.key] = _finish_image(ctx, jobs[result.job.key][1],
+                                                            result)
+                    rendered.append(result.seconds)
+                    progress.finished(result.job, result.seconds)
+                if not retry:
+                    break
+                pending = [_job(ctx, jobs[key][1], key) for key in retry]
         finally:
             progress.close()
     timings = {"rendered": len(rendered), "reused": len(set(keys)) - len(rendered),
@@ -286,9 +317,16 @@ def _lock(directory: Path) -> FileLock:
     return lock
 
 
-def manifest_data(ctx: BakeContext, records: list[dict]) -> dict:
+def manifest_data(ctx: BakeContext, records: list[dict], *, sky: dict | None = None,
+                  extra: dict | None = None) -> dict:
+    """The manifest of a finished bake: ``records`` in basis order.
+
+    ``sky`` updates the ``sky`` section (a planned bake records ``"directions": "key-suns"``,
+    ``"steering": "least-squares"``, its tolerance and metric); ``extra`` adds top-level
+    sections (e.g. ``"plan"``).
+    """
     width, height = ctx.options.size
-    return {
+    data = {
         "format": MANIFEST_FORMAT,
         "complete": True,
         "povsky_version": __version__,
@@ -311,6 +349,11 @@ def manifest_data(ctx: BakeContext, records: list[dict]) -> dict:
                                "pixel_sha256", "seconds")}
                    for r in records],
     }
+    if sky:
+        data["sky"].update(sky)
+    if extra:
+        data.update(extra)
+    return data
 
 
 @dataclass

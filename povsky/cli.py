@@ -48,9 +48,9 @@ def bake_options(func):
                      help="Order N of the sky polynomial: (N+1)^2 basis lights."),
         click.option("--directions", default=None,
                      help="Basis directions: paper (order 2) or optimal (orders 1-6)."),
-        click.option("--fit", default="angle", show_default=True,
+        click.option("--fit", default="solid-angle", show_default=True,
                      type=click.Choice(["angle", "solid-angle"]),
-                     help="Weighting of the polynomial fit of L3."),
+                     help="Weighting of the polynomial fit of L3 (angle: the paper's eq. 11)."),
         click.option("--sky-model", "sky_model", default="cie:12", show_default=True,
                      help="Sky model: cie:1 .. cie:15 (12 = the paper's clear sky)."),
         click.option("--overcast", default="image", show_default=True,
@@ -140,16 +140,6 @@ def inspect(scene, lights, library_paths, as_json):
         click.echo(format_inspection(analysis, lights))
 
 
-@main.command()
-@click.argument("scene", type=click.Path(path_type=Path))
-@bake_options
-@_fail_cleanly
-def bake(scene, **kwargs):
-    """Render the basis images of SCENE into SCENE.povsky/ (incremental, resumable)."""
-    from povsky.bake import bake as run_bake
-
-    result = run_bake(scene, make_bake_options(**kwargs))
-    click.echo(result.summary(), err=True)
 
 
 def _parse_sun(text: str) -> tuple[float, float]:
@@ -240,6 +230,112 @@ def _timeline(date, lat, lon, tz, start, end, step, cloudiness, keep_night, plac
 
 def _day_kwargs(kwargs: dict) -> dict:
     return {key: kwargs.pop(key) for key in _DAY_KEYS}
+
+
+def plan_options(func):
+    """How a bake is planned for a request (``povsky plan``, ``bake``, ``animate``)."""
+    options = [
+        click.option("--tolerance", type=float, default=None,
+                     help="Error allowed against the exact sky (relative RMS of the image, "
+                          "e.g. 0.1): a small pilot render picks the lowest order that meets "
+                          "it for this scene (instead of --order)."),
+        click.option("--full", is_flag=True,
+                     help="Bake the paper's complete basis ((N+1)^2 directions, overcast, "
+                          "lamps) instead of what the request needs."),
+        click.option("--key-tolerance", type=float, default=1e-3, show_default=True,
+                     help="Relative sky error allowed per requested frame in the key-sun "
+                          "least squares."),
+        click.option("--max-order", type=int, default=8, show_default=True,
+                     help="Highest order the --tolerance pilot tries."),
+    ]
+    for option in reversed(options):
+        func = option(func)
+    return func
+
+
+_PLAN_KEYS = ("tolerance", "full", "key_tolerance", "max_order")
+
+
+def _plan_kwargs(kwargs: dict) -> dict:
+    return {key: kwargs.pop(key) for key in _PLAN_KEYS}
+
+
+def _given(name: str) -> bool:
+    """True when the option ``name`` was given on the command line (not its default)."""
+    source = click.get_current_context().get_parameter_source(name)
+    return source not in (None, click.core.ParameterSource.DEFAULT,
+                          click.core.ParameterSource.DEFAULT_MAP)
+
+
+def _plan_for(scene: Path, options, timeline, plan_kw: dict, *, bake_it: bool):
+    """Plan (and with ``bake_it`` bake) ``scene`` for a timeline: the shared plan of
+    ``povsky plan``, ``bake`` and ``animate``."""
+    from povsky.plan import Request, make_plan, plan_and_bake
+
+    if plan_kw["tolerance"] is not None and _given("order"):
+        raise PovskyError("give --order N or --tolerance T, not both (the tolerance picks "
+                          "the order)")
+    kw = {"tolerance": plan_kw["tolerance"], "full": plan_kw["full"],
+          "key_tolerance": plan_kw["key_tolerance"], "max_order": plan_kw["max_order"],
+          "fits": (options.fit,) if _given("fit") else None}
+    request = Request.from_timeline(timeline) if timeline is not None else None
+    if bake_it:
+        return plan_and_bake(scene, options, request, **kw)
+    return make_plan(scene, options, request, **kw), None
+
+
+@main.command()
+@click.argument("scene", type=click.Path(path_type=Path))
+@day_options
+@plan_options
+@bake_options
+@_fail_cleanly
+def bake(scene, **kwargs):
+    """Render the basis images of SCENE into SCENE.povsky/ (incremental, resumable).
+
+    Without a request: the paper's complete basis.  With one (--date, --lat, ... as for
+    animate, or --cloudiness): only what that request needs (see `povsky plan`).
+    """
+    from povsky.bake import bake as run_bake
+
+    planned = any(_given(key) for key in _DAY_KEYS)
+    day = _day_kwargs(kwargs)
+    plan_kw = _plan_kwargs(kwargs)
+    options = make_bake_options(**kwargs)
+    if not planned:
+        if plan_kw["tolerance"] is not None:
+            raise PovskyError("--tolerance plans for a request: give it one (--date, --lat, "
+                              "--lon, --tz, --cloudiness ... as for animate)")
+        result = run_bake(scene, options)
+    else:
+        timeline = _timeline(**day)
+        plan, result = _plan_for(scene, options, timeline, plan_kw, bake_it=True)
+        click.echo(plan.summary(), err=True)
+    click.echo(result.summary(), err=True)
+
+
+@main.command()
+@click.argument("scene", required=False, type=click.Path(path_type=Path))
+@day_options
+@plan_options
+@click.option("--json", "as_json", is_flag=True, help="Print the plan as JSON.")
+@bake_options
+@_fail_cleanly
+def plan(scene, as_json, **kwargs):
+    """What bake/animate would render for a request, why, what is left out, and the cost.
+
+    The request is given as for animate (date, place, times, step, cloudiness).  Renders only
+    a tiny probe (and with --tolerance a pilot) into the bake directory, never full size.
+    """
+    day = _day_kwargs(kwargs)
+    plan_kw = _plan_kwargs(kwargs)
+    options = make_bake_options(**_split_bake_kwargs(kwargs))
+    timeline = _timeline(**day)
+    result, _ = _plan_for(scene or DEFAULT_SCENE, options, timeline, plan_kw, bake_it=False)
+    if as_json:
+        click.echo(json.dumps(result.to_json(), indent=2, default=str))
+    else:
+        click.echo(result.format())
 
 
 def _output_dir_for(output: Path) -> None:
@@ -360,17 +456,20 @@ def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, label, output, **
 @click.option("--show-date", is_flag=True, help="Put the date in the clock label.")
 @click.option("-o", "--output", type=click.Path(path_type=Path), default=Path("out/day.mp4"),
               show_default=True, help="The MP4 to write.")
+@plan_options
 @bake_options
 @_fail_cleanly
 def animate(scene_or_bake, exposure, tonemap, lamps_gain, fps, frames_dir, show_date, output,
             **kwargs):
-    """A timed video of a day; given a .pov it bakes first (reusing a finished bake)."""
+    """A timed video of a day; given a .pov it first bakes what the day needs (`povsky plan`;
+    --full: the complete basis), reusing every image already rendered."""
     import time
 
     from povsky.render_frames import animate as render_animate
 
     start = time.perf_counter()
     day = _day_kwargs(kwargs)
+    plan_kw = _plan_kwargs(kwargs)
     options = make_bake_options(**_split_bake_kwargs(kwargs))
     timeline = _timeline(**day)  # check the request before any render
     source = scene_or_bake or DEFAULT_SCENE
@@ -379,10 +478,17 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, fps, frames_dir, show_
     if source.suffix.lower() == ".pov":
         from povsky.bake import bake as run_bake
 
-        result = run_bake(source, options)
+        if plan_kw["full"] and plan_kw["tolerance"] is None:
+            result = run_bake(source, options)
+        else:
+            plan, result = _plan_for(source, options, timeline, plan_kw, bake_it=True)
+            click.echo(plan.summary(), err=True)
         click.echo(result.summary(), err=True)
         bake_dir, bake_seconds = result.directory, result.timings["wall_seconds"]
     else:
+        if plan_kw["tolerance"] is not None or plan_kw["full"]:
+            raise PovskyError("--tolerance and --full plan a bake: give the scene (.pov), not "
+                              "a bake directory")
         bake_dir = source
     summary = render_animate(_load(bake_dir), timeline, output, fps=fps,
                              exposure=_exposure(exposure, "day"), tonemap=tonemap,
@@ -393,6 +499,86 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, fps, frames_dir, show_
         click.echo(f"note: {note}", err=True)
     click.echo(f"{summary['line']}; total {time.perf_counter() - start:.1f} s "
                f"(bake {bake_seconds:.1f} s)", err=True)
+
+
+@main.command()
+@click.argument("scene", required=False, type=click.Path(path_type=Path))
+@click.option("--orders", default="1,2,3,4", show_default=True,
+              help="Orders N of the sky polynomial to compare.")
+@click.option("--qualities", default="draft,medium,final", show_default=True,
+              help="Quality presets to compare; the best one is the ground truth.")
+@click.option("--suns", default=None,
+              help="AZ,EL;AZ,EL... in degrees (default 135,4;200,35;250,65;80,20).")
+@click.option("--partly-cloudy", "partly_cloudy", type=float, default=0.5, show_default=True,
+              help="b of the partly cloudy sky compared (0 overcast, 1 clear).")
+@click.option("--frames", type=int, default=48, show_default=True,
+              help="Frames of the day for the end-to-end time ratio.")
+@click.option("--size", default="320x240", show_default=True, help="Image size WxH.")
+@click.option("--out", "out_dir", type=click.Path(path_type=Path), default=None,
+              help="Report directory (default: SCENE.report beside the scene).")
+@click.option("--stability", is_flag=True,
+              help="Only the numerical stability report (stability.md/.json); with a scene "
+                   "or bake directory also the negativity of its real composites.")
+@click.option("--fit", default="solid-angle", show_default=True,
+              type=click.Choice(["angle", "solid-angle"]),
+              help="Weighting of the polynomial fit of L3 (angle: the paper's eq. 11).")
+@click.option("--sky-model", "sky_model", default="cie:12", show_default=True,
+              help="Sky model: cie:1 .. cie:15 (12 = the paper's clear sky).")
+@click.option("--jobs", type=int, default=None,
+              help="povray processes in parallel (default: CPU count).")
+@click.option("--lights", default="keep", show_default=True,
+              type=click.Choice(["keep", "drop"]),
+              help="Scene light sources: a separate lamps layer (off in the report), or removed.")
+@click.option("--north", default=None, help="Scene axis pointing north (default +z).")
+@click.option("--up", default=None, help="Scene up axis (default: the camera's sky).")
+@click.option("-L", "--library-path", "library_paths", multiple=True,
+              type=click.Path(path_type=Path), help="Extra include path (like +L).")
+@click.option("--quiet", is_flag=True, help="No progress bars or step lines.")
+@_fail_cleanly
+def report(scene, orders, qualities, suns, partly_cloudy, frames, size, out_dir, stability,
+           fit, sky_model, jobs, lights, north, up, library_paths, quiet):
+    """Errors (linearity, sky fit, render noise, total) and run times of composites vs direct
+    renders, per order and quality; --stability for the numerical stability report."""
+    from povsky.bake import BakeOptions, parse_size
+    from povsky.report import (
+        DEFAULT_SUNS,
+        ReportOptions,
+        default_report_dir,
+        parse_orders,
+        parse_qualities,
+        parse_suns,
+        run_report,
+        run_stability,
+    )
+
+    if jobs is not None and jobs < 1:
+        raise PovskyError("--jobs: expected a whole number >= 1")
+    base = BakeOptions(size=parse_size(size), fit=fit, sky=sky_model, lights=lights,
+                       north=north, up=up, jobs=jobs, library_paths=tuple(library_paths),
+                       quiet=quiet)
+    options = ReportOptions(orders=parse_orders(orders), qualities=parse_qualities(qualities),
+                            suns=parse_suns(suns) if suns else DEFAULT_SUNS,
+                            partly_cloudy=partly_cloudy, frames=frames, out=out_dir, base=base)
+    if stability:
+        if out_dir is None:
+            out_dir = (default_report_dir(scene) if scene is not None and scene.suffix == ".pov"
+                       else Path("povsky-stability"))
+        given = click.get_current_context().get_parameter_source("orders")
+        stability_orders = (range(1, 7) if given == click.core.ParameterSource.DEFAULT
+                            else options.orders)
+        data = run_stability(out_dir, stability_orders, scene, options)
+        click.echo(data["text"])
+        for row in data["scene_stability"]:
+            neg = row["negativity"]
+            depth = (f"most negative composite {neg['min_relative']:.2e} of the frame level "
+                     f"({row['min_relative_over_floor']:.2f} x the half-float floor)"
+                     if neg["n_negative"] else "no negative composite pixel")
+            click.echo(f"{row['quality']} order {row['order']}: {depth}, "
+                       f"sky visibility {row['sky_visibility']:.3g}")
+        return
+    data = run_report(scene or DEFAULT_SCENE, options)
+    click.echo(f"{Path(data['out']) / 'report.md'}: {len(data['rows'])} settings, "
+               f"{data['renders']['rendered_total']} images rendered", err=True)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -136,7 +136,7 @@ def test_report_writes_every_file_and_field(tiny_report):
     assert float(rows[0]["linearity_rel_rms"]) == pytest.approx(o1["linearity_rel_rms"])
     text = (out / "report.md").read_text()
     assert text == format_report_md(report)
-    assert "linearity" in text and "48-frame ratio" in text and "v0" in text
+    assert "linearity" in text and "48-frame speed-up" in text and "v0" in text
     assert "2 CPUs" in text or f"{report['machine']['cpu_count']} CPUs" in text
 
 
