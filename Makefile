@@ -21,7 +21,7 @@ OUT     ?= out
 JOBS    ?=
 JOBS_OPT := $(if $(JOBS),--jobs $(JOBS),)
 
-.PHONY: setup povray test demo bake still animate basis lint bench clean
+.PHONY: setup povray test demo bake still animate basis plan report lint bench clean
 
 setup: povray $(VENV)/.installed
 
@@ -74,6 +74,13 @@ bench: setup
 	$(BIN)/python bench/bench_weights.py
 	$(BIN)/python bench/bench_bake.py
 	$(BIN)/python bench/bench_compose.py
+	$(BIN)/python bench/bench_plan.py
 
 clean:
 	rm -rf $(OUT) scenes/*.povsky .pytest_cache .ruff_cache .hypothesis
+
+plan: setup
+	$(POVSKY) plan $(SCENE) $(PLACE_OPTS) --size $(SIZE) --quality $(QUALITY)
+
+report: setup
+	$(POVSKY) report $(SCENE) --orders 1,2,3,4 --qualities draft,medium --size $(SIZE)
