@@ -9,13 +9,14 @@ bake is complete, so it never points at a missing or partial image.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
 import shutil
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -307,7 +308,18 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
     return [records[key] for key in keys], timings
 
 
+@contextlib.contextmanager
+def locked(directory: Path) -> Iterator[None]:
+    """Hold the bake directory's lock: a second bake into it fails clearly instead of mixing."""
+    lock = _lock(directory)
+    try:
+        yield
+    finally:
+        lock.release()
+
+
 def _lock(directory: Path) -> FileLock:
+    Path(directory).mkdir(parents=True, exist_ok=True)
     lock = FileLock(str(directory / "lock"), timeout=0)
     try:
         lock.acquire()

@@ -51,7 +51,6 @@ images).  Composing is timed here: image weights plus ``weights @ basis`` for a 
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import dataclasses
 import datetime as dt
@@ -62,15 +61,14 @@ import platform
 import shutil
 import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from filelock import FileLock, Timeout
 
 from povsky import __version__, atomic
-from povsky.bake import BakeOptions, bake, ensure_images, prepare
+from povsky.bake import BakeOptions, bake, ensure_images, locked, prepare
 from povsky.bakedir import Bake, load_bake
 from povsky.compose import compose_chunks, compose_frames
 from povsky.direct import direct_sky_light
@@ -260,22 +258,6 @@ def _stderr_log(quiet: bool) -> Log:
     return log
 
 
-@contextlib.contextmanager
-def _locked(directory: Path) -> Iterator[None]:
-    """The bake directory's lock (the same file and message as ``povsky.bake``)."""
-    directory.mkdir(parents=True, exist_ok=True)
-    lock = FileLock(str(directory / "lock"), timeout=0)
-    try:
-        lock.acquire()
-    except Timeout:
-        raise PovskyError(f"{directory}: another povsky bake is running in this directory; "
-                          f"wait for it to finish (lock: {directory / 'lock'})") from None
-    try:
-        yield
-    finally:
-        lock.release()
-
-
 def _clean(value: object) -> object:
     """JSON-ready: numpy scalars to Python, non-finite floats to None, recursively."""
     if isinstance(value, dict):
@@ -412,7 +394,7 @@ def _render_directs(scene: Path, options: ReportOptions, out: Path, quality: str
         f"({len(options.suns)} suns x clear/partly b={options.partly_cloudy:g}/overcast"
         f"{'' if exact_only else ', exact and poly:N'})")
     ctx = prepare(scene, bake_options)
-    with _locked(ctx.directory):
+    with locked(ctx.directory):
         records, timings = ensure_images(ctx, unique, runner, what=f"{what} ({quality})")
     by_id = {id(light): rec for light, rec in zip(unique, records, strict=True)}
     for key, light in lights.items():

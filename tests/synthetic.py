@@ -9,6 +9,17 @@ import numpy as np
 
 from povsky.images import write_exr
 
+#: A small open scene with its own sky, background and radiosity (povsky replaces them).
+OPEN_SCENE = """#version 3.7;
+global_settings { assumed_gamma 1.0 radiosity { count 10 } }
+camera { location <0, 1.2, -3> look_at <0, 0.6, 0> angle 70 }
+sky_sphere { pigment { rgb <0.3, 0.5, 1> } }
+background { rgb <0.2, 0.3, 0.9> }
+plane { y, 0 pigment { rgb 0.6 } finish { diffuse 0.8 } }
+box { <-0.8, 0, -0.2>, <-0.2, 1.1, 0.4> pigment { rgb <0.9, 0.3, 0.2> } }
+sphere { <0.5, 0.45, 0>, 0.45 pigment { rgb <0.3, 0.8, 0.4> } }
+"""
+
 PAPER_DIRS = np.array([(0, 0, 1), (0.9102, 0, 0.4142), (0, 0.9102, 0.4142),
                        (-0.9102, 0, 0.4142), (0, -0.9102, 0.4142), (0.6436, 0.6436, -0.4142),
                        (-0.6436, 0.6436, -0.4142), (-0.6436, -0.6436, -0.4142),

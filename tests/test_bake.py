@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from filelock import FileLock
+from synthetic import OPEN_SCENE
 
 from povsky.bake import BakeOptions, bake, render_light
 from povsky.direct import direct_sky_light
@@ -26,15 +27,6 @@ pytestmark = pytest.mark.povray
 REPO = Path(__file__).resolve().parent.parent
 TINY = (48, 36)
 
-OPEN_SCENE = """#version 3.7;
-global_settings { assumed_gamma 1.0 radiosity { count 10 } }
-camera { location <0, 1.2, -3> look_at <0, 0.6, 0> angle 70 }
-sky_sphere { pigment { rgb <0.3, 0.5, 1> } }
-background { rgb <0.2, 0.3, 0.9> }
-plane { y, 0 pigment { rgb 0.6 } finish { diffuse 0.8 } }
-box { <-0.8, 0, -0.2>, <-0.2, 1.1, 0.4> pigment { rgb <0.9, 0.3, 0.2> } }
-sphere { <0.5, 0.45, 0>, 0.45 pigment { rgb <0.3, 0.8, 0.4> } }
-"""
 
 
 def tiny_options(tmp: Path, **changes) -> BakeOptions:

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from synthetic import OPEN_SCENE
 
 from povsky.bake import BakeOptions
 from povsky.bakedir import load_bake
@@ -36,15 +37,6 @@ REPO = Path(__file__).resolve().parent.parent
 TINY = (32, 24)
 SUNS = ((135.0, 4.0), (250.0, 65.0))
 
-OPEN_SCENE = """#version 3.7;
-global_settings { assumed_gamma 1.0 radiosity { count 10 } }
-camera { location <0, 1.2, -3> look_at <0, 0.6, 0> angle 70 }
-sky_sphere { pigment { rgb <0.3, 0.5, 1> } }
-background { rgb <0.2, 0.3, 0.9> }
-plane { y, 0 pigment { rgb 0.6 } finish { diffuse 0.8 } }
-box { <-0.8, 0, -0.2>, <-0.2, 1.1, 0.4> pigment { rgb <0.9, 0.3, 0.2> } }
-sphere { <0.5, 0.45, 0>, 0.45 pigment { rgb <0.3, 0.8, 0.4> } }
-"""
 
 ROW_KEYS = (["order", "quality", "images", "bake_render_seconds", "bake_wall_seconds",
              "bake_rendered", "bake_reused", "compose_seconds_per_frame", "direct_seconds",
