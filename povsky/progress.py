@@ -1,4 +1,9 @@
-"""Progress display for renders: an overall bar, and one bar per image being rendered."""
+"""Progress display for renders: an overall bar, and one bar per image being rendered.
+
+On a terminal the bars redraw in place; in a log (stderr not a terminal: CI, ``make demo``
+piped to a file) live bars would be a stream of carriage returns, so only one line per
+finished image is printed there.
+"""
 
 from __future__ import annotations
 
@@ -15,15 +20,19 @@ class RenderProgress:
 
     def __init__(self, total: int, what: str, quiet: bool = False):
         self.quiet = quiet
+        self.live = not quiet and sys.stderr.isatty()
+        self.total = total
+        self.what = what
+        self.done = 0
         self._lock = threading.Lock()
         self._bars: dict[str, tqdm] = {}
         self._free_positions: list[int] = []
         self._next_position = 1
         self.overall = tqdm(total=total, desc=what, unit="img", position=0, leave=True,
-                            disable=quiet, file=sys.stderr, dynamic_ncols=True)
+                            disable=not self.live, file=sys.stderr, dynamic_ncols=True)
 
     def update(self, job: RenderJob, fraction: float, phase: str) -> None:
-        if self.quiet:
+        if not self.live:
             return
         with self._lock:
             bar = self._bars.get(job.key)
@@ -47,8 +56,12 @@ class RenderProgress:
                 self._free_positions.append(bar.position_slot)  # type: ignore[attr-defined]
                 bar.close()
             self.overall.update(1)
-            if not self.quiet:
+            self.done += 1
+            if self.live:
                 self.overall.write(f"  {job.label}: {seconds:.1f} s", file=sys.stderr)
+            elif not self.quiet:
+                print(f"{self.what} [{self.done}/{self.total}] {job.label}: {seconds:.1f} s",
+                      file=sys.stderr, flush=True)
 
     def close(self) -> None:
         with self._lock:

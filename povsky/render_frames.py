@@ -160,7 +160,7 @@ def animate(
         from tqdm import tqdm
 
         bar = tqdm(total=len(timeline), unit="frame", desc=out.name, leave=False,
-                   file=sys.stderr)
+                   file=sys.stderr, disable=not sys.stderr.isatty())  # no \r noise in logs
     t_comp = t_label = t_enc = t_png = 0.0
     negative = 0
     neg_frames = 0
