@@ -16,9 +16,6 @@ import OpenImageIO as oiio  # noqa: N813 - the library's usual alias
 from povsky.atomic import atomic_output
 from povsky.errors import PovskyError
 
-_UMASK = os.umask(0)
-os.umask(_UMASK)
-
 __all__ = ["atomic_output", "read_exr", "read_exr_header", "write_exr", "write_png", "ExrHeader"]
 
 

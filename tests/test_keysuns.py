@@ -7,6 +7,7 @@ fitted polynomial) at random view directions, not through the steering vectors.
 import numpy as np
 import pandas as pd
 import pytest
+from strategies import unit
 
 from povsky.directions import get_directions
 from povsky.errors import PovskyError, RankDeficientError
@@ -28,11 +29,6 @@ from povsky.timeline import build_timeline
 from povsky.weights import BasisSpec, basis_spec, image_kinds, image_weights, sky_scales
 
 RNG = np.random.default_rng(7)
-
-
-def unit(v):
-    v = np.asarray(v, dtype=float)
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
 def random_upper(n, rng=RNG):

@@ -8,21 +8,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.polynomial import legendre as npleg
 from scipy.special import sph_harm_y
+from strategies import unit, unit_vec
 
 from povsky.errors import PovskyError
 from povsky.sh import n_sh, real_sh, sh_index
 
 L_MAX = 12
-
-
-def unit(v):
-    v = np.asarray(v, dtype=float)
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
-
-
-unit_vec = st.tuples(*[st.floats(-1, 1, allow_nan=False)] * 3).filter(
-    lambda t: np.linalg.norm(t) > 1e-3
-).map(unit)
 
 
 def sphere_quadrature(n):

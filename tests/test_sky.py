@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from strategies import unit, unit_vec
 
 from povsky.errors import PovskyError
 from povsky.sky import (
@@ -34,16 +35,6 @@ TABLE = {
     10: (-1, -0.55, 5, -2.5, 0.3), 11: (-1, -0.55, 10, -3, 0.45), 12: (-1, -0.32, 10, -3, 0.45),
     13: (-1, -0.32, 16, -3, 0.3), 14: (-1, -0.15, 16, -3, 0.3), 15: (-1, -0.15, 24, -2.8, 0.15),
 }
-
-
-def unit(v):
-    v = np.asarray(v, dtype=float)
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
-
-
-unit_vec = st.tuples(*[st.floats(-1, 1, allow_nan=False)] * 3).filter(
-    lambda t: np.linalg.norm(t) > 1e-3
-).map(unit)
 
 
 def test_cie_table_and_clear_is_type_12():

@@ -7,18 +7,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.polynomial import legendre as npleg
+from strategies import unit
 
 from povsky.directions import PAPER_DIRECTIONS, available, fibonacci_sphere, get_directions
 from povsky.errors import PovskyError, RankDeficientError
 from povsky.fit import fit_indicatrix
 from povsky.sky import CLEAR, gradation
 from povsky.steering import make_steering, monomial_vector, monomial_weights, overcast_fit
-
-
-def unit(v):
-    v = np.asarray(v, dtype=float)
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
-
 
 PAPER = unit(PAPER_DIRECTIONS)
 RNG = np.random.default_rng(42)
