@@ -20,7 +20,6 @@ from povsky import sky as sky_models
 from povsky.fit import SkyPolynomial
 
 _T_GRID = np.linspace(-1.0, 1.0, 20001)
-_UZ_GRID = np.concatenate([np.geomspace(1e-6, 1e-2, 2000), np.linspace(1e-2, 1.0, 20000)])
 
 
 def _floats(values) -> list[float] | None:
@@ -47,36 +46,30 @@ class SkyTerm:
                 "coefficients": [float(c) for c in self.coefficients],
                 "direction": _floats(self.direction), "gradation": _floats(self.gradation)}
 
+    def _sky(self) -> sky_models.CieSky:
+        """The term's CIE sky: its gradation (a, b) and, for ``cie`` terms, its indicatrix."""
+        a, b = self.gradation
+        c, d, e = self.coefficients if self.shape == "cie" else (0.0, -1.0, 0.0)
+        return sky_models.CieSky(a=a, b=b, c=c, d=d, e=e, name="term")
+
+    def _directional(self, t: np.ndarray) -> np.ndarray:
+        if self.shape == "poly":
+            return np.polynomial.polynomial.polyval(t, self.coefficients)
+        return sky_models.indicatrix(self._sky(), t)
+
     def bound(self) -> float:
         """An upper bound of the term's radiance over the upper hemisphere."""
         if self.shape == "overcast":
             return abs(self.weight)
-        a, b = self.gradation
-        grad = np.max(np.abs(1.0 + a * np.exp(b / _UZ_GRID)))
-        if self.shape == "poly":
-            values = np.polynomial.polynomial.polyval(_T_GRID, self.coefficients)
-            directional = np.max(np.abs(values))
-        else:
-            c, d, e = self.coefficients
-            cie = sky_models.CieSky(a=a, b=b, c=c, d=d, e=e, name="term")
-            directional = np.max(np.abs(sky_models.indicatrix(cie, _T_GRID)))
-        return abs(self.weight) * float(grad) * float(directional)
+        directional = np.max(np.abs(self._directional(_T_GRID)))
+        return abs(self.weight) * sky_models.gradation_max(self._sky()) * float(directional)
 
     def evaluate(self, u: np.ndarray) -> np.ndarray:
         """The term's radiance at unit directions ``u`` (..., 3), math frame (for tests)."""
-        uz = u[..., 2]
         if self.shape == "overcast":
-            return self.weight * np.where(uz > 0, (1 + 2 * uz) / 3, 0.0)
-        a, b = self.gradation
-        safe = np.maximum(uz, 1e-300)
-        grad = np.where(uz > 0, 1.0 + a * np.exp(b / safe), 0.0)
+            return self.weight * sky_models.overcast_sky(u)
         t = np.clip(u @ np.asarray(self.direction), -1.0, 1.0)
-        if self.shape == "poly":
-            directional = np.polynomial.polynomial.polyval(t, self.coefficients)
-        else:
-            c, d, e = self.coefficients
-            directional = sky_models.indicatrix(sky_models.CieSky(a, b, c, d, e, "term"), t)
-        return self.weight * grad * directional
+        return self.weight * sky_models.gradation(self._sky(), u[..., 2]) * self._directional(t)
 
 
 @dataclass(frozen=True)
