@@ -736,6 +736,28 @@ def _worst_sun(row: dict) -> str:
     return "–" if ws is None else f"{ws['elevation']:g}, {ws['azimuth']:g}, {ws['b']:g}"
 
 
+def _negativity_table(entries: list[dict], detailed: bool) -> list[str]:
+    """Markdown table of composite negativity and sky visibility per bake; ``detailed`` adds
+    the bake, the noise ratio and the basis level (stability.md)."""
+    columns: list[tuple[str, str, Callable[[dict], str]]] = [
+        ("order", "---:", lambda s: str(s["order"])),
+        ("quality", "---", lambda s: str(s["quality"])),
+        ("min relative", "---:", lambda s: _e(s["negativity"]["min_relative"])),
+        ("depth / floor", "---:", lambda s: _e(s["min_relative_over_floor"], ".2f")),
+        ("pixels below floor", "---:", lambda s: _e(s["negativity"]["share_below_floor"])),
+        ("worst sun (el, az, b)", "---", _worst_sun),
+        ("sky visibility", "---:", lambda s: _e(s["sky_visibility"], ".3g")),
+    ]
+    if detailed:
+        columns.insert(0, ("bake", "---", lambda s: Path(s["bake"]).name))
+        columns.insert(5, ("noise ratio / half eps", "---:",
+                           lambda s: _e(s["min_noise_ratio_over_half_eps"], ".2f")))
+        columns.append(("basis level", "---:", lambda s: _e(s["basis_level"], ".3g")))
+    return ["| " + " | ".join(c[0] for c in columns) + " |",
+            "|" + "|".join(c[1] for c in columns) + "|",
+            *("| " + " | ".join(c[2](s) for c in columns) + " |" for s in entries)]
+
+
 def format_report_md(report: dict) -> str:
     """``report.md``: the summary table first, then the details."""
     m = report["machine"]
@@ -855,17 +877,8 @@ def format_report_md(report: dict) -> str:
         f"/ frame level, in units of the half-float floor {NOISE_FLOOR:g} (> 1: deeper than "
         "half-float noise).",
         "",
-        "| order | quality | min relative | depth / floor | pixels below floor | worst sun "
-        "(el, az, b) | sky visibility |",
-        "|---:|---|---:|---:|---:|---|---:|",
+        *_negativity_table(report["scene_stability"], detailed=False),
     ]
-    for s in report["scene_stability"]:
-        neg = s["negativity"]
-        worst = _worst_sun(s)
-        lines.append(
-            f"| {s['order']} | {s['quality']} | {_e(neg['min_relative'])} "
-            f"| {_e(s['min_relative_over_floor'], '.2f')} | {_e(neg['share_below_floor'])} "
-            f"| {worst} | {_e(s['sky_visibility'], '.3g')} |")
     notes = sorted({n for s in report["scene_stability"] for n in s["notes"]})
     lines += [f"* note: {n}" for n in notes]
     rendered = report["renders"]["rendered_total"]
@@ -976,19 +989,8 @@ def format_stability_md(data: dict) -> str:
         lines += [
             "## The scene's basis images",
             "",
-            "| bake | order | quality | min relative | depth / floor | noise ratio / half eps "
-            "| pixels below floor | worst sun (el, az, b) | sky visibility | basis level |",
-            "|---|---:|---|---:|---:|---:|---:|---|---:|---:|",
+            *_negativity_table(data["scene_stability"], detailed=True),
         ]
-        for s in data["scene_stability"]:
-            neg = s["negativity"]
-            worst = _worst_sun(s)
-            lines.append(
-                f"| {Path(s['bake']).name} | {s['order']} | {s['quality']} "
-                f"| {_e(neg['min_relative'])} | {_e(s['min_relative_over_floor'], '.2f')} "
-                f"| {_e(s['min_noise_ratio_over_half_eps'], '.2f')} "
-                f"| {_e(neg['share_below_floor'])} | {worst} | {_e(s['sky_visibility'], '.3g')} "
-                f"| {_e(s['basis_level'], '.3g')} |")
         lines += [f"* note: {n}" for s in data["scene_stability"] for n in s["notes"]]
         lines += [
             "",
