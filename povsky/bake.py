@@ -10,6 +10,7 @@ bake is complete, so it never points at a missing or partial image.
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import json
 import math
@@ -119,6 +120,11 @@ class BakeContext:
     def image_dir(self) -> Path:
         return self.directory / "images"
 
+    @functools.cached_property
+    def rewritten_sha256(self) -> str:
+        """Hash of the rewritten main file (read once, not once per image key)."""
+        return _sha256_file(self.rewritten_main)
+
     def key(self, light: Light) -> str:
         """The image key: a hash of the light and of everything else that sets its pixels."""
         width, height = self.options.size
@@ -130,7 +136,7 @@ class BakeContext:
             "quality": self.options.quality.as_dict() | {"name": None},
             "size": [width, height],
             "scene": {str(k): v for k, v in sorted(self.analysis.files.items())},
-            "rewritten": _sha256_file(self.rewritten_main),
+            "rewritten": self.rewritten_sha256,
             "lights": self.options.lights,
             "povray": self.povray_version,
         }
