@@ -13,7 +13,8 @@ import platform
 import tempfile
 from pathlib import Path
 
-from povsky.bake import BakeOptions, bake
+from povsky.bake.baker import bake
+from povsky.bake.context import BakeOptions
 from povsky.pov.quality import get_quality
 
 REPO = Path(__file__).resolve().parent.parent

@@ -7,9 +7,9 @@ All numbers come from one run (ratios are never mixed across runs):
 * the bound: ``bandwidth / bytes of basis per frame`` frames/s, i.e. what a compositor that
   reads the whole basis once per frame could at best do.  Chunking reads the basis once per
   chunk of frames, so the compositor can beat it.
-* ``compose``: weights -> tone-mapped 8-bit frames (:func:`povsky.compose.render_uint8`),
+* ``compose``: weights -> tone-mapped 8-bit frames (:func:`povsky.compose.compositor.render_uint8`),
   640x480, 9 basis images, plus its parts (GEMM alone, table tone map alone, label).
-* ``mp4``: :func:`povsky.render_frames.animate` end to end (weights, exposure, compose, tone
+* ``mp4``: :func:`povsky.compose.outputs.animate` end to end (weights, exposure, compose, tone
   map, label, H.264 encode through ffmpeg) for two x264 presets, best of 2 runs each.
 
 Run: ``.venv/bin/python bench/bench_compose.py [--frames N] [--json out.json]``.
@@ -29,7 +29,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from povsky.compose import (  # noqa: E402
+from povsky.compose.compositor import (  # noqa: E402
     FAST_CHUNK,
     FAST_TILE,
     blas_threads,
@@ -37,10 +37,10 @@ from povsky.compose import (  # noqa: E402
     luminance_samples,
     render_uint8,
 )
-from povsky.label import ClockLabel  # noqa: E402
-from povsky.render_frames import animate  # noqa: E402
-from povsky.timeline import build_timeline  # noqa: E402
-from povsky.tonemap import ToneMapper  # noqa: E402
+from povsky.compose.label import ClockLabel  # noqa: E402
+from povsky.compose.outputs import animate  # noqa: E402
+from povsky.compose.tonemap import ToneMapper  # noqa: E402
+from povsky.daylight.timeline import build_timeline  # noqa: E402
 
 W, H, K = 640, 480, 9
 
@@ -72,8 +72,8 @@ def synthetic_basis(k: int, h: int, w: int, seed: int = 0) -> np.ndarray:
 
 
 class FakeBake:
-    """The parts of :class:`povsky.bakedir.Bake` that ``animate`` uses, with smooth
-    positive weights (what povsky.weights would give for a day is similar in magnitude)."""
+    """The parts of :class:`povsky.bake.bakedir.Bake` that ``animate`` uses, with smooth
+    positive weights (what povsky.sky.weights would give for a day is similar in magnitude)."""
 
     def __init__(self, basis: np.ndarray, h: int, w: int) -> None:
         self._basis, self.height, self.width = basis, h, w

@@ -31,17 +31,19 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from povsky.bake import BakeOptions, bake, render_light
-from povsky.bakedir import load_bake
-from povsky.direct import direct_sky_light
+from povsky.bake.bakedir import load_bake
+from povsky.bake.baker import bake, render_light
+from povsky.bake.context import BakeOptions
+from povsky.bake.direct import direct_sky_light
+from povsky.bake.plan import execute_plan, make_plan
+from povsky.bake.request import Request
+from povsky.daylight.frames import math_to_compass
+from povsky.daylight.sun import HORIZON_DEG, solar_position
+from povsky.daylight.timeline import build_timeline
 from povsky.errors import PovskyError
-from povsky.frames import math_to_compass
 from povsky.images import read_exr
 from povsky.metrics import compare
-from povsky.plan import Request, execute_plan, make_plan
 from povsky.pov.quality import get_quality
-from povsky.sun import HORIZON_DEG, solar_position
-from povsky.timeline import build_timeline
 
 REPO = Path(__file__).resolve().parent.parent
 PLACE = {"lat": 39.95, "lon": -75.19, "tz": "America/New_York"}

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from povsky.weights import basis_spec, image_weights
+from povsky.sky.weights import basis_spec, image_weights
 
 
 def main() -> None:

@@ -76,7 +76,7 @@ def bake_options(func):
 
 def make_bake_options(size, quality, radiosity, supersample, order, directions, fit, sky_model,
                       overcast, out_dir, jobs, lights, north, up, library_paths, quiet):
-    from povsky.bake import BakeOptions, parse_size
+    from povsky.bake.context import BakeOptions, parse_size
     from povsky.pov.quality import get_quality
 
     if jobs is not None and jobs < 1:
@@ -112,7 +112,7 @@ def main():
 @_fail_cleanly
 def basis(order, directions, fit, sky_model, as_json):
     """Diagnostics of a steerable basis: polynomial, conditioning, noise gain, residual."""
-    from povsky.diagnostics import basis_report, format_basis_report
+    from povsky.sky.diagnostics import basis_report, format_basis_report
 
     report = basis_report(order, directions or ("paper" if order == 2 else "optimal"), fit,
                           sky=sky_model)
@@ -167,8 +167,8 @@ def _parse_sun(text: str) -> tuple[float, float]:
 @_fail_cleanly
 def render(scene, sun, kind, b, lamps_on, output, **kwargs):
     """Render SCENE once directly for one sky, with the bake's settings (for checking)."""
-    from povsky.bake import render_light
-    from povsky.direct import direct_sky_light
+    from povsky.bake.baker import render_light
+    from povsky.bake.direct import direct_sky_light
 
     options = make_bake_options(**kwargs)
     light = direct_sky_light(options, kind, _parse_sun(sun), b, lamps_on)
@@ -212,7 +212,7 @@ _DAY_KEYS = ("date", "lat", "lon", "tz", "start", "end", "step", "cloudiness", "
 def _timeline(date, lat, lon, tz, start, end, step, cloudiness, keep_night, place):
     import datetime as dt
 
-    from povsky.timeline import build_timeline
+    from povsky.daylight.timeline import build_timeline
 
     defaulted = lat is None and lon is None and tz is None
     lat = DEFAULT_PLACE["lat"] if lat is None else lat
@@ -270,7 +270,8 @@ def _given(name: str) -> bool:
 def _plan_for(scene: Path, options, timeline, plan_kw: dict, *, bake_it: bool):
     """Plan (and with ``bake_it`` bake) ``scene`` for a timeline: the shared plan of
     ``povsky plan``, ``bake`` and ``animate``."""
-    from povsky.plan import Request, make_plan, plan_and_bake
+    from povsky.bake.plan import make_plan, plan_and_bake
+    from povsky.bake.request import Request
 
     if plan_kw["tolerance"] is not None and _given("order"):
         raise PovskyError("give --order N or --tolerance T, not both (the tolerance picks "
@@ -296,7 +297,7 @@ def bake(scene, **kwargs):
     Without a request: the paper's complete basis.  With one (--date, --lat, ... as for
     animate, or --cloudiness): only what that request needs (see `povsky plan`).
     """
-    from povsky.bake import bake as run_bake
+    from povsky.bake.baker import bake as run_bake
 
     planned = any(_given(key) for key in _DAY_KEYS)
     day = _day_kwargs(kwargs)
@@ -348,7 +349,7 @@ def _output_dir_for(output: Path) -> None:
 
 
 def _load(bake_dir: Path):
-    from povsky.bakedir import load_bake
+    from povsky.bake.bakedir import load_bake
 
     return load_bake(bake_dir)
 
@@ -363,7 +364,7 @@ def _load(bake_dir: Path):
 @_fail_cleanly
 def weights(bake_dir, lamps_gain, as_json, as_csv, **kwargs):
     """Per frame: time, sun azimuth/elevation, b and every basis image's weight."""
-    from povsky.timeline import weights_csv_text, weights_table
+    from povsky.daylight.timeline import weights_csv_text, weights_table
 
     bake = _load(bake_dir)
     timeline = _timeline(**_day_kwargs(kwargs))
@@ -420,8 +421,8 @@ def _exposure(text: str | None, default: str) -> str | float:
 @_fail_cleanly
 def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, label, output, **kwargs):
     """One re-rendered image for a sun position or a date, time and place."""
-    from povsky.frames import compass_to_math
-    from povsky.render_frames import still as render_still
+    from povsky.compose.outputs import still as render_still
+    from povsky.daylight.frames import compass_to_math
 
     bake = _load(bake_dir)
     day = _day_kwargs(kwargs)
@@ -465,7 +466,7 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, fps, frames_dir, show_
     --full: the complete basis), reusing every image already rendered."""
     import time
 
-    from povsky.render_frames import animate as render_animate
+    from povsky.compose.outputs import animate as render_animate
 
     start = time.perf_counter()
     day = _day_kwargs(kwargs)
@@ -476,7 +477,7 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, fps, frames_dir, show_
     _output_dir_for(output)
     bake_seconds = 0.0
     if source.suffix.lower() == ".pov":
-        from povsky.bake import bake as run_bake
+        from povsky.bake.baker import bake as run_bake
 
         if plan_kw["full"] and plan_kw["tolerance"] is None:
             result = run_bake(source, options)
@@ -539,17 +540,17 @@ def report(scene, orders, qualities, suns, partly_cloudy, frames, size, out_dir,
            fit, sky_model, jobs, lights, north, up, library_paths, quiet):
     """Errors (linearity, sky fit, render noise, total) and run times of composites vs direct
     renders, per order and quality; --stability for the numerical stability report."""
-    from povsky.bake import BakeOptions, parse_size
-    from povsky.report import (
+    from povsky.bake.context import BakeOptions, parse_size
+    from povsky.report.options import (
         DEFAULT_SUNS,
         ReportOptions,
         default_report_dir,
         parse_orders,
         parse_qualities,
         parse_suns,
-        run_report,
-        run_stability,
     )
+    from povsky.report.run import run_report
+    from povsky.report.stability import run_stability
 
     if jobs is not None and jobs < 1:
         raise PovskyError("--jobs: expected a whole number >= 1")

@@ -1,4 +1,4 @@
-"""Find the ``optimal`` basis direction sets (orders 1..6) and write povsky/data/directions.json.
+"""Find the ``optimal`` basis direction sets (orders 1..6); write povsky/sky/data/directions.json.
 
 Run once from the repository root (about three minutes on 2 cores)::
 
@@ -31,7 +31,7 @@ orthonormal real SH of degree <= N, ``alpha(s) = Y^-1 y(s)`` the steering weight
    ``|a| ~ sqrt(a^2 + 1e-6)``) on a fixed grid (3000 + 240 horizon points above, 4000 on the
    sphere) with continuation p = 8, 32, 128, solved by L-BFGS-B with an analytic gradient
    (``d alpha = -Y^-1 dY alpha``), started from the max-det set and from random sets; the best
-   by the exact figures (:func:`povsky.diagnostics.max_noise_gain`) is kept and spun about
+   by the exact figures (:func:`povsky.sky.diagnostics.max_noise_gain`) is kept and spun about
    the zenith (the objective is invariant to that) so that its highest direction points north.
    For N = 1, 4, 5, 6 the result beats the max-det set on both noise gains.
 
@@ -50,10 +50,10 @@ import numpy as np
 from scipy.optimize import minimize
 from scipy.spatial.transform import Rotation
 
-from povsky.diagnostics import log_abs_det, max_noise_gain
-from povsky.directions import PAPER_DIRECTIONS, fibonacci_sphere
-from povsky.sh import real_sh
-from povsky.steering import make_steering
+from povsky.sky.diagnostics import log_abs_det, max_noise_gain
+from povsky.sky.directions import PAPER_DIRECTIONS, fibonacci_sphere
+from povsky.sky.sh import real_sh
+from povsky.sky.steering import make_steering
 
 _H = 1e-6
 SPHERE_WEIGHT = 0.5
@@ -222,7 +222,8 @@ def main() -> None:
     ap.add_argument("--starts", type=int, default=8, help="random starts for the max-det stage")
     ap.add_argument("--gain-starts", type=int, default=2, help="extra random starts, stage 2")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--out", default=str(Path(__file__).parents[1] / "povsky/data/directions.json"))
+    ap.add_argument("--out", default=str(Path(__file__).parents[1]
+                                         / "povsky/sky/data/directions.json"))
     args = ap.parse_args()
     lo, _, hi = args.orders.partition("-")
     orders = range(int(lo), int(hi or lo) + 1)

@@ -1,14 +1,27 @@
-"""Everything POV-Ray-specific in povsky.
+"""Everything POV-Ray-specific in povsky: stage 3 of the pipeline.
+
+Imports: :mod:`povsky.sky` (sky functions become SDL), :mod:`povsky.daylight` (scene frames)
+and :mod:`povsky.errors` / :mod:`povsky.atomic`; never baking, compositing or the report
+(``tests/test_layout.py`` checks it).
 
 Scene reading and rewriting:
 
 * :mod:`povsky.pov.tokenizer` — the SDL tokenizer (nested block comments, strings, directives,
   byte offsets) and small token-level helpers (brace matching, literal values).
+* :mod:`povsky.pov.includes` — where POV-Ray finds an ``#include``.
+* :mod:`povsky.pov.analysis` — what an analysis finds (findings, includes, blocks, file:line).
 * :mod:`povsky.pov.scene` — ``analyze(scene)``: what a scene and its local includes contain
   (sky, radiosity, lights, camera up axis, emission, version, gamma...), with file:line.
 * :mod:`povsky.pov.rewrite` — ``rewrite(analysis, out_dir, lights)``: copies with the scene's
   sky and radiosity removed and its lamps behind ``POVSKY_LAMPS``; the driver contract.
 * :mod:`povsky.pov.inspect_report` — the ``povsky inspect`` text and JSON.
+
+Rendering:
+
+* :mod:`povsky.pov.lights` — light definitions (sky terms, basis, overcast, lamps, direct).
+* :mod:`povsky.pov.skysdl`, :mod:`povsky.pov.templates` — the sky_sphere SDL and ini files.
+* :mod:`povsky.pov.quality` — quality presets (radiosity settings, supersampling).
+* :mod:`povsky.pov.runner` — the ``JobRunner`` interface and the local single-thread pool.
 
 POV-Ray 3.7.0.10 behaviour these rely on, measured with tiny renders (the tests re-check it):
 

@@ -9,8 +9,8 @@ from __future__ import annotations
 from collections import Counter
 from pathlib import Path
 
+from povsky.pov.analysis import SceneAnalysis
 from povsky.pov.rewrite import Lights, plan
-from povsky.pov.scene import SceneAnalysis
 
 __all__ = ["format_inspection", "inspection_json"]
 

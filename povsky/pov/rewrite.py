@@ -62,7 +62,8 @@ from typing import Literal
 
 from povsky import atomic
 from povsky.errors import PovskyError
-from povsky.pov.scene import Block, SceneAnalysis, resolve_include
+from povsky.pov.analysis import Block, SceneAnalysis
+from povsky.pov.includes import resolve_include
 from povsky.pov.tokenizer import eval_literal, tokenize
 
 __all__ = ["Change", "Plan", "RewrittenScene", "rewrite", "plan", "LAMPS_SWITCH"]

@@ -8,27 +8,32 @@ axis), ``#version``, fog, media, emission/ambient in finishes, and big spheres o
 look like a sky dome. It is static: macros are not expanded and ``#if`` branches are not
 evaluated, so everything in any branch counts.
 
-Include resolution follows POV-Ray 3.7.0.10 as measured: a name is looked up relative to
-the **current directory** (not the including file's directory, also for nested includes),
-then POV-Ray's ini ``Library_Path`` directories, then ``+L`` paths. ``name.inc`` is tried in
-every directory before the bare ``name`` (unless the name already ends in ``.inc``). povsky
-assumes the user renders from the scene's directory, so that is the "current directory";
+Includes are followed as POV-Ray resolves them (:mod:`povsky.pov.includes`); povsky assumes
+the user renders from the scene's directory, so that is the "current directory";
 ``library_paths`` are the user's ``+L`` paths. Files found in POV-Ray's own include
-directories are *standard*: used as they are, not followed, not copied.
+directories are *standard*: used as they are, not followed, not copied. What is found is
+described by the classes of :mod:`povsky.pov.analysis`.
 """
 
 from __future__ import annotations
 
 import hashlib
 import math
-import os
-import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
 
 from povsky.errors import PovskyError
+from povsky.pov.analysis import (
+    Block,
+    Finding,
+    Include,
+    SceneAnalysis,
+    Span,
+    Vec3,
+    relative_to_scene,
+)
+from povsky.pov.includes import resolve_include, system_include_dirs
 from povsky.pov.tokenizer import (
     OPENING_DIRECTIVES,
     Token,
@@ -40,30 +45,8 @@ from povsky.pov.tokenizer import (
     tokenize,
 )
 
-__all__ = [
-    "Finding",
-    "Include",
-    "Block",
-    "Span",
-    "SceneAnalysis",
-    "analyze",
-    "resolve_include",
-    "system_include_dirs",
-]
+__all__ = ["analyze"]
 
-Vec3 = tuple[float, float, float]
-IncludeStatus = Literal["local", "standard", "computed", "missing"]
-
-_INI_FILES = (Path("/etc/povray/3.7/povray.ini"), Path.home() / ".povray/3.7/povray.ini")
-_KNOWN_SYSTEM_DIRS = (
-    Path("/usr/share/povray-3.7"),
-    Path("/usr/share/povray-3.7/ini"),
-    Path("/usr/share/povray-3.7/include"),
-    Path("/usr/local/share/povray-3.7"),
-    Path("/usr/local/share/povray-3.7/ini"),
-    Path("/usr/local/share/povray-3.7/include"),
-)
-_LIBRARY_PATH_LINE = re.compile(r'^\s*Library_Path\s*=\s*"?([^";\r\n]+?)"?\s*(?:;.*)?$', re.I)
 
 #: Files larger than this that contain none of these words are copied without tokenizing
 #: (exported meshes): no token in them can matter to povsky.
@@ -77,165 +60,6 @@ _CONDITIONAL = frozenset({"if", "ifdef", "ifndef", "switch", "while", "for"})
 _BIG_DOME = 1000.0  # a sphere this big encloses any ordinary scene
 _BIG_EMISSIVE = 100.0  # a hollow or glowing sphere/plane this big is probably a sky
 _DOME_PARENTS = frozenset({None, "union", "merge", "object"})
-
-
-@dataclass(frozen=True)
-class Finding:
-    """Something povsky found: ``kind`` (e.g. "sky_sphere"), where, and a short text."""
-
-    kind: str
-    file: Path
-    line: int
-    text: str
-
-    @property
-    def where(self) -> str:
-        """``file:line``."""
-        return f"{self.file}:{self.line}"
-
-
-@dataclass(frozen=True)
-class Include:
-    """One ``#include`` directive and how it resolved."""
-
-    file: Path  # the including file
-    line: int
-    name: str | None  # the literal file name; None when computed
-    resolved: Path | None
-    status: IncludeStatus
-    start: int  # byte span of the name's string token (or of the directive, if computed)
-    end: int
-    conditional: bool  # inside #if/#macro/#while...: it may never run
-
-
-@dataclass(frozen=True)
-class Block:
-    """A ``keyword { ... }`` block the rewriter may change, with byte offsets in ``file``."""
-
-    kind: str  # light_source, sky_sphere, background, radiosity, finish, media
-    file: Path
-    line: int
-    start: int  # the keyword
-    open: int  # the '{'
-    close: int  # the '}'
-    declared: str | None = None  # NAME in '#declare NAME = kind {...}'
-    macro: str | None = None  # enclosing #macro, if any
-    conditional: bool = False  # inside #if/#switch/#while/#for
-    looks_like: bool = False  # a light_source with a looks_like object
-
-    @property
-    def where(self) -> str:
-        """``file:line``."""
-        return f"{self.file}:{self.line}"
-
-
-@dataclass(frozen=True)
-class Span:
-    """A byte span of source text, e.g. a literal ``assumed_gamma 2.2`` statement."""
-
-    file: Path
-    line: int
-    start: int
-    end: int
-    text: str
-
-
-@dataclass
-class SceneAnalysis:
-    """Everything ``analyze`` found.
-
-    ``main`` is the scene file (absolute, in the resolved scene directory); ``files`` maps each
-    followed file, main first, by its resolved path to its sha256; ``sources`` keeps the bytes
-    that were analysed (same keys). Findings name files by these paths.
-    """
-
-    main: Path
-    scene_dir: Path
-    library_paths: tuple[Path, ...]
-    system_dirs: tuple[Path, ...]  # POV-Ray's own include directories (standard includes)
-    files: dict[Path, str]
-    findings: list[Finding]
-    includes: list[Include]
-    blocks: list[Block]
-    up: Vec3
-    up_source: str
-    has_lamps: bool
-    lamp_reasons: list[str]
-    version: float | None  # the last literal #version (None: no #version, POV-Ray 3.62 mode)
-    legacy_ambient: bool  # version < 3.7: finish ambient lights surfaces under radiosity
-    assumed_gamma: float | None  # the last literal assumed_gamma; None when absent/computed
-    warnings: list[str]
-    gamma_spans: list[Span] = field(default_factory=list)  # literal assumed_gamma statements
-    #: +1: POV-Ray's usual left-handed camera; -1: a mirrored (right-handed) camera
-    handedness: int = 1
-    handedness_source: str = "default"
-    sources: dict[Path, bytes] = field(repr=False, default_factory=dict)
-
-    def of_kind(self, kind: str) -> list[Finding]:
-        """Findings of one kind, in scene order."""
-        return [f for f in self.findings if f.kind == kind]
-
-    def blocks_of(self, kind: str) -> list[Block]:
-        """Rewrite blocks of one kind, in scene order."""
-        return [b for b in self.blocks if b.kind == kind]
-
-    def rel(self, path: Path) -> str:
-        """``path`` relative to the scene directory when inside it, else absolute."""
-        return _rel(path, self.scene_dir)
-
-
-# --- include resolution --------------------------------------------------------------------
-
-
-def system_include_dirs() -> tuple[Path, ...]:
-    """POV-Ray's own library directories: the ini files' ``Library_Path`` entries that exist,
-    then the usual install locations."""
-    found: list[Path] = []
-    for ini in _INI_FILES:
-        try:
-            lines = ini.read_text(encoding="utf-8", errors="replace").splitlines()
-        except OSError:
-            continue
-        for line in lines:
-            m = _LIBRARY_PATH_LINE.match(line)
-            if m:
-                found.append(Path(m.group(1).strip()).expanduser())
-    found.extend(_KNOWN_SYSTEM_DIRS)
-    unique: list[Path] = []
-    for d in found:
-        if d.is_dir() and d.resolve() not in unique:
-            unique.append(d.resolve())
-    return tuple(unique)
-
-
-def include_candidates(name: str) -> list[str]:
-    """Names POV-Ray tries, in order: ``name.inc`` first unless ``name`` ends in ``.inc``."""
-    return [name] if name.lower().endswith(".inc") else [name + ".inc", name]
-
-
-def resolve_include(
-    name: str,
-    dirs: Sequence[Path],
-    exists: Callable[[Path], bool] = Path.is_file,
-) -> Path | None:
-    """Resolve an include name like POV-Ray: each candidate name over all ``dirs`` in order."""
-    for cand in include_candidates(name):
-        if os.path.isabs(cand):
-            path = Path(os.path.normpath(cand))
-            if exists(path):
-                return path
-            continue
-        for d in dirs:
-            path = Path(os.path.normpath(d / cand))
-            if exists(path):
-                return path
-    return None
-
-
-def _rel(path: Path, root: Path) -> str:
-    if path.is_relative_to(root):
-        return path.relative_to(root).as_posix()
-    return str(path)
 
 
 def _sha256(data: bytes) -> str:
@@ -302,7 +126,7 @@ class _Analyzer:
             self.warnings.append(text)
 
     def rel(self, path: Path) -> str:
-        return _rel(path, self.scene_dir)
+        return relative_to_scene(path, self.scene_dir)
 
     def loc(self, tok: Token) -> str:
         return f"{self.rel(tok.file)}:{tok.line}"

@@ -4,13 +4,13 @@ The sky is a ``function`` pigment evaluated at the ray direction. POV-Ray wraps 
 values modulo 1 before the color_map (FACTS.md), so the function returns the radiance divided
 by an upper bound ``K`` of it, clamped into [0, 1], and the color_map ends at ``rgb K``. The
 directions of the math frame (x east, y north, z up) are mapped to the scene's axes with the
-bake's :class:`~povsky.frames.SceneFrame`; the sky is zero below the scene's horizon.
+bake's :class:`~povsky.daylight.frames.SceneFrame`; the sky is zero below the scene's horizon.
 """
 
 from __future__ import annotations
 
-from povsky.frames import SceneFrame
-from povsky.lights import Light, SkyTerm
+from povsky.daylight.frames import SceneFrame
+from povsky.pov.lights import Light, SkyTerm
 from povsky.pov.quality import Quality
 from povsky.pov.templates import fill
 

@@ -1,0 +1,321 @@
+"""Load a bake directory (``docs/design.md``: ``manifest.json`` + ``images/*.exr``) for the
+compositor.
+
+:func:`load_bake` checks the manifest and every image it lists (exists, readable, complete, all
+the same size) and reads the basis images **once** into one contiguous float32 array
+``(K, H*W*3)`` whose rows are in the order of :func:`povsky.sky.weights.image_weights`' columns:
+the ``sky`` images in manifest order, then ``overcast``, then ``lamps``.  The compositor then
+needs only ``weights @ basis`` (eq. 4 / eq. 12).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from povsky.errors import PovskyError
+from povsky.images import read_exr, read_exr_header
+
+__all__ = ["Bake", "load_bake", "KIND_ORDER"]
+
+#: Basis image kinds, in the order of the weight columns.
+KIND_ORDER = ("sky", "overcast", "lamps")
+_RERUN = "re-run `povsky bake` to render it again"
+
+
+@dataclass
+class Bake:
+    """A validated bake directory.
+
+    ``images`` are the manifest's image entries in basis order (sky..., overcast, lamps);
+    ``files`` the matching paths.  ``spec`` is the :class:`povsky.sky.weights.BasisSpec` built
+    from the manifest's ``sky`` section (built on first use): a planned bake (``"directions":
+    "key-suns"``, ``"steering": "least-squares"``) gets least-squares weights at its
+    ``tolerance``, and :meth:`weights` refuses frames outside its basis.
+    """
+
+    path: Path
+    manifest: dict
+    images: list[dict]
+    files: list[Path]
+    width: int
+    height: int
+    _basis: np.ndarray | None = field(default=None, repr=False)
+    _spec: object | None = field(default=None, repr=False)
+
+    # -- shape ---------------------------------------------------------------------------
+    @property
+    def n_images(self) -> int:
+        return len(self.images)
+
+    @property
+    def kinds(self) -> list[str]:
+        return [im["kind"] for im in self.images]
+
+    @property
+    def directions(self) -> np.ndarray:
+        """Math-frame directions (n_sky, 3) of the sky images, in basis order."""
+        d = [im["direction"] for im in self.images if im["kind"] == "sky"]
+        return np.asarray(d, dtype=float).reshape(-1, 3)
+
+    @property
+    def has_overcast(self) -> bool:
+        return "overcast" in self.kinds
+
+    @property
+    def has_lamps(self) -> bool:
+        return "lamps" in self.kinds
+
+    @property
+    def sky(self) -> dict:
+        return self.manifest.get("sky", {})
+
+    # -- pixels --------------------------------------------------------------------------
+    def load_basis(self) -> np.ndarray:
+        """All basis images as one C-contiguous float32 array (K, H*W*3), read once (cached)."""
+        if self._basis is None:
+            n = self.width * self.height * 3
+            basis = np.empty((self.n_images, n), dtype=np.float32)
+            for k, f in enumerate(self.files):
+                img = read_exr(f, what=f"basis image ({self.images[k]['kind']})")
+                if img.shape != (self.height, self.width, 3):
+                    raise PovskyError(
+                        f"basis image {f} is {img.shape[1]}x{img.shape[0]}, expected "
+                        f"{self.width}x{self.height}; {_RERUN}"
+                    )
+                if not np.all(np.isfinite(img)):
+                    raise PovskyError(f"basis image {f} has NaN or infinite pixels; {_RERUN}")
+                basis[k] = img.reshape(-1)
+            self._basis = basis
+        return self._basis
+
+    # -- weights -------------------------------------------------------------------------
+    @property
+    def spec(self):
+        """The :class:`povsky.sky.weights.BasisSpec` of this bake."""
+        if self._spec is None:
+            from povsky.sky.fit import SkyPolynomial
+            from povsky.sky.models import parse_sky_model
+            from povsky.sky.weights import BasisSpec
+
+            sky = self.sky
+            kwargs = {}
+            if "turbidity" in sky:
+                kwargs["turbidity"] = float(sky["turbidity"])
+            steering = str(sky.get("steering", "exact"))
+            if steering not in ("exact", "least-squares"):
+                raise PovskyError(f"{self.path / 'manifest.json'}: unknown steering "
+                                  f"{steering!r} (this povsky knows exact and least-squares)")
+            if steering == "least-squares":
+                metric = sky.get("metric", "sky")
+                if metric != "sky":
+                    raise PovskyError(f"{self.path / 'manifest.json'}: unknown key-sun metric "
+                                      f"{metric!r} (this povsky knows 'sky')")
+                kwargs["steering_mode"] = steering
+                kwargs["tolerance"] = float(sky.get("tolerance", 1e-3))
+            try:
+                self._spec = BasisSpec(
+                    sky=parse_sky_model(str(sky.get("model", "cie:12"))),
+                    polynomial=SkyPolynomial(
+                        legendre=np.asarray(sky["legendre"], dtype=float),
+                        weighting=str(sky.get("fit", "angle")),
+                    ),
+                    directions=self.directions,
+                    overcast_image=self.has_overcast,
+                    lamps_image=self.has_lamps,
+                    **kwargs,
+                )
+            except KeyError as exc:
+                raise PovskyError(
+                    f"{self.path / 'manifest.json'}: the 'sky' section lacks {exc}; {_RERUN}"
+                ) from None
+        return self._spec
+
+    @property
+    def planned(self) -> bool:
+        """True for a request-aware bake (key suns, least-squares weights; ``povsky plan``)."""
+        return self.sky.get("steering", "exact") == "least-squares"
+
+    def coverage(self, suns, b) -> dict:
+        """How well this bake represents frames (suns (F, 3), b): per-frame sky residuals.
+
+        ``{"residual": (F,) relative error of the frame's clear sky in the key-sun basis (0 for
+        frames without a clear part, b = 0), "overcast_residual": (F,) the same for the
+        overcast part when there is no overcast image (else 0), "tolerance", "ok": (F,)}``.
+        For a bake of the paper's complete basis every residual is 0 (steering is exact).
+        """
+        from povsky.sky.scales import sky_scales
+
+        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+        b = np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],))
+        F = suns.shape[0]
+        res = np.zeros(F)
+        over = np.zeros(F)
+        tol = math.inf
+        if self.planned:
+            spec = self.spec
+            tol = float(spec.tolerance)
+            clear, overcast = sky_scales(spec, suns, b)
+            need = clear > 0
+            if np.any(need):
+                res[need] = spec.steering.residual(suns[need])
+            if not spec.overcast_image:
+                over[overcast > 0] = float(spec.overcast_key_residual or 0.0)
+        # a relative slack of 1e-6 for rounding: the keys were chosen to meet ``tol`` exactly
+        ok = (res <= tol * (1 + 1e-6)) & (over <= tol * (1 + 1e-6))
+        return {"residual": res, "overcast_residual": over, "tolerance": tol, "ok": ok}
+
+    def check_coverage(self, suns, b) -> None:
+        """PovskyError (with what to do) when a frame is outside a planned bake's basis."""
+        cov = self.coverage(suns, b)
+        if np.all(cov["ok"]):
+            return
+        from povsky.daylight.frames import math_to_compass
+
+        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+        bad = np.nonzero(~cov["ok"])[0]
+        worst = int(bad[np.argmax(np.maximum(cov["residual"], cov["overcast_residual"])[bad])])
+        az, el = math_to_compass(suns[worst])
+        what = ("its overcast part (this bake has no overcast image: the request it was "
+                "planned for was clear, b = 1)" if cov["overcast_residual"][worst] > cov[
+                    "residual"][worst] else "its clear sky")
+        err = max(cov["residual"][worst], cov["overcast_residual"][worst])
+        raise PovskyError(
+            f"{self.path}: {len(bad)} of {len(suns)} frames are outside this bake's key-sun "
+            f"basis (planned for another request): frame {worst + 1} (sun az {az:.1f}, "
+            f"el {el:.1f}) has {what} off by {err:.2g} > tolerance {cov['tolerance']:g}. "
+            "Plan and bake for this request (`povsky animate SCENE.pov ...` or `povsky bake "
+            "SCENE.pov --date ...`: it extends the bake and reuses every image already "
+            "rendered), or bake the complete basis with `--full`"
+        )
+
+    def weights(self, suns, b, lamps_gain: float = 1.0, *, check: bool = True) -> np.ndarray:
+        """Per-frame image weights (F, K) (:func:`povsky.sky.weights.image_weights`).
+
+        For a planned (key-sun) bake with ``check`` every frame must be within the bake's
+        tolerance (:meth:`check_coverage`); a bake of the complete basis covers every sun.
+        """
+        from povsky.sky.weights import image_weights
+
+        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+        b = np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],))
+        if check and self.planned:
+            self.check_coverage(suns, b)
+        w = np.asarray(image_weights(self.spec, suns, b, lamps_gain=lamps_gain))
+        if w.shape != (suns.shape[0], self.n_images):
+            raise PovskyError(
+                f"{self.path}: the weights have {w.shape[1]} columns for {self.n_images} "
+                f"images; {_RERUN}"
+            )
+        return w
+
+
+def _manifest_path(path: Path) -> tuple[Path, Path]:
+    if path.is_file() and path.name == "manifest.json":
+        return path.parent, path
+    if not path.exists():
+        raise PovskyError(f"bake directory {path} does not exist; run `povsky bake SCENE` first")
+    if not path.is_dir():
+        raise PovskyError(f"{path} is not a bake directory (expected SCENE.povsky/)")
+    mpath = path / "manifest.json"
+    if not mpath.is_file():
+        raise PovskyError(
+            f"{path} has no manifest.json: not a (finished) bake; run `povsky bake SCENE`"
+        )
+    return path, mpath
+
+
+def _check_entry(entry, i: int, mpath: Path) -> dict:
+    where = f"{mpath}: images[{i}]"
+    if not isinstance(entry, dict):
+        raise PovskyError(f"{where} is not an object; {_RERUN}")
+    kind = entry.get("kind")
+    if kind not in KIND_ORDER:
+        raise PovskyError(f"{where}: unknown kind {kind!r} (expected one of {KIND_ORDER})")
+    file = entry.get("file")
+    if not isinstance(file, str) or not file:
+        raise PovskyError(f"{where}: no 'file'; {_RERUN}")
+    if kind == "sky":
+        d = entry.get("direction")
+        try:
+            v = [float(x) for x in d]
+        except (TypeError, ValueError):
+            v = []
+        if len(v) != 3 or not all(math.isfinite(x) for x in v) or math.hypot(*v) < 1e-9:
+            raise PovskyError(f"{where}: sky image needs a 3-vector 'direction', got {d!r}")
+    return entry
+
+
+def load_bake(path: str | os.PathLike, *, verify_pixels: bool = True) -> Bake:
+    """Read and check a bake directory (or its ``manifest.json``).
+
+    Every listed image must exist, be readable, all of one size (the manifest's render size if
+    given); with ``verify_pixels`` (default) the pixels are read now (into the cached basis),
+    which also catches truncated files.  Errors name the file and say to re-run ``povsky bake``.
+    """
+    bdir, mpath = _manifest_path(Path(path))
+    try:
+        manifest = json.loads(mpath.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise PovskyError(f"{mpath}:{exc.lineno}: invalid JSON ({exc.msg}); {_RERUN}") from None
+    except OSError as exc:
+        raise PovskyError(f"cannot read {mpath}: {exc.strerror or exc}") from None
+    if not isinstance(manifest, dict):
+        raise PovskyError(f"{mpath}: expected a JSON object; {_RERUN}")
+    fmt = manifest.get("format")
+    if fmt != 1:
+        raise PovskyError(f"{mpath}: unsupported manifest format {fmt!r} (this povsky reads 1)")
+    if manifest.get("complete") is False:
+        raise PovskyError(f"{mpath}: the bake is incomplete; {_RERUN}")
+    entries = manifest.get("images")
+    if not isinstance(entries, list) or not entries:
+        raise PovskyError(f"{mpath}: lists no images; {_RERUN}")
+    checked = [_check_entry(e, i, mpath) for i, e in enumerate(entries)]
+    for kind in ("overcast", "lamps"):
+        if sum(e["kind"] == kind for e in checked) > 1:
+            raise PovskyError(f"{mpath}: more than one '{kind}' image; {_RERUN}")
+    ordered = [e for kind in KIND_ORDER for e in checked if e["kind"] == kind]
+
+    render = manifest.get("render") or {}
+    want = (render.get("width"), render.get("height"))
+    files: list[Path] = []
+    size: tuple[int, int] | None = None
+    first: Path | None = None
+    for e in ordered:
+        f = Path(e["file"])
+        f = f if f.is_absolute() else bdir / f
+        if not f.exists():
+            raise PovskyError(f"basis image {f} ({e['kind']}) is missing; {_RERUN}")
+        try:
+            hdr = read_exr_header(f, what=f"basis image ({e['kind']})")
+        except PovskyError as exc:
+            raise PovskyError(f"{exc}; {_RERUN}") from None
+        wh = (hdr.width, hdr.height)
+        if size is None:
+            size, first = wh, f
+            if all(isinstance(v, int) for v in want) and wh != want:
+                raise PovskyError(
+                    f"basis image {f} is {wh[0]}x{wh[1]} but the manifest says "
+                    f"{want[0]}x{want[1]}; {_RERUN}"
+                )
+        elif wh != size:
+            raise PovskyError(
+                f"basis image {f} is {wh[0]}x{wh[1]} but {first} is {size[0]}x{size[1]}: "
+                f"all basis images must have the same size; {_RERUN}"
+            )
+        files.append(f)
+    assert size is not None
+    bake = Bake(path=bdir, manifest=manifest, images=ordered, files=files,
+                width=size[0], height=size[1])
+    if verify_pixels:
+        try:
+            bake.load_basis()
+        except PovskyError as exc:
+            msg = str(exc)
+            raise PovskyError(msg if "povsky bake" in msg else f"{msg}; {_RERUN}") from None
+    return bake

@@ -1,0 +1,250 @@
+"""Render the images a bake needs into its bake directory and write the manifest.
+
+Images are keyed (:meth:`povsky.bake.context.BakeContext.key`): a re-run renders only what is
+missing.  ``manifest.json`` is written (atomically) only when every basis image of the bake is
+complete, so it never points at a missing or partial image.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import shutil
+import sys
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from povsky import __version__, atomic, images
+from povsky.bake.context import (
+    MANIFEST,
+    MANIFEST_FORMAT,
+    BakeContext,
+    BakeOptions,
+    acquire_lock,
+    basis_lights,
+    canonical_json,
+    existing_record,
+    prepare,
+    sha256_file,
+)
+from povsky.bake.progress import RenderProgress
+from povsky.errors import PovskyError
+from povsky.pov.lights import Light
+from povsky.pov.quality import Quality
+from povsky.pov.runner import JobRunner, LocalRunner, RenderJob, RenderResult
+from povsky.pov.skysdl import light_include_sdl
+from povsky.pov.templates import fill
+
+
+def _pretrace_passes(quality: Quality) -> int:
+    start = quality.radiosity.get("pretrace_start", 0.08)
+    end = quality.radiosity.get("pretrace_end", 0.04)
+    return int(math.floor(math.log2(max(start / end, 1.0)) + 1e-9)) + 1
+
+
+def _job(ctx: BakeContext, light: Light, key: str) -> RenderJob:
+    width, height = ctx.options.size
+    factor = ctx.options.quality.supersample
+    sdl = ctx.sdl_dir
+    light_file = sdl / f"light_{key}.inc"
+    wrapper = sdl / f"render_{key}.pov"
+    ini = sdl / f"render_{key}.ini"
+    partial = ctx.image_dir / f"{key}.partial.exr"
+    atomic.write_text(light_file, light_include_sdl(light, ctx.frame, ctx.options.quality, key))
+    scene_ref = ctx.rewritten_main.relative_to(sdl).as_posix()
+    atomic.write_text(wrapper, fill("wrapper.pov", description=light.label or light.kind,
+                                    lamps=int(light.lamps), scene=scene_ref,
+                                    light=light_file.name))
+    library = [ctx.scene.resolve().parent, *map(Path.resolve, map(Path, ctx.options.library_paths))]
+    atomic.write_text(ini, fill(
+        "render.ini", description=light.label or light.kind, input=wrapper.name,
+        output=partial, width=width * factor, height=height * factor,
+        library_paths="\n".join(f'Library_Path="{p}"' for p in library)))
+    ctx.image_dir.mkdir(parents=True, exist_ok=True)
+    partial.unlink(missing_ok=True)
+    return RenderJob(key=key, label=light.label or light.kind, ini=ini, cwd=sdl, output=partial,
+                     log=ctx.directory / "logs" / f"{key}.log",
+                     passes=_pretrace_passes(ctx.options.quality) + 1)
+
+
+def _finish_image(ctx: BakeContext, light: Light, result: RenderResult) -> dict:
+    """Downsample the raw render, store it atomically, and write its record."""
+    raw = images.read_exr(result.job.output)
+    factor = ctx.options.quality.supersample
+    if factor > 1:
+        h, w = raw.shape[0] // factor, raw.shape[1] // factor
+        raw = raw[: h * factor, : w * factor].reshape(h, factor, w, factor, 3).mean(axis=(1, 3))
+    if not np.all(np.isfinite(raw)):
+        raise PovskyError(f"{result.job.output}: POV-Ray wrote non-finite pixels "
+                          f"(see {result.job.log})")
+    key = result.job.key
+    path = ctx.image_path(key)
+    pixels = np.ascontiguousarray(raw, dtype=np.float32)
+    images.write_exr(path, pixels, {"povsky:key": key,
+                                    "povsky:light": canonical_json(light.to_dict())}, half=False)
+    result.job.output.unlink(missing_ok=True)
+    record = {"kind": light.kind, "direction": light.direction, "key": key,
+              "file": path.relative_to(ctx.directory).as_posix(), "sha256": sha256_file(path),
+              "pixel_sha256": hashlib.sha256(pixels.tobytes()).hexdigest(),
+              "seconds": round(result.seconds, 3), "label": light.label,
+              "light": light.to_dict(), "size": list(ctx.options.size),
+              "quality": ctx.options.quality.as_dict()}
+    atomic.write_json(ctx.record_path(key), record)
+    return record
+
+
+#: POV-Ray 3.7 on a loaded machine sometimes gives up before it renders ("Timed out waiting
+#: for worker thread startup", exit status 1; seen with 8 tiny pilot renders on 2 cores):
+#: such a job is run again, this many times.
+TRANSIENT_RETRIES = 2
+_TRANSIENT_MARKERS = ("Timed out waiting for worker thread startup",)
+
+
+def _transient_failure(result: RenderResult) -> bool:
+    """True when a failed render's log shows a start-up hiccup rather than a scene error."""
+    try:
+        text = result.job.log.read_text(errors="replace")
+    except OSError:
+        return False
+    return any(marker in text for marker in _TRANSIENT_MARKERS)
+
+
+def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner | None = None,
+                  what: str = "basis images") -> tuple[list[dict], dict]:
+    """Render the lights whose images are missing; return records (in order) and timings.
+
+    A render that fails at POV-Ray's start-up (:data:`TRANSIENT_RETRIES`) is run again.
+    """
+    start = time.perf_counter()
+    keys = [ctx.key(light) for light in lights]
+    records: dict[str, dict] = {}
+    for key in keys:
+        if (record := existing_record(ctx, key)) is not None:
+            records[key] = record
+    missing = [(light, key) for light, key in zip(lights, keys, strict=True)
+               if key not in records]
+    missing = list({key: (light, key) for light, key in missing}.values())
+    rendered: list[float] = []
+    if missing:
+        runner = runner or LocalRunner(ctx.options.jobs)
+        jobs = {key: (_job(ctx, light, key), light) for light, key in missing}
+        progress = RenderProgress(len(jobs), what, quiet=ctx.options.quiet)
+        try:
+            pending = [job for job, _ in jobs.values()]
+            for attempt in range(1 + TRANSIENT_RETRIES):
+                retry = []
+                for result in runner.run(pending, progress.update):
+                    if not result.ok:
+                        if attempt < TRANSIENT_RETRIES and _transient_failure(result):
+                            retry.append(result.job.key)
+                            continue
+                        raise PovskyError(f"rendering {result.job.label} failed: "
+                                          f"{result.message}\n  full POV-Ray log: "
+                                          f"{result.job.log}")
+                    records[result.job.key] = _finish_image(ctx, jobs[result.job.key][1],
+                                                            result)
+                    rendered.append(result.seconds)
+                    progress.finished(result.job, result.seconds)
+                if not retry:
+                    break
+                pending = [_job(ctx, jobs[key][1], key) for key in retry]
+        finally:
+            progress.close()
+    timings = {"rendered": len(rendered), "reused": len(set(keys)) - len(rendered),
+               "render_seconds": rendered, "wall_seconds": time.perf_counter() - start}
+    return [records[key] for key in keys], timings
+
+
+def manifest_data(ctx: BakeContext, records: list[dict], *, sky: dict | None = None,
+                  extra: dict | None = None) -> dict:
+    """The manifest of a finished bake: ``records`` in basis order.
+
+    ``sky`` updates the ``sky`` section (a planned bake records ``"directions": "key-suns"``,
+    ``"steering": "least-squares"``, its tolerance and metric); ``extra`` adds top-level
+    sections (e.g. ``"plan"``).
+    """
+    width, height = ctx.options.size
+    data = {
+        "format": MANIFEST_FORMAT,
+        "complete": True,
+        "povsky_version": __version__,
+        "povray_version": ctx.povray_version,
+        "scene": {"path": str(ctx.scene.resolve()),
+                  "sha256": ctx.analysis.files.get(ctx.scene.resolve(),
+                                                   sha256_file(ctx.scene)),
+                  "includes": {str(k): v for k, v in ctx.analysis.files.items()
+                               if Path(k).resolve() != ctx.scene.resolve()}},
+        "frame": {"up": ctx.frame.up.tolist(), "north": ctx.frame.north.tolist(),
+                  "east": ctx.frame.east.tolist()},
+        "sky": {"model": ctx.options.sky, "order": ctx.options.order, "fit": ctx.options.fit,
+                "directions": ctx.options.direction_set,
+                "legendre": [float(c) for c in ctx.polynomial.legendre],
+                "polynomial": [float(c) for c in ctx.polynomial.monomial],
+                "overcast": ctx.options.overcast},
+        "render": {"width": width, "height": height, "quality": ctx.options.quality.name,
+                   "settings": ctx.options.quality.as_dict(), "lights": ctx.options.lights},
+        "images": [{k: r[k] for k in ("kind", "direction", "key", "file", "sha256",
+                               "pixel_sha256", "seconds")}
+                   for r in records],
+    }
+    if sky:
+        data["sky"].update(sky)
+    if extra:
+        data.update(extra)
+    return data
+
+
+@dataclass
+class BakeResult:
+    directory: Path
+    manifest: dict
+    timings: dict
+
+    def summary(self) -> str:
+        t = self.timings
+        per = t["render_seconds"]
+        mean = f", {sum(per) / len(per):.1f} s per image" if per else ""
+        return (f"baked {len(self.manifest['images'])} images into {self.directory} "
+                f"({t['rendered']} rendered, {t['reused']} reused) in "
+                f"{t['wall_seconds']:.1f} s{mean}")
+
+
+def bake(scene: Path, options: BakeOptions, runner: JobRunner | None = None) -> BakeResult:
+    """``povsky bake``: render every missing basis image and write the manifest."""
+    ctx = prepare(scene, options)
+    lock = acquire_lock(ctx.directory)
+    try:
+        records, timings = ensure_images(ctx, basis_lights(ctx), runner)
+        manifest = manifest_data(ctx, records)
+        atomic.write_json(ctx.directory / MANIFEST, manifest)
+    finally:
+        lock.release()
+    return BakeResult(ctx.directory, manifest, timings)
+
+
+def render_light(scene: Path, options: BakeOptions, light: Light, output: Path | None = None,
+                 runner: JobRunner | None = None) -> tuple[Path, dict]:
+    """``povsky render``: one image with the bake's settings; cached like basis images."""
+    ctx = prepare(scene, options)
+    lock = acquire_lock(ctx.directory)
+    try:
+        (record,), timings = ensure_images(ctx, [light], runner, what="direct render")
+    finally:
+        lock.release()
+    path = ctx.directory / record["file"]
+    if output is not None:
+        output = Path(output)
+        if output.suffix.lower() == ".exr":
+            atomic.atomic_write(output, lambda tmp: shutil.copyfile(path, tmp))
+        else:
+            raise PovskyError(f"{output}: direct renders are written as linear EXR (.exr)")
+        path = output
+    return path, timings | {"record": record}
+
+
+def print_summary(text: str) -> None:
+    print(text, file=sys.stderr)

@@ -1,0 +1,228 @@
+"""A bake's context: options, the scene analysed and rewritten, image keys, and the lock.
+
+Every image is keyed by the definition of its light plus everything else that decides its
+pixels (scene files, rewritten SDL, frame, quality, size, POV-Ray version), so re-running
+renders only what is missing, a killed bake resumes, and a later request reuses every image
+already rendered (:mod:`povsky.bake.baker` renders them).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import hashlib
+import json
+from collections.abc import Iterator
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+from filelock import FileLock, Timeout
+
+from povsky.daylight.frames import SceneFrame, parse_axis
+from povsky.errors import PovskyError
+from povsky.pov.analysis import SceneAnalysis
+from povsky.pov.lights import Light, basis_light, lamps_light, overcast_light
+from povsky.pov.quality import Quality, get_quality
+from povsky.pov.rewrite import rewrite
+from povsky.pov.runner import povray_version
+from povsky.pov.scene import analyze
+from povsky.sky.directions import available, get_directions
+from povsky.sky.fit import SkyPolynomial, fit_indicatrix
+from povsky.sky.models import CieSky, indicatrix, parse_sky_model
+
+MANIFEST = "manifest.json"
+MANIFEST_FORMAT = 1
+#: Bumped whenever povsky's generated SDL changes meaning; part of every image key.
+SDL_REVISION = 1
+
+
+def direction_table(direction_set: str, order: int) -> np.ndarray | None:
+    """The stored directions of ``direction_set`` at ``order``, None when it has none there."""
+    if order not in available().get(direction_set, ()):
+        return None
+    return get_directions(direction_set, order)
+
+
+@dataclass(frozen=True)
+class BakeOptions:
+    """Options shared by bake, render and the commands built on them."""
+
+    size: tuple[int, int] = (320, 240)
+    quality: Quality = field(default_factory=lambda: get_quality("draft"))
+    order: int = 2
+    directions: str | None = None  # default: "paper" for order 2, else "optimal"
+    fit: str = "solid-angle"  # lower image error than the paper's angle fit (README)
+    sky: str = "cie:12"
+    overcast: str = "image"  # "image": exact extra light; "fit": the paper's v0 (section 4.4)
+    lights: str = "keep"  # "keep": a lamps layer; "drop": remove the scene's light sources
+    north: str | None = None
+    up: str | None = None
+    jobs: int | None = None
+    library_paths: tuple[Path, ...] = ()
+    out: Path | None = None
+    quiet: bool = False
+
+    @property
+    def direction_set(self) -> str:
+        return self.directions or ("paper" if self.order == 2 else "optimal")
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``WxH`` -> (W, H), a clear error for anything else."""
+    width, sep, height = text.lower().partition("x")
+    try:
+        size = (int(width), int(height))
+    except ValueError:
+        size = (0, 0)
+    if not sep or min(size) < 1 or max(size) > 16384:
+        raise PovskyError(f"--size: expected WIDTHxHEIGHT such as 320x240; got {text!r}")
+    return size
+
+
+def default_bake_dir(scene: Path) -> Path:
+    return scene.with_name(scene.stem + ".povsky")
+
+
+def sha256_file(path: Path) -> str:
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        for block in iter(lambda: handle.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def canonical_json(data: object) -> str:
+    return json.dumps(data, sort_keys=True, separators=(",", ":"))
+
+
+@dataclass
+class BakeContext:
+    """A scene prepared for rendering: analysed, rewritten, with its frame and settings."""
+
+    scene: Path
+    options: BakeOptions
+    analysis: SceneAnalysis
+    frame: SceneFrame
+    directory: Path
+    rewritten_main: Path
+    povray_version: str
+    sky: CieSky
+    polynomial: SkyPolynomial
+    directions: np.ndarray
+
+    @property
+    def sdl_dir(self) -> Path:
+        return self.directory / "sdl"
+
+    @property
+    def image_dir(self) -> Path:
+        return self.directory / "images"
+
+    @functools.cached_property
+    def rewritten_sha256(self) -> str:
+        """Hash of the rewritten main file (read once, not once per image key)."""
+        return sha256_file(self.rewritten_main)
+
+    def key(self, light: Light) -> str:
+        """The image key: a hash of the light and of everything else that sets its pixels."""
+        width, height = self.options.size
+        data = {
+            "sdl_revision": SDL_REVISION,
+            "light": light.to_dict(),
+            "frame": {"up": self.frame.up.tolist(), "north": self.frame.north.tolist(),
+                      "east": self.frame.east.tolist()},
+            "quality": self.options.quality.as_dict() | {"name": None},
+            "size": [width, height],
+            "scene": {str(k): v for k, v in sorted(self.analysis.files.items())},
+            "rewritten": self.rewritten_sha256,
+            "lights": self.options.lights,
+            "povray": self.povray_version,
+        }
+        return hashlib.sha256(canonical_json(data).encode()).hexdigest()[:16]
+
+    def image_path(self, key: str) -> Path:
+        return self.image_dir / f"{key}.exr"
+
+    def record_path(self, key: str) -> Path:
+        return self.image_dir / f"{key}.json"
+
+    def polynomial_for(self, order: int, fit: str) -> SkyPolynomial:
+        """The fit of this context's sky indicatrix at another order and weighting."""
+        return fit_indicatrix(lambda t: indicatrix(self.sky, t), order, fit)
+
+    def with_order(self, order: int, fit: str, directions: str | None) -> BakeContext:
+        """This context for another order and fit (the image keys depend on neither)."""
+        options = replace(self.options, order=order, fit=fit, directions=directions)
+        table = direction_table(options.direction_set, order)
+        return replace(self, options=options, polynomial=self.polynomial_for(order, fit),
+                       directions=np.zeros((0, 3)) if table is None else table)
+
+
+def prepare(scene: Path, options: BakeOptions) -> BakeContext:
+    """Analyse and rewrite the scene into its bake directory (the user's files are only read)."""
+    scene = Path(scene)
+    if not scene.is_file():
+        raise PovskyError(f"{scene}: no such scene file")
+    analysis = analyze(scene, options.library_paths)
+    up = parse_axis(options.up, "--up") if options.up else np.asarray(analysis.up, dtype=float)
+    north = parse_axis(options.north, "--north") if options.north else None
+    frame = SceneFrame.make(up, north, analysis.handedness)
+    sky = parse_sky_model(options.sky)
+    polynomial = fit_indicatrix(lambda t: indicatrix(sky, t), options.order, options.fit)
+    directions = get_directions(options.direction_set, options.order)
+    directory = (Path(options.out) if options.out else default_bake_dir(scene)).absolute()
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise PovskyError(f"--out: cannot create {directory}: {exc.strerror}") from None
+    rewritten = rewrite(analysis, directory / "sdl", options.lights)
+    return BakeContext(scene=scene, options=options, analysis=analysis, frame=frame,
+                       directory=directory, rewritten_main=Path(rewritten.main),
+                       povray_version=povray_version(), sky=sky, polynomial=polynomial,
+                       directions=directions)
+
+
+def basis_lights(ctx: BakeContext) -> list[Light]:
+    """The lights a full bake renders: one per basis direction, overcast, lamps if any."""
+    lights = [basis_light(ctx.sky, ctx.polynomial, d) for d in ctx.directions]
+    if ctx.options.overcast == "image":
+        lights.append(overcast_light())
+    if ctx.options.lights == "keep" and ctx.analysis.has_lamps:
+        lights.append(lamps_light())
+    return lights
+
+
+def existing_record(ctx: BakeContext, key: str) -> dict | None:
+    """The record of a finished image, if its file is there and intact."""
+    try:
+        record = json.loads(ctx.record_path(key).read_text())
+        path = ctx.directory / record["file"]
+        if path.is_file() and sha256_file(path) == record["sha256"]:
+            return record
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    return None
+
+
+
+@contextlib.contextmanager
+def locked(directory: Path) -> Iterator[None]:
+    """Hold the bake directory's lock: a second bake into it fails clearly instead of mixing."""
+    lock = acquire_lock(directory)
+    try:
+        yield
+    finally:
+        lock.release()
+
+
+def acquire_lock(directory: Path) -> FileLock:
+    """Take the bake directory's lock now (PovskyError if another bake holds it)."""
+    Path(directory).mkdir(parents=True, exist_ok=True)
+    lock = FileLock(str(directory / "lock"), timeout=0)
+    try:
+        lock.acquire()
+    except Timeout:
+        raise PovskyError(f"{directory}: another povsky bake is running in this directory; "
+                          f"wait for it to finish (lock: {directory / 'lock'})") from None
+    return lock

@@ -1,0 +1,39 @@
+"""Direct (ground-truth) lights for ``povsky render``: the sky itself for one sun."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from povsky.bake.context import BakeOptions
+from povsky.daylight.frames import compass_to_math
+from povsky.errors import PovskyError
+from povsky.pov.lights import Light, direct_light
+from povsky.sky.fit import fit_indicatrix
+from povsky.sky.models import indicatrix, parse_sky_model
+from povsky.sky.scales import sky_scales
+
+
+def direct_sky_light(options: BakeOptions, kind: str, sun: tuple[float, float], b: float,
+                     lamps: bool = False) -> Light:
+    """The light of a direct render: ``kind`` is clear, overcast, poly or poly:N.
+
+    It is scaled exactly as the compositor scales the basis (``weights.sky_scales``), so a
+    composite and a direct render of the same sky are comparable pixel for pixel.
+    """
+    sky = parse_sky_model(options.sky)
+    sun_vector = compass_to_math(*sun)
+    name, _, order_text = kind.partition(":")
+    if name not in ("clear", "overcast", "poly") or (order_text and name != "poly"):
+        raise PovskyError(f"--sky: expected clear, overcast, poly or poly:N; got {kind!r}")
+    if name == "overcast":
+        b = 0.0
+    polynomial = None
+    if name == "poly":
+        try:
+            order = int(order_text) if order_text else options.order
+        except ValueError:
+            raise PovskyError(f"--sky: poly:N needs a whole number N; got {kind!r}") from None
+        polynomial = fit_indicatrix(lambda t: indicatrix(sky, t), order, options.fit)
+    clear, overcast = sky_scales(sky, np.atleast_2d(sun_vector), np.atleast_1d(float(b)))
+    return direct_light(sky, polynomial, sun_vector, float(clear[0]), float(overcast[0]),
+                        lamps_gain=int(lamps))

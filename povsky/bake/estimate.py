@@ -1,0 +1,106 @@
+"""How long a bake's renders will take, from the seconds recorded for earlier renders.
+
+Every finished image's record (``images/<key>.json``) keeps its render seconds, size and
+quality; :func:`estimate_seconds` turns them into seconds per image at another size and
+quality, :func:`estimate` into the plan's CPU and wall seconds for a number of renders.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+
+from povsky.bake.context import BakeContext
+from povsky.pov.quality import Quality
+
+__all__ = ["estimate", "estimate_seconds"]
+
+# Render-time model when nothing comparable was measured: overhead + rate * pixels * cost.
+# Measured on this project's 2-core machine (POV-Ray 3.7, bundled interior): a 40x30 draft
+# image takes 0.70 s (process start, parse, pretrace), 320x240 draft 0.86 s.
+_DEFAULT_OVERHEAD = 0.7
+_DEFAULT_RATE = 2.1e-6  # seconds per rendered pixel at draft cost (count 40, recursion 1)
+_RATE_MIN_PIXELS = 20000  # smaller renders are all overhead: no rate is measured from them
+
+
+
+def _cost_factor(quality: Quality) -> float:
+    """Relative cost of a pixel: radiosity count x recursion (draft = 1)."""
+    r = quality.radiosity
+    return max(float(r.get("count", 40)), 1.0) * max(float(r.get("recursion_limit", 1)), 1.0) \
+        / 40.0
+
+
+def _read_records(ctx: BakeContext) -> list[dict]:
+    out = []
+    if not ctx.image_dir.is_dir():
+        return out
+    for path in ctx.image_dir.glob("*.json"):
+        try:
+            rec = json.loads(path.read_text())
+            seconds = float(rec["seconds"])
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+        if seconds > 0 and isinstance(rec.get("size"), list) and isinstance(
+                rec.get("quality"), dict):
+            out.append(rec)
+    return out
+
+
+def _pixels(size, quality: dict) -> float:
+    return float(size[0]) * float(size[1]) * float(quality.get("supersample", 1)) ** 2
+
+
+def estimate_seconds(ctx: BakeContext) -> tuple[float, str]:
+    """Seconds per image at the context's size and quality, and where the figure comes from.
+
+    Measured records (``images/*.json``) at this size and quality: their median.  Otherwise
+    ``overhead + rate * pixels``: the overhead from the quickest render recorded (a pilot
+    image is nearly all overhead), the rate from records of at least 20000 pixels (at this
+    quality, else scaled by radiosity count x recursion), else this project's 2-core default.
+    """
+    quality = ctx.options.quality.as_dict()
+    size = list(ctx.options.size)
+    records = _read_records(ctx)
+    same = [r["seconds"] for r in records if r["size"] == size and r["quality"] == quality]
+    if same:
+        return float(np.median(same)), (f"measured: median of {len(same)} renders at "
+                                        f"{size[0]}x{size[1]} {ctx.options.quality.name}")
+    pixels = _pixels(size, quality)
+    factor = _cost_factor(ctx.options.quality)
+    overhead = min((r["seconds"] for r in records), default=_DEFAULT_OVERHEAD)
+    rates, source = [], ""
+    big = [r for r in records if _pixels(r["size"], r["quality"]) >= _RATE_MIN_PIXELS]
+    for r in big:
+        if r["quality"] != quality:
+            continue
+        rates.append(max(r["seconds"] - overhead, 0.0) / _pixels(r["size"], r["quality"]))
+    if rates:
+        source = f"scaled by pixel count from {len(rates)} renders at {ctx.options.quality.name}"
+    else:
+        for r in big:
+            q = Quality(str(r["quality"].get("name")), dict(r["quality"].get("radiosity", {})),
+                        int(r["quality"].get("supersample", 1)))
+            rate = max(r["seconds"] - overhead, 0.0) / _pixels(r["size"], r["quality"])
+            rates.append(rate * factor / _cost_factor(q))
+        if rates:
+            source = f"rough: scaled from {len(rates)} renders at other settings"
+    if rates:
+        rate = float(np.median(rates))
+    else:
+        rate = _DEFAULT_RATE * factor
+        source = ("rough: overhead of the pilot renders + a default rate" if records
+                  else "rough default (nothing rendered yet in this bake directory)")
+    return overhead + rate * pixels, source
+
+
+def estimate(ctx: BakeContext, n_render: int, n_total: int) -> dict:
+    per, source = estimate_seconds(ctx)
+    jobs = max(1, ctx.options.jobs or os.cpu_count() or 1)
+    waves = math.ceil(n_render / jobs) if n_render else 0
+    return {"images": n_total, "to_render": n_render, "reused": n_total - n_render,
+            "seconds_per_image": round(per, 3), "source": source, "jobs": jobs,
+            "cpu_seconds": round(per * n_render, 2), "wall_seconds": round(per * waves, 2)}

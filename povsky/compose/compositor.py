@@ -1,0 +1,349 @@
+"""The compositor: frames = weights @ basis (paper eq. 4; eq. 12 with the weights of eq. 13),
+exposure, tone mapping.  Pure numpy, bounded memory.
+
+* ``basis`` is ``(K, P)`` float32, one row per basis image (``P = H*W*3``), from
+  :meth:`povsky.bake.bakedir.Bake.load_basis`; ``weights`` ``(F, K)`` from
+  :func:`povsky.sky.weights.image_weights` (sky images, overcast, lamps with its gain).
+* Frames are computed in chunks of ``n`` frames, one float32 GEMM per chunk
+  (``(n, K) @ (K, P)``): the basis is streamed from memory once per chunk instead of once per
+  frame.  ``n`` comes from a memory budget (default 128 MiB of float32 output), so a video is
+  never held in memory (:func:`compose_frames`, linear float32 frames).
+* The video path (:func:`render_uint8`) also blocks over pixels: per chunk of 8 frames and
+  tile of 65536 values one small GEMM whose output is tone mapped while still in cache, with
+  OpenBLAS single-threaded (:func:`blas_threads`).  Measured at 640x480 with 9 images on the
+  2-core machine: ~450 frames/s to 8-bit frames, 0.5-0.6 of the "read the basis once per
+  frame" bandwidth bound; the rest is compute (the table lookup ~0.8 ms, GEMM ~0.6 ms).
+* Exposure is a per-frame multiplier folded into the weights (frames are linear).  Automatic
+  exposure uses the luminance of a fixed subset of pixels (:func:`luminance_samples`): by
+  linearity the subset's luminances for every frame are ``weights @ samples``, a tiny GEMM, so
+  per-frame *and* whole-day statistics cost nothing like composing the frames (and the day
+  mode needs no second pass over the frames).  Any statistic is exact on the samples this way,
+  percentiles included (the mean would also follow from per-image means, but it is a poor
+  exposure statistic).  The default is the log-average luminance mapped to 0.18 (Reinhard et
+  al. 2002's "key"): robust to a few hot pixels and to a bright window, and on the bundled
+  interior it exposed the room well, where the 99th percentile (``p99``, mapped to display
+  0.9, the alternative that avoids clipping) exposed for the sky seen through the window and
+  left the room at ~6 % grey.
+* Negative composite values are clamped at 0; the values below ``-noise_floor`` (exposed
+  display-linear units, white = 1) are counted per frame.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+
+from povsky.compose.tonemap import ToneMapper, display_input
+from povsky.errors import PovskyError
+
+__all__ = [
+    "DEFAULT_BUDGET",
+    "NOISE_FLOOR",
+    "chunk_size",
+    "compose_chunks",
+    "compose_frames",
+    "luminance_samples",
+    "sample_luminance",
+    "frame_statistic",
+    "exposure_scales",
+    "FrameStats",
+    "render_uint8",
+    "blas_threads",
+]
+
+DEFAULT_BUDGET = 128 * 2**20
+#: Negative values smaller than this (exposed units, white = 1) are noise: about the half-float
+#: precision floor (5e-4 relative) times the steering weights' noise gain (<= 2.5).
+NOISE_FLOOR = 1e-3
+LUMA = np.array([0.2126, 0.7152, 0.0722], dtype=np.float32)  # Rec. 709 / sRGB luminance
+
+
+def chunk_size(n_values: int, n_frames: int, memory_budget: int = DEFAULT_BUDGET) -> int:
+    """Frames per chunk so that the float32 chunk output ``(n, P)`` fits ``memory_budget``."""
+    per = max(1, int(n_values)) * 4
+    return int(max(1, min(max(1, n_frames), memory_budget // per)))
+
+
+def _check(basis: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    b = np.asarray(basis)
+    if b.ndim != 2:
+        raise ValueError(f"basis must be (K, P), got {b.shape}")
+    if b.dtype != np.float32 or not b.flags.c_contiguous:
+        b = np.ascontiguousarray(b, dtype=np.float32)
+    w = np.asarray(weights, dtype=np.float32)
+    if w.ndim == 1:
+        w = w[None, :]
+    if w.ndim != 2 or w.shape[1] != b.shape[0]:
+        raise ValueError(f"weights {w.shape} do not match basis {b.shape} (need (F, {b.shape[0]}))")
+    if not np.all(np.isfinite(w)):
+        raise PovskyError("the image weights contain NaN or infinity (check the sun and b values)")
+    return b, w
+
+
+def compose_chunks(
+    basis: np.ndarray,
+    weights: np.ndarray,
+    chunk: int | None = None,
+    memory_budget: int = DEFAULT_BUDGET,
+    reuse: bool = True,
+) -> Iterator[tuple[int, np.ndarray]]:
+    """Yield ``(first frame index, (n, P) float32)`` per chunk: ``weights[i:i+n] @ basis``.
+
+    With ``reuse`` the same output buffer is reused for every chunk (valid until the next
+    one is requested): no allocation or page faults per chunk.
+    """
+    b, w = _check(basis, weights)
+    F, P = w.shape[0], b.shape[1]
+    n = chunk if chunk is not None else chunk_size(P, F, memory_budget)
+    n = max(1, min(int(n), max(F, 1)))
+    buf = np.empty((n, P), dtype=np.float32) if reuse else None
+    for i in range(0, F, n):
+        m = min(n, F - i)
+        out = buf[:m] if buf is not None else np.empty((m, P), dtype=np.float32)
+        np.matmul(w[i:i + m], b, out=out)
+        yield i, out
+
+
+def compose_frames(
+    basis: np.ndarray,
+    weights: np.ndarray,
+    height: int,
+    width: int,
+    chunk: int | None = None,
+    memory_budget: int = DEFAULT_BUDGET,
+) -> Iterator[np.ndarray]:
+    """Yield linear float32 frames ``(H, W, 3)``, ``sum_k weights[f, k] * basis[k]`` (eq. 4).
+
+    Each chunk gets a fresh buffer, so yielded frames stay valid; memory is bounded as long as
+    the caller does not keep them all.
+    """
+    if basis.shape[1] != height * width * 3:
+        raise ValueError(f"basis rows have {basis.shape[1]} values, not {height}x{width}x3")
+    for _, block in compose_chunks(basis, weights, chunk, memory_budget, reuse=False):
+        for row in block:
+            yield row.reshape(height, width, 3)
+
+
+# --------------------------------------------------------------------------------------------
+# exposure
+
+
+def luminance_samples(basis: np.ndarray, n_samples: int = 16384, seed: int = 0) -> np.ndarray:
+    """Luminance (Rec. 709) of a fixed random subset of pixels of every basis image, (K, S).
+
+    The frames' luminances at those pixels are then ``weights @ samples`` (linearity).
+    """
+    b = np.asarray(basis)
+    n_pix = b.shape[1] // 3
+    s = min(int(n_samples), n_pix)
+    rng = np.random.default_rng(seed)
+    pix = np.sort(rng.choice(n_pix, size=s, replace=False)) if s < n_pix else np.arange(n_pix)
+    rgb = b.reshape(b.shape[0], n_pix, 3)[:, pix, :]
+    return (rgb.astype(np.float32) @ LUMA).astype(np.float32)
+
+
+sample_luminance = luminance_samples
+
+
+def frame_statistic(
+    weights: np.ndarray, samples: np.ndarray, stat: str = "logavg"
+) -> np.ndarray:
+    """Per-frame luminance statistic from :func:`luminance_samples` (F,): ``p99`` (or any
+    ``pNN``) percentile, ``mean``, or ``logavg`` (log-average, Reinhard 2002)."""
+    w = np.asarray(weights, dtype=np.float32)
+    y = np.maximum(np.atleast_2d(w) @ np.asarray(samples, dtype=np.float32), 0.0)
+    if stat == "mean":
+        return y.mean(axis=1).astype(float)
+    if stat == "logavg":
+        top = y.max(axis=1, keepdims=True)
+        eps = 1e-4 * np.maximum(top, 1e-30)  # log(0) guard, per frame
+        return np.where(top[:, 0] > 0, np.exp(np.log(y + eps).mean(axis=1)), 0.0)
+    if stat.startswith("p"):
+        try:
+            q = float(stat[1:])
+        except ValueError:
+            q = -1.0
+        if 0 < q <= 100:
+            return np.percentile(y, q, axis=1)
+    raise PovskyError(f"--exposure-stat: unknown statistic {stat!r}; use p99, mean or logavg")
+
+
+def exposure_scales(
+    weights: np.ndarray,
+    samples: np.ndarray | None,
+    exposure: str | float = "day",
+    curve: str = "aces",
+    ev: float = 0.0,
+    stat: str = "logavg",
+) -> np.ndarray:
+    """Exposure multiplier per frame (F,).
+
+    ``exposure``: a number = fixed EV (multiplier ``2**EV``); ``"frame"`` = automatic per
+    frame; ``"day"`` = one automatic exposure for all frames, set by the brightest frame (so
+    the day's brightening and dimming shows).  Automatic: the statistic (default ``logavg``,
+    and ``mean``, -> 0.18; ``pNN`` -> display 0.9 through the tone curve) is scaled to its
+    target, then ``ev`` is added.
+    """
+    F = np.atleast_2d(weights).shape[0]
+    if not isinstance(exposure, str):
+        return np.full(F, 2.0 ** (float(exposure) + ev))
+    mode = exposure.strip().lower()
+    if mode in ("auto", "auto-day"):
+        mode = "day"
+    if mode == "auto-frame":
+        mode = "frame"
+    if mode not in ("day", "frame"):
+        try:
+            return np.full(F, 2.0 ** (float(mode) + ev))
+        except ValueError:
+            raise PovskyError(
+                f"--exposure: {exposure!r} is not 'day', 'frame' or a number of EV"
+            ) from None
+    if samples is None:
+        raise ValueError("automatic exposure needs luminance samples")
+    s = frame_statistic(weights, samples, stat)
+    target = display_input(curve, 0.9) if stat.startswith("p") else 0.18
+    top = float(np.max(s)) if len(s) else 0.0
+    if top <= 0 or not np.isfinite(top):
+        return np.full(F, 2.0**ev)
+    if mode == "day":
+        return np.full(F, target / top * 2.0**ev)
+    # per frame; frames far darker than the brightest (night) are not blown up to white
+    return target / np.maximum(s, 1e-3 * top) * 2.0**ev
+
+
+# --------------------------------------------------------------------------------------------
+# BLAS threads
+
+
+def _openblas():
+    """(get, set) of the OpenBLAS that numpy loaded, or None (not Linux, not OpenBLAS)."""
+    global _BLAS
+    if _BLAS is not None:
+        return _BLAS or None
+    _BLAS = False
+    try:
+        with open("/proc/self/maps", encoding="utf-8") as fh:
+            paths = {ln.split()[-1] for ln in fh if "openblas" in ln.lower() and "/" in ln}
+        for path in sorted(paths):
+            lib = ctypes.CDLL(path)
+            for suffix in ("scipy_openblas_{}_num_threads64_", "openblas_{}_num_threads64_",
+                           "openblas_{}_num_threads"):
+                get = getattr(lib, suffix.format("get"), None)
+                put = getattr(lib, suffix.format("set"), None)
+                if get is not None and put is not None:
+                    get.restype = ctypes.c_int
+                    put.argtypes = [ctypes.c_int]
+                    _BLAS = (get, put)
+                    return _BLAS
+    except (OSError, AttributeError):
+        pass
+    return None
+
+
+_BLAS: tuple | bool | None = None
+
+
+@contextlib.contextmanager
+def blas_threads(n: int) -> Iterator[None]:
+    """Run the block with OpenBLAS limited to ``n`` threads (no-op if it cannot be found).
+
+    Measured on the 2-core machine: small GEMMs interleaved with other numpy work ran up to
+    20x slower with 2 OpenBLAS threads (worker wake-up and spinning) than with one, and the
+    spinning workers also steal the core that ffmpeg needs.
+    """
+    blas = _openblas()
+    if blas is None:
+        yield
+        return
+    get, put = blas
+    before = int(get())
+    put(int(n))
+    try:
+        yield
+    finally:
+        put(before)
+
+
+# --------------------------------------------------------------------------------------------
+# the fast path: weights -> 8-bit frames
+
+
+@dataclass
+class FrameStats:
+    """Per-frame numbers from :func:`render_uint8`."""
+
+    index: int
+    exposure: float
+    negative: int  # values (pixel channels) below -noise_floor before clamping
+
+
+#: Fast-path blocking: frames per chunk and values per pixel tile, so that a tile's float32
+#: output (8 x 65536 x 4 B = 2 MiB) stays in cache between the GEMM and the table lookup.
+FAST_CHUNK = 8
+FAST_TILE = 65536
+
+
+def render_uint8(
+    basis: np.ndarray,
+    weights: np.ndarray,
+    height: int,
+    width: int,
+    scales: np.ndarray | float = 1.0,
+    tonemapper: ToneMapper | str = "aces",
+    chunk: int | None = None,
+    memory_budget: int = DEFAULT_BUDGET,
+    noise_floor: float = NOISE_FLOOR,
+    tile: int = FAST_TILE,
+) -> Iterator[tuple[np.ndarray, FrameStats]]:
+    """Yield ``(uint8 (H, W, 3) sRGB frame, FrameStats)`` per frame (eq. 4 + tone mapping).
+
+    The exposure ``scales`` and the tone mapper's index scale are folded into the weights, so
+    the GEMM produces table indices directly.  Work is blocked: for a chunk of ``chunk``
+    frames (default :data:`FAST_CHUNK`, capped by ``memory_budget``) and each tile of ``tile``
+    pixel values, one GEMM ``(n, K) @ (K, tile)`` whose output is still in cache when it is
+    counted (negatives), clipped, cast and looked up; the basis is read once per chunk.
+    OpenBLAS runs single-threaded meanwhile (:func:`blas_threads`).  The yielded frame
+    arrays are reused: copy one to keep it.
+    """
+    tm = tonemapper if isinstance(tonemapper, ToneMapper) else ToneMapper(tonemapper)
+    b, w = _check(basis, weights)
+    nv = b.shape[1]
+    if nv != height * width * 3:
+        raise ValueError(f"basis rows have {nv} values, not {height}x{width}x3")
+    F = w.shape[0]
+    sc = np.broadcast_to(np.asarray(scales, dtype=np.float64), (F,))
+    ws = (w.astype(np.float64) * (sc * tm.index_scale)[:, None]).astype(np.float32)
+    n = chunk if chunk is not None else FAST_CHUNK
+    n = max(1, min(int(n), max(F, 1), memory_budget // max(1, nv + 6 * int(tile))))
+    T = max(1, min(int(tile), nv))
+    out8 = np.empty((n, nv), dtype=np.uint8)
+    fbuf = np.empty((n, T), dtype=np.float32)
+    ibuf = np.empty((n, T), dtype=np.uint16)
+    neg = np.zeros(n, dtype=np.int64)
+    floor = np.float32(-noise_floor * tm.index_scale)  # exposed units -> table index units
+    top = np.float32(tm.N - 1)
+    lut = tm.lut
+    with blas_threads(1):
+        for i in range(0, F, n):
+            m = min(n, F - i)
+            wi = ws[i:i + m]
+            neg[:] = 0
+            for p0 in range(0, nv, T):
+                p1 = min(nv, p0 + T)
+                o = fbuf[:m, : p1 - p0]
+                np.matmul(wi, b[:, p0:p1], out=o)
+                lows = np.nonzero(np.minimum.reduce(o, axis=1) < floor)[0]
+                for r in lows:  # rare: count only rows that dip below the floor
+                    neg[r] += np.count_nonzero(o[r] < floor)
+                np.clip(o, 0.0, top, out=o)
+                ix = ibuf[:m, : p1 - p0]
+                np.copyto(ix, o, casting="unsafe")
+                np.take(lut, ix, out=out8[:m, p0:p1])
+            for j in range(m):
+                yield (out8[j].reshape(height, width, 3),
+                       FrameStats(index=i + j, exposure=float(sc[i + j]), negative=int(neg[j])))

@@ -1,0 +1,221 @@
+"""High-level re-rendering: stills and day animations from a bake (paper section 5, Fig. 11).
+
+No renders: every image is ``weights @ basis`` (eq. 4 / eq. 12), the weights from
+:meth:`povsky.bake.bakedir.Bake.weights` (:func:`povsky.sky.weights.image_weights`).
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import os
+import sys
+import time as _time
+from pathlib import Path
+
+import numpy as np
+
+from povsky.bake.bakedir import Bake
+from povsky.compose.compositor import (
+    NOISE_FLOOR,
+    exposure_scales,
+    luminance_samples,
+    render_uint8,
+)
+from povsky.compose.label import ClockLabel, label_text
+from povsky.compose.tonemap import ToneMapper
+from povsky.compose.video import DEFAULT_PRESET, VideoWriter
+from povsky.daylight.frames import math_to_compass
+from povsky.daylight.timeline import Timeline, TimelineFrame
+from povsky.errors import PovskyError
+from povsky.images import write_exr, write_png
+
+__all__ = ["still", "animate"]
+
+
+def _sun_input(sun, b: float | None) -> tuple[np.ndarray, float, dt.datetime | None]:
+    if isinstance(sun, TimelineFrame):
+        return np.asarray(sun.sun, dtype=float), float(sun.b if b is None else b), sun.time
+    v = np.asarray(sun, dtype=float).reshape(-1)
+    if v.shape != (3,) or not np.all(np.isfinite(v)) or np.linalg.norm(v) == 0:
+        raise PovskyError(f"the sun must be a math-frame 3-vector, got {sun!r}")
+    return v / np.linalg.norm(v), 1.0 if b is None else float(b), None
+
+
+def still(
+    bake: Bake,
+    sun: np.ndarray | TimelineFrame,
+    b: float | None = None,
+    *,
+    out_path: str | os.PathLike,
+    exposure: str | float = "frame",
+    ev: float = 0.0,
+    tonemap: str = "aces",
+    lamps_gain: float = 1.0,
+    time: dt.datetime | None = None,
+    place: str | None = None,
+    label: bool = False,
+    stat: str = "logavg",
+) -> dict:
+    """Re-render one image for a sun direction (math frame) or a :class:`TimelineFrame`.
+
+    ``.exr``: linear (scene-referred, no exposure), half float, with metadata (time, place,
+    sun azimuth/elevation, b, weights).  ``.png``: exposed (``exposure``: ``"frame"``/
+    ``"day"`` = automatic, or EV), tone mapped, sRGB; with ``label`` the clock is drawn.
+    Returns a summary dict.
+    """
+    out = Path(out_path)
+    ext = out.suffix.lower()
+    if ext not in (".png", ".exr"):
+        raise PovskyError(f"{out}: a still must be .png or .exr")
+    s, bval, t = _sun_input(sun, b)
+    if not (0.0 <= bval <= 1.0):
+        raise PovskyError(f"cloudiness b = {bval} is outside [0, 1] (1 = clear, 0 = overcast)")
+    t = time if time is not None else t
+    az, el = math_to_compass(s)
+    t0 = _time.perf_counter()
+    w = bake.weights(s[None, :], np.array([bval]), lamps_gain=lamps_gain)
+    basis = bake.load_basis()
+    info = {
+        "path": str(out), "time": t.isoformat(timespec="seconds") if t else None,
+        "place": place, "azimuth": float(az), "elevation": float(el), "b": bval,
+        "lamps_gain": float(lamps_gain), "weights": [float(v) for v in w[0]],
+        "width": bake.width, "height": bake.height,
+    }
+    if ext == ".exr":
+        img = (w.astype(np.float32) @ basis).reshape(bake.height, bake.width, 3)
+        info["negative"] = int(np.count_nonzero(img < -NOISE_FLOOR * max(
+            float(np.percentile(img[::7, ::7], 99)), 1e-30)))
+        meta = {k: v for k, v in info.items() if k not in ("path", "width", "height")}
+        meta["kinds"] = bake.kinds
+        write_exr(out, img, meta, half=False)
+    else:
+        samples = luminance_samples(basis)
+        mode = "frame" if isinstance(exposure, str) and exposure.lower() in (
+            "day", "auto", "auto-day") else exposure
+        scales = exposure_scales(w, samples, mode, tonemap, ev, stat)
+        frame, st = next(render_uint8(basis, w, bake.height, bake.width, scales, tonemap))
+        if label and t is not None:
+            ClockLabel(bake.height, bake.width).draw(
+                frame, label_text(t, show_date=True, place=place))
+        write_png(out, frame)
+        info.update(exposure=float(scales[0]), tonemap=tonemap, negative=st.negative)
+    info["seconds"] = _time.perf_counter() - t0
+    return info
+
+
+def animate(
+    bake: Bake,
+    timeline: Timeline,
+    out_mp4: str | os.PathLike,
+    fps: float = 24.0,
+    exposure: str | float = "day",
+    tonemap: str = "aces",
+    lamps_gain: float = 1.0,
+    frames_dir: str | os.PathLike | None = None,
+    progress: bool = True,
+    *,
+    ev: float = 0.0,
+    stat: str = "logavg",
+    label: bool = True,
+    show_date: bool = False,
+    place: str | None = None,
+    preset: str = DEFAULT_PRESET,
+    crf: int = 20,
+    chunk: int | None = None,
+    print_summary: bool = True,
+) -> dict:
+    """Render a day video (MP4) from a bake and a :class:`Timeline`, streamed frame by frame.
+
+    ``exposure``: ``"day"`` (one automatic exposure for the whole day, so it brightens and
+    dims), ``"frame"`` (automatic per frame) or a fixed EV.  ``frames_dir``: also write
+    numbered PNGs ``frame_00001.png``.  Returns (and with ``print_summary`` prints, one line)
+    frames, seconds, frames/s and the time spent composing, labelling, encoding.
+    """
+    if len(timeline) == 0:
+        raise PovskyError("the timeline has no frames")
+    out = Path(out_mp4)
+    if out.suffix.lower() != ".mp4":
+        raise PovskyError(f"{out}: the video output must end in .mp4")
+    tm = ToneMapper(tonemap)
+    fdir = Path(frames_dir) if frames_dir is not None else None
+    if fdir is not None:
+        try:
+            fdir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise PovskyError(f"--frames-dir: cannot create {fdir}: {exc.strerror}") from None
+    place = place if place is not None else timeline.place
+
+    t_start = _time.perf_counter()
+    w = bake.weights(timeline.suns, timeline.b, lamps_gain=lamps_gain)
+    basis = bake.load_basis()
+    samples = luminance_samples(basis) if isinstance(exposure, str) else None
+    scales = exposure_scales(w, samples, exposure, tonemap, ev, stat)
+    t_weights = _time.perf_counter() - t_start
+
+    H, W = bake.height, bake.width
+    clock = ClockLabel(H, W) if label else None
+    texts = [label_text(t, show_date=show_date, place=place) for t in timeline.times]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(timeline), unit="frame", desc=out.name, leave=False,
+                   file=sys.stderr, disable=not sys.stderr.isatty())  # no \r noise in logs
+    t_comp = t_label = t_enc = t_png = 0.0
+    negative = 0
+    neg_frames = 0
+    writer = VideoWriter(out, W, H, fps, preset=preset, crf=crf)
+    gen = render_uint8(basis, w, H, W, scales, tm, chunk=chunk)
+    try:
+        with writer:
+            t = _time.perf_counter()
+            for frame, st in gen:
+                t1 = _time.perf_counter()
+                t_comp += t1 - t
+                if clock is not None:
+                    clock.draw(frame, texts[st.index])
+                t2 = _time.perf_counter()
+                writer.write(frame)
+                t3 = _time.perf_counter()
+                if fdir is not None:
+                    write_png(fdir / f"frame_{st.index + 1:05d}.png", frame)
+                t = _time.perf_counter()
+                t_label += t2 - t1
+                t_enc += t3 - t2
+                t_png += t - t3
+                negative += st.negative
+                neg_frames += st.negative > 0
+                if bar is not None:
+                    bar.update(1)
+            t4 = _time.perf_counter()
+        t_enc += _time.perf_counter() - t4  # finishing the encode
+    finally:
+        gen.close()  # restores the BLAS thread count even when we stop early
+        if bar is not None:
+            bar.close()
+    seconds = _time.perf_counter() - t_start
+    n = len(timeline)
+    summary = {
+        "out": str(out), "frames": n, "seconds": round(seconds, 3),
+        "fps_rendered": round(n / seconds, 1) if seconds > 0 else None,
+        "fps_video": fps, "width": W, "height": H, "tonemap": tonemap,
+        "exposure": exposure if isinstance(exposure, str) else float(exposure),
+        "exposure_min": float(scales.min()), "exposure_max": float(scales.max()),
+        "negative_values": int(negative), "negative_frames": int(neg_frames),
+        "timings": {"weights_exposure": round(t_weights, 4), "compose_tonemap": round(t_comp, 4),
+                    "label": round(t_label, 4), "encode": round(t_enc, 4),
+                    "png": round(t_png, 4)},
+        "frames_dir": str(fdir) if fdir is not None else None,
+        "notes": [*timeline.notes, *([writer.size_note] if writer.size_note else [])],
+        "first": timeline.times[0].isoformat(timespec="minutes"),
+        "last": timeline.times[-1].isoformat(timespec="minutes"),
+    }
+    summary["line"] = (
+        f"{out}: {n} frames {W}x{H} ({summary['first'][11:16]}-{summary['last'][11:16]}) in "
+        f"{seconds:.2f} s = {n / seconds:.1f} frames/s (compose+tonemap {t_comp:.2f} s, "
+        f"label {t_label:.2f} s, encode {t_enc:.2f} s"
+        + (f", png {t_png:.2f} s" if fdir is not None else "") + ")"
+    )
+    if print_summary:
+        print(summary["line"])
+    return summary

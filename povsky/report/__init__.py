@@ -1,0 +1,12 @@
+"""``povsky report``: stage 6, how accurate and how fast a bake is, measured.
+
+* :mod:`~povsky.report.options` - report options and their parsing.
+* :mod:`~povsky.report.run` - direct renders, bakes of every order and quality, the error split
+  (linearity, sky fit, noise) against run time.
+* :mod:`~povsky.report.markdown` - report.md.
+* :mod:`~povsky.report.stability` - ``--stability``: the tables of
+  :mod:`povsky.sky.stability` over orders and direction sets, stability.md.
+* :mod:`~povsky.report.figures` - error-against-time and side-by-side figures.
+
+Imports: every earlier stage and the shared helpers; only the CLI imports this package.
+"""

@@ -1,0 +1,78 @@
+"""Small helpers the report's parts share: logging, JSON-ready values, CSV, machine info."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import datetime as dt
+import io
+import math
+import os
+import platform
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from povsky import __version__, atomic
+from povsky.bake.context import BakeOptions
+from povsky.pov.quality import get_quality
+from povsky.pov.runner import povray_version
+from povsky.report.options import Log, ReportOptions
+
+
+def stderr_log(quiet: bool) -> Log:
+    def log(message: str) -> None:
+        if not quiet:
+            print(f"povsky report: {message}", file=sys.stderr, flush=True)
+
+    return log
+
+
+def json_ready(value: object) -> object:
+    """JSON-ready: numpy scalars to Python, non-finite floats to None, recursively."""
+    if isinstance(value, dict):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return json_ready(value.tolist())
+    if isinstance(value, (np.bool_, bool)):
+        return bool(value)
+    if isinstance(value, (np.integer, int)):
+        return int(value)
+    if isinstance(value, (np.floating, float)):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, Path):
+        return str(value)
+    return value
+
+
+def machine_info(jobs: int | None) -> dict:
+    return {"platform": platform.platform(), "machine": platform.machine(),
+            "processor": platform.processor() or None, "cpu_count": os.cpu_count(),
+            "python": platform.python_version(), "povray_version": povray_version(),
+            "povsky_version": __version__, "jobs": jobs or os.cpu_count()}
+
+
+def now_text() -> str:
+    return dt.datetime.now().astimezone().isoformat(timespec="seconds")
+
+
+def write_csv(path: Path, rows: Sequence[dict]) -> None:
+    keys: list[str] = []
+    for row in rows:
+        keys.extend(k for k in row if k not in keys)
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, fieldnames=keys, lineterminator="\n")
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: ("" if row.get(k) is None else row.get(k)) for k in keys})
+    atomic.write_text(path, buffer.getvalue())
+
+
+def quality_options(options: ReportOptions, out: Path, quality: str, order: int) -> BakeOptions:
+    return dataclasses.replace(options.base, quality=get_quality(quality), order=order,
+                               overcast="image", out=out / "bakes" / quality)

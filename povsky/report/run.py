@@ -1,0 +1,451 @@
+"""``povsky report``: how far a composite is from the truth, why, and what it costs.
+
+For every sky order N and quality preset q the report bakes the scene (reusing finished
+images), composes a set of suns under three skies -- the CIE clear sky of eq. (9) (``b = 1``),
+a partly cloudy mix (``b = 0.5`` by default, section 4.4) and the overcast sky of eq. (8)
+(``b = 0``) -- and compares the composites with direct POV-Ray renders.  The error is split
+into its three sources (section names are the JSON key prefixes):
+
+``linearity``
+    composite (order N, quality q) vs a direct render of the *same* polynomial sky
+    (``poly:N``, quality q): what the weighted sum of images loses against rendering the
+    summed light (eqs. 1-4; half-float storage, radiosity decisions).
+``sky_fit``
+    direct ``poly:N`` render vs direct exact-sky render, both at quality q: the polynomial
+    approximation of the indicatrix L3 (eq. 11 and its higher-order analogues).
+``noise``
+    direct exact render at quality q vs at the best quality of the run: render noise of the
+    preset (a lower bound: the best preset is noisy too; 0 at the best quality itself).
+``total``
+    composite (N, q) vs the direct exact render at the best quality.
+``same_quality``
+    composite (N, q) vs the direct exact render at quality q (linearity + sky fit).
+
+and separately ``overcast_fit``: the paper's v0 fit of the overcast sky inside the steerable
+basis (section 4.4; :func:`povsky.sky.steering.overcast_fit`) against the exact extra overcast
+image, from the same basis images, at ``b = 0`` and the partly cloudy ``b``.
+
+Every comparison gives the metrics of :func:`povsky.metrics.compare` (``rel_rms``,
+``psnr_db``, ``max_abs``, ``share_over_1pct``, ``share_over_5pct``); JSON keys are
+``<source>_<metric>``.  Infinite values (PSNR of identical images) are written as ``null``.
+
+Bake directory layout: one bake directory per quality, ``<out>/bakes/<quality>/``.  Images are
+keyed by their light definition (``povsky.bake.baker``), so one directory holds the basis images of
+every order, the overcast image (identical for every order, rendered once) and every direct
+render at that quality, and re-running renders nothing new.  ``manifest.json`` describes one
+bake, so the report bakes the orders one after the other, loads each bake right after baking
+it, and keeps a copy ``manifest-o<N>.json`` per order; ``manifest.json`` itself is left at
+the last order baked (``povsky bake SCENE --order N --quality q --size WxH --out
+<out>/bakes/q`` rewrites it for order N without rendering anything).
+
+Timings: a bake costs the **sum of its images' render seconds** (``seconds`` in each image
+record: one single-threaded povray process per image, several in parallel), which is the
+same on a re-run that reuses everything; the wall time of this run's bake call is reported
+too (``bake_wall_seconds``).  A direct render costs its record's render seconds (the mean
+over the exact-sky renders at that quality, rendered under the same parallelism as the basis
+images).  Composing is timed here: image weights plus ``weights @ basis`` for a day of
+``frames`` suns from the loaded basis (best of three).  The end-to-end day ratio is
+``(bake + basis load + frames x compose) / (frames x direct render)``: below 1 the bake wins;
+``day_speedup`` is its inverse.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import shutil
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from povsky import atomic
+from povsky.bake.bakedir import Bake, load_bake
+from povsky.bake.baker import bake, ensure_images
+from povsky.bake.context import BakeOptions, locked, prepare
+from povsky.bake.direct import direct_sky_light
+from povsky.compose.compositor import compose_chunks, compose_frames
+from povsky.daylight.frames import compass_to_math
+from povsky.errors import PovskyError
+from povsky.images import read_exr
+from povsky.metrics import compare
+from povsky.pov.lights import Light
+from povsky.pov.runner import JobRunner
+from povsky.report.common import (
+    json_ready,
+    machine_info,
+    now_text,
+    quality_options,
+    stderr_log,
+    write_csv,
+)
+from povsky.report.figures import error_vs_time_plot, side_by_side
+from povsky.report.markdown import format_report_md
+from povsky.report.options import (
+    COMPOSITE_SOURCES,
+    METRICS,
+    Log,
+    ReportOptions,
+    day_suns,
+    default_report_dir,
+)
+from povsky.report.stability import scene_stability
+from povsky.sky.weights import image_weights
+
+__all__ = ["run_report"]
+
+
+def _metrics(prefix: str, stats: dict) -> dict:
+    return {f"{prefix}_{m}": float(stats[m]) for m in METRICS}
+
+
+def _mean(values: Sequence[float]) -> float | None:
+    """Mean of the finite values (None if there are none)."""
+    vals = [float(v) for v in values if v is not None and math.isfinite(float(v))]
+    return float(np.mean(vals)) if vals else None
+
+
+def _aggregate(cases: Sequence[dict], prefixes: Sequence[str]) -> dict:
+    """Mean over the cases of every ``<prefix>_<metric>``, and ``<prefix>_rel_rms_max``.
+
+    PSNR is averaged over the cases whose images differ (identical images: infinite PSNR).
+    """
+    out: dict = {}
+    for p in prefixes:
+        for m in METRICS:
+            out[f"{p}_{m}"] = _mean([c.get(f"{p}_{m}") for c in cases])
+        rel = [c[f"{p}_rel_rms"] for c in cases if c.get(f"{p}_rel_rms") is not None]
+        out[f"{p}_rel_rms_max"] = max(rel) if rel else None
+    return out
+
+
+
+
+DirectKey = tuple[str, int, float]  # ("exact" | "poly:N", sun index, b)
+
+
+def _direct_lights(options: ReportOptions, bake_options: BakeOptions, exact_only: bool
+                   ) -> dict[DirectKey, Light]:
+    """Every direct light of one quality, keyed ``(kind, sun index, b)``.
+
+    ``poly:N`` at ``b = 0`` is the overcast sky alone, the same light (and so the same image)
+    as the exact overcast render.
+    """
+    lights: dict[DirectKey, Light] = {}
+    for i, sun in enumerate(options.suns):
+        for sky_name, b in options.skies:
+            kind = "overcast" if b == 0.0 else "clear"
+            light = direct_sky_light(bake_options, kind, sun, b)
+            lights[("exact", i, b)] = dataclasses.replace(
+                light, label=f"exact {sky_name} sun {sun[0]:g},{sun[1]:g}")
+            if exact_only:
+                continue
+            for n in options.orders:
+                if b == 0.0:
+                    lights[(f"poly:{n}", i, b)] = lights[("exact", i, b)]
+                    continue
+                light = direct_sky_light(bake_options, f"poly:{n}", sun, b)
+                lights[(f"poly:{n}", i, b)] = dataclasses.replace(
+                    light, label=f"poly:{n} {sky_name} sun {sun[0]:g},{sun[1]:g}")
+    return lights
+
+
+@dataclass
+class _Directs:
+    """The direct renders of one quality: image paths and records by key, and timings."""
+
+    paths: dict[DirectKey, Path] = field(default_factory=dict)
+    records: dict[DirectKey, dict] = field(default_factory=dict)
+    steps: list[dict] = field(default_factory=list)
+    _cache: dict[Path, np.ndarray] = field(default_factory=dict)
+
+    def image(self, key: DirectKey) -> np.ndarray:
+        path = self.paths[key]
+        if path not in self._cache:
+            self._cache[path] = read_exr(path, what="direct render")
+        return self._cache[path]
+
+    def exact_seconds(self) -> float:
+        secs = [r["seconds"] for k, r in self.records.items() if k[0] == "exact"]
+        return float(np.mean(secs)) if secs else float("nan")
+
+
+def _render_directs(scene: Path, options: ReportOptions, out: Path, quality: str,
+                    directs: _Directs, exact_only: bool, runner: JobRunner | None,
+                    log: Log) -> None:
+    bake_options = quality_options(options, out, quality, max(options.orders))
+    lights = _direct_lights(options, bake_options, exact_only)
+    unique = list({id(v): v for v in lights.values()}.values())
+    what = "ground truth" if exact_only else "direct renders"
+    log(f"{what} at {quality}: {len(unique)} renders "
+        f"({len(options.suns)} suns x clear/partly b={options.partly_cloudy:g}/overcast"
+        f"{'' if exact_only else ', exact and poly:N'})")
+    ctx = prepare(scene, bake_options)
+    with locked(ctx.directory):
+        records, timings = ensure_images(ctx, unique, runner, what=f"{what} ({quality})")
+    by_id = {id(light): rec for light, rec in zip(unique, records, strict=True)}
+    for key, light in lights.items():
+        rec = by_id[id(light)]
+        directs.records[key] = rec
+        directs.paths[key] = ctx.directory / rec["file"]
+    directs.steps.append({"what": what, "renders": len(unique), "rendered": timings["rendered"],
+                          "reused": timings["reused"],
+                          "wall_seconds": float(timings["wall_seconds"])})
+    log(f"{what} at {quality}: {timings['rendered']} rendered, {timings['reused']} reused, "
+        f"{timings['wall_seconds']:.1f} s")
+
+
+
+def _composite(bake_: Bake, basis: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    return next(compose_frames(basis, weights, bake_.height, bake_.width))
+
+
+def _time_compose(bake_: Bake, basis: np.ndarray, frames: int, repeats: int = 3) -> float:
+    """Seconds per frame: weights + ``weights @ basis`` for a day of ``frames``.
+
+    The best of ``repeats`` timed runs after one untimed warm-up (BLAS start-up, page faults).
+    """
+    suns = day_suns(frames)
+    best = math.inf
+    for _first, _block in compose_chunks(basis, bake_.weights(suns[:1], 1.0, lamps_gain=0.0)):
+        pass
+    for _ in range(repeats):
+        start = time.perf_counter()
+        w = bake_.weights(suns, 1.0, lamps_gain=0.0)
+        for _first, _block in compose_chunks(basis, w):
+            pass
+        best = min(best, time.perf_counter() - start)
+    return best / frames
+
+
+
+def _analyse(options: ReportOptions, quality: str, order: int, bake_: Bake,
+             directs: dict[str, _Directs], best: str) -> tuple[list[dict], list[dict], dict]:
+    """Cases (composite errors) and overcast-fit cases of one bake, and the worst clear sun."""
+    basis = bake_.load_basis()
+    here, truth = directs[quality], directs[best]
+    cases: list[dict] = []
+    for i, sun in enumerate(options.suns):
+        s = compass_to_math(*sun)[None]
+        for sky_name, b in options.skies:
+            comp = _composite(bake_, basis, bake_.weights(s, b, lamps_gain=0.0))
+            poly = here.image((f"poly:{order}", i, b))
+            exact = here.image(("exact", i, b))
+            case = {"quality": quality, "order": order, "sun": i, "azimuth": sun[0],
+                    "elevation": sun[1], "sky": sky_name, "b": b}
+            case |= _metrics("linearity", compare(comp, poly))
+            case |= _metrics("sky_fit", compare(poly, exact))
+            case |= _metrics("total", compare(comp, truth.image(("exact", i, b))))
+            case |= _metrics("same_quality", compare(comp, exact))
+            cases.append(case)
+    # the paper's v0: the overcast sky fitted inside the steerable basis (no overcast column)
+    spec_v0 = dataclasses.replace(bake_.spec, overcast_image=False)
+    keep = [k for k, kind in enumerate(bake_.kinds) if kind != "overcast"]
+    basis_v0 = np.ascontiguousarray(basis[keep])
+    fit_cases: list[dict] = []
+    for i, sun in enumerate(options.suns):
+        s = compass_to_math(*sun)[None]
+        for sky_name, b in options.skies:
+            if b == 1.0:
+                continue
+            comp = _composite(bake_, basis, bake_.weights(s, b, lamps_gain=0.0))
+            comp_v0 = _composite(bake_, basis_v0, image_weights(spec_v0, s, b, lamps_gain=0.0))
+            exact = here.image(("exact", i, b))
+            case = {"quality": quality, "order": order, "sun": i, "azimuth": sun[0],
+                    "elevation": sun[1], "sky": sky_name, "b": b}
+            case |= _metrics("overcast_fit", compare(comp_v0, comp))
+            case |= _metrics("overcast_fit_vs_direct", compare(comp_v0, exact))
+            case |= _metrics("overcast_image_vs_direct", compare(comp, exact))
+            fit_cases.append(case)
+    clear = [c for c in cases if c["sky"] == "clear"]
+    worst = max(clear, key=lambda c: c["total_rel_rms"])
+    return cases, fit_cases, {"worst_clear_sun": worst["sun"],
+                              "overcast_fit_sky_rel_rms": spec_v0.overcast_relative_rms}
+
+
+def _side_by_side(options: ReportOptions, out: Path, bake_: Bake, order: int, sun_index: int,
+                  truth: _Directs, scene: Path) -> Path:
+    sun = options.suns[sun_index]
+    s = compass_to_math(*sun)[None]
+    comp = _composite(bake_, bake_.load_basis(), bake_.weights(s, 1.0, lamps_gain=0.0))
+    direct = truth.image(("exact", sun_index, 1.0))
+    path = out / f"side_by_side_o{order}.png"
+    side_by_side(direct, comp, path,
+                 f"{scene.name}: order {order}, {options.best_quality}, clear sky, sun "
+                 f"az {sun[0]:g} el {sun[1]:g} (worst of the suns)")
+    return path
+
+
+# --------------------------------------------------------------------------------------------
+# the report
+# --------------------------------------------------------------------------------------------
+
+
+def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = None,
+               log: Log | None = None) -> dict:
+    """Run ``povsky report`` on ``scene`` and write its files; return the report (JSON-ready).
+
+    Writes into ``options.out`` (default ``SCENE.report/``): ``report.md``, ``report.json``,
+    ``report.csv`` (one row per order x quality), ``cases.csv`` (one row per comparison),
+    ``error_vs_time.png``, ``side_by_side_o<N>.png``; bakes and direct renders live in
+    ``bakes/<quality>/``.  Every finished render is reused on a re-run.
+    """
+    scene = Path(scene)
+    if not scene.is_file():
+        raise PovskyError(f"{scene}: no such scene file")
+    out = Path(options.out or default_report_dir(scene)).absolute()
+    log = log or stderr_log(options.base.quiet)
+    start = time.perf_counter()
+    best = options.best_quality
+    size = options.base.size
+    log(f"{scene} at {size[0]}x{size[1]}: orders {','.join(map(str, options.orders))}, "
+        f"qualities {','.join(options.qualities)} (ground truth: {best}), "
+        f"{len(options.suns)} suns; writing {out}")
+
+    directs = {q: _Directs() for q in options.qualities}
+    _render_directs(scene, options, out, best, directs[best], True, runner, log)
+
+    rows: list[dict] = []
+    cases: list[dict] = []
+    fit_cases: list[dict] = []
+    noise_cases: list[dict] = []
+    stability_rows: list[dict] = []
+    bakes_info: list[dict] = []
+    figures: dict[str, str] = {}
+    for quality in options.qualities:
+        _render_directs(scene, options, out, quality, directs[quality], False, runner, log)
+        for i, sun in enumerate(options.suns):
+            for sky_name, b in options.skies:
+                key = ("exact", i, b)
+                noise_cases.append({"quality": quality, "sun": i, "azimuth": sun[0],
+                                    "elevation": sun[1], "sky": sky_name, "b": b}
+                                   | _metrics("noise", compare(directs[quality].image(key),
+                                                               directs[best].image(key))))
+        q_noise = [c for c in noise_cases if c["quality"] == quality]
+        direct_seconds = directs[quality].exact_seconds()
+        for order in options.orders:
+            bake_options = quality_options(options, out, quality, order)
+            log(f"bake {quality} order {order}: {(order + 1) ** 2} sky images + overcast")
+            result = bake(scene, bake_options, runner)
+            log(result.summary())
+            atomic.atomic_write(result.directory / f"manifest-o{order}.json",
+                                lambda tmp, d=result.directory: shutil.copyfile(
+                                    d / "manifest.json", tmp))
+            t0 = time.perf_counter()
+            bake_ = load_bake(result.directory)
+            load_seconds = time.perf_counter() - t0
+            images = result.manifest["images"]
+            bake_seconds = float(sum(im["seconds"] for im in images))
+            log(f"compare {quality} order {order}: "
+                f"{len(options.suns) * len(options.skies)} composites")
+            c, f, extra = _analyse(options, quality, order, bake_, directs, best)
+            cases += c
+            fit_cases += f
+            per_frame = _time_compose(bake_, bake_.load_basis(), options.frames)
+            day_povsky = bake_seconds + load_seconds + options.frames * per_frame
+            day_direct = options.frames * direct_seconds
+            row = {"order": order, "quality": quality, "images": len(images),
+                   "directions": bake_options.direction_set,
+                   "bake_render_seconds": bake_seconds,
+                   "bake_wall_seconds": float(result.timings["wall_seconds"]),
+                   "bake_rendered": result.timings["rendered"],
+                   "bake_reused": result.timings["reused"],
+                   "basis_load_seconds": load_seconds,
+                   "compose_seconds_per_frame": per_frame,
+                   "direct_seconds": direct_seconds,
+                   "day_frames": options.frames,
+                   "day_povsky_seconds": day_povsky,
+                   "day_direct_seconds": day_direct,
+                   "day_time_ratio": day_povsky / day_direct if day_direct > 0 else None,
+                   "day_speedup": day_direct / day_povsky if day_povsky > 0 else None,
+                   "cases": len(c)}
+            row |= _aggregate(c, COMPOSITE_SOURCES)
+            row |= _aggregate(q_noise, ("noise",))
+            for sky_name, _b in options.skies:
+                sub = _aggregate([x for x in c if x["sky"] == sky_name], ("total", "sky_fit",
+                                                                          "linearity"))
+                row |= {f"{sky_name}_{k}": v for k, v in sub.items()
+                        if k.endswith(("_rel_rms", "_rel_rms_max", "_psnr_db"))}
+            row |= _aggregate(f, ("overcast_fit", "overcast_fit_vs_direct",
+                                  "overcast_image_vs_direct"))
+            for sky_name, _b in options.skies[1:]:
+                sub = [x for x in f if x["sky"] == sky_name]
+                row[f"overcast_fit_{sky_name}_rel_rms"] = _mean(
+                    [x["overcast_fit_rel_rms"] for x in sub])
+                row[f"overcast_fit_vs_direct_{sky_name}_rel_rms"] = _mean(
+                    [x["overcast_fit_vs_direct_rel_rms"] for x in sub])
+                row[f"overcast_image_vs_direct_{sky_name}_rel_rms"] = _mean(
+                    [x["overcast_image_vs_direct_rel_rms"] for x in sub])
+            row["overcast_fit_sky_rel_rms"] = extra["overcast_fit_sky_rel_rms"]
+            rows.append(row)
+            stab = scene_stability(bake_)
+            stability_rows.append({"quality": quality, "order": order} | stab)
+            bakes_info.append({"quality": quality, "order": order,
+                               "directory": str(result.directory),
+                               "manifest": f"manifest-o{order}.json",
+                               "rendered": result.timings["rendered"],
+                               "reused": result.timings["reused"],
+                               "wall_seconds": float(result.timings["wall_seconds"])})
+            log(f"{quality} order {order}: linearity {row['linearity_rel_rms']:.2e}, sky fit "
+                f"{row['sky_fit_rel_rms']:.2e}, total {row['total_rel_rms']:.2e}; "
+                f"{per_frame * 1e3:.2f} ms/frame; day speed-up {row['day_speedup']:.3g}x")
+            if quality == best:
+                path = _side_by_side(options, out, bake_, order, extra["worst_clear_sun"],
+                                     directs[best], scene)
+                figures[f"side_by_side_o{order}"] = path.name
+            del bake_
+
+    plot_rows = [{"label": f"N={r['order']} {r['quality']}", "order": r["order"],
+                  "quality": r["quality"], "seconds": r["day_povsky_seconds"],
+                  "error": r["total_rel_rms"], "kind": "composite"} for r in rows]
+    for quality in options.qualities:
+        r = next(x for x in rows if x["quality"] == quality)
+        plot_rows.append({"label": f"direct {quality}", "order": None, "quality": quality,
+                          "seconds": r["day_direct_seconds"], "error": r["noise_rel_rms"] or 0.0,
+                          "kind": "direct"})
+    error_vs_time_plot(plot_rows, out / "error_vs_time.png",
+                       f"{scene.name} {size[0]}x{size[1]}: a {options.frames}-frame day",
+                       error_label=f"total relative RMS error (vs direct {best})")
+    figures["error_vs_time"] = "error_vs_time.png"
+
+    renders = {q: directs[q].steps for q in options.qualities}
+    rendered_total = (sum(s["rendered"] for q in renders for s in renders[q])
+                      + sum(b["rendered"] for b in bakes_info))
+    report = {
+        "format": 1,
+        "date": now_text(),
+        "machine": machine_info(options.base.jobs),
+        "scene": str(scene.resolve()),
+        "out": str(out),
+        "size": list(size),
+        "orders": list(options.orders),
+        "qualities": list(options.qualities),
+        "best_quality": best,
+        "suns": [{"azimuth": a, "elevation": e} for a, e in options.suns],
+        "skies": [{"sky": n, "b": b} for n, b in options.skies],
+        "partly_cloudy_b": options.partly_cloudy,
+        "day_frames": options.frames,
+        "sky_model": options.base.sky,
+        "fit": options.base.fit,
+        "bake_layout": "one bake directory per quality: images keyed by light, shared by "
+                       "every order and the direct renders; manifest-o<N>.json per order",
+        "rows": rows,
+        "cases": cases,
+        "noise_cases": noise_cases,
+        "overcast_fit_cases": fit_cases,
+        "scene_stability": stability_rows,
+        "renders": {"direct": renders, "bakes": bakes_info, "rendered_total": rendered_total},
+        "figures": figures,
+        "wall_seconds": time.perf_counter() - start,
+    }
+    report = json_ready(report)
+    atomic.write_json(out / "report.json", report)
+    write_csv(out / "report.csv", report["rows"])
+    write_csv(out / "cases.csv", report["cases"] + report["noise_cases"]
+               + report["overcast_fit_cases"])
+    atomic.write_text(out / "report.md", format_report_md(report))
+    log(f"wrote {out / 'report.md'} ({rendered_total} images rendered, "
+        f"{report['wall_seconds']:.1f} s)")
+    return report

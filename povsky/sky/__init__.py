@@ -1,0 +1,21 @@
+"""The sky's pure mathematics: stage 1 of the pipeline.
+
+Sky models of the separable form ``phi(u) f(u . s)`` (CIE general skies, the paper's clear and
+overcast skies, eqs. (8)-(9)), polynomial fits of the indicatrix (eq. (11)), real spherical
+harmonics, steering weights (eqs. (5)-(7), (12)-(13)), direction sets, key suns of a request,
+per-frame image weights, and the diagnostics and numerical stability of a basis.
+
+Imports: numpy/scipy and :mod:`povsky.errors` / :mod:`povsky.atomic` only. Nothing here knows
+POV-Ray, a bake directory, a date or an image file (``tests/test_layout.py`` checks it).
+
+* :mod:`~povsky.sky.models` - CIE skies, L1/L2/L3 (section 4.3), zenith luminances.
+* :mod:`~povsky.sky.fit` - Legendre least-squares fits of L3 of any order.
+* :mod:`~povsky.sky.sh` - real spherical harmonics.
+* :mod:`~povsky.sky.steering` - steering weights by SH + SVD pseudo-inverse; overcast v0.
+* :mod:`~povsky.sky.directions` - the paper's and the optimised direction sets.
+* :mod:`~povsky.sky.scales` - each frame's clear and overcast scales (eq. (12), section 4.4).
+* :mod:`~povsky.sky.keysuns` - request-aware bases: key suns, least-squares weights.
+* :mod:`~povsky.sky.weights` - a bake's per-frame image weights.
+* :mod:`~povsky.sky.diagnostics`, :mod:`~povsky.sky.stability` - conditioning, noise gain,
+  sweeps, negativity of composites.
+"""

@@ -1,0 +1,237 @@
+"""The package's layout: imports run one way along the pipeline (docs/design.md).
+
+sky -> daylight -> pov -> bake -> compose -> report -> cli, with the shared helpers
+(``errors``, ``atomic``, ``images``, ``metrics``) usable from every stage that needs them.
+The graph is read from the source with :mod:`ast` (every import, also those inside functions,
+except ``if TYPE_CHECKING:`` blocks, which only annotate).
+"""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "povsky"
+
+#: Importable from anywhere: errors and atomic writes (and the package root's ``__version__``).
+BASE = ("povsky.errors", "povsky.atomic")
+#: Shared file and number helpers (no stage of their own).
+SHARED = ("povsky.images", "povsky.metrics")
+
+#: What each stage may import directly (module prefixes; itself is always allowed).
+ALLOWED: dict[str, tuple[str, ...]] = {
+    "povsky.errors": (),
+    "povsky.atomic": ("povsky.errors",),
+    "povsky.images": BASE,
+    "povsky.metrics": BASE,
+    "povsky.sky": BASE,
+    "povsky.daylight": BASE,
+    "povsky.pov": (*BASE, "povsky.sky", "povsky.daylight"),
+    "povsky.bake": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.pov"),
+    "povsky.compose": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.bake.bakedir"),
+    "povsky.report": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.pov",
+                      "povsky.bake", "povsky.compose"),
+    "povsky.view": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.bake.bakedir",
+                    "povsky.compose"),
+    "povsky.cli": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.pov", "povsky.bake",
+                   "povsky.compose", "povsky.report", "povsky.view"),
+}
+#: Never reachable, even through other modules, from these stages.
+NEVER_REACHES: dict[str, tuple[str, ...]] = {
+    "povsky.sky": ("povsky.pov", "povsky.bake", "povsky.compose", "povsky.report"),
+    "povsky.daylight": ("povsky.pov", "povsky.bake", "povsky.compose", "povsky.report"),
+    "povsky.pov": ("povsky.compose", "povsky.bake", "povsky.report"),
+    "povsky.compose": ("povsky.pov",),
+}
+
+
+def _module_name(path: Path, root: Path) -> str:
+    parts = list(path.relative_to(root.parent).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def _is_type_checking(node: ast.If) -> bool:
+    test = node.test
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING")
+
+
+def imports_of(source: str, module: str, is_package: bool = False) -> set[str]:
+    """The povsky modules that ``source`` (the text of ``module``) imports, anywhere in it."""
+    found: set[str] = set()
+    package = module if is_package else module.rpartition(".")[0]
+
+    def visit(node: ast.AST) -> None:
+        if isinstance(node, ast.If) and _is_type_checking(node):
+            for sub in node.orelse:
+                visit(sub)
+            return
+        if isinstance(node, ast.Import):
+            found.update(a.name for a in node.names if a.name.split(".")[0] == "povsky")
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - node.level + 1]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if target.split(".")[0] == "povsky":
+                found.add(target)
+                # ``from povsky.sky import fit`` imports the submodule povsky.sky.fit
+                found.update(f"{target}.{a.name}" for a in node.names)
+        for child in ast.iter_child_nodes(node):
+            visit(child)
+
+    visit(ast.parse(source))
+    return found
+
+
+def import_graph(root: Path = PACKAGE) -> dict[str, set[str]]:
+    """Module -> the povsky modules it imports (only names that are modules of the tree)."""
+    sources = {_module_name(p, root): p for p in sorted(root.rglob("*.py"))}
+    graph = {}
+    for name, path in sources.items():
+        raw = imports_of(path.read_text(), name, path.name == "__init__.py")
+        graph[name] = {m for m in raw if m in sources and m != name}
+    return graph
+
+
+def _stage(module: str, stages: Iterable[str]) -> str | None:
+    best = None
+    for s in stages:
+        if (module == s or module.startswith(s + ".")) and (best is None or len(s) > len(best)):
+            best = s
+    return best
+
+
+def _within(module: str, prefixes: Iterable[str]) -> bool:
+    return any(module == p or module.startswith(p + ".") for p in prefixes)
+
+
+def violations(graph: Mapping[str, set[str]]) -> list[str]:
+    """Every import that breaks :data:`ALLOWED` or :data:`NEVER_REACHES`, as text."""
+    out = []
+    for module, targets in sorted(graph.items()):
+        if module == "povsky":  # the package root holds ``__version__`` and imports nothing
+            out.extend(f"povsky/__init__.py imports {t}" for t in sorted(targets))
+            continue
+        stage = _stage(module, ALLOWED)
+        if stage is None:
+            out.append(f"{module}: not in any stage of the layout (add it to ALLOWED)")
+            continue
+        for t in sorted(targets):
+            if t == "povsky" and module != "povsky":
+                continue
+            if not _within(t, (stage, *ALLOWED[stage])):
+                out.append(f"{module} imports {t}, outside what {stage} may import")
+    for module in sorted(graph):
+        stage = _stage(module, NEVER_REACHES)
+        if stage is None:
+            continue
+        seen, todo = set(), [module]
+        while todo:
+            m = todo.pop()
+            for t in graph.get(m, ()):
+                if t not in seen:
+                    seen.add(t)
+                    todo.append(t)
+        for t in sorted(seen):
+            if _within(t, NEVER_REACHES[stage]):
+                out.append(f"{module} reaches {t} (through its imports): {stage} must not")
+    return out
+
+
+def cycles(graph: Mapping[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    out: list[list[str]] = []
+
+    def strong(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in graph.get(v, ()):
+            if w not in index:
+                strong(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            strong(v)
+    return out
+
+
+def test_imports_run_one_way():
+    graph = import_graph()
+    assert "povsky.sky.weights" in graph and "povsky.compose.compositor" in graph
+    assert violations(graph) == []
+
+
+def test_no_import_cycles():
+    graph = import_graph()
+    # package __init__ modules re-export nothing, so a cycle is always between real modules
+    assert cycles(graph) == []
+
+
+def test_every_stage_says_its_job_and_direction():
+    for stage in ("sky", "daylight", "pov", "bake", "compose", "report"):
+        doc = ast.get_docstring(ast.parse((PACKAGE / stage / "__init__.py").read_text()))
+        assert doc and "imports" in doc.lower(), f"povsky/{stage}/__init__.py: say its imports"
+
+
+def test_no_module_outgrows_one_job():
+    long = {p.relative_to(PACKAGE.parent).as_posix(): n for p in PACKAGE.rglob("*.py")
+            if (n := len(p.read_text().splitlines())) > 800}
+    assert long == {}
+
+
+@pytest.mark.parametrize(("module", "source", "needle"), [
+    ("povsky.sky.fit", "from povsky.pov.scene import analyze\n", "outside what povsky.sky"),
+    ("povsky.daylight.sun", "def f():\n    import povsky.compose.video\n", "outside"),
+    ("povsky.pov.rewrite", "from povsky.compose import tonemap\n", "outside what povsky.pov"),
+    ("povsky.compose.video", "from povsky.bake.baker import bake\n", "outside"),
+    ("povsky.compose.video", "from ..bake import baker\n", "outside"),
+])
+def test_the_checker_catches_a_wrong_import(module, source, needle):
+    graph = import_graph()
+    fake = imports_of(source, module)
+    graph[module] = graph.get(module, set()) | {m for m in fake if m in graph}
+    found = violations(graph)
+    assert any(module in v and needle in v for v in found), found
+
+
+def test_the_checker_catches_an_indirect_reach_and_a_cycle():
+    graph = import_graph()
+    # compose may read the bake directory, but if that reader pulled in POV-Ray code...
+    graph["povsky.bake.bakedir"] = graph["povsky.bake.bakedir"] | {"povsky.pov.runner"}
+    assert any("povsky.compose" in v and "reaches povsky.pov.runner" in v
+               for v in violations(graph))
+    graph = import_graph()
+    graph["povsky.sky.keysuns"] = graph["povsky.sky.keysuns"] | {"povsky.sky.weights"}
+    assert ["povsky.sky.keysuns", "povsky.sky.weights"] in cycles(graph)
+
+
+def test_type_checking_imports_are_not_counted():
+    src = ("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
+           "    from povsky.pov.scene import X\nelse:\n    from povsky.sky import fit\n")
+    assert imports_of(src, "povsky.sky.models") == {"povsky.sky", "povsky.sky.fit"}
