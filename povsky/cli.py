@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import click
+import numpy as np
 
 from povsky import __version__
 from povsky.errors import PovskyError
@@ -161,17 +162,20 @@ def _parse_sun(text: str) -> tuple[float, float]:
 @click.option("--cloudiness", "b", type=float, default=1.0, show_default=True,
               help="b in [0,1]: 1 clear, 0 overcast (section 4.4).")
 @click.option("--lamps", "lamps_on", is_flag=True, help="Keep the scene's own lamps on.")
+@click.option("--with-sun", is_flag=True,
+              help="Add the sun's beam and disc (gensky, scaled by b): the ground truth of a "
+                   "composite with the sun.")
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
               help="Output EXR (linear).")
 @bake_options
 @_fail_cleanly
-def render(scene, sun, kind, b, lamps_on, output, **kwargs):
+def render(scene, sun, kind, b, lamps_on, with_sun, output, **kwargs):
     """Render SCENE once directly for one sky, with the bake's settings (for checking)."""
     from povsky.bake.baker import render_light
     from povsky.bake.direct import direct_sky_light
 
     options = make_bake_options(**kwargs)
-    light = direct_sky_light(options, kind, _parse_sun(sun), b, lamps_on)
+    light = direct_sky_light(options, kind, _parse_sun(sun), b, lamps_on, with_sun=with_sun)
     path, timings = render_light(scene, options, light, output)
     click.echo(f"rendered {path} in {timings['wall_seconds']:.1f} s "
                f"({'reused' if timings['reused'] else 'rendered'})", err=True)
@@ -247,13 +251,18 @@ def plan_options(func):
                           "least squares."),
         click.option("--max-order", type=int, default=8, show_default=True,
                      help="Highest order the --tolerance pilot tries."),
+        click.option("--no-sun", is_flag=True,
+                     help="Leave the sun's beam out (the paper's sky-only basis)."),
+        click.option("--sun-key-spacing", type=float, default=None,
+                     help="Degrees of sun path between the key suns of the sun's bounced "
+                          "light (default 15)."),
     ]
     for option in reversed(options):
         func = option(func)
     return func
 
 
-_PLAN_KEYS = ("tolerance", "full", "key_tolerance", "max_order")
+_PLAN_KEYS = ("tolerance", "full", "key_tolerance", "max_order", "no_sun", "sun_key_spacing")
 
 
 def _plan_kwargs(kwargs: dict) -> dict:
@@ -276,9 +285,13 @@ def _plan_for(scene: Path, options, timeline, plan_kw: dict, *, bake_it: bool):
     if plan_kw["tolerance"] is not None and _given("order"):
         raise PovskyError("give --order N or --tolerance T, not both (the tolerance picks "
                           "the order)")
+    from povsky.bake.sun import DEFAULT_KEY_SPACING
+
     kw = {"tolerance": plan_kw["tolerance"], "full": plan_kw["full"],
           "key_tolerance": plan_kw["key_tolerance"], "max_order": plan_kw["max_order"],
-          "fits": (options.fit,) if _given("fit") else None}
+          "fits": (options.fit,) if _given("fit") else None,
+          "sun": not plan_kw["no_sun"] and timeline is not None,
+          "sun_key_spacing": plan_kw["sun_key_spacing"] or DEFAULT_KEY_SPACING}
     request = Request.from_timeline(timeline) if timeline is not None else None
     if bake_it:
         return plan_and_bake(scene, options, request, **kw)
@@ -354,6 +367,18 @@ def _load(bake_dir: Path):
     return load_bake(bake_dir)
 
 
+def _with_sun_for(bake_dir: Path, bake, suns, b, what: str):
+    """``bake``, after rendering what ``suns``/``b`` need of the sun into it (cached)."""
+    from povsky.bake.sun import extend_sun
+
+    timings = extend_sun(bake.path, suns, b, quiet=False)
+    if timings is None:
+        return bake
+    click.echo(f"rendered the sun for {what}: {timings['rendered']} images "
+               f"({timings['reused']} reused) in {timings['wall_seconds']:.1f} s", err=True)
+    return _load(bake_dir)
+
+
 @main.command()
 @click.argument("bake_dir", type=click.Path(path_type=Path))
 @day_options
@@ -370,6 +395,7 @@ def weights(bake_dir, lamps_gain, as_json, as_csv, **kwargs):
     timeline = _timeline(**_day_kwargs(kwargs))
     table = weights_table(timeline, bake.weights(timeline.suns, timeline.b, lamps_gain),
                           images=bake.kinds)
+    _add_illuminances(table, bake, timeline)
     if as_csv:
         click.echo(weights_csv_text(table), nl=False)
     elif as_json:
@@ -379,6 +405,23 @@ def weights(bake_dir, lamps_gain, as_json, as_csv, **kwargs):
             w = " ".join(f"{v:+.4g}" for v in frame["weights"])
             click.echo(f"{frame['time']}  az {frame['azimuth']:6.1f}  el {frame['elevation']:5.1f}"
                        f"  b {frame['b']:.2f}  {w}")
+
+
+def _add_illuminances(table: dict, bake, timeline) -> None:
+    """Each frame's sun (direct normal, klux) and sky (horizontal, klux) illuminance."""
+    from povsky.daylight.photometry import beam_normal_illuminance
+    from povsky.sky.illuminance import horizontal_illuminance
+
+    el = np.degrees(np.arcsin(np.clip(np.asarray(timeline.suns)[:, 2], -1.0, 1.0)))
+    beam = beam_normal_illuminance(el, timeline.b)
+    sky = horizontal_illuminance(bake.spec.sky, timeline.suns, timeline.b,
+                                 bake.spec.turbidity)
+    table["illuminance"] = {"model": "gensky clear sky (CIE sky, eq. 9; gensky sun)",
+                            "units": "klux"}
+    for frame, e_n, e_s, h in zip(table["frames"], beam, sky, el, strict=True):
+        frame["sun_normal_klux"] = round(float(e_n), 4)
+        frame["sun_horizontal_klux"] = round(float(e_n * max(np.sin(np.radians(h)), 0.0)), 4)
+        frame["sky_horizontal_klux"] = round(float(e_s), 4)
 
 
 def compose_options(func):
@@ -416,11 +459,17 @@ def _exposure(text: str | None, default: str) -> str | float:
 @day_options
 @compose_options
 @click.option("--label", is_flag=True, help="Draw the clock on the PNG.")
+@click.option("--no-sun", "compose_no_sun", is_flag=True,
+              help="Compose the sky only (the paper's composite), without the sun's beam.")
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
               help="out.png (tone mapped) or out.exr (linear, with metadata).")
 @_fail_cleanly
-def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, label, output, **kwargs):
-    """One re-rendered image for a sun position or a date, time and place."""
+def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, label, compose_no_sun, output,
+          **kwargs):
+    """One re-rendered image for a sun position or a date, time and place.
+
+    With the sun (the default) a sun this bake has not rendered yet gets its direct-sun image
+    (and, if the bake's keys do not reach it, its bounced light) rendered now, cached."""
     from povsky.compose.outputs import still as render_still
     from povsky.daylight.frames import compass_to_math
 
@@ -440,9 +489,13 @@ def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, label, output, **
         day.update(start=clock, end=clock, keep_night=True)
         timeline = _timeline(**day)
         target, b, when, place = timeline.frame(0), None, timeline.times[0], timeline.place
+    if not compose_no_sun:
+        vec = target.sun if hasattr(target, "sun") else target
+        bval = target.b if hasattr(target, "b") else b
+        bake = _with_sun_for(bake_dir, bake, [vec], [bval], "this still")
     info = render_still(bake, target, b, out_path=output, exposure=_exposure(exposure, "frame"),
                         tonemap=tonemap, lamps_gain=lamps_gain, time=when, place=place,
-                        label=label)
+                        label=label, with_sun=not compose_no_sun)
     click.echo(f"{output}: sun az {info['azimuth']:.1f} el {info['elevation']:.1f}, "
                f"b {info['b']:.2f}, in {info['seconds']:.2f} s", err=True)
 
@@ -476,26 +529,26 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, fps, frames_dir, show_
     source = scene_or_bake or DEFAULT_SCENE
     _output_dir_for(output)
     bake_seconds = 0.0
+    with_sun = not plan_kw["no_sun"]
     if source.suffix.lower() == ".pov":
-        from povsky.bake.baker import bake as run_bake
-
-        if plan_kw["full"] and plan_kw["tolerance"] is None:
-            result = run_bake(source, options)
-        else:
-            plan, result = _plan_for(source, options, timeline, plan_kw, bake_it=True)
-            click.echo(plan.summary(), err=True)
+        plan, result = _plan_for(source, options, timeline, plan_kw, bake_it=True)
+        click.echo(plan.summary(), err=True)
         click.echo(result.summary(), err=True)
         bake_dir, bake_seconds = result.directory, result.timings["wall_seconds"]
+        bake = _load(bake_dir)
     else:
         if plan_kw["tolerance"] is not None or plan_kw["full"]:
             raise PovskyError("--tolerance and --full plan a bake: give the scene (.pov), not "
                               "a bake directory")
         bake_dir = source
-    summary = render_animate(_load(bake_dir), timeline, output, fps=fps,
+        bake = _load(bake_dir)
+        if with_sun:
+            bake = _with_sun_for(bake_dir, bake, timeline.suns, timeline.b, "this day")
+    summary = render_animate(bake, timeline, output, fps=fps,
                              exposure=_exposure(exposure, "day"), tonemap=tonemap,
                              lamps_gain=lamps_gain, frames_dir=frames_dir,
                              progress=not options.quiet, show_date=show_date,
-                             print_summary=False)
+                             print_summary=False, with_sun=with_sun)
     for note in summary["notes"]:
         click.echo(f"note: {note}", err=True)
     click.echo(f"{summary['line']}; total {time.perf_counter() - start:.1f} s "

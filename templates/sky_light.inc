@@ -4,10 +4,8 @@
 #version 3.7;
 global_settings {
 ${ambient_light}
-  radiosity {
 ${radiosity}
-  }
 }
 background { rgb 0 }
-${sky_sphere}
+${sky_sphere}${sun}
 #version POVSKY_SAVED_VERSION;

@@ -47,6 +47,7 @@ class Bake:
     height: int
     _basis: np.ndarray | None = field(default=None, repr=False)
     _spec: object | None = field(default=None, repr=False)
+    _sun_basis: np.ndarray | None = field(default=None, repr=False)
 
     # -- shape ---------------------------------------------------------------------------
     @property
@@ -213,6 +214,123 @@ class Bake:
                 f"images; {_RERUN}"
             )
         return w
+
+    # -- the sun (povsky.bake.sun) --------------------------------------------------------
+    @property
+    def sun(self) -> dict | None:
+        """The manifest's ``sun`` section (direct frames, keys of the bounced light), if any."""
+        section = self.manifest.get("sun")
+        return section if isinstance(section, dict) else None
+
+    def _sun_path(self, entry: dict) -> Path:
+        f = Path(entry["file"])
+        return f if f.is_absolute() else self.path / f
+
+    def _read_sun_image(self, path: Path, what: str) -> np.ndarray:
+        if not path.is_file():
+            raise PovskyError(f"{what} {path} is missing; {_RERUN}")
+        img = read_exr(path, what=what)
+        if img.shape != (self.height, self.width, 3) or not np.all(np.isfinite(img)):
+            raise PovskyError(f"{what} {path} is not a finite {self.width}x{self.height} "
+                              f"image; {_RERUN}")
+        return img
+
+    @property
+    def sun_keys(self) -> np.ndarray:
+        """Key suns (K, 3) of the bounced light, in path order."""
+        entries = (self.sun or {}).get("indirect", [])
+        return np.asarray([e["direction"] for e in entries], dtype=float).reshape(-1, 3)
+
+    def load_sun_basis(self) -> np.ndarray:
+        """The bounced-light images (2K, H*W*3) float32: K ``sun-total`` then K ``sun-bare``."""
+        if self._sun_basis is None:
+            entries = (self.sun or {}).get("indirect", [])
+            rows = np.empty((2 * len(entries), self.width * self.height * 3), dtype=np.float32)
+            for j, e in enumerate(entries):
+                for part, offset in (("total", 0), ("bare", len(entries))):
+                    img = self._read_sun_image(self._sun_path(e[part]),
+                                               f"sun key image ({part})")
+                    rows[offset + j] = img.reshape(-1)
+            self._sun_basis = rows
+        return self._sun_basis
+
+    def beam_colours(self, suns, b) -> np.ndarray:
+        """Each frame's beam colour ``b E_n / pi`` (F,) (:mod:`povsky.daylight.photometry`)."""
+        from povsky.daylight.photometry import beam_colour
+
+        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+        suns = suns / np.linalg.norm(suns, axis=1, keepdims=True)
+        el = np.degrees(np.arcsin(np.clip(suns[:, 2], -1.0, 1.0)))
+        return beam_colour(el, np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],)))
+
+    def sun_weights(self, suns, b) -> np.ndarray:
+        """Weights (F, 2K) of :meth:`load_sun_basis`: ``C_f w_fj`` on the totals, minus that
+        on the bare renders (the interpolated bounced light, scaled by the beam)."""
+        from povsky.daylight.sunpath import interpolation_weights
+
+        colours = self.beam_colours(suns, b)
+        keys = self.sun_keys
+        if keys.shape[0] == 0:
+            return np.zeros((colours.shape[0], 0))
+        w, _ = interpolation_weights(keys, np.asarray(suns, dtype=float).reshape(-1, 3))
+        cw = colours[:, None] * w
+        return np.hstack([cw, -cw])
+
+    def direct_sun_files(self, suns, b) -> list[Path | None]:
+        """Per frame the direct-sun image of its own sun (None: no beam in that frame).
+
+        PovskyError, with what to do, when a lit frame has no direct-sun image in this bake
+        or lies farther from the bounced light's keys than their spacing.
+        """
+        from povsky.daylight.frames import math_to_compass
+        from povsky.daylight.sunpath import interpolation_weights
+
+        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+        suns = suns / np.linalg.norm(suns, axis=1, keepdims=True)
+        colours = self.beam_colours(suns, b)
+        section = self.sun or {}
+        entries = section.get("direct", [])
+        known = np.asarray([e["direction"] for e in entries], dtype=float).reshape(-1, 3)
+        out: list[Path | None] = []
+        missing = []
+        for i, s in enumerate(suns):
+            if colours[i] <= 0:
+                out.append(None)
+                continue
+            j = int(np.argmax(known @ s)) if known.shape[0] else -1
+            if j < 0 or float(known[j] @ s) < 1.0 - 1e-12:
+                missing.append(i)
+                out.append(None)
+                continue
+            out.append(self._sun_path(entries[j]))
+        lit = np.nonzero(colours > 0)[0]
+        far = []
+        if lit.size:
+            keys = self.sun_keys
+            spacing = float(section.get("key_spacing_deg", 15.0))
+            if keys.shape[0] == 0:
+                far = list(lit)
+            else:
+                _, dist = interpolation_weights(keys, suns[lit])
+                far = [int(lit[k]) for k in np.nonzero(dist > spacing)[0]]
+        if missing or far:
+            worst = (missing or far)[0]
+            az, el = math_to_compass(suns[worst])
+            why = ("has no direct-sun image in this bake" if missing else
+                   "is farther from the sun keys of the bounced light than their spacing")
+            raise PovskyError(
+                f"{self.path}: {len(set(missing) | set(far))} of {len(suns)} frames need a sun "
+                f"render this bake lacks: frame {worst + 1} (sun az {float(az):.1f}, el "
+                f"{float(el):.1f}) {why}. Bake the sun for this request (`povsky animate "
+                f"SCENE.pov ...` or `povsky bake SCENE.pov --date ...`), or compose without "
+                "the sun (--no-sun)")
+        return out
+
+    def load_direct_sun(self, path: Path | None) -> np.ndarray | None:
+        """One direct-sun image as (H*W*3,) float32 (None for a frame without a beam)."""
+        if path is None:
+            return None
+        return self._read_sun_image(path, "direct-sun image").reshape(-1)
 
 
 def _manifest_path(path: Path) -> tuple[Path, Path]:

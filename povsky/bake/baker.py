@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 import shutil
 import sys
 import time
@@ -28,6 +29,7 @@ from povsky.bake.context import (
     basis_lights,
     canonical_json,
     existing_record,
+    options_record,
     prepare,
     sha256_file,
 )
@@ -46,51 +48,100 @@ def _pretrace_passes(quality: Quality) -> int:
     return int(math.floor(math.log2(max(start / end, 1.0)) + 1e-9)) + 1
 
 
-def _job(ctx: BakeContext, light: Light, key: str) -> RenderJob:
+def _write_light(ctx: BakeContext, light: Light, key: str) -> Path:
+    light_file = ctx.sdl_dir / f"light_{key}.inc"
+    atomic.write_text(light_file, light_include_sdl(light, ctx.frame, ctx.options.quality, key))
+    return light_file
+
+
+def _render_files(ctx: BakeContext, name: str, label: str, lamps: bool, light_ref: str,
+                  output: Path, animation: str = "") -> Path:
+    """Write the wrapper and the ini of one povray run; return the ini."""
+    sdl = ctx.sdl_dir
     width, height = ctx.options.size
     factor = ctx.options.quality.supersample
-    sdl = ctx.sdl_dir
-    light_file = sdl / f"light_{key}.inc"
-    wrapper = sdl / f"render_{key}.pov"
-    ini = sdl / f"render_{key}.ini"
-    partial = ctx.image_dir / f"{key}.partial.exr"
-    atomic.write_text(light_file, light_include_sdl(light, ctx.frame, ctx.options.quality, key))
+    wrapper = sdl / f"render_{name}.pov"
+    ini = sdl / f"render_{name}.ini"
     scene_ref = ctx.rewritten_main.relative_to(sdl).as_posix()
-    atomic.write_text(wrapper, fill("wrapper.pov", description=light.label or light.kind,
-                                    lamps=int(light.lamps), scene=scene_ref,
-                                    light=light_file.name))
+    atomic.write_text(wrapper, fill("wrapper.pov", description=label, lamps=int(lamps),
+                                    scene=scene_ref, light=light_ref))
     library = [ctx.scene.resolve().parent, *map(Path.resolve, map(Path, ctx.options.library_paths))]
     atomic.write_text(ini, fill(
-        "render.ini", description=light.label or light.kind, input=wrapper.name,
-        output=partial, width=width * factor, height=height * factor,
-        library_paths="\n".join(f'Library_Path="{p}"' for p in library)))
+        "render.ini", description=label, input=wrapper.name,
+        output=output, width=width * factor, height=height * factor,
+        library_paths="\n".join(f'Library_Path="{p}"' for p in library), animation=animation))
     ctx.image_dir.mkdir(parents=True, exist_ok=True)
+    return ini
+
+
+def _job(ctx: BakeContext, light: Light, key: str) -> RenderJob:
+    light_file = _write_light(ctx, light, key)
+    partial = ctx.image_dir / f"{key}.partial.exr"
+    label = light.label or light.kind
+    ini = _render_files(ctx, key, label, light.lamps, light_file.name, partial)
     partial.unlink(missing_ok=True)
-    return RenderJob(key=key, label=light.label or light.kind, ini=ini, cwd=sdl, output=partial,
-                     log=ctx.directory / "logs" / f"{key}.log",
-                     passes=_pretrace_passes(ctx.options.quality) + 1)
+    passes = _pretrace_passes(ctx.options.quality) + 1 if light.radiosity else 1
+    return RenderJob(key=key, label=label, ini=ini, cwd=ctx.sdl_dir, output=partial,
+                     log=ctx.directory / "logs" / f"{key}.log", passes=passes)
 
 
-def _finish_image(ctx: BakeContext, light: Light, result: RenderResult) -> dict:
-    """Downsample the raw render, store it atomically, and write its record."""
-    raw = images.read_exr(result.job.output)
+def frame_outputs(base: Path, n: int) -> list[Path]:
+    """The files POV-Ray's animation mode writes for ``base`` (``x.exr``) and frames 1..n:
+    ``x1.exr`` .. ``xN.exr``, the number zero-padded to the digits of ``n``."""
+    digits = len(str(n))
+    return [base.with_name(f"{base.stem}{i:0{digits}d}{base.suffix}") for i in range(1, n + 1)]
+
+
+def _batch_job(ctx: BakeContext, group: Sequence[tuple[Light, str]]) -> RenderJob:
+    """One povray process rendering every light of ``group`` as an animation frame.
+
+    The frame number selects the light (``#switch (frame_number)``); the clock stays 0, as in
+    a single render, so a scene that animates with ``clock`` renders as it does alone.  Only
+    for lights without radiosity (a radiosity render is not affected by start-up time).
+    """
+    keys = [key for _, key in group]
+    name = "batch_" + hashlib.sha256(",".join(keys).encode()).hexdigest()[:16]
+    cases = []
+    for i, (light, key) in enumerate(group, start=1):
+        if light.radiosity or light.lamps:
+            raise PovskyError("internal: only radiosity-off sky-layer renders are batched")
+        cases.append(f'#case ({i})\n#include "{_write_light(ctx, light, key).name}"\n#break')
+    include = ctx.sdl_dir / f"light_{name}.inc"
+    atomic.write_text(include, f"// povsky: {len(group)} renders, one per animation frame\n"
+                      "#switch (frame_number)\n" + "\n".join(cases) + "\n#end\n")
+    base = ctx.image_dir / f"{name}.partial-.exr"
+    outputs = frame_outputs(base, len(group))
+    for path in outputs:
+        path.unlink(missing_ok=True)
+    label = f"{group[0][0].kind} x {len(group)} frames"
+    animation = (f"Initial_Frame=1\nFinal_Frame={len(group)}\n"
+                 "Initial_Clock=0\nFinal_Clock=0")
+    ini = _render_files(ctx, name, label, False, include.name, base, animation)
+    return RenderJob(key=name, label=label, ini=ini, cwd=ctx.sdl_dir, output=outputs[-1],
+                     log=ctx.directory / "logs" / f"{name}.log", passes=len(group))
+
+
+def _store_image(ctx: BakeContext, light: Light, key: str, raw_path: Path, seconds: float,
+                 log: Path) -> dict:
+    """Downsample a raw render, store it atomically, and write its record."""
+    raw = images.read_exr(raw_path)
     factor = ctx.options.quality.supersample
     if factor > 1:
         h, w = raw.shape[0] // factor, raw.shape[1] // factor
         raw = raw[: h * factor, : w * factor].reshape(h, factor, w, factor, 3).mean(axis=(1, 3))
+    if light.scale != 1.0:
+        raw = raw * np.float32(light.scale)
     if not np.all(np.isfinite(raw)):
-        raise PovskyError(f"{result.job.output}: POV-Ray wrote non-finite pixels "
-                          f"(see {result.job.log})")
-    key = result.job.key
+        raise PovskyError(f"{raw_path}: POV-Ray wrote non-finite pixels (see {log})")
     path = ctx.image_path(key)
     pixels = np.ascontiguousarray(raw, dtype=np.float32)
     images.write_exr(path, pixels, {"povsky:key": key,
                                     "povsky:light": canonical_json(light.to_dict())}, half=False)
-    result.job.output.unlink(missing_ok=True)
+    raw_path.unlink(missing_ok=True)
     record = {"kind": light.kind, "direction": light.direction, "key": key,
               "file": path.relative_to(ctx.directory).as_posix(), "sha256": sha256_file(path),
               "pixel_sha256": hashlib.sha256(pixels.tobytes()).hexdigest(),
-              "seconds": round(result.seconds, 3), "label": light.label,
+              "seconds": round(seconds, 3), "label": light.label,
               "light": light.to_dict(), "size": list(ctx.options.size),
               "quality": ctx.options.quality.as_dict()}
     atomic.write_json(ctx.record_path(key), record)
@@ -114,10 +165,13 @@ def _transient_failure(result: RenderResult) -> bool:
 
 
 def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner | None = None,
-                  what: str = "basis images") -> tuple[list[dict], dict]:
+                  what: str = "basis images", frames_per_process: int = 1
+                  ) -> tuple[list[dict], dict]:
     """Render the lights whose images are missing; return records (in order) and timings.
 
-    A render that fails at POV-Ray's start-up (:data:`TRANSIENT_RETRIES`) is run again.
+    ``frames_per_process`` > 1 renders that many radiosity-off lights per povray process
+    (animation frames), which hides POV-Ray's start-up time (~0.65 s, FACTS.md).  A render
+    that fails at POV-Ray's start-up (:data:`TRANSIENT_RETRIES`) is run again.
     """
     start = time.perf_counter()
     keys = [ctx.key(light) for light in lights]
@@ -131,7 +185,19 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
     rendered: list[float] = []
     if missing:
         runner = runner or LocalRunner(ctx.options.jobs)
-        jobs = {key: (_job(ctx, light, key), light) for light, key in missing}
+        n = max(1, int(frames_per_process))
+        if n > 1:  # spread the frames evenly over the job slots, at most n per process
+            slots = max(1, ctx.options.jobs or os.cpu_count() or 1)
+            n = max(1, min(n, math.ceil(len(missing) / slots)))
+        groups = [missing[i:i + n] for i in range(0, len(missing), n)]
+
+        def make(group: Sequence[tuple[Light, str]]) -> RenderJob:
+            return _job(ctx, *group[0]) if len(group) == 1 else _batch_job(ctx, group)
+
+        jobs = {}
+        for group in groups:
+            job = make(group)
+            jobs[job.key] = (job, group)
         progress = RenderProgress(len(jobs), what, quiet=ctx.options.quiet)
         try:
             pending = [job for job, _ in jobs.values()]
@@ -145,13 +211,18 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
                         raise PovskyError(f"rendering {result.job.label} failed: "
                                           f"{result.message}\n  full POV-Ray log: "
                                           f"{result.job.log}")
-                    records[result.job.key] = _finish_image(ctx, jobs[result.job.key][1],
-                                                            result)
-                    rendered.append(result.seconds)
+                    group = jobs[result.job.key][1]
+                    outputs = ([result.job.output] if len(group) == 1 else
+                               frame_outputs(result.job.output.with_name(
+                                   f"{result.job.key}.partial-.exr"), len(group)))
+                    each = result.seconds / len(group)
+                    for (light, key), raw in zip(group, outputs, strict=True):
+                        records[key] = _store_image(ctx, light, key, raw, each, result.job.log)
+                        rendered.append(each)
                     progress.finished(result.job, result.seconds)
                 if not retry:
                     break
-                pending = [_job(ctx, jobs[key][1], key) for key in retry]
+                pending = [make(jobs[key][1]) for key in retry]
         finally:
             progress.close()
     timings = {"rendered": len(rendered), "reused": len(set(keys)) - len(rendered),
@@ -187,6 +258,7 @@ def manifest_data(ctx: BakeContext, records: list[dict], *, sky: dict | None = N
                 "overcast": ctx.options.overcast},
         "render": {"width": width, "height": height, "quality": ctx.options.quality.name,
                    "settings": ctx.options.quality.as_dict(), "lights": ctx.options.lights},
+        "options": options_record(ctx),
         "images": [{k: r[k] for k in ("kind", "direction", "key", "file", "sha256",
                                "pixel_sha256", "seconds")}
                    for r in records],
@@ -208,7 +280,10 @@ class BakeResult:
         t = self.timings
         per = t["render_seconds"]
         mean = f", {sum(per) / len(per):.1f} s per image" if per else ""
-        return (f"baked {len(self.manifest['images'])} images into {self.directory} "
+        sun = self.manifest.get("sun")
+        sun_text = (f" + sun: {len(sun['direct'])} direct frames, {len(sun['indirect'])} "
+                    "bounced-light keys" if sun else "")
+        return (f"baked {len(self.manifest['images'])} images{sun_text} into {self.directory} "
                 f"({t['rendered']} rendered, {t['reused']} reused) in "
                 f"{t['wall_seconds']:.1f} s{mean}")
 

@@ -226,3 +226,32 @@ def acquire_lock(directory: Path) -> FileLock:
         raise PovskyError(f"{directory}: another povsky bake is running in this directory; "
                           f"wait for it to finish (lock: {directory / 'lock'})") from None
     return lock
+
+
+def options_record(ctx: BakeContext) -> dict:
+    """What :func:`options_from_record` needs to prepare this bake again (manifest
+    ``options``): a later sun render for a still must key and render exactly like the bake."""
+    o = ctx.options
+    return {"size": list(o.size), "quality": o.quality.as_dict(), "order": o.order,
+            "directions": o.directions, "fit": o.fit, "sky": o.sky, "overcast": o.overcast,
+            "lights": o.lights, "up": ctx.frame.up.tolist(), "north": ctx.frame.north.tolist(),
+            "library_paths": [str(p) for p in o.library_paths]}
+
+
+def options_from_record(record: dict, directory: Path, **overrides) -> BakeOptions:
+    """:class:`BakeOptions` of a bake from its manifest's ``options`` (PovskyError if absent)."""
+    try:
+        q = record["quality"]
+        quality = Quality(str(q["name"]), dict(q["radiosity"]), int(q["supersample"]))
+        fields = {"size": tuple(int(v) for v in record["size"]), "quality": quality,
+                  "order": int(record["order"]), "directions": record["directions"],
+                  "fit": str(record["fit"]), "sky": str(record["sky"]),
+                  "overcast": str(record["overcast"]), "lights": str(record["lights"]),
+                  "up": ",".join(repr(float(v)) for v in record["up"]),
+                  "north": ",".join(repr(float(v)) for v in record["north"]),
+                  "library_paths": tuple(Path(p) for p in record["library_paths"])}
+    except (KeyError, TypeError, ValueError):
+        raise PovskyError(f"{directory / MANIFEST}: no usable 'options' section (a bake from "
+                          "an older povsky); bake the scene again to render sun images for "
+                          "it") from None
+    return replace(BakeOptions(**fields), out=directory, **overrides)

@@ -6,6 +6,7 @@ import numpy as np
 
 from povsky.bake.context import BakeOptions
 from povsky.daylight.frames import compass_to_math
+from povsky.daylight.photometry import beam_colour
 from povsky.errors import PovskyError
 from povsky.pov.lights import Light, direct_light
 from povsky.sky.fit import fit_indicatrix
@@ -14,11 +15,13 @@ from povsky.sky.scales import sky_scales
 
 
 def direct_sky_light(options: BakeOptions, kind: str, sun: tuple[float, float], b: float,
-                     lamps: bool = False) -> Light:
+                     lamps: bool = False, with_sun: bool = False) -> Light:
     """The light of a direct render: ``kind`` is clear, overcast, poly or poly:N.
 
     It is scaled exactly as the compositor scales the basis (``weights.sky_scales``), so a
     composite and a direct render of the same sky are comparable pixel for pixel.
+    ``with_sun`` adds the sun's beam (gensky, scaled by b) and its disc: the ground truth of
+    a composite with the sun (:mod:`povsky.bake.sun`).
     """
     sky = parse_sky_model(options.sky)
     sun_vector = compass_to_math(*sun)
@@ -35,5 +38,6 @@ def direct_sky_light(options: BakeOptions, kind: str, sun: tuple[float, float], 
             raise PovskyError(f"--sky: poly:N needs a whole number N; got {kind!r}") from None
         polynomial = fit_indicatrix(lambda t: indicatrix(sky, t), order, options.fit)
     clear, overcast = sky_scales(sky, np.atleast_2d(sun_vector), np.atleast_1d(float(b)))
+    colour = float(beam_colour(sun[1], b)) if with_sun else 0.0
     return direct_light(sky, polynomial, sun_vector, float(clear[0]), float(overcast[0]),
-                        lamps_gain=int(lamps))
+                        lamps_gain=int(lamps), beam_colour=colour)

@@ -69,6 +69,7 @@ from povsky.bake.pilot import (
     probe_visibility,
 )
 from povsky.bake.request import Request
+from povsky.bake.sun import DEFAULT_KEY_SPACING, SunPlan, bake_sun, plan_sun
 from povsky.daylight.frames import math_to_compass
 from povsky.errors import PovskyError
 from povsky.pov.lights import Light, basis_light, lamps_light, overcast_light
@@ -158,6 +159,7 @@ class Plan:
     key_tolerance: float = DEFAULT_TOLERANCE
     notes: list[str] = field(default_factory=list)
     seconds: float = 0.0
+    sun: SunPlan | None = None  # the sun pass (None: a sky-only bake)
 
     @property
     def to_render(self) -> list[PlannedImage]:
@@ -200,6 +202,10 @@ class Plan:
             "visibility": self.visibility,
             "notes": self.notes,
             "plan_seconds": round(self.seconds, 3),
+            "sun": None if self.sun is None else {
+                "direct_frames": self.sun.n_direct,
+                "key_suns": [[float(v) for v in s] for s in self.sun.key_suns],
+                "key_spacing_deg": self.sun.key_spacing},
         }
 
     def manifest_section(self) -> dict:
@@ -224,9 +230,11 @@ class Plan:
         parts = [f"{kinds.count('sky')} sky"] + [k for k in ("overcast", "lamps") if k in kinds]
         order = f"order {self.order} ({self.fit} fit)" if "sky" in kinds else "no sky basis"
         left = "; ".join(item["what"] for item in self.left_out) or "nothing"
+        sun = (f" + sun: {self.sun.n_direct} direct frames, {len(self.sun.key_suns)} "
+               "bounced-light keys" if self.sun is not None else "")
         return (f"plan ({self.mode}, {order}): {len(self.images)} images ("
-                f"{', '.join(parts)}; {len(self.to_render)} to render) instead of the complete "
-                f"basis's {self.full_basis.get('images')}; left out: {left}")
+                f"{', '.join(parts)}; {len(self.to_render)} to render){sun} instead of the "
+                f"complete basis's {self.full_basis.get('images')}; left out: {left}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -244,14 +252,14 @@ def _prepare(scene: Path, options: BakeOptions) -> BakeContext:
     return ctx.with_order(order, options.fit, options.directions)
 
 
-def record_cached(ctx: BakeContext, key: str) -> bool:
+def _record_cached(ctx: BakeContext, key: str) -> bool:
     return existing_record(ctx, key) is not None
 
 
 def _planned(ctx: BakeContext, light: Light, reason: str, frame: int | None = None
              ) -> PlannedImage:
     key = ctx.key(light)
-    return PlannedImage(light, key, reason, record_cached(ctx, key), frame)
+    return PlannedImage(light, key, reason, _record_cached(ctx, key), frame)
 
 
 def _lamps_item(ctx: BakeContext) -> tuple[PlannedImage | None, dict | None]:
@@ -268,19 +276,19 @@ def _lamps_item(ctx: BakeContext) -> tuple[PlannedImage | None, dict | None]:
     return None, {"what": "lamps", "images": 1, "reason": why}
 
 
-def full_basis_count(ctx: BakeContext, order: int) -> int:
+def _full_basis_count(ctx: BakeContext, order: int) -> int:
     n = (order + 1) ** 2 + int(ctx.options.overcast == "image")
     return n + int(ctx.options.lights == "keep" and ctx.analysis.has_lamps)
 
 
-def _fullestimate(ctx: BakeContext) -> dict:
+def _full_estimate(ctx: BakeContext) -> dict:
     """The paper's complete basis at the bake's order (what ``--full`` would render)."""
     table = direction_table(ctx.options.direction_set, ctx.options.order)
     if table is None:
-        n = full_basis_count(ctx, ctx.options.order)
+        n = _full_basis_count(ctx, ctx.options.order)
         return estimate(ctx, n, n) | {"directions": None}
     lights = basis_lights(replace(ctx, directions=table))
-    n_render = sum(not record_cached(ctx, ctx.key(light)) for light in lights)
+    n_render = sum(not _record_cached(ctx, ctx.key(light)) for light in lights)
     return estimate(ctx, n_render, len(lights)) | {"directions": ctx.options.direction_set}
 
 
@@ -325,7 +333,7 @@ def _base_manifest(ctx: BakeContext) -> dict | None:
                 light = lamps_light()
             else:
                 return None
-            if ctx.key(light) != image["key"] or not record_cached(ctx, image["key"]):
+            if ctx.key(light) != image["key"] or not _record_cached(ctx, image["key"]):
                 return None
     except (OSError, ValueError, KeyError, TypeError):
         return None
@@ -337,7 +345,28 @@ def _key_reason(request: Request, frame: int, k: int, n: int, tol: float) -> str
             f"key suns it reproduces every requested frame's sky to {tol:g}")
 
 
-def make_plan(
+def make_plan(scene: Path, options: BakeOptions, request: Request | None = None, *,
+              sun: bool = False, sun_key_spacing: float = DEFAULT_KEY_SPACING,
+              **sky_options) -> Plan:
+    """Plan a bake of ``scene`` for ``request`` (see the module docstring).
+
+    The sky's part is :func:`_make_sky_plan` (``sky_options``: ``tolerance``, ``full``,
+    ``key_tolerance``, ``fits``, ``max_order``, ``pilot_scale``, ``pilot_suns``, ``probe``,
+    ``runner``).  ``sun`` adds the sun pass for the request's frames
+    (:func:`povsky.bake.sun.plan_sun`: direct frames, keys of the bounced light every
+    ``sun_key_spacing`` degrees of sun path); it needs a request.
+    """
+    if sun and request is None:
+        raise PovskyError("the sun pass renders the sun of requested frames: give a date and "
+                          "a place (--date, --lat, ...) or leave the sun out (--no-sun)")
+    plan = _make_sky_plan(scene, options, request, **sky_options)
+    if sun:
+        plan.sun = plan_sun(request.suns, request.b, sun_key_spacing)
+        plan.left_out.extend(plan.sun.left_out)
+    return plan
+
+
+def _make_sky_plan(
     scene: Path,
     options: BakeOptions,
     request: Request | None = None,
@@ -465,7 +494,7 @@ def _finish(plan: Plan, start: float, visibility: dict | None, notes: list[str],
     plan.key_tolerance = key_tolerance
     plan.tolerance = tolerance
     plan.estimate = estimate(plan.ctx, len(plan.to_render), len(plan.images))
-    plan.full_basis = _fullestimate(plan.ctx)
+    plan.full_basis = _full_estimate(plan.ctx)
     plan.seconds = time.perf_counter() - start
     return plan
 
@@ -652,12 +681,32 @@ def execute_plan(plan: Plan, runner: JobRunner | None = None) -> BakeResult:
     lock = acquire_lock(ctx.directory)
     try:
         records, timings = ensure_images(ctx, [im.light for im in plan.images], runner)
-        manifest = manifest_data(ctx, records, sky=plan.sky,
-                                 extra={"plan": plan.manifest_section()})
+        extra = {"plan": plan.manifest_section()}
+        if plan.sun is not None:
+            section, sun_timings = bake_sun(ctx, plan.sun, _previous_sun(ctx), runner)
+            extra["sun"] = section
+            timings = _add_timings(timings, sun_timings)
+        manifest = manifest_data(ctx, records, sky=plan.sky, extra=extra)
         atomic.write_json(ctx.directory / MANIFEST, manifest)
     finally:
         lock.release()
     return BakeResult(ctx.directory, manifest, timings)
+
+
+def _previous_sun(ctx: BakeContext) -> dict | None:
+    """The ``sun`` section of the bake directory's manifest, if there is one."""
+    try:
+        return json.loads((ctx.directory / MANIFEST).read_text()).get("sun")
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
+def _add_timings(a: dict, b: dict) -> dict:
+    out = dict(a)
+    for key in ("rendered", "reused", "render_seconds", "wall_seconds"):
+        out[key] = a[key] + b[key]
+    out["sun"] = b
+    return out
 
 
 def plan_and_bake(scene: Path, options: BakeOptions, request: Request | None = None,
@@ -697,6 +746,12 @@ def format_plan(plan: Plan) -> str:
                  else " " * 19)
         state = "reuse " if im.cached else "render"
         lines.append(f"  {im.kind:8s} {where}  {state}  {im.reason}")
+    if plan.sun is not None:
+        sp = plan.sun
+        lines.append(f"sun (gensky beam, exact per frame): {sp.n_direct} direct-sun frames "
+                     f"(radiosity off, many per povray process) and {len(sp.key_suns)} key "
+                     f"suns of its bounced light, {sp.key_spacing:g} deg of sun path apart "
+                     f"(each: one radiosity render + one without)")
     if plan.left_out:
         lines.append("left out:")
         for item in plan.left_out:

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,6 +47,7 @@ __all__ = [
     "compose_chunks",
     "compose_frames",
     "luminance_samples",
+    "sample_pixels",
     "sample_luminance",
     "frame_statistic",
     "exposure_scales",
@@ -132,16 +133,22 @@ def compose_frames(
 # exposure
 
 
+def sample_pixels(n_pix: int, n_samples: int = 16384, seed: int = 0) -> np.ndarray:
+    """The fixed random subset of pixel indices that :func:`luminance_samples` uses."""
+    s = min(int(n_samples), int(n_pix))
+    rng = np.random.default_rng(seed)
+    return np.sort(rng.choice(n_pix, size=s, replace=False)) if s < n_pix else np.arange(n_pix)
+
+
 def luminance_samples(basis: np.ndarray, n_samples: int = 16384, seed: int = 0) -> np.ndarray:
     """Luminance (Rec. 709) of a fixed random subset of pixels of every basis image, (K, S).
 
-    The frames' luminances at those pixels are then ``weights @ samples`` (linearity).
+    The frames' luminances at those pixels are then ``weights @ samples`` (linearity); a
+    per-frame image (the direct sun) adds its own row of samples at the same pixels.
     """
     b = np.asarray(basis)
     n_pix = b.shape[1] // 3
-    s = min(int(n_samples), n_pix)
-    rng = np.random.default_rng(seed)
-    pix = np.sort(rng.choice(n_pix, size=s, replace=False)) if s < n_pix else np.arange(n_pix)
+    pix = sample_pixels(n_pix, n_samples, seed)
     rgb = b.reshape(b.shape[0], n_pix, 3)[:, pix, :]
     return (rgb.astype(np.float32) @ LUMA).astype(np.float32)
 
@@ -150,12 +157,17 @@ sample_luminance = luminance_samples
 
 
 def frame_statistic(
-    weights: np.ndarray, samples: np.ndarray, stat: str = "logavg"
+    weights: np.ndarray, samples: np.ndarray, stat: str = "logavg",
+    extra_samples: np.ndarray | None = None,
 ) -> np.ndarray:
     """Per-frame luminance statistic from :func:`luminance_samples` (F,): ``p99`` (or any
-    ``pNN``) percentile, ``mean``, or ``logavg`` (log-average, Reinhard 2002)."""
+    ``pNN``) percentile, ``mean``, or ``logavg`` (log-average, Reinhard 2002).
+    ``extra_samples`` (F, S): per-frame images' luminances at the same pixels, added."""
     w = np.asarray(weights, dtype=np.float32)
-    y = np.maximum(np.atleast_2d(w) @ np.asarray(samples, dtype=np.float32), 0.0)
+    y = np.atleast_2d(w) @ np.asarray(samples, dtype=np.float32)
+    if extra_samples is not None:
+        y = y + np.asarray(extra_samples, dtype=np.float32)
+    y = np.maximum(y, 0.0)
     if stat == "mean":
         return y.mean(axis=1).astype(float)
     if stat == "logavg":
@@ -179,6 +191,7 @@ def exposure_scales(
     curve: str = "aces",
     ev: float = 0.0,
     stat: str = "logavg",
+    extra_samples: np.ndarray | None = None,
 ) -> np.ndarray:
     """Exposure multiplier per frame (F,).
 
@@ -205,7 +218,7 @@ def exposure_scales(
             ) from None
     if samples is None:
         raise ValueError("automatic exposure needs luminance samples")
-    s = frame_statistic(weights, samples, stat)
+    s = frame_statistic(weights, samples, stat, extra_samples)
     target = display_input(curve, 0.9) if stat.startswith("p") else 0.18
     top = float(np.max(s)) if len(s) else 0.0
     if top <= 0 or not np.isfinite(top):
@@ -299,6 +312,7 @@ def render_uint8(
     memory_budget: int = DEFAULT_BUDGET,
     noise_floor: float = NOISE_FLOOR,
     tile: int = FAST_TILE,
+    extra: Callable[[int, int], np.ndarray | None] | None = None,
 ) -> Iterator[tuple[np.ndarray, FrameStats]]:
     """Yield ``(uint8 (H, W, 3) sRGB frame, FrameStats)`` per frame (eq. 4 + tone mapping).
 
@@ -308,7 +322,9 @@ def render_uint8(
     pixel values, one GEMM ``(n, K) @ (K, tile)`` whose output is still in cache when it is
     counted (negatives), clipped, cast and looked up; the basis is read once per chunk.
     OpenBLAS runs single-threaded meanwhile (:func:`blas_threads`).  The yielded frame
-    arrays are reused: copy one to keep it.
+    arrays are reused: copy one to keep it.  ``extra(i, m)``, if given, returns per-frame
+    linear images (m, P) float32 for frames i..i+m (already weighted; the direct sun), added
+    to the composite before exposure, or None when those frames have none.
     """
     tm = tonemapper if isinstance(tonemapper, ToneMapper) else ToneMapper(tonemapper)
     b, w = _check(basis, weights)
@@ -333,10 +349,16 @@ def render_uint8(
             m = min(n, F - i)
             wi = ws[i:i + m]
             neg[:] = 0
+            more = extra(i, m) if extra is not None else None
+            if more is not None:
+                more = np.asarray(more, dtype=np.float32) * (
+                    sc[i:i + m] * tm.index_scale).astype(np.float32)[:, None]
             for p0 in range(0, nv, T):
                 p1 = min(nv, p0 + T)
                 o = fbuf[:m, : p1 - p0]
                 np.matmul(wi, b[:, p0:p1], out=o)
+                if more is not None:
+                    o += more[:, p0:p1]
                 lows = np.nonzero(np.minimum.reduce(o, axis=1) < floor)[0]
                 for r in lows:  # rare: count only rows that dip below the floor
                     neg[r] += np.count_nonzero(o[r] < floor)

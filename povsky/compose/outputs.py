@@ -1,7 +1,10 @@
 """High-level re-rendering: stills and day animations from a bake (paper section 5, Fig. 11).
 
 No renders: every image is ``weights @ basis`` (eq. 4 / eq. 12), the weights from
-:meth:`povsky.bake.bakedir.Bake.weights` (:func:`povsky.sky.weights.image_weights`).
+:meth:`povsky.bake.bakedir.Bake.weights` (:func:`povsky.sky.weights.image_weights`), plus,
+when the bake has a sun pass (:mod:`povsky.bake.sun`) and ``with_sun`` is on, the sun: each frame's
+own direct-sun image times its beam colour and the interpolated bounced light
+(:class:`SunLayer`).
 """
 
 from __future__ import annotations
@@ -16,10 +19,12 @@ import numpy as np
 
 from povsky.bake.bakedir import Bake
 from povsky.compose.compositor import (
+    LUMA,
     NOISE_FLOOR,
     exposure_scales,
     luminance_samples,
     render_uint8,
+    sample_pixels,
 )
 from povsky.compose.label import ClockLabel, label_text
 from povsky.compose.tonemap import ToneMapper
@@ -29,7 +34,56 @@ from povsky.daylight.timeline import Timeline, TimelineFrame
 from povsky.errors import PovskyError
 from povsky.images import write_exr, write_png
 
-__all__ = ["still", "animate"]
+__all__ = ["SunLayer", "still", "animate"]
+
+
+class SunLayer:
+    """The sun's part of a set of frames: bounced-light rows (joined to the basis) and each
+    frame's direct-sun image (added per frame, read when needed)."""
+
+    def __init__(self, bake: Bake, suns, b) -> None:
+        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+        self.bake = bake
+        self.colours = bake.beam_colours(suns, b)
+        self.files = bake.direct_sun_files(suns, b)
+        self.weights = bake.sun_weights(suns, b)
+        self.basis = bake.load_sun_basis()
+
+    @classmethod
+    def make(cls, bake: Bake, suns, b, enabled: bool) -> SunLayer | None:
+        """The layer, or None when ``enabled`` is off or the bake has no sun pass."""
+        return cls(bake, suns, b) if enabled and bake.sun is not None else None
+
+    def join(self, basis: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Basis and weights with the bounced-light rows and columns appended."""
+        if self.basis.shape[0] == 0:
+            return basis, weights
+        return (np.vstack([basis, self.basis]),
+                np.hstack([np.asarray(weights), self.weights]))
+
+    def direct(self, i: int) -> np.ndarray | None:
+        """Frame i's direct sun, weighted by its beam colour (P,), or None."""
+        img = self.bake.load_direct_sun(self.files[i])
+        return None if img is None else img * np.float32(self.colours[i])
+
+    def extra(self, first: int, m: int) -> np.ndarray | None:
+        """Frames first..first+m's direct sun (m, P) for the compositor, None if all dark."""
+        rows = [self.direct(i) for i in range(first, first + m)]
+        if all(r is None for r in rows):
+            return None
+        size = next(r.size for r in rows if r is not None)
+        return np.stack([r if r is not None else np.zeros(size, np.float32) for r in rows])
+
+    def samples(self, n_samples: int = 16384) -> np.ndarray:
+        """Luminance of every frame's direct sun at :func:`luminance_samples`' pixels, (F, S)."""
+        n_pix = self.bake.width * self.bake.height
+        pix = sample_pixels(n_pix, n_samples)
+        out = np.zeros((len(self.files), pix.size), dtype=np.float32)
+        for i in range(len(self.files)):
+            img = self.direct(i)
+            if img is not None:
+                out[i] = img.reshape(n_pix, 3)[pix] @ LUMA
+        return out
 
 
 def _sun_input(sun, b: float | None) -> tuple[np.ndarray, float, dt.datetime | None]:
@@ -55,6 +109,7 @@ def still(
     place: str | None = None,
     label: bool = False,
     stat: str = "logavg",
+    with_sun: bool = True,
 ) -> dict:
     """Re-render one image for a sun direction (math frame) or a :class:`TimelineFrame`.
 
@@ -75,14 +130,23 @@ def still(
     t0 = _time.perf_counter()
     w = bake.weights(s[None, :], np.array([bval]), lamps_gain=lamps_gain)
     basis = bake.load_basis()
+    layer = SunLayer.make(bake, s[None, :], np.array([bval]), with_sun)
+    if layer is not None:
+        basis, w = layer.join(basis, w)
     info = {
         "path": str(out), "time": t.isoformat(timespec="seconds") if t else None,
         "place": place, "azimuth": float(az), "elevation": float(el), "b": bval,
         "lamps_gain": float(lamps_gain), "weights": [float(v) for v in w[0]],
         "width": bake.width, "height": bake.height,
+        "sun": layer is not None,
+        "beam_colour": float(layer.colours[0]) if layer is not None else 0.0,
+        "sun_normal_klux": float(layer.colours[0] * np.pi) if layer is not None else 0.0,
     }
     if ext == ".exr":
-        img = (w.astype(np.float32) @ basis).reshape(bake.height, bake.width, 3)
+        img = w.astype(np.float32) @ basis
+        if layer is not None and (direct := layer.direct(0)) is not None:
+            img = img + direct
+        img = img.reshape(bake.height, bake.width, 3)
         info["negative"] = int(np.count_nonzero(img < -NOISE_FLOOR * max(
             float(np.percentile(img[::7, ::7], 99)), 1e-30)))
         meta = {k: v for k, v in info.items() if k not in ("path", "width", "height")}
@@ -92,8 +156,10 @@ def still(
         samples = luminance_samples(basis)
         mode = "frame" if isinstance(exposure, str) and exposure.lower() in (
             "day", "auto", "auto-day") else exposure
-        scales = exposure_scales(w, samples, mode, tonemap, ev, stat)
-        frame, st = next(render_uint8(basis, w, bake.height, bake.width, scales, tonemap))
+        extra = layer.samples() if layer is not None else None
+        scales = exposure_scales(w, samples, mode, tonemap, ev, stat, extra)
+        frame, st = next(render_uint8(basis, w, bake.height, bake.width, scales, tonemap,
+                                      extra=layer.extra if layer is not None else None))
         if label and t is not None:
             ClockLabel(bake.height, bake.width).draw(
                 frame, label_text(t, show_date=True, place=place))
@@ -123,6 +189,7 @@ def animate(
     crf: int = 20,
     chunk: int | None = None,
     print_summary: bool = True,
+    with_sun: bool = True,
 ) -> dict:
     """Render a day video (MP4) from a bake and a :class:`Timeline`, streamed frame by frame.
 
@@ -148,8 +215,12 @@ def animate(
     t_start = _time.perf_counter()
     w = bake.weights(timeline.suns, timeline.b, lamps_gain=lamps_gain)
     basis = bake.load_basis()
+    layer = SunLayer.make(bake, timeline.suns, timeline.b, with_sun)
+    if layer is not None:
+        basis, w = layer.join(basis, w)
     samples = luminance_samples(basis) if isinstance(exposure, str) else None
-    scales = exposure_scales(w, samples, exposure, tonemap, ev, stat)
+    extra = layer.samples() if layer is not None and samples is not None else None
+    scales = exposure_scales(w, samples, exposure, tonemap, ev, stat, extra)
     t_weights = _time.perf_counter() - t_start
 
     H, W = bake.height, bake.width
@@ -165,7 +236,8 @@ def animate(
     negative = 0
     neg_frames = 0
     writer = VideoWriter(out, W, H, fps, preset=preset, crf=crf)
-    gen = render_uint8(basis, w, H, W, scales, tm, chunk=chunk)
+    gen = render_uint8(basis, w, H, W, scales, tm, chunk=chunk,
+                       extra=layer.extra if layer is not None else None)
     try:
         with writer:
             t = _time.perf_counter()
@@ -206,6 +278,7 @@ def animate(
                     "label": round(t_label, 4), "encode": round(t_enc, 4),
                     "png": round(t_png, 4)},
         "frames_dir": str(fdir) if fdir is not None else None,
+        "sun": layer is not None,
         "notes": [*timeline.notes, *([writer.size_note] if writer.size_note else [])],
         "first": timeline.times[0].isoformat(timespec="minutes"),
         "last": timeline.times[-1].isoformat(timespec="minutes"),

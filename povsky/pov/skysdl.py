@@ -9,6 +9,8 @@ bake's :class:`~povsky.daylight.frames.SceneFrame`; the sky is zero below the sc
 
 from __future__ import annotations
 
+import math
+
 from povsky.daylight.frames import SceneFrame
 from povsky.pov.lights import Light, SkyTerm
 from povsky.pov.quality import Quality
@@ -20,7 +22,14 @@ def _num(value: float) -> str:
     return text if not text.startswith("-") else f"({text})"
 
 
+#: Distance of the sun's ``parallel`` light source from the origin (scene units): POV-Ray
+#: traces shadow rays only as far as the source, so it must lie beyond every object.
+SUN_DISTANCE = 1.0e6
+
+
 def _gradation_sdl(term: SkyTerm) -> str:
+    if term.shape == "disc":
+        return "1"
     if term.shape == "overcast":
         return "(1 + 2*povsky_up(x, y, z)) / 3"
     a, b = term.gradation
@@ -33,6 +42,9 @@ def _directional_sdl(term: SkyTerm, frame: SceneFrame, index: int) -> tuple[str,
         return "", "1"
     sx, sy, sz = frame.to_scene(term.direction)
     t = f"povsky_dot(x, y, z, {_num(sx)}, {_num(sy)}, {_num(sz)})"
+    if term.shape == "disc":
+        cos_r = math.cos(math.radians(term.coefficients[0]))
+        return "", f"select({t} - {_num(cos_r)}, 0, 1, 1)"
     if term.shape == "poly":
         horner = _num(term.coefficients[-1])
         for coefficient in reversed(term.coefficients[:-1]):
@@ -52,8 +64,9 @@ def sky_sphere_sdl(light: Light, frame: SceneFrame) -> str:
         declaration, directional = _directional_sdl(term, frame, index)
         if declaration:
             declarations.append(declaration)
-        products.append(f"    {_num(term.weight)} * {_gradation_sdl(term)} * {directional}")
-    scale = 1.0001 * light.bound()
+        weight = term.weight / light.scale
+        products.append(f"    {_num(weight)} * {_gradation_sdl(term)} * {directional}")
+    scale = 1.0001 * light.bound() / light.scale
     ux, uy, uz = frame.up
     body = fill("sky_sphere.inc", scale=repr(scale), up_x=_num(ux), up_y=_num(uy), up_z=_num(uz),
                 terms="\n  + ".join(products))
@@ -68,5 +81,18 @@ def light_include_sdl(light: Light, frame: SceneFrame, quality: Quality, key: st
     """
     sky = sky_sphere_sdl(light, frame) if light.terms else "// no sky: black"
     ambient = "" if light.lamps else "  ambient_light 0"
+    radiosity = (f"  radiosity {{\n{quality.sdl()}\n  }}" if light.radiosity
+                 else "  // radiosity off: direct light only")
     return fill("sky_light.inc", description=light.label or light.kind, key=key,
-                ambient_light=ambient, radiosity=quality.sdl(), sky_sphere=sky)
+                ambient_light=ambient, radiosity=radiosity, sky_sphere=sky,
+                sun=sun_sdl(light, frame))
+
+
+def sun_sdl(light: Light, frame: SceneFrame) -> str:
+    """The sun's ``parallel`` light source (empty for a light without the sun)."""
+    if light.sun is None:
+        return ""
+    sx, sy, sz = (SUN_DISTANCE * v for v in frame.to_scene(light.sun.direction))
+    colour = light.sun.colour / light.scale
+    return (f"\nlight_source {{ <{_num(sx)}, {_num(sy)}, {_num(sz)}> color rgb {_num(colour)}\n"
+            f"  parallel point_at <0, 0, 0>\n}}")

@@ -1,0 +1,195 @@
+"""The sun pass: the sun's beam rendered exactly at every frame, and the light it bounces.
+
+A frame's composite is ``sky (the steerable basis) + C_f D_f + C_f sum_j w_fj (T_j - B_j)``
+(the "five-phase" split of Radiance practice: a smooth basis for the sky, the sun direct and
+exact), each term in the sky's units (kcd/m^2; :mod:`povsky.daylight.photometry`):
+
+* ``D_f``: the **direct sun** of frame f: a radiosity-off render with a unit ``parallel`` light
+  from the frame's own sun and its disc in an otherwise black sky (kind ``sun``).  Sharp
+  shadows, sun patches through windows, highlights and light through glass come from POV-Ray
+  itself.  Radiosity-off renders are mostly POV-Ray start-up (FACTS.md), so many frames run in
+  one povray process (animation frames, :func:`povsky.bake.baker.ensure_images`).
+* ``T_j - B_j``: the sun's **bounced light** at key sun ``j``: a radiosity render with the unit
+  sun and a black sky (``sun-total``) minus the same render without radiosity (``sun-bare``).
+  It varies smoothly with the sun, so keys along the sun's path
+  (:func:`povsky.daylight.sunpath.path_keys`, ``key_spacing`` degrees apart) and linear
+  interpolation between them (``w_fj``, :func:`~povsky.daylight.sunpath.interpolation_weights`)
+  serve every frame.
+* ``C_f = b_f E_n(el_f) / pi``: the beam's colour, gensky's direct normal illuminance ``E_n``
+  (klux) scaled by the cloudiness b.
+
+Left out: frames with the sun at or below the horizon or b = 0 have no beam, so no sun render
+at all.  Images are keyed like basis images, so a re-run renders nothing and a new request
+reuses every image.  The manifest's ``sun`` section lists what was rendered.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from povsky import atomic
+from povsky.bake.baker import ensure_images
+from povsky.bake.context import (
+    MANIFEST,
+    BakeContext,
+    acquire_lock,
+    existing_record,
+    options_from_record,
+    prepare,
+    sha256_file,
+)
+from povsky.daylight.photometry import SUN_DIAMETER_DEG, beam_colour
+from povsky.daylight.sunpath import interpolation_weights, path_keys
+from povsky.errors import PovskyError
+from povsky.pov.lights import sun_light
+from povsky.pov.runner import JobRunner
+
+__all__ = ["DEFAULT_KEY_SPACING", "FRAMES_PER_PROCESS", "SUN_MODEL", "SunPlan", "bake_sun",
+           "extend_sun", "plan_sun"]
+
+SUN_MODEL = "gensky"
+#: Degrees of sun path between two key suns of the bounced light (see the README's table).
+DEFAULT_KEY_SPACING = 15.0
+#: Direct-sun frames per povray process.
+FRAMES_PER_PROCESS = 24
+_RECORD_KEYS = ("key", "file", "sha256", "pixel_sha256", "seconds")
+
+
+@dataclass
+class SunPlan:
+    """Which frames get the sun's beam, and the key suns of its bounced light."""
+
+    suns: np.ndarray  # (F, 3) every requested frame's sun, math frame
+    b: np.ndarray  # (F,)
+    lit: np.ndarray  # (F,) bool: the frame has a beam (sun above the horizon, b > 0)
+    key_suns: np.ndarray  # (K, 3)
+    key_spacing: float
+    left_out: list[dict] = field(default_factory=list)
+
+    @property
+    def n_direct(self) -> int:
+        return int(np.count_nonzero(self.lit))
+
+    def lights(self) -> tuple[list, list, list]:
+        """(direct lights of the lit frames, sun-total and sun-bare lights of the keys)."""
+        direct = [sun_light(s, kind="sun") for s in self.suns[self.lit]]
+        total = [sun_light(s, kind="sun-total") for s in self.key_suns]
+        bare = [sun_light(s, kind="sun-bare") for s in self.key_suns]
+        return direct, total, bare
+
+
+def plan_sun(suns, b, key_spacing: float = DEFAULT_KEY_SPACING) -> SunPlan:
+    """The sun pass for frames ``suns`` (F, 3) with cloudiness ``b``: what it renders and
+    what it leaves out (frames without a beam)."""
+    s = np.asarray(suns, dtype=float).reshape(-1, 3)
+    s = s / np.linalg.norm(s, axis=1, keepdims=True)
+    bb = np.broadcast_to(np.asarray(b, dtype=float), (s.shape[0],)).copy()
+    el = np.degrees(np.arcsin(np.clip(s[:, 2], -1.0, 1.0)))
+    lit = beam_colour(el, bb) > 0
+    left: list[dict] = []
+    night = int(np.count_nonzero(s[:, 2] <= 0))
+    cloudy = int(np.count_nonzero((s[:, 2] > 0) & (bb <= 0)))
+    if night:
+        left.append({"what": "sun renders", "images": night,
+                     "reason": f"{night} frames have the sun at or below the horizon: no beam"})
+    if cloudy:
+        left.append({"what": "sun renders", "images": cloudy,
+                     "reason": f"{cloudy} frames are overcast (b = 0): no beam"})
+    keys = s[lit][path_keys(s[lit], key_spacing)] if np.any(lit) else np.zeros((0, 3))
+    return SunPlan(s, bb, lit, keys, float(key_spacing), left)
+
+
+def _entry(record: dict) -> dict:
+    return {"direction": record["direction"], **{k: record[k] for k in _RECORD_KEYS}}
+
+
+def _intact(ctx: BakeContext, entries: list[dict]) -> list[dict]:
+    """The entries of an earlier sun section whose images are still there, unchanged."""
+    return [e for e in entries if existing_record(ctx, e["key"]) is not None]
+
+
+def bake_sun(ctx: BakeContext, plan: SunPlan, previous: dict | None = None,
+             runner: JobRunner | None = None) -> tuple[dict, dict]:
+    """Render the plan's missing sun images; return the manifest's ``sun`` section and
+    timings.  ``previous`` (an earlier ``sun`` section) keeps its intact direct frames, so
+    one bake directory serves several requests; the bounced light's keys are this plan's."""
+    direct, total, bare = plan.lights()
+    if total and len(total) != len(bare):
+        raise PovskyError("internal: sun-total and sun-bare keys differ")
+    d_rec, d_t = ensure_images(ctx, direct, runner, what="direct sun frames",
+                               frames_per_process=FRAMES_PER_PROCESS)
+    b_rec, b_t = ensure_images(ctx, bare, runner, what="sun keys without radiosity",
+                               frames_per_process=FRAMES_PER_PROCESS)
+    t_rec, t_t = ensure_images(ctx, total, runner, what="sun keys with radiosity")
+    entries = {e["key"]: e for e in _intact(ctx, (previous or {}).get("direct", []))}
+    entries.update({r["key"]: _entry(r) for r in d_rec})
+    section = {
+        "model": SUN_MODEL, "disc_deg": SUN_DIAMETER_DEG, "key_spacing_deg": plan.key_spacing,
+        "direct": list(entries.values()),
+        "indirect": [{"direction": t["direction"], "total": _entry(t), "bare": _entry(b)}
+                     for t, b in zip(t_rec, b_rec, strict=True)],
+        "left_out": plan.left_out,
+    }
+    timings = {k: d_t[k] + b_t[k] + t_t[k] for k in ("rendered", "reused", "render_seconds")}
+    timings["wall_seconds"] = d_t["wall_seconds"] + b_t["wall_seconds"] + t_t["wall_seconds"]
+    timings["direct_seconds"] = d_t["render_seconds"]
+    return section, timings
+
+
+def _extended_keys(previous: dict | None, plan: SunPlan) -> np.ndarray:
+    """An earlier bake's key suns, with this plan's keys appended where the earlier ones do
+    not reach a lit frame (farther than the key spacing from their path)."""
+    old = np.asarray([e["direction"] for e in (previous or {}).get("indirect", [])],
+                     dtype=float).reshape(-1, 3)
+    lit = plan.suns[plan.lit]
+    if old.shape[0] == 0 or lit.shape[0] == 0:
+        return plan.key_suns if old.shape[0] == 0 else old
+    _, dist = interpolation_weights(old, lit)
+    far = dist > plan.key_spacing
+    if not np.any(far):
+        return old
+    new = lit[far][path_keys(lit[far], plan.key_spacing)]
+    return np.vstack([old, new])
+
+
+def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
+               key_spacing: float | None = None, quiet: bool = False) -> dict | None:
+    """Render what frames ``suns`` / ``b`` need of the sun into an existing bake directory
+    (their direct-sun images, and bounced-light keys where the bake's keys do not reach
+    them) and update its manifest.  Returns the timings, or None when nothing was missing.
+
+    The bake's scene is prepared again from the manifest's ``options``, so the new images are
+    keyed and rendered exactly like the bake's own; a scene changed since the bake is refused.
+    """
+    bake_dir = Path(bake_dir).absolute()
+    mpath = bake_dir / MANIFEST
+    manifest = json.loads(mpath.read_text())
+    previous = manifest.get("sun")
+    spacing = float(key_spacing or (previous or {}).get("key_spacing_deg", DEFAULT_KEY_SPACING))
+    plan = plan_sun(suns, b, spacing)
+    have = {tuple(np.round(e["direction"], 12)) for e in (previous or {}).get("direct", [])}
+    need_direct = [s for s in plan.suns[plan.lit] if tuple(np.round(s, 12)) not in have]
+    keys = _extended_keys(previous, plan)
+    old_keys = len((previous or {}).get("indirect", []))
+    if not need_direct and len(keys) == old_keys and previous is not None:
+        return None
+    scene = Path(manifest["scene"]["path"])
+    if not scene.is_file() or sha256_file(scene) != manifest["scene"]["sha256"]:
+        raise PovskyError(f"{scene}: the scene is missing or changed since {bake_dir} was "
+                          "baked, so a sun render now would not match the bake's images; "
+                          "bake it again (povsky bake / animate SCENE.pov)")
+    options = options_from_record(manifest.get("options") or {}, bake_dir, quiet=quiet)
+    lock = acquire_lock(bake_dir)
+    try:
+        ctx = prepare(scene, options)
+        plan.key_suns = keys
+        section, timings = bake_sun(ctx, plan, previous, runner)
+        manifest["sun"] = section
+        atomic.write_json(mpath, manifest)
+    finally:
+        lock.release()
+    return timings
