@@ -409,10 +409,11 @@ def weights(bake_dir, lamps_gain, as_json, as_csv, **kwargs):
 
 def _add_illuminances(table: dict, bake, timeline) -> None:
     """Each frame's sun (direct normal, klux) and sky (horizontal, klux) illuminance."""
+    from povsky.daylight.frames import math_to_compass
     from povsky.daylight.photometry import beam_normal_illuminance
     from povsky.sky.illuminance import horizontal_illuminance
 
-    el = np.degrees(np.arcsin(np.clip(np.asarray(timeline.suns)[:, 2], -1.0, 1.0)))
+    _, el = math_to_compass(timeline.suns)
     beam = beam_normal_illuminance(el, timeline.b)
     sky = horizontal_illuminance(bake.spec.sky, timeline.suns, timeline.b,
                                  bake.spec.turbidity)

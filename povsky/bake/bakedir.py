@@ -83,17 +83,22 @@ class Bake:
             n = self.width * self.height * 3
             basis = np.empty((self.n_images, n), dtype=np.float32)
             for k, f in enumerate(self.files):
-                img = read_exr(f, what=f"basis image ({self.images[k]['kind']})")
-                if img.shape != (self.height, self.width, 3):
-                    raise PovskyError(
-                        f"basis image {f} is {img.shape[1]}x{img.shape[0]}, expected "
-                        f"{self.width}x{self.height}; {_RERUN}"
-                    )
-                if not np.all(np.isfinite(img)):
-                    raise PovskyError(f"basis image {f} has NaN or infinite pixels; {_RERUN}")
-                basis[k] = img.reshape(-1)
+                basis[k] = self._read_image(f, "basis image",
+                                            f"basis image ({self.images[k]['kind']})")
             self._basis = basis
         return self._basis
+
+    def _read_image(self, path: Path, label: str, what: str) -> np.ndarray:
+        """One of the bake's images as (H*W*3,) float32: this bake's size, finite pixels."""
+        img = read_exr(path, what=what)
+        if img.shape != (self.height, self.width, 3):
+            raise PovskyError(
+                f"{label} {path} is {img.shape[1]}x{img.shape[0]}, expected "
+                f"{self.width}x{self.height}; {_RERUN}"
+            )
+        if not np.all(np.isfinite(img)):
+            raise PovskyError(f"{label} {path} has NaN or infinite pixels; {_RERUN}")
+        return img.reshape(-1)
 
     # -- weights -------------------------------------------------------------------------
     @property
@@ -229,11 +234,7 @@ class Bake:
     def _read_sun_image(self, path: Path, what: str) -> np.ndarray:
         if not path.is_file():
             raise PovskyError(f"{what} {path} is missing; {_RERUN}")
-        img = read_exr(path, what=what)
-        if img.shape != (self.height, self.width, 3) or not np.all(np.isfinite(img)):
-            raise PovskyError(f"{what} {path} is not a finite {self.width}x{self.height} "
-                              f"image; {_RERUN}")
-        return img
+        return self._read_image(path, what, what)
 
     @property
     def sun_keys(self) -> np.ndarray:
@@ -248,20 +249,18 @@ class Bake:
             rows = np.empty((2 * len(entries), self.width * self.height * 3), dtype=np.float32)
             for j, e in enumerate(entries):
                 for part, offset in (("total", 0), ("bare", len(entries))):
-                    img = self._read_sun_image(self._sun_path(e[part]),
-                                               f"sun key image ({part})")
-                    rows[offset + j] = img.reshape(-1)
+                    rows[offset + j] = self._read_sun_image(self._sun_path(e[part]),
+                                                            f"sun key image ({part})")
             self._sun_basis = rows
         return self._sun_basis
 
     def beam_colours(self, suns, b) -> np.ndarray:
         """Each frame's beam colour ``b E_n / pi`` (F,) (:mod:`povsky.daylight.photometry`)."""
+        from povsky.daylight.frames import math_to_compass
         from povsky.daylight.photometry import beam_colour
 
-        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
-        suns = suns / np.linalg.norm(suns, axis=1, keepdims=True)
-        el = np.degrees(np.arcsin(np.clip(suns[:, 2], -1.0, 1.0)))
-        return beam_colour(el, np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],)))
+        _, el = math_to_compass(np.asarray(suns, dtype=float).reshape(-1, 3))
+        return beam_colour(el, np.broadcast_to(np.asarray(b, dtype=float), el.shape))
 
     def sun_weights(self, suns, b) -> np.ndarray:
         """Weights (F, 2K) of :meth:`load_sun_basis`: ``C_f w_fj`` on the totals, minus that
@@ -283,24 +282,21 @@ class Bake:
         or lies farther from the bounced light's keys than their spacing.
         """
         from povsky.daylight.frames import math_to_compass
-        from povsky.daylight.sunpath import interpolation_weights
+        from povsky.daylight.sunpath import find_directions, interpolation_weights
 
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
         suns = suns / np.linalg.norm(suns, axis=1, keepdims=True)
         colours = self.beam_colours(suns, b)
         section = self.sun or {}
         entries = section.get("direct", [])
-        known = np.asarray([e["direction"] for e in entries], dtype=float).reshape(-1, 3)
+        found = find_directions([e["direction"] for e in entries], suns)
         out: list[Path | None] = []
         missing = []
-        for i, s in enumerate(suns):
-            if colours[i] <= 0:
+        for i, j in enumerate(found):
+            if colours[i] <= 0 or j < 0:
                 out.append(None)
-                continue
-            j = int(np.argmax(known @ s)) if known.shape[0] else -1
-            if j < 0 or float(known[j] @ s) < 1.0 - 1e-12:
-                missing.append(i)
-                out.append(None)
+                if colours[i] > 0:
+                    missing.append(i)
                 continue
             out.append(self._sun_path(entries[j]))
         lit = np.nonzero(colours > 0)[0]

@@ -92,6 +92,21 @@ def frame_outputs(base: Path, n: int) -> list[Path]:
     return [base.with_name(f"{base.stem}{i:0{digits}d}{base.suffix}") for i in range(1, n + 1)]
 
 
+def _batch_outputs(ctx: BakeContext, name: str, n: int) -> list[Path]:
+    """The raw frame files of batch ``name`` of ``n`` renders."""
+    return frame_outputs(ctx.image_dir / f"{name}.partial-.exr", n)
+
+
+def add_timings(*parts: dict) -> dict:
+    """The timings of several :func:`ensure_images` calls added up (counts, seconds)."""
+    out = dict(parts[0])
+    for key in ("rendered", "reused", "render_seconds", "wall_seconds"):
+        out[key] = parts[0][key]
+        for part in parts[1:]:
+            out[key] = out[key] + part[key]
+    return out
+
+
 def _batch_job(ctx: BakeContext, group: Sequence[tuple[Light, str]]) -> RenderJob:
     """One povray process rendering every light of ``group`` as an animation frame.
 
@@ -109,14 +124,14 @@ def _batch_job(ctx: BakeContext, group: Sequence[tuple[Light, str]]) -> RenderJo
     include = ctx.sdl_dir / f"light_{name}.inc"
     atomic.write_text(include, f"// povsky: {len(group)} renders, one per animation frame\n"
                       "#switch (frame_number)\n" + "\n".join(cases) + "\n#end\n")
-    base = ctx.image_dir / f"{name}.partial-.exr"
-    outputs = frame_outputs(base, len(group))
+    outputs = _batch_outputs(ctx, name, len(group))
     for path in outputs:
         path.unlink(missing_ok=True)
     label = f"{group[0][0].kind} x {len(group)} frames"
     animation = (f"Initial_Frame=1\nFinal_Frame={len(group)}\n"
                  "Initial_Clock=0\nFinal_Clock=0")
-    ini = _render_files(ctx, name, label, False, include.name, base, animation)
+    ini = _render_files(ctx, name, label, False, include.name,
+                        ctx.image_dir / f"{name}.partial-.exr", animation)
     return RenderJob(key=name, label=label, ini=ini, cwd=ctx.sdl_dir, output=outputs[-1],
                      log=ctx.directory / "logs" / f"{name}.log", passes=len(group))
 
@@ -213,8 +228,7 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
                                           f"{result.job.log}")
                     group = jobs[result.job.key][1]
                     outputs = ([result.job.output] if len(group) == 1 else
-                               frame_outputs(result.job.output.with_name(
-                                   f"{result.job.key}.partial-.exr"), len(group)))
+                               _batch_outputs(ctx, result.job.key, len(group)))
                     each = result.seconds / len(group)
                     for (light, key), raw in zip(group, outputs, strict=True):
                         records[key] = _store_image(ctx, light, key, raw, each, result.job.log)

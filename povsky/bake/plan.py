@@ -46,7 +46,7 @@ from pathlib import Path
 import numpy as np
 
 from povsky import atomic
-from povsky.bake.baker import BakeResult, ensure_images, manifest_data
+from povsky.bake.baker import BakeResult, add_timings, ensure_images, manifest_data
 from povsky.bake.context import (
     MANIFEST,
     BakeContext,
@@ -685,7 +685,7 @@ def execute_plan(plan: Plan, runner: JobRunner | None = None) -> BakeResult:
         if plan.sun is not None:
             section, sun_timings = bake_sun(ctx, plan.sun, _previous_sun(ctx), runner)
             extra["sun"] = section
-            timings = _add_timings(timings, sun_timings)
+            timings = add_timings(timings, sun_timings) | {"sun": sun_timings}
         manifest = manifest_data(ctx, records, sky=plan.sky, extra=extra)
         atomic.write_json(ctx.directory / MANIFEST, manifest)
     finally:
@@ -699,14 +699,6 @@ def _previous_sun(ctx: BakeContext) -> dict | None:
         return json.loads((ctx.directory / MANIFEST).read_text()).get("sun")
     except (OSError, ValueError, AttributeError):
         return None
-
-
-def _add_timings(a: dict, b: dict) -> dict:
-    out = dict(a)
-    for key in ("rendered", "reused", "render_seconds", "wall_seconds"):
-        out[key] = a[key] + b[key]
-    out["sun"] = b
-    return out
 
 
 def plan_and_bake(scene: Path, options: BakeOptions, request: Request | None = None,

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from povsky import atomic
-from povsky.bake.baker import ensure_images
+from povsky.bake.baker import add_timings, ensure_images
 from povsky.bake.context import (
     MANIFEST,
     BakeContext,
@@ -42,8 +42,9 @@ from povsky.bake.context import (
     prepare,
     sha256_file,
 )
+from povsky.daylight.frames import math_to_compass
 from povsky.daylight.photometry import SUN_DIAMETER_DEG, beam_colour
-from povsky.daylight.sunpath import interpolation_weights, path_keys
+from povsky.daylight.sunpath import find_directions, interpolation_weights, path_keys
 from povsky.errors import PovskyError
 from povsky.pov.lights import sun_light
 from povsky.pov.runner import JobRunner
@@ -88,7 +89,7 @@ def plan_sun(suns, b, key_spacing: float = DEFAULT_KEY_SPACING) -> SunPlan:
     s = np.asarray(suns, dtype=float).reshape(-1, 3)
     s = s / np.linalg.norm(s, axis=1, keepdims=True)
     bb = np.broadcast_to(np.asarray(b, dtype=float), (s.shape[0],)).copy()
-    el = np.degrees(np.arcsin(np.clip(s[:, 2], -1.0, 1.0)))
+    _, el = math_to_compass(s)
     lit = beam_colour(el, bb) > 0
     left: list[dict] = []
     night = int(np.count_nonzero(s[:, 2] <= 0))
@@ -125,8 +126,9 @@ def bake_sun(ctx: BakeContext, plan: SunPlan, previous: dict | None = None,
     b_rec, b_t = ensure_images(ctx, bare, runner, what="sun keys without radiosity",
                                frames_per_process=FRAMES_PER_PROCESS)
     t_rec, t_t = ensure_images(ctx, total, runner, what="sun keys with radiosity")
-    entries = {e["key"]: e for e in _intact(ctx, (previous or {}).get("direct", []))}
-    entries.update({r["key"]: _entry(r) for r in d_rec})
+    current = {r["key"]: _entry(r) for r in d_rec}  # ensure_images checked these already
+    older = [e for e in (previous or {}).get("direct", []) if e["key"] not in current]
+    entries = {e["key"]: e for e in _intact(ctx, older)} | current
     section = {
         "model": SUN_MODEL, "disc_deg": SUN_DIAMETER_DEG, "key_spacing_deg": plan.key_spacing,
         "direct": list(entries.values()),
@@ -134,9 +136,7 @@ def bake_sun(ctx: BakeContext, plan: SunPlan, previous: dict | None = None,
                      for t, b in zip(t_rec, b_rec, strict=True)],
         "left_out": plan.left_out,
     }
-    timings = {k: d_t[k] + b_t[k] + t_t[k] for k in ("rendered", "reused", "render_seconds")}
-    timings["wall_seconds"] = d_t["wall_seconds"] + b_t["wall_seconds"] + t_t["wall_seconds"]
-    timings["direct_seconds"] = d_t["render_seconds"]
+    timings = add_timings(d_t, b_t, t_t) | {"direct_seconds": d_t["render_seconds"]}
     return section, timings
 
 
@@ -171,11 +171,11 @@ def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
     previous = manifest.get("sun")
     spacing = float(key_spacing or (previous or {}).get("key_spacing_deg", DEFAULT_KEY_SPACING))
     plan = plan_sun(suns, b, spacing)
-    have = {tuple(np.round(e["direction"], 12)) for e in (previous or {}).get("direct", [])}
-    need_direct = [s for s in plan.suns[plan.lit] if tuple(np.round(s, 12)) not in have]
+    known = [e["direction"] for e in (previous or {}).get("direct", [])]
+    need_direct = np.count_nonzero(find_directions(known, plan.suns[plan.lit]) < 0)
     keys = _extended_keys(previous, plan)
     old_keys = len((previous or {}).get("indirect", []))
-    if not need_direct and len(keys) == old_keys and previous is not None:
+    if need_direct == 0 and len(keys) == old_keys and previous is not None:
         return None
     scene = Path(manifest["scene"]["path"])
     if not scene.is_file() or sha256_file(scene) != manifest["scene"]["sha256"]:

@@ -41,6 +41,9 @@ class SunLayer:
     """The sun's part of a set of frames: bounced-light rows (joined to the basis) and each
     frame's direct-sun image (added per frame, read when needed)."""
 
+    #: Direct-sun images up to this many bytes in all are read once and kept.
+    MEMORY_BUDGET = 512 * 2**20
+
     def __init__(self, bake: Bake, suns, b) -> None:
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
         self.bake = bake
@@ -48,6 +51,12 @@ class SunLayer:
         self.files = bake.direct_sun_files(suns, b)
         self.weights = bake.sun_weights(suns, b)
         self.basis = bake.load_sun_basis()
+        frame_bytes = bake.width * bake.height * 3 * 4
+        lit = sum(f is not None for f in self.files)
+        #: weighted direct-sun images kept after their first read (the exposure samples read
+        #: them all once; composing then does not read them again) while they fit the budget
+        self._keep = lit * frame_bytes <= self.MEMORY_BUDGET
+        self._cache: dict[int, np.ndarray] = {}
 
     @classmethod
     def make(cls, bake: Bake, suns, b, enabled: bool) -> SunLayer | None:
@@ -63,8 +72,13 @@ class SunLayer:
 
     def direct(self, i: int) -> np.ndarray | None:
         """Frame i's direct sun, weighted by its beam colour (P,), or None."""
+        if i in self._cache:
+            return self._cache[i]
         img = self.bake.load_direct_sun(self.files[i])
-        return None if img is None else img * np.float32(self.colours[i])
+        out = None if img is None else img * np.float32(self.colours[i])
+        if self._keep and out is not None:
+            self._cache[i] = out
+        return out
 
     def extra(self, first: int, m: int) -> np.ndarray | None:
         """Frames first..first+m's direct sun (m, P) for the compositor, None if all dark."""

@@ -14,7 +14,12 @@ import numpy as np
 
 from povsky.errors import PovskyError
 
-__all__ = ["angle_between", "interpolation_weights", "path_keys"]
+__all__ = ["SAME_DIRECTION_RAD", "angle_between", "find_directions", "interpolation_weights",
+           "path_keys"]
+
+#: Two sun directions closer than this (rad) are the same sun (JSON round trips are exact;
+#: this only absorbs renormalisation).
+SAME_DIRECTION_RAD = 1e-9
 
 
 def _unit_rows(v) -> np.ndarray:
@@ -30,6 +35,19 @@ def angle_between(a, b) -> np.ndarray:
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     cross = np.linalg.norm(np.cross(a, b), axis=-1)
     return np.arctan2(cross, np.sum(a * b, axis=-1))
+
+
+def find_directions(known, suns) -> np.ndarray:
+    """For each of ``suns`` (F, 3) the index of the same direction among ``known`` (K, 3)
+    (within :data:`SAME_DIRECTION_RAD`), or -1."""
+    s = _unit_rows(suns)
+    k = np.asarray(known, dtype=float).reshape(-1, 3)
+    if k.shape[0] == 0:
+        return np.full(s.shape[0], -1)
+    k = _unit_rows(k)
+    nearest = np.argmax(s @ k.T, axis=1)
+    close = angle_between(s, k[nearest]) <= SAME_DIRECTION_RAD
+    return np.where(close, nearest, -1)
 
 
 def path_keys(suns, spacing_deg: float) -> np.ndarray:
