@@ -13,8 +13,8 @@ import platform
 import tempfile
 from pathlib import Path
 
-from povsky.bake.baker import bake
 from povsky.bake.context import BakeOptions
+from povsky.bake.full import bake
 from povsky.pov.quality import get_quality
 
 REPO = Path(__file__).resolve().parent.parent

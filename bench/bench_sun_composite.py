@@ -1,23 +1,29 @@
 """Whole composite with the sun against direct renders, and the day's speed-up, in one run.
 
-The bundled interior (default 160x120 ``medium``) on 2026-06-21 at Philadelphia, a frame
-every ``--step`` minutes.  povsky plans and bakes the day (sky key suns + the sun pass), then
-for ``--check`` evenly spread frames compares
+The bundled interior (default 320x240 ``medium``, the plan's default order) on 2026-06-21 at
+Philadelphia, a frame every ``--step`` minutes (18.5: 48 frames with the sun up).  For each
+variant of the sun pass (the sun pilot at ``--sun-tolerances``, and fixed key spacings
+``--spacings``) povsky plans and bakes the day from scratch in its own directory (sky key suns
++ the sun pass) and composes every frame; then for ``--check`` evenly spread frames the bench
+compares
 
-* the composite (polynomial sky + direct sun + interpolated bounced light) against a direct
-  radiosity render of the same polynomial sky and sun (``povsky render --sky poly
-  --with-sun``): linearity + the bounced light's interpolation (the issue's <= 0.02);
-* the same composite against a direct render of the *exact* CIE sky and the sun: what the
-  polynomial sky still costs, with and without the sun.
+* the composite against a direct radiosity render of the same polynomial sky and sun
+  (``povsky render --sky poly --with-sun``): linearity + the bounced light's interpolation
+  (the issue's <= 0.02 at every frame);
+* the composite against a direct render of the *exact* CIE sky and the sun, and the sky-only
+  composite against the exact sky alone.
 
-and times ``--frames`` direct renders with sun and sky against bake + composing the same
-frames.  Prints JSON and a table.
+The baseline is what a user would run instead: a direct render of every frame with the
+exact sky and the sun at the same quality, as POV-Ray animations (24 frames per povray
+process, one process per core, so start-up is paid once per core, not per frame).  Prints
+JSON and a table.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import sys
 import tempfile
@@ -30,8 +36,8 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from povsky.bake.bakedir import load_bake  # noqa: E402
-from povsky.bake.baker import render_light  # noqa: E402
-from povsky.bake.context import BakeOptions, parse_size  # noqa: E402
+from povsky.bake.baker import ensure_images  # noqa: E402
+from povsky.bake.context import BakeOptions, parse_size, prepare  # noqa: E402
 from povsky.bake.direct import direct_sky_light  # noqa: E402
 from povsky.bake.plan import execute_plan, make_plan  # noqa: E402
 from povsky.bake.request import Request  # noqa: E402
@@ -46,82 +52,123 @@ def _rel(a, b) -> float:
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
 
+def _compose(bake_dir: Path, tl) -> tuple[np.ndarray, np.ndarray, float]:
+    t0 = time.perf_counter()
+    bake = load_bake(bake_dir)
+    layer = SunLayer(bake, tl.suns, tl.b)
+    basis, w = layer.join(bake.load_basis(), bake.weights(tl.suns, tl.b))
+    frames = w.astype(np.float32) @ basis
+    for i in range(len(tl)):
+        if (d := layer.direct(i)) is not None:
+            frames[i] += d
+    wall = time.perf_counter() - t0
+    sky_only = bake.weights(tl.suns, tl.b).astype(np.float32) @ bake.load_basis()
+    return frames, sky_only, wall
+
+
+def _direct(ctx, tl, frames, kind: str, with_sun: bool, per_process: int = 1):
+    lights = []
+    for i in frames:
+        az, el = (float(v) for v in math_to_compass(tl.frame(int(i)).sun))
+        lights.append(direct_sky_light(ctx.options, kind, (az, el), 1.0, with_sun=with_sun))
+    t0 = time.perf_counter()
+    records, timings = ensure_images(ctx, lights, None, what=f"direct {kind}",
+                                     frames_per_process=per_process)
+    wall = time.perf_counter() - t0
+    imgs = [read_exr(ctx.directory / r["file"]).reshape(-1) for r in records]
+    return imgs, wall, sum(timings["render_seconds"])
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--scene", default=str(REPO / "scenes" / "interior.pov"))
-    ap.add_argument("--size", default="160x120")
+    ap.add_argument("--size", default="320x240")
     ap.add_argument("--quality", default="medium")
-    ap.add_argument("--step", type=float, default=18.0)
+    ap.add_argument("--step", type=float, default=18.5)
     ap.add_argument("--check", type=int, default=12)
-    ap.add_argument("--order", type=int, default=4)
+    ap.add_argument("--order", type=int, default=2)
+    ap.add_argument("--sun-tolerances", default="0.01,0.02")
+    ap.add_argument("--spacings", default="15")
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
     scene = Path(args.scene)
     tl = build_timeline("2026-06-21", 39.95, -75.19, "America/New_York",
                         step_minutes=args.step)
     out = Path(args.out or tempfile.mkdtemp(prefix="povsky-bench-suncomp-"))
-    options = BakeOptions(size=parse_size(args.size), quality=get_quality(args.quality),
-                          order=args.order, out=out / "bake", quiet=True)
-    t0 = time.perf_counter()
-    plan = make_plan(scene, options, Request.from_timeline(tl), sun=True)
-    result = execute_plan(plan)
-    bake_wall = time.perf_counter() - t0
-    bake = load_bake(out / "bake")
-    t0 = time.perf_counter()
-    layer = SunLayer(bake, tl.suns, tl.b)
-    basis, w = layer.join(bake.load_basis(), bake.weights(tl.suns, tl.b))
-    frames = (w.astype(np.float32) @ basis)
-    for i in range(len(tl)):
-        if (d := layer.direct(i)) is not None:
-            frames[i] += d
-    compose_wall = time.perf_counter() - t0
-    sky_only = bake.weights(tl.suns, tl.b).astype(np.float32) @ bake.load_basis()
+    cpus = os.cpu_count() or 1
 
-    picks = np.unique(np.linspace(1, len(tl) - 2, args.check).round().astype(int))
-    rows, direct_seconds = [], []
-    for i in picks:
-        f = tl.frame(int(i))
-        az, el = (float(v) for v in math_to_compass(f.sun))
-        t1 = time.perf_counter()
-        poly_path, _ = render_light(scene, options, direct_sky_light(
-            options, "poly", (az, el), 1.0, with_sun=True))
-        direct_seconds.append(time.perf_counter() - t1)
-        exact_path, _ = render_light(scene, options, direct_sky_light(
-            options, "clear", (az, el), 1.0, with_sun=True))
-        exact_sky_path, _ = render_light(scene, options, direct_sky_light(
-            options, "clear", (az, el), 1.0))
-        poly = read_exr(poly_path).reshape(-1)
-        exact = read_exr(exact_path).reshape(-1)
-        exact_sky = read_exr(exact_sky_path).reshape(-1)
-        rows.append({"time": f.time.strftime("%H:%M"), "azimuth": round(az, 1),
-                     "elevation": round(el, 1),
-                     "vs_direct_same_sky": _rel(frames[i], poly),
-                     "vs_exact_sky_with_sun": _rel(frames[i], exact),
-                     "sky_only_vs_exact_sky": _rel(sky_only[i], exact_sky)})
-    n = len(tl)
-    per_direct = float(np.mean(direct_seconds))
-    cpus = __import__("os").cpu_count() or 1
-    data = {
-        "machine": {"platform": platform.platform(), "cpus": __import__("os").cpu_count()},
-        "scene": str(scene), "size": args.size, "quality": args.quality, "order": args.order,
-        "frames": n, "plan": plan.summary(),
-        "bake_wall_seconds": round(bake_wall, 1),
-        "sun_render_seconds": round(sum(result.timings["sun"]["render_seconds"]), 1),
-        "compose_wall_seconds": round(compose_wall, 2),
-        "direct_render_seconds_mean": round(per_direct, 2),
-        # direct renders run one per core too, so they get the same parallelism
-        "speedup_same_frames": round(n * per_direct / cpus / (bake_wall + compose_wall), 2),
-        "rows": rows,
-    }
+    def options(name: str) -> BakeOptions:
+        return BakeOptions(size=parse_size(args.size), quality=get_quality(args.quality),
+                           order=args.order, out=out / name, quiet=True)
+
+    lit = [i for i in range(len(tl)) if tl.frame(i).sun[2] > 0]
+    # the baseline: every lit frame rendered directly, exact sky + sun, as animations
+    gt_ctx = prepare(scene, options("direct"))
+    _, baseline_wall, baseline_cpu = _direct(gt_ctx, tl, lit, "clear", True, per_process=24)
+    picks = [lit[int(k)] for k in np.unique(np.linspace(0, len(lit) - 1, args.check)
+                                            .round().astype(int))]
+    exact, _, _ = _direct(gt_ctx, tl, picks, "clear", True, per_process=24)
+    exact_sky, _, _ = _direct(gt_ctx, tl, picks, "clear", False, per_process=24)
+    poly, _, _ = _direct(gt_ctx, tl, picks, "poly", True, per_process=24)
+
+    variants = [("pilot", float(t)) for t in args.sun_tolerances.split(",") if t] + \
+               [("spacing", float(s)) for s in args.spacings.split(",") if s]
+    results = []
+    for how, value in variants:
+        name = f"{how}-{value:g}"
+        t0 = time.perf_counter()
+        kw = ({"sun_tolerance": value} if how == "pilot" else {"sun_key_spacing": value})
+        plan = make_plan(scene, options(name), Request.from_timeline(tl), sun=True, **kw)
+        result = execute_plan(plan)
+        bake_wall = time.perf_counter() - t0
+        frames, sky_only, compose_wall = _compose(out / name, tl)
+        rows = []
+        for n, i in enumerate(picks):
+            f = tl.frame(int(i))
+            az, el = (float(v) for v in math_to_compass(f.sun))
+            rows.append({"time": f.time.strftime("%H:%M"), "azimuth": round(az, 1),
+                         "elevation": round(el, 1),
+                         "vs_direct_same_sky": _rel(frames[i], poly[n]),
+                         "vs_exact_sky_with_sun": _rel(frames[i], exact[n]),
+                         "sky_only_vs_exact_sky": _rel(sky_only[i], exact_sky[n])})
+        sun_t = result.timings["sun"]
+        direct_cpu = sum(sun_t["direct_seconds"])
+        sp = plan.sun
+        results.append({
+            "variant": name, "plan": plan.summary(),
+            "sky_images": len(plan.images), "sun_keys": len(sp.key_suns),
+            "direct_frames": sp.n_direct,
+            "pilot_wall_seconds": (sp.pilot or {}).get("wall_seconds", 0.0),
+            "bake_wall_seconds": round(bake_wall, 1),
+            "compose_wall_seconds": round(compose_wall, 2),
+            "sun_direct_cpu_seconds_per_frame": round(direct_cpu / max(1, sp.n_direct), 3),
+            "speedup": round(baseline_wall / (bake_wall + compose_wall), 2),
+            "max_vs_direct_same_sky": max(r["vs_direct_same_sky"] for r in rows),
+            "rows": rows})
+    data = {"machine": {"platform": platform.platform(), "cpus": cpus},
+            "scene": str(scene), "size": args.size, "quality": args.quality,
+            "order": args.order, "frames": len(lit),
+            "baseline_wall_seconds": round(baseline_wall, 1),
+            "baseline_cpu_seconds_per_frame": round(baseline_cpu / len(lit), 2),
+            "variants": results}
     print(json.dumps(data, indent=2))
-    print(f"\n{n} frames; bake {bake_wall:.1f} s wall + compose {compose_wall:.2f} s vs "
-          f"{n} x {per_direct:.2f} s direct / {cpus} cores = {data['speedup_same_frames']}x")
-    print("| time | sun az, el | vs direct (same poly sky + sun) | vs exact sky + sun | "
-          "sky only vs exact sky |\n|---|---|---:|---:|---:|")
-    for r in rows:
-        print(f"| {r['time']} | {r['azimuth']:g}, {r['elevation']:g} | "
-              f"{r['vs_direct_same_sky']:.4f} | {r['vs_exact_sky_with_sun']:.3f} | "
-              f"{r['sky_only_vs_exact_sky']:.3f} |")
+    print(f"\n{len(lit)} frames at {args.size} {args.quality}; baseline: direct renders "
+          f"{baseline_wall:.1f} s wall ({baseline_cpu / len(lit):.2f} s CPU per frame)")
+    print("| variant | sky images | sun keys | pilot s | bake + compose s | speed-up | "
+          "sun CPU s/frame | max vs direct (same sky) |\n|---|---:|---:|---:|---:|---:|---:|---:|")
+    for r in results:
+        print(f"| {r['variant']} | {r['sky_images']} | {r['sun_keys']} | "
+              f"{r['pilot_wall_seconds']:.1f} | "
+              f"{r['bake_wall_seconds'] + r['compose_wall_seconds']:.1f} | {r['speedup']}x | "
+              f"{r['sun_direct_cpu_seconds_per_frame']:.3f} | "
+              f"{r['max_vs_direct_same_sky']:.4f} |")
+    for r in results:
+        print(f"\n{r['variant']}:\n| time | sun az, el | vs direct (same poly sky + sun) | "
+              "vs exact sky + sun | sky only vs exact sky |\n|---|---|---:|---:|---:|")
+        for row in r["rows"]:
+            print(f"| {row['time']} | {row['azimuth']:g}, {row['elevation']:g} | "
+                  f"{row['vs_direct_same_sky']:.4f} | {row['vs_exact_sky_with_sun']:.3f} | "
+                  f"{row['sky_only_vs_exact_sky']:.3f} |")
 
 
 if __name__ == "__main__":

@@ -64,6 +64,11 @@ def bake_options(func):
         click.option("--lights", default="keep", show_default=True,
                      type=click.Choice(["keep", "drop"]),
                      help="Scene light sources: a separate lamps layer, or removed."),
+        click.option("--scene-sun", "scene_sun", default="replace", show_default=True,
+                     type=click.Choice(["replace", "keep", "drop"]),
+                     help="The scene's own sun (a parallel or very far light_source): replace "
+                          "it by povsky's moving sun in its design (tint, softness), keep it "
+                          "in the lamps layer, or drop it."),
         click.option("--north", default=None, help="Scene axis pointing north (default +z)."),
         click.option("--up", default=None, help="Scene up axis (default: the camera's sky)."),
         click.option("-L", "--library-path", "library_paths", multiple=True,
@@ -76,7 +81,8 @@ def bake_options(func):
 
 
 def make_bake_options(size, quality, radiosity, supersample, order, directions, fit, sky_model,
-                      overcast, out_dir, jobs, lights, north, up, library_paths, quiet):
+                      overcast, out_dir, jobs, lights, north, up, library_paths, quiet,
+                      scene_sun="replace"):
     from povsky.bake.context import BakeOptions, parse_size
     from povsky.pov.quality import get_quality
 
@@ -84,13 +90,14 @@ def make_bake_options(size, quality, radiosity, supersample, order, directions, 
         raise PovskyError("--jobs: expected a whole number >= 1")
     return BakeOptions(size=parse_size(size), quality=get_quality(quality, radiosity, supersample),
                        order=order, directions=directions, fit=fit, sky=sky_model,
-                       overcast=overcast, lights=lights, north=north, up=up, jobs=jobs,
-                       library_paths=tuple(library_paths), out=out_dir, quiet=quiet)
+                       overcast=overcast, lights=lights, scene_sun=scene_sun, north=north,
+                       up=up, jobs=jobs, library_paths=tuple(library_paths), out=out_dir,
+                       quiet=quiet)
 
 
 _BAKE_KEYS = ("size", "quality", "radiosity", "supersample", "order", "directions", "fit",
               "sky_model", "overcast", "out_dir", "jobs", "lights", "north", "up",
-              "library_paths", "quiet")
+              "library_paths", "quiet", "scene_sun")
 
 
 def _split_bake_kwargs(kwargs: dict) -> dict:
@@ -123,11 +130,14 @@ def basis(order, directions, fit, sky_model, as_json):
 @main.command()
 @click.argument("scene", type=click.Path(path_type=Path))
 @click.option("--lights", default="keep", type=click.Choice(["keep", "drop"]))
+@click.option("--scene-sun", "scene_sun", default="replace", show_default=True,
+              type=click.Choice(["replace", "keep", "drop"]),
+              help="What bake does with the scene's own sun (see bake --help).")
 @click.option("-L", "--library-path", "library_paths", multiple=True,
               type=click.Path(path_type=Path))
 @click.option("--json", "as_json", is_flag=True)
 @_fail_cleanly
-def inspect(scene, lights, library_paths, as_json):
+def inspect(scene, lights, scene_sun, library_paths, as_json):
     """What bake finds in SCENE (file:line) and exactly what it will change."""
     from povsky.pov.inspect_report import format_inspection, inspection_json
     from povsky.pov.scene import analyze
@@ -136,9 +146,10 @@ def inspect(scene, lights, library_paths, as_json):
         raise PovskyError(f"{scene}: no such scene file")
     analysis = analyze(scene, tuple(library_paths))
     if as_json:
-        click.echo(json.dumps(inspection_json(analysis, lights), indent=2, default=str))
+        click.echo(json.dumps(inspection_json(analysis, lights, scene_sun=scene_sun), indent=2,
+                              default=str))
     else:
-        click.echo(format_inspection(analysis, lights))
+        click.echo(format_inspection(analysis, lights, scene_sun=scene_sun))
 
 
 
@@ -255,14 +266,18 @@ def plan_options(func):
                      help="Leave the sun's beam out (the paper's sky-only basis)."),
         click.option("--sun-key-spacing", type=float, default=None,
                      help="Degrees of sun path between the key suns of the sun's bounced "
-                          "light (default 15)."),
+                          "light (default: the sun pilot chooses them by measured error)."),
+        click.option("--sun-tolerance", type=float, default=0.01, show_default=True,
+                     help="Relative RMS error the bounced light's interpolation may add to "
+                          "a frame (the sun pilot's key choice)."),
     ]
     for option in reversed(options):
         func = option(func)
     return func
 
 
-_PLAN_KEYS = ("tolerance", "full", "key_tolerance", "max_order", "no_sun", "sun_key_spacing")
+_PLAN_KEYS = ("tolerance", "full", "key_tolerance", "max_order", "no_sun", "sun_key_spacing",
+              "sun_tolerance")
 
 
 def _plan_kwargs(kwargs: dict) -> dict:
@@ -285,13 +300,12 @@ def _plan_for(scene: Path, options, timeline, plan_kw: dict, *, bake_it: bool):
     if plan_kw["tolerance"] is not None and _given("order"):
         raise PovskyError("give --order N or --tolerance T, not both (the tolerance picks "
                           "the order)")
-    from povsky.bake.sun import DEFAULT_KEY_SPACING
-
     kw = {"tolerance": plan_kw["tolerance"], "full": plan_kw["full"],
           "key_tolerance": plan_kw["key_tolerance"], "max_order": plan_kw["max_order"],
           "fits": (options.fit,) if _given("fit") else None,
           "sun": not plan_kw["no_sun"] and timeline is not None,
-          "sun_key_spacing": plan_kw["sun_key_spacing"] or DEFAULT_KEY_SPACING}
+          "sun_key_spacing": plan_kw["sun_key_spacing"],
+          "sun_tolerance": plan_kw["sun_tolerance"]}
     request = Request.from_timeline(timeline) if timeline is not None else None
     if bake_it:
         return plan_and_bake(scene, options, request, **kw)
@@ -310,7 +324,7 @@ def bake(scene, **kwargs):
     Without a request: the paper's complete basis.  With one (--date, --lat, ... as for
     animate, or --cloudiness): only what that request needs (see `povsky plan`).
     """
-    from povsky.bake.baker import bake as run_bake
+    from povsky.bake.full import bake as run_bake
 
     planned = any(_given(key) for key in _DAY_KEYS)
     day = _day_kwargs(kwargs)
@@ -433,6 +447,9 @@ def compose_options(func):
                      type=click.Choice(["aces", "hable", "linear"])),
         click.option("--lamps", "lamps_gain", type=float, default=1.0, show_default=True,
                      help="Gain of the scene's own lamps layer (0 = off)."),
+        click.option("--no-exact-sky", "no_exact_sky", is_flag=True,
+                     help="Show the polynomial sky where the camera sees the sky (the paper's "
+                          "composite) instead of the exact sky from the bake's escape pass."),
     ]
     for option in reversed(options):
         func = option(func)
@@ -465,8 +482,8 @@ def _exposure(text: str | None, default: str) -> str | float:
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
               help="out.png (tone mapped) or out.exr (linear, with metadata).")
 @_fail_cleanly
-def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, label, compose_no_sun, output,
-          **kwargs):
+def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, no_exact_sky, label,
+          compose_no_sun, output, **kwargs):
     """One re-rendered image for a sun position or a date, time and place.
 
     With the sun (the default) a sun this bake has not rendered yet gets its direct-sun image
@@ -496,7 +513,8 @@ def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, label, compose_no
         bake = _with_sun_for(bake_dir, bake, [vec], [bval], "this still")
     info = render_still(bake, target, b, out_path=output, exposure=_exposure(exposure, "frame"),
                         tonemap=tonemap, lamps_gain=lamps_gain, time=when, place=place,
-                        label=label, with_sun=not compose_no_sun)
+                        label=label, with_sun=not compose_no_sun,
+                        exact_sky=not no_exact_sky)
     click.echo(f"{output}: sun az {info['azimuth']:.1f} el {info['elevation']:.1f}, "
                f"b {info['b']:.2f}, in {info['seconds']:.2f} s", err=True)
 
@@ -514,8 +532,8 @@ def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, label, compose_no
 @plan_options
 @bake_options
 @_fail_cleanly
-def animate(scene_or_bake, exposure, tonemap, lamps_gain, fps, frames_dir, show_date, output,
-            **kwargs):
+def animate(scene_or_bake, exposure, tonemap, lamps_gain, no_exact_sky, fps, frames_dir,
+            show_date, output, **kwargs):
     """A timed video of a day; given a .pov it first bakes what the day needs (`povsky plan`;
     --full: the complete basis), reusing every image already rendered."""
     import time
@@ -549,7 +567,8 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, fps, frames_dir, show_
                              exposure=_exposure(exposure, "day"), tonemap=tonemap,
                              lamps_gain=lamps_gain, frames_dir=frames_dir,
                              progress=not options.quiet, show_date=show_date,
-                             print_summary=False, with_sun=with_sun)
+                             print_summary=False, with_sun=with_sun,
+                             exact_sky=not no_exact_sky)
     for note in summary["notes"]:
         click.echo(f"note: {note}", err=True)
     click.echo(f"{summary['line']}; total {time.perf_counter() - start:.1f} s "
@@ -584,17 +603,29 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, fps, frames_dir, show_
 @click.option("--lights", default="keep", show_default=True,
               type=click.Choice(["keep", "drop"]),
               help="Scene light sources: a separate lamps layer (off in the report), or removed.")
+@click.option("--scene-sun", "scene_sun", default="replace", show_default=True,
+              type=click.Choice(["replace", "keep", "drop"]),
+              help="The scene's own sun: replaced by povsky's sun in its design, kept in the "
+                   "lamps layer, or dropped.")
 @click.option("--north", default=None, help="Scene axis pointing north (default +z).")
 @click.option("--up", default=None, help="Scene up axis (default: the camera's sky).")
 @click.option("-L", "--library-path", "library_paths", multiple=True,
               type=click.Path(path_type=Path), help="Extra include path (like +L).")
+@click.option("--no-sun", "no_sun", is_flag=True,
+              help="Leave the sun out: the paper's sky-only report (the baseline).")
+@click.option("--sun-key-spacing", "sun_key_spacing", type=float, default=None,
+              help="Degrees of sun path between the key suns of the sun's bounced light; "
+                   "each report sun sits half-way between two keys (default 15).")
 @click.option("--quiet", is_flag=True, help="No progress bars or step lines.")
 @_fail_cleanly
 def report(scene, orders, qualities, suns, partly_cloudy, frames, size, out_dir, stability,
-           fit, sky_model, jobs, lights, north, up, library_paths, quiet):
-    """Errors (linearity, sky fit, render noise, total) and run times of composites vs direct
-    renders, per order and quality; --stability for the numerical stability report."""
+           fit, sky_model, jobs, lights, scene_sun, north, up, library_paths, no_sun,
+           sun_key_spacing, quiet):
+    """Errors (linearity, sky fit, render noise, total; with the sun also its bounced light's
+    interpolation) and run times of composites vs direct renders, per order and quality;
+    --no-sun for the sky-only report, --stability for the numerical stability report."""
     from povsky.bake.context import BakeOptions, parse_size
+    from povsky.bake.sun import DEFAULT_KEY_SPACING
     from povsky.report.options import (
         DEFAULT_SUNS,
         ReportOptions,
@@ -609,11 +640,14 @@ def report(scene, orders, qualities, suns, partly_cloudy, frames, size, out_dir,
     if jobs is not None and jobs < 1:
         raise PovskyError("--jobs: expected a whole number >= 1")
     base = BakeOptions(size=parse_size(size), fit=fit, sky=sky_model, lights=lights,
-                       north=north, up=up, jobs=jobs, library_paths=tuple(library_paths),
-                       quiet=quiet)
+                       scene_sun=scene_sun, north=north, up=up, jobs=jobs,
+                       library_paths=tuple(library_paths), quiet=quiet)
     options = ReportOptions(orders=parse_orders(orders), qualities=parse_qualities(qualities),
                             suns=parse_suns(suns) if suns else DEFAULT_SUNS,
-                            partly_cloudy=partly_cloudy, frames=frames, out=out_dir, base=base)
+                            partly_cloudy=partly_cloudy, frames=frames, out=out_dir, base=base,
+                            sun=not no_sun,
+                            sun_key_spacing=(DEFAULT_KEY_SPACING if sun_key_spacing is None
+                                             else sun_key_spacing))
     if stability:
         if out_dir is None:
             out_dir = (default_report_dir(scene) if scene is not None and scene.suffix == ".pov"

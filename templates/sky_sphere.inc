@@ -11,7 +11,7 @@ ${terms}
 sky_sphere {
   pigment {
     function { min(max(povsky_sky(x, y, z) / ${scale}, 0), 1) }
-    color_map { [0 rgb 0] [1 rgb ${scale}] }
+    color_map { [0 rgb 0] [1 rgb ${top}] }
   }
   emission rgb 1
 }

@@ -220,6 +220,25 @@ class Bake:
             )
         return w
 
+    # -- the escape pass (povsky.bake.escape) ----------------------------------------------
+    @property
+    def escape(self) -> dict | None:
+        """The manifest's ``escape`` section (where rays reach the sky), if any."""
+        section = self.manifest.get("escape")
+        return section if isinstance(section, dict) else None
+
+    def load_escape(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """The escape pass's direction and throughput images, each (H*W, 3) float32, or None
+        when the bake has none or its camera sees no sky."""
+        section = self.escape
+        if section is None or not section.get("sees_sky", True):
+            return None
+        out = []
+        for part in ("direction", "throughput"):
+            img = self._read_sun_image(self._sun_path(section[part]), f"escape image ({part})")
+            out.append(img.reshape(-1, 3))
+        return out[0], out[1]
+
     # -- the sun (povsky.bake.sun) --------------------------------------------------------
     @property
     def sun(self) -> dict | None:
@@ -290,12 +309,13 @@ class Bake:
         section = self.sun or {}
         entries = section.get("direct", [])
         found = find_directions([e["direction"] for e in entries], suns)
+        dark = find_directions(section.get("dark", []), suns) >= 0
         out: list[Path | None] = []
         missing = []
         for i, j in enumerate(found):
             if colours[i] <= 0 or j < 0:
-                out.append(None)
-                if colours[i] > 0:
+                out.append(None)  # no beam, or a beam the camera does not see (dark)
+                if colours[i] > 0 and not dark[i]:
                     missing.append(i)
                 continue
             out.append(self._sun_path(entries[j]))
@@ -304,6 +324,10 @@ class Bake:
         if lit.size:
             keys = self.sun_keys
             spacing = float(section.get("key_spacing_deg", 15.0))
+            if keys.shape[0] == 0 and section.get("bounced_negligible"):
+                # no keys: the pilot found the bounced light negligible along its suns' path
+                keys = np.asarray((section.get("pilot") or {}).get("candidate_suns", []),
+                                  dtype=float).reshape(-1, 3)
             if keys.shape[0] == 0:
                 far = list(lit)
             else:

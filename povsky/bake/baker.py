@@ -21,12 +21,10 @@ import numpy as np
 
 from povsky import __version__, atomic, images
 from povsky.bake.context import (
-    MANIFEST,
     MANIFEST_FORMAT,
     BakeContext,
     BakeOptions,
     acquire_lock,
-    basis_lights,
     canonical_json,
     existing_record,
     options_record,
@@ -40,6 +38,10 @@ from povsky.pov.quality import Quality
 from povsky.pov.runner import JobRunner, LocalRunner, RenderJob, RenderResult
 from povsky.pov.skysdl import light_include_sdl
 from povsky.pov.templates import fill
+
+#: Radiosity renders per povray process in a batch (each frame is ~1-3 s of CPU, so a few per
+#: process hide most of the start-up while a killed run loses little).
+RADIOSITY_FRAMES_PER_PROCESS = 4
 
 
 def _pretrace_passes(quality: Quality) -> int:
@@ -111,15 +113,16 @@ def _batch_job(ctx: BakeContext, group: Sequence[tuple[Light, str]]) -> RenderJo
     """One povray process rendering every light of ``group`` as an animation frame.
 
     The frame number selects the light (``#switch (frame_number)``); the clock stays 0, as in
-    a single render, so a scene that animates with ``clock`` renders as it does alone.  Only
-    for lights without radiosity (a radiosity render is not affected by start-up time).
+    a single render, so a scene that animates with ``clock`` renders as it does alone.
+    Radiosity frames come out bit-identical to single renders (measured: POV-Ray 3.7 starts
+    every frame's radiosity afresh); the lamps render always runs alone.
     """
     keys = [key for _, key in group]
     name = "batch_" + hashlib.sha256(",".join(keys).encode()).hexdigest()[:16]
     cases = []
     for i, (light, key) in enumerate(group, start=1):
-        if light.radiosity or light.lamps:
-            raise PovskyError("internal: only radiosity-off sky-layer renders are batched")
+        if light.lamps:
+            raise PovskyError("internal: only sky-layer renders are batched")
         cases.append(f'#case ({i})\n#include "{_write_light(ctx, light, key).name}"\n#break')
     include = ctx.sdl_dir / f"light_{name}.inc"
     atomic.write_text(include, f"// povsky: {len(group)} renders, one per animation frame\n"
@@ -132,8 +135,10 @@ def _batch_job(ctx: BakeContext, group: Sequence[tuple[Light, str]]) -> RenderJo
                  "Initial_Clock=0\nFinal_Clock=0")
     ini = _render_files(ctx, name, label, False, include.name,
                         ctx.image_dir / f"{name}.partial-.exr", animation)
+    passes = sum(_pretrace_passes(ctx.options.quality) + 1 if light.radiosity else 1
+                 for light, _ in group)
     return RenderJob(key=name, label=label, ini=ini, cwd=ctx.sdl_dir, output=outputs[-1],
-                     log=ctx.directory / "logs" / f"{name}.log", passes=len(group))
+                     log=ctx.directory / "logs" / f"{name}.log", passes=passes)
 
 
 def _store_image(ctx: BakeContext, light: Light, key: str, raw_path: Path, seconds: float,
@@ -184,11 +189,13 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
                   ) -> tuple[list[dict], dict]:
     """Render the lights whose images are missing; return records (in order) and timings.
 
-    ``frames_per_process`` > 1 renders that many radiosity-off lights per povray process
-    (animation frames), which hides POV-Ray's start-up time (~0.65 s, FACTS.md).  A render
-    that fails at POV-Ray's start-up (:data:`TRANSIENT_RETRIES`) is run again.
+    ``frames_per_process`` > 1 renders up to that many lights per povray process (animation
+    frames; the lamps render always alone), spread evenly over the job slots, which hides
+    POV-Ray's start-up time (~0.65 s wall, FACTS.md).  A render that fails at POV-Ray's
+    start-up (:data:`TRANSIENT_RETRIES`) is run again.
     """
     start = time.perf_counter()
+    lights = [ctx.styled(light) for light in lights]  # the scene's sun's design (scenesun)
     keys = [ctx.key(light) for light in lights]
     records: dict[str, dict] = {}
     for key in keys:
@@ -201,10 +208,12 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
     if missing:
         runner = runner or LocalRunner(ctx.options.jobs)
         n = max(1, int(frames_per_process))
-        if n > 1:  # spread the frames evenly over the job slots, at most n per process
+        alone = [m for m in missing if m[0].lamps or n == 1]
+        batched = [m for m in missing if not (m[0].lamps or n == 1)]
+        if batched:  # spread the frames evenly over the job slots, at most n per process
             slots = max(1, ctx.options.jobs or os.cpu_count() or 1)
-            n = max(1, min(n, math.ceil(len(missing) / slots)))
-        groups = [missing[i:i + n] for i in range(0, len(missing), n)]
+            n = max(1, min(n, math.ceil(len(batched) / slots)))
+        groups = [batched[i:i + n] for i in range(0, len(batched), n)] + [[m] for m in alone]
 
         def make(group: Sequence[tuple[Light, str]]) -> RenderJob:
             return _job(ctx, *group[0]) if len(group) == 1 else _batch_job(ctx, group)
@@ -300,19 +309,6 @@ class BakeResult:
         return (f"baked {len(self.manifest['images'])} images{sun_text} into {self.directory} "
                 f"({t['rendered']} rendered, {t['reused']} reused) in "
                 f"{t['wall_seconds']:.1f} s{mean}")
-
-
-def bake(scene: Path, options: BakeOptions, runner: JobRunner | None = None) -> BakeResult:
-    """``povsky bake``: render every missing basis image and write the manifest."""
-    ctx = prepare(scene, options)
-    lock = acquire_lock(ctx.directory)
-    try:
-        records, timings = ensure_images(ctx, basis_lights(ctx), runner)
-        manifest = manifest_data(ctx, records)
-        atomic.write_json(ctx.directory / MANIFEST, manifest)
-    finally:
-        lock.release()
-    return BakeResult(ctx.directory, manifest, timings)
 
 
 def render_light(scene: Path, options: BakeOptions, light: Light, output: Path | None = None,

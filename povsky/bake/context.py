@@ -22,11 +22,12 @@ from filelock import FileLock, Timeout
 from povsky.daylight.frames import SceneFrame, parse_axis
 from povsky.errors import PovskyError
 from povsky.pov.analysis import SceneAnalysis
-from povsky.pov.lights import Light, basis_light, lamps_light, overcast_light
+from povsky.pov.lights import Light, SunStyle, basis_light, lamps_light, overcast_light
 from povsky.pov.quality import Quality, get_quality
 from povsky.pov.rewrite import rewrite
 from povsky.pov.runner import povray_version
 from povsky.pov.scene import analyze
+from povsky.pov.scenesun import SunSearch, check_mode, find_scene_suns
 from povsky.sky.directions import available, get_directions
 from povsky.sky.fit import SkyPolynomial, fit_indicatrix
 from povsky.sky.models import CieSky, indicatrix, parse_sky_model
@@ -56,6 +57,9 @@ class BakeOptions:
     sky: str = "cie:12"
     overcast: str = "image"  # "image": exact extra light; "fit": the paper's v0 (section 4.4)
     lights: str = "keep"  # "keep": a lamps layer; "drop": remove the scene's light sources
+    #: the scene's own sun (povsky.pov.scenesun): "replace" (povsky's sun takes its design),
+    #: "keep" (it stays in the lamps layer) or "drop"
+    scene_sun: str = "replace"
     north: str | None = None
     up: str | None = None
     jobs: int | None = None
@@ -110,6 +114,10 @@ class BakeContext:
     sky: CieSky
     polynomial: SkyPolynomial
     directions: np.ndarray
+    #: the scene's own suns (``analysis`` is as the bake sees it: without a removed sun's
+    #: lamp reasons) and the design povsky's sun takes (``--scene-sun replace``), if any
+    scene_suns: SunSearch | None = None
+    sun_style: SunStyle | None = None
 
     @property
     def sdl_dir(self) -> Path:
@@ -124,12 +132,22 @@ class BakeContext:
         """Hash of the rewritten main file (read once, not once per image key)."""
         return sha256_file(self.rewritten_main)
 
+    def styled(self, light: Light) -> Light:
+        """``light`` with its sun in the design of the scene's own sun (``--scene-sun
+        replace``; :attr:`sun_style`).  Every render of the bake passes here
+        (:meth:`key`, :func:`povsky.bake.baker.ensure_images`), so the sun's direct frames,
+        its bounced-light keys, the pilots and direct renders with the sun all carry it."""
+        sun = light.sun
+        if self.sun_style is None or sun is None or sun.tint is not None or sun.area is not None:
+            return light
+        return light.with_sun_style(self.sun_style)
+
     def key(self, light: Light) -> str:
         """The image key: a hash of the light and of everything else that sets its pixels."""
         width, height = self.options.size
         data = {
             "sdl_revision": SDL_REVISION,
-            "light": light.to_dict(),
+            "light": self.styled(light).to_dict(),
             "frame": {"up": self.frame.up.tolist(), "north": self.frame.north.tolist(),
                       "east": self.frame.east.tolist()},
             "quality": self.options.quality.as_dict() | {"name": None},
@@ -139,6 +157,8 @@ class BakeContext:
             "lights": self.options.lights,
             "povray": self.povray_version,
         }
+        if self.scene_suns is not None and self.scene_suns.sun is not None:
+            data["scene_sun"] = self.options.scene_sun  # scenes without a sun keep their keys
         return hashlib.sha256(canonical_json(data).encode()).hexdigest()[:16]
 
     def image_path(self, key: str) -> Path:
@@ -176,11 +196,13 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise PovskyError(f"--out: cannot create {directory}: {exc.strerror}") from None
-    rewritten = rewrite(analysis, directory / "sdl", options.lights)
-    return BakeContext(scene=scene, options=options, analysis=analysis, frame=frame,
-                       directory=directory, rewritten_main=Path(rewritten.main),
+    mode = check_mode(options.scene_sun)
+    suns = find_scene_suns(analysis, cache_dir=directory / "sdl")
+    rewritten = rewrite(analysis, directory / "sdl", options.lights, removed=suns.removed(mode))
+    return BakeContext(scene=scene, options=options, analysis=suns.for_bake(analysis, mode),
+                       frame=frame, directory=directory, rewritten_main=Path(rewritten.main),
                        povray_version=povray_version(), sky=sky, polynomial=polynomial,
-                       directions=directions)
+                       directions=directions, scene_suns=suns, sun_style=suns.style(mode))
 
 
 def basis_lights(ctx: BakeContext) -> list[Light]:
@@ -217,7 +239,8 @@ def locked(directory: Path) -> Iterator[None]:
 
 
 def acquire_lock(directory: Path) -> FileLock:
-    """Take the bake directory's lock now (PovskyError if another bake holds it)."""
+    """Take the bake directory's lock now (PovskyError if another bake holds it) and remove
+    the partial images a killed run left behind."""
     Path(directory).mkdir(parents=True, exist_ok=True)
     lock = FileLock(str(directory / "lock"), timeout=0)
     try:
@@ -225,6 +248,9 @@ def acquire_lock(directory: Path) -> FileLock:
     except Timeout:
         raise PovskyError(f"{directory}: another povsky bake is running in this directory; "
                           f"wait for it to finish (lock: {directory / 'lock'})") from None
+    # partial renders of a run that was killed (nothing else writes here while we hold the lock)
+    for stale in (Path(directory) / "images").glob("*.partial*"):
+        stale.unlink(missing_ok=True)
     return lock
 
 
@@ -234,7 +260,8 @@ def options_record(ctx: BakeContext) -> dict:
     o = ctx.options
     return {"size": list(o.size), "quality": o.quality.as_dict(), "order": o.order,
             "directions": o.directions, "fit": o.fit, "sky": o.sky, "overcast": o.overcast,
-            "lights": o.lights, "up": ctx.frame.up.tolist(), "north": ctx.frame.north.tolist(),
+            "lights": o.lights, "scene_sun": o.scene_sun, "up": ctx.frame.up.tolist(),
+            "north": ctx.frame.north.tolist(),
             "library_paths": [str(p) for p in o.library_paths]}
 
 
@@ -247,6 +274,8 @@ def options_from_record(record: dict, directory: Path, **overrides) -> BakeOptio
                   "order": int(record["order"]), "directions": record["directions"],
                   "fit": str(record["fit"]), "sky": str(record["sky"]),
                   "overcast": str(record["overcast"]), "lights": str(record["lights"]),
+                  # bakes from before --scene-sun left the scene's sun in the lamps layer
+                  "scene_sun": str(record.get("scene_sun", "keep")),
                   "up": ",".join(repr(float(v)) for v in record["up"]),
                   "north": ",".join(repr(float(v)) for v in record["north"]),
                   "library_paths": tuple(Path(p) for p in record["library_paths"])}

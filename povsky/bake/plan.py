@@ -46,7 +46,13 @@ from pathlib import Path
 import numpy as np
 
 from povsky import atomic
-from povsky.bake.baker import BakeResult, add_timings, ensure_images, manifest_data
+from povsky.bake.baker import (
+    RADIOSITY_FRAMES_PER_PROCESS,
+    BakeResult,
+    add_timings,
+    ensure_images,
+    manifest_data,
+)
 from povsky.bake.context import (
     MANIFEST,
     BakeContext,
@@ -57,6 +63,7 @@ from povsky.bake.context import (
     existing_record,
     prepare,
 )
+from povsky.bake.escape import bake_escape
 from povsky.bake.estimate import estimate
 from povsky.bake.pilot import (
     DEFAULT_MAX_ORDER,
@@ -68,8 +75,10 @@ from povsky.bake.pilot import (
     pilot_context,
     probe_visibility,
 )
+from povsky.bake.plantext import format_plan
 from povsky.bake.request import Request
 from povsky.bake.sun import DEFAULT_KEY_SPACING, SunPlan, bake_sun, plan_sun
+from povsky.bake.sunpilot import DEFAULT_SUN_TOLERANCE, run_sun_pilot
 from povsky.daylight.frames import math_to_compass
 from povsky.errors import PovskyError
 from povsky.pov.lights import Light, basis_light, lamps_light, overcast_light
@@ -205,7 +214,9 @@ class Plan:
             "sun": None if self.sun is None else {
                 "direct_frames": self.sun.n_direct,
                 "key_suns": [[float(v) for v in s] for s in self.sun.key_suns],
-                "key_spacing_deg": self.sun.key_spacing},
+                "key_spacing_deg": self.sun.key_spacing,
+                "key_choice": "pilot" if self.sun.pilot is not None else "spacing",
+                "pilot": self.sun.pilot},
         }
 
     def manifest_section(self) -> dict:
@@ -346,24 +357,42 @@ def _key_reason(request: Request, frame: int, k: int, n: int, tol: float) -> str
 
 
 def make_plan(scene: Path, options: BakeOptions, request: Request | None = None, *,
-              sun: bool = False, sun_key_spacing: float = DEFAULT_KEY_SPACING,
-              **sky_options) -> Plan:
+              sun: bool = False, sun_key_spacing: float | None = None,
+              sun_tolerance: float = DEFAULT_SUN_TOLERANCE, **sky_options) -> Plan:
     """Plan a bake of ``scene`` for ``request`` (see the module docstring).
 
     The sky's part is :func:`_make_sky_plan` (``sky_options``: ``tolerance``, ``full``,
     ``key_tolerance``, ``fits``, ``max_order``, ``pilot_scale``, ``pilot_suns``, ``probe``,
     ``runner``).  ``sun`` adds the sun pass for the request's frames
-    (:func:`povsky.bake.sun.plan_sun`: direct frames, keys of the bounced light every
-    ``sun_key_spacing`` degrees of sun path); it needs a request.
+    (:func:`povsky.bake.sun.plan_sun`); it needs a request.  Its bounced-light keys are
+    ``sun_key_spacing`` degrees of sun path apart when that is given, else the sun pilot
+    (:mod:`povsky.bake.sunpilot`, when ``probe`` is on) chooses them for ``sun_tolerance``
+    and leaves out the frames whose beam the camera does not see.
     """
     if sun and request is None:
         raise PovskyError("the sun pass renders the sun of requested frames: give a date and "
                           "a place (--date, --lat, ...) or leave the sun out (--no-sun)")
     plan = _make_sky_plan(scene, options, request, **sky_options)
     if sun:
-        plan.sun = plan_sun(request.suns, request.b, sun_key_spacing)
+        spacing = DEFAULT_KEY_SPACING if sun_key_spacing is None else float(sun_key_spacing)
+        plan.sun = plan_sun(request.suns, request.b, spacing)
+        if sun_key_spacing is None and sky_options.get("probe", True) \
+                and np.any(plan.sun.lit):
+            _run_sun_pilot(plan, sun_tolerance, sky_options.get("runner"))
         plan.left_out.extend(plan.sun.left_out)
     return plan
+
+
+def _run_sun_pilot(plan: Plan, tolerance: float, runner: JobRunner | None) -> None:
+    """The sun pilot on the plan's lit frames (locked bake directory, oversubscribed jobs)."""
+    ctx, sp = plan.ctx, plan.sun
+    if runner is None:
+        runner = LocalRunner(PILOT_JOBS_FACTOR * (ctx.options.jobs or os.cpu_count() or 1))
+    lock = acquire_lock(ctx.directory)
+    try:
+        sp.apply_pilot(run_sun_pilot(ctx, sp.suns[sp.lit], sp.b[sp.lit], runner, tolerance))
+    finally:
+        lock.release()
 
 
 def _make_sky_plan(
@@ -680,8 +709,12 @@ def execute_plan(plan: Plan, runner: JobRunner | None = None) -> BakeResult:
     ctx = plan.ctx
     lock = acquire_lock(ctx.directory)
     try:
-        records, timings = ensure_images(ctx, [im.light for im in plan.images], runner)
+        records, timings = ensure_images(ctx, [im.light for im in plan.images], runner,
+                                         frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
         extra = {"plan": plan.manifest_section()}
+        if any(im.kind == "sky" for im in plan.images):
+            extra["escape"], esc_timings = bake_escape(ctx, runner)
+            timings = add_timings(timings, esc_timings)
         if plan.sun is not None:
             section, sun_timings = bake_sun(ctx, plan.sun, _previous_sun(ctx), runner)
             extra["sun"] = section
@@ -706,73 +739,3 @@ def plan_and_bake(scene: Path, options: BakeOptions, request: Request | None = N
     """:func:`make_plan` then :func:`execute_plan` (what ``povsky bake``/``animate`` run)."""
     plan = make_plan(scene, options, request, runner=runner, **plan_options)
     return plan, execute_plan(plan, runner)
-
-
-# --------------------------------------------------------------------------------------------
-# text
-
-
-def _fmt_seconds(s: float) -> str:
-    return f"{s:.1f} s" if s < 120 else f"{s / 60:.1f} min"
-
-
-def format_plan(plan: Plan) -> str:
-    """The plan as text: images and reasons, what is left out, residual, cost, pilot."""
-    lines = []
-    req = plan.request
-    head = f"plan for {plan.scene}"
-    if req is not None and req.description:
-        head += f": {req.description}"
-    lines.append(head)
-    sky = plan.sky_description()
-    w, h = plan.ctx.options.size
-    lines.append(f"  bake {plan.ctx.directory} at {w}x{h} {plan.ctx.options.quality.name}; "
-                 f"sky {sky['model']} order {sky['order']} fit {sky['fit']}, directions "
-                 f"{sky['directions']}, steering {sky['steering']}")
-    est = plan.estimate
-    lines.append(f"images ({len(plan.images)}: {est['to_render']} to render, {est['reused']} "
-                 "already rendered):")
-    for im in plan.images:
-        d = im.to_dict(req)
-        where = (f"az {d['azimuth']:6.1f} el {d['elevation']:5.1f}" if im.kind == "sky"
-                 else " " * 19)
-        state = "reuse " if im.cached else "render"
-        lines.append(f"  {im.kind:8s} {where}  {state}  {im.reason}")
-    if plan.sun is not None:
-        sp = plan.sun
-        lines.append(f"sun (gensky beam, exact per frame): {sp.n_direct} direct-sun frames "
-                     f"(radiosity off, many per povray process) and {len(sp.key_suns)} key "
-                     f"suns of its bounced light, {sp.key_spacing:g} deg of sun path apart "
-                     f"(each: one radiosity render + one without)")
-    if plan.left_out:
-        lines.append("left out:")
-        for item in plan.left_out:
-            n = item.get("images")
-            count = f"{n} " if n else ""
-            lines.append(f"  {count}{item['what']}: {item['reason']}")
-    if plan.residual:
-        r = plan.residual
-        lines.append(f"residual: max {r['max']:.2g} <= {r['tolerance']:g} over "
-                     f"{r['frames']} frames ({r['metric']})")
-    full = plan.full_basis
-    lines.append(f"estimate: {est['to_render']} images x {est['seconds_per_image']:.2f} s "
-                 f"({est['source']}) = {_fmt_seconds(est['wall_seconds'])} wall on "
-                 f"{est['jobs']} jobs; the complete basis: {full['images']} images, "
-                 f"{full['to_render']} to render, {_fmt_seconds(full['wall_seconds'])}")
-    if plan.pilot:
-        p = plan.pilot
-        pw, ph = p["size"]
-        lines.append(f"pilot at {pw}x{ph} {p['quality']}: error against the exact sky "
-                     f"(worst of {len(p['references'])} suns), --tolerance {p['tolerance']:g}")
-        for row in p["orders"]:
-            mark = " <- chosen" if row is p["chosen"] or row == p["chosen"] else ""
-            lines.append(f"  order {row['order']} {row['fit']:11s} {row['images']:3d} images  "
-                         f"error {row['error']:.4f}{mark}")
-        lines.append(f"  pilot cost: {p['renders']} renders ({p['rendered']} new), "
-                     f"{p['render_seconds']:.1f} s CPU, {p['wall_seconds']:.1f} s wall")
-    if plan.visibility:
-        v = plan.visibility
-        lines.append(f"sky visibility: {v['relative']:.3g} ({v['probe']})")
-    for note in plan.notes:
-        lines.append(f"note: {note}")
-    return "\n".join(lines)

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from povsky import atomic
-from povsky.bake.baker import add_timings, ensure_images
+from povsky.bake.baker import RADIOSITY_FRAMES_PER_PROCESS, add_timings, ensure_images
 from povsky.bake.context import (
     MANIFEST,
     BakeContext,
@@ -68,16 +68,64 @@ class SunPlan:
     b: np.ndarray  # (F,)
     lit: np.ndarray  # (F,) bool: the frame has a beam (sun above the horizon, b > 0)
     key_suns: np.ndarray  # (K, 3)
-    key_spacing: float
+    key_spacing: float  # how far (deg) a frame may lie from the keys' path
     left_out: list[dict] = field(default_factory=list)
+    #: (F,) bool: lit frames whose beam the pilot saw light nothing the camera sees
+    dark: np.ndarray | None = None
+    #: the sun pilot's report (:func:`povsky.bake.sunpilot.run_sun_pilot`), None: fixed spacing
+    pilot: dict | None = None
+
+    @property
+    def rendered(self) -> np.ndarray:
+        """(F,) bool: the frames that get a direct-sun render (lit and not dark)."""
+        return self.lit if self.dark is None else self.lit & ~self.dark
 
     @property
     def n_direct(self) -> int:
-        return int(np.count_nonzero(self.lit))
+        return int(np.count_nonzero(self.rendered))
+
+    @property
+    def bounced_negligible(self) -> bool:
+        """True when the pilot found the bounced light within its tolerance without keys."""
+        return self.pilot is not None and not len(self.key_suns) and bool(np.any(self.lit))
+
+    def apply_pilot(self, result: dict) -> None:
+        """Take the sun pilot's dark frames and keys (:func:`~povsky.bake.sunpilot.run_sun_pilot`
+        on the lit frames) and list what they leave out."""
+        report = result["report"]
+        self.dark = np.zeros_like(self.lit)
+        self.dark[np.nonzero(self.lit)[0][result["dark"]]] = True
+        self.key_suns = np.asarray(result["keys"], dtype=float).reshape(-1, 3)
+        self.key_spacing = float(result["reach_deg"])
+        self.pilot = report
+        n_dark = int(np.count_nonzero(self.dark))
+        tol = report["tolerance"]
+        if n_dark:
+            dw, dh = report["dark_check"]["size"]
+            self.left_out.append({
+                "what": "sun renders", "images": n_dark,
+                "reason": (f"{n_dark} frames' beam lights nothing the camera sees (a {dw}x{dh} "
+                           "pilot render of each, the disc drawn "
+                           f"{report['dark_check']['disc_deg']:g} deg wide, is black): their "
+                           "direct sun is zero")})
+        if self.bounced_negligible:
+            self.left_out.append({
+                "what": "bounced-light keys", "images": None,
+                "reason": (f"the sun's bounced light is at most "
+                           f"{report['bounced_share_max']:.3g} of a frame at the pilot's "
+                           f"{report['candidates']} suns (--sun-tolerance {tol:g}): no key")})
+        elif len(self.key_suns):
+            n_fixed = len(path_keys(self.suns[self.lit], DEFAULT_KEY_SPACING))
+            self.left_out.append({
+                "what": "bounced-light keys", "images": max(0, n_fixed - len(self.key_suns)),
+                "reason": (f"{len(self.key_suns)} keys chosen by the pilot's measured error "
+                           f"(at most {report['error_max']:.3g} at its {report['candidates']} "
+                           f"suns, --sun-tolerance {tol:g}) instead of {n_fixed} every "
+                           f"{DEFAULT_KEY_SPACING:g} deg")})
 
     def lights(self) -> tuple[list, list, list]:
-        """(direct lights of the lit frames, sun-total and sun-bare lights of the keys)."""
-        direct = [sun_light(s, kind="sun") for s in self.suns[self.lit]]
+        """(direct lights of the rendered frames, sun-total and sun-bare lights of the keys)."""
+        direct = [sun_light(s, kind="sun") for s in self.suns[self.rendered]]
         total = [sun_light(s, kind="sun-total") for s in self.key_suns]
         bare = [sun_light(s, kind="sun-bare") for s in self.key_suns]
         return direct, total, bare
@@ -125,17 +173,26 @@ def bake_sun(ctx: BakeContext, plan: SunPlan, previous: dict | None = None,
                                frames_per_process=FRAMES_PER_PROCESS)
     b_rec, b_t = ensure_images(ctx, bare, runner, what="sun keys without radiosity",
                                frames_per_process=FRAMES_PER_PROCESS)
-    t_rec, t_t = ensure_images(ctx, total, runner, what="sun keys with radiosity")
+    t_rec, t_t = ensure_images(ctx, total, runner, what="sun keys with radiosity",
+                               frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
     current = {r["key"]: _entry(r) for r in d_rec}  # ensure_images checked these already
     older = [e for e in (previous or {}).get("direct", []) if e["key"] not in current]
     entries = {e["key"]: e for e in _intact(ctx, older)} | current
+    dark = [[float(v) for v in s] for s in plan.suns[plan.dark]] if plan.dark is not None else []
+    known = [e["direction"] for e in entries.values()]
+    old_dark = [d for d in (previous or {}).get("dark", [])
+                if find_directions(known + dark, [d])[0] < 0]
     section = {
         "model": SUN_MODEL, "disc_deg": SUN_DIAMETER_DEG, "key_spacing_deg": plan.key_spacing,
         "direct": list(entries.values()),
+        "dark": old_dark + dark,
         "indirect": [{"direction": t["direction"], "total": _entry(t), "bare": _entry(b)}
                      for t, b in zip(t_rec, b_rec, strict=True)],
+        "bounced_negligible": plan.bounced_negligible,
         "left_out": plan.left_out,
     }
+    if plan.pilot is not None:
+        section["pilot"] = plan.pilot
     timings = add_timings(d_t, b_t, t_t) | {"direct_seconds": d_t["render_seconds"]}
     return section, timings
 
@@ -156,6 +213,16 @@ def _extended_keys(previous: dict | None, plan: SunPlan) -> np.ndarray:
     return np.vstack([old, new])
 
 
+def _within_pilot(previous: dict, plan: SunPlan) -> bool:
+    """True when every lit frame of ``plan`` lies on the path of the earlier pilot's suns."""
+    cands = (previous.get("pilot") or {}).get("candidate_suns") or []
+    lit = plan.suns[plan.lit]
+    if not cands or lit.shape[0] == 0:
+        return lit.shape[0] == 0
+    _, dist = interpolation_weights(cands, lit)
+    return bool(np.all(dist <= float(previous.get("key_spacing_deg", DEFAULT_KEY_SPACING))))
+
+
 def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
                key_spacing: float | None = None, quiet: bool = False) -> dict | None:
     """Render what frames ``suns`` / ``b`` need of the sun into an existing bake directory
@@ -172,9 +239,15 @@ def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
     spacing = float(key_spacing or (previous or {}).get("key_spacing_deg", DEFAULT_KEY_SPACING))
     plan = plan_sun(suns, b, spacing)
     known = [e["direction"] for e in (previous or {}).get("direct", [])]
-    need_direct = np.count_nonzero(find_directions(known, plan.suns[plan.lit]) < 0)
-    keys = _extended_keys(previous, plan)
+    dark = list((previous or {}).get("dark", []))
+    plan.dark = plan.lit & (find_directions(dark, plan.suns) >= 0) if dark else None
+    need_direct = np.count_nonzero(find_directions(known + dark, plan.suns[plan.lit]) < 0)
     old_keys = len((previous or {}).get("indirect", []))
+    if (previous or {}).get("bounced_negligible") and _within_pilot(previous, plan):
+        keys = np.zeros((0, 3))
+        plan.pilot = previous.get("pilot")
+    else:
+        keys = _extended_keys(previous, plan)
     if need_direct == 0 and len(keys) == old_keys and previous is not None:
         return None
     scene = Path(manifest["scene"]["path"])

@@ -26,6 +26,7 @@ from povsky.compose.compositor import (
     render_uint8,
     sample_pixels,
 )
+from povsky.compose.exactsky import ExactSkyLayer
 from povsky.compose.label import ClockLabel, label_text
 from povsky.compose.tonemap import ToneMapper
 from povsky.compose.video import DEFAULT_PRESET, VideoWriter
@@ -100,6 +101,32 @@ class SunLayer:
         return out
 
 
+class _Extras:
+    """The per-frame images added to ``weights @ basis``: the direct sun and the exact sky."""
+
+    def __init__(self, *layers) -> None:
+        self.layers = [layer for layer in layers if layer is not None]
+
+    def __bool__(self) -> bool:
+        return bool(self.layers)
+
+    def extra(self, first: int, m: int) -> np.ndarray | None:
+        out = None
+        for layer in self.layers:
+            part = layer.extra(first, m)
+            if part is not None:
+                out = part if out is None else out + part
+        return out
+
+    def samples(self) -> np.ndarray | None:
+        parts = [layer.samples() for layer in self.layers]
+        return sum(parts[1:], parts[0]) if parts else None
+
+    def frame(self, i: int) -> np.ndarray | None:
+        part = self.extra(i, 1)
+        return None if part is None else part[0]
+
+
 def _sun_input(sun, b: float | None) -> tuple[np.ndarray, float, dt.datetime | None]:
     if isinstance(sun, TimelineFrame):
         return np.asarray(sun.sun, dtype=float), float(sun.b if b is None else b), sun.time
@@ -124,8 +151,12 @@ def still(
     label: bool = False,
     stat: str = "logavg",
     with_sun: bool = True,
+    exact_sky: bool = True,
 ) -> dict:
     """Re-render one image for a sun direction (math frame) or a :class:`TimelineFrame`.
+
+    ``with_sun``: add the bake's sun pass; ``exact_sky``: the exact sky where the camera sees
+    it (:mod:`povsky.compose.exactsky`), when the bake has an escape pass.
 
     ``.exr``: linear (scene-referred, no exposure), half float, with metadata (time, place,
     sun azimuth/elevation, b, weights).  ``.png``: exposed (``exposure``: ``"frame"``/
@@ -147,6 +178,8 @@ def still(
     layer = SunLayer.make(bake, s[None, :], np.array([bval]), with_sun)
     if layer is not None:
         basis, w = layer.join(basis, w)
+    sky_layer = ExactSkyLayer.make(bake, s[None, :], np.array([bval]), exact_sky)
+    extras = _Extras(layer, sky_layer)
     info = {
         "path": str(out), "time": t.isoformat(timespec="seconds") if t else None,
         "place": place, "azimuth": float(az), "elevation": float(el), "b": bval,
@@ -155,11 +188,13 @@ def still(
         "sun": layer is not None,
         "beam_colour": float(layer.colours[0]) if layer is not None else 0.0,
         "sun_normal_klux": float(layer.colours[0] * np.pi) if layer is not None else 0.0,
+        "exact_sky": sky_layer is not None,
+        "exact_sky_pixels": round(sky_layer.share, 4) if sky_layer is not None else 0.0,
     }
     if ext == ".exr":
         img = w.astype(np.float32) @ basis
-        if layer is not None and (direct := layer.direct(0)) is not None:
-            img = img + direct
+        if (more := extras.frame(0)) is not None:
+            img = img + more
         img = img.reshape(bake.height, bake.width, 3)
         info["negative"] = int(np.count_nonzero(img < -NOISE_FLOOR * max(
             float(np.percentile(img[::7, ::7], 99)), 1e-30)))
@@ -170,10 +205,9 @@ def still(
         samples = luminance_samples(basis)
         mode = "frame" if isinstance(exposure, str) and exposure.lower() in (
             "day", "auto", "auto-day") else exposure
-        extra = layer.samples() if layer is not None else None
-        scales = exposure_scales(w, samples, mode, tonemap, ev, stat, extra)
+        scales = exposure_scales(w, samples, mode, tonemap, ev, stat, extras.samples())
         frame, st = next(render_uint8(basis, w, bake.height, bake.width, scales, tonemap,
-                                      extra=layer.extra if layer is not None else None))
+                                      extra=extras.extra if extras else None))
         if label and t is not None:
             ClockLabel(bake.height, bake.width).draw(
                 frame, label_text(t, show_date=True, place=place))
@@ -204,6 +238,7 @@ def animate(
     chunk: int | None = None,
     print_summary: bool = True,
     with_sun: bool = True,
+    exact_sky: bool = True,
 ) -> dict:
     """Render a day video (MP4) from a bake and a :class:`Timeline`, streamed frame by frame.
 
@@ -232,8 +267,10 @@ def animate(
     layer = SunLayer.make(bake, timeline.suns, timeline.b, with_sun)
     if layer is not None:
         basis, w = layer.join(basis, w)
+    sky_layer = ExactSkyLayer.make(bake, timeline.suns, timeline.b, exact_sky)
+    extras = _Extras(layer, sky_layer)
     samples = luminance_samples(basis) if isinstance(exposure, str) else None
-    extra = layer.samples() if layer is not None and samples is not None else None
+    extra = extras.samples() if samples is not None else None
     scales = exposure_scales(w, samples, exposure, tonemap, ev, stat, extra)
     t_weights = _time.perf_counter() - t_start
 
@@ -251,7 +288,7 @@ def animate(
     neg_frames = 0
     writer = VideoWriter(out, W, H, fps, preset=preset, crf=crf)
     gen = render_uint8(basis, w, H, W, scales, tm, chunk=chunk,
-                       extra=layer.extra if layer is not None else None)
+                       extra=extras.extra if extras else None)
     try:
         with writer:
             t = _time.perf_counter()
@@ -293,6 +330,7 @@ def animate(
                     "png": round(t_png, 4)},
         "frames_dir": str(fdir) if fdir is not None else None,
         "sun": layer is not None,
+        "exact_sky": sky_layer is not None,
         "notes": [*timeline.notes, *([writer.size_note] if writer.size_note else [])],
         "first": timeline.times[0].isoformat(timespec="minutes"),
         "last": timeline.times[-1].isoformat(timespec="minutes"),

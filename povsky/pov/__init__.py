@@ -15,6 +15,9 @@ Scene reading and rewriting:
 * :mod:`povsky.pov.rewrite` — ``rewrite(analysis, out_dir, lights)``: copies with the scene's
   sky and radiosity removed and its lamps behind ``POVSKY_LAMPS``; the driver contract.
 * :mod:`povsky.pov.inspect_report` — the ``povsky inspect`` text and JSON.
+* :mod:`povsky.pov.scenesun` — the scene's own sun (``parallel`` or far light_source), its
+  design and ``--scene-sun``; :mod:`povsky.pov.lightbody` reads light and camera blocks,
+  :mod:`povsky.pov.sunprobe` has POV-Ray evaluate computed positions (parse only).
 
 Rendering:
 

@@ -1,7 +1,9 @@
 """``povsky inspect``: what the analysis found and exactly what ``bake`` will change.
 
 The changes come from :func:`povsky.pov.rewrite.plan`, the same plan ``rewrite`` carries out,
-so the report cannot drift from what the bake does.
+so the report cannot drift from what the bake does.  The scene's own sun and what
+``--scene-sun`` does with it come from :func:`povsky.pov.scenesun.find_scene_suns`, as in
+the bake.
 """
 
 from __future__ import annotations
@@ -9,8 +11,18 @@ from __future__ import annotations
 from collections import Counter
 from pathlib import Path
 
+import numpy as np
+
+from povsky.daylight.frames import SceneFrame, math_to_compass
 from povsky.pov.analysis import SceneAnalysis
 from povsky.pov.rewrite import Lights, plan
+from povsky.pov.scenesun import (
+    FAR_FACTOR,
+    LightFinding,
+    SunSearch,
+    check_mode,
+    find_scene_suns,
+)
 
 __all__ = ["format_inspection", "inspection_json"]
 
@@ -46,9 +58,47 @@ def _loc(analysis: SceneAnalysis, file: Path, line: int) -> str:
     return f"{analysis.rel(file)}:{line}"
 
 
-def format_inspection(analysis: SceneAnalysis, lights: Lights) -> str:
-    """A human-readable report: files, up axis, findings (file:line), changes, warnings."""
-    p = plan(analysis, lights)
+def _compass(analysis: SceneAnalysis, sun: LightFinding) -> tuple[float, float] | None:
+    """(azimuth, elevation) of a sun's direction with the scene's up axis and default north."""
+    if sun.direction is None:
+        return None
+    frame = SceneFrame.make(np.asarray(analysis.up), None, analysis.handedness)
+    az, el = math_to_compass(frame.to_math(np.asarray(sun.direction)))
+    return float(az), float(el)
+
+
+def _sun_lines(analysis: SceneAnalysis, suns: SunSearch, mode: str) -> list[str]:
+    out = [f"Scene's sun (--scene-sun {mode}):"]
+    sun = suns.sun
+    if sun is None:
+        far = FAR_FACTOR * suns.scale
+        out.append(f"  none: no light_source is parallel or farther than {far:.4g} from the "
+                   f"origin ({FAR_FACTOR:g} R; R = {suns.scale:.4g}, {suns.scale_source})")
+    else:
+        compass = _compass(analysis, sun)
+        where = ("" if compass is None else
+                 f" (azimuth {compass[0]:.1f}°, elevation {compass[1]:.1f}° with the default "
+                 "north)")
+        out.append(f"  {sun.where:<28} {sun.describe()}{where}")
+        out.append(f"  {suns.action(mode)}")
+        out.extend(f"  note: {n}" for n in sun.notes)
+    others = [f for f in suns.lights if f is not sun]
+    for f in others:
+        out.append(f"  {f.where:<28} {f.status}: {f.reason}")
+    if suns.probe is not None:
+        cached = ", cached" if suns.probe.get("cached") else ""
+        out.append(f"  (positions evaluated by a POV-Ray parse-only probe: "
+                   f"{suns.probe.get('seconds', 0):.2f} s{cached})")
+    return out
+
+
+def format_inspection(analysis: SceneAnalysis, lights: Lights, suns: SunSearch | None = None,
+                      scene_sun: str = "replace") -> str:
+    """A human-readable report: files, up axis, findings (file:line), the scene's sun,
+    changes, warnings.  ``suns``: the scene-sun search (run here when not given)."""
+    mode = check_mode(scene_sun)
+    suns = suns if suns is not None else find_scene_suns(analysis)
+    p = plan(analysis, lights, removed=suns.removed(mode))
     out: list[str] = [f"povsky inspect: {analysis.main}", ""]
     out.append(f"Files followed ({len(analysis.files)}):")
     for path, digest in analysis.files.items():
@@ -64,7 +114,13 @@ def format_inspection(analysis: SceneAnalysis, lights: Lights) -> str:
     out.append(f"#version: {version}{legacy}")
     gamma = f"{analysis.assumed_gamma:g}" if analysis.assumed_gamma is not None else "not set"
     out.append(f"assumed_gamma: {gamma}")
-    out.append(f"Lamps: {_lamps_text(analysis, lights)}")
+    bake_view = suns.for_bake(analysis, mode)
+    lamps = _lamps_text(bake_view, lights)
+    if suns.removed(mode) and not bake_view.has_lamps:
+        lamps = "none besides the scene's sun (removed, see below): no lamps render"
+    out.append(f"Lamps: {lamps}")
+    out.append("")
+    out.extend(_sun_lines(analysis, suns, mode))
     out.append("")
     out.append("Found:")
     findings = sorted(analysis.findings, key=lambda f: _order(analysis, f.file, f.line))
@@ -84,17 +140,28 @@ def format_inspection(analysis: SceneAnalysis, lights: Lights) -> str:
                    + ("in the sky renders" if lights == "keep" else "always"))
     out.append("  povsky then adds its own sky_sphere, background { rgb 0 } and radiosity.")
     out.append("")
-    if analysis.warnings:
+    warnings = [*analysis.warnings, *suns.warnings]
+    if warnings:
         out.append("Warnings:")
-        out.extend(f"  - {w}" for w in analysis.warnings)
+        out.extend(f"  - {w}" for w in warnings)
     else:
         out.append("Warnings: none")
     return "\n".join(out) + "\n"
 
 
-def inspection_json(analysis: SceneAnalysis, lights: Lights) -> dict:
+def inspection_json(analysis: SceneAnalysis, lights: Lights, suns: SunSearch | None = None,
+                    scene_sun: str = "replace") -> dict:
     """The same report as plain JSON-ready data."""
-    p = plan(analysis, lights)
+    mode = check_mode(scene_sun)
+    suns = suns if suns is not None else find_scene_suns(analysis)
+    p = plan(analysis, lights, removed=suns.removed(mode))
+    bake_view = suns.for_bake(analysis, mode)
+    scene_sun_data = suns.to_dict(mode)
+    if suns.sun is not None:
+        compass = _compass(analysis, suns.sun)
+        scene_sun_data["compass"] = (None if compass is None else
+                                     {"azimuth": compass[0], "elevation": compass[1],
+                                      "north": "default"})
     return {
         "scene": str(analysis.main),
         "lights": lights,
@@ -111,8 +178,9 @@ def inspection_json(analysis: SceneAnalysis, lights: Lights) -> dict:
         "version": analysis.version,
         "legacy_ambient": analysis.legacy_ambient,
         "assumed_gamma": analysis.assumed_gamma,
-        "has_lamps": analysis.has_lamps,
-        "lamp_reasons": list(analysis.lamp_reasons),
+        "has_lamps": bake_view.has_lamps,
+        "lamp_reasons": list(bake_view.lamp_reasons),
+        "scene_sun": scene_sun_data,
         "findings": [
             {"kind": f.kind, "file": analysis.rel(f.file), "line": f.line, "text": f.text}
             for f in analysis.findings
@@ -121,5 +189,5 @@ def inspection_json(analysis: SceneAnalysis, lights: Lights) -> dict:
             {"kind": c.kind, "file": analysis.rel(c.file), "line": c.line, "text": c.text}
             for c in p.changes
         ],
-        "warnings": list(analysis.warnings),
+        "warnings": [*analysis.warnings, *suns.warnings],
     }

@@ -8,7 +8,10 @@ composite and a direct render of the same sky agree pixel for pixel.
 
 The sun (:class:`SunBeam`) is a ``parallel`` light source of a given colour from a direction,
 optionally with its disc drawn in the sky (a ``disc`` sky term the camera and mirrors see, a
-light source itself being invisible).  Sun renders come in three kinds: ``sun`` (radiosity
+light source itself being invisible).  A :class:`SunStyle` gives it the design of the scene's
+own sun (:mod:`povsky.pov.scenesun`, ``--scene-sun replace``): an RGB tint of luminance 1 that
+multiplies the beam and its disc, and an :class:`AreaSun` (a soft sun of a given angular
+size).  Sun renders come in three kinds: ``sun`` (radiosity
 off, with the disc: the direct sun of one frame, exact), ``sun-bare`` (radiosity off, no disc)
 and ``sun-total`` (radiosity on, no disc); ``sun-total - sun-bare`` is the light the sun's
 beam bounces into the scene (:mod:`povsky.bake.sun`).
@@ -19,7 +22,7 @@ bake keys each image by it, so any later request reuses an image already rendere
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -51,9 +54,12 @@ class SkyTerm:
     gradation: tuple[float, float] | None = None  # CIE (a, b): phi = 1 + a exp(b / u_z)
 
     def to_dict(self) -> dict:
-        return {"weight": float(self.weight), "shape": self.shape,
-                "coefficients": [float(c) for c in self.coefficients],
-                "direction": _floats(self.direction), "gradation": _floats(self.gradation)}
+        out = {"weight": float(self.weight), "shape": self.shape,
+               "coefficients": [float(c) for c in self.coefficients],
+               "direction": _floats(self.direction), "gradation": _floats(self.gradation)}
+        if self.shape == "disc":  # drawn as an object radiosity does not see (pov.skysdl)
+            out["drawn"] = "no_radiosity object"
+        return out
 
     def _sky(self) -> sky_models.CieSky:
         """The term's CIE sky: its gradation (a, b) and, for ``cie`` terms, its indicatrix."""
@@ -86,14 +92,59 @@ class SkyTerm:
 
 
 @dataclass(frozen=True)
+class AreaSun:
+    """A soft sun: POV-Ray's ``area_light`` with these options, of angular size ``size_deg``
+    (the full angle each axis spans, seen from the scene), its axes across the sun's direction."""
+
+    size_deg: tuple[float, float]
+    samples: tuple[int, int]
+    adaptive: int | None = None
+    circular: bool = False
+    orient: bool = False
+
+    def to_dict(self) -> dict:
+        return {"size_deg": [float(v) for v in self.size_deg],
+                "samples": [int(v) for v in self.samples], "adaptive": self.adaptive,
+                "circular": bool(self.circular), "orient": bool(self.orient)}
+
+
+@dataclass(frozen=True)
+class SunStyle:
+    """The design povsky's sun takes from the scene's own sun: ``tint`` (rgb of luminance 1,
+    ``0.2126 r + 0.7152 g + 0.0722 b = 1``) and ``area``; ``source`` is where it was found."""
+
+    tint: tuple[float, float, float] | None = None
+    area: AreaSun | None = None
+    source: str = ""
+
+    def to_dict(self) -> dict:
+        return {"tint": _floats(self.tint), "area": self.area.to_dict() if self.area else None,
+                "source": self.source}
+
+
+@dataclass(frozen=True)
 class SunBeam:
-    """The sun's beam: a ``parallel`` light of ``colour`` shining from ``direction``."""
+    """The sun's beam: a ``parallel`` light of ``colour`` shining from ``direction``,
+    optionally tinted (``tint``, luminance 1) and soft (``area``)."""
 
     direction: tuple[float, float, float]  # towards the sun, math frame
     colour: float = 1.0
+    tint: tuple[float, float, float] | None = None
+    area: AreaSun | None = None
 
     def to_dict(self) -> dict:
-        return {"direction": [float(v) for v in self.direction], "colour": float(self.colour)}
+        out = {"direction": [float(v) for v in self.direction], "colour": float(self.colour)}
+        if self.tint is not None:  # the plain sun keeps the keys it always had
+            out["tint"] = [float(v) for v in self.tint]
+        if self.area is not None:
+            out["area"] = self.area.to_dict()
+        return out
+
+    def styled(self, style: SunStyle | None) -> SunBeam:
+        """This beam with ``style``'s tint and area (itself for None)."""
+        if style is None:
+            return self
+        return replace(self, tint=style.tint, area=style.area)
 
 
 @dataclass(frozen=True)
@@ -105,17 +156,21 @@ class Light:
     a direct render below half float's largest value).
     """
 
-    kind: str  # "sky" | "overcast" | "lamps" | "direct" | "sun" | "sun-bare" | "sun-total"
+    kind: str  # sky | overcast | lamps | direct | sun | sun-bare | sun-total | escape
     terms: tuple[SkyTerm, ...]
     lamps: bool = False
     label: str = ""
     sun: SunBeam | None = None
     radiosity: bool = True
     scale: float = 1.0
+    #: kind ``escape``: what the sky encodes, ``"direction"`` or ``"throughput"``
+    escape: str | None = None
 
     def to_dict(self) -> dict:
         out = {"kind": self.kind, "lamps": self.lamps,
                "terms": [t.to_dict() for t in self.terms]}
+        if self.escape is not None:
+            out["escape"] = self.escape
         if self.sun is not None:  # sky-only lights keep the keys they always had
             out["sun"] = self.sun.to_dict()
         if not self.radiosity:
@@ -126,6 +181,13 @@ class Light:
 
     def bound(self) -> float:
         return float(sum(t.bound() for t in self.terms))
+
+    def with_sun_style(self, style: SunStyle | None) -> Light:
+        """This light with its sun in ``style`` (unchanged without a sun or a style)."""
+        if self.sun is None or style is None:
+            return self
+        label = f"{self.label} in the design of the scene's sun at {style.source}".strip()
+        return replace(self, sun=self.sun.styled(style), label=label)
 
     @property
     def direction(self) -> list[float] | None:
@@ -167,14 +229,14 @@ _HALF_SAFE = 3.0e4
 
 def direct_light(sky: sky_models.CieSky, polynomial: SkyPolynomial | None, sun,
                  clear_scale: float, overcast_scale: float, lamps_gain: float = 0.0,
-                 beam_colour: float = 0.0) -> Light:
+                 beam_colour: float = 0.0, style: SunStyle | None = None) -> Light:
     """The sky for one sun: ``clear_scale * L2 * (P or L3)(u . s) + overcast_scale * (1+2u_z)/3``.
 
     ``polynomial=None`` gives the exact CIE sky (eq. 9); otherwise its approximation (eq. 11).
     The scales come from ``povsky.sky.scales.sky_scales`` (zenith luminance, L1, cloudiness b).
     ``beam_colour`` > 0 adds the sun's beam of that colour (``E_n / pi``,
     :func:`povsky.daylight.photometry.beam_colour`) and its disc: the ground truth of a
-    composite with the sun.
+    composite with the sun; ``style`` gives that sun the scene's sun's design.
     """
     terms = []
     if clear_scale != 0:
@@ -197,7 +259,8 @@ def direct_light(sky: sky_models.CieSky, polynomial: SkyPolynomial | None, sun,
         scale *= 2.0
     terms.append(sun_disc_term(sun, disc))
     return Light("direct", tuple(terms), lamps=bool(lamps_gain), label="direct sky and sun",
-                 sun=SunBeam(_unit(sun), float(beam_colour)), scale=scale)
+                 sun=SunBeam(_unit(sun), float(beam_colour)), scale=scale
+                 ).with_sun_style(style)
 
 
 def sun_disc_term(direction, radiance: float, diameter_deg: float = SUN_DIAMETER_DEG) -> SkyTerm:
@@ -205,22 +268,46 @@ def sun_disc_term(direction, radiance: float, diameter_deg: float = SUN_DIAMETER
     return SkyTerm(float(radiance), "disc", (diameter_deg / 2.0,), _unit(direction))
 
 
-def sun_light(direction, *, kind: str = "sun") -> Light:
+def sun_light(direction, *, kind: str = "sun", style: SunStyle | None = None) -> Light:
     """A unit sun (colour 1, irradiance pi in sky units) from ``direction``, sky black.
 
     ``kind``: ``"sun"`` radiosity off with the disc (the direct sun of a frame),
     ``"sun-bare"`` radiosity off without the disc, ``"sun-total"`` radiosity on without the
-    disc (direct + bounced light).
+    disc (direct + bounced light).  ``style``: the scene's sun's tint and softness (None:
+    the plain white, sharp sun, whose definition and keys are unchanged).
     """
     d = _unit(direction)
-    beam = SunBeam(d, 1.0)
     where = "({:+.4f}, {:+.4f}, {:+.4f})".format(*d)
     if kind == "sun":
-        return Light("sun", (sun_disc_term(d, disc_radiance_per_colour()),), sun=beam,
-                     radiosity=False, label=f"direct sun at {where}")
-    if kind == "sun-bare":
-        return Light("sun-bare", (), sun=beam, radiosity=False, label=f"bare sun at {where}")
-    if kind == "sun-total":
-        return Light("sun-total", (), sun=beam, radiosity=True,
-                     label=f"sun with radiosity at {where}")
-    raise ValueError(f"unknown sun light kind {kind!r}")
+        light = Light("sun", (sun_disc_term(d, disc_radiance_per_colour()),),
+                      sun=SunBeam(d, 1.0), radiosity=False, label=f"direct sun at {where}")
+    elif kind == "sun-bare":
+        light = Light("sun-bare", (), sun=SunBeam(d, 1.0), radiosity=False,
+                      label=f"bare sun at {where}")
+    elif kind == "sun-total":
+        light = Light("sun-total", (), sun=SunBeam(d, 1.0), radiosity=True,
+                      label=f"sun with radiosity at {where}")
+    else:
+        raise ValueError(f"unknown sun light kind {kind!r}")
+    return light.with_sun_style(style)
+
+
+#: The direction encoding of the escape renders: channel c holds ``t_c (ESCAPE_MID +
+#: ESCAPE_HALF d_c)`` for the escape direction's math-frame component d_c (east, north, up),
+#: inside (0, 1) where POV-Ray's function pattern neither wraps nor clamps.
+ESCAPE_MID = 0.5
+ESCAPE_HALF = 0.45
+
+
+def escape_light(what: str) -> Light:
+    """A radiosity-off render whose sky encodes where camera rays escape to it.
+
+    ``"direction"``: the sky's colour is the encoded direction (:data:`ESCAPE_MID`,
+    :data:`ESCAPE_HALF`); ``"throughput"``: the sky is white, so a pixel holds the
+    throughput of its escaping paths (1 where the camera sees the sky, a mirror's or glass's
+    colour through them, 0 on every surface: no light, no ambient, no radiosity).
+    """
+    if what not in ("direction", "throughput"):
+        raise ValueError(f"unknown escape render {what!r}")
+    return Light("escape", (), radiosity=False, escape=what,
+                 label=f"where rays escape to the sky ({what})")

@@ -33,7 +33,9 @@ The changes
   ``radiosity { importance ... }`` is kept); povsky adds its own.
 * ``light_source { BODY }`` becomes ``light_source { #if (POVSKY_LAMPS) BODY #else <0,0,0>
   color rgb 0 #end }`` (lights ``keep``), or the black ``light_source { <0,0,0> color rgb 0
-  }`` (``drop``), so a ``#declare``d light used in a union still parses.
+  }`` (``drop``), so a ``#declare``d light used in a union still parses. The lights in
+  ``removed`` (the scene's own sun, :mod:`povsky.pov.scenesun`) become the black light in
+  every mode.
 * every ``finish { ... }`` and ``media { ... }`` gets ``#if (!POVSKY_LAMPS) emission 0
   #end`` before its closing brace (``drop``: ``emission 0``); a later ``emission`` overrides
   an earlier one (measured).
@@ -55,7 +57,7 @@ from __future__ import annotations
 
 import hashlib
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -66,7 +68,7 @@ from povsky.pov.analysis import Block, SceneAnalysis
 from povsky.pov.includes import resolve_include
 from povsky.pov.tokenizer import eval_literal, tokenize
 
-__all__ = ["Change", "Plan", "RewrittenScene", "rewrite", "plan", "LAMPS_SWITCH"]
+__all__ = ["Change", "Plan", "RewrittenScene", "rewrite", "plan", "block_key", "LAMPS_SWITCH"]
 
 Lights = Literal["keep", "drop"]
 
@@ -161,15 +163,30 @@ def _destinations(analysis: SceneAnalysis) -> dict[Path, str]:
     return dest
 
 
-def plan(analysis: SceneAnalysis, lights: Lights, out_dir: Path | None = None) -> Plan:
+def block_key(block: Block) -> tuple[Path, int]:
+    """How ``removed`` names a block: its file (resolved) and byte offset."""
+    return block.file.resolve(), block.start
+
+
+def plan(analysis: SceneAnalysis, lights: Lights, out_dir: Path | None = None, *,
+         removed: Mapping[tuple[Path, int], str] | None = None,
+         extra: Mapping[Path, Sequence[tuple[int, str]]] | None = None) -> Plan:
     """Decide every edit (also used by ``povsky inspect``); ``out_dir`` only matters for
-    deciding which ``#include`` strings need rewriting (default: a placeholder)."""
+    deciding which ``#include`` strings need rewriting (default: a placeholder).
+
+    ``removed``: light_source blocks (:func:`block_key`) to replace by a black light, with
+    the reason shown by ``inspect``.  ``extra``: text to insert per file (resolved path) at
+    byte offsets, before any other insertion there (the scene-sun probe's ``#debug`` lines).
+    """
     if lights not in ("keep", "drop"):
         raise PovskyError(f"--lights must be 'keep' or 'drop', not {lights!r}")
     p = Plan(lights)
     p.dest = _destinations(analysis)
     for block in analysis.blocks:
-        _plan_block(p, analysis, block)
+        _plan_block(p, analysis, block, removed or {})
+    for path, inserts in (extra or {}).items():
+        for offset, text in inserts:
+            p.add(path, _Edit(offset, offset, text, order=0))
     for span in analysis.gamma_spans:
         key = span.file.resolve()
         text = " ".join(span.text.split())
@@ -213,7 +230,8 @@ def _after_leading_version(data: bytes) -> tuple[int | None, int]:
     return last.end, last.line
 
 
-def _plan_block(p: Plan, analysis: SceneAnalysis, block: Block) -> None:
+def _plan_block(p: Plan, analysis: SceneAnalysis, block: Block,
+                removed: Mapping[tuple[Path, int], str]) -> None:
     key = block.file.resolve()
     data = analysis.sources[key]
     where = block.file
@@ -227,7 +245,13 @@ def _plan_block(p: Plan, analysis: SceneAnalysis, block: Block) -> None:
         p.add(key, _Edit(block.start, end, _removed(block.kind, data[block.start:end])))
         p.changes.append(Change("remove", where, block.line, f"remove {block.kind}"))
     elif block.kind == "light_source":
-        if p.lights == "keep":
+        reason = removed.get(block_key(block))
+        if reason is not None:
+            body = data[block.open + 1:block.close]
+            p.add(key, _Edit(block.open + 1, block.close,
+                             _BLACK_LAMP + "\n" * body.count(b"\n")))
+            text = f"light_source replaced by a black light: {reason}"
+        elif p.lights == "keep":
             p.add(key, _Edit(block.open + 1, block.open + 1, _LAMP_ON))
             p.add(key, _Edit(block.close, block.close, _LAMP_OFF, order=1))
             text = f"light_source on only when {LAMPS_SWITCH} (the lamps render)"
@@ -280,17 +304,20 @@ def _apply(data: bytes, edits: Iterable[_Edit]) -> bytes:
     return b"".join(out)
 
 
-def rewrite(analysis: SceneAnalysis, out_dir: Path, lights: Lights) -> RewrittenScene:
+def rewrite(analysis: SceneAnalysis, out_dir: Path, lights: Lights, *,
+            removed: Mapping[tuple[Path, int], str] | None = None,
+            extra: Mapping[Path, Sequence[tuple[int, str]]] | None = None) -> RewrittenScene:
     """Write the rewritten scene into ``out_dir`` (see the module docstring for the changes
-    and the driver contract). The user's files are never written; a file that changed since
-    ``analyze`` read it is an error (analyse again)."""
+    and the driver contract; ``removed`` and ``extra`` as for :func:`plan`). The user's files
+    are never written; a file that changed since ``analyze`` read it is an error (analyse
+    again)."""
     out_dir = Path(out_dir).absolute()
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise PovskyError(f"cannot create {out_dir}: {exc.strerror or exc}") from exc
     out_dir = out_dir.resolve()
-    p = plan(analysis, lights, out_dir)
+    p = plan(analysis, lights, out_dir, removed=removed, extra=extra)
     sources = set(analysis.files)
     for src, rel in p.dest.items():
         dest = (out_dir / rel).resolve()

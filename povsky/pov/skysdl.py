@@ -5,14 +5,25 @@ values modulo 1 before the color_map (FACTS.md), so the function returns the rad
 by an upper bound ``K`` of it, clamped into [0, 1], and the color_map ends at ``rgb K``. The
 directions of the math frame (x east, y north, z up) are mapped to the scene's axes with the
 bake's :class:`~povsky.daylight.frames.SceneFrame`; the sky is zero below the scene's horizon.
+
+The sun's disc is not sky but a far self-luminous sphere with ``no_radiosity``
+(:func:`disc_sdl`): as a sky term its radiance (4.7e4 times the beam's colour) was sampled by
+radiosity rays in a radiosity render, a second and very noisy copy of the beam (measured: the
+bundled interior's direct render at a 1.5 deg sun was 0.47 relative RMS off).  A sun with a
+tint (:class:`~povsky.pov.lights.SunStyle`, the scene's own sun's design) tints its beam and
+its disc.  A soft sun
+(:class:`~povsky.pov.lights.AreaSun`) gets an ``area_light`` whose axes lie across the sun's
+direction (the first horizontal), ``2 D tan(size / 2)`` long at the sun's distance ``D``.
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from povsky.daylight.frames import SceneFrame
-from povsky.pov.lights import Light, SkyTerm
+from povsky.pov.lights import ESCAPE_HALF, ESCAPE_MID, Light, SkyTerm
 from povsky.pov.quality import Quality
 from povsky.pov.templates import fill
 
@@ -56,21 +67,78 @@ def _directional_sdl(term: SkyTerm, frame: SceneFrame, index: int) -> tuple[str,
                 f" + {_num(e)}*pow({t}, 2))")
 
 
-def sky_sphere_sdl(light: Light, frame: SceneFrame) -> str:
-    """The ``sky_sphere`` (and the functions it uses) for a light with sky terms."""
-    declarations: list[str] = []
+def _products(light: Light, frame: SceneFrame, terms, declarations: list[str]) -> str:
     products: list[str] = []
-    for index, term in enumerate(light.terms):
+    for index, term in terms:
         declaration, directional = _directional_sdl(term, frame, index)
         if declaration:
             declarations.append(declaration)
         weight = term.weight / light.scale
         products.append(f"    {_num(weight)} * {_gradation_sdl(term)} * {directional}")
-    scale = 1.0001 * light.bound() / light.scale
+    return "\n  + ".join(products)
+
+
+def _rgb(value: float, tint) -> str:
+    return "<" + ", ".join(_num(value * t) for t in tint) + ">"
+
+
+def sky_sphere_sdl(light: Light, frame: SceneFrame) -> str:
+    """The ``sky_sphere`` (and the functions it uses) for a light's sky terms; the sun's disc
+    terms are objects (:func:`disc_sdl`), not sky."""
+    declarations: list[str] = []
+    terms = [(i, t) for i, t in enumerate(light.terms) if t.shape != "disc"]
+    if not terms:
+        return "// no sky: black"
+    products = _products(light, frame, terms, declarations)
+    scale = 1.0001 * sum(t.bound() for _, t in terms) / light.scale
     ux, uy, uz = frame.up
-    body = fill("sky_sphere.inc", scale=repr(scale), up_x=_num(ux), up_y=_num(uy), up_z=_num(uz),
-                terms="\n  + ".join(products))
+    body = fill("sky_sphere.inc", scale=repr(scale), top=repr(scale), up_x=_num(ux),
+                up_y=_num(uy), up_z=_num(uz), terms=products)
     return "\n".join([*declarations, body])
+
+
+def disc_sdl(light: Light, frame: SceneFrame) -> str:
+    """The sun's disc terms as far, self-luminous spheres that camera rays, mirrors and glass
+    see but radiosity does not (``no_radiosity``; in a radiosity render a sky term this
+    bright would be sampled by radiosity rays as a second, noisy copy of the beam) and that
+    cast no shadow (the ``parallel`` light sits at their centre).  A tinted sun tints them."""
+    tint = light.sun.tint if light.sun is not None else None
+    out = []
+    for term in light.terms:
+        if term.shape != "disc":
+            continue
+        d = np.asarray(frame.to_scene(term.direction), dtype=float)
+        d = d / np.linalg.norm(d)
+        cx, cy, cz = (SUN_DISTANCE * float(v) for v in d)
+        radius = SUN_DISTANCE * math.tan(math.radians(term.coefficients[0]))
+        value = term.weight / light.scale
+        rgb = _num(value) if tint is None else _rgb(value, tint)
+        out.append(f"sphere {{ <{_num(cx)}, {_num(cy)}, {_num(cz)}>, {_num(radius)}\n"
+                   f"  pigment {{ rgb 1 }}\n"
+                   f"  finish {{ ambient 0 diffuse 0 specular 0 phong 0 reflection 0 "
+                   f"emission rgb {rgb} }}\n"
+                   "  no_shadow no_radiosity\n}")
+    return ("\n// the sun's disc\n" + "\n".join(out)) if out else ""
+
+
+def escape_sky_sdl(what: str, frame: SceneFrame) -> str:
+    """The sky of an escape render (:func:`povsky.pov.lights.escape_light`): white, or the
+    ray's direction in the math frame encoded as ``ESCAPE_MID + ESCAPE_HALF * d`` per channel
+    (an ``average`` of three function pigments, so each is scaled by 3)."""
+    if what == "throughput":
+        return "sky_sphere { pigment { rgb 1 } emission rgb 1 }"
+    entries = []
+    for axis, channel in zip((frame.east, frame.north, frame.up),
+                             ("<3, 0, 0>", "<0, 3, 0>", "<0, 0, 3>"), strict=True):
+        ax, ay, az = (float(v) for v in axis)
+        entries.append(
+            f"    [1 function {{ min(max({ESCAPE_MID!r} + {ESCAPE_HALF!r} * povsky_dot(x, y, z, "
+            f"{_num(ax)}, {_num(ay)}, {_num(az)}), 0), 1) }}\n"
+            f"       color_map {{ [0 rgb 0] [1 rgb {channel}] }}]")
+    return ("#declare povsky_dot = function(x, y, z, sx, sy, sz) "
+            "{ (x*sx + y*sy + z*sz) / sqrt(x*x + y*y + z*z) }\n"
+            "sky_sphere {\n  pigment { average pigment_map {\n" + "\n".join(entries)
+            + "\n  } }\n  emission rgb 1\n}")
 
 
 def light_include_sdl(light: Light, frame: SceneFrame, quality: Quality, key: str) -> str:
@@ -79,20 +147,49 @@ def light_include_sdl(light: Light, frame: SceneFrame, quality: Quality, key: st
     In sky layers ``ambient_light 0`` removes the scene's ambient term (a light of its own);
     the lamps layer keeps the scene's ambient_light and has no sky at all.
     """
-    sky = sky_sphere_sdl(light, frame) if light.terms else "// no sky: black"
+    if light.escape is not None:
+        sky = escape_sky_sdl(light.escape, frame)
+    else:
+        sky = sky_sphere_sdl(light, frame) if light.terms else "// no sky: black"
     ambient = "" if light.lamps else "  ambient_light 0"
     radiosity = (f"  radiosity {{\n{quality.sdl()}\n  }}" if light.radiosity
                  else "  // radiosity off: direct light only")
     return fill("sky_light.inc", description=light.label or light.kind, key=key,
                 ambient_light=ambient, radiosity=radiosity, sky_sphere=sky,
-                sun=sun_sdl(light, frame))
+                sun=sun_sdl(light, frame) + disc_sdl(light, frame))
 
 
 def sun_sdl(light: Light, frame: SceneFrame) -> str:
     """The sun's ``parallel`` light source (empty for a light without the sun)."""
     if light.sun is None:
         return ""
-    sx, sy, sz = (SUN_DISTANCE * v for v in frame.to_scene(light.sun.direction))
+    d = np.asarray(frame.to_scene(light.sun.direction), dtype=float)
+    sx, sy, sz = (SUN_DISTANCE * v for v in d)
     colour = light.sun.colour / light.scale
-    return (f"\nlight_source {{ <{_num(sx)}, {_num(sy)}, {_num(sz)}> color rgb {_num(colour)}\n"
-            f"  parallel point_at <0, 0, 0>\n}}")
+    rgb = _num(colour) if light.sun.tint is None else _rgb(colour, light.sun.tint)
+    area = ("" if light.sun.area is None
+            else "\n  " + _area_sdl(light.sun.area, d / np.linalg.norm(d), frame))
+    return (f"\nlight_source {{ <{_num(sx)}, {_num(sy)}, {_num(sz)}> color rgb {rgb}\n"
+            f"  parallel point_at <0, 0, 0>{area}\n}}")
+
+
+def _area_sdl(area, d: np.ndarray, frame: SceneFrame) -> str:
+    """The ``area_light`` of a soft sun shining from scene direction ``d`` (unit)."""
+    e1 = np.cross(frame.up, d)
+    if np.linalg.norm(e1) < 1e-9:  # the sun at the zenith
+        e1 = np.asarray(frame.east, dtype=float)
+    e1 = e1 / np.linalg.norm(e1)
+    e2 = np.cross(d, e1)
+    e2 = e2 / np.linalg.norm(e2)
+    axes = []
+    for e, size in zip((e1, e2), area.size_deg, strict=True):
+        length = 2.0 * SUN_DISTANCE * math.tan(math.radians(size) / 2.0)
+        axes.append("<" + ", ".join(_num(length * float(c)) for c in e) + ">")
+    text = f"area_light {axes[0]}, {axes[1]}, {int(area.samples[0])}, {int(area.samples[1])}"
+    if area.adaptive is not None:
+        text += f" adaptive {int(area.adaptive)}"
+    if area.circular:
+        text += " circular"
+    if area.orient:
+        text += " orient"
+    return text

@@ -1,4 +1,5 @@
-"""Small helpers the report's parts share: logging, JSON-ready values, CSV, machine info."""
+"""Small helpers the report's parts share: logging, JSON-ready values, CSV, machine info,
+metrics of a comparison and their means over cases, a composite of one frame."""
 
 from __future__ import annotations
 
@@ -16,10 +17,12 @@ from pathlib import Path
 import numpy as np
 
 from povsky import __version__, atomic
+from povsky.bake.bakedir import Bake
 from povsky.bake.context import BakeOptions
+from povsky.compose.compositor import compose_frames
 from povsky.pov.quality import get_quality
 from povsky.pov.runner import povray_version
-from povsky.report.options import Log, ReportOptions
+from povsky.report.options import METRICS, Log, ReportOptions
 
 
 def stderr_log(quiet: bool) -> Log:
@@ -76,3 +79,33 @@ def write_csv(path: Path, rows: Sequence[dict]) -> None:
 def quality_options(options: ReportOptions, out: Path, quality: str, order: int) -> BakeOptions:
     return dataclasses.replace(options.base, quality=get_quality(quality), order=order,
                                overcast="image", out=out / "bakes" / quality)
+
+
+def metrics_of(prefix: str, stats: dict) -> dict:
+    """``<prefix>_<metric>`` of a :func:`povsky.metrics.compare` result, for every metric kept."""
+    return {f"{prefix}_{m}": float(stats[m]) for m in METRICS}
+
+
+def mean_finite(values: Sequence[float]) -> float | None:
+    """Mean of the finite values (None if there are none)."""
+    vals = [float(v) for v in values if v is not None and math.isfinite(float(v))]
+    return float(np.mean(vals)) if vals else None
+
+
+def aggregate(cases: Sequence[dict], prefixes: Sequence[str]) -> dict:
+    """Mean over the cases of every ``<prefix>_<metric>``, and ``<prefix>_rel_rms_max``.
+
+    PSNR is averaged over the cases whose images differ (identical images: infinite PSNR).
+    """
+    out: dict = {}
+    for p in prefixes:
+        for m in METRICS:
+            out[f"{p}_{m}"] = mean_finite([c.get(f"{p}_{m}") for c in cases])
+        rel = [c[f"{p}_rel_rms"] for c in cases if c.get(f"{p}_rel_rms") is not None]
+        out[f"{p}_rel_rms_max"] = max(rel) if rel else None
+    return out
+
+
+def composite(bake_: Bake, basis: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """The first frame of ``weights @ basis`` as an ``(H, W, 3)`` image."""
+    return next(compose_frames(basis, weights, bake_.height, bake_.width))

@@ -50,6 +50,109 @@ def negativity_table(entries: list[dict], detailed: bool) -> list[str]:
             *("| " + " | ".join(c[2](s) for c in columns) + " |" for s in entries)]
 
 
+#: The sun's error rows of report.md: label and JSON key prefix (``<prefix>_rel_rms``).
+SUN_ROWS = (
+    ("linearity, sky + sun", "sun_linearity"),
+    ("sun: bounced-light interpolation", "sun_interp"),
+    ("sky fit, with the sun", "sun_sky_fit"),
+    ("sky fit, without the sun (sky only)", "sun_sky_fit_sky_only"),
+    ("noise, with the sun", "sun_noise"),
+    ("total, with the sun", "sun_total"),
+)
+
+
+def sun_section(report: dict) -> list[str]:
+    """report.md's rows with the sun (:mod:`povsky.report.sun`): errors, by sun, time."""
+    sun = report["sun"]
+    best = report["best_quality"]
+    frames = report["day_frames"]
+    rows = [r for r in report["rows"] if r.get("sun_cases")]
+    skies = ", ".join(f"{s['sky']} (b = {s['b']:g})" for s in sun["skies"])
+    lines = ["", "## With the sun (mean over the lit cases; relative RMS)", ""]
+    if not rows:
+        return lines + ["No report sun is above the horizon: no beam, no sun rows.", ""]
+    spacing = sun["key_spacing_deg"]
+    lines += [
+        f"A frame's composite with the sun: sky + C D(s) + C sum_j w_j (T_j - B_j) (direct "
+        f"sun of the frame, bounced light interpolated between key suns; C = b E_n / pi, "
+        f"{sun['model']}). Lit cases: the suns above the horizon x the skies with a beam, "
+        f"{skies}; the overcast sky (b = 0) has no beam, its rows are the sky-only ones "
+        f"above. Bounced-light keys {spacing / 2:g} deg of arc before and after each sun on "
+        f"its elevation circle (key spacing {spacing:g} deg), interpolated at the sun: the "
+        f"midpoint, the worst place. Ground truth: direct renders of the exact sky + sun at "
+        f"**{best}**.",
+        "",
+        "| error source | " + " | ".join(f"N={r['order']} {r['quality']}" for r in rows)
+        + " |",
+        "|---|" + "---:|" * len(rows),
+    ]
+    for label, key in SUN_ROWS:
+        cells = ["ref" if key == "sun_noise" and r["quality"] == best
+                 else fmt_e(r[f"{key}_rel_rms"]) for r in rows]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines += [
+        "| total worst, with the sun | " + " | ".join(fmt_e(r["sun_total_rel_rms_max"])
+                                                    for r in rows) + " |",
+        "| total PSNR dB, with the sun | " + " | ".join(fmt_e(r["sun_total_psnr_db"], ".1f")
+                                                      for r in rows) + " |",
+        "",
+        "* **linearity, sky + sun**: composite with the bounced light rendered at the sun "
+        "itself, sky + C (D + T(s) - B(s)), vs a direct render of the same polynomial sky and "
+        "the sun, same quality. **bounced-light interpolation**: C (interpolated bounced "
+        "light - bounced light rendered at the sun), relative to the ground truth. **sky "
+        "fit**: direct poly:N vs direct exact sky, same quality, with the sun's beam in both "
+        "and without it (the sky-only sky fit of the same cases). **noise**: direct exact "
+        f"sky + sun at the quality vs at {best}. **total**: composite with the sun vs the "
+        "ground truth.",
+        "",
+        f"### By sun, with the sun (clear sky, {best}; total relative RMS, bounced-light "
+        "interpolation in brackets)",
+        "",
+    ]
+    lit = sun["lit_suns"]
+    heads = [f"({report['suns'][i]['azimuth']:g}, {report['suns'][i]['elevation']:g})"
+             for i in lit]
+    lines += ["| order | " + " | ".join(heads) + " |", "|---:|" + "---:|" * len(heads)]
+    for order in report["orders"]:
+        cells = []
+        for i in lit:
+            c = next((x for x in report["sun_cases"] if x["order"] == order and x["sun"] == i
+                      and x["quality"] == best and x["sky"] == "clear"), None)
+            cells.append("–" if c is None else
+                         f"{fmt_e(c['sun_total_rel_rms'])} ({fmt_e(c['sun_interp_rel_rms'])})")
+        lines.append(f"| {order} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "### Time with the sun",
+        "",
+        f"| order | quality | sun renders | sun render s | direct sun s/frame | day keys "
+        f"| keys s | ms/frame | {frames}-frame povsky s | direct s (sky + sun) "
+        f"| {frames} direct s | {frames}-frame speed-up |",
+        "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['order']} | {r['quality']} | {r['sun_renders']} "
+            f"| {_s(r['sun_render_seconds'])} | {fmt_e(r['sun_direct_seconds_per_frame'], '.3f')} "
+            f"| {r['sun_day_keys']} | {_s(r['sun_day_key_seconds'])} "
+            f"| {fmt_e(r['sun_compose_seconds_per_frame'] * 1e3, '.2f')} "
+            f"| {_s(r['sun_day_povsky_seconds'])} | {_s(r['sun_exact_direct_seconds'])} "
+            f"| {_s(r['sun_day_direct_seconds'])} | {_s(r['sun_day_speedup'])}x |")
+    lines += [
+        "",
+        "* **sun renders**: the report's own sun images of the quality (direct sun, bounced "
+        "light at the keys and at the sun) and their summed render seconds. **direct sun "
+        "s/frame**: one direct-sun render's record seconds (radiosity off, several per povray "
+        f"process), paid once per frame. **day keys**: the bounced-light keys a bake spaces "
+        f"{spacing:g} deg apart along the {frames}-frame day, each one sun-total and one "
+        "sun-bare render (**keys s**). **ms/frame**: weights @ [basis; keys] plus the "
+        f"frame's direct-sun image. **{frames}-frame povsky s**: sky bake + day keys + basis "
+        f"load + {frames} x (direct sun + composing). **direct s**: one direct render of the "
+        "exact sky + sun.",
+    ]
+    return lines
+
+
 def format_report_md(report: dict) -> str:
     """``report.md``: the summary table first, then the details."""
     m = report["machine"]
@@ -95,6 +198,12 @@ def format_report_md(report: dict) -> str:
         "processes, run in parallel). **direct s**: mean render seconds of one exact direct "
         f"render. **{frames}-frame speed-up**: ({frames} direct renders) / (bake + basis load + "
         f"{frames} composed frames) at that quality; above 1 the bake wins.",
+    ]
+    if "sun" in report:
+        lines += ["* This summary and every section after *With the sun* are the sky-only "
+                  "composites (the paper's); *With the sun* adds the sun's beam and the light "
+                  "it bounces.", *sun_section(report)]
+    lines += [
         "",
         "## By sky (relative RMS, mean over suns)",
         "",

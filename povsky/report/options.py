@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from povsky.bake.context import BakeOptions
+from povsky.bake.sun import DEFAULT_KEY_SPACING
 from povsky.daylight.frames import compass_to_math
 from povsky.errors import PovskyError
 from povsky.pov.quality import PRESETS, get_quality
@@ -39,6 +40,10 @@ class ReportOptions:
     model, fit, lights, frame axes, jobs, library paths, quiet); its ``quality``, ``order``,
     ``overcast`` and ``out`` are set by the report (``overcast`` is always ``"image"``: the
     v0 fit is evaluated from the same images by dropping the overcast column).
+
+    ``sun`` adds the sun as an error source (:mod:`povsky.report.sun`); off, the report is the
+    paper's sky-only one.  ``sun_key_spacing``: degrees of sun path between the key suns of
+    the sun's bounced light, as a bake spaces them (:mod:`povsky.bake.sun`).
     """
 
     orders: tuple[int, ...] = (1, 2, 3, 4)
@@ -48,6 +53,8 @@ class ReportOptions:
     frames: int = 48
     out: Path | None = None
     base: BakeOptions = field(default_factory=BakeOptions)
+    sun: bool = True
+    sun_key_spacing: float = DEFAULT_KEY_SPACING
 
     def __post_init__(self) -> None:
         if not self.orders:
@@ -63,6 +70,9 @@ class ReportOptions:
                               f"{self.partly_cloudy}")
         if self.frames < 1:
             raise PovskyError("--frames: expected a whole number >= 1")
+        if not (math.isfinite(self.sun_key_spacing) and 0.0 < self.sun_key_spacing <= 180.0):
+            raise PovskyError(f"--sun-key-spacing: expected degrees in (0, 180], got "
+                              f"{self.sun_key_spacing}")
 
     @property
     def best_quality(self) -> str:

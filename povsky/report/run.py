@@ -25,6 +25,13 @@ and separately ``overcast_fit``: the paper's v0 fit of the overcast sky inside t
 basis (section 4.4; :func:`povsky.sky.steering.overcast_fit`) against the exact extra overcast
 image, from the same basis images, at ``b = 0`` and the partly cloudy ``b``.
 
+With ``options.sun`` (the default) the report also measures the composite **with the sun**
+(sky + direct sun + bounced light interpolated between key suns) at every report sun above
+the horizon under every sky with a beam (b > 0), against direct renders of the sky + sun:
+``sun_linearity``, ``sun_interp``, ``sun_sky_fit`` (and ``sun_sky_fit_sky_only``, the sky-only
+sky fit of the same cases), ``sun_noise``, ``sun_total`` (:mod:`povsky.report.sun`).  Without
+it (``--no-sun``) the report is the sky-only one, key for key.
+
 Every comparison gives the metrics of :func:`povsky.metrics.compare` (``rel_rms``,
 ``psnr_db``, ``max_abs``, ``share_over_1pct``, ``share_over_5pct``); JSON keys are
 ``<source>_<metric>``.  Infinite values (PSNR of identical images) are written as ``null``.
@@ -55,7 +62,6 @@ import dataclasses
 import math
 import shutil
 import time
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -63,10 +69,11 @@ import numpy as np
 
 from povsky import atomic
 from povsky.bake.bakedir import Bake, load_bake
-from povsky.bake.baker import bake, ensure_images
+from povsky.bake.baker import ensure_images
 from povsky.bake.context import BakeOptions, locked, prepare
 from povsky.bake.direct import direct_sky_light
-from povsky.compose.compositor import compose_chunks, compose_frames
+from povsky.bake.full import bake
+from povsky.compose.compositor import compose_chunks
 from povsky.daylight.frames import compass_to_math
 from povsky.errors import PovskyError
 from povsky.images import read_exr
@@ -74,8 +81,12 @@ from povsky.metrics import compare
 from povsky.pov.lights import Light
 from povsky.pov.runner import JobRunner
 from povsky.report.common import (
+    aggregate,
+    composite,
     json_ready,
     machine_info,
+    mean_finite,
+    metrics_of,
     now_text,
     quality_options,
     stderr_log,
@@ -85,42 +96,17 @@ from povsky.report.figures import error_vs_time_plot, side_by_side
 from povsky.report.markdown import format_report_md
 from povsky.report.options import (
     COMPOSITE_SOURCES,
-    METRICS,
     Log,
     ReportOptions,
     day_suns,
     default_report_dir,
 )
 from povsky.report.stability import scene_stability
+from povsky.report.sun import SunRenders, analyse_sun, render_sun, sun_info, sun_row
+from povsky.report.sun import noise_cases as sun_noise_cases
 from povsky.sky.weights import image_weights
 
 __all__ = ["run_report"]
-
-
-def _metrics(prefix: str, stats: dict) -> dict:
-    return {f"{prefix}_{m}": float(stats[m]) for m in METRICS}
-
-
-def _mean(values: Sequence[float]) -> float | None:
-    """Mean of the finite values (None if there are none)."""
-    vals = [float(v) for v in values if v is not None and math.isfinite(float(v))]
-    return float(np.mean(vals)) if vals else None
-
-
-def _aggregate(cases: Sequence[dict], prefixes: Sequence[str]) -> dict:
-    """Mean over the cases of every ``<prefix>_<metric>``, and ``<prefix>_rel_rms_max``.
-
-    PSNR is averaged over the cases whose images differ (identical images: infinite PSNR).
-    """
-    out: dict = {}
-    for p in prefixes:
-        for m in METRICS:
-            out[f"{p}_{m}"] = _mean([c.get(f"{p}_{m}") for c in cases])
-        rel = [c[f"{p}_rel_rms"] for c in cases if c.get(f"{p}_rel_rms") is not None]
-        out[f"{p}_rel_rms_max"] = max(rel) if rel else None
-    return out
-
-
 
 
 DirectKey = tuple[str, int, float]  # ("exact" | "poly:N", sun index, b)
@@ -198,10 +184,6 @@ def _render_directs(scene: Path, options: ReportOptions, out: Path, quality: str
 
 
 
-def _composite(bake_: Bake, basis: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    return next(compose_frames(basis, weights, bake_.height, bake_.width))
-
-
 def _time_compose(bake_: Bake, basis: np.ndarray, frames: int, repeats: int = 3) -> float:
     """Seconds per frame: weights + ``weights @ basis`` for a day of ``frames``.
 
@@ -230,15 +212,15 @@ def _analyse(options: ReportOptions, quality: str, order: int, bake_: Bake,
     for i, sun in enumerate(options.suns):
         s = compass_to_math(*sun)[None]
         for sky_name, b in options.skies:
-            comp = _composite(bake_, basis, bake_.weights(s, b, lamps_gain=0.0))
+            comp = composite(bake_, basis, bake_.weights(s, b, lamps_gain=0.0))
             poly = here.image((f"poly:{order}", i, b))
             exact = here.image(("exact", i, b))
             case = {"quality": quality, "order": order, "sun": i, "azimuth": sun[0],
                     "elevation": sun[1], "sky": sky_name, "b": b}
-            case |= _metrics("linearity", compare(comp, poly))
-            case |= _metrics("sky_fit", compare(poly, exact))
-            case |= _metrics("total", compare(comp, truth.image(("exact", i, b))))
-            case |= _metrics("same_quality", compare(comp, exact))
+            case |= metrics_of("linearity", compare(comp, poly))
+            case |= metrics_of("sky_fit", compare(poly, exact))
+            case |= metrics_of("total", compare(comp, truth.image(("exact", i, b))))
+            case |= metrics_of("same_quality", compare(comp, exact))
             cases.append(case)
     # the paper's v0: the overcast sky fitted inside the steerable basis (no overcast column)
     spec_v0 = dataclasses.replace(bake_.spec, overcast_image=False)
@@ -250,14 +232,14 @@ def _analyse(options: ReportOptions, quality: str, order: int, bake_: Bake,
         for sky_name, b in options.skies:
             if b == 1.0:
                 continue
-            comp = _composite(bake_, basis, bake_.weights(s, b, lamps_gain=0.0))
-            comp_v0 = _composite(bake_, basis_v0, image_weights(spec_v0, s, b, lamps_gain=0.0))
+            comp = composite(bake_, basis, bake_.weights(s, b, lamps_gain=0.0))
+            comp_v0 = composite(bake_, basis_v0, image_weights(spec_v0, s, b, lamps_gain=0.0))
             exact = here.image(("exact", i, b))
             case = {"quality": quality, "order": order, "sun": i, "azimuth": sun[0],
                     "elevation": sun[1], "sky": sky_name, "b": b}
-            case |= _metrics("overcast_fit", compare(comp_v0, comp))
-            case |= _metrics("overcast_fit_vs_direct", compare(comp_v0, exact))
-            case |= _metrics("overcast_image_vs_direct", compare(comp, exact))
+            case |= metrics_of("overcast_fit", compare(comp_v0, comp))
+            case |= metrics_of("overcast_fit_vs_direct", compare(comp_v0, exact))
+            case |= metrics_of("overcast_image_vs_direct", compare(comp, exact))
             fit_cases.append(case)
     clear = [c for c in cases if c["sky"] == "clear"]
     worst = max(clear, key=lambda c: c["total_rel_rms"])
@@ -269,13 +251,28 @@ def _side_by_side(options: ReportOptions, out: Path, bake_: Bake, order: int, su
                   truth: _Directs, scene: Path) -> Path:
     sun = options.suns[sun_index]
     s = compass_to_math(*sun)[None]
-    comp = _composite(bake_, bake_.load_basis(), bake_.weights(s, 1.0, lamps_gain=0.0))
+    comp = composite(bake_, bake_.load_basis(), bake_.weights(s, 1.0, lamps_gain=0.0))
     direct = truth.image(("exact", sun_index, 1.0))
     path = out / f"side_by_side_o{order}.png"
     side_by_side(direct, comp, path,
                  f"{scene.name}: order {order}, {options.best_quality}, clear sky, sun "
                  f"az {sun[0]:g} el {sun[1]:g} (worst of the suns)")
     return path
+
+
+def _sun_plot_rows(options: ReportOptions, rows: list[dict]) -> list[dict]:
+    """The error-vs-time points of the composites and direct renders with the sun."""
+    out = [{"label": f"N={r['order']} {r['quality']} + sun", "order": r["order"],
+            "quality": f"{r['quality']} + sun", "seconds": r["sun_day_povsky_seconds"],
+            "error": r["sun_total_rel_rms"], "kind": "composite"}
+           for r in rows if r.get("sun_cases")]
+    for quality in options.qualities:
+        r = next((x for x in rows if x["quality"] == quality and x.get("sun_cases")), None)
+        if r is not None:
+            out.append({"label": f"direct {quality} + sun", "order": None,
+                        "quality": f"{quality} + sun", "seconds": r["sun_day_direct_seconds"],
+                        "error": r["sun_noise_rel_rms"] or 0.0, "kind": "direct"})
+    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -306,11 +303,16 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
 
     directs = {q: _Directs() for q in options.qualities}
     _render_directs(scene, options, out, best, directs[best], True, runner, log)
+    suns = {q: SunRenders() for q in options.qualities}
+    if options.sun:
+        render_sun(scene, options, out, best, suns[best], True, runner, log)
 
     rows: list[dict] = []
     cases: list[dict] = []
     fit_cases: list[dict] = []
     noise_cases: list[dict] = []
+    sun_cases: list[dict] = []
+    sun_noise: list[dict] = []
     stability_rows: list[dict] = []
     bakes_info: list[dict] = []
     figures: dict[str, str] = {}
@@ -321,9 +323,12 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
                 key = ("exact", i, b)
                 noise_cases.append({"quality": quality, "sun": i, "azimuth": sun[0],
                                     "elevation": sun[1], "sky": sky_name, "b": b}
-                                   | _metrics("noise", compare(directs[quality].image(key),
+                                   | metrics_of("noise", compare(directs[quality].image(key),
                                                                directs[best].image(key))))
         q_noise = [c for c in noise_cases if c["quality"] == quality]
+        if options.sun:
+            render_sun(scene, options, out, quality, suns[quality], False, runner, log)
+            sun_noise += sun_noise_cases(options, quality, suns, best)
         direct_seconds = directs[quality].exact_seconds()
         for order in options.orders:
             bake_options = quality_options(options, out, quality, order)
@@ -361,24 +366,31 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
                    "day_time_ratio": day_povsky / day_direct if day_direct > 0 else None,
                    "day_speedup": day_direct / day_povsky if day_povsky > 0 else None,
                    "cases": len(c)}
-            row |= _aggregate(c, COMPOSITE_SOURCES)
-            row |= _aggregate(q_noise, ("noise",))
+            row |= aggregate(c, COMPOSITE_SOURCES)
+            row |= aggregate(q_noise, ("noise",))
             for sky_name, _b in options.skies:
-                sub = _aggregate([x for x in c if x["sky"] == sky_name], ("total", "sky_fit",
+                sub = aggregate([x for x in c if x["sky"] == sky_name], ("total", "sky_fit",
                                                                           "linearity"))
                 row |= {f"{sky_name}_{k}": v for k, v in sub.items()
                         if k.endswith(("_rel_rms", "_rel_rms_max", "_psnr_db"))}
-            row |= _aggregate(f, ("overcast_fit", "overcast_fit_vs_direct",
+            row |= aggregate(f, ("overcast_fit", "overcast_fit_vs_direct",
                                   "overcast_image_vs_direct"))
             for sky_name, _b in options.skies[1:]:
                 sub = [x for x in f if x["sky"] == sky_name]
-                row[f"overcast_fit_{sky_name}_rel_rms"] = _mean(
+                row[f"overcast_fit_{sky_name}_rel_rms"] = mean_finite(
                     [x["overcast_fit_rel_rms"] for x in sub])
-                row[f"overcast_fit_vs_direct_{sky_name}_rel_rms"] = _mean(
+                row[f"overcast_fit_vs_direct_{sky_name}_rel_rms"] = mean_finite(
                     [x["overcast_fit_vs_direct_rel_rms"] for x in sub])
-                row[f"overcast_image_vs_direct_{sky_name}_rel_rms"] = _mean(
+                row[f"overcast_image_vs_direct_{sky_name}_rel_rms"] = mean_finite(
                     [x["overcast_image_vs_direct_rel_rms"] for x in sub])
             row["overcast_fit_sky_rel_rms"] = extra["overcast_fit_sky_rel_rms"]
+            if options.sun:
+                sc = analyse_sun(options, quality, order, bake_, bake_.load_basis(), suns, best,
+                                 c)
+                sun_cases += sc
+                row |= sun_row(options, sc, [x for x in sun_noise if x["quality"] == quality],
+                               suns[quality], bake_, bake_.load_basis(), bake_seconds,
+                               load_seconds)
             rows.append(row)
             stab = scene_stability(bake_)
             stability_rows.append({"quality": quality, "order": order} | stab)
@@ -391,6 +403,13 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
             log(f"{quality} order {order}: linearity {row['linearity_rel_rms']:.2e}, sky fit "
                 f"{row['sky_fit_rel_rms']:.2e}, total {row['total_rel_rms']:.2e}; "
                 f"{per_frame * 1e3:.2f} ms/frame; day speed-up {row['day_speedup']:.3g}x")
+            if options.sun and row.get("sun_cases"):
+                log(f"{quality} order {order} with the sun: linearity "
+                    f"{row['sun_linearity_rel_rms']:.2e}, bounced-light interpolation "
+                    f"{row['sun_interp_rel_rms']:.2e}, sky fit {row['sun_sky_fit_rel_rms']:.2e} "
+                    f"(sky only {row['sun_sky_fit_sky_only_rel_rms']:.2e}), total "
+                    f"{row['sun_total_rel_rms']:.2e}; day speed-up "
+                    f"{row['sun_day_speedup']:.3g}x")
             if quality == best:
                 path = _side_by_side(options, out, bake_, order, extra["worst_clear_sun"],
                                      directs[best], scene)
@@ -405,6 +424,8 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
         plot_rows.append({"label": f"direct {quality}", "order": None, "quality": quality,
                           "seconds": r["day_direct_seconds"], "error": r["noise_rel_rms"] or 0.0,
                           "kind": "direct"})
+    if options.sun:
+        plot_rows += _sun_plot_rows(options, rows)
     error_vs_time_plot(plot_rows, out / "error_vs_time.png",
                        f"{scene.name} {size[0]}x{size[1]}: a {options.frames}-frame day",
                        error_label=f"total relative RMS error (vs direct {best})")
@@ -413,6 +434,9 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
     renders = {q: directs[q].steps for q in options.qualities}
     rendered_total = (sum(s["rendered"] for q in renders for s in renders[q])
                       + sum(b["rendered"] for b in bakes_info))
+    sun_renders = {q: suns[q].steps for q in options.qualities}
+    if options.sun:
+        rendered_total += sum(s["rendered"] for q in sun_renders for s in sun_renders[q])
     report = {
         "format": 1,
         "date": now_text(),
@@ -440,11 +464,17 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
         "figures": figures,
         "wall_seconds": time.perf_counter() - start,
     }
+    if options.sun:
+        report["sun"] = sun_info(options)
+        report["sun_cases"] = sun_cases
+        report["sun_noise_cases"] = sun_noise
+        report["renders"]["sun"] = sun_renders
     report = json_ready(report)
     atomic.write_json(out / "report.json", report)
     write_csv(out / "report.csv", report["rows"])
     write_csv(out / "cases.csv", report["cases"] + report["noise_cases"]
-               + report["overcast_fit_cases"])
+               + report["overcast_fit_cases"] + report.get("sun_cases", [])
+               + report.get("sun_noise_cases", []))
     atomic.write_text(out / "report.md", format_report_md(report))
     log(f"wrote {out / 'report.md'} ({rendered_total} images rendered, "
         f"{report['wall_seconds']:.1f} s)")

@@ -14,7 +14,7 @@ import numpy as np
 
 from povsky import atomic
 from povsky.bake.bakedir import Bake, load_bake
-from povsky.bake.baker import bake
+from povsky.bake.full import bake
 from povsky.pov.runner import JobRunner
 from povsky.report.common import json_ready, machine_info, now_text, quality_options, stderr_log
 from povsky.report.markdown import fmt_e, negativity_table

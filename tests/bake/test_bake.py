@@ -14,9 +14,10 @@ import pytest
 from filelock import FileLock
 from synthetic import OPEN_SCENE
 
-from povsky.bake.baker import bake, render_light
+from povsky.bake.baker import render_light
 from povsky.bake.context import BakeOptions
 from povsky.bake.direct import direct_sky_light
+from povsky.bake.full import bake
 from povsky.daylight.frames import compass_to_math
 from povsky.errors import PovskyError
 from povsky.images import read_exr
@@ -90,11 +91,14 @@ def test_bake_is_deterministic_and_incremental(open_scene, tmp_path):
     for a, b in zip(first.manifest["images"], second.manifest["images"], strict=True):
         assert np.array_equal(read_exr(first.directory / a["file"]),
                               read_exr(second.directory / b["file"]))
-    assert first.timings["rendered"] == 10  # 9 sky lights + overcast; no lamps in this scene
+    # 9 sky lights + overcast + the escape pass's 2; no lamps in this scene
+    assert first.timings["rendered"] == 12
+    assert first.manifest["escape"]["direction"]["pixel_sha256"] == \
+        second.manifest["escape"]["direction"]["pixel_sha256"]
     again = bake(open_scene, tiny_options(tmp_path, out=tmp_path / "a"))
-    assert again.timings["rendered"] == 0 and again.timings["reused"] == 10
+    assert again.timings["rendered"] == 0 and again.timings["reused"] == 12
     bigger = bake(open_scene, tiny_options(tmp_path, out=tmp_path / "a", size=(40, 30)))
-    assert bigger.timings["rendered"] == 10
+    assert bigger.timings["rendered"] == 12
 
 
 def test_truncated_or_missing_image_is_rendered_again(open_scene, tmp_path):
@@ -226,16 +230,31 @@ sphere { <0,0,0>, 1 pigment { rgb 1 } finish { diffuse 1 } }
 
 
 def test_still_exr_equals_direct_render_of_polynomial_sky(interior_bake, tmp_path):
-    """`povsky still` (library) for a sun: the linear EXR equals the direct poly:2 render."""
+    """`povsky still` (library) for a sun: without the exact sky seen directly the linear
+    EXR equals the direct poly:2 render; with it (the default) it moves towards the direct
+    render of the exact sky, and in the pixels that see only sky it equals it."""
     from povsky.bake.bakedir import load_bake
     from povsky.compose.outputs import still
 
     result, options = interior_bake
-    out = tmp_path / "still.exr"
-    still(load_bake(result.directory), compass_to_math(215.0, 38.0), 1.0, out_path=out)
-    light = direct_sky_light(options, "poly:2", (215.0, 38.0), 1.0)
-    path, _ = render_light(REPO / "scenes" / "interior.pov", options, light)
+    bake_dir = load_bake(result.directory)
+    out, exact_out = tmp_path / "still.exr", tmp_path / "exact.exr"
+    still(bake_dir, compass_to_math(215.0, 38.0), 1.0, out_path=out, exact_sky=False)
+    info = still(bake_dir, compass_to_math(215.0, 38.0), 1.0, out_path=exact_out)
+    assert info["exact_sky"] and 0 < info["exact_sky_pixels"] < 0.5
+    scene = REPO / "scenes" / "interior.pov"
+    path, _ = render_light(scene, options, direct_sky_light(options, "poly:2", (215.0, 38.0),
+                                                            1.0))
     assert rel_rms(read_exr(out), read_exr(path)) <= 1e-3
+    exact_path, _ = render_light(scene, options, direct_sky_light(options, "clear",
+                                                                  (215.0, 38.0), 1.0))
+    exact, poly_still, exact_still = (read_exr(p) for p in (exact_path, out, exact_out))
+    assert rel_rms(exact_still, exact) < 0.5 * rel_rms(poly_still, exact)
+    _, throughput = bake_dir.load_escape()
+    sky_only = (throughput.min(axis=1) > 0.999).reshape(exact.shape[:2])
+    assert sky_only.sum() > 10
+    assert rel_rms(exact_still[sky_only], exact[sky_only]) < 5e-3
+    assert rel_rms(poly_still[sky_only], exact[sky_only]) > 0.05
 
 
 @pytest.mark.parametrize("kind", ["clear", "poly:3", "overcast"])

@@ -240,7 +240,8 @@ def test_a_later_request_reuses_every_image(june, tmp_path):
     assert new and not any(im.cached for im in new)
     assert all("new key sun" in im.reason for im in new)
     baked = execute_plan(later)
-    assert baked.timings["rendered"] == len(new) and baked.timings["reused"] == n_june
+    # the June images and the escape pass's two are reused
+    assert baked.timings["rendered"] == len(new) and baked.timings["reused"] == n_june + 2
     bake = load_bake(directory)
     both = np.vstack([plan.request.suns, december.suns])
     assert np.all(bake.coverage(both, 1.0)["ok"])  # the bake now covers June and December

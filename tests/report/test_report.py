@@ -152,7 +152,10 @@ def test_rerun_renders_nothing_new(tiny_report):
     assert all(s["rendered"] == 0 for steps in again["renders"]["direct"].values()
                for s in steps)
     for a, b in zip(first["rows"], again["rows"], strict=True):
-        assert b["bake_rendered"] == 0 and b["bake_reused"] == a["images"]
+        # everything the first run's bake rendered or reused (basis images, and the bake's
+        # other passes such as the escape pass) is reused
+        assert b["bake_rendered"] == 0
+        assert b["bake_reused"] == a["bake_rendered"] + a["bake_reused"] >= a["images"]
         # the bake's cost comes from the image records: the same on a re-run
         assert b["bake_render_seconds"] == a["bake_render_seconds"]
         assert b["direct_seconds"] == a["direct_seconds"]
@@ -166,7 +169,7 @@ def test_overcast_fit_figure_matches_the_images(tiny_report):
     """Spot check: an overcast-fit figure recomputed from the bake's own images."""
     import dataclasses
 
-    from povsky.bake.baker import bake as run_bake
+    from povsky.bake.full import bake as run_bake
     from povsky.daylight.frames import compass_to_math
     from povsky.sky.weights import image_weights
 

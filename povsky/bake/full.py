@@ -1,0 +1,35 @@
+"""``povsky bake`` without a request: the paper's complete basis and the escape pass."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from povsky import atomic
+from povsky.bake.baker import (
+    RADIOSITY_FRAMES_PER_PROCESS,
+    BakeResult,
+    add_timings,
+    ensure_images,
+    manifest_data,
+)
+from povsky.bake.context import MANIFEST, BakeOptions, acquire_lock, basis_lights, prepare
+from povsky.bake.escape import bake_escape
+from povsky.pov.runner import JobRunner
+
+__all__ = ["bake"]
+
+
+def bake(scene: Path, options: BakeOptions, runner: JobRunner | None = None) -> BakeResult:
+    """``povsky bake``: render every missing basis image and write the manifest."""
+    ctx = prepare(scene, options)
+    lock = acquire_lock(ctx.directory)
+    try:
+        records, timings = ensure_images(ctx, basis_lights(ctx), runner,
+                                         frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
+        section, esc_timings = bake_escape(ctx, runner)
+        timings = add_timings(timings, esc_timings)
+        manifest = manifest_data(ctx, records, extra={"escape": section})
+        atomic.write_json(ctx.directory / MANIFEST, manifest)
+    finally:
+        lock.release()
+    return BakeResult(ctx.directory, manifest, timings)

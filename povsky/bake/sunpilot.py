@@ -1,0 +1,203 @@
+"""The sun's pilot: which frames' beam the camera sees, and how few bounced-light keys a day needs.
+
+Two measurements on small renders (keyed into the bake directory like every image, so a
+re-plan renders nothing), each turning into something the plan leaves out:
+
+* **Dark frames.**  The direct sun (kind ``sun``: radiosity off, the beam and a disc) at the
+  candidate suns below is rendered at 1/:data:`DARK_SCALE` of the size each way, many per
+  povray process, with the disc drawn :data:`DARK_DISC_DEG` wide so a sun the camera sees
+  directly (or in a mirror) cannot fall between the pilot's pixels.  A candidate whose image
+  is black everywhere has a beam that lights nothing the camera sees (a room whose windows
+  show no sunlit ground, the sun behind its walls); frames at it and between two such
+  consecutive candidates (at most :data:`CANDIDATE_SPACING_DEG` of path apart) get no
+  full-size direct-sun render: their direct sun is zero.  (A tiny render of its own per frame
+  would cost about what the full-size one it saves does: POV-Ray parses the scene per frame.)
+  A sunlit sliver narrower than about DARK_SCALE pixels of the full image, or one that comes
+  and goes between two candidates, can be missed; ``--sun-key-spacing`` (no pilot) renders
+  every frame.
+* **Bounced-light keys by measured error.**  At candidate suns along the day's path
+  (:data:`CANDIDATE_SPACING_DEG` of path apart, at most :data:`MAX_CANDIDATES`) the pilot
+  renders, at 1/:data:`~povsky.bake.pilot.PILOT_SCALE` of the size and the bake's quality, the
+  bounced light ``I_c = T_c - B_c`` (``sun-total - sun-bare``) and the frame's ground truth
+  ``G_c`` (the exact sky and the sun, radiosity on).  The error of a key set at candidate c is
+  ``||C_c (sum_j w_cj I_j - I_c)|| / ||G_c||`` (``C_c`` the beam colour, ``w`` the linear
+  interpolation along the path of :func:`povsky.daylight.sunpath.interpolation_weights`): the
+  relative RMS that interpolating the bounced light adds to the whole frame.  Keys are added
+  greedily, first and last candidate first, then always the candidate of largest error, until
+  every candidate is within the tolerance (:data:`DEFAULT_SUN_TOLERANCE`).  When the bounced
+  light itself is within the tolerance at every candidate no key is rendered at all.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from povsky.bake.baker import ensure_images
+from povsky.bake.context import BakeContext
+from povsky.bake.direct import direct_sky_light
+from povsky.bake.pilot import PILOT_QUALITY, PILOT_SCALE, load_images, pilot_size
+from povsky.daylight.frames import math_to_compass
+from povsky.daylight.photometry import beam_colour, disc_radiance_per_colour
+from povsky.daylight.sunpath import angle_between, interpolation_weights, path_keys
+from povsky.errors import PovskyError
+from povsky.pov.lights import Light, SunBeam, sun_disc_term, sun_light
+from povsky.pov.quality import get_quality
+from povsky.pov.runner import JobRunner
+
+__all__ = ["CANDIDATE_SPACING_DEG", "DARK_DISC_DEG", "DARK_SCALE", "DEFAULT_SUN_TOLERANCE",
+           "MAX_CANDIDATES", "choose_keys", "dark_frames", "run_sun_pilot"]
+
+#: Relative RMS the bounced light's interpolation may add to a frame (half of the issue's
+#: 0.02 budget for the whole composite against a direct render of the same sky and sun).
+DEFAULT_SUN_TOLERANCE = 0.01
+#: Candidate suns for the bounced-light keys: this many degrees of path apart ...
+CANDIDATE_SPACING_DEG = 5.0
+#: ... but at most this many (a longer path spaces them wider).
+MAX_CANDIDATES = 24
+#: The dark-frame check renders at 1/DARK_SCALE of the bake's size each way ...
+DARK_SCALE = 4
+#: ... with the sun's disc drawn this wide (deg), so a visible sun is never missed.
+DARK_DISC_DEG = 4.0
+#: Pilot frames per povray process (radiosity off, on): a tiny render is nearly all start-up.
+_FRAMES_PER_PROCESS = 24
+_FRAMES_PER_PROCESS_RADIOSITY = 8
+
+
+def _unit(v) -> tuple[float, float, float]:
+    a = np.asarray(v, dtype=float)
+    a = a / np.linalg.norm(a)
+    return float(a[0]), float(a[1]), float(a[2])
+
+
+def visibility_light(direction) -> Light:
+    """The dark-frame check's light: the unit beam and a :data:`DARK_DISC_DEG` wide disc."""
+    d = _unit(direction)
+    where = "({:+.4f}, {:+.4f}, {:+.4f})".format(*d)
+    return Light("sun", (sun_disc_term(d, disc_radiance_per_colour(), DARK_DISC_DEG),),
+                 sun=SunBeam(d, 1.0), radiosity=False, label=f"sun visibility at {where}")
+
+
+def _context(ctx: BakeContext, scale: int, quality: str | None) -> BakeContext:
+    q = ctx.options.quality if quality is None else get_quality(quality)
+    return replace(ctx, options=replace(ctx.options, size=pilot_size(ctx.options.size, scale),
+                                        quality=q))
+
+
+def dark_frames(images: np.ndarray) -> np.ndarray:
+    """True for each image (F, P) that is black everywhere."""
+    return ~np.any(np.asarray(images) > 0, axis=1)
+
+
+def frames_between_dark(candidates: np.ndarray, dark: np.ndarray, n_frames: int) -> np.ndarray:
+    """(n_frames,) bool: frames at a dark candidate, or between two consecutive dark ones
+    (``candidates``: sorted frame indices, first and last frame included)."""
+    out = np.zeros(n_frames, dtype=bool)
+    cand = np.asarray(candidates, dtype=int)
+    out[cand[dark]] = True
+    for j in range(len(cand) - 1):
+        if dark[j] and dark[j + 1]:
+            out[cand[j]:cand[j + 1] + 1] = True
+    return out
+
+
+def choose_keys(bounced: np.ndarray, truth_norm: np.ndarray,
+                colours: np.ndarray, suns: np.ndarray, tolerance: float
+                ) -> tuple[list[int], np.ndarray]:
+    """Greedy key choice among candidates (see the module docstring).
+
+    ``bounced`` (C, P): each candidate's bounced light for a unit sun; ``truth_norm`` (C,) the
+    norm of its frame's ground truth; ``colours`` (C,) the beam colour; ``suns`` (C, 3) in path
+    order.  Returns the chosen candidate indices (sorted) and every candidate's error.
+    """
+    n = bounced.shape[0]
+    scale = colours / np.maximum(truth_norm, 1e-30)
+    alone = np.linalg.norm(bounced, axis=1) * scale
+    if n == 0 or float(alone.max()) <= tolerance:
+        return [], alone
+    keys = sorted({0, n - 1})
+    while True:
+        w, _ = interpolation_weights(suns[keys], suns)
+        err = np.linalg.norm(w @ bounced[keys] - bounced, axis=1) * scale
+        worst = int(np.argmax(err))
+        if err[worst] <= tolerance or worst in keys:
+            return keys, err
+        keys = sorted(set(keys) | {worst})
+
+
+def _candidates(suns: np.ndarray) -> tuple[np.ndarray, float]:
+    """Candidate indices into ``suns`` (F, 3, path order) and their spacing (deg)."""
+    if suns.shape[0] == 1:
+        return np.array([0]), CANDIDATE_SPACING_DEG
+    length = float(np.degrees(np.sum(angle_between(suns[:-1], suns[1:]))))
+    spacing = max(CANDIDATE_SPACING_DEG, length / (MAX_CANDIDATES - 1))
+    return path_keys(suns, spacing), spacing
+
+
+def run_sun_pilot(ctx: BakeContext, suns: np.ndarray, b: np.ndarray, runner: JobRunner | None,
+                  tolerance: float = DEFAULT_SUN_TOLERANCE, scale: int = PILOT_SCALE) -> dict:
+    """Measure the lit frames ``suns`` (F, 3, path order) / ``b``: which are dark, and the
+    bounced-light keys.  Returns ``{"dark": (F,) bool, "keys": (K, 3), "reach_deg",
+    "report"}``."""
+    if not (np.isfinite(tolerance) and 0 < tolerance < 1):
+        raise PovskyError(f"--sun-tolerance: expected a relative RMS error in (0, 1), e.g. "
+                          f"0.01, got {tolerance}")
+    start = time.perf_counter()
+    suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+    b = np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],))
+    cost = {"renders": 0, "rendered": 0, "render_seconds": 0.0}
+
+    def render(c: BakeContext, lights: list[Light], what: str, per_process: int = 1):
+        records, timings = ensure_images(c, lights, runner, what=what,
+                                         frames_per_process=per_process)
+        cost["renders"] += len(records)
+        cost["rendered"] += timings["rendered"]
+        cost["render_seconds"] += sum(timings["render_seconds"])
+        return load_images(c, records).reshape(len(records), -1)
+
+    pctx = _context(ctx, scale, PILOT_QUALITY)
+    cand, spacing = _candidates(suns)
+    cs = suns[cand]
+    dctx = _context(ctx, DARK_SCALE, PILOT_QUALITY)
+    seen = render(dctx, [visibility_light(s) for s in cs], "sun pilot: is the beam seen",
+                  _FRAMES_PER_PROCESS)
+    dark = frames_between_dark(cand, dark_frames(seen), suns.shape[0])
+    total = render(pctx, [sun_light(s, kind="sun-total") for s in cs],
+                   "sun pilot: bounced light", _FRAMES_PER_PROCESS_RADIOSITY)
+    bare = render(pctx, [sun_light(s, kind="sun-bare") for s in cs],
+                  "sun pilot: bounced light (direct part)", _FRAMES_PER_PROCESS)
+    truth_lights = []
+    for s, bb in zip(cs, b[cand], strict=True):
+        az, el = (float(v) for v in math_to_compass(s))
+        truth_lights.append(direct_sky_light(pctx.options, "clear", (az, el), float(bb),
+                                             with_sun=True))
+    truth = render(pctx, truth_lights, "sun pilot: sky and sun references",
+                   _FRAMES_PER_PROCESS_RADIOSITY)
+    _, el = math_to_compass(cs)
+    colours = beam_colour(el, b[cand])
+    bounced = total - bare
+    keys, err = choose_keys(bounced, np.linalg.norm(truth, axis=1), colours, cs, tolerance)
+    share = np.linalg.norm(bounced, axis=1) * colours / np.maximum(
+        np.linalg.norm(truth, axis=1), 1e-30)
+    pw, ph = pctx.options.size
+    dw, dh = dctx.options.size
+    report = {
+        "tolerance": tolerance, "size": [pw, ph], "quality": pctx.options.quality.name,
+        "dark_check": {"size": [dw, dh], "disc_deg": DARK_DISC_DEG,
+                       "frames": int(suns.shape[0]), "dark": int(np.count_nonzero(dark)),
+                       "dark_candidates": int(np.count_nonzero(dark[cand]))},
+        "candidates": int(cs.shape[0]), "candidate_spacing_deg": round(spacing, 3),
+        "candidate_suns": [[float(v) for v in c] for c in cs],
+        "keys": [int(cand[k]) for k in keys],
+        "bounced_share_max": float(share.max()) if share.size else 0.0,
+        "error_max": float(err.max()) if err.size else 0.0,
+        "renders": cost["renders"], "rendered": cost["rendered"],
+        "render_seconds": round(cost["render_seconds"], 2),
+        "wall_seconds": round(time.perf_counter() - start, 2),
+        "error": ("relative RMS that interpolating the bounced light adds to a frame (exact "
+                  "sky + sun, radiosity), the worst candidate"),
+    }
+    return {"dark": dark, "keys": cs[keys] if keys else np.zeros((0, 3)),
+            "reach_deg": spacing, "report": report}

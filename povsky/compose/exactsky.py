@@ -1,0 +1,118 @@
+"""The exact sky where the camera sees it: a per-frame correction of the composite.
+
+The basis renders the scene under the polynomial sky ``L2(u) P(u . s)`` (eq. 11).  Where a
+camera ray (or its mirror reflection, or its path through glass) escapes to the sky, the
+pixel is that sky at the escape direction times the path's throughput, so replacing the
+polynomial by the exact CIE sky (eq. 9) there is a sum over those pixels::
+
+    correction_f(p) = t(p) * clear_f * L2(d_p) * (L3(d_p . s_f) - P(d_p . s_f))
+
+with ``d_p`` and ``t(p)`` (per channel) decoded from the bake's escape pass
+(:mod:`povsky.bake.escape`) and ``clear_f`` the frame's clear-sky scale
+(:func:`povsky.sky.scales.sky_scales`; 0 for an overcast frame, whose overcast image is exact
+already).  Light the sky sends onto surfaces stays the polynomial's (that is what the basis
+images hold); only the sky the camera sees becomes exact.  Pure numpy, no renders.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from povsky.bake.bakedir import Bake
+from povsky.compose.compositor import LUMA, sample_pixels
+from povsky.sky.models import gradation, indicatrix
+from povsky.sky.scales import sky_scales
+
+__all__ = ["MIN_THROUGHPUT", "ExactSkyLayer", "decode_escape"]
+
+#: Pixels whose escaping throughput is below this in any channel are left to the polynomial
+#: (a direction cannot be decoded from a channel that carries no light).
+MIN_THROUGHPUT = 1e-3
+
+
+def decode_escape(direction: np.ndarray, throughput: np.ndarray, mid: float = 0.5,
+                  half: float = 0.45) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pixels that see the sky, their unit escape directions and throughputs.
+
+    ``direction`` and ``throughput`` are the escape pass's images (P, 3).  Returns
+    ``(index (M,), d (M, 3) math frame, t (M, 3))`` for the pixels with every channel's
+    throughput at least :data:`MIN_THROUGHPUT`.
+    """
+    direction = np.asarray(direction, dtype=np.float64).reshape(-1, 3)
+    throughput = np.asarray(throughput, dtype=np.float64).reshape(-1, 3)
+    index = np.nonzero(np.all(throughput >= MIN_THROUGHPUT, axis=1))[0]
+    t = throughput[index]
+    d = (direction[index] / t - mid) / half
+    norm = np.linalg.norm(d, axis=1)
+    ok = norm > 1e-6
+    index, d, t = index[ok], d[ok] / norm[ok, None], t[ok]
+    return index, d, t
+
+
+class ExactSkyLayer:
+    """Each frame's exact-sky correction (see the module docstring), ``extra`` images for the
+    compositor like :class:`povsky.compose.outputs.SunLayer`'s."""
+
+    def __init__(self, bake: Bake, suns, b) -> None:
+        direction, throughput = bake.load_escape()
+        self.n_pixels = bake.width * bake.height
+        self.index, self.d, self.t = decode_escape(direction, throughput)
+        spec = bake.spec
+        self.sky = spec.sky
+        self.monomial = np.asarray(spec.polynomial.monomial, dtype=float)
+        self.suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+        self.clear, _ = sky_scales(spec.sky, self.suns, b)
+        self.l2 = gradation(self.sky, self.d[:, 2])  # 0 below the horizon
+
+    @classmethod
+    def make(cls, bake: Bake, suns, b, enabled: bool) -> ExactSkyLayer | None:
+        """The layer, or None when off, without an escape pass, or when no pixel sees sky."""
+        if not enabled or bake.load_escape() is None:
+            return None
+        layer = cls(bake, suns, b)
+        return layer if layer.index.size else None
+
+    @property
+    def share(self) -> float:
+        """The share of pixels the correction touches."""
+        return self.index.size / max(1, self.n_pixels)
+
+    def delta(self, i: int) -> np.ndarray | None:
+        """Frame i's correction at the sky pixels, (M, 3), or None for no clear sky."""
+        c = float(self.clear[i])
+        if c == 0.0:
+            return None
+        cosine = np.clip(self.d @ self.suns[i], -1.0, 1.0)
+        diff = indicatrix(self.sky, cosine) - np.polynomial.polynomial.polyval(cosine,
+                                                                               self.monomial)
+        return self.t * (c * self.l2 * diff)[:, None]
+
+    def image(self, i: int) -> np.ndarray | None:
+        """Frame i's correction as a whole image (P*3,) float32, or None."""
+        delta = self.delta(i)
+        if delta is None:
+            return None
+        out = np.zeros((self.n_pixels, 3), dtype=np.float32)
+        out[self.index] = delta
+        return out.reshape(-1)
+
+    def extra(self, first: int, m: int) -> np.ndarray | None:
+        rows = [self.image(i) for i in range(first, first + m)]
+        if all(r is None for r in rows):
+            return None
+        zero = np.zeros(self.n_pixels * 3, np.float32)
+        return np.stack([r if r is not None else zero for r in rows])
+
+    def samples(self, n_samples: int = 16384) -> np.ndarray:
+        """Luminance of each frame's correction at :func:`sample_pixels`' pixels, (F, S)."""
+        pix = sample_pixels(self.n_pixels, n_samples)
+        where = np.full(self.n_pixels, -1)
+        where[self.index] = np.arange(self.index.size)
+        hit = where[pix]
+        out = np.zeros((self.suns.shape[0], pix.size), dtype=np.float32)
+        for i in range(self.suns.shape[0]):
+            delta = self.delta(i)
+            if delta is not None:
+                ok = hit >= 0
+                out[i, ok] = delta[hit[ok]] @ LUMA
+        return out

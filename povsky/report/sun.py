@@ -1,0 +1,341 @@
+"""The sun as an error source of ``povsky report`` (the default; ``--no-sun`` leaves it out).
+
+A frame's composite with the sun (:mod:`povsky.bake.sun`) is
+``sky + C D(s) + C sum_j w_j (T_j - B_j)``: ``D`` the direct-sun image of the frame's own sun
+(kind ``sun``: radiosity off, with the disc), ``T_j`` / ``B_j`` the sun-total (radiosity on) and
+sun-bare (radiosity off) renders at key suns, ``w_j`` their interpolation weights and
+``C = b E_n / pi`` the beam's colour (:func:`povsky.daylight.photometry.beam_colour`).  The
+report measures it at every report sun with a beam (above the horizon) under every sky with a
+beam (``b > 0``: clear and partly cloudy); the overcast sky has no beam, so its rows are the
+sky-only ones.
+
+**Keys.**  A bake spaces its bounced-light keys ``key_spacing`` degrees of sun path apart;
+the report puts each of its suns half-way between two keys, the worst place for linear
+interpolation: on the sun's own elevation circle, ``key_spacing / 2`` of arc before and after
+it (azimuth ``+- key_spacing / (2 cos el)``, at most 90 deg for a sun near the zenith), with
+the weights of :func:`~povsky.daylight.sunpath.interpolation_weights` at the sun.
+
+**Renders** per quality, in the quality's bake directory beside the sky's (keyed by light, so
+a re-run renders nothing): ``D(s)`` at each lit sun; ``T`` and ``B`` at its two keys and at the
+sun itself (for the split); the direct renders with the sun (``exact`` and ``poly:N`` skies
+plus the beam and its disc, radiosity on: :func:`povsky.bake.direct.direct_sky_light` with
+``with_sun``).
+
+**Error sources** (JSON keys ``<source>_<metric>`` as for the sky, over the lit cases):
+
+``sun_linearity``
+    the composite with the bounced light rendered at the sun itself,
+    ``sky + C (D + T(s) - B(s))``, vs a direct render of the same polynomial sky + sun
+    (``poly:N``, same quality).
+``sun_interp``
+    the bounced light's interpolation: ``C (sum_j w_j (T_j - B_j) - (T(s) - B(s)))`` against
+    the norm of the ground truth (direct exact sky + sun at the best quality).
+``sun_sky_fit``
+    direct ``poly:N`` + sun vs direct exact sky + sun, same quality; ``sun_sky_fit_sky_only``
+    is the sky-only report's sky fit of the same cases, side by side.
+``sun_noise``
+    direct exact sky + sun at the quality vs at the best quality.
+``sun_total``
+    composite (interpolated bounced light) vs the ground truth at the best quality.
+``sun_same_quality``
+    the same composite vs the direct exact sky + sun at the same quality.
+
+**Time.**  The day of ``frames`` suns that times the compositor
+(:func:`povsky.report.options.day_suns`) needs ``sun_day_keys`` bounced-light keys at the
+key spacing (:func:`povsky.daylight.sunpath.path_keys`, as :func:`povsky.bake.sun.plan_sun`
+spaces them), each costing the mean render seconds of this
+quality's ``T`` plus ``B`` records, and one direct-sun render per frame (the mean record
+seconds of ``D``).  Composing a frame with the sun is timed: ``weights @ [basis; T; B]`` with
+the day's keys plus reading and adding its direct-sun image.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from povsky.bake.bakedir import Bake
+from povsky.bake.baker import ensure_images
+from povsky.bake.context import locked, prepare
+from povsky.bake.direct import direct_sky_light
+from povsky.bake.sun import FRAMES_PER_PROCESS, SUN_MODEL
+from povsky.compose.compositor import compose_chunks
+from povsky.daylight.frames import compass_to_math, math_to_compass
+from povsky.daylight.photometry import beam_colour
+from povsky.daylight.sunpath import interpolation_weights, path_keys
+from povsky.images import read_exr
+from povsky.metrics import compare
+from povsky.pov.lights import Light, sun_light
+from povsky.pov.runner import JobRunner
+from povsky.report.common import aggregate, composite, metrics_of, quality_options
+from povsky.report.options import Log, ReportOptions, day_suns
+
+__all__ = ["SUN_SOURCES", "SunRenders", "analyse_sun", "key_suns", "lit_suns", "noise_cases",
+           "render_sun", "sun_info", "sun_row", "sun_skies"]
+
+#: Error sources with the sun (JSON key prefixes), in column order.
+SUN_SOURCES = ("sun_linearity", "sun_interp", "sun_sky_fit", "sun_sky_fit_sky_only",
+               "sun_total", "sun_same_quality")
+#: Where the bounced light is rendered around a report sun: the two keys and the sun itself.
+_PLACES = ("before", "after", "at")
+
+
+def lit_suns(options: ReportOptions) -> list[int]:
+    """Indices of the report suns that have a beam (above the horizon)."""
+    return [i for i, (_az, el) in enumerate(options.suns) if float(beam_colour(el, 1.0)) > 0]
+
+
+def sun_skies(options: ReportOptions) -> list[tuple[str, float]]:
+    """The report's skies with a beam (b > 0)."""
+    return [(name, b) for name, b in options.skies if b > 0.0]
+
+
+def key_suns(sun: tuple[float, float], spacing: float
+             ) -> tuple[tuple[float, float], tuple[float, float]]:
+    """The two keys ``spacing / 2`` of arc before and after ``sun`` (azimuth, elevation) on
+    its elevation circle: azimuth ``-+ spacing / (2 cos el)``, at most 90 deg."""
+    az, el = sun
+    c = math.cos(math.radians(el))
+    half = spacing / 2.0
+    d = 90.0 if c * 90.0 <= half else half / c
+    return ((az - d) % 360.0, el), ((az + d) % 360.0, el)
+
+
+SunKey = tuple  # ("D", i) | ("T" | "B", i, place) | ("exact" | "poly:N", i, b)
+
+
+@dataclass
+class SunRenders:
+    """The sun's renders of one quality: image paths and records by key, and timings."""
+
+    paths: dict[SunKey, Path] = field(default_factory=dict)
+    records: dict[SunKey, dict] = field(default_factory=dict)
+    steps: list[dict] = field(default_factory=list)
+    _cache: dict[Path, np.ndarray] = field(default_factory=dict)
+
+    def image(self, key: SunKey) -> np.ndarray:
+        path = self.paths[key]
+        if path not in self._cache:
+            self._cache[path] = read_exr(path, what="sun render")
+        return self._cache[path]
+
+    def seconds(self, role: str) -> float:
+        """Mean render seconds of the records of one role (``D``, ``T``, ``B``, ``exact``)."""
+        secs = {r["key"]: r["seconds"] for k, r in self.records.items() if k[0] == role}
+        return float(np.mean(list(secs.values()))) if secs else float("nan")
+
+    def unique_records(self, exclude: tuple[str, ...] = ()) -> list[dict]:
+        return list({r["key"]: r for k, r in self.records.items()
+                     if k[0] not in exclude}.values())
+
+
+def _lights(options: ReportOptions, bake_options, exact_only: bool) -> dict[SunKey, Light]:
+    lights: dict[SunKey, Light] = {}
+    for i in lit_suns(options):
+        sun = options.suns[i]
+        where = f"sun {sun[0]:g},{sun[1]:g}"
+        if not exact_only:
+            lights[("D", i)] = sun_light(compass_to_math(*sun), kind="sun")
+            for place, (az, el) in zip(_PLACES, (*key_suns(sun, options.sun_key_spacing), sun),
+                                       strict=True):
+                v = compass_to_math(az, el)
+                lights[("T", i, place)] = sun_light(v, kind="sun-total")
+                lights[("B", i, place)] = sun_light(v, kind="sun-bare")
+        for sky_name, b in sun_skies(options):
+            kinds = ["exact"] + ([] if exact_only else [f"poly:{n}" for n in options.orders])
+            for kind in kinds:
+                light = direct_sky_light(bake_options, "clear" if kind == "exact" else kind,
+                                         sun, b, with_sun=True)
+                lights[(kind, i, b)] = dataclasses.replace(
+                    light, label=f"{kind} {sky_name} + beam, {where}")
+    return lights
+
+
+def render_sun(scene: Path, options: ReportOptions, out: Path, quality: str,
+               renders: SunRenders, exact_only: bool, runner: JobRunner | None,
+               log: Log) -> None:
+    """Render (or reuse) the sun's images of one quality into ``renders``; ``exact_only``:
+    only the ground truth (direct exact sky + sun)."""
+    bake_options = quality_options(options, out, quality, max(options.orders))
+    lights = _lights(options, bake_options, exact_only)
+    if not lights:
+        return
+    items = list(lights.items())
+    bare = [(k, v) for k, v in items if not v.radiosity]
+    rest = [(k, v) for k, v in items if v.radiosity]
+    what = "sun ground truth" if exact_only else "sun renders"
+    log(f"{what} at {quality}: {len(items)} images ({len(lit_suns(options))} lit suns x "
+        f"{len(sun_skies(options))} skies with a beam"
+        f"{'' if exact_only else '; direct sun, bounced-light keys, poly:N + sun'})")
+    ctx = prepare(scene, bake_options)
+    with locked(ctx.directory):
+        for group, label, per_process in ((bare, "radiosity off", FRAMES_PER_PROCESS),
+                                          (rest, "radiosity on", 1)):
+            if not group:
+                continue
+            records, timings = ensure_images(ctx, [v for _, v in group], runner,
+                                             what=f"{what} ({quality}, {label})",
+                                             frames_per_process=per_process)
+            for (key, _light), rec in zip(group, records, strict=True):
+                renders.records[key] = rec
+                renders.paths[key] = ctx.directory / rec["file"]
+            renders.steps.append({"what": f"{what}, {label}",
+                                  "renders": len({r["key"] for r in records}),
+                                  "rendered": timings["rendered"], "reused": timings["reused"],
+                                  "wall_seconds": float(timings["wall_seconds"])})
+            log(f"{what} at {quality}, {label}: {timings['rendered']} rendered, "
+                f"{timings['reused']} reused, {timings['wall_seconds']:.1f} s")
+
+
+def _case_head(options: ReportOptions, quality: str, i: int, sky_name: str, b: float) -> dict:
+    az, el = options.suns[i]
+    return {"quality": quality, "sun": i, "azimuth": az, "elevation": el, "sky": sky_name,
+            "b": b}
+
+
+def noise_cases(options: ReportOptions, quality: str, renders: dict[str, SunRenders],
+                best: str) -> list[dict]:
+    """``sun_noise``: direct exact sky + sun at ``quality`` vs at ``best``, per lit case."""
+    cases = []
+    for i in lit_suns(options):
+        for sky_name, b in sun_skies(options):
+            key = ("exact", i, b)
+            cases.append(_case_head(options, quality, i, sky_name, b)
+                         | metrics_of("sun_noise", compare(renders[quality].image(key),
+                                                           renders[best].image(key))))
+    return cases
+
+
+def analyse_sun(options: ReportOptions, quality: str, order: int, bake_: Bake,
+                basis: np.ndarray, renders: dict[str, SunRenders], best: str,
+                sky_cases: list[dict]) -> list[dict]:
+    """The sun's cases of one bake (order, quality): every lit sun x sky with a beam."""
+    here, truth = renders[quality], renders[best]
+    cases = []
+    for i in lit_suns(options):
+        sun = options.suns[i]
+        s = compass_to_math(*sun)[None]
+        keys = key_suns(sun, options.sun_key_spacing)
+        w, dist = interpolation_weights(np.array([compass_to_math(*k) for k in keys]), s)
+        direct = here.image(("D", i))
+        bounce = {p: here.image(("T", i, p)) - here.image(("B", i, p)) for p in _PLACES}
+        interp = w[0, 0] * bounce["before"] + w[0, 1] * bounce["after"]
+        for sky_name, b in sun_skies(options):
+            c = float(beam_colour(sun[1], b))
+            sky = composite(bake_, basis, bake_.weights(s, b, lamps_gain=0.0))
+            at_sun = sky + c * (direct + bounce["at"])
+            comp = sky + c * (direct + interp)
+            poly = here.image((f"poly:{order}", i, b))
+            exact = here.image(("exact", i, b))
+            gt = truth.image(("exact", i, b))
+            sky_case = next(x for x in sky_cases if x["sun"] == i and x["b"] == b)
+            case = _case_head(options, quality, i, sky_name, b) | {
+                "order": order, "beam_colour": c,
+                "key_azimuths": [keys[0][0], keys[1][0]],
+                "key_weights": [float(w[0, 0]), float(w[0, 1])],
+                "key_path_distance_deg": float(dist[0])}
+            case |= metrics_of("sun_linearity", compare(at_sun, poly))
+            case |= metrics_of("sun_interp", compare(gt + c * (interp - bounce["at"]), gt))
+            case |= metrics_of("sun_sky_fit", compare(poly, exact))
+            case |= {k.replace("sky_fit_", "sun_sky_fit_sky_only_", 1): v
+                     for k, v in sky_case.items() if k.startswith("sky_fit_")}
+            case |= metrics_of("sun_total", compare(comp, gt))
+            case |= metrics_of("sun_same_quality", compare(comp, exact))
+            cases.append(case)
+    return cases
+
+
+def time_compose_sun(bake_: Bake, basis: np.ndarray, renders: SunRenders, frames: int,
+                     spacing: float, repeats: int = 3) -> tuple[float, int]:
+    """Seconds per frame of composing a day of ``frames`` suns with the sun, and the day's
+    bounced-light keys: image weights, the sun's weights, ``weights @ [basis; T; B]`` and
+    each frame's direct-sun image read and added (best of ``repeats`` after a warm-up).
+
+    The day's ``2 K`` key rows are this quality's rendered ``T`` and ``B`` images repeated
+    (the values do not change the time)."""
+    suns = day_suns(frames)
+    day_keys = suns[path_keys(suns, spacing)]
+    k = len(day_keys)
+    t_rows = [renders.image(key).reshape(-1) for key in renders.paths if key[0] == "T"]
+    b_rows = [renders.image(key).reshape(-1) for key in renders.paths if key[0] == "B"]
+    d_path = next(p for key, p in renders.paths.items() if key[0] == "D")
+    full = np.ascontiguousarray(np.vstack([basis] + [t_rows[j % len(t_rows)] for j in range(k)]
+                                          + [b_rows[j % len(b_rows)] for j in range(k)]),
+                                dtype=np.float32)
+    _, el = math_to_compass(suns)
+    colours = np.asarray(beam_colour(el, 1.0), dtype=float)
+
+    def once(m: int) -> None:
+        w = bake_.weights(suns[:m], 1.0, lamps_gain=0.0)
+        wk, _ = interpolation_weights(day_keys, suns[:m])
+        ck = colours[:m, None] * wk
+        weights = np.hstack([w, ck, -ck])
+        for first, block in compose_chunks(full, weights):
+            for f in range(block.shape[0]):
+                block[f] += colours[first + f] * read_exr(d_path, what="direct sun").reshape(-1)
+
+    once(1)
+    best = math.inf
+    for _ in range(repeats):
+        start = time.perf_counter()
+        once(frames)
+        best = min(best, time.perf_counter() - start)
+    return best / frames, k
+
+
+def sun_row(options: ReportOptions, cases: list[dict], noise: list[dict],
+            renders: SunRenders, bake_: Bake, basis: np.ndarray, bake_seconds: float,
+            load_seconds: float) -> dict:
+    """The sun's part of one order x quality row: mean errors and the day's cost."""
+    row = aggregate(cases, SUN_SOURCES) | aggregate(noise, ("sun_noise",))
+    for sky_name, _b in sun_skies(options):
+        sub = aggregate([x for x in cases if x["sky"] == sky_name],
+                        ("sun_total", "sun_sky_fit", "sun_linearity", "sun_interp"))
+        row |= {f"{sky_name}_{k}": v for k, v in sub.items()
+                if k.endswith(("_rel_rms", "_rel_rms_max", "_psnr_db"))}
+    frames = options.frames
+    if not cases:
+        return row | {"sun_cases": 0}
+    per_frame, day_keys = time_compose_sun(bake_, basis, renders, frames,
+                                           options.sun_key_spacing)
+    direct_sun = renders.seconds("D")
+    key_seconds = renders.seconds("T") + renders.seconds("B")
+    day_povsky = (bake_seconds + day_keys * key_seconds + load_seconds
+                  + frames * (per_frame + direct_sun))
+    exact_seconds = renders.seconds("exact")
+    day_direct = frames * exact_seconds
+    records = renders.unique_records(exclude=("exact",) + tuple(
+        f"poly:{n}" for n in options.orders))
+    return row | {
+        "sun_cases": len(cases),
+        "sun_renders": len(records),
+        "sun_render_seconds": float(sum(r["seconds"] for r in records)),
+        "sun_direct_seconds_per_frame": direct_sun,
+        "sun_key_seconds": key_seconds,
+        "sun_day_keys": day_keys,
+        "sun_day_key_seconds": day_keys * key_seconds,
+        "sun_compose_seconds_per_frame": per_frame,
+        "sun_exact_direct_seconds": exact_seconds,
+        "sun_day_povsky_seconds": day_povsky,
+        "sun_day_direct_seconds": day_direct,
+        "sun_day_speedup": day_direct / day_povsky if day_povsky > 0 else None,
+    }
+
+
+def sun_info(options: ReportOptions) -> dict:
+    """The report's ``sun`` section: what the sun's rows measure."""
+    keys = []
+    for i in lit_suns(options):
+        before, after = key_suns(options.suns[i], options.sun_key_spacing)
+        keys.append({"sun": i, "azimuth": options.suns[i][0], "elevation": options.suns[i][1],
+                     "keys": [{"azimuth": a, "elevation": e} for a, e in (before, after)]})
+    day = day_suns(options.frames)
+    return {"model": SUN_MODEL, "key_spacing_deg": options.sun_key_spacing,
+            "lit_suns": lit_suns(options),
+            "skies": [{"sky": n, "b": b} for n, b in sun_skies(options)],
+            "keys": keys, "day_keys": len(path_keys(day, options.sun_key_spacing))}
