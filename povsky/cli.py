@@ -270,6 +270,10 @@ def plan_options(func):
         click.option("--sun-tolerance", type=float, default=0.01, show_default=True,
                      help="Relative RMS error the bounced light's interpolation may add to "
                           "a frame (the sun pilot's key choice)."),
+        click.option("--sun-fit", type=click.Choice(["nnls", "linear"]), default="nnls",
+                     show_default=True,
+                     help="Bounced-light weights: fitted to the sun pilot's images (nnls) or "
+                          "linear between the keys either side."),
     ]
     for option in reversed(options):
         func = option(func)
@@ -277,7 +281,7 @@ def plan_options(func):
 
 
 _PLAN_KEYS = ("tolerance", "full", "key_tolerance", "max_order", "no_sun", "sun_key_spacing",
-              "sun_tolerance")
+              "sun_tolerance", "sun_fit")
 
 
 def _plan_kwargs(kwargs: dict) -> dict:
@@ -305,7 +309,7 @@ def _plan_for(scene: Path, options, timeline, plan_kw: dict, *, bake_it: bool):
           "fits": (options.fit,) if _given("fit") else None,
           "sun": not plan_kw["no_sun"] and timeline is not None,
           "sun_key_spacing": plan_kw["sun_key_spacing"],
-          "sun_tolerance": plan_kw["sun_tolerance"]}
+          "sun_tolerance": plan_kw["sun_tolerance"], "sun_fit": plan_kw["sun_fit"]}
     request = Request.from_timeline(timeline) if timeline is not None else None
     if bake_it:
         return plan_and_bake(scene, options, request, **kw)

@@ -283,14 +283,25 @@ class Bake:
 
     def sun_weights(self, suns, b) -> np.ndarray:
         """Weights (F, 2K) of :meth:`load_sun_basis`: ``C_f w_fj`` on the totals, minus that
-        on the bare renders (the interpolated bounced light, scaled by the beam)."""
+        on the bare renders (the interpolated bounced light, scaled by the beam).  ``w``: the
+        sun pilot's fitted weights (``pilot.key_weights``, per candidate sun) interpolated
+        along the candidates' path when the bake has them, else linear along the keys."""
         from povsky.daylight.sunpath import interpolation_weights
 
         colours = self.beam_colours(suns, b)
         keys = self.sun_keys
         if keys.shape[0] == 0:
             return np.zeros((colours.shape[0], 0))
-        w, _ = interpolation_weights(keys, np.asarray(suns, dtype=float).reshape(-1, 3))
+        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+        pilot = (self.sun or {}).get("pilot") or {}
+        fitted = pilot.get("key_weights")
+        if fitted is not None and np.shape(fitted) == (len(pilot["candidate_suns"]),
+                                                       keys.shape[0]):
+            # the pilot's fitted weights at its candidates, interpolated along their path
+            along, _ = interpolation_weights(pilot["candidate_suns"], suns)
+            w = along @ np.asarray(fitted, dtype=float)
+        else:
+            w, _ = interpolation_weights(keys, suns)
         cw = colours[:, None] * w
         return np.hstack([cw, -cw])
 
@@ -324,10 +335,12 @@ class Bake:
         if lit.size:
             keys = self.sun_keys
             spacing = float(section.get("key_spacing_deg", 15.0))
-            if keys.shape[0] == 0 and section.get("bounced_negligible"):
-                # no keys: the pilot found the bounced light negligible along its suns' path
-                keys = np.asarray((section.get("pilot") or {}).get("candidate_suns", []),
-                                  dtype=float).reshape(-1, 3)
+            pilot = section.get("pilot") or {}
+            if (keys.shape[0] == 0 and section.get("bounced_negligible")) or \
+                    pilot.get("key_weights") is not None:
+                # no keys (the bounced light is negligible along the pilot's suns) or weights
+                # fitted at the pilot's suns: frames must lie on the candidates' path
+                keys = np.asarray(pilot.get("candidate_suns", []), dtype=float).reshape(-1, 3)
             if keys.shape[0] == 0:
                 far = list(lit)
             else:

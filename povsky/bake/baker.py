@@ -39,6 +39,11 @@ from povsky.pov.runner import JobRunner, LocalRunner, RenderJob, RenderResult
 from povsky.pov.skysdl import light_include_sdl
 from povsky.pov.templates import fill
 
+#: Radiosity-off batches run this many povray processes per job slot: POV-Ray idles between
+#: animation frames (~0.2 s a frame, measured), so 48 direct-sun frames of the interior at
+#: 320x240 medium took 15.4 s wall as 2 processes and 10.2 s as 8 on 2 cores.  Radiosity
+#: frames are CPU-bound (8 keys: 12.8 s as 2 processes, 14.1 s as 4), so they are not.
+OFF_OVERSUBSCRIBE = 4
 #: Radiosity renders per povray process in a batch (each frame is ~1-3 s of CPU, so a few per
 #: process hide most of the start-up while a killed run loses little).
 RADIOSITY_FRAMES_PER_PROCESS = 4
@@ -206,12 +211,16 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
     missing = list({key: (light, key) for light, key in missing}.values())
     rendered: list[float] = []
     if missing:
-        runner = runner or LocalRunner(ctx.options.jobs)
         n = max(1, int(frames_per_process))
         alone = [m for m in missing if m[0].lamps or n == 1]
         batched = [m for m in missing if not (m[0].lamps or n == 1)]
+        slots = max(1, ctx.options.jobs or os.cpu_count() or 1)
+        if batched and runner is None and not any(light.radiosity for light, _ in missing):
+            slots *= OFF_OVERSUBSCRIBE  # radiosity-off frames idle between frames
+            runner = LocalRunner(slots)
+        runner = runner or LocalRunner(ctx.options.jobs)
+        slots = max(slots, int(getattr(runner, "jobs", 1)))  # e.g. a pilot's runner
         if batched:  # spread the frames evenly over the job slots, at most n per process
-            slots = max(1, ctx.options.jobs or os.cpu_count() or 1)
             n = max(1, min(n, math.ceil(len(batched) / slots)))
         groups = [batched[i:i + n] for i in range(0, len(batched), n)] + [[m] for m in alone]
 

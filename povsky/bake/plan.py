@@ -358,7 +358,8 @@ def _key_reason(request: Request, frame: int, k: int, n: int, tol: float) -> str
 
 def make_plan(scene: Path, options: BakeOptions, request: Request | None = None, *,
               sun: bool = False, sun_key_spacing: float | None = None,
-              sun_tolerance: float = DEFAULT_SUN_TOLERANCE, **sky_options) -> Plan:
+              sun_tolerance: float = DEFAULT_SUN_TOLERANCE, sun_fit: str = "nnls",
+              **sky_options) -> Plan:
     """Plan a bake of ``scene`` for ``request`` (see the module docstring).
 
     The sky's part is :func:`_make_sky_plan` (``sky_options``: ``tolerance``, ``full``,
@@ -367,6 +368,7 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
     (:func:`povsky.bake.sun.plan_sun`); it needs a request.  Its bounced-light keys are
     ``sun_key_spacing`` degrees of sun path apart when that is given, else the sun pilot
     (:mod:`povsky.bake.sunpilot`, when ``probe`` is on) chooses them for ``sun_tolerance``
+    (``sun_fit``: ``"nnls"`` fitted weights, or ``"linear"`` interpolation along the path)
     and leaves out the frames whose beam the camera does not see.
     """
     if sun and request is None:
@@ -378,19 +380,21 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
         plan.sun = plan_sun(request.suns, request.b, spacing)
         if sun_key_spacing is None and sky_options.get("probe", True) \
                 and np.any(plan.sun.lit):
-            _run_sun_pilot(plan, sun_tolerance, sky_options.get("runner"))
+            _run_sun_pilot(plan, sun_tolerance, sky_options.get("runner"), sun_fit)
         plan.left_out.extend(plan.sun.left_out)
     return plan
 
 
-def _run_sun_pilot(plan: Plan, tolerance: float, runner: JobRunner | None) -> None:
+def _run_sun_pilot(plan: Plan, tolerance: float, runner: JobRunner | None,
+                   fit: str = "nnls") -> None:
     """The sun pilot on the plan's lit frames (locked bake directory, oversubscribed jobs)."""
     ctx, sp = plan.ctx, plan.sun
     if runner is None:
         runner = LocalRunner(PILOT_JOBS_FACTOR * (ctx.options.jobs or os.cpu_count() or 1))
     lock = acquire_lock(ctx.directory)
     try:
-        sp.apply_pilot(run_sun_pilot(ctx, sp.suns[sp.lit], sp.b[sp.lit], runner, tolerance))
+        sp.apply_pilot(run_sun_pilot(ctx, sp.suns[sp.lit], sp.b[sp.lit], runner, tolerance,
+                                     fit=fit))
     finally:
         lock.release()
 

@@ -248,6 +248,8 @@ def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
         plan.pilot = previous.get("pilot")
     else:
         keys = _extended_keys(previous, plan)
+        if len(keys) == old_keys:  # the same keys: the pilot's fitted weights still hold
+            plan.pilot = (previous or {}).get("pilot")
     if need_direct == 0 and len(keys) == old_keys and previous is not None:
         return None
     scene = Path(manifest["scene"]["path"])

@@ -26,6 +26,14 @@ re-plan renders nothing), each turning into something the plan leaves out:
   greedily, first and last candidate first, then always the candidate of largest error, until
   every candidate is within the tolerance (:data:`DEFAULT_SUN_TOLERANCE`).  When the bounced
   light itself is within the tolerance at every candidate no key is rendered at all.
+* **Fitted weights** (``fit="nnls"``, the default): instead of interpolating linearly between
+  the two keys either side, each candidate's weights are the non-negative combination of
+  *all* keys' pilot images closest to its own (:func:`fitted_weights`), and a frame's weights
+  are its candidates' interpolated along their path (the manifest's ``pilot.key_weights``).
+  The pilot sees where a sun patch's bounced light resembles a mix of other keys', so fewer
+  keys meet the tolerance: on the bundled interior's June day at 320x240 ``medium``, 10 keys
+  instead of 13 at 0.01, the full-size composite then within 0.0113 of direct renders at 12
+  checked frames (``bench/bench_sun_composite.py``).
 """
 
 from __future__ import annotations
@@ -127,6 +135,41 @@ def choose_keys(bounced: np.ndarray, truth_norm: np.ndarray,
         keys = sorted(set(keys) | {worst})
 
 
+def fitted_weights(bounced: np.ndarray, keys: list[int]) -> np.ndarray:
+    """(C, K): for each candidate the non-negative combination of the keys' bounced light
+    closest to its own (least squares over the pilot's pixels, ``scipy.optimize.nnls``)."""
+    from scipy.optimize import nnls
+
+    basis = bounced[keys].T  # (P, K)
+    out = np.zeros((bounced.shape[0], len(keys)))
+    for c in range(bounced.shape[0]):
+        if c in keys:
+            out[c, keys.index(c)] = 1.0
+        else:
+            out[c], _ = nnls(basis, bounced[c])
+    return out
+
+
+def choose_keys_fitted(bounced: np.ndarray, truth_norm: np.ndarray, colours: np.ndarray,
+                       tolerance: float) -> tuple[list[int], np.ndarray, np.ndarray]:
+    """Like :func:`choose_keys`, but each candidate's weights are fitted to its own pilot
+    image (:func:`fitted_weights`) instead of interpolated along the path.  Returns keys,
+    errors and the (C, K) weights."""
+    n = bounced.shape[0]
+    scale = colours / np.maximum(truth_norm, 1e-30)
+    alone = np.linalg.norm(bounced, axis=1) * scale
+    if n == 0 or float(alone.max()) <= tolerance:
+        return [], alone, np.zeros((n, 0))
+    keys = sorted({0, n - 1})
+    while True:
+        w = fitted_weights(bounced, keys)
+        err = np.linalg.norm(w @ bounced[keys] - bounced, axis=1) * scale
+        worst = int(np.argmax(err))
+        if err[worst] <= tolerance or worst in keys:
+            return keys, err, w
+        keys = sorted(set(keys) | {worst})
+
+
 def _candidates(suns: np.ndarray) -> tuple[np.ndarray, float]:
     """Candidate indices into ``suns`` (F, 3, path order) and their spacing (deg)."""
     if suns.shape[0] == 1:
@@ -137,7 +180,8 @@ def _candidates(suns: np.ndarray) -> tuple[np.ndarray, float]:
 
 
 def run_sun_pilot(ctx: BakeContext, suns: np.ndarray, b: np.ndarray, runner: JobRunner | None,
-                  tolerance: float = DEFAULT_SUN_TOLERANCE, scale: int = PILOT_SCALE) -> dict:
+                  tolerance: float = DEFAULT_SUN_TOLERANCE, scale: int = PILOT_SCALE,
+                  fit: str = "nnls") -> dict:
     """Measure the lit frames ``suns`` (F, 3, path order) / ``b``: which are dark, and the
     bounced-light keys.  Returns ``{"dark": (F,) bool, "keys": (K, 3), "reach_deg",
     "report"}``."""
@@ -178,7 +222,13 @@ def run_sun_pilot(ctx: BakeContext, suns: np.ndarray, b: np.ndarray, runner: Job
     _, el = math_to_compass(cs)
     colours = beam_colour(el, b[cand])
     bounced = total - bare
-    keys, err = choose_keys(bounced, np.linalg.norm(truth, axis=1), colours, cs, tolerance)
+    weights = None
+    if fit == "nnls":
+        keys, err, weights = choose_keys_fitted(bounced, np.linalg.norm(truth, axis=1), colours,
+                                                tolerance)
+    else:
+        keys, err = choose_keys(bounced, np.linalg.norm(truth, axis=1), colours, cs,
+                                tolerance)
     share = np.linalg.norm(bounced, axis=1) * colours / np.maximum(
         np.linalg.norm(truth, axis=1), 1e-30)
     pw, ph = pctx.options.size
@@ -188,6 +238,7 @@ def run_sun_pilot(ctx: BakeContext, suns: np.ndarray, b: np.ndarray, runner: Job
         "dark_check": {"size": [dw, dh], "disc_deg": DARK_DISC_DEG,
                        "frames": int(suns.shape[0]), "dark": int(np.count_nonzero(dark)),
                        "dark_candidates": int(np.count_nonzero(dark[cand]))},
+        "fit": fit,
         "candidates": int(cs.shape[0]), "candidate_spacing_deg": round(spacing, 3),
         "candidate_suns": [[float(v) for v in c] for c in cs],
         "keys": [int(cand[k]) for k in keys],
@@ -199,5 +250,7 @@ def run_sun_pilot(ctx: BakeContext, suns: np.ndarray, b: np.ndarray, runner: Job
         "error": ("relative RMS that interpolating the bounced light adds to a frame (exact "
                   "sky + sun, radiosity), the worst candidate"),
     }
+    if weights is not None and keys:
+        report["key_weights"] = [[float(v) for v in row] for row in weights]
     return {"dark": dark, "keys": cs[keys] if keys else np.zeros((0, 3)),
             "reach_deg": spacing, "report": report}

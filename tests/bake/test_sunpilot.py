@@ -15,7 +15,12 @@ from povsky.bake.context import BakeOptions
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.plan import execute_plan, make_plan
 from povsky.bake.request import Request
-from povsky.bake.sunpilot import choose_keys, frames_between_dark
+from povsky.bake.sunpilot import (
+    choose_keys,
+    choose_keys_fitted,
+    fitted_weights,
+    frames_between_dark,
+)
 from povsky.compose.outputs import SunLayer
 from povsky.daylight.frames import compass_to_math, math_to_compass
 from povsky.daylight.timeline import build_timeline
@@ -64,6 +69,32 @@ def test_greedy_keys_meet_the_tolerance_at_every_candidate(values, tol):
     keys, err = choose_keys(bounced, truth, np.ones(n), suns, tol)
     assert err.max() <= tol + 1e-12
     assert keys == sorted(set(keys)) and all(0 <= k < n for k in keys)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(0.0, 10.0), min_size=3, max_size=16), st.floats(1e-3, 0.3),
+       st.integers(0, 2**31 - 1))
+def test_fitted_keys_meet_the_tolerance_with_non_negative_weights(values, tol, seed):
+    n = len(values)
+    rng = np.random.default_rng(seed)
+    bounced = _images(np.asarray(values), 6) + rng.uniform(0, 0.2, (n, 6))
+    keys, err, w = choose_keys_fitted(bounced, np.full(n, 10.0), np.ones(n), tol)
+    if not keys:
+        assert np.linalg.norm(bounced, axis=1).max() / 10.0 <= tol
+        return
+    assert err.max() <= tol + 1e-9 and np.all(w >= 0)
+    for j, k in enumerate(keys):  # a key is its own image
+        assert w[k].tolist() == [1.0 if i == j else 0.0 for i in range(len(keys))]
+    # never worse than interpolating: the fit is the best non-negative combination
+    assert np.all(np.linalg.norm(w @ bounced[keys] - bounced, axis=1)
+                  <= np.linalg.norm(bounced, axis=1) + 1e-9)
+
+
+def test_fitted_weights_reproduce_a_mix_of_keys():
+    a, b = np.array([1.0, 0, 0, 2]), np.array([0, 1.0, 3, 0])
+    bounced = np.stack([a, 0.3 * a + 0.7 * b, b])
+    w = fitted_weights(bounced, [0, 2])
+    np.testing.assert_allclose(w[1], [0.3, 0.7], atol=1e-12)
 
 
 def test_frames_between_two_dark_candidates_are_dark():
