@@ -58,6 +58,7 @@ SUN_ROWS = (
     ("sky fit, without the sun (sky only)", "sun_sky_fit_sky_only"),
     ("noise, with the sun", "sun_noise"),
     ("total, with the sun", "sun_total"),
+    ("total, with the sun and the exact sky seen", "sun_total_exact_sky"),
 )
 
 

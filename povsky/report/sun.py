@@ -37,6 +37,9 @@ plus the beam and its disc, radiosity on: :func:`povsky.bake.direct.direct_sky_l
     direct exact sky + sun at the quality vs at the best quality.
 ``sun_total``
     composite (interpolated bounced light) vs the ground truth at the best quality.
+``sun_total_exact_sky``
+    the same with the exact sky where the camera sees it (:mod:`povsky.compose.exactsky`,
+    the bake's escape pass), as ``povsky still`` and ``animate`` compose it.
 ``sun_same_quality``
     the same composite vs the direct exact sky + sun at the same quality.
 
@@ -65,6 +68,7 @@ from povsky.bake.context import locked, prepare
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.sun import FRAMES_PER_PROCESS, SUN_MODEL
 from povsky.compose.compositor import compose_chunks
+from povsky.compose.exactsky import ExactSkyLayer
 from povsky.daylight.frames import compass_to_math, math_to_compass
 from povsky.daylight.photometry import beam_colour
 from povsky.daylight.sunpath import interpolation_weights, path_keys
@@ -80,7 +84,7 @@ __all__ = ["SUN_SOURCES", "SunRenders", "analyse_sun", "key_suns", "lit_suns", "
 
 #: Error sources with the sun (JSON key prefixes), in column order.
 SUN_SOURCES = ("sun_linearity", "sun_interp", "sun_sky_fit", "sun_sky_fit_sky_only",
-               "sun_total", "sun_same_quality")
+               "sun_total", "sun_total_exact_sky", "sun_same_quality")
 #: Where the bounced light is rendered around a report sun: the two keys and the sun itself.
 _PLACES = ("before", "after", "at")
 
@@ -245,6 +249,11 @@ def analyse_sun(options: ReportOptions, quality: str, order: int, bake_: Bake,
             case |= {k.replace("sky_fit_", "sun_sky_fit_sky_only_", 1): v
                      for k, v in sky_case.items() if k.startswith("sky_fit_")}
             case |= metrics_of("sun_total", compare(comp, gt))
+            # ... and with the exact sky where the camera sees it (the bake's escape pass)
+            seen = ExactSkyLayer.make(bake_, s, np.array([b]), True)
+            fixed = comp if seen is None or (d := seen.image(0)) is None else \
+                comp + d.reshape(comp.shape)
+            case |= metrics_of("sun_total_exact_sky", compare(fixed, gt))
             case |= metrics_of("sun_same_quality", compare(comp, exact))
             cases.append(case)
     return cases
