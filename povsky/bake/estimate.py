@@ -44,10 +44,46 @@ def _read_records(ctx: BakeContext) -> list[dict]:
             seconds = float(rec["seconds"])
         except (OSError, ValueError, KeyError, TypeError):
             continue
+        light = rec.get("light") if isinstance(rec.get("light"), dict) else {}
+        # radiosity-off renders (the sun's direct frames, escape pass) cost a fraction of a
+        # basis image: they would drag the median down
         if seconds > 0 and isinstance(rec.get("size"), list) and isinstance(
-                rec.get("quality"), dict):
+                rec.get("quality"), dict) and light.get("radiosity", True) is not False:
             out.append(rec)
     return out
+
+
+#: Without a measured direct-sun frame at the bake's size and quality, one is assumed to cost
+#: this share of a basis image (measured on the bundled interior at 320x240 medium: 0.21 s
+#: CPU a direct-sun frame, ~2.9 s a radiosity render).
+_DIRECT_SHARE = 0.08
+
+
+def sun_estimate(ctx: BakeContext, n_keys: int, n_direct: int) -> dict:
+    """Seconds the sun pass's missing renders will take: ``n_keys`` bounced-light keys (a
+    radiosity render and a radiosity-off one each) and ``n_direct`` direct-sun frames."""
+    per, _ = estimate_seconds(ctx)
+    quality = ctx.options.quality.as_dict()
+    size = list(ctx.options.size)
+    direct = []
+    if ctx.image_dir.is_dir():
+        for path in ctx.image_dir.glob("*.json"):
+            try:
+                rec = json.loads(path.read_text())
+                if (rec.get("light", {}).get("kind") == "sun" and rec["size"] == size
+                        and rec["quality"] == quality):
+                    direct.append(float(rec["seconds"]))
+            except (OSError, ValueError, KeyError, TypeError, AttributeError):
+                continue
+    if direct:
+        per_direct, source = float(np.median(direct)), f"measured: {len(direct)} frames"
+    else:
+        per_direct, source = _DIRECT_SHARE * per, f"assumed {_DIRECT_SHARE:g} of a basis image"
+    jobs = max(1, ctx.options.jobs or os.cpu_count() or 1)
+    cpu = n_keys * per * (1 + _DIRECT_SHARE) + n_direct * per_direct
+    return {"keys": n_keys, "direct_frames": n_direct, "seconds_per_direct_frame":
+            round(per_direct, 3), "direct_source": source, "cpu_seconds": round(cpu, 2),
+            "wall_seconds": round(cpu / jobs, 2)}
 
 
 def _pixels(size, quality: dict) -> float:

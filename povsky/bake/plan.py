@@ -64,7 +64,7 @@ from povsky.bake.context import (
     prepare,
 )
 from povsky.bake.escape import bake_escape
-from povsky.bake.estimate import estimate
+from povsky.bake.estimate import estimate, sun_estimate
 from povsky.bake.pilot import (
     DEFAULT_MAX_ORDER,
     FITS,
@@ -382,6 +382,11 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
                 and np.any(plan.sun.lit):
             _run_sun_pilot(plan, sun_tolerance, sky_options.get("runner"), sun_fit)
         plan.left_out.extend(plan.sun.left_out)
+        sp = plan.sun
+        direct, total, _ = sp.lights()
+        missing_keys = sum(not _record_cached(plan.ctx, plan.ctx.key(t)) for t in total)
+        missing_direct = sum(not _record_cached(plan.ctx, plan.ctx.key(d)) for d in direct)
+        plan.estimate["sun"] = sun_estimate(plan.ctx, missing_keys, missing_direct)
     return plan
 
 

@@ -71,6 +71,12 @@ def format_plan(plan: Plan) -> str:
                  f"({est['source']}) = {_fmt_seconds(est['wall_seconds'])} wall on "
                  f"{est['jobs']} jobs; the complete basis: {full['images']} images, "
                  f"{full['to_render']} to render, {_fmt_seconds(full['wall_seconds'])}")
+    if "sun" in est:
+        se = est["sun"]
+        lines.append(f"  sun: {se['keys']} keys to render (radiosity on + off) and "
+                     f"{se['direct_frames']} direct-sun frames x "
+                     f"{se['seconds_per_direct_frame']:.2f} s ({se['direct_source']}) = "
+                     f"{_fmt_seconds(se['wall_seconds'])} wall more")
     if plan.pilot:
         p = plan.pilot
         pw, ph = p["size"]

@@ -159,5 +159,8 @@ def test_replanning_renders_nothing(shaft_day):
     tl, options, plan, _ = shaft_day
     again = make_plan(SHAFT, options, Request.from_timeline(tl), sun=True, sun_tolerance=0.01)
     assert again.sun.pilot["rendered"] == 0
+    est = again.estimate["sun"]  # nothing of the sun is left to render, and the plan says so
+    assert est["keys"] == 0 and est["direct_frames"] == 0 and est["wall_seconds"] == 0
+    assert plan.estimate["sun"]["direct_frames"] == plan.sun.n_direct
     assert np.array_equal(again.sun.key_suns, plan.sun.key_suns)
     assert execute_plan(again).timings["rendered"] == 0
