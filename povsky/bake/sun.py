@@ -243,9 +243,14 @@ def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
     plan.dark = plan.lit & (find_directions(dark, plan.suns) >= 0) if dark else None
     need_direct = np.count_nonzero(find_directions(known + dark, plan.suns[plan.lit]) < 0)
     old_keys = len((previous or {}).get("indirect", []))
-    if (previous or {}).get("bounced_negligible") and _within_pilot(previous, plan):
-        keys = np.zeros((0, 3))
-        plan.pilot = previous.get("pilot")
+    prev_pilot = (previous or {}).get("pilot") or {}
+    pilot_keys = bool((previous or {}).get("bounced_negligible")
+                      or prev_pilot.get("key_weights") is not None)
+    if pilot_keys and _within_pilot(previous, plan):
+        # the pilot's keys (or none) and fitted weights hold along its candidates' path
+        keys = np.asarray([e["direction"] for e in previous.get("indirect", [])],
+                          dtype=float).reshape(-1, 3)
+        plan.pilot = prev_pilot
     else:
         keys = _extended_keys(previous, plan)
         if len(keys) == old_keys:  # the same keys: the pilot's fitted weights still hold

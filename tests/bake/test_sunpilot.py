@@ -164,3 +164,25 @@ def test_replanning_renders_nothing(shaft_day):
     assert plan.estimate["sun"]["direct_frames"] == plan.sun.n_direct
     assert np.array_equal(again.sun.key_suns, plan.sun.key_suns)
     assert execute_plan(again).timings["rendered"] == 0
+
+
+@pytest.mark.povray
+def test_a_still_between_frames_reuses_the_pilots_keys(shaft_day, tmp_path):
+    """A sun between two of the day's frames gets its direct-sun image and no new key: the
+    pilot's fitted weights hold along its path, and the day still composes."""
+    import shutil
+
+    from povsky.bake.sun import extend_sun
+
+    tl, options, plan, _ = shaft_day
+    copy = tmp_path / "bake"
+    shutil.copytree(options.out, copy)
+    i = int(np.nonzero(plan.sun.lit & ~plan.sun.dark)[0][1])
+    between = tl.suns[i] + tl.suns[i + 1]
+    timings = extend_sun(copy, between[None], [1.0], quiet=True)
+    assert timings is not None and timings["rendered"] == 1  # its direct sun only
+    bake = load_bake(copy)
+    assert bake.sun["pilot"]["key_weights"] is not None
+    assert len(bake.sun["indirect"]) == len(plan.sun.key_suns)
+    layer = SunLayer(bake, tl.suns, tl.b)  # the day: no frame refused
+    assert layer.weights.shape == (len(tl), 2 * len(plan.sun.key_suns))
