@@ -48,6 +48,7 @@ class Bake:
     _basis: np.ndarray | None = field(default=None, repr=False)
     _spec: object | None = field(default=None, repr=False)
     _sun_basis: np.ndarray | None = field(default=None, repr=False)
+    _escape: tuple | None = field(default=None, repr=False)
 
     # -- shape ---------------------------------------------------------------------------
     @property
@@ -233,11 +234,12 @@ class Bake:
         section = self.escape
         if section is None or not section.get("sees_sky", True):
             return None
-        out = []
-        for part in ("direction", "throughput"):
-            img = self._read_sun_image(self._sun_path(section[part]), f"escape image ({part})")
-            out.append(img.reshape(-1, 3))
-        return out[0], out[1]
+        if self._escape is None:  # read once (each still, day or report case asks again)
+            self._escape = tuple(
+                self._read_sun_image(self._sun_path(section[part]),
+                                     f"escape image ({part})").reshape(-1, 3)
+                for part in ("direction", "throughput"))
+        return self._escape
 
     # -- the sun (povsky.bake.sun) --------------------------------------------------------
     @property
@@ -312,7 +314,7 @@ class Bake:
         or lies farther from the bounced light's keys than their spacing.
         """
         from povsky.daylight.frames import math_to_compass
-        from povsky.daylight.sunpath import find_directions, interpolation_weights
+        from povsky.daylight.sunpath import find_directions
 
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
         suns = suns / np.linalg.norm(suns, axis=1, keepdims=True)
@@ -333,19 +335,7 @@ class Bake:
         lit = np.nonzero(colours > 0)[0]
         far = []
         if lit.size:
-            keys = self.sun_keys
-            spacing = float(section.get("key_spacing_deg", 15.0))
-            pilot = section.get("pilot") or {}
-            if (keys.shape[0] == 0 and section.get("bounced_negligible")) or \
-                    pilot.get("key_weights") is not None:
-                # no keys (the bounced light is negligible along the pilot's suns) or weights
-                # fitted at the pilot's suns: frames must lie on the candidates' path
-                keys = np.asarray(pilot.get("candidate_suns", []), dtype=float).reshape(-1, 3)
-            if keys.shape[0] == 0:
-                far = list(lit)
-            else:
-                _, dist = interpolation_weights(keys, suns[lit])
-                far = [int(lit[k]) for k in np.nonzero(dist > spacing)[0]]
+            far = [int(i) for i in lit[off_sun_path(section, suns[lit])]]
         if missing or far:
             worst = (missing or far)[0]
             az, el = math_to_compass(suns[worst])
@@ -470,3 +460,29 @@ def load_bake(path: str | os.PathLike, *, verify_pixels: bool = True) -> Bake:
             msg = str(exc)
             raise PovskyError(msg if "povsky bake" in msg else f"{msg}; {_RERUN}") from None
     return bake
+
+
+def sun_reach(section: dict) -> tuple[np.ndarray, float, bool]:
+    """Where the bounced light of a manifest ``sun`` section holds: the path (directions in
+    path order) lit frames must lie near, how near (deg), and whether that path is the sun
+    pilot's candidates (keys it chose with fitted weights, or none because the bounced light
+    is negligible) rather than the keys themselves."""
+    pilot = section.get("pilot") or {}
+    keys = [e["direction"] for e in section.get("indirect", [])]
+    by_pilot = bool((not keys and section.get("bounced_negligible"))
+                    or pilot.get("key_weights") is not None)
+    path = pilot.get("candidate_suns", []) if by_pilot else keys
+    return (np.asarray(path, dtype=float).reshape(-1, 3),
+            float(section.get("key_spacing_deg", 15.0)), by_pilot)
+
+
+def off_sun_path(section: dict, suns) -> np.ndarray:
+    """(F,) bool: lit ``suns`` (F, 3) farther from :func:`sun_reach`'s path than its reach."""
+    from povsky.daylight.sunpath import interpolation_weights
+
+    suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+    path, spacing, _ = sun_reach(section)
+    if path.shape[0] == 0 or suns.shape[0] == 0:
+        return np.ones(suns.shape[0], dtype=bool)
+    _, dist = interpolation_weights(path, suns)
+    return dist > spacing

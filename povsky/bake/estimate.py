@@ -44,13 +44,14 @@ def _read_records(ctx: BakeContext) -> list[dict]:
             seconds = float(rec["seconds"])
         except (OSError, ValueError, KeyError, TypeError):
             continue
-        light = rec.get("light") if isinstance(rec.get("light"), dict) else {}
-        # radiosity-off renders (the sun's direct frames, escape pass) cost a fraction of a
-        # basis image: they would drag the median down
         if seconds > 0 and isinstance(rec.get("size"), list) and isinstance(
-                rec.get("quality"), dict) and light.get("radiosity", True) is not False:
+                rec.get("quality"), dict):
             out.append(rec)
     return out
+
+
+def _light(rec: dict) -> dict:
+    return rec["light"] if isinstance(rec.get("light"), dict) else {}
 
 
 #: Without a measured direct-sun frame at the bake's size and quality, one is assumed to cost
@@ -62,19 +63,12 @@ _DIRECT_SHARE = 0.08
 def sun_estimate(ctx: BakeContext, n_keys: int, n_direct: int) -> dict:
     """Seconds the sun pass's missing renders will take: ``n_keys`` bounced-light keys (a
     radiosity render and a radiosity-off one each) and ``n_direct`` direct-sun frames."""
-    per, _ = estimate_seconds(ctx)
+    records = _read_records(ctx)
+    per, _ = estimate_seconds(ctx, records)
     quality = ctx.options.quality.as_dict()
     size = list(ctx.options.size)
-    direct = []
-    if ctx.image_dir.is_dir():
-        for path in ctx.image_dir.glob("*.json"):
-            try:
-                rec = json.loads(path.read_text())
-                if (rec.get("light", {}).get("kind") == "sun" and rec["size"] == size
-                        and rec["quality"] == quality):
-                    direct.append(float(rec["seconds"]))
-            except (OSError, ValueError, KeyError, TypeError, AttributeError):
-                continue
+    direct = [float(r["seconds"]) for r in records if _light(r).get("kind") == "sun"
+              and r["size"] == size and r["quality"] == quality]
     if direct:
         per_direct, source = float(np.median(direct)), f"measured: {len(direct)} frames"
     else:
@@ -90,7 +84,8 @@ def _pixels(size, quality: dict) -> float:
     return float(size[0]) * float(size[1]) * float(quality.get("supersample", 1)) ** 2
 
 
-def estimate_seconds(ctx: BakeContext) -> tuple[float, str]:
+def estimate_seconds(ctx: BakeContext, records: list[dict] | None = None
+                     ) -> tuple[float, str]:
     """Seconds per image at the context's size and quality, and where the figure comes from.
 
     Measured records (``images/*.json``) at this size and quality: their median.  Otherwise
@@ -100,7 +95,10 @@ def estimate_seconds(ctx: BakeContext) -> tuple[float, str]:
     """
     quality = ctx.options.quality.as_dict()
     size = list(ctx.options.size)
-    records = _read_records(ctx)
+    # radiosity-off renders (the sun's direct frames, the escape pass) cost a fraction of a
+    # basis image: they would drag the median down
+    records = [r for r in (_read_records(ctx) if records is None else records)
+               if _light(r).get("radiosity", True) is not False]
     same = [r["seconds"] for r in records if r["size"] == size and r["quality"] == quality]
     if same:
         return float(np.median(same)), (f"measured: median of {len(same)} renders at "

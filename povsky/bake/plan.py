@@ -390,12 +390,18 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
     return plan
 
 
+def pilot_runner(options: BakeOptions) -> LocalRunner:
+    """The pilots' runner: :data:`PILOT_JOBS_FACTOR` povray processes per job (tiny renders
+    are nearly all start-up)."""
+    return LocalRunner(PILOT_JOBS_FACTOR * (options.jobs or os.cpu_count() or 1))
+
+
 def _run_sun_pilot(plan: Plan, tolerance: float, runner: JobRunner | None,
                    fit: str = "nnls") -> None:
     """The sun pilot on the plan's lit frames (locked bake directory, oversubscribed jobs)."""
     ctx, sp = plan.ctx, plan.sun
     if runner is None:
-        runner = LocalRunner(PILOT_JOBS_FACTOR * (ctx.options.jobs or os.cpu_count() or 1))
+        runner = pilot_runner(ctx.options)
     lock = acquire_lock(ctx.directory)
     try:
         sp.apply_pilot(run_sun_pilot(ctx, sp.suns[sp.lit], sp.b[sp.lit], runner, tolerance,
@@ -450,7 +456,7 @@ def _make_sky_plan(
     ctx = prepare(scene, options) if full or request is None else _prepare(scene, options)
     pctx = pilot_context(ctx, pilot_scale)
     if runner is None and probe:
-        runner = LocalRunner(PILOT_JOBS_FACTOR * (options.jobs or os.cpu_count() or 1))
+        runner = pilot_runner(options)
     notes: list[str] = []
     visibility = None
     pilot = None

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from povsky import atomic
+from povsky.bake.bakedir import off_sun_path, sun_reach
 from povsky.bake.baker import RADIOSITY_FRAMES_PER_PROCESS, add_timings, ensure_images
 from povsky.bake.context import (
     MANIFEST,
@@ -213,16 +214,6 @@ def _extended_keys(previous: dict | None, plan: SunPlan) -> np.ndarray:
     return np.vstack([old, new])
 
 
-def _within_pilot(previous: dict, plan: SunPlan) -> bool:
-    """True when every lit frame of ``plan`` lies on the path of the earlier pilot's suns."""
-    cands = (previous.get("pilot") or {}).get("candidate_suns") or []
-    lit = plan.suns[plan.lit]
-    if not cands or lit.shape[0] == 0:
-        return lit.shape[0] == 0
-    _, dist = interpolation_weights(cands, lit)
-    return bool(np.all(dist <= float(previous.get("key_spacing_deg", DEFAULT_KEY_SPACING))))
-
-
 def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
                key_spacing: float | None = None, quiet: bool = False) -> dict | None:
     """Render what frames ``suns`` / ``b`` need of the sun into an existing bake directory
@@ -243,14 +234,12 @@ def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
     plan.dark = plan.lit & (find_directions(dark, plan.suns) >= 0) if dark else None
     need_direct = np.count_nonzero(find_directions(known + dark, plan.suns[plan.lit]) < 0)
     old_keys = len((previous or {}).get("indirect", []))
-    prev_pilot = (previous or {}).get("pilot") or {}
-    pilot_keys = bool((previous or {}).get("bounced_negligible")
-                      or prev_pilot.get("key_weights") is not None)
-    if pilot_keys and _within_pilot(previous, plan):
+    if previous is not None and sun_reach(previous)[2] \
+            and not np.any(off_sun_path(previous, plan.suns[plan.lit])):
         # the pilot's keys (or none) and fitted weights hold along its candidates' path
         keys = np.asarray([e["direction"] for e in previous.get("indirect", [])],
                           dtype=float).reshape(-1, 3)
-        plan.pilot = prev_pilot
+        plan.pilot = previous.get("pilot")
     else:
         keys = _extended_keys(previous, plan)
         if len(keys) == old_keys:  # the same keys: the pilot's fitted weights still hold

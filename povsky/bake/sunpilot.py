@@ -48,10 +48,10 @@ from povsky.bake.context import BakeContext
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.pilot import PILOT_QUALITY, PILOT_SCALE, load_images, pilot_size
 from povsky.daylight.frames import math_to_compass
-from povsky.daylight.photometry import beam_colour, disc_radiance_per_colour
+from povsky.daylight.photometry import beam_colour
 from povsky.daylight.sunpath import angle_between, interpolation_weights, path_keys
 from povsky.errors import PovskyError
-from povsky.pov.lights import Light, SunBeam, sun_disc_term, sun_light
+from povsky.pov.lights import Light, sun_light
 from povsky.pov.quality import get_quality
 from povsky.pov.runner import JobRunner
 
@@ -74,18 +74,9 @@ _FRAMES_PER_PROCESS = 24
 _FRAMES_PER_PROCESS_RADIOSITY = 8
 
 
-def _unit(v) -> tuple[float, float, float]:
-    a = np.asarray(v, dtype=float)
-    a = a / np.linalg.norm(a)
-    return float(a[0]), float(a[1]), float(a[2])
-
-
 def visibility_light(direction) -> Light:
     """The dark-frame check's light: the unit beam and a :data:`DARK_DISC_DEG` wide disc."""
-    d = _unit(direction)
-    where = "({:+.4f}, {:+.4f}, {:+.4f})".format(*d)
-    return Light("sun", (sun_disc_term(d, disc_radiance_per_colour(), DARK_DISC_DEG),),
-                 sun=SunBeam(d, 1.0), radiosity=False, label=f"sun visibility at {where}")
+    return sun_light(direction, kind="sun", disc_deg=DARK_DISC_DEG, label="sun visibility")
 
 
 def _context(ctx: BakeContext, scale: int, quality: str | None) -> BakeContext:
@@ -111,28 +102,41 @@ def frames_between_dark(candidates: np.ndarray, dark: np.ndarray, n_frames: int)
     return out
 
 
-def choose_keys(bounced: np.ndarray, truth_norm: np.ndarray,
-                colours: np.ndarray, suns: np.ndarray, tolerance: float
-                ) -> tuple[list[int], np.ndarray]:
-    """Greedy key choice among candidates (see the module docstring).
+def _greedy_keys(bounced: np.ndarray, scale: np.ndarray, tolerance: float,
+                 weights_for) -> tuple[list[int], np.ndarray, np.ndarray]:
+    """Keys added greedily, ends first, then the candidate of largest error, until every
+    candidate's error ``||w @ I_keys - I_c|| * scale_c`` is within ``tolerance``;
+    ``weights_for(keys)`` gives the (C, K) weights.  No key when the bounced light alone is
+    within it.  Returns keys, errors, weights."""
+    n = bounced.shape[0]
+    alone = np.linalg.norm(bounced, axis=1) * scale
+    if n == 0 or float(alone.max()) <= tolerance:
+        return [], alone, np.zeros((n, 0))
+    keys = sorted({0, n - 1})
+    while True:
+        w = weights_for(keys)
+        err = np.linalg.norm(w @ bounced[keys] - bounced, axis=1) * scale
+        worst = int(np.argmax(err))
+        if err[worst] <= tolerance or worst in keys:
+            return keys, err, w
+        keys = sorted(set(keys) | {worst})
+
+
+def _error_scale(truth_norm: np.ndarray, colours: np.ndarray) -> np.ndarray:
+    return np.asarray(colours) / np.maximum(truth_norm, 1e-30)
+
+
+def choose_keys(bounced: np.ndarray, truth_norm: np.ndarray, colours: np.ndarray,
+                suns: np.ndarray, tolerance: float) -> tuple[list[int], np.ndarray]:
+    """Greedy key choice among candidates with linear interpolation along the path.
 
     ``bounced`` (C, P): each candidate's bounced light for a unit sun; ``truth_norm`` (C,) the
     norm of its frame's ground truth; ``colours`` (C,) the beam colour; ``suns`` (C, 3) in path
     order.  Returns the chosen candidate indices (sorted) and every candidate's error.
     """
-    n = bounced.shape[0]
-    scale = colours / np.maximum(truth_norm, 1e-30)
-    alone = np.linalg.norm(bounced, axis=1) * scale
-    if n == 0 or float(alone.max()) <= tolerance:
-        return [], alone
-    keys = sorted({0, n - 1})
-    while True:
-        w, _ = interpolation_weights(suns[keys], suns)
-        err = np.linalg.norm(w @ bounced[keys] - bounced, axis=1) * scale
-        worst = int(np.argmax(err))
-        if err[worst] <= tolerance or worst in keys:
-            return keys, err
-        keys = sorted(set(keys) | {worst})
+    keys, err, _ = _greedy_keys(bounced, _error_scale(truth_norm, colours), tolerance,
+                                lambda k: interpolation_weights(suns[k], suns)[0])
+    return keys, err
 
 
 def fitted_weights(bounced: np.ndarray, keys: list[int]) -> np.ndarray:
@@ -155,19 +159,8 @@ def choose_keys_fitted(bounced: np.ndarray, truth_norm: np.ndarray, colours: np.
     """Like :func:`choose_keys`, but each candidate's weights are fitted to its own pilot
     image (:func:`fitted_weights`) instead of interpolated along the path.  Returns keys,
     errors and the (C, K) weights."""
-    n = bounced.shape[0]
-    scale = colours / np.maximum(truth_norm, 1e-30)
-    alone = np.linalg.norm(bounced, axis=1) * scale
-    if n == 0 or float(alone.max()) <= tolerance:
-        return [], alone, np.zeros((n, 0))
-    keys = sorted({0, n - 1})
-    while True:
-        w = fitted_weights(bounced, keys)
-        err = np.linalg.norm(w @ bounced[keys] - bounced, axis=1) * scale
-        worst = int(np.argmax(err))
-        if err[worst] <= tolerance or worst in keys:
-            return keys, err, w
-        keys = sorted(set(keys) | {worst})
+    return _greedy_keys(bounced, _error_scale(truth_norm, colours), tolerance,
+                        lambda k: fitted_weights(bounced, k))
 
 
 def _candidates(suns: np.ndarray) -> tuple[np.ndarray, float]:
@@ -222,15 +215,13 @@ def run_sun_pilot(ctx: BakeContext, suns: np.ndarray, b: np.ndarray, runner: Job
     _, el = math_to_compass(cs)
     colours = beam_colour(el, b[cand])
     bounced = total - bare
+    truth_norm = np.linalg.norm(truth, axis=1)
     weights = None
     if fit == "nnls":
-        keys, err, weights = choose_keys_fitted(bounced, np.linalg.norm(truth, axis=1), colours,
-                                                tolerance)
+        keys, err, weights = choose_keys_fitted(bounced, truth_norm, colours, tolerance)
     else:
-        keys, err = choose_keys(bounced, np.linalg.norm(truth, axis=1), colours, cs,
-                                tolerance)
-    share = np.linalg.norm(bounced, axis=1) * colours / np.maximum(
-        np.linalg.norm(truth, axis=1), 1e-30)
+        keys, err = choose_keys(bounced, truth_norm, colours, cs, tolerance)
+    share = np.linalg.norm(bounced, axis=1) * _error_scale(truth_norm, colours)
     pw, ph = pctx.options.size
     dw, dh = dctx.options.size
     report = {

@@ -53,8 +53,8 @@ class ExactSkyLayer:
     """Each frame's exact-sky correction (see the module docstring), ``extra`` images for the
     compositor like :class:`povsky.compose.outputs.SunLayer`'s."""
 
-    def __init__(self, bake: Bake, suns, b) -> None:
-        direction, throughput = bake.load_escape()
+    def __init__(self, bake: Bake, suns, b, escape: tuple[np.ndarray, np.ndarray]) -> None:
+        direction, throughput = escape
         self.n_pixels = bake.width * bake.height
         self.index, self.d, self.t = decode_escape(direction, throughput)
         spec = bake.spec
@@ -67,9 +67,10 @@ class ExactSkyLayer:
     @classmethod
     def make(cls, bake: Bake, suns, b, enabled: bool) -> ExactSkyLayer | None:
         """The layer, or None when off, without an escape pass, or when no pixel sees sky."""
-        if not enabled or bake.load_escape() is None:
+        escape = bake.load_escape() if enabled else None
+        if escape is None:
             return None
-        layer = cls(bake, suns, b)
+        layer = cls(bake, suns, b, escape)
         return layer if layer.index.size else None
 
     @property

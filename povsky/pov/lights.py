@@ -268,19 +268,20 @@ def sun_disc_term(direction, radiance: float, diameter_deg: float = SUN_DIAMETER
     return SkyTerm(float(radiance), "disc", (diameter_deg / 2.0,), _unit(direction))
 
 
-def sun_light(direction, *, kind: str = "sun", style: SunStyle | None = None) -> Light:
+def sun_light(direction, *, kind: str = "sun", style: SunStyle | None = None,
+              disc_deg: float = SUN_DIAMETER_DEG, label: str = "direct sun") -> Light:
     """A unit sun (colour 1, irradiance pi in sky units) from ``direction``, sky black.
 
-    ``kind``: ``"sun"`` radiosity off with the disc (the direct sun of a frame),
-    ``"sun-bare"`` radiosity off without the disc, ``"sun-total"`` radiosity on without the
-    disc (direct + bounced light).  ``style``: the scene's sun's tint and softness (None:
-    the plain white, sharp sun, whose definition and keys are unchanged).
+    ``kind``: ``"sun"`` radiosity off with the disc (the direct sun of a frame; ``disc_deg``
+    its diameter), ``"sun-bare"`` radiosity off without the disc, ``"sun-total"`` radiosity
+    on without the disc (direct + bounced light).  ``style``: the scene's sun's tint and
+    softness (None: the plain white, sharp sun, whose definition and keys are unchanged).
     """
     d = _unit(direction)
     where = "({:+.4f}, {:+.4f}, {:+.4f})".format(*d)
     if kind == "sun":
-        light = Light("sun", (sun_disc_term(d, disc_radiance_per_colour()),),
-                      sun=SunBeam(d, 1.0), radiosity=False, label=f"direct sun at {where}")
+        light = Light("sun", (sun_disc_term(d, disc_radiance_per_colour(), disc_deg),),
+                      sun=SunBeam(d, 1.0), radiosity=False, label=f"{label} at {where}")
     elif kind == "sun-bare":
         light = Light("sun-bare", (), sun=SunBeam(d, 1.0), radiosity=False,
                       label=f"bare sun at {where}")

@@ -12,6 +12,7 @@ import os
 import platform
 import sys
 from collections.abc import Sequence
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ from povsky import __version__, atomic
 from povsky.bake.bakedir import Bake
 from povsky.bake.context import BakeOptions
 from povsky.compose.compositor import compose_frames
+from povsky.images import read_exr
 from povsky.pov.quality import get_quality
 from povsky.pov.runner import povray_version
 from povsky.report.options import METRICS, Log, ReportOptions
@@ -109,3 +111,40 @@ def aggregate(cases: Sequence[dict], prefixes: Sequence[str]) -> dict:
 def composite(bake_: Bake, basis: np.ndarray, weights: np.ndarray) -> np.ndarray:
     """The first frame of ``weights @ basis`` as an ``(H, W, 3)`` image."""
     return next(compose_frames(basis, weights, bake_.height, bake_.width))
+
+
+@dataclass
+class RenderSet:
+    """The report's renders of one quality (direct renders, or the sun's): image paths and
+    records by key (a tuple whose first item is the render's role), timings per step."""
+
+    what: str = "render"
+    paths: dict[tuple, Path] = field(default_factory=dict)
+    records: dict[tuple, dict] = field(default_factory=dict)
+    steps: list[dict] = field(default_factory=list)
+    _cache: dict[Path, np.ndarray] = field(default_factory=dict)
+
+    def image(self, key: tuple) -> np.ndarray:
+        path = self.paths[key]
+        if path not in self._cache:
+            self._cache[path] = read_exr(path, what=self.what)
+        return self._cache[path]
+
+    def add(self, directory: Path, keys: Sequence[tuple], records: Sequence[dict],
+            timings: dict, what: str, renders: int) -> None:
+        """Record one :func:`~povsky.bake.baker.ensure_images` call's images and timings."""
+        for key, rec in zip(keys, records, strict=True):
+            self.records[key] = rec
+            self.paths[key] = directory / rec["file"]
+        self.steps.append({"what": what, "renders": renders, "rendered": timings["rendered"],
+                           "reused": timings["reused"],
+                           "wall_seconds": float(timings["wall_seconds"])})
+
+    def seconds(self, role: str) -> float:
+        """Mean render seconds of the distinct records of one role (e.g. ``exact``)."""
+        secs = {r["key"]: r["seconds"] for k, r in self.records.items() if k[0] == role}
+        return float(np.mean(list(secs.values()))) if secs else float("nan")
+
+    def unique_records(self, exclude: tuple[str, ...] = ()) -> list[dict]:
+        return list({r["key"]: r for k, r in self.records.items()
+                     if k[0] not in exclude}.values())

@@ -62,6 +62,25 @@ SUN_ROWS = (
 )
 
 
+def by_sun_table(report: dict, cases: list[dict], suns, best: str, value: str,
+                 bracket: str) -> list[str]:
+    """Order x sun table of the clear-sky cases at quality ``best``: ``<value>_rel_rms``
+    with ``<bracket>_rel_rms`` in brackets ("–" where a case is missing)."""
+    suns = list(suns)
+    heads = [f"({report['suns'][i]['azimuth']:g}, {report['suns'][i]['elevation']:g})"
+             for i in suns]
+    lines = ["| order | " + " | ".join(heads) + " |", "|---:|" + "---:|" * len(heads)]
+    for order in report["orders"]:
+        cells = []
+        for i in suns:
+            c = next((x for x in cases if x["order"] == order and x["sun"] == i
+                      and x["quality"] == best and x["sky"] == "clear"), None)
+            cells.append("–" if c is None else f"{fmt_e(c[value + '_rel_rms'])} "
+                                               f"({fmt_e(c[bracket + '_rel_rms'])})")
+        lines.append(f"| {order} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def sun_section(report: dict) -> list[str]:
     """report.md's rows with the sun (:mod:`povsky.report.sun`): errors, by sun, time."""
     sun = report["sun"]
@@ -110,18 +129,8 @@ def sun_section(report: dict) -> list[str]:
         "interpolation in brackets)",
         "",
     ]
-    lit = sun["lit_suns"]
-    heads = [f"({report['suns'][i]['azimuth']:g}, {report['suns'][i]['elevation']:g})"
-             for i in lit]
-    lines += ["| order | " + " | ".join(heads) + " |", "|---:|" + "---:|" * len(heads)]
-    for order in report["orders"]:
-        cells = []
-        for i in lit:
-            c = next((x for x in report["sun_cases"] if x["order"] == order and x["sun"] == i
-                      and x["quality"] == best and x["sky"] == "clear"), None)
-            cells.append("–" if c is None else
-                         f"{fmt_e(c['sun_total_rel_rms'])} ({fmt_e(c['sun_interp_rel_rms'])})")
-        lines.append(f"| {order} | " + " | ".join(cells) + " |")
+    lines += by_sun_table(report, report["sun_cases"], sun["lit_suns"], best,
+                          "sun_total", "sun_interp")
     lines += [
         "",
         "### Time with the sun",
@@ -218,22 +227,13 @@ def format_report_md(report: dict) -> str:
             f"| {fmt_e(r['clear_total_rel_rms'])} | {fmt_e(r['partly_sky_fit_rel_rms'])} "
             f"| {fmt_e(r['partly_total_rel_rms'])} | {fmt_e(r['overcast_linearity_rel_rms'])} "
             f"| {fmt_e(r['overcast_total_rel_rms'])} |")
-    sun_heads = [f"({s['azimuth']:g}, {s['elevation']:g})" for s in report["suns"]]
     lines += [
         "",
         f"## By sun (clear sky, {best}; total relative RMS, sky fit in brackets)",
         "",
-        "| order | " + " | ".join(sun_heads) + " |",
-        "|---:|" + "---:|" * len(sun_heads),
     ]
-    for order in report["orders"]:
-        cells = []
-        for i in range(len(sun_heads)):
-            c = next((x for x in report["cases"] if x["order"] == order and x["sun"] == i
-                      and x["quality"] == best and x["sky"] == "clear"), None)
-            cells.append("–" if c is None else
-                         f"{fmt_e(c['total_rel_rms'])} ({fmt_e(c['sky_fit_rel_rms'])})")
-        lines.append(f"| {order} | " + " | ".join(cells) + " |")
+    lines += by_sun_table(report, report["cases"], range(len(report["suns"])), best, "total",
+                          "sky_fit")
     lines += [
         "",
         "## Overcast: the paper's v0 fit vs the exact overcast image (relative RMS)",

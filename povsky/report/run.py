@@ -62,7 +62,6 @@ import dataclasses
 import math
 import shutil
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -76,11 +75,11 @@ from povsky.bake.full import bake
 from povsky.compose.compositor import compose_chunks
 from povsky.daylight.frames import compass_to_math
 from povsky.errors import PovskyError
-from povsky.images import read_exr
 from povsky.metrics import compare
 from povsky.pov.lights import Light
 from povsky.pov.runner import JobRunner
 from povsky.report.common import (
+    RenderSet,
     aggregate,
     composite,
     json_ready,
@@ -102,7 +101,7 @@ from povsky.report.options import (
     default_report_dir,
 )
 from povsky.report.stability import scene_stability
-from povsky.report.sun import SunRenders, analyse_sun, render_sun, sun_info, sun_row
+from povsky.report.sun import analyse_sun, render_sun, sun_info, sun_row
 from povsky.report.sun import noise_cases as sun_noise_cases
 from povsky.sky.weights import image_weights
 
@@ -138,28 +137,8 @@ def _direct_lights(options: ReportOptions, bake_options: BakeOptions, exact_only
     return lights
 
 
-@dataclass
-class _Directs:
-    """The direct renders of one quality: image paths and records by key, and timings."""
-
-    paths: dict[DirectKey, Path] = field(default_factory=dict)
-    records: dict[DirectKey, dict] = field(default_factory=dict)
-    steps: list[dict] = field(default_factory=list)
-    _cache: dict[Path, np.ndarray] = field(default_factory=dict)
-
-    def image(self, key: DirectKey) -> np.ndarray:
-        path = self.paths[key]
-        if path not in self._cache:
-            self._cache[path] = read_exr(path, what="direct render")
-        return self._cache[path]
-
-    def exact_seconds(self) -> float:
-        secs = [r["seconds"] for k, r in self.records.items() if k[0] == "exact"]
-        return float(np.mean(secs)) if secs else float("nan")
-
-
 def _render_directs(scene: Path, options: ReportOptions, out: Path, quality: str,
-                    directs: _Directs, exact_only: bool, runner: JobRunner | None,
+                    directs: RenderSet, exact_only: bool, runner: JobRunner | None,
                     log: Log) -> None:
     bake_options = quality_options(options, out, quality, max(options.orders))
     lights = _direct_lights(options, bake_options, exact_only)
@@ -172,13 +151,8 @@ def _render_directs(scene: Path, options: ReportOptions, out: Path, quality: str
     with locked(ctx.directory):
         records, timings = ensure_images(ctx, unique, runner, what=f"{what} ({quality})")
     by_id = {id(light): rec for light, rec in zip(unique, records, strict=True)}
-    for key, light in lights.items():
-        rec = by_id[id(light)]
-        directs.records[key] = rec
-        directs.paths[key] = ctx.directory / rec["file"]
-    directs.steps.append({"what": what, "renders": len(unique), "rendered": timings["rendered"],
-                          "reused": timings["reused"],
-                          "wall_seconds": float(timings["wall_seconds"])})
+    directs.add(ctx.directory, list(lights), [by_id[id(v)] for v in lights.values()], timings,
+                what, len(unique))
     log(f"{what} at {quality}: {timings['rendered']} rendered, {timings['reused']} reused, "
         f"{timings['wall_seconds']:.1f} s")
 
@@ -204,7 +178,7 @@ def _time_compose(bake_: Bake, basis: np.ndarray, frames: int, repeats: int = 3)
 
 
 def _analyse(options: ReportOptions, quality: str, order: int, bake_: Bake,
-             directs: dict[str, _Directs], best: str) -> tuple[list[dict], list[dict], dict]:
+             directs: dict[str, RenderSet], best: str) -> tuple[list[dict], list[dict], dict]:
     """Cases (composite errors) and overcast-fit cases of one bake, and the worst clear sun."""
     basis = bake_.load_basis()
     here, truth = directs[quality], directs[best]
@@ -248,7 +222,7 @@ def _analyse(options: ReportOptions, quality: str, order: int, bake_: Bake,
 
 
 def _side_by_side(options: ReportOptions, out: Path, bake_: Bake, order: int, sun_index: int,
-                  truth: _Directs, scene: Path) -> Path:
+                  truth: RenderSet, scene: Path) -> Path:
     sun = options.suns[sun_index]
     s = compass_to_math(*sun)[None]
     comp = composite(bake_, bake_.load_basis(), bake_.weights(s, 1.0, lamps_gain=0.0))
@@ -301,9 +275,9 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
         f"qualities {','.join(options.qualities)} (ground truth: {best}), "
         f"{len(options.suns)} suns; writing {out}")
 
-    directs = {q: _Directs() for q in options.qualities}
+    directs = {q: RenderSet("direct render") for q in options.qualities}
     _render_directs(scene, options, out, best, directs[best], True, runner, log)
-    suns = {q: SunRenders() for q in options.qualities}
+    suns = {q: RenderSet("sun render") for q in options.qualities}
     if options.sun:
         render_sun(scene, options, out, best, suns[best], True, runner, log)
 
@@ -329,7 +303,7 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
         if options.sun:
             render_sun(scene, options, out, quality, suns[quality], False, runner, log)
             sun_noise += sun_noise_cases(options, quality, suns, best)
-        direct_seconds = directs[quality].exact_seconds()
+        direct_seconds = directs[quality].seconds("exact")
         for order in options.orders:
             bake_options = quality_options(options, out, quality, order)
             log(f"bake {quality} order {order}: {(order + 1) ** 2} sky images + overcast")

@@ -57,7 +57,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -76,10 +75,10 @@ from povsky.images import read_exr
 from povsky.metrics import compare
 from povsky.pov.lights import Light, sun_light
 from povsky.pov.runner import JobRunner
-from povsky.report.common import aggregate, composite, metrics_of, quality_options
+from povsky.report.common import RenderSet, aggregate, composite, metrics_of, quality_options
 from povsky.report.options import Log, ReportOptions, day_suns
 
-__all__ = ["SUN_SOURCES", "SunRenders", "analyse_sun", "key_suns", "lit_suns", "noise_cases",
+__all__ = ["SUN_SOURCES", "analyse_sun", "key_suns", "lit_suns", "noise_cases",
            "render_sun", "sun_info", "sun_row", "sun_skies"]
 
 #: Error sources with the sun (JSON key prefixes), in column order.
@@ -113,31 +112,6 @@ def key_suns(sun: tuple[float, float], spacing: float
 SunKey = tuple  # ("D", i) | ("T" | "B", i, place) | ("exact" | "poly:N", i, b)
 
 
-@dataclass
-class SunRenders:
-    """The sun's renders of one quality: image paths and records by key, and timings."""
-
-    paths: dict[SunKey, Path] = field(default_factory=dict)
-    records: dict[SunKey, dict] = field(default_factory=dict)
-    steps: list[dict] = field(default_factory=list)
-    _cache: dict[Path, np.ndarray] = field(default_factory=dict)
-
-    def image(self, key: SunKey) -> np.ndarray:
-        path = self.paths[key]
-        if path not in self._cache:
-            self._cache[path] = read_exr(path, what="sun render")
-        return self._cache[path]
-
-    def seconds(self, role: str) -> float:
-        """Mean render seconds of the records of one role (``D``, ``T``, ``B``, ``exact``)."""
-        secs = {r["key"]: r["seconds"] for k, r in self.records.items() if k[0] == role}
-        return float(np.mean(list(secs.values()))) if secs else float("nan")
-
-    def unique_records(self, exclude: tuple[str, ...] = ()) -> list[dict]:
-        return list({r["key"]: r for k, r in self.records.items()
-                     if k[0] not in exclude}.values())
-
-
 def _lights(options: ReportOptions, bake_options, exact_only: bool) -> dict[SunKey, Light]:
     lights: dict[SunKey, Light] = {}
     for i in lit_suns(options):
@@ -161,7 +135,7 @@ def _lights(options: ReportOptions, bake_options, exact_only: bool) -> dict[SunK
 
 
 def render_sun(scene: Path, options: ReportOptions, out: Path, quality: str,
-               renders: SunRenders, exact_only: bool, runner: JobRunner | None,
+               renders: RenderSet, exact_only: bool, runner: JobRunner | None,
                log: Log) -> None:
     """Render (or reuse) the sun's images of one quality into ``renders``; ``exact_only``:
     only the ground truth (direct exact sky + sun)."""
@@ -185,13 +159,8 @@ def render_sun(scene: Path, options: ReportOptions, out: Path, quality: str,
             records, timings = ensure_images(ctx, [v for _, v in group], runner,
                                              what=f"{what} ({quality}, {label})",
                                              frames_per_process=per_process)
-            for (key, _light), rec in zip(group, records, strict=True):
-                renders.records[key] = rec
-                renders.paths[key] = ctx.directory / rec["file"]
-            renders.steps.append({"what": f"{what}, {label}",
-                                  "renders": len({r["key"] for r in records}),
-                                  "rendered": timings["rendered"], "reused": timings["reused"],
-                                  "wall_seconds": float(timings["wall_seconds"])})
+            renders.add(ctx.directory, [k for k, _ in group], records, timings,
+                        f"{what}, {label}", len({r["key"] for r in records}))
             log(f"{what} at {quality}, {label}: {timings['rendered']} rendered, "
                 f"{timings['reused']} reused, {timings['wall_seconds']:.1f} s")
 
@@ -202,7 +171,7 @@ def _case_head(options: ReportOptions, quality: str, i: int, sky_name: str, b: f
             "b": b}
 
 
-def noise_cases(options: ReportOptions, quality: str, renders: dict[str, SunRenders],
+def noise_cases(options: ReportOptions, quality: str, renders: dict[str, RenderSet],
                 best: str) -> list[dict]:
     """``sun_noise``: direct exact sky + sun at ``quality`` vs at ``best``, per lit case."""
     cases = []
@@ -216,7 +185,7 @@ def noise_cases(options: ReportOptions, quality: str, renders: dict[str, SunRend
 
 
 def analyse_sun(options: ReportOptions, quality: str, order: int, bake_: Bake,
-                basis: np.ndarray, renders: dict[str, SunRenders], best: str,
+                basis: np.ndarray, renders: dict[str, RenderSet], best: str,
                 sky_cases: list[dict]) -> list[dict]:
     """The sun's cases of one bake (order, quality): every lit sun x sky with a beam."""
     here, truth = renders[quality], renders[best]
@@ -259,7 +228,7 @@ def analyse_sun(options: ReportOptions, quality: str, order: int, bake_: Bake,
     return cases
 
 
-def time_compose_sun(bake_: Bake, basis: np.ndarray, renders: SunRenders, frames: int,
+def time_compose_sun(bake_: Bake, basis: np.ndarray, renders: RenderSet, frames: int,
                      spacing: float, repeats: int = 3) -> tuple[float, int]:
     """Seconds per frame of composing a day of ``frames`` suns with the sun, and the day's
     bounced-light keys: image weights, the sun's weights, ``weights @ [basis; T; B]`` and
@@ -298,7 +267,7 @@ def time_compose_sun(bake_: Bake, basis: np.ndarray, renders: SunRenders, frames
 
 
 def sun_row(options: ReportOptions, cases: list[dict], noise: list[dict],
-            renders: SunRenders, bake_: Bake, basis: np.ndarray, bake_seconds: float,
+            renders: RenderSet, bake_: Bake, basis: np.ndarray, bake_seconds: float,
             load_seconds: float) -> dict:
     """The sun's part of one order x quality row: mean errors and the day's cost."""
     row = aggregate(cases, SUN_SOURCES) | aggregate(noise, ("sun_noise",))
