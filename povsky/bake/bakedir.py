@@ -10,6 +10,7 @@ needs only ``weights @ basis`` (eq. 4 / eq. 12).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
@@ -49,6 +50,7 @@ class Bake:
     _spec: object | None = field(default=None, repr=False)
     _sun_basis: np.ndarray | None = field(default=None, repr=False)
     _escape: tuple | None = field(default=None, repr=False)
+    _hashes: dict | None = field(default=None, repr=False)
 
     # -- shape ---------------------------------------------------------------------------
     @property
@@ -89,9 +91,36 @@ class Bake:
             self._basis = basis
         return self._basis
 
+    @property
+    def pixel_hashes(self) -> dict[Path, str]:
+        """Every image file the manifest lists (basis, sun, escape) -> its recorded
+        ``pixel_sha256`` (entries of bakes that recorded none are left out)."""
+        if self._hashes is None:
+            entries = list(self.images)
+            sun = self.sun or {}
+            entries += [e for e in sun.get("direct", []) if isinstance(e, dict)]
+            for e in sun.get("indirect", []):
+                entries += [e[part] for part in ("total", "bare")
+                            if isinstance(e, dict) and isinstance(e.get(part), dict)]
+            escape = self.escape or {}
+            entries += [escape[part] for part in ("direction", "throughput")
+                        if isinstance(escape.get(part), dict)]
+            self._hashes = {self._sun_path(e): str(e["pixel_sha256"]) for e in entries
+                            if isinstance(e.get("file"), str) and e.get("pixel_sha256")}
+        return self._hashes
+
     def _read_image(self, path: Path, label: str, what: str) -> np.ndarray:
-        """One of the bake's images as (H*W*3,) float32: this bake's size, finite pixels."""
+        """One of the bake's images as (H*W*3,) float32: this bake's size, finite pixels, and
+        the pixels the bake recorded (``pixel_sha256``): a file replaced by another image,
+        even a valid one of the right size, is refused."""
         img = read_exr(path, what=what)
+        expected = self.pixel_hashes.get(path)
+        if expected is not None:
+            got = hashlib.sha256(np.ascontiguousarray(img, dtype=np.float32).tobytes())
+            if got.hexdigest() != expected:
+                raise PovskyError(f"{label} {path} does not hold the pixels this bake rendered "
+                                  f"(its pixel hash differs from {self.path / 'manifest.json'}:"
+                                  f" the file was replaced or changed); {_RERUN}")
         if img.shape != (self.height, self.width, 3):
             raise PovskyError(
                 f"{label} {path} is {img.shape[1]}x{img.shape[0]}, expected "

@@ -34,8 +34,10 @@ from povsky.bake.context import (
 from povsky.bake.progress import RenderProgress
 from povsky.errors import PovskyError
 from povsky.pov.lights import Light
+from povsky.pov.parsecheck import original_parse_error, to_user_paths
 from povsky.pov.quality import Quality
 from povsky.pov.runner import JobRunner, LocalRunner, RenderJob, RenderResult
+from povsky.pov.safepaths import library_links, relative_name
 from povsky.pov.skysdl import light_include_sdl
 from povsky.pov.templates import fill
 
@@ -72,10 +74,12 @@ def _render_files(ctx: BakeContext, name: str, label: str, lamps: bool, light_re
     scene_ref = ctx.rewritten_main.relative_to(sdl).as_posix()
     atomic.write_text(wrapper, fill("wrapper.pov", description=label, lamps=int(lamps),
                                     scene=scene_ref, light=light_ref))
-    library = [ctx.scene.resolve().parent, *map(Path.resolve, map(Path, ctx.options.library_paths))]
+    # povray runs in sdl/ with relative, ASCII-safe names only (povsky.pov.safepaths)
+    library = library_links(sdl, [ctx.scene.resolve().parent,
+                                  *map(Path.resolve, map(Path, ctx.options.library_paths))])
     atomic.write_text(ini, fill(
         "render.ini", description=label, input=wrapper.name,
-        output=output, width=width * factor, height=height * factor,
+        output=relative_name(output, sdl), width=width * factor, height=height * factor,
         library_paths="\n".join(f'Library_Path="{p}"' for p in library), animation=animation))
     ctx.image_dir.mkdir(parents=True, exist_ok=True)
     return ini
@@ -88,7 +92,7 @@ def _job(ctx: BakeContext, light: Light, key: str) -> RenderJob:
     ini = _render_files(ctx, key, label, light.lamps, light_file.name, partial)
     partial.unlink(missing_ok=True)
     passes = _pretrace_passes(ctx.options.quality) + 1 if light.radiosity else 1
-    return RenderJob(key=key, label=label, ini=ini, cwd=ctx.sdl_dir, output=partial,
+    return RenderJob(key=key, label=label, ini=Path(ini.name), cwd=ctx.sdl_dir, output=partial,
                      log=ctx.directory / "logs" / f"{key}.log", passes=passes)
 
 
@@ -142,7 +146,7 @@ def _batch_job(ctx: BakeContext, group: Sequence[tuple[Light, str]]) -> RenderJo
                         ctx.image_dir / f"{name}.partial-.exr", animation)
     passes = sum(_pretrace_passes(ctx.options.quality) + 1 if light.radiosity else 1
                  for light, _ in group)
-    return RenderJob(key=name, label=label, ini=ini, cwd=ctx.sdl_dir, output=outputs[-1],
+    return RenderJob(key=name, label=label, ini=Path(ini.name), cwd=ctx.sdl_dir, output=outputs[-1],
                      log=ctx.directory / "logs" / f"{name}.log", passes=passes)
 
 
@@ -187,6 +191,39 @@ def _transient_failure(result: RenderResult) -> bool:
     except OSError:
         return False
     return any(marker in text for marker in _TRANSIENT_MARKERS)
+
+
+def _remove_partials(ctx: BakeContext, job: RenderJob, group: Sequence) -> None:
+    """Delete what a failed povray run left in ``images/`` (its partial frames)."""
+    outputs = [job.output] if len(group) == 1 else _batch_outputs(ctx, job.key, len(group))
+    for path in outputs:
+        path.unlink(missing_ok=True)
+        path.with_suffix(".pov-state").unlink(missing_ok=True)  # POV-Ray's trace state
+
+
+def render_failure(ctx: BakeContext, result: RenderResult) -> str:
+    """The message for a failed render, naming the user's files and lines, not the copies.
+
+    A parse error is checked against the user's untouched scene (:mod:`povsky.pov.parsecheck`):
+    if plain POV-Ray stops there too, it is the user's error at their file:line; if not,
+    povsky's rewrite broke the scene, and the message says so."""
+    library = [ctx.scene.resolve().parent, *map(Path.resolve, map(Path, ctx.options.library_paths))]
+    message = to_user_paths(result.message, ctx.copies, library)
+    try:
+        log = result.job.log.read_text(errors="replace")
+    except OSError:
+        log = ""
+    where = f"\n  full POV-Ray log: {result.job.log}"
+    if "Parse Error" not in log and "parse error" not in message:
+        return f"rendering {result.job.label} failed: {message}{where}"
+    own = original_parse_error(ctx.scene, ctx.options.library_paths)
+    if own is not None:
+        return (f"{own}\n  the scene does not parse in POV-Ray itself (povsky's copy stops at "
+                "the same place): fix it there and run povsky again")
+    return (f"rendering {result.job.label} failed: povsky's rewritten copy of the scene does "
+            f"not parse, though the scene itself does: {message}\n  this is a povsky bug; "
+            "please report it with the scene (`povsky inspect SCENE` lists what the rewrite "
+            f"changes; --lights drop changes less){where}")
 
 
 def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner | None = None,
@@ -241,9 +278,8 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
                         if attempt < TRANSIENT_RETRIES and _transient_failure(result):
                             retry.append(result.job.key)
                             continue
-                        raise PovskyError(f"rendering {result.job.label} failed: "
-                                          f"{result.message}\n  full POV-Ray log: "
-                                          f"{result.job.log}")
+                        _remove_partials(ctx, result.job, jobs[result.job.key][1])
+                        raise PovskyError(render_failure(ctx, result))
                     group = jobs[result.job.key][1]
                     outputs = ([result.job.output] if len(group) == 1 else
                                _batch_outputs(ctx, result.job.key, len(group)))

@@ -12,6 +12,7 @@ import contextlib
 import functools
 import hashlib
 import json
+import weakref
 from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -118,6 +119,10 @@ class BakeContext:
     #: lamp reasons) and the design povsky's sun takes (``--scene-sun replace``), if any
     scene_suns: SunSearch | None = None
     sun_style: SunStyle | None = None
+    #: the rewritten copies' names (relative to ``sdl/``) -> the user's files (same lines)
+    copies: dict[str, Path] = field(default_factory=dict)
+    #: this context's hold on the bake directory's lock (shared by its copies; see prepare)
+    lock_hold: object | None = field(default=None, repr=False, compare=False)
 
     @property
     def sdl_dir(self) -> Path:
@@ -192,17 +197,17 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
     polynomial = fit_indicatrix(lambda t: indicatrix(sky, t), options.order, options.fit)
     directions = get_directions(options.direction_set, options.order)
     directory = (Path(options.out) if options.out else default_bake_dir(scene)).absolute()
-    try:
-        directory.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise PovskyError(f"--out: cannot create {directory}: {exc.strerror}") from None
     mode = check_mode(options.scene_sun)
+    # nothing is written into the bake directory before its lock is held: a second bake of
+    # another scene into it must not replace the SDL a running bake renders from
+    hold = LockHold(directory)
     suns = find_scene_suns(analysis, cache_dir=directory / "sdl")
     rewritten = rewrite(analysis, directory / "sdl", options.lights, removed=suns.removed(mode))
     return BakeContext(scene=scene, options=options, analysis=suns.for_bake(analysis, mode),
                        frame=frame, directory=directory, rewritten_main=Path(rewritten.main),
                        povray_version=povray_version(), sky=sky, polynomial=polynomial,
-                       directions=directions, scene_suns=suns, sun_style=suns.style(mode))
+                       directions=directions, scene_suns=suns, sun_style=suns.style(mode),
+                       copies=dict(rewritten.copies), lock_hold=hold)
 
 
 def basis_lights(ctx: BakeContext) -> list[Light]:
@@ -220,7 +225,8 @@ def existing_record(ctx: BakeContext, key: str) -> dict | None:
     try:
         record = json.loads(ctx.record_path(key).read_text())
         path = ctx.directory / record["file"]
-        if path.is_file() and sha256_file(path) == record["sha256"]:
+        if (record["key"] == key and path.is_file()
+                and sha256_file(path) == record["sha256"]):
             return record
     except (OSError, ValueError, KeyError, TypeError):
         pass
@@ -238,20 +244,50 @@ def locked(directory: Path) -> Iterator[None]:
         lock.release()
 
 
+#: the bake-directory locks this process holds, by directory: a lock is re-entrant within
+#: one process (prepare holds it for its context, the bake and its stages nest inside)
+_HELD: dict[Path, FileLock] = {}
+
+
 def acquire_lock(directory: Path) -> FileLock:
-    """Take the bake directory's lock now (PovskyError if another bake holds it) and remove
-    the partial images a killed run left behind."""
-    Path(directory).mkdir(parents=True, exist_ok=True)
-    lock = FileLock(str(directory / "lock"), timeout=0)
+    """Take the bake directory's lock now (PovskyError if another process holds it) and, when
+    this process did not hold it yet, remove the partial images a killed run left behind.
+
+    The lock is re-entrant within a process: each ``acquire_lock`` is matched by one
+    ``release()`` of the returned lock, and the lock is free when the last one is released.
+    """
+    directory = Path(directory).absolute()
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise PovskyError(f"--out: cannot create {directory}: {exc.strerror}") from None
+    lock = _HELD.setdefault(directory, FileLock(str(directory / "lock"), timeout=0))
+    first = not lock.is_locked
     try:
         lock.acquire()
     except Timeout:
         raise PovskyError(f"{directory}: another povsky bake is running in this directory; "
                           f"wait for it to finish (lock: {directory / 'lock'})") from None
-    # partial renders of a run that was killed (nothing else writes here while we hold the lock)
-    for stale in (Path(directory) / "images").glob("*.partial*"):
-        stale.unlink(missing_ok=True)
+    except OSError as exc:
+        raise PovskyError(f"{directory}: cannot take the bake's lock "
+                          f"({directory / 'lock'}: {exc.strerror or exc})") from None
+    if first:  # partial renders of a run that was killed (nothing else writes here now)
+        for stale in (directory / "images").glob("*.partial*"):
+            stale.unlink(missing_ok=True)
     return lock
+
+
+class LockHold:
+    """One hold on a bake directory's lock, released when the last reference goes (a
+    :class:`BakeContext` and its ``dataclasses.replace`` copies share one) or on
+    :meth:`release`."""
+
+    def __init__(self, directory: Path):
+        self.lock = acquire_lock(directory)
+        self._finalizer = weakref.finalize(self, self.lock.release)
+
+    def release(self) -> None:
+        self._finalizer()
 
 
 def options_record(ctx: BakeContext) -> dict:

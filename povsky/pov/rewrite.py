@@ -66,6 +66,7 @@ from povsky import atomic
 from povsky.errors import PovskyError
 from povsky.pov.analysis import Block, SceneAnalysis
 from povsky.pov.includes import resolve_include
+from povsky.pov.safepaths import is_safe
 from povsky.pov.tokenizer import eval_literal, tokenize
 
 __all__ = ["Change", "Plan", "RewrittenScene", "rewrite", "plan", "block_key", "LAMPS_SWITCH"]
@@ -75,6 +76,8 @@ Lights = Literal["keep", "drop"]
 #: The identifier the driver declares: 0 in sky layers, 1 in the lamps layer.
 LAMPS_SWITCH = "POVSKY_LAMPS"
 EXT_DIR = "povsky_ext"
+#: the main file's copy when its own name is not one POV-Ray can take in an #include
+MAIN_COPY = "povsky_main.pov"
 
 _LAMP_ON = f" #if ({LAMPS_SWITCH}) "
 _LAMP_OFF = " #else <0,0,0> color rgb 0 #end "
@@ -138,6 +141,8 @@ class RewrittenScene:
     out_dir: Path
     library_paths: tuple[Path, ...]
     changes: list[Change]
+    #: each copy's name relative to ``out_dir`` -> the user's file it copies (same lines)
+    copies: dict[str, Path] = field(default_factory=dict)
 
 
 def _removed(kind: str, original: bytes) -> str:
@@ -154,7 +159,10 @@ def _destinations(analysis: SceneAnalysis) -> dict[Path, str]:
     main_key = analysis.main.resolve()
     for path in analysis.files:
         if path == main_key:
-            dest[path] = analysis.main.name
+            # the driver's wrapper #includes the main copy by name: POV-Ray takes only
+            # ASCII names there (povsky.pov.safepaths)
+            name = analysis.main.name
+            dest[path] = name if is_safe(name) and not name.startswith(EXT_DIR) else MAIN_COPY
         elif path.is_relative_to(analysis.scene_dir):
             dest[path] = path.relative_to(analysis.scene_dir).as_posix()
         else:
@@ -343,4 +351,5 @@ def rewrite(analysis: SceneAnalysis, out_dir: Path, lights: Lights, *,
         out_dir=out_dir,
         library_paths=(analysis.scene_dir, *analysis.library_paths),
         changes=p.changes,
+        copies={rel: src for src, rel in p.dest.items()},
     )

@@ -37,7 +37,8 @@ from povsky import atomic
 from povsky.pov.analysis import Block, SceneAnalysis
 from povsky.pov.lightbody import Body, Transform
 from povsky.pov.rewrite import rewrite
-from povsky.pov.runner import povray_binary, povray_version
+from povsky.pov.runner import die_with_parent, povray_binary, povray_version
+from povsky.pov.safepaths import library_links
 from povsky.pov.tokenizer import Token
 
 __all__ = ["ProbeItem", "camera_probe_sdl", "light_probe_sdl", "parse_probe", "run_probe"]
@@ -215,9 +216,9 @@ def _probe_once(analysis: SceneAnalysis, items: Sequence[ProbeItem]) -> tuple[st
             f'#include "{scene.main.relative_to(out).as_posix()}"\n'
             f'#debug "\\n{_TAG} end done\\n"\n#error "{_END_MARK}"\n')
         cmd = [povray_binary(), f"+I{wrapper.name}", "-D", "-F", "+W1", "+H1",
-               "Work_Threads=1", *(f"+L{p}" for p in scene.library_paths)]
+               "Work_Threads=1", *(f"+L{p}" for p in library_links(out, scene.library_paths))]
         proc = subprocess.run(cmd, cwd=out, capture_output=True, text=True, errors="replace",
-                              check=False)
+                              check=False, preexec_fn=die_with_parent())
     text = proc.stdout + "\n" + proc.stderr
     return text, f"{_TAG} end done" in text
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import subprocess
 import sys
@@ -166,8 +167,14 @@ def test_ctrl_c_stops_children_and_keeps_finished_images(open_scene, tmp_path):
     assert len(finished) >= 1
     assert not (out / "manifest.json").exists()
     time.sleep(0.2)
-    leftover = subprocess.run(["pgrep", "-f", str(out)], capture_output=True, text=True)
-    assert leftover.stdout.strip() == "", "povray children still running"
+    leftover = []  # povray runs inside the bake's sdl/ with relative names: find it by cwd
+    for proc_dir in Path("/proc").glob("[0-9]*"):
+        try:
+            if Path(os.readlink(proc_dir / "cwd")).is_relative_to(out):
+                leftover.append(proc_dir.name)
+        except OSError:
+            continue
+    assert leftover == [], "povray children still running"
     resumed = subprocess.run(cmd, capture_output=True, text=True)
     assert resumed.returncode == 0, resumed.stderr
     assert f"{len(finished)} reused" in resumed.stderr

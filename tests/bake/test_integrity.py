@@ -1,0 +1,111 @@
+"""A bake directory never holds, or composes from, an image that does not match its key.
+
+Real povray, tiny renders: a second bake of *another* scene with the same file name into a
+running bake's directory is refused before it writes anything, the running bake's images equal
+a clean bake's pixel for pixel, and an image replaced by another valid file is refused when the
+bake is loaded (pixel hashes).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from povsky.bake.bakedir import load_bake
+from povsky.bake.context import BakeOptions, prepare
+from povsky.errors import PovskyError
+from povsky.images import read_exr, write_exr
+from povsky.pov.quality import get_quality
+
+pytestmark = pytest.mark.povray
+SCENES = Path(__file__).resolve().parents[1] / "scenes"
+ROOM = SCENES / "basic" / "room.pov"
+
+
+def _other_room(folder: Path) -> Path:
+    """A different scene with the same file name as ``ROOM`` (a red floor)."""
+    folder.mkdir(parents=True, exist_ok=True)
+    text = ROOM.read_text().replace("pigment { color White * 0.7 }", "pigment { rgb <0.9,0,0> }")
+    assert text != ROOM.read_text()
+    (folder / ROOM.name).write_text(text)
+    return folder / ROOM.name
+
+
+def _bake_cmd(scene: Path, out: Path) -> list[str]:
+    return [sys.executable, "-m", "povsky.cli", "bake", str(scene), "--size", "32x24",
+            "--quality", "draft", "--order", "2", "--full", "--jobs", "1", "--out", str(out),
+            "--quiet"]
+
+
+def _pixel_hashes(out: Path) -> dict[str, str]:
+    manifest = json.loads((out / "manifest.json").read_text())
+    return {image["key"]: image["pixel_sha256"] for image in manifest["images"]}
+
+
+def test_a_locked_directory_gets_nothing_written(tmp_path):
+    out = tmp_path / "bake"
+    out.mkdir()
+    holder = subprocess.Popen(
+        [sys.executable, "-c", textwrap.dedent(f"""
+            import sys, time
+            from filelock import FileLock
+            lock = FileLock({str(out / 'lock')!r}); lock.acquire()
+            print('held', flush=True); time.sleep(60)""")],
+        stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        options = BakeOptions(size=(16, 12), quality=get_quality("draft"), order=1, out=out,
+                              quiet=True)
+        with pytest.raises(PovskyError, match="another povsky bake is running"):
+            prepare(_other_room(tmp_path / "other"), options)
+        assert sorted(p.name for p in out.iterdir()) == ["lock"]  # no sdl/, images/, logs/
+    finally:
+        holder.kill()
+        holder.wait()
+
+
+def test_second_bake_of_another_scene_is_refused_and_the_first_stays_right(tmp_path):
+    shared, clean = tmp_path / "shared", tmp_path / "clean"
+    subprocess.run(_bake_cmd(ROOM, clean), check=True, capture_output=True, timeout=300)
+    first = subprocess.Popen(_bake_cmd(ROOM, shared), stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and not list((shared / "logs").glob("*.log")):
+        time.sleep(0.01)  # the first bake is rendering
+    sdl_before = {p.name: p.read_bytes() for p in (shared / "sdl").glob("*.pov")}
+    second = subprocess.run(_bake_cmd(_other_room(tmp_path / "other"), shared),
+                            capture_output=True, text=True, timeout=120)
+    assert second.returncode != 0
+    assert "another povsky bake is running" in second.stderr
+    assert {p.name: p.read_bytes() for p in (shared / "sdl").glob("*.pov")} == sdl_before
+    assert first.wait(timeout=300) == 0, first.stderr.read()
+    assert _pixel_hashes(shared) == _pixel_hashes(clean)
+    load_bake(shared)  # every image matches its recorded pixels
+
+
+def test_a_replaced_image_is_refused_on_load(tmp_path):
+    out = tmp_path / "bake"
+    subprocess.run(_bake_cmd(ROOM, out), check=True, capture_output=True, timeout=300)
+    manifest = json.loads((out / "manifest.json").read_text())
+    victim = out / manifest["images"][0]["file"]
+    other = out / manifest["images"][1]["file"]
+    # another valid EXR of the right size: the neighbour's pixels, or the same ones brighter
+    write_exr(victim, read_exr(other), half=False)
+    with pytest.raises(PovskyError, match=r"does not hold the pixels.*re-run `povsky bake`") as e:
+        load_bake(out)
+    assert str(victim) in str(e.value)
+    write_exr(victim, np.ones_like(read_exr(other)) * 0.5, half=False)
+    result = subprocess.run([sys.executable, "-m", "povsky.cli", "still", str(out), "--sun",
+                             "180,40", "-o", str(tmp_path / "s.png")],
+                            capture_output=True, text=True, timeout=120)
+    assert result.returncode != 0 and "Traceback" not in result.stderr
+    assert victim.name in result.stderr and not (tmp_path / "s.png").exists()
+    # a re-run of the bake renders the replaced image again and the bake loads
+    subprocess.run(_bake_cmd(ROOM, out), check=True, capture_output=True, timeout=300)
+    load_bake(out)
