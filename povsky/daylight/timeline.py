@@ -6,12 +6,28 @@ math frame (x = east, y = north, z = up) and ``b (F,)`` (1 = clear, 0 = overcast
 :func:`weights_table` and the writers put the resulting weights into JSON/CSV for inspection
 or other tools.
 
-Frame times are ``start + k * step`` in absolute time (so a DST change shows as a jump of the
-clock, not as a missing or doubled frame).  When ``start`` is not given, the range starts at
-sunrise and the first frame is the first whole multiple of the step after local midnight at or
-after sunrise, so the clock reads e.g. 05:45, 06:00, ... .  A frame is *daylight* when the
-sun's centre is above the almanac horizon (:data:`povsky.daylight.sun.HORIZON_DEG`, the sunrise
-definition); others are left out unless ``keep_night``.
+Frame times, and days with a DST change.  ``start`` and ``end`` are read as the local wall
+clock shows them on that date, each turned into one instant; frames are then ``start + k *
+step`` in **real elapsed time** up to the ``end`` instant, and are shown as local wall-clock
+times with that moment's UTC offset.  So a DST change shows as a jump of the clock, never as
+a missing, doubled or extra frame, and the same rule holds for both changes (America/New_York,
+``--start 01:30 --end 03:30 --step 30`` on the spring-forward day: 01:30 EST, 03:00 EDT,
+03:30 EDT; ``--start 00:30 --end 03:30`` on the fall-back day: 00:30, 01:00, 01:30 EDT, 01:00,
+01:30, 02:00, 02:30, 03:00, 03:30 EST).  The frames are evenly spaced in time, which is what
+the sun's motion and a video's frame rate follow.
+
+* A wall-clock time the DST change skips (02:30 on the spring-forward day in New York) does
+  not exist: it is refused with a :class:`PovskyError` naming the option (``--start``,
+  ``--end``; ``--time`` for a still).
+* A wall-clock time the change repeats (01:30 on the fall-back day) means its **first**
+  occurrence (``fold=0``, still on summer time).  Give an aware datetime (e.g. ``01:30-05:00``
+  in a cloudiness CSV, or a ``datetime`` with ``fold=1``) for the second one.
+
+When ``start`` is not given, the range starts at sunrise and the first frame is the first whole
+multiple of the step on the local clock after midnight at or after sunrise, so the clock reads
+e.g. 05:45, 06:00, ... .  A frame is *daylight* when the sun's centre is above the almanac
+horizon (:data:`povsky.daylight.sun.HORIZON_DEG`, the sunrise definition); others are left out
+unless ``keep_night``.
 """
 
 from __future__ import annotations
@@ -29,11 +45,12 @@ from pathlib import Path
 import numpy as np
 
 from povsky import atomic
+from povsky.daylight.frames import math_to_compass
 from povsky.daylight.sun import (
     HORIZON_DEG,
     DaylightTimes,
     check_location,
-    local_datetime,
+    parse_clock,
     parse_date,
     parse_timezone,
     solar_position,
@@ -47,8 +64,10 @@ __all__ = [
     "Timeline",
     "TimelineFrame",
     "build_timeline",
+    "local_time",
     "parse_cloudiness",
     "read_cloudiness_csv",
+    "weight_columns",
     "weights_table",
     "write_weights_json",
     "write_weights_csv",
@@ -114,6 +133,73 @@ class Timeline:
 
 
 # --------------------------------------------------------------------------------------------
+# local wall-clock times on DST days
+
+
+def _wall(t: dt.datetime, day: dt.date) -> str:
+    return f"{t:%H:%M}" if t.date() == day else f"{t:%Y-%m-%d %H:%M}"
+
+
+def _gap_error(local: dt.datetime, option: str) -> PovskyError:
+    """The error for a wall-clock time ``local`` (aware, ``fold=0``) skipped by the zone."""
+    zone = local.tzinfo
+    before, after = local.replace(fold=0).utcoffset(), local.replace(fold=1).utcoffset()
+    naive = local.replace(tzinfo=None)
+    # the transition instant, in (naive - after, naive - before] UTC: bisect on the offset
+    lo = (naive - after).replace(tzinfo=dt.UTC)
+    hi = (naive - before).replace(tzinfo=dt.UTC)
+    while (hi - lo) > dt.timedelta(seconds=1):
+        mid = lo + (hi - lo) / 2
+        if mid.astimezone(zone).utcoffset() == before:
+            lo = mid
+        else:
+            hi = mid
+    hi = hi.replace(microsecond=0)
+    jump_from = (hi + before).replace(tzinfo=None)
+    jump_to = (hi + after).replace(tzinfo=None)
+    day = naive.date()
+    dst_change = local.replace(fold=0).dst() != local.replace(fold=1).dst()
+    why = ("because of the DST change" if dst_change
+           else "because of a change of the time zone's UTC offset")
+    return PovskyError(
+        f"{option}: the local time {naive:%H:%M} does not exist on {day} in "
+        f"{timezone_name(zone)} {why}: the clocks jump from {_wall(jump_from, day)} to "
+        f"{_wall(jump_to, day)}; choose a time before {_wall(jump_from, day)} or from "
+        f"{_wall(jump_to, day)} on"
+    )
+
+
+def _existing(local: dt.datetime, option: str) -> dt.datetime:
+    """``local`` (aware) if its wall-clock time exists in its zone, else the gap error."""
+    back = local.astimezone(dt.UTC).astimezone(local.tzinfo)
+    if back.replace(tzinfo=None) != local.replace(tzinfo=None):
+        raise _gap_error(local.replace(fold=0), option)
+    return local
+
+
+def local_time(
+    date: str | dt.date, clock: str | dt.time, tz: str | dt.tzinfo, option: str = "--time"
+) -> dt.datetime:
+    """The aware datetime of wall-clock ``clock`` (``HH:MM[:SS]``) on ``date`` in ``tz``.
+
+    A time skipped by a DST change is a :class:`PovskyError` naming ``option`` and the jump of
+    the clocks; a repeated one is its first occurrence (``fold=0``, before the clocks go back;
+    a :class:`datetime.time` with ``fold=1`` means the second).
+    """
+    day = parse_date(date)
+    t = parse_clock(clock, option)
+    zone = parse_timezone(tz)
+    return _existing(dt.datetime.combine(day, t.replace(tzinfo=None), tzinfo=zone), option)
+
+
+def _aware(value: dt.datetime, zone: dt.tzinfo, option: str) -> dt.datetime:
+    """A datetime bound: naive ones are wall-clock times in ``zone`` (checked like
+    :func:`local_time`); aware ones keep their instant (and ``fold``), checked in their zone."""
+    local = value.replace(tzinfo=zone) if value.tzinfo is None else value
+    return _existing(local, option)
+
+
+# --------------------------------------------------------------------------------------------
 # cloudiness
 
 
@@ -125,12 +211,17 @@ def _check_b(value: float, what: str) -> float:
     return value
 
 
-def _parse_csv_time(text: str, date: dt.date, tz: dt.tzinfo) -> dt.datetime:
+def _parse_csv_time(text: str, date: dt.date, tz: dt.tzinfo, where: str) -> dt.datetime:
+    """A CSV row's time; ValueError when it is not a time, PovskyError (naming ``where``) when
+    the DST change skips it."""
     s = text.strip()
     if "T" in s or (len(s) > 8 and "-" in s[:10]):
-        t = dt.datetime.fromisoformat(s)
-        return t.replace(tzinfo=tz) if t.tzinfo is None else t
-    return local_datetime(date, s, tz, option="time")
+        return _aware(dt.datetime.fromisoformat(s), tz, where)
+    try:
+        clock = parse_clock(s)
+    except PovskyError:
+        raise ValueError(s) from None
+    return local_time(date, clock, tz, option=where)
 
 
 def read_cloudiness_csv(
@@ -165,8 +256,8 @@ def read_cloudiness_csv(
             continue
         first = False
         try:
-            t = _parse_csv_time(cells[0], day, zone)
-        except (ValueError, PovskyError):
+            t = _parse_csv_time(cells[0], day, zone, where)
+        except ValueError:
             raise PovskyError(
                 f"{where}: {cells[0]!r} is not a time; use HH:MM or an ISO 8601 date-time"
             ) from None
@@ -177,8 +268,12 @@ def read_cloudiness_csv(
         _check_b(b, where)
         s = t.timestamp()
         if secs and s <= secs[-1]:
+            repeated = t.replace(fold=1 - t.fold).utcoffset() != t.utcoffset()
+            hint = ("; a wall-clock time the DST change repeats means its first occurrence, "
+                    "give the second one with its UTC offset (ISO 8601, e.g. "
+                    f"{t.replace(fold=1).isoformat(timespec='minutes')})" if repeated else "")
             raise PovskyError(
-                f"{where}: times must increase ({cells[0]} is not after the row before)"
+                f"{where}: times must increase ({cells[0]} is not after the row before){hint}"
             )
         secs.append(s)
         vals.append(b)
@@ -224,13 +319,33 @@ def _resolve_bound(
     if value is None:
         return None
     if isinstance(value, dt.datetime):
-        return value.replace(tzinfo=zone) if value.tzinfo is None else value
+        return _aware(value, zone, option)
     if isinstance(value, str) and value.strip().lower() in ("sunrise", "sunset"):
         t = sun_times.sunrise if value.strip().lower() == "sunrise" else sun_times.sunset
         if t is None:
             raise PovskyError(f"{option}: there is no {value.strip().lower()} on {day}")
         return t
-    return local_datetime(day, value, zone, option=option)
+    return local_time(day, value, zone, option=option)
+
+
+def _first_on_grid(lo: dt.datetime, midnight: dt.datetime, step: float,
+                   zone: dt.tzinfo) -> dt.datetime:
+    """The first instant at or after ``lo`` whose local clock reads a whole multiple of
+    ``step`` minutes after ``midnight`` (counted on the wall clock, so 05:45, 06:00 on a DST
+    day too); a multiple the DST change skips moves on with the clock, a repeated one is taken
+    in whichever occurrence is not before ``lo``."""
+    lo_wall = lo.astimezone(zone).replace(tzinfo=None)
+    mid_wall = midnight.astimezone(zone).replace(tzinfo=None)
+    step_td = dt.timedelta(minutes=step)
+    k = math.ceil((lo_wall - mid_wall).total_seconds() / (step * 60.0) - 1e-9)
+    lo_utc = lo.astimezone(dt.UTC)
+    while True:
+        wall = mid_wall + k * step_td
+        for fold in (0, 1):
+            t = wall.replace(tzinfo=zone, fold=fold).astimezone(dt.UTC)
+            if t >= lo_utc - dt.timedelta(microseconds=1):
+                return t.astimezone(zone)
+        k += 1
 
 
 def build_timeline(
@@ -249,10 +364,16 @@ def build_timeline(
     pressure: float | None = None,
     temperature: float | None = None,
     delta_t: float | None = None,
+    start_option: str = "--start",
+    end_option: str = "--end",
 ) -> Timeline:
     """Frames from ``start`` to ``end`` (default sunrise to sunset) every ``step_minutes``.
 
-    ``start``/``end`` are ``HH:MM`` local times, ``"sunrise"``/``"sunset"``, or datetimes.
+    ``start``/``end`` are ``HH:MM`` local times, ``"sunrise"``/``"sunset"``, or datetimes
+    (naive ones in ``tz``).  Frames step in real elapsed time from the ``start`` instant to
+    the ``end`` instant; a local time skipped by a DST change is refused, a repeated one is
+    its first occurrence (see the module docstring).  Errors about them name
+    ``start_option``/``end_option`` (``--time`` for a still at one time).
     Polar day: the whole local day (with a note).  Polar night: :class:`PovskyError`
     ("no daylight ..."), unless ``keep_night`` (then the whole, dark day).
     ``cloudiness``: a constant b in [0, 1] or a path to a ``time,b`` CSV.
@@ -274,8 +395,8 @@ def build_timeline(
     notes = list(sun_times.notes)
     where = f"{lat:g}, {lon:g}"
 
-    t_start = _resolve_bound(start, day, zone, "--start", sun_times)
-    t_end = _resolve_bound(end, day, zone, "--end", sun_times)
+    t_start = _resolve_bound(start, day, zone, start_option, sun_times)
+    t_end = _resolve_bound(end, day, zone, end_option, sun_times)
     if sun_times.kind == "polar_night" and not keep_night:
         raise PovskyError(
             f"no daylight on {day} at {where}: the sun stays below the horizon all day "
@@ -285,26 +406,29 @@ def build_timeline(
     step_td = dt.timedelta(minutes=step)
     if t_start is None:
         lo = sun_times.day_start if sun_times.day_start is not None else sun_times.midnight
-        # first whole multiple of the step after local midnight at or after `lo`
-        since = (lo - sun_times.midnight).total_seconds()
-        k = math.ceil(since / (step * 60.0) - 1e-9)
-        t_start = sun_times.midnight + k * step_td
+        t_start = _first_on_grid(lo, sun_times.midnight, step, zone)
     if t_end is None:
         t_end = sun_times.day_end if sun_times.day_end is not None else sun_times.next_midnight
         if t_end == sun_times.next_midnight:
             t_end = t_end - dt.timedelta(seconds=1)  # the next midnight belongs to the next day
         if sun_times.kind == "polar_day":
             notes.append("polar day: using the whole day")
-    if t_start > t_end:
+    # real elapsed time: compare and subtract in UTC (aware datetimes of one zone compare and
+    # subtract by their wall clocks, which is off by the DST jump on a DST day)
+    t0 = t_start.astimezone(dt.UTC)
+    t1 = t_end.astimezone(dt.UTC)
+    if t0 > t1:
+        a, b_ = t_start.astimezone(zone), t_end.astimezone(zone)
+        tag = a.tzname() != b_.tzname() or a.utcoffset() != b_.utcoffset()
+        fmt = "%H:%M %Z" if tag else "%H:%M"
         raise PovskyError(
-            f"--start {t_start.astimezone(zone):%H:%M} is after --end "
-            f"{t_end.astimezone(zone):%H:%M}; the start must come before the end"
+            f"{start_option} {a.strftime(fmt)} is after {end_option} {b_.strftime(fmt)}; "
+            "the start must come before the end"
         )
-    span = (t_end - t_start).total_seconds()
+    span = (t1 - t0).total_seconds()
     n = int(math.floor(span / (step * 60.0) + 1e-9)) + 1
     if n > 1_000_000:
         raise PovskyError(f"--step: {step_minutes} minutes gives {n} frames; use a larger step")
-    t0 = t_start.astimezone(dt.UTC)
     times = [(t0 + i * step_td).astimezone(zone) for i in range(n)]
 
     pos = solar_position(times, lat, lon, **spa)
@@ -339,17 +463,83 @@ def _iso(t: dt.datetime | None) -> str | None:
     return None if t is None else t.isoformat(timespec="seconds")
 
 
+#: Kinds whose ``direction`` is a key sun (the sun pass's bounced-light images), not a sky one.
+_SUN_KINDS = ("sun-total", "sun-bare")
+
+
+def _relative_file(file, root: Path | None) -> str | None:
+    """A manifest ``file`` relative to the bake directory ``root`` (POSIX separators)."""
+    if file is None:
+        return None
+    f = Path(str(file))
+    if root is not None and f.is_absolute():
+        for base in (Path(root), Path(root).resolve()):
+            try:
+                return f.relative_to(base).as_posix()
+            except ValueError:
+                continue
+    return f.as_posix()
+
+
+def _column_name(kind: str | None, j: int, nth: int, repeats: bool) -> str:
+    if not kind:
+        return f"w{j}"
+    name = "w_" + str(kind).replace("-", "_")
+    return f"{name}{nth}" if kind == "sky" or repeats else name
+
+
+def weight_columns(images: Sequence[dict | str], root: str | os.PathLike | None = None
+                   ) -> list[dict]:
+    """A label per weight column, from the bake's image entries (manifest ``images``, in
+    weight-column order, or just their kinds).
+
+    Each label: ``index``; ``name`` (the CSV header: ``w_sky0``, ``w_sky1``, ...,
+    ``w_overcast``, ``w_lamps``; kinds that repeat are numbered, ``-`` becomes ``_``);
+    ``kind``; ``key``; ``file`` relative to the bake directory ``root``; ``direction`` (the
+    math-frame unit vector, x = east, y = north, z = up, or None) with ``azimuth`` (deg east of
+    north) and ``elevation`` (deg), and ``direction_of``: ``"sky basis"`` for a sky image's
+    basis direction, ``"key sun"`` for the sun pass's images (``sun-total``, ``sun-bare``).
+    """
+    entries = [im if isinstance(im, dict) else {"kind": im} for im in images]
+    kinds = [e.get("kind") for e in entries]
+    seen: dict = {}
+    root_path = None if root is None else Path(root)
+    cols: list[dict] = []
+    for j, e in enumerate(entries):
+        kind = kinds[j]
+        nth = seen.get(kind, 0)
+        seen[kind] = nth + 1
+        d = e.get("direction")
+        col = {"index": j, "name": _column_name(kind, j, nth, kinds.count(kind) > 1),
+               "kind": kind, "key": e.get("key"), "file": _relative_file(e.get("file"), root_path),
+               "direction": None, "azimuth": None, "elevation": None, "direction_of": None}
+        if d is not None:
+            v = np.asarray(d, dtype=float).reshape(3)
+            az, el = math_to_compass(v)
+            col.update(direction=[float(x) for x in v], azimuth=round(float(az), 4),
+                       elevation=round(float(el), 4),
+                       direction_of="key sun" if kind in _SUN_KINDS else "sky basis")
+        cols.append(col)
+    return cols
+
+
 def weights_table(
     timeline: Timeline,
     weights: np.ndarray,
-    images: Sequence[dict] | None = None,
+    images: Sequence[dict | str] | None = None,
+    *,
+    root: str | os.PathLike | None = None,
     **extra,
 ) -> dict:
     """The per-frame weights as a JSON-ready dict.
 
-    ``{"date", "place": {...}, "sunrise", "sunset", "images": [...], "frames": [{"time": ISO
-    8601 with UTC offset, "azimuth": deg east of north, "elevation": apparent deg, "b",
-    "weights": [...]}]}``; ``images`` (e.g. the manifest's entries) label the weight columns.
+    ``{"date", "place": {...}, "sunrise", "sunset", "images": [...], "columns": [...],
+    "frames": [{"time": ISO 8601 local time with its UTC offset, "azimuth": deg east of north,
+    "elevation": apparent deg, "b", "weights": [...]}]}``.  ``images`` (the bake's manifest
+    entries in weight-column order) label the weight columns: ``images`` keeps their
+    ``kind``/``direction``/``key``/``file``; ``columns`` (:func:`weight_columns`) says per
+    column its CSV name, kind, key, file relative to the bake directory ``root`` and direction
+    as azimuth/elevation, so the numbers can be used without the manifest (``"bake"``: ``root``).
     """
     w = np.asarray(weights, dtype=float)
     if w.ndim != 2 or w.shape[0] != len(timeline):
@@ -359,7 +549,11 @@ def weights_table(
         if len(images) != w.shape[1]:
             raise ValueError(f"{len(images)} images for {w.shape[1]} weight columns")
         for im in images:
+            im = im if isinstance(im, dict) else {"kind": im}
             cols.append({k: im.get(k) for k in ("kind", "direction", "key", "file") if k in im})
+        columns = weight_columns(images, root)
+    else:
+        columns = weight_columns([{}] * w.shape[1], root)
     st = timeline.sun_times
     table = {
         "date": timeline.date.isoformat(),
@@ -372,6 +566,7 @@ def weights_table(
         "daylight": st.kind,
         "step_minutes": timeline.step_minutes,
         "images": cols,
+        "columns": columns,
         "frames": [
             {
                 "time": _iso(t),
@@ -383,24 +578,21 @@ def weights_table(
             for i, t in enumerate(timeline.times)
         ],
     }
+    if root is not None:
+        table["bake"] = str(root)
     table.update(extra)
     return table
 
 
 def _column_names(table: dict, n: int) -> list[str]:
-    names = []
-    sky = 0
-    for j in range(n):
-        im = table["images"][j] if j < len(table.get("images", [])) else {}
-        kind = im.get("kind")
-        if kind == "sky":
-            names.append(f"w_sky{sky}")
-            sky += 1
-        elif kind:
-            names.append(f"w_{kind}")
-        else:
-            names.append(f"w{j}")
-    return names
+    """The CSV headers of the ``n`` weight columns: the ``columns``' names (or, for a table
+    without them, names made from ``images``)."""
+    columns = table.get("columns") or []
+    if len(columns) == n and all(isinstance(c, dict) and c.get("name") for c in columns):
+        return [str(c["name"]) for c in columns]
+    images = list(table.get("images") or [])[:n]
+    images += [{}] * (n - len(images))
+    return [c["name"] for c in weight_columns(images)]
 
 
 def write_weights_json(path: str | os.PathLike, table: dict) -> None:
