@@ -109,3 +109,28 @@ def test_a_replaced_image_is_refused_on_load(tmp_path):
     # a re-run of the bake renders the replaced image again and the bake loads
     subprocess.run(_bake_cmd(ROOM, out), check=True, capture_output=True, timeout=300)
     load_bake(out)
+
+
+def test_sigkill_part_way_then_resume_gives_a_clean_bakes_pixels(tmp_path):
+    """povsky and its povray children killed (SIGKILL, no clean-up) while images are being
+    stored; the re-run finishes and every image equals a clean bake's, pixel for pixel."""
+    import os
+    import signal
+
+    killed, clean = tmp_path / "killed", tmp_path / "clean"
+    subprocess.run(_bake_cmd(ROOM, clean), check=True, capture_output=True, timeout=300)
+    proc = subprocess.Popen(_bake_cmd(ROOM, killed), stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not list(killed.glob("images/*.json")):
+        time.sleep(0.01)
+    assert proc.poll() is None, "the bake finished before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    assert not (killed / "manifest.json").exists()
+    resumed = subprocess.run(_bake_cmd(ROOM, killed), capture_output=True, text=True,
+                             timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert " reused" in resumed.stderr and not list(killed.glob("images/*.partial*"))
+    assert _pixel_hashes(killed) == _pixel_hashes(clean)
+    load_bake(killed)
