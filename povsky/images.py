@@ -135,6 +135,9 @@ def write_exr(
         raise ValueError(f"write_exr expects (H, W, 3), got {a.shape}")
     spec = oiio.ImageSpec(a.shape[1], a.shape[0], 3, "half" if half else "float")
     spec.attribute("compression", compression)
+    # no write time (OpenImageIO stamps DateTime unless it is set empty): the same pixels
+    # give byte-identical files, so bake directories can be compared and cached as files
+    spec.attribute("DateTime", "")
     for k, v in (metadata or {}).items():
         key = k if ":" in k else f"povsky:{k}"
         spec.attribute(key, v if isinstance(v, str) else json.dumps(v, default=str))

@@ -44,9 +44,12 @@ def _bake_cmd(scene: Path, out: Path) -> list[str]:
             "--quiet"]
 
 
-def _pixel_hashes(out: Path) -> dict[str, str]:
+def _pixel_hashes(out: Path) -> dict[str, tuple[str, str]]:
+    """Each image's pixel hash and file hash: a re-bake gives byte-identical files too (no
+    write time in the EXR header)."""
     manifest = json.loads((out / "manifest.json").read_text())
-    return {image["key"]: image["pixel_sha256"] for image in manifest["images"]}
+    return {image["key"]: (image["pixel_sha256"], image["sha256"])
+            for image in manifest["images"]}
 
 
 def test_a_locked_directory_gets_nothing_written(tmp_path):

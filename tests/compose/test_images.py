@@ -103,3 +103,15 @@ def test_writes_are_atomic(tmp_path):
     assert dest.read_bytes() != before
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.exr"]
     assert (dest.stat().st_mode & 0o777) != 0o600  # not mkstemp's private mode
+
+
+def test_same_pixels_give_byte_identical_exr_files(tmp_path):
+    """No write time in the header: bake directories compare and cache as files."""
+    import time
+
+    pixels = np.random.default_rng(1).random((6, 8, 3), dtype=np.float32)
+    write_exr(tmp_path / "a.exr", pixels, {"key": "k"}, half=False)
+    time.sleep(1.05)  # the header's DateTime has a resolution of one second
+    write_exr(tmp_path / "b.exr", pixels, {"key": "k"}, half=False)
+    assert (tmp_path / "a.exr").read_bytes() == (tmp_path / "b.exr").read_bytes()
+    assert "DateTime" not in read_exr_header(tmp_path / "a.exr").metadata
