@@ -1,11 +1,15 @@
 """Atomic file writes: a temp file in the same directory, then ``os.replace``.
 
 A reader never sees a half-written file, and a failed write leaves the old file untouched.
+A full disk, an exceeded quota, a file too large for its file system or a read-only file
+system while writing (or renaming) becomes a :class:`PovskyError` naming the file and what to
+do, for every output: images, manifests, reports and the rewritten scene.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import os
 import stat
@@ -26,13 +30,35 @@ def _current_umask() -> int:
 _FILE_MODE = 0o666 & ~_current_umask()
 
 
+#: errno -> (what happened, what to do) for the write failures a user can fix.
+_DISK_ERRORS: dict[int, tuple[str, str]] = {
+    errno.ENOSPC: ("the disk is full", "free some space or write to another disk"),
+    errno.EDQUOT: ("the disk quota is exceeded", "free some space or write to another disk"),
+    errno.EFBIG: ("the file is too large for its file system (or for the file size limit, "
+                  "ulimit -f)", "write to another file system or make the output smaller"),
+    errno.EROFS: ("the file system is read-only", "choose a writable location"),
+    errno.EIO: ("the disk reported an I/O error", "check the disk, or write to another one"),
+}
+
+
+def disk_error(dest: str | os.PathLike, exc: OSError) -> PovskyError | None:
+    """The user-facing error for an ``OSError`` that hit writing ``dest`` (full disk, too
+    large a file, read-only file system...), or None for other errors (bugs propagate)."""
+    known = _DISK_ERRORS.get(exc.errno or 0)
+    if known is None:
+        return None
+    what, todo = known
+    return PovskyError(f"cannot write {dest}: {what} ({exc.strerror or exc}); {todo}")
+
+
 @contextlib.contextmanager
 def atomic_output(path: str | os.PathLike, make_dirs: bool = False) -> Iterator[Path]:
     """Yield a temp path beside ``path`` (same suffix); on success rename it over ``path``.
 
     On an exception the temp file is removed and the exception propagates. A missing (unless
     ``make_dirs``) or unwritable directory, or a target that is not a regular file (a device,
-    say), raises :class:`PovskyError`.
+    say), raises :class:`PovskyError`; so does a full disk (or too large a file, see
+    :func:`disk_error`) while the caller writes the temp file or while it is renamed.
     """
     dest = Path(path)
     directory = dest.parent if str(dest.parent) else Path(".")
@@ -49,6 +75,9 @@ def atomic_output(path: str | os.PathLike, make_dirs: bool = False) -> Iterator[
         fd, tmp = tempfile.mkstemp(prefix=f".{dest.stem}.", suffix=f".tmp{dest.suffix}",
                                    dir=directory)
     except OSError as exc:
+        full = disk_error(dest, exc)
+        if full is not None:
+            raise full from None
         raise PovskyError(f"cannot write {dest}: directory {directory} is not writable "
                           f"({exc.strerror}); choose another output path or fix its "
                           "permissions") from None
@@ -58,9 +87,12 @@ def atomic_output(path: str | os.PathLike, make_dirs: bool = False) -> Iterator[
         yield tmp_path
         os.chmod(tmp_path, _FILE_MODE)
         os.replace(tmp_path, dest)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(OSError):
             tmp_path.unlink()
+        full = disk_error(dest, exc) if isinstance(exc, OSError) else None
+        if full is not None:
+            raise full from None
         raise
 
 

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import json
+import math
+import re
 import sys
 from pathlib import Path
 
@@ -15,22 +18,63 @@ from povsky.errors import PovskyError
 
 BUNDLED_SCENES = Path(__file__).resolve().parent.parent / "scenes"
 DEFAULT_SCENE = BUNDLED_SCENES / "interior.pov"
+MAX_ORDER = 12  # povsky.sky.fit.MAX_ORDER (not imported here: scipy is slow to import)
+
+
+class _Command(click.Command):
+    """click's own option errors (a bad number or choice, a missing option) in one line."""
+
+    def parse_args(self, ctx, args):
+        try:
+            return super().parse_args(ctx, args)
+        except click.UsageError as exc:
+            text = f"povsky: error: {exc.format_message().rstrip('.')} ({ctx.command_path} -h)"
+            exc.show = lambda file=None: click.echo(text, file=file, err=True)
+            raise
+
+
+class _Finite(click.FloatRange):
+    """A number option that refuses nan and inf (and, as a FloatRange, values out of range)."""
+
+    name = "float"
+
+    def convert(self, value, param, ctx):
+        number = super().convert(value, param, ctx)
+        if not math.isfinite(number):
+            self.fail(f"{value!r} is not a finite number", param, ctx)
+        return number
+
+
+FINITE = _Finite()
+
+
+def _check(option: str, ok: bool, expected: str, got: object = None) -> None:
+    """PovskyError ``OPTION: expected ...; got ...`` unless ``ok``."""
+    if not ok:
+        raise PovskyError(f"{option}: expected {expected}" + (f"; got {got!r}" if got else ""))
 
 
 def _fail_cleanly(func):
-    """Turn a PovskyError into ``povsky: error: ...`` and exit status 2; Ctrl-C into 130."""
+    """Turn a PovskyError into ``povsky: error: ...`` and exit status 2; Ctrl-C into 130,
+    SIGTERM / SIGHUP (:class:`povsky.signals.Stopped`) into 128 + the signal's number."""
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
+        import contextlib
+
+        from povsky import signals
+
         try:
             return func(*args, **kwargs)
         except PovskyError as exc:
+            signals.stop_children()  # e.g. a failed render: the others need not finish
             click.echo(f"povsky: error: {exc}", err=True)
             sys.exit(2)
-        except KeyboardInterrupt:
-            click.echo("povsky: interrupted; finished images are kept, re-run to resume",
-                       err=True)
-            sys.exit(130)
+        except KeyboardInterrupt as exc:  # Ctrl-C, or a signals.Stopped
+            signals.stop_children()  # even if a runner's generator is still alive
+            with contextlib.suppress(OSError):  # SIGHUP: the terminal may be gone
+                click.echo(signals.stop_message(exc), err=True)
+            sys.exit(signals.exit_status(exc))
 
     return wrapper
 
@@ -43,9 +87,9 @@ def bake_options(func):
                      help="Preset: draft, medium or final."),
         click.option("--radiosity", default=None,
                      help="Radiosity overrides, e.g. count=200,error_bound=0.5."),
-        click.option("--supersample", type=int, default=None,
+        click.option("--supersample", type=click.IntRange(1, 8), default=None,
                      help="Render N times larger and box-filter (linear anti-aliasing)."),
-        click.option("--order", type=int, default=2, show_default=True,
+        click.option("--order", type=click.IntRange(0, MAX_ORDER), default=2, show_default=True,
                      help="Order N of the sky polynomial: (N+1)^2 basis lights."),
         click.option("--directions", default=None,
                      help="Basis directions: paper (order 2) or optimal (orders 1-6)."),
@@ -59,7 +103,7 @@ def bake_options(func):
                      help="Overcast sky as its own image (exact) or the paper's v0 fit."),
         click.option("--out", "out_dir", type=click.Path(path_type=Path), default=None,
                      help="Bake directory (default: SCENE.povsky beside the scene)."),
-        click.option("--jobs", type=int, default=None,
+        click.option("--jobs", type=click.IntRange(1), default=None,
                      help="povray processes in parallel (default: CPU count)."),
         click.option("--lights", default="keep", show_default=True,
                      type=click.Choice(["keep", "drop"]),
@@ -75,9 +119,7 @@ def bake_options(func):
                      type=click.Path(path_type=Path), help="Extra include path (like +L)."),
         click.option("--quiet", is_flag=True, help="No progress bars."),
     ]
-    for option in reversed(options):
-        func = option(func)
-    return func
+    return functools.reduce(lambda f, option: option(f), reversed(options), func)
 
 
 def make_bake_options(size, quality, radiosity, supersample, order, directions, fit, sky_model,
@@ -86,12 +128,14 @@ def make_bake_options(size, quality, radiosity, supersample, order, directions, 
     from povsky.bake.context import BakeOptions, parse_size
     from povsky.pov.quality import get_quality
 
-    if jobs is not None and jobs < 1:
-        raise PovskyError("--jobs: expected a whole number >= 1")
+    for option, value in (("--north", north), ("--up", up), ("--radiosity", radiosity)):
+        _check(option, value is None or bool(value.strip()), "a value (or leave it out)")
+    _check_sky(directions, sky_model)
+    _check_radiosity(radiosity or "")
     return BakeOptions(size=parse_size(size), quality=get_quality(quality, radiosity, supersample),
                        order=order, directions=directions, fit=fit, sky=sky_model,
                        overcast=overcast, lights=lights, scene_sun=scene_sun, north=north,
-                       up=up, jobs=jobs, library_paths=tuple(library_paths), out=out_dir,
+                       up=up, jobs=jobs, library_paths=_folders(library_paths), out=out_dir,
                        quiet=quiet)
 
 
@@ -108,10 +152,18 @@ def _split_bake_kwargs(kwargs: dict) -> dict:
 @click.version_option(__version__, prog_name="povsky")
 def main():
     """povsky: re-render a POV-Ray scene for any sun and sky from a few basis images."""
+    from povsky import signals
+
+    # SIGTERM (timeout, systemd, CI) and SIGHUP stop povsky as Ctrl-C does; undone on exit
+    # (for callers that run the command line in-process, e.g. tests)
+    click.get_current_context().call_on_close(signals.install())
+
+
+main.command_class = _Command  # every command's option errors are one line
 
 
 @main.command()
-@click.option("--order", type=int, default=2, show_default=True)
+@click.option("--order", type=click.IntRange(0, MAX_ORDER), default=2, show_default=True)
 @click.option("--directions", default=None, help="paper (order 2) or optimal (orders 1-6).")
 @click.option("--fit", default="angle", show_default=True,
               type=click.Choice(["angle", "solid-angle"]))
@@ -122,6 +174,7 @@ def basis(order, directions, fit, sky_model, as_json):
     """Diagnostics of a steerable basis: polynomial, conditioning, noise gain, residual."""
     from povsky.sky.diagnostics import basis_report, format_basis_report
 
+    _check_sky(directions, sky_model)
     report = basis_report(order, directions or ("paper" if order == 2 else "optimal"), fit,
                           sky=sky_model)
     click.echo(json.dumps(report, indent=2) if as_json else format_basis_report(report))
@@ -143,8 +196,9 @@ def inspect(scene, lights, scene_sun, library_paths, as_json):
     from povsky.pov.scene import analyze
 
     if not scene.is_file():
-        raise PovskyError(f"{scene}: no such scene file")
-    analysis = analyze(scene, tuple(library_paths))
+        raise PovskyError(f"{scene}: " + ("a folder, not a" if scene.is_dir() else "no such") +
+                          " scene file")
+    analysis = analyze(scene, _folders(library_paths))
     if as_json:
         click.echo(json.dumps(inspection_json(analysis, lights, scene_sun=scene_sun), indent=2,
                               default=str))
@@ -152,6 +206,40 @@ def inspect(scene, lights, scene_sun, library_paths, as_json):
         click.echo(format_inspection(analysis, lights, scene_sun=scene_sun))
 
 
+def _check_sky(directions: str | None, sky_model: str) -> None:
+    """--directions and --sky-model, with errors that name the option."""
+    from povsky.sky.directions import available
+    from povsky.sky.models import parse_sky_model
+
+    sets = ", ".join(available())
+    _check("--directions", directions in (None, *available()), f"one of {sets}", directions)
+    try:
+        parse_sky_model(sky_model)
+    except PovskyError as exc:
+        raise PovskyError(f"--sky-model: {exc}") from None
+
+
+#: --radiosity values POV-Ray 3.7 accepts: key -> (lowest, highest, whole number); the others
+#: must be above 0.  count is capped where a render takes hours (POV-Ray has no cap).
+_RADIOSITY = {"count": (1, 1e4, 1), "nearest_count": (1, 20, 1), "recursion_limit": (1, 20, 1),
+              "gray_threshold": (0, 1, 0), "minimum_reuse": (0, 1, 0),
+              "pretrace_start": (1e-9, 1, 0), "pretrace_end": (1e-9, 1, 0)}
+
+
+def _check_radiosity(text: str) -> None:
+    for key, _, value in (item.strip().partition("=") for item in text.split(",")):
+        with contextlib.suppress(ValueError):  # get_quality names what is not a number
+            v, (low, high, whole) = float(value), _RADIOSITY.get(key, (1e-9, 1e9, 0))
+            _check("--radiosity", low <= v <= high and (v.is_integer() or not whole),
+                   f"{key} from {low:g} to {high:g}" + (", a whole number" if whole else ""),
+                   f"{key}={value}")
+
+
+def _folders(paths) -> tuple[Path, ...]:
+    """-L paths must be folders (POV-Ray ignores a missing one silently)."""
+    for path in paths:
+        _check("-L", path.is_dir(), "a folder of include files", str(path))
+    return tuple(paths)
 
 
 def _parse_sun(text: str) -> tuple[float, float]:
@@ -160,6 +248,7 @@ def _parse_sun(text: str) -> tuple[float, float]:
     except ValueError:
         raise PovskyError(f"--sun: expected AZIMUTH,ELEVATION in degrees (azimuth east of "
                           f"north), e.g. 180,45; got {text!r}") from None
+    _check("--sun", math.isfinite(azimuth + elevation), "finite degrees AZ,EL", text)
     if not -90 <= elevation <= 90:
         raise PovskyError(f"--sun: elevation {elevation} is outside [-90, 90]")
     return azimuth, elevation
@@ -170,7 +259,7 @@ def _parse_sun(text: str) -> tuple[float, float]:
 @click.option("--sun", required=True, help="AZIMUTH,ELEVATION in degrees.")
 @click.option("--sky", "kind", default="clear", show_default=True,
               help="clear (exact CIE, eq. 9), poly or poly:N (eq. 11), overcast (eq. 8).")
-@click.option("--cloudiness", "b", type=float, default=1.0, show_default=True,
+@click.option("--cloudiness", "b", type=_Finite(0, 1), default=1.0, show_default=True,
               help="b in [0,1]: 1 clear, 0 overcast (section 4.4).")
 @click.option("--lamps", "lamps_on", is_flag=True, help="Keep the scene's own lamps on.")
 @click.option("--with-sun", is_flag=True,
@@ -186,6 +275,8 @@ def render(scene, sun, kind, b, lamps_on, with_sun, output, **kwargs):
     from povsky.bake.direct import direct_sky_light
 
     options = make_bake_options(**kwargs)
+    _check("-o", output.suffix.lower() == ".exr", "a linear .exr file", str(output))
+    _output_dir_for(output)
     light = direct_sky_light(options, kind, _parse_sun(sun), b, lamps_on, with_sun=with_sun)
     path, timings = render_light(scene, options, light, output)
     click.echo(f"rendered {path} in {timings['wall_seconds']:.1f} s "
@@ -199,15 +290,15 @@ def day_options(func):
     """When and where: date, place, time range, step, cloudiness."""
     options = [
         click.option("--date", default=None, help="Day YYYY-MM-DD (default: today)."),
-        click.option("--lat", type=float, default=None,
+        click.option("--lat", type=FINITE, default=None,
                      help="Latitude in degrees, north positive (default 39.95, Philadelphia)."),
-        click.option("--lon", type=float, default=None,
+        click.option("--lon", type=FINITE, default=None,
                      help="Longitude in degrees, east positive (default -75.19)."),
         click.option("--tz", default=None,
                      help="Time zone: IANA name or UTC offset (default America/New_York)."),
         click.option("--start", default=None, help="First frame HH:MM (default: sunrise)."),
         click.option("--end", default=None, help="Last frame HH:MM (default: sunset)."),
-        click.option("--step", type=float, default=15.0, show_default=True,
+        click.option("--step", type=FINITE, default=15.0, show_default=True,
                      help="Minutes between frames."),
         click.option("--cloudiness", default="1", show_default=True,
                      help="b in [0,1] (1 clear, 0 overcast) or a CSV of time,b."),
@@ -215,20 +306,22 @@ def day_options(func):
                      help="Keep frames with the sun below the horizon (dark)."),
         click.option("--place", default=None, help="Place name for the clock label."),
     ]
-    for option in reversed(options):
-        func = option(func)
-    return func
+    return functools.reduce(lambda f, option: option(f), reversed(options), func)
 
 
 _DAY_KEYS = ("date", "lat", "lon", "tz", "start", "end", "step", "cloudiness", "keep_night",
              "place")
 
 
-def _timeline(date, lat, lon, tz, start, end, step, cloudiness, keep_night, place):
+def _timeline(date, lat, lon, tz, start, end, step, cloudiness, keep_night, place, **names):
+    """The request's timeline; ``names`` (start_option, end_option) are the options an
+    error about the start or end names (e.g. ``--time`` for a still)."""
     import datetime as dt
 
     from povsky.daylight.timeline import build_timeline
 
+    for option, value in (("--date", date), ("--tz", tz)):  # '' is not the default
+        _check(option, value is None or bool(value.strip()), "a value (or leave it out)")
     defaulted = lat is None and lon is None and tz is None
     lat = DEFAULT_PLACE["lat"] if lat is None else lat
     lon = DEFAULT_PLACE["lon"] if lon is None else lon
@@ -239,8 +332,12 @@ def _timeline(date, lat, lon, tz, start, end, step, cloudiness, keep_night, plac
         b: float | str = float(cloudiness)
     except ValueError:
         b = cloudiness
-    return build_timeline(date or dt.date.today().isoformat(), lat, lon, tz, start, end, step,
-                          b, keep_night, place=place)
+    try:
+        return build_timeline(date or dt.date.today().isoformat(), lat, lon, tz, start, end,
+                              step, b, keep_night, place=place, **names)
+    except UnicodeDecodeError as exc:  # only the CSV is read as text
+        raise PovskyError(f"--cloudiness: {cloudiness} is not UTF-8 text (byte {exc.start}); "
+                          "give a CSV of time,b rows") from None
 
 
 def _day_kwargs(kwargs: dict) -> dict:
@@ -250,24 +347,26 @@ def _day_kwargs(kwargs: dict) -> dict:
 def plan_options(func):
     """How a bake is planned for a request (``povsky plan``, ``bake``, ``animate``)."""
     options = [
-        click.option("--tolerance", type=float, default=None,
+        click.option("--tolerance", type=FINITE, default=None,
                      help="Error allowed against the exact sky (relative RMS of the image, "
                           "e.g. 0.1): a small pilot render picks the lowest order that meets "
                           "it for this scene (instead of --order)."),
         click.option("--full", is_flag=True,
                      help="Bake the paper's complete basis ((N+1)^2 directions, overcast, "
                           "lamps) instead of what the request needs."),
-        click.option("--key-tolerance", type=float, default=1e-3, show_default=True,
+        click.option("--key-tolerance", type=_Finite(1e-11, 1, max_open=True), default=1e-3,
+                     show_default=True,
                      help="Relative sky error allowed per requested frame in the key-sun "
                           "least squares."),
-        click.option("--max-order", type=int, default=8, show_default=True,
+        click.option("--max-order", type=click.IntRange(1, MAX_ORDER), default=8,
+                     show_default=True,
                      help="Highest order the --tolerance pilot tries."),
         click.option("--no-sun", is_flag=True,
                      help="Leave the sun's beam out (the paper's sky-only basis)."),
-        click.option("--sun-key-spacing", type=float, default=None,
+        click.option("--sun-key-spacing", type=_Finite(0, 180, min_open=True), default=None,
                      help="Degrees of sun path between the key suns of the sun's bounced "
                           "light (default: the sun pilot chooses them by measured error)."),
-        click.option("--sun-tolerance", type=float, default=0.01, show_default=True,
+        click.option("--sun-tolerance", type=FINITE, default=0.01, show_default=True,
                      help="Relative RMS error the bounced light's interpolation may add to "
                           "a frame (the sun pilot's key choice)."),
         click.option("--sun-fit", type=click.Choice(["nnls", "linear"]), default="nnls",
@@ -275,9 +374,7 @@ def plan_options(func):
                      help="Bounced-light weights: fitted to the sun pilot's images (nnls) or "
                           "linear between the keys either side."),
     ]
-    for option in reversed(options):
-        func = option(func)
-    return func
+    return functools.reduce(lambda f, option: option(f), reversed(options), func)
 
 
 _PLAN_KEYS = ("tolerance", "full", "key_tolerance", "max_order", "no_sun", "sun_key_spacing",
@@ -329,18 +426,22 @@ def bake(scene, **kwargs):
     animate, or --cloudiness): only what that request needs (see `povsky plan`).
     """
     from povsky.bake.full import bake as run_bake
+    from povsky.pov.scene import analyze, content_warnings
 
     planned = any(_given(key) for key in _DAY_KEYS)
     day = _day_kwargs(kwargs)
     plan_kw = _plan_kwargs(kwargs)
     options = make_bake_options(**kwargs)
+    if not planned and plan_kw["tolerance"] is not None:
+        raise PovskyError("--tolerance plans for a request: give it one (--date, --lat, "
+                          "--lon, --tz, --cloudiness ... as for animate)")
+    timeline = _timeline(**day) if planned else None
+    # what is odd about the scene itself (empty, no SDL, no camera), said before rendering
+    for text in content_warnings(analyze(scene, options.library_paths)) if scene.is_file() else ():
+        click.echo(f"povsky: warning: {text}", err=True)
     if not planned:
-        if plan_kw["tolerance"] is not None:
-            raise PovskyError("--tolerance plans for a request: give it one (--date, --lat, "
-                              "--lon, --tz, --cloudiness ... as for animate)")
         result = run_bake(scene, options)
     else:
-        timeline = _timeline(**day)
         plan, result = _plan_for(scene, options, timeline, plan_kw, bake_it=True)
         click.echo(plan.summary(), err=True)
     click.echo(result.summary(), err=True)
@@ -370,12 +471,14 @@ def plan(scene, as_json, **kwargs):
         click.echo(result.format())
 
 
-def _output_dir_for(output: Path) -> None:
-    """Create the output's folder (a fresh ``out/``); a clear error when that is impossible."""
+def _output_dir_for(output: Path, option: str = "-o", folder: bool = False) -> None:
+    """Create the output's folder (with ``folder``: ``output``); a clear error if impossible."""
+    _check(option, folder or not output.is_dir(), "a file name, not a folder", str(output))
+    target = output if folder else output.parent
     try:
-        output.parent.mkdir(parents=True, exist_ok=True)
+        target.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise PovskyError(f"-o: cannot create {output.parent}: {exc.strerror}; choose a "
+        raise PovskyError(f"{option}: cannot create {target}: {exc.strerror}; choose a "
                           f"writable location") from None
 
 
@@ -406,13 +509,16 @@ def _with_sun_for(bake_dir: Path, bake, suns, b, what: str):
 @click.option("--csv", "as_csv", is_flag=True, help="Print CSV.")
 @_fail_cleanly
 def weights(bake_dir, lamps_gain, as_json, as_csv, **kwargs):
-    """Per frame: time, sun azimuth/elevation, b and every basis image's weight."""
+    """Per frame: time, sun azimuth/elevation, b and every basis image's weight.
+
+    --json labels each weight column ("columns": kind, image key, file relative to the bake
+    directory, direction as azimuth/elevation); --csv names them in its header."""
     from povsky.daylight.timeline import weights_csv_text, weights_table
 
     bake = _load(bake_dir)
     timeline = _timeline(**_day_kwargs(kwargs))
     table = weights_table(timeline, bake.weights(timeline.suns, timeline.b, lamps_gain),
-                          images=bake.kinds)
+                          images=bake.images, root=bake.path)
     _add_illuminances(table, bake, timeline)
     if as_csv:
         click.echo(weights_csv_text(table), nl=False)
@@ -449,15 +555,13 @@ def compose_options(func):
                      help="auto-day (one exposure for the day), auto (per frame) or an EV."),
         click.option("--tonemap", default="aces", show_default=True,
                      type=click.Choice(["aces", "hable", "linear"])),
-        click.option("--lamps", "lamps_gain", type=float, default=1.0, show_default=True,
+        click.option("--lamps", "lamps_gain", type=_Finite(0), default=1.0, show_default=True,
                      help="Gain of the scene's own lamps layer (0 = off)."),
         click.option("--no-exact-sky", "no_exact_sky", is_flag=True,
                      help="Show the polynomial sky where the camera sees the sky (the paper's "
                           "composite) instead of the exact sky from the bake's escape pass."),
     ]
-    for option in reversed(options):
-        func = option(func)
-    return func
+    return functools.reduce(lambda f, option: option(f), reversed(options), func)
 
 
 def _exposure(text: str | None, default: str) -> str | float:
@@ -468,10 +572,11 @@ def _exposure(text: str | None, default: str) -> str | float:
     if mode:
         return mode
     try:
-        return float(text)
+        ev = float(text)
     except ValueError:
-        raise PovskyError(f"--exposure: expected auto, auto-day or a number (EV); got {text!r}"
-                          ) from None
+        ev = math.nan
+    _check("--exposure", abs(ev) <= 64, "auto, auto-day or an EV from -64 to 64", text)
+    return ev
 
 
 @main.command()
@@ -495,27 +600,31 @@ def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, no_exact_sky, lab
     from povsky.compose.outputs import still as render_still
     from povsky.daylight.frames import compass_to_math
 
+    exposure = _exposure(exposure, "frame")
     bake = _load(bake_dir)
     day = _day_kwargs(kwargs)
     _output_dir_for(output)
     if sun is not None:
         if clock is not None:
             raise PovskyError("give either --sun or --time, not both")
-        b = float(day["cloudiness"])
-        if not 0 <= b <= 1:
-            raise PovskyError(f"--cloudiness: {b} is outside [0, 1]")
+        try:
+            b = float(day["cloudiness"])
+        except ValueError:
+            b = math.nan
+        _check("--cloudiness", 0 <= b <= 1, "one number b in [0, 1] with --sun (a CSV of time,b "
+               "needs --time)", day["cloudiness"])
         target, when, place = compass_to_math(*_parse_sun(sun)), None, day["place"]
     else:
         if clock is None:
             raise PovskyError("give --sun AZ,EL or --time HH:MM (with --date and --lat)")
         day.update(start=clock, end=clock, keep_night=True)
-        timeline = _timeline(**day)
+        timeline = _timeline(**day, start_option="--time", end_option="--time")
         target, b, when, place = timeline.frame(0), None, timeline.times[0], timeline.place
     if not compose_no_sun:
         vec = target.sun if hasattr(target, "sun") else target
         bval = target.b if hasattr(target, "b") else b
         bake = _with_sun_for(bake_dir, bake, [vec], [bval], "this still")
-    info = render_still(bake, target, b, out_path=output, exposure=_exposure(exposure, "frame"),
+    info = render_still(bake, target, b, out_path=output, exposure=exposure,
                         tonemap=tonemap, lamps_gain=lamps_gain, time=when, place=place,
                         label=label, with_sun=not compose_no_sun,
                         exact_sky=not no_exact_sky)
@@ -527,7 +636,7 @@ def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, no_exact_sky, lab
 @click.argument("scene_or_bake", required=False, type=click.Path(path_type=Path))
 @day_options
 @compose_options
-@click.option("--fps", type=float, default=12.0, show_default=True)
+@click.option("--fps", type=FINITE, default=12.0, show_default=True)
 @click.option("--frames-dir", type=click.Path(path_type=Path), default=None,
               help="Also write numbered PNG frames here.")
 @click.option("--show-date", is_flag=True, help="Put the date in the clock label.")
@@ -550,7 +659,10 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, no_exact_sky, fps, fra
     options = make_bake_options(**_split_bake_kwargs(kwargs))
     timeline = _timeline(**day)  # check the request before any render
     source = scene_or_bake or DEFAULT_SCENE
+    exposure = _exposure(exposure, "day")
     _output_dir_for(output)
+    if frames_dir is not None:
+        _output_dir_for(frames_dir, "--frames-dir", folder=True)
     bake_seconds = 0.0
     with_sun = not plan_kw["no_sun"]
     if source.suffix.lower() == ".pov":
@@ -568,7 +680,7 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, no_exact_sky, fps, fra
         if with_sun:
             bake = _with_sun_for(bake_dir, bake, timeline.suns, timeline.b, "this day")
     summary = render_animate(bake, timeline, output, fps=fps,
-                             exposure=_exposure(exposure, "day"), tonemap=tonemap,
+                             exposure=exposure, tonemap=tonemap,
                              lamps_gain=lamps_gain, frames_dir=frames_dir,
                              progress=not options.quiet, show_date=show_date,
                              print_summary=False, with_sun=with_sun,
@@ -587,7 +699,7 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, no_exact_sky, fps, fra
               help="Quality presets to compare; the best one is the ground truth.")
 @click.option("--suns", default=None,
               help="AZ,EL;AZ,EL... in degrees (default 135,4;200,35;250,65;80,20).")
-@click.option("--partly-cloudy", "partly_cloudy", type=float, default=0.5, show_default=True,
+@click.option("--partly-cloudy", "partly_cloudy", type=FINITE, default=0.5, show_default=True,
               help="b of the partly cloudy sky compared (0 overcast, 1 clear).")
 @click.option("--frames", type=int, default=48, show_default=True,
               help="Frames of the day for the end-to-end time ratio.")
@@ -602,7 +714,7 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, no_exact_sky, fps, fra
               help="Weighting of the polynomial fit of L3 (angle: the paper's eq. 11).")
 @click.option("--sky-model", "sky_model", default="cie:12", show_default=True,
               help="Sky model: cie:1 .. cie:15 (12 = the paper's clear sky).")
-@click.option("--jobs", type=int, default=None,
+@click.option("--jobs", type=click.IntRange(1), default=None,
               help="povray processes in parallel (default: CPU count).")
 @click.option("--lights", default="keep", show_default=True,
               type=click.Choice(["keep", "drop"]),
@@ -617,7 +729,7 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, no_exact_sky, fps, fra
               type=click.Path(path_type=Path), help="Extra include path (like +L).")
 @click.option("--no-sun", "no_sun", is_flag=True,
               help="Leave the sun out: the paper's sky-only report (the baseline).")
-@click.option("--sun-key-spacing", "sun_key_spacing", type=float, default=None,
+@click.option("--sun-key-spacing", "sun_key_spacing", type=FINITE, default=None,
               help="Degrees of sun path between the key suns of the sun's bounced light; "
                    "each report sun sits half-way between two keys (default 15).")
 @click.option("--quiet", is_flag=True, help="No progress bars or step lines.")
@@ -641,17 +753,19 @@ def report(scene, orders, qualities, suns, partly_cloudy, frames, size, out_dir,
     from povsky.report.run import run_report
     from povsky.report.stability import run_stability
 
-    if jobs is not None and jobs < 1:
-        raise PovskyError("--jobs: expected a whole number >= 1")
+    _check_sky(None, sky_model)
+    _check("--suns", not re.search("(?i)nan|inf", suns or ""), "finite degrees AZ,EL;...", suns)
     base = BakeOptions(size=parse_size(size), fit=fit, sky=sky_model, lights=lights,
                        scene_sun=scene_sun, north=north, up=up, jobs=jobs,
-                       library_paths=tuple(library_paths), quiet=quiet)
+                       library_paths=_folders(library_paths), quiet=quiet)
     options = ReportOptions(orders=parse_orders(orders), qualities=parse_qualities(qualities),
                             suns=parse_suns(suns) if suns else DEFAULT_SUNS,
                             partly_cloudy=partly_cloudy, frames=frames, out=out_dir, base=base,
                             sun=not no_sun,
                             sun_key_spacing=(DEFAULT_KEY_SPACING if sun_key_spacing is None
                                              else sun_key_spacing))
+    if out_dir is not None:
+        _output_dir_for(out_dir, "--out", folder=True)
     if stability:
         if out_dir is None:
             out_dir = (default_report_dir(scene) if scene is not None and scene.suffix == ".pov"

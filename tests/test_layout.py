@@ -16,8 +16,8 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "povsky"
 
-#: Importable from anywhere: errors and atomic writes (and the package root's ``__version__``).
-BASE = ("povsky.errors", "povsky.atomic")
+#: Importable from anywhere: errors, atomic writes, stop signals (and the root's ``__version__``).
+BASE = ("povsky.errors", "povsky.atomic", "povsky.signals")
 #: Shared file and number helpers (no stage of their own).
 SHARED = ("povsky.images", "povsky.metrics")
 
@@ -25,6 +25,7 @@ SHARED = ("povsky.images", "povsky.metrics")
 ALLOWED: dict[str, tuple[str, ...]] = {
     "povsky.errors": (),
     "povsky.atomic": ("povsky.errors",),
+    "povsky.signals": (),
     "povsky.images": BASE,
     "povsky.metrics": BASE,
     "povsky.sky": BASE,

@@ -24,6 +24,7 @@ __all__ = ["estimate", "estimate_seconds"]
 _DEFAULT_OVERHEAD = 0.7
 _DEFAULT_RATE = 2.1e-6  # seconds per rendered pixel at draft cost (count 40, recursion 1)
 _RATE_MIN_PIXELS = 20000  # smaller renders are all overhead: no rate is measured from them
+_MIN_PIXEL_SHARE = 0.1  # a render of _RATE_MIN_PIXELS or more spends at least this on pixels
 
 
 
@@ -84,14 +85,38 @@ def _pixels(size, quality: dict) -> float:
     return float(size[0]) * float(size[1]) * float(quality.get("supersample", 1)) ** 2
 
 
+def _overhead(records: list[dict]) -> float:
+    """Seconds a render costs whatever its size (process start, parse, pretrace).
+
+    Only small renders (under 20000 pixels: pilots, probes) measure it, less the pixels'
+    share the default rate gives them; without one, the default.  Never more than
+    ``1 - _MIN_PIXEL_SHARE`` of the quickest render of at least 20000 pixels, whose pixels
+    surely cost something: so a rate is always left to scale with pixels and quality.
+    """
+    small = [max(r["seconds"] - _DEFAULT_RATE * _pixels(r["size"], r["quality"])
+                 * _record_cost(r), 0.0)
+             for r in records if _pixels(r["size"], r["quality"]) < _RATE_MIN_PIXELS]
+    overhead = min(small) if small else _DEFAULT_OVERHEAD
+    big = [r["seconds"] for r in records if _pixels(r["size"], r["quality"]) >= _RATE_MIN_PIXELS]
+    return min(overhead, (1.0 - _MIN_PIXEL_SHARE) * min(big)) if big else overhead
+
+
+def _record_cost(rec: dict) -> float:
+    q = rec["quality"]
+    return _cost_factor(Quality(str(q.get("name")), dict(q.get("radiosity", {})),
+                                int(q.get("supersample", 1))))
+
+
 def estimate_seconds(ctx: BakeContext, records: list[dict] | None = None
                      ) -> tuple[float, str]:
     """Seconds per image at the context's size and quality, and where the figure comes from.
 
     Measured records (``images/*.json``) at this size and quality: their median.  Otherwise
-    ``overhead + rate * pixels``: the overhead from the quickest render recorded (a pilot
-    image is nearly all overhead), the rate from records of at least 20000 pixels (at this
-    quality, else scaled by radiosity count x recursion), else this project's 2-core default.
+    ``overhead + rate * pixels * cost`` (cost: radiosity count x recursion, draft = 1), so
+    the figure grows with the requested pixels (supersampling included) and quality whatever
+    was measured: the overhead from small renders (:func:`_overhead`), the rate per pixel from
+    records of at least 20000 pixels (at this quality, else scaled by the cost), else this
+    project's 2-core default.
     """
     quality = ctx.options.quality.as_dict()
     size = list(ctx.options.size)
@@ -105,30 +130,24 @@ def estimate_seconds(ctx: BakeContext, records: list[dict] | None = None
                                         f"{size[0]}x{size[1]} {ctx.options.quality.name}")
     pixels = _pixels(size, quality)
     factor = _cost_factor(ctx.options.quality)
-    overhead = min((r["seconds"] for r in records), default=_DEFAULT_OVERHEAD)
-    rates, source = [], ""
+    overhead = _overhead(records)
     big = [r for r in records if _pixels(r["size"], r["quality"]) >= _RATE_MIN_PIXELS]
-    for r in big:
-        if r["quality"] != quality:
-            continue
-        rates.append(max(r["seconds"] - overhead, 0.0) / _pixels(r["size"], r["quality"]))
+    # seconds per pixel at draft cost, from each big record
+    rates = [(r["seconds"] - overhead) / _pixels(r["size"], r["quality"]) / _record_cost(r)
+             for r in big if r["quality"] == quality]
     if rates:
         source = f"scaled by pixel count from {len(rates)} renders at {ctx.options.quality.name}"
     else:
-        for r in big:
-            q = Quality(str(r["quality"].get("name")), dict(r["quality"].get("radiosity", {})),
-                        int(r["quality"].get("supersample", 1)))
-            rate = max(r["seconds"] - overhead, 0.0) / _pixels(r["size"], r["quality"])
-            rates.append(rate * factor / _cost_factor(q))
-        if rates:
-            source = f"rough: scaled from {len(rates)} renders at other settings"
+        rates = [(r["seconds"] - overhead) / _pixels(r["size"], r["quality"]) / _record_cost(r)
+                 for r in big]
+        source = f"rough: scaled from {len(rates)} renders at other settings" if rates else ""
     if rates:
         rate = float(np.median(rates))
     else:
-        rate = _DEFAULT_RATE * factor
+        rate = _DEFAULT_RATE
         source = ("rough: overhead of the pilot renders + a default rate" if records
                   else "rough default (nothing rendered yet in this bake directory)")
-    return overhead + rate * pixels, source
+    return overhead + rate * factor * pixels, source
 
 
 def estimate(ctx: BakeContext, n_render: int, n_total: int) -> dict:

@@ -45,7 +45,7 @@ from povsky.pov.tokenizer import (
     tokenize,
 )
 
-__all__ = ["analyze"]
+__all__ = ["analyze", "content_warnings"]
 
 
 #: Files larger than this that contain none of these words are copied without tokenizing
@@ -116,6 +116,7 @@ class _Analyzer:
         self.ambient_light: Value | None = 1.0
         self.lamp_reasons: list[str] = []
         self.gamma_spans: list[Span] = []
+        self.main_tokens: int | None = None  # tokens of the main file (None: not tokenized)
 
     # -- helpers --
     def find(self, kind: str, tok: Token, text: str) -> None:
@@ -142,7 +143,10 @@ class _Analyzer:
         self.sources[key] = data
         if len(data) > _FAST_PATH_BYTES and not any(w in data for w in _INTERESTING_WORDS):
             return
-        _FileScan(self, path, data, tokenize(data, path)).run()
+        tokens = tokenize(data, path)
+        if len(self.visited) == 1:  # the main file
+            self.main_tokens = len(tokens)
+        _FileScan(self, path, data, tokens).run()
 
     @staticmethod
     def _read(path: Path) -> bytes:
@@ -688,6 +692,35 @@ _KEYWORDS: dict[str, Callable[[_FileScan, int, Token], None]] = {
 }
 
 
+def _content_warnings(an: _Analyzer) -> list[str]:
+    """An empty scene, one without SDL (only comments and blanks), a binary file, a scene
+    without a camera: POV-Ray renders them, a user rarely means them."""
+    name = an.rel(an.main)
+    data = next(iter(an.sources.values()), b"")  # the main file's
+    if not data.strip():
+        return [f"{name} is empty: POV-Ray renders it as a black image with its default "
+                "camera; is it the right file?"]
+    if b"\0" in data:
+        return [f"{name} is not a text file (it holds NUL bytes); is it the right file?"]
+    if an.main_tokens == 0:
+        return [f"{name} has no SDL, only comments and blanks: POV-Ray renders it as a black "
+                "image with its default camera; is it the right file?"]
+    if an.cameras:
+        return []
+    unseen = [i for i in an.includes if i.status in ("computed", "missing")]
+    maybe = (f" (unless one of its {len(unseen)} includes povsky cannot follow has one)"
+             if unseen else "")
+    return [f"{name} has no camera statement{maybe}: POV-Ray uses its default camera at the "
+            "origin looking along +z, which rarely shows the scene; add a camera"]
+
+
+def content_warnings(analysis: SceneAnalysis) -> list[str]:
+    """The warnings of :func:`analyze` about the scene itself (empty, no SDL, not text, no
+    camera), which ``bake`` prints before it renders; they come first in ``warnings``."""
+    marks = (" is empty: ", " is not a text file ", " has no SDL, ", " has no camera statement")
+    return [w for w in analysis.warnings[:1] if any(m in w for m in marks)]
+
+
 def analyze(scene: Path, library_paths: Sequence[Path] = ()) -> SceneAnalysis:
     """Analyse a POV-Ray scene and the local files it includes (see the module docstring).
 
@@ -699,7 +732,14 @@ def analyze(scene: Path, library_paths: Sequence[Path] = ()) -> SceneAnalysis:
         raise PovskyError(f"scene file not found: {scene}")
     main = given.absolute().parent.resolve() / given.name
     an = _Analyzer(main, library_paths)
-    an.scan(main)
+    try:
+        an.scan(main)
+    except PovskyError as exc:
+        if b"\0" in next(iter(an.sources.values()), b""):  # a binary file, not SDL
+            raise PovskyError(f"{main} is not a text scene file (it holds NUL bytes): "
+                              f"{exc}") from None
+        raise
+    odd = _content_warnings(an)
     up, up_source = an.up_axis()
     handedness, handedness_source = an.camera_handedness()
     legacy = an.version is None or an.version < 3.7
@@ -718,6 +758,7 @@ def analyze(scene: Path, library_paths: Sequence[Path] = ()) -> SceneAnalysis:
             "handling is off; the sky images only add up with linear colours, so the rewritten "
             "scene sets assumed_gamma 1 and colours will look different from your own renders"
         )
+    an.warnings[:0] = odd  # what is odd about the scene itself comes first
     return SceneAnalysis(
         main=main,
         scene_dir=an.scene_dir,
