@@ -503,7 +503,7 @@ def _with_sun_for(bake_dir: Path, bake, suns, b, what: str):
 @main.command()
 @click.argument("bake_dir", type=click.Path(path_type=Path))
 @day_options
-@click.option("--lamps", "lamps_gain", type=float, default=1.0, show_default=True,
+@click.option("--lamps", "lamps_gain", type=_Finite(0), default=1.0, show_default=True,
               help="Gain of the scene's own lamps layer.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @click.option("--csv", "as_csv", is_flag=True, help="Print CSV.")

@@ -125,7 +125,7 @@ CASES: list[Case] = [
     ]),
     *_cases("bake", "", [
         ("bake missing scene", "{tmp}/missing.pov " + TINY, "missing.pov"),
-        ("bake a folder as scene", "{folder} " + TINY, "folder"),
+        ("bake a folder as scene", "{folder} " + TINY, "is a folder, not a scene file"),
         ("bake empty time zone", "{scene} --tz '' " + TINY, "--tz"),
         ("bake empty date", "{scene} --date '' " + TINY, "--date"),
         ("bake latitude nan", "{scene} --lat nan " + TINY, "--lat"),
@@ -173,6 +173,8 @@ CASES: list[Case] = [
         ("weights cloudiness binary file", "--cloudiness {binary}", "--cloudiness"),
         ("weights cloudiness csv with nan", "--cloudiness {nan_csv}", "nan.csv"),
         ("weights cloudiness empty", "--cloudiness ''", "--cloudiness"),
+        ("weights lamps nan", "--lamps nan", "--lamps"),
+        ("weights lamps negative", "--lamps -1", "--lamps"),
     ]),
     *_cases("weights", "", [
         ("weights missing bake", "{tmp}/nobake", "nobake"),

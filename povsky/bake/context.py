@@ -67,6 +67,10 @@ class BakeOptions:
     library_paths: tuple[Path, ...] = ()
     out: Path | None = None
     quiet: bool = False
+    #: a Dask scheduler (``tcp://host:8786``) that runs the povray jobs (povsky.bake.runners);
+    #: with ``shared_fs`` its workers see the bake directory at the same path
+    scheduler: str | None = None
+    shared_fs: bool = False
 
     @property
     def direction_set(self) -> str:
@@ -187,6 +191,8 @@ class BakeContext:
 def prepare(scene: Path, options: BakeOptions) -> BakeContext:
     """Analyse and rewrite the scene into its bake directory (the user's files are only read)."""
     scene = Path(scene)
+    if scene.is_dir():
+        raise PovskyError(f"{scene} is a folder, not a scene file: give the .pov file")
     if not scene.is_file():
         raise PovskyError(f"{scene}: no such scene file")
     analysis = analyze(scene, options.library_paths)

@@ -124,7 +124,9 @@ def parse_suns(text: str) -> tuple[tuple[float, float], ...]:
         except ValueError:
             raise PovskyError(f"--suns: expected AZ,EL;AZ,EL... in degrees, e.g. "
                               f"135,4;250,65; got {item!r}") from None
-        if not (math.isfinite(az) and math.isfinite(el) and 0.0 <= el <= 90.0):
+        if not (math.isfinite(az) and math.isfinite(el)):
+            raise PovskyError(f"--suns: {item!r} is not two finite numbers AZ,EL in degrees")
+        if not 0.0 <= el <= 90.0:
             raise PovskyError(f"--suns: elevation {el} is outside [0, 90] (a sun below the "
                               f"horizon has a black sky to compare)")
         suns.append((az % 360.0, el))
