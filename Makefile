@@ -75,6 +75,7 @@ bench: setup
 	$(BIN)/python bench/bench_bake.py
 	$(BIN)/python bench/bench_compose.py
 	$(BIN)/python bench/bench_plan.py
+	$(BIN)/python bench/bench_farm.py
 
 clean:
 	rm -rf $(OUT) scenes/*.povsky .pytest_cache .ruff_cache .hypothesis

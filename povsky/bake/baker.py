@@ -32,6 +32,7 @@ from povsky.bake.context import (
     sha256_file,
 )
 from povsky.bake.progress import RenderProgress
+from povsky.bake.runners import default_runner
 from povsky.errors import PovskyError
 from povsky.pov.lights import Light
 from povsky.pov.parsecheck import original_parse_error, to_user_paths
@@ -252,10 +253,11 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
         alone = [m for m in missing if m[0].lamps or n == 1]
         batched = [m for m in missing if not (m[0].lamps or n == 1)]
         slots = max(1, ctx.options.jobs or os.cpu_count() or 1)
-        if batched and runner is None and not any(light.radiosity for light, _ in missing):
+        if (batched and runner is None and not ctx.options.scheduler
+                and not any(light.radiosity for light, _ in missing)):
             slots *= OFF_OVERSUBSCRIBE  # radiosity-off frames idle between frames
             runner = LocalRunner(slots)
-        runner = runner or LocalRunner(ctx.options.jobs)
+        runner = runner or default_runner(ctx.options)
         slots = max(slots, int(getattr(runner, "jobs", 1)))  # e.g. a pilot's runner
         if batched:  # spread the frames evenly over the job slots, at most n per process
             n = max(1, min(n, math.ceil(len(batched) / slots)))
@@ -287,7 +289,7 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
                     for (light, key), raw in zip(group, outputs, strict=True):
                         records[key] = _store_image(ctx, light, key, raw, each, result.job.log)
                         rendered.append(each)
-                    progress.finished(result.job, result.seconds)
+                    progress.finished(result.job, result.seconds, result.worker)
                 if not retry:
                     break
                 pending = [make(jobs[key][1]) for key in retry]

@@ -77,6 +77,7 @@ from povsky.bake.pilot import (
 )
 from povsky.bake.plantext import format_plan
 from povsky.bake.request import Request
+from povsky.bake.runners import default_runner
 from povsky.bake.sun import DEFAULT_KEY_SPACING, SunPlan, bake_sun, plan_sun
 from povsky.bake.sunpilot import DEFAULT_SUN_TOLERANCE, run_sun_pilot
 from povsky.daylight.frames import math_to_compass
@@ -390,9 +391,11 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
     return plan
 
 
-def pilot_runner(options: BakeOptions) -> LocalRunner:
+def pilot_runner(options: BakeOptions) -> JobRunner:
     """The pilots' runner: :data:`PILOT_JOBS_FACTOR` povray processes per job (tiny renders
-    are nearly all start-up)."""
+    are nearly all start-up), or the bake's Dask cluster (``--scheduler``)."""
+    if options.scheduler:
+        return default_runner(options)
     return LocalRunner(PILOT_JOBS_FACTOR * (options.jobs or os.cpu_count() or 1))
 
 

@@ -49,7 +49,9 @@ class RenderProgress:
             bar.set_postfix_str(phase, refresh=False)
             bar.refresh()
 
-    def finished(self, job: RenderJob, seconds: float) -> None:
+    def finished(self, job: RenderJob, seconds: float, worker: str = "") -> None:
+        """One job done in ``seconds`` (on Dask ``worker`` when not local)."""
+        where = f" on {worker}" if worker else ""
         with self._lock:
             bar = self._bars.pop(job.key, None)
             if bar is not None:
@@ -58,9 +60,10 @@ class RenderProgress:
             self.overall.update(1)
             self.done += 1
             if self.live:
-                self.overall.write(f"  {job.label}: {seconds:.1f} s", file=sys.stderr)
+                self.overall.write(f"  {job.label}: {seconds:.1f} s{where}", file=sys.stderr)
             elif not self.quiet:
-                print(f"{self.what} [{self.done}/{self.total}] {job.label}: {seconds:.1f} s",
+                print(f"{self.what} [{self.done}/{self.total}] {job.label}: {seconds:.1f} s"
+                      f"{where}",
                       file=sys.stderr, flush=True)
 
     def close(self) -> None:

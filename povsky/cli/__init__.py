@@ -33,6 +33,8 @@ from povsky.cli.options import (
     bake_options,
     compose_options,
     day_options,
+    farm,
+    farm_options,
     make_bake_options,
     plan_options,
 )
@@ -426,10 +428,11 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, no_exact_sky, fps, fra
               help="Degrees of sun path between the key suns of the sun's bounced light; "
                    "each report sun sits half-way between two keys (default 15).")
 @click.option("--quiet", is_flag=True, help="No progress bars or step lines.")
+@farm_options
 @_fail_cleanly
 def report(scene, orders, qualities, suns, partly_cloudy, frames, size, out_dir, stability,
            fit, sky_model, jobs, lights, scene_sun, north, up, library_paths, no_sun,
-           sun_key_spacing, quiet):
+           sun_key_spacing, quiet, scheduler, shared_fs):
     """Errors (linearity, sky fit, render noise, total; with the sun also its bounced light's
     interpolation) and run times of composites vs direct renders, per order and quality;
     --no-sun for the sky-only report, --stability for the numerical stability report."""
@@ -451,6 +454,7 @@ def report(scene, orders, qualities, suns, partly_cloudy, frames, size, out_dir,
     base = BakeOptions(size=parse_size(size), fit=fit, sky=sky_model, lights=lights,
                        scene_sun=scene_sun, north=north, up=up, jobs=jobs,
                        library_paths=_folders(library_paths), quiet=quiet)
+    base = farm(base, scheduler, shared_fs)
     options = ReportOptions(orders=parse_orders(orders), qualities=parse_qualities(qualities),
                             suns=parse_suns(suns) if suns else DEFAULT_SUNS,
                             partly_cloudy=partly_cloudy, frames=frames, out=out_dir, base=base,

@@ -115,12 +115,35 @@ def bake_options(func):
                      type=click.Path(path_type=Path), help="Extra include path (like +L)."),
         click.option("--quiet", is_flag=True, help="No progress bars."),
     ]
-    return functools.reduce(lambda f, option: option(f), reversed(options), func)
+    return farm_options(functools.reduce(lambda f, option: option(f), reversed(options), func))
+
+
+def farm_options(func):
+    """--scheduler and --shared-fs: run the povray jobs on a Dask cluster (README)."""
+    func = click.option("--shared-fs", "shared_fs", is_flag=True,
+                        help="The Dask workers see the bake directory at the same path: "
+                             "send them no files.")(func)
+    return click.option("--scheduler", envvar="POVSKY_SCHEDULER", default=None,
+                        help="Dask scheduler (tcp://HOST:8786) whose workers run the povray "
+                             "jobs (default: $POVSKY_SCHEDULER, else this machine).")(func)
+
+
+def farm(options, scheduler: str | None, shared_fs: bool):
+    """``options`` (BakeOptions) for the cluster at ``scheduler``, connected and checked now."""
+    from dataclasses import replace
+
+    from povsky.bake.runners import with_farm
+
+    _check("--scheduler", scheduler is None or bool(scheduler.strip()),
+           "a Dask scheduler address such as tcp://HOST:8786")
+    if shared_fs and not scheduler:
+        raise PovskyError("--shared-fs: only with --scheduler (or POVSKY_SCHEDULER)")
+    return with_farm(replace(options, scheduler=scheduler or None, shared_fs=shared_fs))
 
 
 def make_bake_options(size, quality, radiosity, supersample, order, directions, fit, sky_model,
                       overcast, out_dir, jobs, lights, north, up, library_paths, quiet,
-                      scene_sun="replace"):
+                      scene_sun="replace", scheduler=None, shared_fs=False):
     from povsky.bake.context import BakeOptions, parse_size
     from povsky.pov.quality import get_quality
 
@@ -128,16 +151,18 @@ def make_bake_options(size, quality, radiosity, supersample, order, directions, 
         _check(option, value is None or bool(value.strip()), "a value (or leave it out)")
     _check_sky(directions, sky_model)
     _check_radiosity(radiosity or "")
-    return BakeOptions(size=parse_size(size), quality=get_quality(quality, radiosity, supersample),
-                       order=order, directions=directions, fit=fit, sky=sky_model,
-                       overcast=overcast, lights=lights, scene_sun=scene_sun, north=north,
-                       up=up, jobs=jobs, library_paths=_folders(library_paths), out=out_dir,
-                       quiet=quiet)
+    options = BakeOptions(size=parse_size(size),
+                          quality=get_quality(quality, radiosity, supersample),
+                          order=order, directions=directions, fit=fit, sky=sky_model,
+                          overcast=overcast, lights=lights, scene_sun=scene_sun, north=north,
+                          up=up, jobs=jobs, library_paths=_folders(library_paths), out=out_dir,
+                          quiet=quiet)
+    return farm(options, scheduler, shared_fs)
 
 
 _BAKE_KEYS = ("size", "quality", "radiosity", "supersample", "order", "directions", "fit",
               "sky_model", "overcast", "out_dir", "jobs", "lights", "north", "up",
-              "library_paths", "quiet", "scene_sun")
+              "library_paths", "quiet", "scene_sun", "scheduler", "shared_fs")
 
 
 def _split_bake_kwargs(kwargs: dict) -> dict:

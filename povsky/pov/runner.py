@@ -78,6 +78,7 @@ class RenderResult:
     ok: bool
     seconds: float
     message: str = ""  # for a failed job: what happened, in words, and the end of its log
+    worker: str = ""  # where it ran, when not on this machine (povsky.pov.farm)
 
 
 #: progress(job, fraction in [0, 1], phase text)

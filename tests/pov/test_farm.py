@@ -1,0 +1,184 @@
+"""Baking on a Dask cluster: the same bits as at home, faults survived, bad workers refused.
+
+A real cluster on this machine: a ``dask scheduler`` and two ``dask worker`` processes (one
+thread each, no nanny, so SIGKILL by PID really kills a worker) started here on 127.0.0.1 and
+stopped by their PIDs; plus a ``LocalCluster``.  Renders are tiny.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import distributed  # a test extra: `make test` installs it
+import pytest
+
+from povsky.errors import PovskyError
+from povsky.pov.farm import DaskRunner
+
+pytestmark = pytest.mark.povray
+SCENES = Path(__file__).resolve().parents[1] / "scenes"
+ROOM = SCENES / "basic" / "room.pov"
+DASK = Path(sys.executable).with_name("dask")
+
+
+def _start(args: list[str], env: dict | None = None) -> subprocess.Popen:
+    return subprocess.Popen([str(DASK), *args], stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, env=env, start_new_session=True)
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+
+
+def _worker(address: str, name: str, env: dict | None = None) -> subprocess.Popen:
+    return _start(["worker", address, "--nthreads", "1", "--no-nanny", "--host", "127.0.0.1",
+                   "--no-dashboard", "--name", name], env)
+
+
+def _wait_workers(address: str, n: int) -> None:
+    with distributed.Client(address, timeout=30) as client:
+        client.wait_for_workers(n, timeout=60)
+
+
+@pytest.fixture
+def cluster(tmp_path):
+    """A scheduler and two workers; yields (address, {name: worker process})."""
+    file = tmp_path / "scheduler.json"
+    scheduler = _start(["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                        "--scheduler-file", str(file)])
+    procs = [scheduler]
+    try:
+        deadline = time.time() + 60
+        while not file.exists() and time.time() < deadline:
+            time.sleep(0.1)
+        address = json.loads(file.read_text())["address"]
+        workers = {name: _worker(address, name) for name in ("w1", "w2")}
+        procs += workers.values()
+        _wait_workers(address, 2)
+        yield address, workers, procs
+    finally:
+        for proc in reversed(procs):
+            _stop(proc)
+
+
+def _bake(scene: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "povsky.cli", "bake", str(scene), "--size", "32x24",
+           "--quality", "draft", "--order", "2", "--full", "--out", str(out), *extra]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+
+
+def _files(out: Path) -> dict[str, str]:
+    manifest = json.loads((out / "manifest.json").read_text())
+    return {image["file"]: image["sha256"] for image in manifest["images"]}
+
+
+def _scene_with_data_file(folder: Path) -> Path:
+    """The room with an image map read from the scene's folder (sent to the workers)."""
+    folder.mkdir(parents=True)
+    (folder / "tex.ppm").write_text("P3\n2 2\n255\n255 0 0 0 255 0 0 0 255 255 255 255\n")
+    scene = folder / "room.pov"
+    scene.write_text(ROOM.read_text().replace(
+        "pigment { color White * 0.7 }", 'pigment { image_map { ppm "tex.ppm" } rotate x*90 }'))
+    return scene
+
+
+def test_cluster_bake_is_byte_identical_to_a_local_bake(tmp_path, cluster):
+    address, _, _ = cluster
+    scene = _scene_with_data_file(tmp_path / "My Scenes")
+    local = _bake(scene, tmp_path / "local", "--jobs", "2", "--quiet")
+    assert local.returncode == 0, local.stderr
+    farm = _bake(scene, tmp_path / "farm", "--scheduler", address)
+    assert farm.returncode == 0, farm.stderr
+    assert _files(tmp_path / "farm") == _files(tmp_path / "local")
+    for name in _files(tmp_path / "local"):
+        assert (tmp_path / "farm" / name).read_bytes() == (tmp_path / "local" / name).read_bytes()
+    assert " on tcp://127.0.0.1:" in farm.stderr  # progress says which worker
+    again = _bake(scene, tmp_path / "farm", "--scheduler", address)
+    assert again.returncode == 0 and "0 rendered" in again.stderr  # a re-run renders nothing
+
+
+def test_a_worker_killed_part_way_and_the_bake_completes(tmp_path, cluster):
+    address, workers, _ = cluster
+    out = tmp_path / "farm"
+    cmd = [sys.executable, "-m", "povsky.cli", "bake", str(ROOM), "--size", "64x48",
+           "--quality", "draft", "--order", "3", "--full", "--out", str(out),
+           "--scheduler", address]
+    bake = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not list(out.glob("images/*.json")):
+        time.sleep(0.02)
+    assert bake.poll() is None, "the bake finished before a worker could be killed"
+    os.kill(workers["w1"].pid, signal.SIGKILL)
+    _, err = bake.communicate(timeout=600)
+    assert bake.returncode == 0, err
+    local = _bake(ROOM, tmp_path / "local", "--size", "64x48", "--order", "3", "--quiet")
+    assert local.returncode == 0, local.stderr
+    assert _files(out) == _files(tmp_path / "local")
+
+
+def test_workers_without_povray_or_with_another_are_refused(tmp_path, cluster):
+    address, _, procs = cluster
+    fake = tmp_path / "povray"
+    fake.write_text("#!/bin/sh\necho 'POV-Ray 3.8.0-beta.2'\n")
+    fake.chmod(0o755)
+    procs.append(_worker(address, "other-povray", os.environ | {"POVSKY_POVRAY": str(fake)}))
+    _wait_workers(address, 3)
+    with pytest.raises(PovskyError, match=r"Dask worker .* has POV-Ray 3\.8\.0-beta\.2"):
+        DaskRunner(address)
+    _stop(procs.pop())
+    procs.append(_worker(address, "no-povray",
+                         os.environ | {"POVSKY_POVRAY": str(tmp_path / "missing")}))
+    _wait_workers(address, 3)
+    result = _bake(ROOM, tmp_path / "b", "--scheduler", address)
+    assert result.returncode != 0 and "Traceback" not in result.stderr
+    assert "cannot run POV-Ray" in result.stderr and not (tmp_path / "b" / "images").exists()
+
+
+def test_a_local_cluster_and_a_missing_scheduler(tmp_path):
+    from povsky.bake.baker import ensure_images
+    from povsky.bake.context import BakeOptions, basis_lights, prepare
+    from povsky.pov.quality import get_quality
+
+    options = BakeOptions(size=(16, 12), quality=get_quality("draft"), order=1, quiet=True)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
+                                  dashboard_address=None) as lc, distributed.Client(lc) as client:
+        runner = DaskRunner(client=client)
+        assert runner.jobs == 2
+        ctx = prepare(ROOM, options.__class__(**{**options.__dict__, "out": tmp_path / "f"}))
+        farm, _ = ensure_images(ctx, basis_lights(ctx), runner)
+    ctx = prepare(ROOM, options.__class__(**{**options.__dict__, "out": tmp_path / "l"}))
+    local, _ = ensure_images(ctx, basis_lights(ctx))
+    assert [r["sha256"] for r in farm] == [r["sha256"] for r in local]
+    result = _bake(ROOM, tmp_path / "x", "--scheduler", "tcp://127.0.0.1:9")
+    assert result.returncode != 0 and "Traceback" not in result.stderr
+    assert "cannot reach the Dask scheduler" in result.stderr
+
+
+def test_the_client_killed_part_way_and_a_rerun_reuses_what_it_wrote(tmp_path, cluster):
+    address, _, _ = cluster
+    out = tmp_path / "farm"
+    cmd = [sys.executable, "-m", "povsky.cli", "bake", str(ROOM), "--size", "32x24",
+           "--quality", "draft", "--order", "2", "--full", "--out", str(out),
+           "--scheduler", address, "--quiet"]
+    client = subprocess.Popen(cmd, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not list(out.glob("images/*.json")):
+        time.sleep(0.01)
+    assert client.poll() is None, "the bake finished before its client could be killed"
+    os.killpg(client.pid, signal.SIGKILL)
+    client.wait(timeout=30)
+    kept = len(list(out.glob("images/*.json")))
+    again = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert again.returncode == 0, again.stderr
+    assert kept >= 1 and f"{kept} reused" in again.stderr
+    local = _bake(ROOM, tmp_path / "local", "--quiet")
+    assert local.returncode == 0, local.stderr
+    assert _files(out) == _files(tmp_path / "local")
