@@ -43,9 +43,16 @@ def _worker(address: str, name: str, env: dict | None = None) -> subprocess.Pope
                    "--no-dashboard", "--name", name], env)
 
 
-def _wait_workers(address: str, n: int) -> None:
+def _wait_workers(address: str, n: int, names: tuple[str, ...] = ()) -> None:
+    """Until the cluster has ``n`` workers, among them those ``names``."""
     with distributed.Client(address, timeout=30) as client:
-        client.wait_for_workers(n, timeout=60)
+        deadline = time.time() + 60
+        while time.time() < deadline:
+            workers = client.scheduler_info()["workers"].values()
+            if len(workers) == n and set(names) <= {w.get("name") for w in workers}:
+                return
+            time.sleep(0.1)
+    raise AssertionError(f"the cluster did not get {n} workers ({names}) in 60 s")
 
 
 @pytest.fixture
@@ -126,17 +133,25 @@ def test_a_worker_killed_part_way_and_the_bake_completes(tmp_path, cluster):
 
 def test_workers_without_povray_or_with_another_are_refused(tmp_path, cluster):
     address, _, procs = cluster
+    procs.append(_worker(address, "third"))  # the plan's estimate counts the cluster's threads
+    _wait_workers(address, 3, ("third",))
+    plan = subprocess.run([sys.executable, "-m", "povsky.cli", "plan", str(ROOM), "--size",
+                           "16x12", "--json", "--quiet", "--out", str(tmp_path / "p"),
+                           "--scheduler", address], capture_output=True, text=True, timeout=300)
+    assert plan.returncode == 0, plan.stderr
+    assert json.loads(plan.stdout)["estimate"]["jobs"] == 3
+    _stop(procs.pop())
     fake = tmp_path / "povray"
     fake.write_text("#!/bin/sh\necho 'POV-Ray 3.8.0-beta.2'\n")
     fake.chmod(0o755)
     procs.append(_worker(address, "other-povray", os.environ | {"POVSKY_POVRAY": str(fake)}))
-    _wait_workers(address, 3)
+    _wait_workers(address, 3, ("other-povray",))
     with pytest.raises(PovskyError, match=r"Dask worker .* has POV-Ray 3\.8\.0-beta\.2"):
         DaskRunner(address)
     _stop(procs.pop())
     procs.append(_worker(address, "no-povray",
                          os.environ | {"POVSKY_POVRAY": str(tmp_path / "missing")}))
-    _wait_workers(address, 3)
+    _wait_workers(address, 3, ("no-povray",))
     result = _bake(ROOM, tmp_path / "b", "--scheduler", address)
     assert result.returncode != 0 and "Traceback" not in result.stderr
     assert "cannot run POV-Ray" in result.stderr and not (tmp_path / "b" / "images").exists()
