@@ -105,6 +105,8 @@ class Bake:
             escape = self.escape or {}
             entries += [escape[part] for part in ("direction", "throughput")
                         if isinstance(escape.get(part), dict)]
+            if self.constant is not None:
+                entries.append(self.constant)
             self._hashes = {self._sun_path(e): str(e["pixel_sha256"]) for e in entries
                             if isinstance(e.get("file"), str) and e.get("pixel_sha256")}
         return self._hashes
@@ -269,6 +271,19 @@ class Bake:
                                      f"escape image ({part})").reshape(-1, 3)
                 for part in ("direction", "throughput"))
         return self._escape
+
+    # -- the constant layer (povsky.bake.constant) ------------------------------------------
+    @property
+    def constant(self) -> dict | None:
+        """The manifest's ``constant`` section (the fog's and media's glow), if any."""
+        section = self.manifest.get("constant")
+        return section if isinstance(section, dict) and "file" in section else None
+
+    def load_constant(self) -> np.ndarray | None:
+        """The constant layer's image (H*W*3,) float32, added once to every frame, or None."""
+        if self.constant is None:
+            return None
+        return self._read_sun_image(self._sun_path(self.constant), "constant-layer image")
 
     # -- the sun (povsky.bake.sun) --------------------------------------------------------
     @property

@@ -59,23 +59,23 @@ def _pretrace_passes(quality: Quality) -> int:
 
 
 def _write_light(ctx: BakeContext, light: Light, key: str) -> Path:
-    light_file = ctx.sdl_dir / f"light_{key}.inc"
+    light_file = ctx.layer_dir(ctx.layer_of(light)) / f"light_{key}.inc"
     atomic.write_text(light_file, light_include_sdl(light, ctx.frame, ctx.options.quality, key))
     return light_file
 
 
-def _render_files(ctx: BakeContext, name: str, label: str, lamps: bool, light_ref: str,
+def _render_files(ctx: BakeContext, name: str, label: str, layer: str, light_ref: str,
                   output: Path, animation: str = "") -> Path:
-    """Write the wrapper and the ini of one povray run; return the ini."""
-    sdl = ctx.sdl_dir
+    """Write the wrapper and the ini of one povray run of ``layer``'s copy; return the ini."""
+    sdl = ctx.layer_dir(layer)
     width, height = ctx.options.size
     factor = ctx.options.quality.supersample
     wrapper = sdl / f"render_{name}.pov"
     ini = sdl / f"render_{name}.ini"
-    scene_ref = ctx.rewritten_main.relative_to(sdl).as_posix()
-    atomic.write_text(wrapper, fill("wrapper.pov", description=label, lamps=int(lamps),
+    scene_ref = ctx.layer_mains.get(layer, ctx.rewritten_main).relative_to(sdl).as_posix()
+    atomic.write_text(wrapper, fill("wrapper.pov", description=label, layer=layer,
                                     scene=scene_ref, light=light_ref))
-    # povray runs in sdl/ with relative, ASCII-safe names only (povsky.pov.safepaths)
+    # povray runs in the layer's folder with relative, ASCII-safe names only (safepaths)
     library = library_links(sdl, [ctx.scene.resolve().parent,
                                   *map(Path.resolve, map(Path, ctx.options.library_paths))])
     atomic.write_text(ini, fill(
@@ -90,11 +90,12 @@ def _job(ctx: BakeContext, light: Light, key: str) -> RenderJob:
     light_file = _write_light(ctx, light, key)
     partial = ctx.image_dir / f"{key}.partial.exr"
     label = light.label or light.kind
-    ini = _render_files(ctx, key, label, light.lamps, light_file.name, partial)
+    layer = ctx.layer_of(light)
+    ini = _render_files(ctx, key, label, layer, light_file.name, partial)
     partial.unlink(missing_ok=True)
     passes = _pretrace_passes(ctx.options.quality) + 1 if light.radiosity else 1
-    return RenderJob(key=key, label=label, ini=Path(ini.name), cwd=ctx.sdl_dir, output=partial,
-                     log=ctx.directory / "logs" / f"{key}.log", passes=passes)
+    return RenderJob(key=key, label=label, ini=Path(ini.name), cwd=ctx.layer_dir(layer),
+                     output=partial, log=ctx.directory / "logs" / f"{key}.log", passes=passes)
 
 
 def frame_outputs(base: Path, n: int) -> list[Path]:
@@ -130,11 +131,12 @@ def _batch_job(ctx: BakeContext, group: Sequence[tuple[Light, str]]) -> RenderJo
     keys = [key for _, key in group]
     name = "batch_" + hashlib.sha256(",".join(keys).encode()).hexdigest()[:16]
     cases = []
+    layer = ctx.layer_of(group[0][0])
     for i, (light, key) in enumerate(group, start=1):
-        if light.lamps:
-            raise PovskyError("internal: only sky-layer renders are batched")
+        if light.lamps or ctx.layer_of(light) != layer:
+            raise PovskyError("internal: only renders of one layer without lamps are batched")
         cases.append(f'#case ({i})\n#include "{_write_light(ctx, light, key).name}"\n#break')
-    include = ctx.sdl_dir / f"light_{name}.inc"
+    include = ctx.layer_dir(layer) / f"light_{name}.inc"
     atomic.write_text(include, f"// povsky: {len(group)} renders, one per animation frame\n"
                       "#switch (frame_number)\n" + "\n".join(cases) + "\n#end\n")
     outputs = _batch_outputs(ctx, name, len(group))
@@ -143,12 +145,13 @@ def _batch_job(ctx: BakeContext, group: Sequence[tuple[Light, str]]) -> RenderJo
     label = f"{group[0][0].kind} x {len(group)} frames"
     animation = (f"Initial_Frame=1\nFinal_Frame={len(group)}\n"
                  "Initial_Clock=0\nFinal_Clock=0")
-    ini = _render_files(ctx, name, label, False, include.name,
+    ini = _render_files(ctx, name, label, layer, include.name,
                         ctx.image_dir / f"{name}.partial-.exr", animation)
     passes = sum(_pretrace_passes(ctx.options.quality) + 1 if light.radiosity else 1
                  for light, _ in group)
-    return RenderJob(key=name, label=label, ini=Path(ini.name), cwd=ctx.sdl_dir, output=outputs[-1],
-                     log=ctx.directory / "logs" / f"{name}.log", passes=passes)
+    return RenderJob(key=name, label=label, ini=Path(ini.name), cwd=ctx.layer_dir(layer),
+                     output=outputs[-1], log=ctx.directory / "logs" / f"{name}.log",
+                     passes=passes)
 
 
 def _store_image(ctx: BakeContext, light: Light, key: str, raw_path: Path, seconds: float,
@@ -261,7 +264,10 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
         slots = max(slots, int(getattr(runner, "jobs", 1)))  # e.g. a pilot's runner
         if batched:  # spread the frames evenly over the job slots, at most n per process
             n = max(1, min(n, math.ceil(len(batched) / slots)))
-        groups = [batched[i:i + n] for i in range(0, len(batched), n)] + [[m] for m in alone]
+        groups = [[m] for m in alone]  # and batches of one layer each:
+        for layer in dict.fromkeys(ctx.layer_of(m[0]) for m in batched):
+            same = [m for m in batched if ctx.layer_of(m[0]) == layer]
+            groups[:0] = [same[i:i + n] for i in range(0, len(same), n)]
 
         def make(group: Sequence[tuple[Light, str]]) -> RenderJob:
             return _job(ctx, *group[0]) if len(group) == 1 else _batch_job(ctx, group)

@@ -23,9 +23,16 @@ from filelock import FileLock, Timeout
 from povsky.daylight.frames import SceneFrame, parse_axis
 from povsky.errors import PovskyError
 from povsky.pov.analysis import SceneAnalysis
-from povsky.pov.lights import Light, SunStyle, basis_light, lamps_light, overcast_light
+from povsky.pov.lights import (
+    Light,
+    SunStyle,
+    basis_light,
+    constant_light,
+    lamps_light,
+    overcast_light,
+)
 from povsky.pov.quality import Quality, get_quality
-from povsky.pov.rewrite import rewrite
+from povsky.pov.rewrite import needs_constant_layer, rewrite
 from povsky.pov.runner import povray_version
 from povsky.pov.scene import analyze
 from povsky.pov.scenesun import SunSearch, check_mode, find_scene_suns
@@ -36,7 +43,7 @@ from povsky.sky.models import CieSky, indicatrix, parse_sky_model
 MANIFEST = "manifest.json"
 MANIFEST_FORMAT = 1
 #: Bumped whenever povsky's generated SDL changes meaning; part of every image key.
-SDL_REVISION = 1
+SDL_REVISION = 2  # 2: one copy per layer, literal edits only
 
 
 def direction_table(direction_set: str, order: int) -> np.ndarray | None:
@@ -125,6 +132,8 @@ class BakeContext:
     sun_style: SunStyle | None = None
     #: the rewritten copies' names (relative to ``sdl/``) -> the user's files (same lines)
     copies: dict[str, Path] = field(default_factory=dict)
+    #: each layer's copy of the main file (povsky.pov.rewrite.LAYERS); "sky" is rewritten_main
+    layer_mains: dict[str, Path] = field(default_factory=dict)
     #: this context's hold on the bake directory's lock (shared by its copies; see prepare)
     lock_hold: object | None = field(default=None, repr=False, compare=False)
 
@@ -140,6 +149,29 @@ class BakeContext:
     def rewritten_sha256(self) -> str:
         """Hash of the rewritten main file (read once, not once per image key)."""
         return sha256_file(self.rewritten_main)
+
+    @property
+    def has_constant(self) -> bool:
+        """The scene has fog or emitting media: a constant layer (:func:`constant_light`)."""
+        return "constant" in self.layer_mains
+
+    def layer_of(self, light: Light) -> str:
+        """Which copy of the scene renders ``light`` (:data:`povsky.pov.rewrite.LAYERS`): the
+        lamps layer its own, the fog's glow the constant one, a direct render the scene as
+        written (with or without its lamps), every other light the sky copy."""
+        if light.kind == "lamps":
+            return "lamps"
+        if light.kind == "constant":
+            return "constant"
+        if light.kind == "direct":
+            if light.lamps and "full" in self.layer_mains:
+                return "full"
+            return "constant" if self.has_constant else "sky"
+        return "sky"
+
+    def layer_dir(self, layer: str) -> Path:
+        """Where povray runs for ``layer``: ``sdl/`` for the sky copy, else its own folder."""
+        return self.sdl_dir if layer == "sky" else self.sdl_dir / f"povsky_layer_{layer}"
 
     def styled(self, light: Light) -> Light:
         """``light`` with its sun in the design of the scene's own sun (``--scene-sun
@@ -208,12 +240,23 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
     # another scene into it must not replace the SDL a running bake renders from
     hold = LockHold(directory)
     suns = find_scene_suns(analysis, cache_dir=directory / "sdl")
-    rewritten = rewrite(analysis, directory / "sdl", options.lights, removed=suns.removed(mode))
+    removed = suns.removed(mode)
+    rewritten = rewrite(analysis, directory / "sdl", options.lights, removed=removed)
+    layers = {"sky": Path(rewritten.main)}
+    wanted = []
+    if options.lights == "keep":
+        wanted += ["lamps", "full"]
+    if needs_constant_layer(analysis):
+        wanted.append("constant")
+    for layer in wanted:
+        copy = rewrite(analysis, directory / "sdl" / f"povsky_layer_{layer}", options.lights,
+                       removed=removed, layer=layer)
+        layers[layer] = Path(copy.main)
     return BakeContext(scene=scene, options=options, analysis=suns.for_bake(analysis, mode),
                        frame=frame, directory=directory, rewritten_main=Path(rewritten.main),
                        povray_version=povray_version(), sky=sky, polynomial=polynomial,
                        directions=directions, scene_suns=suns, sun_style=suns.style(mode),
-                       copies=dict(rewritten.copies), lock_hold=hold)
+                       copies=dict(rewritten.copies), layer_mains=layers, lock_hold=hold)
 
 
 def basis_lights(ctx: BakeContext) -> list[Light]:
@@ -224,6 +267,11 @@ def basis_lights(ctx: BakeContext) -> list[Light]:
     if ctx.options.lights == "keep" and ctx.analysis.has_lamps:
         lights.append(lamps_light())
     return lights
+
+
+def constant_lights(ctx: BakeContext) -> list[Light]:
+    """The constant layer's render (fog's and emitting media's glow), if the scene has one."""
+    return [constant_light()] if ctx.has_constant else []
 
 
 def existing_record(ctx: BakeContext, key: str) -> dict | None:

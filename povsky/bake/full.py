@@ -1,4 +1,5 @@
-"""``povsky bake`` without a request: the paper's complete basis and the escape pass."""
+"""``povsky bake`` without a request: the paper's complete basis, the escape pass and the
+constant layer (fog, media)."""
 
 from __future__ import annotations
 
@@ -12,6 +13,7 @@ from povsky.bake.baker import (
     ensure_images,
     manifest_data,
 )
+from povsky.bake.constant import bake_constant
 from povsky.bake.context import MANIFEST, BakeOptions, acquire_lock, basis_lights, prepare
 from povsky.bake.escape import bake_escape
 from povsky.pov.runner import JobRunner
@@ -28,7 +30,12 @@ def bake(scene: Path, options: BakeOptions, runner: JobRunner | None = None) -> 
                                          frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
         section, esc_timings = bake_escape(ctx, runner)
         timings = add_timings(timings, esc_timings)
-        manifest = manifest_data(ctx, records, extra={"escape": section})
+        extra = {"escape": section}
+        constant, constant_timings = bake_constant(ctx, runner)
+        if constant is not None:
+            extra["constant"] = constant
+            timings = add_timings(timings, constant_timings)
+        manifest = manifest_data(ctx, records, extra=extra)
         atomic.write_json(ctx.directory / MANIFEST, manifest)
     finally:
         lock.release()

@@ -53,6 +53,7 @@ from povsky.bake.baker import (
     ensure_images,
     manifest_data,
 )
+from povsky.bake.constant import bake_constant
 from povsky.bake.context import (
     MANIFEST,
     BakeContext,
@@ -733,6 +734,10 @@ def execute_plan(plan: Plan, runner: JobRunner | None = None) -> BakeResult:
         if any(im.kind == "sky" for im in plan.images):
             extra["escape"], esc_timings = bake_escape(ctx, runner)
             timings = add_timings(timings, esc_timings)
+        constant, constant_timings = bake_constant(ctx, runner)
+        if constant is not None:
+            extra["constant"] = constant
+            timings = add_timings(timings, constant_timings)
         if plan.sun is not None:
             section, sun_timings = bake_sun(ctx, plan.sun, _previous_sun(ctx), runner)
             extra["sun"] = section

@@ -39,6 +39,9 @@ def format_plan(plan: Plan) -> str:
     if any(im.kind == "sky" for im in plan.images):
         lines.append("escape pass: 2 radiosity-off renders (one povray process) of where camera "
                      "rays reach the sky, so every frame shows the exact sky there")
+    if plan.ctx.has_constant:
+        lines.append("constant layer: 1 radiosity render of the fog's and emitting media's glow "
+                     "(every light off), added once to every frame")
     if plan.sun is not None:
         sp = plan.sun
         how = (f"{sp.key_spacing:g} deg of sun path apart" if sp.pilot is None else

@@ -26,6 +26,7 @@ from povsky.compose.compositor import (
     render_uint8,
     sample_pixels,
 )
+from povsky.compose.constant import join_constant
 from povsky.compose.exactsky import ExactSkyLayer
 from povsky.compose.label import ClockLabel, label_text
 from povsky.compose.tonemap import ToneMapper
@@ -174,7 +175,7 @@ def still(
     az, el = math_to_compass(s)
     t0 = _time.perf_counter()
     w = bake.weights(s[None, :], np.array([bval]), lamps_gain=lamps_gain)
-    basis = bake.load_basis()
+    basis, w = join_constant(bake, bake.load_basis(), w)
     layer = SunLayer.make(bake, s[None, :], np.array([bval]), with_sun)
     if layer is not None:
         basis, w = layer.join(basis, w)
@@ -263,7 +264,7 @@ def animate(
 
     t_start = _time.perf_counter()
     w = bake.weights(timeline.suns, timeline.b, lamps_gain=lamps_gain)
-    basis = bake.load_basis()
+    basis, w = join_constant(bake, bake.load_basis(), w)
     layer = SunLayer.make(bake, timeline.suns, timeline.b, with_sun)
     if layer is not None:
         basis, w = layer.join(basis, w)

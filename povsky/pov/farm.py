@@ -80,8 +80,9 @@ def worker_povray() -> dict:
 def render_task(spec: dict, blobs: dict[str, bytes]) -> dict:
     """One povray run on a worker (module level: workers import it by name).
 
-    ``spec``: ``ini`` (the ini's name in ``sdl/``), ``files`` ([(path relative to the task
-    folder, sha256)]), ``ini_text`` (the ini with the worker's library folders), or
+    ``spec``: ``ini`` (the ini's name in ``work``, the folder povray runs in, relative to the
+    task folder), ``files`` ([(path relative to the task folder, sha256)]), ``ini_text`` (the
+    ini with the worker's library folders), or
     ``shared`` with ``cwd``: run in place.  Returns returncode, log, seconds, the worker's
     address, and (not shared) ``outputs`` {name in images/: bytes} with their ``sha256``.
     """
@@ -109,8 +110,10 @@ def render_task(spec: dict, blobs: dict[str, bytes]) -> dict:
             dest.parent.mkdir(parents=True, exist_ok=True)
             dest.write_bytes(data)
         (root / "images").mkdir(exist_ok=True)
-        (root / "sdl" / spec["ini"]).write_text(spec["ini_text"])
-        proc = subprocess.run([binary, spec["ini"]], cwd=root / "sdl", capture_output=True,
+        work = root / spec.get("work", "sdl")
+        work.mkdir(parents=True, exist_ok=True)
+        (work / spec["ini"]).write_text(spec["ini_text"])
+        proc = subprocess.run([binary, spec["ini"]], cwd=work, capture_output=True,
                               stdin=subprocess.DEVNULL, check=False,
                               preexec_fn=die_with_parent())
         outputs = {p.name: p.read_bytes() for p in sorted((root / "images").iterdir())
@@ -202,6 +205,8 @@ class DaskRunner:
 
     def _bundle(self, job: RenderJob) -> _Bundle:
         cwd = Path(job.cwd)
+        work = _work_dir(job)
+        up = "../" * len(Path(work).parts)
         ini = cwd / job.ini
         ini_text = ini.read_text()
         libraries: list[Path] = []
@@ -210,7 +215,7 @@ class DaskRunner:
             if real.is_dir() and real not in libraries:
                 libraries.append(real)
         remote_ini = _LIBRARY.sub("", ini_text).rstrip("\n") + "\n" + "".join(
-            f'Library_Path="../lib/{i}"\n' for i in range(len(libraries)))
+            f'Library_Path="{up}lib/{i}"\n' for i in range(len(libraries)))
         bundle = _Bundle(ini_text=remote_ini)
         todo = list(_INPUT.findall(ini_text))
         seen: set[str] = set()
@@ -219,7 +224,7 @@ class DaskRunner:
             if name in seen or name.startswith("/") or ".." in Path(name).parts:
                 continue
             seen.add(name)
-            for base, prefix in [(cwd, "sdl"), *((d, f"lib/{i}") for i, d in
+            for base, prefix in [(cwd, work), *((d, f"lib/{i}") for i, d in
                                                 enumerate(libraries))]:
                 path = base / name
                 if path.is_file():
@@ -243,8 +248,9 @@ class DaskRunner:
             spec = {"shared": True, "ini": str(job.ini), "cwd": str(Path(job.cwd).absolute())}
             return self.client.submit(render_task, spec, {}, pure=False, key=_task_key(job))
         bundle = self._bundle(job)
-        bundle.files.pop(f"sdl/{job.ini}", None)  # the worker writes its own ini
-        spec = {"ini": str(job.ini), "ini_text": bundle.ini_text,
+        work = _work_dir(job)
+        bundle.files.pop(f"{work}/{job.ini}", None)  # the worker writes its own ini
+        spec = {"ini": str(job.ini), "ini_text": bundle.ini_text, "work": work,
                 "files": sorted(bundle.files.items())}
         blobs = {sha: self._blobs[sha] for sha in set(bundle.files.values())}
         return self.client.submit(render_task, spec, blobs, pure=False, key=_task_key(job))
@@ -302,6 +308,15 @@ class DaskRunner:
     def close(self) -> None:
         with contextlib.suppress(Exception):
             self.client.close()
+
+
+def _work_dir(job: RenderJob) -> str:
+    """Where the job runs relative to the bake directory (``sdl``, or a layer's folder under
+    it): the folder that holds ``images/`` is the task folder's root on the worker."""
+    rel = Path(os.path.relpath(Path(job.cwd).absolute(), Path(job.output).absolute().parent.parent))
+    if not rel.parts or rel.parts[0] == "..":
+        raise PovskyError(f"internal: {job.cwd} is not inside the bake directory of {job.output}")
+    return rel.as_posix()
 
 
 def _reachable(address: str, timeout: float) -> None:

@@ -156,7 +156,7 @@ class Light:
     a direct render below half float's largest value).
     """
 
-    kind: str  # sky | overcast | lamps | direct | sun | sun-bare | sun-total | escape
+    kind: str  # sky | overcast | lamps | constant | direct | sun | sun-bare | sun-total | escape
     terms: tuple[SkyTerm, ...]
     lamps: bool = False
     label: str = ""
@@ -215,6 +215,12 @@ def basis_light(sky: sky_models.CieSky, polynomial: SkyPolynomial, direction) ->
 def overcast_light() -> Light:
     """The overcast sky of eq. (8) with Lz = 1, rendered as its own image."""
     return Light("overcast", (SkyTerm(1.0, "overcast"),), label="overcast sky")
+
+
+def constant_light() -> Light:
+    """The constant layer: no light at all, sky black; the scene's fog and emitting media glow
+    (its own copy, :data:`povsky.pov.rewrite.LAYERS`).  Weight 1 in every frame."""
+    return Light("constant", (), label="fog and media glow (constant layer)")
 
 
 def lamps_light() -> Light:

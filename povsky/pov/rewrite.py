@@ -1,7 +1,7 @@
-"""Rewrite a user's scene for povsky: the scene's own sky out, lamps behind a switch.
+"""Rewrite a user's scene for povsky: the scene's own sky out, one copy per layer.
 
-``rewrite(analysis, out_dir, lights)`` writes changed copies of the main file and of every
-local include that ``analyze`` followed into ``out_dir`` (the user's files are only read). It
+``rewrite(analysis, out_dir, lights, layer=...)`` writes changed copies of the main file and of
+every local include that ``analyze`` followed into ``out_dir`` (the user's files are only read). It
 splices the original bytes: everything it does not change is kept byte for byte, and removed
 text is replaced by a comment plus as many newlines as it spanned, so POV-Ray's line numbers
 in the copies match the user's files.
@@ -10,7 +10,6 @@ Contract with the render driver
 -------------------------------
 The driver writes, in ``out_dir``, a file like::
 
-    #declare POVSKY_LAMPS = 0;      // 0: a sky layer, 1: the lamps layer
     #include "<RewrittenScene.main, relative to out_dir>"
     #include "<povsky's sky, radiosity and background { rgb 0 }>"
 
@@ -24,6 +23,27 @@ the ``#include`` strings naming them are rewritten. A ``#version`` the driver pu
 include does not change the scene: a main file that does not start with ``#version`` gets
 ``#version 3.62;`` (what POV-Ray 3.7 assumes for such a scene, measured) at its top.
 
+Layers: one copy each, literal edits only
+-----------------------------------------
+Each layer of the composite renders its own copy (``layer``, :data:`LAYERS`), so the copies
+hold only literal edits: a directive inside a block (``#if (...) emission 0 #end``) breaks
+POV-Ray's parser in real scenes (the last ``texture`` of a layered texture in a ``#declare``:
+"No matching } in 'finish', # found instead", measured), a literal never does, and
+``emission`` parses under every ``#version`` (3.1 to 3.7, measured), so version switches need
+nothing special.
+
+* ``sky`` (sky, overcast, sun and escape renders): every light source black, every finish and
+  media ``emission 0``, fog colour black (it still attenuates), ``ambient_light 0``.
+* ``lamps``: the scene's lights and glow on; media emission 0 and fog black.
+* ``constant`` (the fog's and emitting media's glow, weight 1 in every frame, and direct
+  renders without lamps): lights black, finishes ``emission 0``, media and fog as written.
+* ``full`` (direct renders with the lamps): the scene as written (its own sun still removed).
+
+The sum of the layers is the scene: fog blends ``colour (1 - T) + object T``, so its glow
+(constant layer) and its attenuation of the light (every other layer) add up; media emission
+adds; absorbing and scattering media are linear in the light and stay everywhere (POV-Ray
+lights scattering media with light sources only, never radiosity).
+
 The changes
 -----------
 * ``sky_sphere { ... }`` and ``background { ... }`` statements are removed (povsky owns
@@ -31,32 +51,32 @@ The changes
   until a ``sky_sphere { S }`` statement uses it, and that statement is removed.
 * ``radiosity { ... }`` inside ``global_settings`` is removed (an object's
   ``radiosity { importance ... }`` is kept); povsky adds its own.
-* ``light_source { BODY }`` becomes ``light_source { #if (POVSKY_LAMPS) BODY #else <0,0,0>
-  color rgb 0 #end }`` (lights ``keep``), or the black ``light_source { <0,0,0> color rgb 0
-  }`` (``drop``), so a ``#declare``d light used in a union still parses. The lights in
-  ``removed`` (the scene's own sun, :mod:`povsky.pov.scenesun`) become the black light in
-  every mode.
-* every ``finish { ... }`` and ``media { ... }`` gets ``#if (!POVSKY_LAMPS) emission 0
-  #end`` before its closing brace (``drop``: ``emission 0``); a later ``emission`` overrides
-  an earlier one (measured).
-* the main file ends with ``#if (!POVSKY_LAMPS) global_settings { ambient_light 0 } #end``
-  (``drop``: always ``ambient_light 0``). Under radiosity, finish ``ambient`` is ignored
-  when the scene's (last) ``#version`` is >= 3.7, but lights surfaces in legacy scenes
-  (``#version`` < 3.7, or none), default ambient 0.1 included; ``emission 0`` does not stop
-  it, ``ambient_light 0`` does, and the last ``ambient_light`` wins (all measured).
+* ``light_source { BODY }`` becomes the black ``light_source { <0,0,0> color rgb 0 }`` where
+  the layer has no lights (so a ``#declare``d light used in a union still parses); the lights
+  in ``removed`` (the scene's own sun, :mod:`povsky.pov.scenesun`) are black in every layer.
+* ``finish { ... }`` and ``media { ... }`` get `` emission 0 `` before their closing brace,
+  ``fog { ... }`` gets `` color rgb 0 `` where the layer has no glow / media / fog: a later
+  ``emission`` or ``color`` overrides an earlier one (measured). A fog colour with filter or
+  transmit is refused (its split is not a plain sum).
+* the main file ends with ``global_settings { ambient_light 0 }`` where the layer has no
+  glow: under radiosity, finish ``ambient`` is ignored when the scene's (last) ``#version``
+  is >= 3.7, but lights surfaces in legacy scenes (``#version`` < 3.7, or none), default
+  ambient 0.1 included; ``emission 0`` does not stop it, ``ambient_light 0`` does, and the
+  last ``ambient_light`` wins (all measured).
 * right after a leading ``#version ...;`` (else at the top, after ``#version 3.62;``):
-  ``#ifndef (POVSKY_LAMPS) #declare POVSKY_LAMPS = 1; #end`` (so the copy also renders on
-  its own, as the lamps-on scene) and ``global_settings { assumed_gamma 1 }``. An
-  ``assumed_gamma`` other than 1, or legacy "gamma off", makes the image a non-linear
-  function of the sky, so the basis images would not add up. POV-Ray keeps the *first*
-  ``assumed_gamma`` and ignores later ones with a warning (measured), so it must come first;
-  the scene's own literal ``assumed_gamma N`` statements are turned into comments.
+  ``global_settings { assumed_gamma 1 }``. An ``assumed_gamma`` other than 1, or legacy
+  "gamma off", makes the image a non-linear function of the sky, so the basis images would
+  not add up. POV-Ray keeps the *first* ``assumed_gamma`` and ignores later ones with a
+  warning (measured), so it must come first; the scene's own literal ``assumed_gamma N``
+  statements are turned into comments.
+* ``cuts`` (sky domes, :mod:`povsky.pov.domes`) are removed like ``sky_sphere``.
 """
 
 from __future__ import annotations
 
 import hashlib
 import os
+import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -69,35 +89,46 @@ from povsky.pov.includes import resolve_include
 from povsky.pov.safepaths import is_safe
 from povsky.pov.tokenizer import eval_literal, tokenize
 
-__all__ = ["Change", "Plan", "RewrittenScene", "rewrite", "plan", "block_key", "LAMPS_SWITCH"]
+__all__ = ["Change", "Cut", "LAYERS", "Plan", "RewrittenScene", "block_key", "needs_constant_layer",
+           "plan", "rewrite"]
 
 Lights = Literal["keep", "drop"]
 
-#: The identifier the driver declares: 0 in sky layers, 1 in the lamps layer.
-LAMPS_SWITCH = "POVSKY_LAMPS"
 EXT_DIR = "povsky_ext"
 #: the main file's copy when its own name is not one POV-Ray can take in an #include
 MAIN_COPY = "povsky_main.pov"
 
-_LAMP_ON = f" #if ({LAMPS_SWITCH}) "
-_LAMP_OFF = " #else <0,0,0> color rgb 0 #end "
 _BLACK_LAMP = " <0,0,0> color rgb 0 "
-_NO_EMISSION = {"keep": f" #if (!{LAMPS_SWITCH}) emission 0 #end ", "drop": " emission 0 "}
-_PROLOGUE = (
-    f" #ifndef ({LAMPS_SWITCH}) #declare {LAMPS_SWITCH} = 1; #end"
-    " global_settings { assumed_gamma 1 } "
-)
+_NO_EMISSION = " emission 0 "
+_NO_FOG = " color rgb 0 "
+_PROLOGUE = " global_settings { assumed_gamma 1 } "
 _LEGACY_VERSION = "#version 3.62;"
-_EPILOGUE = {
-    "keep": (
-        "\n// povsky: added by the rewrite (see povsky.pov.rewrite)\n"
-        f"#if (!{LAMPS_SWITCH}) global_settings {{ ambient_light 0 }} #end\n"
-    ),
-    "drop": (
-        "\n// povsky: added by the rewrite (see povsky.pov.rewrite)\n"
-        "global_settings { ambient_light 0 }\n"
-    ),
+_EPILOGUE = (
+    "\n// povsky: added by the rewrite (see povsky.pov.rewrite)\n"
+    "global_settings { ambient_light 0 }\n"
+)
+
+#: What each layer's copy keeps of the scene (see the module docstring): its light sources,
+#: the glow of its finishes (emission; legacy ambient), the emission of its media, its fog.
+Layer = Literal["sky", "lamps", "constant", "full"]
+LAYERS: dict[str, dict[str, bool]] = {
+    "sky": {"lights": False, "glow": False, "media": False, "fog": False},
+    "lamps": {"lights": True, "glow": True, "media": False, "fog": False},
+    "constant": {"lights": False, "glow": False, "media": True, "fog": True},
+    "full": {"lights": True, "glow": True, "media": True, "fog": True},
 }
+_FOG_FILTER = re.compile(rb"\b(rgbf|rgbt|rgbft|filter|transmit)\b")
+_MEDIA_EMISSION = re.compile(rb"\bemission\b")
+
+
+def _keeps(layer: str, lights: str) -> dict[str, bool]:
+    """What ``layer``'s copy keeps; ``lights="drop"`` keeps no light and no glow anywhere."""
+    if layer not in LAYERS:
+        raise PovskyError(f"internal: unknown layer {layer!r}")
+    keeps = dict(LAYERS[layer])
+    if lights == "drop":
+        keeps["lights"] = keeps["glow"] = False
+    return keeps
 
 
 @dataclass(frozen=True)
@@ -123,6 +154,8 @@ class Plan:
     """What ``rewrite`` will do: edits per source file, destinations, changes."""
 
     lights: Lights
+    layer: str = "sky"
+    keeps: dict[str, bool] = field(default_factory=lambda: dict(LAYERS["sky"]))
     dest: dict[Path, str] = field(default_factory=dict)  # source -> path relative to out_dir
     edits: dict[Path, list[_Edit]] = field(default_factory=dict)
     changes: list[Change] = field(default_factory=list)
@@ -176,22 +209,42 @@ def block_key(block: Block) -> tuple[Path, int]:
     return block.file.resolve(), block.start
 
 
+@dataclass(frozen=True)
+class Cut:
+    """A span of a file the rewrite removes entirely (e.g. a sky dome object), with what it
+    is for ``inspect``: bytes ``start:end`` of ``file`` (line ``line``)."""
+
+    file: Path
+    line: int
+    start: int
+    end: int
+    what: str
+
+
 def plan(analysis: SceneAnalysis, lights: Lights, out_dir: Path | None = None, *,
          removed: Mapping[tuple[Path, int], str] | None = None,
-         extra: Mapping[Path, Sequence[tuple[int, str]]] | None = None) -> Plan:
+         extra: Mapping[Path, Sequence[tuple[int, str]]] | None = None,
+         cuts: Sequence[Cut] = (), layer: Layer = "sky") -> Plan:
     """Decide every edit (also used by ``povsky inspect``); ``out_dir`` only matters for
     deciding which ``#include`` strings need rewriting (default: a placeholder).
 
     ``removed``: light_source blocks (:func:`block_key`) to replace by a black light, with
     the reason shown by ``inspect``.  ``extra``: text to insert per file (resolved path) at
     byte offsets, before any other insertion there (the scene-sun probe's ``#debug`` lines).
+    ``cuts``: spans removed entirely (sky domes, :mod:`povsky.pov.domes`); edits inside them
+    are dropped.  ``layer``: which copy (:data:`LAYERS`).
     """
     if lights not in ("keep", "drop"):
         raise PovskyError(f"--lights must be 'keep' or 'drop', not {lights!r}")
-    p = Plan(lights)
+    p = Plan(lights, layer, _keeps(layer, lights))
     p.dest = _destinations(analysis)
     for block in analysis.blocks:
         _plan_block(p, analysis, block, removed or {})
+    for cut in cuts:
+        key = cut.file.resolve()
+        original = analysis.sources[key][cut.start:cut.end]
+        p.add(key, _Edit(cut.start, cut.end, _removed(cut.what, original), order=5))
+        p.changes.append(Change("remove", cut.file, cut.line, f"remove {cut.what}"))
     for path, inserts in (extra or {}).items():
         for offset, text in inserts:
             p.add(path, _Edit(offset, offset, text, order=0))
@@ -216,13 +269,19 @@ def plan(analysis: SceneAnalysis, lights: Lights, out_dir: Path | None = None, *
     p.add(main, _Edit(at, at, prologue, order=-1))
     p.changes.append(Change("prologue", analysis.main, line,
                             "insert global_settings { assumed_gamma 1 } first (POV-Ray keeps the "
-                            "first assumed_gamma and ignores later ones), and a default "
-                            f"{LAMPS_SWITCH} = 1 so the copy renders on its own"))
-    p.add(main, _Edit(len(data), len(data), _EPILOGUE[lights], order=9))
-    when = "in the sky renders" if lights == "keep" else "in every render (lights=drop)"
-    p.changes.append(Change("epilogue", analysis.main, data.count(b"\n") + 1,
-                            f"append global_settings {{ ambient_light 0 }} {when}"))
+                            "first assumed_gamma and ignores later ones)"))
+    if not p.keeps["glow"]:
+        p.add(main, _Edit(len(data), len(data), _EPILOGUE, order=9))
+        p.changes.append(Change("epilogue", analysis.main, data.count(b"\n") + 1,
+                                f"append global_settings {{ ambient_light 0 }} {_when(p)}"))
     return p
+
+
+def _when(p: Plan) -> str:
+    """Which renders a change of the sky layer's copy applies to, for ``inspect``."""
+    if p.layer != "sky":
+        return f"(the {p.layer} layer)"
+    return "in the sky renders" if p.lights == "keep" else "in every render (lights=drop)"
 
 
 def _after_leading_version(data: bytes) -> tuple[int | None, int]:
@@ -254,26 +313,51 @@ def _plan_block(p: Plan, analysis: SceneAnalysis, block: Block,
         p.changes.append(Change("remove", where, block.line, f"remove {block.kind}"))
     elif block.kind == "light_source":
         reason = removed.get(block_key(block))
+        body = data[block.open + 1:block.close]
+        black = _Edit(block.open + 1, block.close, _BLACK_LAMP + "\n" * body.count(b"\n"))
         if reason is not None:
-            body = data[block.open + 1:block.close]
-            p.add(key, _Edit(block.open + 1, block.close,
-                             _BLACK_LAMP + "\n" * body.count(b"\n")))
+            p.add(key, black)
             text = f"light_source replaced by a black light: {reason}"
-        elif p.lights == "keep":
-            p.add(key, _Edit(block.open + 1, block.open + 1, _LAMP_ON))
-            p.add(key, _Edit(block.close, block.close, _LAMP_OFF, order=1))
-            text = f"light_source on only when {LAMPS_SWITCH} (the lamps render)"
-        else:
-            body = data[block.open + 1:block.close]
-            p.add(key, _Edit(block.open + 1, block.close,
-                             _BLACK_LAMP + "\n" * body.count(b"\n")))
+        elif p.keeps["lights"]:
+            text = "light_source kept (the lamps layer)"
+        elif p.lights == "drop":
+            p.add(key, black)
             text = "light_source replaced by a black light (lights=drop)"
+        else:
+            p.add(key, black)
+            text = f"light_source replaced by a black light {_when(p)} (on in the lamps layer)"
         p.changes.append(Change("lamp", where, block.line, text))
-    elif block.kind in ("finish", "media"):
-        p.add(key, _Edit(block.close, block.close, _NO_EMISSION[p.lights]))
-        when = "in the sky renders" if p.lights == "keep" else "always (lights=drop)"
+    elif block.kind == "finish" and not p.keeps["glow"]:
+        p.add(key, _Edit(block.close, block.close, _NO_EMISSION))
+        p.changes.append(Change("emission", where, block.line, f"finish: emission 0 {_when(p)}"))
+    elif block.kind == "media" and not p.keeps["media"]:
+        p.add(key, _Edit(block.close, block.close, _NO_EMISSION))
         p.changes.append(Change("emission", where, block.line,
-                                f"{block.kind}: emission 0 {when}"))
+                                f"media: emission 0 {_when(p)} (its glow is the constant layer)"))
+    elif block.kind == "fog":
+        if _FOG_FILTER.search(data[block.open:block.close]):
+            raise PovskyError(
+                f"{block.where}: fog with a filter or transmit colour: povsky splits fog into "
+                "its glow (a constant layer) and its attenuation of the light (in every other "
+                "layer) only for a plain colour; give the fog a plain rgb colour (and "
+                "distance), or remove it for the bake")
+        if not p.keeps["fog"]:
+            p.add(key, _Edit(block.close, block.close, _NO_FOG))
+            p.changes.append(Change("fog", where, block.line,
+                                    f"fog: colour black {_when(p)} (it still attenuates; its "
+                                    "glow is the constant layer)"))
+
+
+def needs_constant_layer(analysis: SceneAnalysis) -> bool:
+    """True when the scene has fog or media that emit: their glow is a constant layer."""
+    for block in analysis.blocks:
+        if block.kind == "fog":
+            return True
+        if block.kind == "media":
+            body = analysis.sources[block.file.resolve()][block.open:block.close]
+            if _MEDIA_EMISSION.search(body):
+                return True
+    return False
 
 
 def _plan_includes(p: Plan, analysis: SceneAnalysis, out_dir: Path) -> None:
@@ -314,7 +398,8 @@ def _apply(data: bytes, edits: Iterable[_Edit]) -> bytes:
 
 def rewrite(analysis: SceneAnalysis, out_dir: Path, lights: Lights, *,
             removed: Mapping[tuple[Path, int], str] | None = None,
-            extra: Mapping[Path, Sequence[tuple[int, str]]] | None = None) -> RewrittenScene:
+            extra: Mapping[Path, Sequence[tuple[int, str]]] | None = None,
+            cuts: Sequence[Cut] = (), layer: Layer = "sky") -> RewrittenScene:
     """Write the rewritten scene into ``out_dir`` (see the module docstring for the changes
     and the driver contract; ``removed`` and ``extra`` as for :func:`plan`). The user's files
     are never written; a file that changed since ``analyze`` read it is an error (analyse
@@ -325,7 +410,7 @@ def rewrite(analysis: SceneAnalysis, out_dir: Path, lights: Lights, *,
     except OSError as exc:
         raise PovskyError(f"cannot create {out_dir}: {exc.strerror or exc}") from exc
     out_dir = out_dir.resolve()
-    p = plan(analysis, lights, out_dir, removed=removed, extra=extra)
+    p = plan(analysis, lights, out_dir, removed=removed, extra=extra, cuts=cuts, layer=layer)
     sources = set(analysis.files)
     for src, rel in p.dest.items():
         dest = (out_dir / rel).resolve()

@@ -33,6 +33,7 @@ from povsky.pov.analysis import (
     Vec3,
     relative_to_scene,
 )
+from povsky.pov.domeshape import SHAPES, candidate_text
 from povsky.pov.includes import resolve_include, system_include_dirs
 from povsky.pov.tokenizer import (
     OPENING_DIRECTIVES,
@@ -54,11 +55,9 @@ _FAST_PATH_BYTES = 1 << 20
 _INTERESTING_WORDS = (
     b"light_source", b"sky_sphere", b"background", b"radiosity", b"global_settings",
     b"camera", b"finish", b"media", b"fog", b"emission", b"ambient", b"looks_like",
-    b"include", b"version", b"sphere", b"plane", b"O_Cloud",
+    b"include", b"version", b"sphere", b"plane", b"disc", b"box", b"O_Cloud",
 )
 _CONDITIONAL = frozenset({"if", "ifdef", "ifndef", "switch", "while", "for"})
-_BIG_DOME = 1000.0  # a sphere this big encloses any ordinary scene
-_BIG_EMISSIVE = 100.0  # a hollow or glowing sphere/plane this big is probably a sky
 _DOME_PARENTS = frozenset({None, "union", "merge", "object"})
 
 
@@ -551,13 +550,11 @@ class _FileScan:
             self.an.find("camera_sky", sky_tok, f"camera sky {cam.sky_text}")
 
     def on_fog(self, i: int, tok: Token) -> None:
-        if self.block_at(i) is None:
+        block = self.add_block(i, "fog")
+        if block is None:
             return
-        self.an.find("fog", tok, "fog")
-        self.an.warn(
-            f"{self.an.loc(tok)}: fog adds its colour to every basis image, so the composite "
-            "counts it once per image: remove the fog or keep its colour black"
-        )
+        self.an.find("fog", tok, f"fog{self.context_text(block)}: its glow is rendered once, as "
+                     "the constant layer; it attenuates the sky, sun and lamps layers")
 
     def on_media(self, i: int, tok: Token) -> None:
         block = self.add_block(i, "media")
@@ -570,9 +567,8 @@ class _FileScan:
             if self.toks[j].is_ident("emission"):
                 value, _ = eval_literal(self.toks, j + 1, color=True)
                 emits = emits or not is_zero(value)
-        self.an.find("media", tok, "media" + (" with emission" if emits else ""))
-        if emits:
-            self.an.lamp_reasons.append(f"emitting media at {self.an.loc(tok)}")
+        self.an.find("media", tok, "media" + (" with emission (its glow is rendered once, as "
+                                              "the constant layer)" if emits else ""))
 
     def on_finish(self, i: int, tok: Token) -> None:
         self.add_block(i, "finish")
@@ -597,73 +593,28 @@ class _FileScan:
             f"ambient {_fmt(value)}" if value is not None else "ambient (not a literal)")
         self.an.find("ambient", tok, text)
 
-    def _second_literal(self, i: int) -> float | None:
-        """The number after the first literal of a block (a sphere's radius, a plane's
-        distance), or None when either is not a literal."""
-        span = self.block_at(i)
-        if span is None or self.parent() not in _DOME_PARENTS:
-            return None
-        t = self.toks
-        first, j = eval_literal(t, span[0] + 1)
-        if first is None:
-            return None
-        if j < span[1] and t[j].is_punct(","):
-            j += 1
-        second, _ = eval_literal(t, j)
-        return second if isinstance(second, float) else None
-
-    def on_sphere(self, i: int, tok: Token) -> None:
-        radius = self._second_literal(i)
-        if radius is not None:
-            self._dome_check(tok, self.block_at(i), "sphere", abs(radius), True)
-
-    def on_plane(self, i: int, tok: Token) -> None:
-        distance = self._second_literal(i)
-        if distance is not None:
-            self._dome_check(tok, self.block_at(i), "plane", abs(distance), False)
+    def on_shape(self, i: int, tok: Token) -> None:
+        """A big sphere, box, plane or disc in the scene (or in a union/merge/object) that
+        looks like a sky dome; :func:`povsky.pov.domes.find_domes` judges it with the camera
+        and decides what bake does."""
+        if self.parent() not in _DOME_PARENTS:
+            return
+        text = candidate_text(self.toks, self.pairs, i)
+        if text is not None:
+            loc = self.an.loc(tok)
+            self.an.find("sky_dome", tok, f"{text} like a sky dome")
+            self.an.warn(f"{loc}: a {text} looks like a sky dome: bake removes it if it "
+                         "surrounds or hangs over the camera, and povsky's sky takes its place "
+                         f"(`povsky inspect` says what it does; --keep-dome {loc} keeps it)")
 
     def on_skies_inc_cloud(self, tok: Token) -> None:
         """skies.inc's O_Cloud1/O_Cloud2 are big spheres/planes around the scene."""
         self.cloud_seen.add(tok.text)
+        loc = self.an.loc(tok)
         self.an.find("sky_dome", tok, f"{tok.text} (a cloud layer object from skies.inc)")
-        self.an.warn(f"{self.an.loc(tok)}: {tok.text} from skies.inc is a cloud layer around the "
-                     "scene: it would hide povsky's sky; remove it for the bake")
-
-    def _dome_check(self, tok: Token, span: tuple[int, int], kind: str, size: float,
-                    enclosing: bool) -> None:
-        t = self.toks
-        hollow = glow = False
-        scale = 1.0
-        depth = 0
-        for j in range(span[0] + 1, span[1]):
-            tj = t[j]
-            if tj.is_punct("{"):
-                depth += 1
-            elif tj.is_punct("}"):
-                depth -= 1
-            elif tj.is_ident("hollow"):
-                hollow = True
-            elif tj.is_ident("emission", "ambient"):
-                value, _ = eval_literal(t, j + 1, color=True)
-                if value is None or (not is_zero(value) and max(_components(value)) >= 0.3):
-                    glow = True
-            elif tj.is_ident("scale") and depth == 0:
-                value, _ = eval_literal(t, j + 1)
-                if value is not None:
-                    scale *= max(abs(v) for v in _components(value))
-        size *= scale
-        if (enclosing and size >= _BIG_DOME) or (size >= _BIG_EMISSIVE and (hollow or glow)):
-            what = "glowing " if glow else ""
-            self.an.find("sky_dome", tok, f"big {what}{kind} (size {size:g}) like a sky dome")
-            self.an.warn(
-                f"{self.an.loc(tok)}: a big {what}{kind} (size {size:g}"
-                f"{', hollow' if hollow else ''}) looks like a sky dome: it would hide "
-                "povsky's sky; remove it for the bake"
-            )
-
-
-def _components(value: Value) -> tuple[float, ...]:
-    return value if isinstance(value, tuple) else (value,)
+        self.an.warn(f"{loc}: {tok.text} from skies.inc is a cloud layer around the scene: "
+                     "bake removes its object { } statement, and povsky's sky takes its place "
+                     f"(--keep-dome {loc} keeps it)")
 
 
 def _fmt(value: Value | None) -> str:
@@ -687,8 +638,7 @@ _KEYWORDS: dict[str, Callable[[_FileScan, int, Token], None]] = {
     "finish": _FileScan.on_finish,
     "emission": _FileScan.on_emission,
     "ambient": _FileScan.on_ambient,
-    "sphere": _FileScan.on_sphere,
-    "plane": _FileScan.on_plane,
+    **{shape: _FileScan.on_shape for shape in SHAPES},
 }
 
 

@@ -207,12 +207,12 @@ def _probe_once(analysis: SceneAnalysis, items: Sequence[ProbeItem]) -> tuple[st
         sdl = light_probe_sdl(item) if item.block is not None else camera_probe_sdl(item)
         extra.setdefault(item.file.resolve(), []).append((item.tokens[item.close].start, sdl))
     with tempfile.TemporaryDirectory(prefix="povsky-sun-probe-") as tmp:
-        scene = rewrite(analysis, Path(tmp), "keep", extra=extra)
+        scene = rewrite(analysis, Path(tmp), "keep", extra=extra, layer="full")
         out = scene.out_dir  # POV-Ray runs here, as the render driver does (rewrite's contract)
         wrapper = out / "povsky_sun_probe.pov"
         wrapper.write_text(
             "// povsky: the scene-sun probe (povsky.pov.scenesun); parses the scene only\n"
-            "#version 3.7;\n#declare POVSKY_LAMPS = 1;\n"
+            "#version 3.7;\n"
             f'#include "{scene.main.relative_to(out).as_posix()}"\n'
             f'#debug "\\n{_TAG} end done\\n"\n#error "{_END_MARK}"\n')
         cmd = [povray_binary(), f"+I{wrapper.name}", "-D", "-F", "+W1", "+H1",

@@ -81,10 +81,16 @@ def run_povray(job: Job) -> tuple[np.ndarray | None, str]:
     return np.asarray(oiio.ImageBuf(str(job.out)).get_pixels()), log
 
 
+def layer_for(lamps: int, sky: int) -> str:
+    """The copy a (lamps, sky) variant renders: the sky layer's, the lamps layer's, or the
+    scene as written (lamps and sky together: the sum of those two)."""
+    return "sky" if not lamps else ("full" if sky else "lamps")
+
+
 def write_driver(out_dir: Path, main: Path, lamps: int, sky: int) -> Path:
     (out_dir / "test_sky.inc").write_text(TEST_SKY)
     driver = out_dir / f"driver_l{lamps}_s{sky}.pov"
-    driver.write_text(f"#version 3.7;\n#declare POVSKY_LAMPS = {lamps};\n"
+    driver.write_text("#version 3.7;\n"
                       f"#declare POVSKY_TEST_SKY = {sky};\n"
                       f'#include "{main.relative_to(out_dir).as_posix()}"\n'
                       '#include "test_sky.inc"\n')
@@ -116,16 +122,24 @@ def renders(tmp_path_factory) -> Renders:
     for scene in CORPUS:
         analysis = analyze(SCENES / scene, library_for(scene))
         for lights in ("keep", "drop"):
-            out_dir = root / scene.replace("/", "_").removesuffix(".pov") / lights
-            rw = rewrite(analysis, out_dir, lights)
-            rewritten[(scene, lights)] = rw
+            base = root / scene.replace("/", "_").removesuffix(".pov") / lights
+            copies = {layer: rewrite(analysis, base / layer, lights, layer=layer)
+                      for layer in ("sky", "lamps", "full", "constant")}
+            rewritten[(scene, lights)] = copies["sky"]
+            rewritten[(scene, lights, "constant")] = copies["constant"]
             variants = [(lamps, sky) for lt, lamps, sky in VARIANTS if lt == lights]
             if lights == "keep" and scene in ADDITIVE:
                 variants.append((1, 1))
             for lamps, sky in variants:
-                driver = write_driver(out_dir, rw.main, lamps, sky)
+                rw = copies[layer_for(lamps, sky)]
+                driver = write_driver(rw.out_dir, rw.main, lamps, sky)
                 jobs[(scene, lights, lamps, sky)] = Job(
-                    out_dir, driver, driver.with_suffix(".exr"), list(rw.library_paths))
+                    rw.out_dir, driver, driver.with_suffix(".exr"), list(rw.library_paths))
+            if scene == "fog/foggy.pov":
+                rw = copies["constant"]
+                driver = write_driver(rw.out_dir, rw.main, 0, 0)
+                jobs[(scene, lights, "constant")] = Job(
+                    rw.out_dir, driver, driver.with_suffix(".exr"), list(rw.library_paths))
     for scene in ("skyonly/sky_only.pov", "basic/room.pov"):  # the originals, for reference
         src = SCENES / scene
         jobs[(scene, "original")] = Job(src.parent, src, root / (src.stem + "_orig.exr"), [])
@@ -162,9 +176,11 @@ def test_sky_layer_with_black_sky_is_black(renders, scene):
 
 
 @pytest.mark.povray
-def test_fog_colour_shows_without_any_light(renders):
-    # the reason for the fog warning: fog adds its colour to every basis image
-    assert renders.image("fog/foggy.pov", "keep", 0, 0).mean() > 0.05
+def test_fog_glow_is_in_the_constant_layer_only(renders):
+    # fog would add its colour to every basis image: the sky copy's fog is black (it only
+    # attenuates), its glow renders once, in the constant layer's copy
+    assert renders.image("fog/foggy.pov", "keep", 0, 0).max() == 0.0
+    assert renders.image("fog/foggy.pov", "keep", "constant").mean() > 0.05
 
 
 @pytest.mark.povray
@@ -219,9 +235,10 @@ def test_source_files_are_never_modified(renders):
 # --- specific changes ------------------------------------------------------------------------
 
 
-def rewritten_text(tmp_path: Path, scene: str, lights: str = "keep", name: str | None = None):
+def rewritten_text(tmp_path: Path, scene: str, lights: str = "keep", name: str | None = None,
+                   layer: str = "sky"):
     a = analyze(SCENES / scene, library_for(scene))
-    rw = rewrite(a, tmp_path / lights, lights)
+    rw = rewrite(a, tmp_path / lights / layer, lights, layer=layer)
     path = rw.main if name is None else rw.out_dir / name
     return a, rw, path.read_text(encoding="latin-1")
 
@@ -263,13 +280,15 @@ def test_radiosity_in_an_include_inside_global_settings_is_removed(tmp_path):
     assert "/* povsky: removed radiosity */" in (rw.out_dir / "rad.inc").read_text()
     assert "radiosity { importance 1 }" in text
     # the prologue goes right after the leading '#version 3.7' (no semicolon)
-    assert text.splitlines()[2].startswith("#version 3.7 #ifndef (POVSKY_LAMPS)")
+    assert text.splitlines()[2].startswith("#version 3.7 global_settings { assumed_gamma 1 }")
 
 
 def test_light_source_forms(tmp_path):
+    _, _, lamps = rewritten_text(tmp_path, "macros/macro_lights.pov", "keep", layer="lamps")
+    assert "light_source { P color C fade_distance 3 fade_power 1 }" in lamps  # as written
     _, _, keep = rewritten_text(tmp_path, "macros/macro_lights.pov", "keep")
-    assert ("light_source { #if (POVSKY_LAMPS)  P color C fade_distance 3 fade_power 1  "
-            "#else <0,0,0> color rgb 0 #end }") in keep
+    assert "light_source { <0,0,0> color rgb 0 }" in keep  # the sky layer: black, no #if
+    assert "POVSKY_LAMPS" not in keep  # no switch: each layer has its own copy
     _, _, drop = rewritten_text(tmp_path, "macros/macro_lights.pov", "drop")
     assert "#declare Key_Light = light_source { <0,0,0> color rgb 0 }" in drop
     assert "looks_like {" not in drop
@@ -279,20 +298,26 @@ def test_light_source_forms(tmp_path):
 
 def test_finish_and_media_get_emission_zero(tmp_path):
     _, _, text = rewritten_text(tmp_path, "emission/glow.pov")
-    assert "finish { emission 2 diffuse 0  #if (!POVSKY_LAMPS) emission 0 #end }" in text
+    assert "finish { emission 2 diffuse 0  emission 0 }" in text  # literal: no directive
+    _, _, lamps = rewritten_text(tmp_path, "emission/glow.pov", layer="lamps")
+    assert "finish { emission 2 diffuse 0 }" in lamps  # the lamps layer glows as written
     _, _, drop = rewritten_text(tmp_path, "fog/foggy.pov", "drop")
     assert "emission 0.2  emission 0 }" in drop
+    assert "color rgb <0.6, 0.6, 0.7>  color rgb 0 }" in drop  # fog: black, still attenuates
+    _, _, constant = rewritten_text(tmp_path, "fog/foggy.pov", layer="constant")
+    assert "emission 0.2 }" in constant and "color rgb <0.6, 0.6, 0.7> }" in constant
 
 
 def test_prologue_and_epilogue(tmp_path):
     _, _, text = rewritten_text(tmp_path, "basic/room.pov")
     second = text.splitlines()[1]
-    assert second.startswith("#version 3.7; #ifndef (POVSKY_LAMPS)")
-    assert "global_settings { assumed_gamma 1 }" in second
+    assert second.startswith("#version 3.7; global_settings { assumed_gamma 1 }")
     assert "/* povsky: assumed_gamma 1.0 */" in text
-    assert text.rstrip().endswith("#if (!POVSKY_LAMPS) global_settings { ambient_light 0 } #end")
+    assert text.rstrip().endswith("global_settings { ambient_light 0 }")
+    _, _, lamps = rewritten_text(tmp_path, "basic/room.pov", layer="lamps")
+    assert "ambient_light" not in lamps  # the lamps layer keeps the scene's ambient
     _, _, legacy = rewritten_text(tmp_path, "noversion/noversion.pov")
-    assert legacy.startswith("#version 3.62; #ifndef")
+    assert legacy.startswith("#version 3.62; global_settings { assumed_gamma 1 }")
 
 
 def test_include_paths_are_rewritten_only_when_needed(tmp_path):
@@ -315,10 +340,10 @@ def test_rewritten_main_renders_standalone_and_with_awkward_ends(tmp_path):
     scene.write_bytes(b"\xef\xbb\xbf#version 3.7;\ncamera { location -4 look_at 0 }\n"
                       b"light_source { <2, 4, -3> rgb 1 }\nsphere { 0, 1 pigment { rgb 1 } }\n"
                       b"// ends in a comment without a newline")
-    rw = rewrite(analyze(scene), tmp_path / "out", "keep")
+    rw = rewrite(analyze(scene), tmp_path / "out", "keep", layer="lamps")
     img, log = run_povray(Job(rw.out_dir, rw.main, tmp_path / "o.exr", []))
     assert img is not None, log[-2000:]
-    assert img.max() > 0.3  # POVSKY_LAMPS defaults to 1 on its own
+    assert img.max() > 0.3  # the lamps layer's copy renders on its own, lit
 
 
 @pytest.mark.povray
@@ -402,12 +427,14 @@ def test_inspection_text():
     assert "Up axis: +y <0, 1, 0>, default +y" in text
     assert "inc/lamps.inc:4" in text and "remove sky_sphere" in text
     assert "inc/deeper/shades.inc:3" in text and "remove radiosity" in text
-    assert "light_source on only when POVSKY_LAMPS" in text
+    assert "light_source replaced by a black light in the sky renders" in text
     assert "Standard includes, used as they are: colors.inc" in text
     z = format_inspection(analyze(SCENES / "zup/zup.pov"), "drop")
     assert "Up axis: +z <0, 0, 1>, camera sky at zup.pov:5" in z
     assert "black light (lights=drop)" in z and "dropped (--lights drop)" in z
-    assert "Warnings:\n  - " in format_inspection(analyze(SCENES / "fog/foggy.pov"), "keep")
+    fog = format_inspection(analyze(SCENES / "fog/foggy.pov"), "keep")
+    assert "its glow is rendered once, as the constant layer" in fog
+    assert "fog: colour black in the sky renders" in fog
 
 
 def test_inspection_json_matches_the_rewrite(tmp_path):

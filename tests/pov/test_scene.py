@@ -181,7 +181,8 @@ def test_emission_scene_has_lamps_without_light_sources():
     [("finish { emission 0 }", False), ("finish { emission rgb <0,0,0> }", False),
      ("finish { emission 0.5 }", True), ("finish { emission Glow }", True),
      ("finish { ambient 0.6 }", False),  # ignored under radiosity in #version 3.7 (measured)
-     ("interior { media { emission 0.3 } }", True)],
+     # media glow is the constant layer (povsky.bake.constant), not a lamp
+     ("interior { media { emission 0.3 } }", False)],
 )
 def test_has_lamps(tmp_path, body, lamps):
     write(tmp_path, {"s.pov": f"#version 3.7;\nsphere {{ 0, 1 pigment {{ rgb 1 }} {body} }}\n"})
@@ -214,8 +215,10 @@ def test_assumed_gamma_other_than_one_warns(tmp_path):
 def test_fog_media_and_sky_dome():
     fog = analyze(SCENES / "fog/foggy.pov")
     assert kinds(fog, "fog") == [("foggy.pov", 6)]
-    assert [f.text for f in fog.of_kind("media")] == ["media with emission"]
-    assert any("fog" in w for w in fog.warnings)
+    assert [f.text for f in fog.of_kind("media")] == [
+        "media with emission (its glow is rendered once, as the constant layer)"]
+    assert [b.kind for b in fog.blocks if b.kind == "fog"] == ["fog"]
+    assert not any("fog" in w for w in fog.warnings)  # handled: no longer a warning
     dome = analyze(SCENES / "dome/skydome.pov")
     assert kinds(dome, "sky_dome") == [("skydome.pov", 6)]
     assert any("sky dome" in w for w in dome.warnings)

@@ -211,12 +211,13 @@ def test_probe_result_is_cached(tmp_path):
 def test_rewrite_blacks_out_only_the_removed_sun(tmp_path):
     a = analyze(SCENES / "sun_parallel/parallel.pov")
     s = find_scene_suns(a)
-    out = rewrite(a, tmp_path / "out", "keep", removed=s.removed("replace"))
+    out = rewrite(a, tmp_path / "out", "keep", removed=s.removed("replace"), layer="lamps")
     lines = out.main.read_text().splitlines()
     assert lines[4] == "light_source { <0,0,0> color rgb 0 }"  # same line, black
-    assert lines[5].startswith("light_source { #if (POVSKY_LAMPS)  <0, 3, 2>")  # still a lamp
-    kept = rewrite(a, tmp_path / "kept", "keep", removed=s.removed("keep")).main.read_text()
-    assert "#if (POVSKY_LAMPS)  <-0.4, 1, -0.6> * 10" in kept
+    assert lines[5].startswith("light_source { <0, 3, 2>")  # still a lamp (the lamps layer)
+    kept = rewrite(a, tmp_path / "kept", "keep", removed=s.removed("keep"),
+                   layer="lamps").main.read_text()
+    assert "light_source { <-0.4, 1, -0.6> * 10" in kept
     changes = [c.text for c in plan(a, "keep", removed=s.removed("drop")).changes]
     assert any("--scene-sun drop" in c for c in changes)
 
