@@ -54,10 +54,12 @@ The changes
 * ``light_source { BODY }`` becomes the black ``light_source { <0,0,0> color rgb 0 }`` where
   the layer has no lights (so a ``#declare``d light used in a union still parses); the lights
   in ``removed`` (the scene's own sun, :mod:`povsky.pov.scenesun`) are black in every layer.
-* ``finish { ... }`` and ``media { ... }`` get `` emission 0 `` before their closing brace,
-  ``fog { ... }`` gets `` color rgb 0 `` where the layer has no glow / media / fog: a later
-  ``emission`` or ``color`` overrides an earlier one (measured). A fog colour with filter or
-  transmit is refused (its split is not a plain sum).
+* ``finish { ... }`` and ``media { ... }`` get `` emission 0 `` before their closing brace
+  where the layer has no glow / media: a later ``emission`` overrides an earlier one
+  (measured). ``fog { ... }`` gets a black colour with the fog's transmit (and, for a filtering
+  fog, one more glowless fog that filters, :mod:`povsky.pov.fogsplit`) where the layer has no
+  fog: it attenuates exactly as before and adds no glow. A filter or transmit that is not a
+  literal is refused, naming the fog.
 * the main file ends with ``global_settings { ambient_light 0 }`` where the layer has no
   glow: under radiosity, finish ``ambient`` is ignored when the scene's (last) ``#version``
   is >= 3.7, but lights surfaces in legacy scenes (``#version`` < 3.7, or none), default
@@ -85,6 +87,7 @@ from typing import Literal
 from povsky import atomic
 from povsky.errors import PovskyError
 from povsky.pov.analysis import Block, SceneAnalysis
+from povsky.pov.fogsplit import fog_colour, glowless
 from povsky.pov.includes import resolve_include
 from povsky.pov.safepaths import is_safe
 from povsky.pov.tokenizer import eval_literal, tokenize
@@ -100,7 +103,6 @@ MAIN_COPY = "povsky_main.pov"
 
 _BLACK_LAMP = " <0,0,0> color rgb 0 "
 _NO_EMISSION = " emission 0 "
-_NO_FOG = " color rgb 0 "
 _PROLOGUE = " global_settings { assumed_gamma 1 } "
 _LEGACY_VERSION = "#version 3.62;"
 _EPILOGUE = (
@@ -335,17 +337,28 @@ def _plan_block(p: Plan, analysis: SceneAnalysis, block: Block,
         p.changes.append(Change("emission", where, block.line,
                                 f"media: emission 0 {_when(p)} (its glow is the constant layer)"))
     elif block.kind == "fog":
-        if _FOG_FILTER.search(data[block.open:block.close]):
+        body = data[block.open + 1:block.close]
+        colour = fog_colour(body)
+        if colour is None or (colour.rgb is None and _FOG_FILTER.search(body)):
             raise PovskyError(
-                f"{block.where}: fog with a filter or transmit colour: povsky splits fog into "
-                "its glow (a constant layer) and its attenuation of the light (in every other "
-                "layer) only for a plain colour; give the fog a plain rgb colour (and "
-                "distance), or remove it for the bake")
+                f"{block.where}: fog whose colour is not a literal but has a filter or transmit "
+                "part: povsky splits fog into its glow (a constant layer) and its attenuation "
+                "of the light (the other layers) from the colour's values; write the fog's "
+                "colour as a literal (e.g. color rgbft <0.3, 0.5, 0.2, 1, 0>)")
         if not p.keeps["fog"]:
-            p.add(key, _Edit(block.close, block.close, _NO_FOG))
+            inside, after = glowless(colour)
+            if after and (block.declared or block.macro or block.conditional):
+                raise PovskyError(
+                    f"{block.where}: a filtering fog inside #declare/#macro/#if: povsky adds "
+                    "a second fog after it for the filter (see povsky.pov.fogsplit); write it "
+                    "as a plain fog statement")
+            p.add(key, _Edit(block.close, block.close, inside))
+            if after:
+                p.add(key, _Edit(block.close + 1, block.close + 1, after))
             p.changes.append(Change("fog", where, block.line,
-                                    f"fog: colour black {_when(p)} (it still attenuates; its "
-                                    "glow is the constant layer)"))
+                                    f"fog: colour black {_when(p)} (it still attenuates"
+                                    f"{', and filters' if after else ''}; its glow is the "
+                                    "constant layer)"))
 
 
 def needs_constant_layer(analysis: SceneAnalysis) -> bool:

@@ -68,6 +68,18 @@ sphere { <0, 0.6, 0>, 0.6 pigment { rgb 1 } }
 fog { F }
 sphere { <0, 0.6, 0>, 0.6 pigment { rgb 1 } }
 """,
+    # POV-Ray's own interior/fog_f.pov and fog_ft.pov colours: filter, filter and transmit
+    "fog_filter": HEAD + """fog { distance 5 colour rgbft <0.3, 0.5, 0.2, 1.0, 0.0> }
+sphere { <0, 0.6, 0>, 0.6 pigment { rgb 1 } }
+""",
+    "fog_filter_transmit": HEAD + """fog { distance 5 colour rgbft <0.3, 0.5, 0.2, 1.0, 0.1> }
+sphere { <0, 0.6, 0>, 0.6 pigment { rgb 1 } }
+""",
+    "ground_fog_transmit": HEAD + """fog { fog_type 2 distance 1.5 color rgbt <0.7, 0.7, 0.7, 0.25>
+      fog_offset 0.2 fog_alt 0.5 up y }
+fog { distance 8 color rgb <0.2, 0.3, 0.5> }
+sphere { <0, 0.6, 0>, 0.6 pigment { rgb 1 } }
+""",
     "media": HEAD + """sphere { <0, 0.6, 0>, 0.6 pigment { rgbt 1 } hollow
   interior { media { emission <0.4, 0.2, 0.1> absorption 0.5 } } }
 """,
@@ -133,13 +145,14 @@ def test_fog_and_media_make_a_constant_layer_and_glow_once(tmp_path):
     assert "constant" not in plain.manifest  # left out where the scene does not need it
 
 
-def test_a_fog_with_a_transmit_colour_is_refused_naming_it(tmp_path):
+def test_a_fog_whose_filter_is_not_a_literal_is_refused_naming_it(tmp_path):
     from povsky.errors import PovskyError
 
     scene = tmp_path / "scene.pov"
-    scene.write_text(HEAD + "fog { distance 5 color rgbt <0.6, 0.6, 0.7, 0.3> }\n")
+    scene.write_text(HEAD + "#declare C = rgb <0.6, 0.6, 0.7>; #declare F = 0.5;\n"
+                     "fog { distance 5 color C filter F }\n")
     options = BakeOptions(size=(16, 12), quality=get_quality("draft"), order=1,
                           out=tmp_path / "bake", quiet=True)
-    with pytest.raises(PovskyError, match=r"scene.pov:6: fog with a filter or transmit"):
+    with pytest.raises(PovskyError, match=r"scene.pov:7: fog whose colour is not a literal"):
         bake(scene, options)
     assert not (tmp_path / "bake" / "images").exists()  # stopped before any render

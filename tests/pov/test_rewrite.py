@@ -303,7 +303,8 @@ def test_finish_and_media_get_emission_zero(tmp_path):
     assert "finish { emission 2 diffuse 0 }" in lamps  # the lamps layer glows as written
     _, _, drop = rewritten_text(tmp_path, "fog/foggy.pov", "drop")
     assert "emission 0.2  emission 0 }" in drop
-    assert "color rgb <0.6, 0.6, 0.7>  color rgb 0 }" in drop  # fog: black, still attenuates
+    # fog: black (no glow), still attenuates
+    assert "color rgb <0.6, 0.6, 0.7>  color rgbft <0, 0, 0, 0, 0> }" in drop
     _, _, constant = rewritten_text(tmp_path, "fog/foggy.pov", layer="constant")
     assert "emission 0.2 }" in constant and "color rgb <0.6, 0.6, 0.7> }" in constant
 
