@@ -252,7 +252,7 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
     missing = list({key: (light, key) for light, key in missing}.values())
     rendered: list[float] = []
     if missing:
-        n = max(1, int(frames_per_process))
+        n = max(1, int(frames_per_process)) if ctx.batchable else 1
         alone = [m for m in missing if m[0].lamps or n == 1]
         batched = [m for m in missing if not (m[0].lamps or n == 1)]
         slots = max(1, ctx.options.jobs or os.cpu_count() or 1)

@@ -12,6 +12,7 @@ import contextlib
 import functools
 import hashlib
 import json
+import re
 import weakref
 from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
@@ -40,6 +41,9 @@ from povsky.sky.directions import available, get_directions
 from povsky.sky.fit import SkyPolynomial, fit_indicatrix
 from povsky.sky.models import CieSky, indicatrix, parse_sky_model
 
+#: identifiers whose value differs between a single render and a frame of an animation
+_ANIMATION_WORDS = re.compile(rb"\b(frame_number|clock_on|clock_delta|initial_frame|final_frame|"
+                              rb"initial_clock|final_clock)\b")
 MANIFEST = "manifest.json"
 MANIFEST_FORMAT = 1
 #: Bumped whenever povsky's generated SDL changes meaning; part of every image key.
@@ -149,6 +153,14 @@ class BakeContext:
     def rewritten_sha256(self) -> str:
         """Hash of the rewritten main file (read once, not once per image key)."""
         return sha256_file(self.rewritten_main)
+
+    @functools.cached_property
+    def batchable(self) -> bool:
+        """False when the scene reads what POV-Ray's animation mode changes (``frame_number``,
+        ``clock_on``, ``initial_frame``...): the bake's batches (several renders as frames of
+        one animation, :func:`povsky.bake.baker.ensure_images`) would then render another
+        scene than a single render does, so each render runs alone."""
+        return not any(_ANIMATION_WORDS.search(data) for data in self.analysis.sources.values())
 
     @property
     def has_constant(self) -> bool:

@@ -156,3 +156,19 @@ def test_a_fog_whose_filter_is_not_a_literal_is_refused_naming_it(tmp_path):
     with pytest.raises(PovskyError, match=r"scene.pov:7: fog whose colour is not a literal"):
         bake(scene, options)
     assert not (tmp_path / "bake" / "images").exists()  # stopped before any render
+
+
+def test_a_scene_that_reads_frame_number_is_never_batched(tmp_path):
+    """Batches render several lights as frames of one animation; a scene that reads
+    frame_number would render differently there than alone, so it gets no batches."""
+    scene = tmp_path / "scene.pov"
+    scene.write_text("#version 3.7;\nglobal_settings { assumed_gamma 1 }\n"
+                     "camera { location <0, 1, -4> look_at <0, 1, 0> }\n"
+                     "sphere { <0, 1, 0>, 0.5 pigment { rgb 1 } }\n"
+                     "#if (frame_number != 0) plane { y, 0 pigment { rgb 1 } } #end\n")
+    options = BakeOptions(size=(16, 12), quality=get_quality("draft"), order=1,
+                          out=tmp_path / "bake", quiet=True)
+    bake(scene, options)
+    assert not list((tmp_path / "bake" / "logs").glob("batch_*"))
+    basis = load_bake(tmp_path / "bake").load_basis().reshape(-1, 12, 16, 3)
+    assert basis.max() > 0 and float(np.abs(basis[:, 8:]).max()) == 0.0  # no plane below
