@@ -562,11 +562,16 @@ class _FileScan:
             return
         span = self.block_at(i)
         assert span is not None
-        emits = False
+        emits = scatters = False
         for j in range(span[0] + 1, span[1]):
             if self.toks[j].is_ident("emission"):
                 value, _ = eval_literal(self.toks, j + 1, color=True)
                 emits = emits or not is_zero(value)
+            scatters = scatters or self.toks[j].is_ident("scattering")
+        if scatters:
+            self.an.warn(f"{self.an.loc(tok)}: scattering media are lit only by light sources "
+                         "in POV-Ray (never by radiosity): povsky's sun beam lights them, its "
+                         "sky does not")
         self.an.find("media", tok, "media" + (" with emission (its glow is rendered once, as "
                                               "the constant layer)" if emits else ""))
 
@@ -605,7 +610,7 @@ class _FileScan:
             self.an.find("sky_dome", tok, f"{text} like a sky dome")
             self.an.warn(f"{loc}: a {text} looks like a sky dome: bake removes it if it "
                          "surrounds or hangs over the camera, and povsky's sky takes its place "
-                         f"(`povsky inspect` says what it does; --keep-dome {loc} keeps it)")
+                         "(`povsky inspect` lists the sky domes and what bake does with each)")
 
     def on_skies_inc_cloud(self, tok: Token) -> None:
         """skies.inc's O_Cloud1/O_Cloud2 are big spheres/planes around the scene."""
@@ -614,7 +619,7 @@ class _FileScan:
         self.an.find("sky_dome", tok, f"{tok.text} (a cloud layer object from skies.inc)")
         self.an.warn(f"{loc}: {tok.text} from skies.inc is a cloud layer around the scene: "
                      "bake removes its object { } statement, and povsky's sky takes its place "
-                     f"(--keep-dome {loc} keeps it)")
+                     "(`povsky inspect` lists the sky domes)")
 
 
 def _fmt(value: Value | None) -> str:
