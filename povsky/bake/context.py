@@ -24,6 +24,7 @@ from filelock import FileLock, Timeout
 from povsky.daylight.frames import SceneFrame, parse_axis
 from povsky.errors import PovskyError
 from povsky.pov.analysis import SceneAnalysis
+from povsky.pov.domes import check_sky_reachable, find_domes
 from povsky.pov.lights import (
     Light,
     SunStyle,
@@ -82,6 +83,8 @@ class BakeOptions:
     #: with ``shared_fs`` its workers see the bake directory at the same path
     scheduler: str | None = None
     shared_fs: bool = False
+    #: sky domes (povsky.pov.domes) kept as the scene has them, as FILE:LINE (--keep-dome)
+    keep_dome: tuple[str, ...] = ()
 
     @property
     def direction_set(self) -> str:
@@ -251,9 +254,14 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
     # nothing is written into the bake directory before its lock is held: a second bake of
     # another scene into it must not replace the SDL a running bake renders from
     hold = LockHold(directory)
+    # sky domes: povsky's sky takes their place, as it takes the sky_sphere's (domes.py)
+    domes = find_domes(analysis, options.keep_dome, up=tuple(float(v) for v in frame.up))
+    check_sky_reachable(analysis, domes)
+    cuts = domes.cuts()
     suns = find_scene_suns(analysis, cache_dir=directory / "sdl")
     removed = suns.removed(mode)
-    rewritten = rewrite(analysis, directory / "sdl", options.lights, removed=removed)
+    rewritten = rewrite(domes.for_bake(analysis), directory / "sdl", options.lights,
+                        removed=removed, cuts=cuts)
     layers = {"sky": Path(rewritten.main)}
     wanted = []
     if options.lights == "keep":
@@ -261,10 +269,11 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
     if needs_constant_layer(analysis):
         wanted.append("constant")
     for layer in wanted:
-        copy = rewrite(analysis, directory / "sdl" / f"povsky_layer_{layer}", options.lights,
-                       removed=removed, layer=layer)
+        copy = rewrite(domes.for_bake(analysis), directory / "sdl" / f"povsky_layer_{layer}",
+                       options.lights, removed=removed, layer=layer, cuts=cuts)
         layers[layer] = Path(copy.main)
-    return BakeContext(scene=scene, options=options, analysis=suns.for_bake(analysis, mode),
+    return BakeContext(scene=scene, options=options,
+                       analysis=suns.for_bake(domes.for_bake(analysis), mode),
                        frame=frame, directory=directory, rewritten_main=Path(rewritten.main),
                        povray_version=povray_version(), sky=sky, polynomial=polynomial,
                        directions=directions, scene_suns=suns, sun_style=suns.style(mode),
@@ -364,7 +373,8 @@ def options_record(ctx: BakeContext) -> dict:
             "directions": o.directions, "fit": o.fit, "sky": o.sky, "overcast": o.overcast,
             "lights": o.lights, "scene_sun": o.scene_sun, "up": ctx.frame.up.tolist(),
             "north": ctx.frame.north.tolist(),
-            "library_paths": [str(p) for p in o.library_paths]}
+            "library_paths": [str(p) for p in o.library_paths],
+            "keep_dome": list(o.keep_dome)}
 
 
 def options_from_record(record: dict, directory: Path, **overrides) -> BakeOptions:
@@ -380,7 +390,8 @@ def options_from_record(record: dict, directory: Path, **overrides) -> BakeOptio
                   "scene_sun": str(record.get("scene_sun", "keep")),
                   "up": ",".join(repr(float(v)) for v in record["up"]),
                   "north": ",".join(repr(float(v)) for v in record["north"]),
-                  "library_paths": tuple(Path(p) for p in record["library_paths"])}
+                  "library_paths": tuple(Path(p) for p in record["library_paths"]),
+                  "keep_dome": tuple(str(v) for v in record.get("keep_dome", ()))}
     except (KeyError, TypeError, ValueError):
         raise PovskyError(f"{directory / MANIFEST}: no usable 'options' section (a bake from "
                           "an older povsky); bake the scene again to render sun images for "

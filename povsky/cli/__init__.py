@@ -35,6 +35,7 @@ from povsky.cli.options import (
     day_options,
     farm,
     farm_options,
+    keep_dome_option,
     make_bake_options,
     plan_options,
 )
@@ -81,9 +82,10 @@ def basis(order, directions, fit, sky_model, as_json):
               help="What bake does with the scene's own sun (see bake --help).")
 @click.option("-L", "--library-path", "library_paths", multiple=True,
               type=click.Path(path_type=Path))
+@keep_dome_option()
 @click.option("--json", "as_json", is_flag=True)
 @_fail_cleanly
-def inspect(scene, lights, scene_sun, library_paths, as_json):
+def inspect(scene, lights, scene_sun, library_paths, keep_dome, as_json):
     """What bake finds in SCENE (file:line) and exactly what it will change."""
     from povsky.pov.inspect_report import format_inspection, inspection_json
     from povsky.pov.scene import analyze
@@ -93,10 +95,11 @@ def inspect(scene, lights, scene_sun, library_paths, as_json):
                           " scene file")
     analysis = analyze(scene, _folders(library_paths))
     if as_json:
-        click.echo(json.dumps(inspection_json(analysis, lights, scene_sun=scene_sun), indent=2,
-                              default=str))
+        click.echo(json.dumps(inspection_json(analysis, lights, scene_sun=scene_sun,
+                                              keep_dome=keep_dome), indent=2, default=str))
     else:
-        click.echo(format_inspection(analysis, lights, scene_sun=scene_sun))
+        click.echo(format_inspection(analysis, lights, scene_sun=scene_sun,
+                                     keep_dome=keep_dome))
 
 
 @main.command()

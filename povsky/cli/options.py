@@ -113,9 +113,18 @@ def bake_options(func):
         click.option("--up", default=None, help="Scene up axis (default: the camera's sky)."),
         click.option("-L", "--library-path", "library_paths", multiple=True,
                      type=click.Path(path_type=Path), help="Extra include path (like +L)."),
+        keep_dome_option(),
         click.option("--quiet", is_flag=True, help="No progress bars."),
     ]
     return farm_options(functools.reduce(lambda f, option: option(f), reversed(options), func))
+
+
+def keep_dome_option():
+    """--keep-dome FILE:LINE (repeatable): a sky dome bake must not remove."""
+    return click.option("--keep-dome", "keep_dome", multiple=True, metavar="FILE:LINE",
+                        help="Keep this sky dome (a huge glowing or hollow sphere, plane or "
+                             "disc around the camera; `povsky inspect` lists them) instead of "
+                             "removing it for povsky's sky. Repeatable.")
 
 
 def farm_options(func):
@@ -143,7 +152,7 @@ def farm(options, scheduler: str | None, shared_fs: bool):
 
 def make_bake_options(size, quality, radiosity, supersample, order, directions, fit, sky_model,
                       overcast, out_dir, jobs, lights, north, up, library_paths, quiet,
-                      scene_sun="replace", scheduler=None, shared_fs=False):
+                      scene_sun="replace", scheduler=None, shared_fs=False, keep_dome=()):
     from povsky.bake.context import BakeOptions, parse_size
     from povsky.pov.quality import get_quality
 
@@ -156,13 +165,13 @@ def make_bake_options(size, quality, radiosity, supersample, order, directions, 
                           order=order, directions=directions, fit=fit, sky=sky_model,
                           overcast=overcast, lights=lights, scene_sun=scene_sun, north=north,
                           up=up, jobs=jobs, library_paths=_folders(library_paths), out=out_dir,
-                          quiet=quiet)
+                          quiet=quiet, **({"keep_dome": tuple(keep_dome)} if keep_dome else {}))
     return farm(options, scheduler, shared_fs)
 
 
 _BAKE_KEYS = ("size", "quality", "radiosity", "supersample", "order", "directions", "fit",
               "sky_model", "overcast", "out_dir", "jobs", "lights", "north", "up",
-              "library_paths", "quiet", "scene_sun", "scheduler", "shared_fs")
+              "library_paths", "quiet", "scene_sun", "scheduler", "shared_fs", "keep_dome")
 
 
 def _split_bake_kwargs(kwargs: dict) -> dict:

@@ -3,18 +3,22 @@
 The changes come from :func:`povsky.pov.rewrite.plan`, the same plan ``rewrite`` carries out,
 so the report cannot drift from what the bake does.  The scene's own sun and what
 ``--scene-sun`` does with it come from :func:`povsky.pov.scenesun.find_scene_suns`, as in
-the bake.
+the bake; the sky domes bake removes, and what still hides the sky, from
+:func:`povsky.pov.domes.find_domes` (``--keep-dome``).
 """
 
 from __future__ import annotations
 
 from collections import Counter
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
 from povsky.daylight.frames import SceneFrame, math_to_compass
+from povsky.errors import PovskyError
 from povsky.pov.analysis import SceneAnalysis
+from povsky.pov.domes import DomeSearch, check_sky_reachable, find_domes
 from povsky.pov.rewrite import Lights, plan
 from povsky.pov.scenesun import (
     FAR_FACTOR,
@@ -25,7 +29,6 @@ from povsky.pov.scenesun import (
 )
 
 __all__ = ["format_inspection", "inspection_json"]
-
 
 
 def _fmt_vec(v: tuple[float, float, float]) -> str:
@@ -92,13 +95,35 @@ def _sun_lines(analysis: SceneAnalysis, suns: SunSearch, mode: str) -> list[str]
     return out
 
 
+def _sky_stop(analysis: SceneAnalysis, domes: DomeSearch) -> str | None:
+    """Why bake would stop because the sky stays hidden (None: it would not)."""
+    try:
+        check_sky_reachable(analysis, domes)
+    except PovskyError as exc:
+        return str(exc)
+    return None
+
+
+def _dome_lines(analysis: SceneAnalysis, domes: DomeSearch) -> list[str]:
+    out = ["Sky domes (removed from every render, povsky's sky takes their place; "
+           "--keep-dome FILE:LINE keeps one):"]
+    if not domes.items:
+        out.append(f"  none (the camera: {domes.camera})")
+    for d in domes.items:
+        out.append(f"  {d.where:<28} {d.describe()}")
+    return out
+
+
 def format_inspection(analysis: SceneAnalysis, lights: Lights, suns: SunSearch | None = None,
-                      scene_sun: str = "replace") -> str:
-    """A human-readable report: files, up axis, findings (file:line), the scene's sun,
-    changes, warnings.  ``suns``: the scene-sun search (run here when not given)."""
+                      scene_sun: str = "replace", keep_dome: Sequence[str] = (),
+                      domes: DomeSearch | None = None) -> str:
+    """A human-readable report: files, up axis, findings (file:line), the scene's sun, the
+    sky domes, changes, warnings.  ``suns``/``domes``: the scene-sun and dome searches (run
+    here when not given; ``keep_dome``: the ``--keep-dome`` values)."""
     mode = check_mode(scene_sun)
     suns = suns if suns is not None else find_scene_suns(analysis)
-    p = plan(analysis, lights, removed=suns.removed(mode))
+    domes = domes if domes is not None else find_domes(analysis, keep_dome)
+    p = plan(domes.for_bake(analysis), lights, removed=suns.removed(mode), cuts=domes.cuts())
     out: list[str] = [f"povsky inspect: {analysis.main}", ""]
     out.append(f"Files followed ({len(analysis.files)}):")
     for path, digest in analysis.files.items():
@@ -114,13 +139,15 @@ def format_inspection(analysis: SceneAnalysis, lights: Lights, suns: SunSearch |
     out.append(f"#version: {version}{legacy}")
     gamma = f"{analysis.assumed_gamma:g}" if analysis.assumed_gamma is not None else "not set"
     out.append(f"assumed_gamma: {gamma}")
-    bake_view = suns.for_bake(analysis, mode)
+    bake_view = suns.for_bake(domes.for_bake(analysis), mode)
     lamps = _lamps_text(bake_view, lights)
     if suns.removed(mode) and not bake_view.has_lamps:
         lamps = "none besides the scene's sun (removed, see below): no lamps render"
     out.append(f"Lamps: {lamps}")
     out.append("")
     out.extend(_sun_lines(analysis, suns, mode))
+    out.append("")
+    out.extend(_dome_lines(analysis, domes))
     out.append("")
     out.append("Found:")
     findings = sorted(analysis.findings, key=lambda f: _order(analysis, f.file, f.line))
@@ -140,7 +167,9 @@ def format_inspection(analysis: SceneAnalysis, lights: Lights, suns: SunSearch |
                    + ("in the sky renders" if lights == "keep" else "always"))
     out.append("  povsky then adds its own sky_sphere, background { rgb 0 } and radiosity.")
     out.append("")
-    warnings = [*analysis.warnings, *suns.warnings]
+    stop = _sky_stop(analysis, domes)
+    warnings = [*analysis.warnings, *suns.warnings, *domes.warnings(),
+                *([f"bake will stop: {stop}"] if stop else [])]
     if warnings:
         out.append("Warnings:")
         out.extend(f"  - {w}" for w in warnings)
@@ -150,12 +179,14 @@ def format_inspection(analysis: SceneAnalysis, lights: Lights, suns: SunSearch |
 
 
 def inspection_json(analysis: SceneAnalysis, lights: Lights, suns: SunSearch | None = None,
-                    scene_sun: str = "replace") -> dict:
+                    scene_sun: str = "replace", keep_dome: Sequence[str] = (),
+                    domes: DomeSearch | None = None) -> dict:
     """The same report as plain JSON-ready data."""
     mode = check_mode(scene_sun)
     suns = suns if suns is not None else find_scene_suns(analysis)
-    p = plan(analysis, lights, removed=suns.removed(mode))
-    bake_view = suns.for_bake(analysis, mode)
+    domes = domes if domes is not None else find_domes(analysis, keep_dome)
+    p = plan(domes.for_bake(analysis), lights, removed=suns.removed(mode), cuts=domes.cuts())
+    bake_view = suns.for_bake(domes.for_bake(analysis), mode)
     scene_sun_data = suns.to_dict(mode)
     if suns.sun is not None:
         compass = _compass(analysis, suns.sun)
@@ -181,6 +212,9 @@ def inspection_json(analysis: SceneAnalysis, lights: Lights, suns: SunSearch | N
         "has_lamps": bake_view.has_lamps,
         "lamp_reasons": list(bake_view.lamp_reasons),
         "scene_sun": scene_sun_data,
+        "sky_domes": [d.to_dict(analysis) for d in domes.items],
+        "sky_domes_camera": domes.camera,
+        "sky_hidden": _sky_stop(analysis, domes),
         "findings": [
             {"kind": f.kind, "file": analysis.rel(f.file), "line": f.line, "text": f.text}
             for f in analysis.findings
@@ -189,5 +223,5 @@ def inspection_json(analysis: SceneAnalysis, lights: Lights, suns: SunSearch | N
             {"kind": c.kind, "file": analysis.rel(c.file), "line": c.line, "text": c.text}
             for c in p.changes
         ],
-        "warnings": [*analysis.warnings, *suns.warnings],
+        "warnings": [*analysis.warnings, *suns.warnings, *domes.warnings()],
     }

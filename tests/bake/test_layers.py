@@ -172,3 +172,26 @@ def test_a_scene_that_reads_frame_number_is_never_batched(tmp_path):
     assert not list((tmp_path / "bake" / "logs").glob("batch_*"))
     basis = load_bake(tmp_path / "bake").load_basis().reshape(-1, 12, 16, 3)
     assert basis.max() > 0 and float(np.abs(basis[:, 8:]).max()) == 0.0  # no plane below
+
+
+@pytest.mark.parametrize("dome", [
+    "sphere { 0, 10000 hollow pigment { gradient y color_map { [0 rgb 1] [1 rgb <0.2, 0.4, 1>] } }"
+    " finish { emission 1 diffuse 0 } no_shadow }",
+    "sphere { 0, 1 scale 5000 hollow texture { pigment { rgb <0.5, 0.6, 1> }"
+    " finish { ambient 1 diffuse 0 } } no_shadow }",
+])
+def test_a_sky_dome_is_replaced_by_povskys_sky(tmp_path, dome):
+    """A dome around the scene would hide povsky's sky (every basis image black behind it):
+    it is cut from the copies, and the composite follows the sun."""
+    scene = tmp_path / "scene.pov"
+    scene.write_text(HEAD + "sphere { <0, 0.6, 0>, 0.6 pigment { rgb 1 } }\n" + dome + "\n")
+    options = BakeOptions(size=(32, 24), quality=get_quality("draft"), order=1,
+                          out=tmp_path / "bake", quiet=True)
+    bake(scene, options)
+    baked = load_bake(tmp_path / "bake")
+    east, west = tmp_path / "e.exr", tmp_path / "w.exr"
+    for path, az in ((east, 90.0), (west, 270.0)):
+        still(baked, compass_to_math(az, 30.0), 1.0, out_path=path, with_sun=False,
+              exact_sky=False, lamps_gain=0.0)
+    a, b = read_exr(east), read_exr(west)
+    assert np.linalg.norm(a - b) / np.linalg.norm(b) > 0.05  # the sky reaches the scene

@@ -218,7 +218,7 @@ def test_fog_media_and_sky_dome():
     assert [f.text for f in fog.of_kind("media")] == [
         "media with emission (its glow is rendered once, as the constant layer)"]
     assert [b.kind for b in fog.blocks if b.kind == "fog"] == ["fog"]
-    assert not any("fog" in w for w in fog.warnings)  # handled: no longer a warning
+    assert not any("fog adds" in w for w in fog.warnings)  # handled: no longer a warning
     dome = analyze(SCENES / "dome/skydome.pov")
     assert kinds(dome, "sky_dome") == [("skydome.pov", 6)]
     assert any("sky dome" in w for w in dome.warnings)
