@@ -6,6 +6,8 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 POVSKY := $(BIN)/povsky
+# POV-Ray's own example scenes (Debian povray-examples): the corpus (make corpus, a smoke test)
+POV_EXAMPLES := /usr/share/doc/povray/examples
 
 SCENE   ?= scenes/interior.pov
 DATE    ?= 2026-06-21
@@ -21,17 +23,17 @@ OUT     ?= out
 JOBS    ?=
 JOBS_OPT := $(if $(JOBS),--jobs $(JOBS),)
 
-.PHONY: setup povray test demo bake still animate basis plan report lint bench clean
+.PHONY: setup povray test demo bake still animate basis plan report lint bench clean corpus
 
 setup: povray $(VENV)/.installed
 
 povray:
-	@command -v povray >/dev/null 2>&1 || { \
+	@{ command -v povray >/dev/null 2>&1 && [ -d $(POV_EXAMPLES) ]; } || { \
 	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
-	    echo "povsky: POV-Ray not found, installing Debian's povray (apt-get)"; \
-	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq povray povray-includes >/dev/null; \
+	    echo "povsky: POV-Ray or its example scenes not found, installing Debian's povray, povray-includes, povray-examples (apt-get)"; \
+	    apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq povray povray-includes povray-examples >/dev/null; \
 	  else \
-	    echo "povsky: POV-Ray is missing. Install it with: sudo apt-get install povray povray-includes" >&2; exit 1; \
+	    echo "povsky: POV-Ray is missing. Install it with: sudo apt-get install povray povray-includes povray-examples" >&2; exit 1; \
 	  fi; }
 	@povray --version 2>&1 | grep -m1 'POV-Ray' || true
 
@@ -85,3 +87,6 @@ plan: setup
 
 report: setup
 	$(POVSKY) report $(SCENE) --orders 1,2,3,4 --qualities draft,medium --size $(SIZE)
+
+corpus: setup
+	$(BIN)/python scripts/corpus.py --out out/corpus
