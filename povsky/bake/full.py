@@ -16,6 +16,8 @@ from povsky.bake.baker import (
 from povsky.bake.constant import bake_constant
 from povsky.bake.context import MANIFEST, BakeOptions, acquire_lock, basis_lights, prepare
 from povsky.bake.escape import bake_escape
+from povsky.bake.pilot import PILOT_SCALE, pilot_context, probe_visibility
+from povsky.bake.plan import pilot_runner
 from povsky.pov.runner import JobRunner
 
 __all__ = ["bake"]
@@ -26,6 +28,9 @@ def bake(scene: Path, options: BakeOptions, runner: JobRunner | None = None) -> 
     ctx = prepare(scene, options)
     lock = acquire_lock(ctx.directory)
     try:
+        # a tiny probe first: a scene the sky cannot reach stops before the full-size renders
+        probe_visibility(pilot_context(ctx, PILOT_SCALE),
+                         runner or pilot_runner(options))
         records, timings = ensure_images(ctx, basis_lights(ctx), runner,
                                          frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
         section, esc_timings = bake_escape(ctx, runner)

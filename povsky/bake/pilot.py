@@ -94,11 +94,14 @@ def probe_visibility(pctx: BakeContext, runner: JobRunner | None) -> dict:
            "mean_level": level, "relative": relative, "key": record["key"],
            "rendered": bool(timings["rendered"]), "seconds": float(record["seconds"])}
     if relative < INVISIBLE:
+        cameras = pctx.analysis.of_kind("camera")
+        where = cameras[-1].where if cameras else str(pctx.scene)
         raise PovskyError(
-            f"{pctx.scene}: the camera's scene cannot see the sky at all: a {width}x{height} "
+            f"{where}: what this camera sees cannot see the sky at all: a {width}x{height} "
             f"probe lit by the overcast sky is black (sky visibility {relative:.2g}, "
             f"below {INVISIBLE:g}), so every basis image would be black too. Is the room "
-            "closed (no window, or glass that blocks radiosity)? Nothing was rendered at full "
+            "closed (no window, or glass that blocks radiosity), or do its surfaces only glow "
+            "(diffuse 0, ambient or emission)? Nothing was rendered at full "
             f"size; the probe's log: {pctx.directory / 'logs' / (record['key'] + '.log')}")
     if relative < VISIBILITY_WARN:
         out["note"] = (f"the scene barely sees the sky (visibility {relative:.2g} < "
