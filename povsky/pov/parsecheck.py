@@ -25,6 +25,8 @@ from povsky.pov.runner import die_with_parent, povray_binary
 from povsky.pov.safepaths import LINK_DIR, library_links
 
 _MARK = "povsky parse check: end of scene"
+#: a parse error, not one of POV-Ray's "Possible Parse Error" warnings
+_REAL_PARSE_ERROR = re.compile(r"(?<!Possible )Parse Error")
 _ERROR_LINE = re.compile(r"File '([^']+)' line (\d+): (?:Possible )?Parse Error: ?(.*)")
 
 
@@ -52,6 +54,23 @@ def to_user_paths(text: str, names: Mapping[str, Path],
     return re.sub(r"File '([^']+)'", quoted, text)
 
 
+def _povray(binary: str | None, args: list[str], cwd: Path, timeout: float = 120) -> str:
+    cmd = [binary or povray_binary(), *args, "-D", "-F", "+W1", "+H1", "Work_Threads=1"]
+    try:
+        proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, errors="replace",
+                              check=False, preexec_fn=die_with_parent(),
+                              stdin=subprocess.DEVNULL, timeout=timeout)
+    except subprocess.TimeoutExpired as exc:
+        return f"{exc.stdout or ''}\n{exc.stderr or ''}\n(timed out)"
+    return proc.stdout + "\n" + proc.stderr
+
+
+def _parses_as_main(binary: str | None, links: list[str], work: Path) -> bool:
+    text = _povray(binary, ["+Iscene.pov", f"+O{work / 'pixel.png'}", *links], work)
+    return (not _REAL_PARSE_ERROR.search(text) and "Fatal error in parser" not in text
+            and "(timed out)" not in text)
+
+
 def original_parse_error(main: Path, library_paths: Sequence[Path],
                          binary: str | None = None) -> str | None:
     """POV-Ray's parse error for the user's untouched scene, as ``file:line: message`` with the
@@ -64,14 +83,14 @@ def original_parse_error(main: Path, library_paths: Sequence[Path],
         (work / "check.pov").write_text(
             '#include "scene.pov"\n'
             f'#debug "\\n{_MARK}\\n"\n#error "{_MARK}"\n')
-        cmd = [binary or povray_binary(), "+Icheck.pov", "-D", "-F", "+W1", "+H1",
-               "Work_Threads=1", *(f"+L{p}" for p in library_links(work, dirs))]
-        proc = subprocess.run(cmd, cwd=work, capture_output=True, text=True, errors="replace",
-                              check=False, preexec_fn=die_with_parent(),
-                              stdin=subprocess.DEVNULL)
-    text = proc.stdout + "\n" + proc.stderr
-    if f"\n{_MARK}" in text:
-        return None
+        links = [f"+L{p}" for p in library_links(work, dirs)]
+        text = _povray(binary, ["+Icheck.pov", *links], work)
+        if f"\n{_MARK}" in text:
+            return None
+        # included, a scene may parse differently than as the main file (a top-level #local
+        # in a #while, measured): confirm with the scene itself as the main file (1 pixel)
+        if "Parse Error" in text and _parses_as_main(binary, links, work):
+            return None
     m = _ERROR_LINE.search(text)
     if not m:
         tail = [ln.strip() for ln in text.splitlines() if ln.strip()][-3:]

@@ -107,3 +107,17 @@ def test_library_links_only_for_names_povray_cannot_take(tmp_path):
     odd2.mkdir()
     assert library_links(tmp_path / "sdl", [plain, odd2])[1] == "povsky_lib/1"
     assert os.path.samefile(tmp_path / "sdl" / "povsky_lib" / "1", odd2)
+
+
+def test_a_scene_that_parses_only_as_the_main_file_is_not_blamed_on_the_user(tmp_path):
+    """A top-level ``#local`` in a ``#while`` parses in the main file but not when the file
+    is #included (as povsky's renders include the copy): povsky says it is its limit."""
+    scene = tmp_path / "loc.pov"
+    scene.write_text("#version 3.7;\ncamera { location <0,1,-3> look_at 0 }\n"
+                     "#declare i=0; #while(i<2) #local i=i+1; #end\n"
+                     "sphere { 0, 1 pigment { rgb 1 } }\n")
+    result = _povsky("bake", str(scene), "--size", "16x12", "--order", "1", "--full",
+                     "--out", str(tmp_path / "b"), "--quiet")
+    assert result.returncode != 0 and "Traceback" not in result.stderr
+    assert "though the scene itself does" in result.stderr
+    assert "does not parse in POV-Ray itself" not in result.stderr
