@@ -165,7 +165,11 @@ def _store_image(ctx: BakeContext, light: Light, key: str, raw_path: Path, secon
     if light.scale != 1.0:
         raw = raw * np.float32(light.scale)
     if not np.all(np.isfinite(raw)):
-        raise PovskyError(f"{raw_path}: POV-Ray wrote non-finite pixels (see {log})")
+        raise PovskyError(
+            f"{ctx.scene}: POV-Ray rendered non-finite pixels for {light.label or light.kind} "
+            "(usually a texture that makes light from nothing, e.g. a transmit or filter "
+            "outside 0..1 or reflection above 1, which radiosity multiplies without bound): "
+            f"check the scene's textures; POV-Ray's log: {log}")
     path = ctx.image_path(key)
     pixels = np.ascontiguousarray(raw, dtype=np.float32)
     images.write_exr(path, pixels, {"povsky:key": key,
