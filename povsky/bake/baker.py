@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import math
 import os
+import re
 import shutil
 import sys
 import time
@@ -165,11 +166,14 @@ def _store_image(ctx: BakeContext, light: Light, key: str, raw_path: Path, secon
     if light.scale != 1.0:
         raw = raw * np.float32(light.scale)
     if not np.all(np.isfinite(raw)):
+        suspects = _light_from_nothing(ctx)
+        where = (f"{suspects[0]}: " if suspects else f"{ctx.scene}: ")
+        more = f" (also {', '.join(suspects[1:4])})" if len(suspects) > 1 else ""
         raise PovskyError(
-            f"{ctx.scene}: POV-Ray rendered non-finite pixels for {light.label or light.kind} "
-            "(usually a texture that makes light from nothing, e.g. a transmit or filter "
-            "outside 0..1 or reflection above 1, which radiosity multiplies without bound): "
-            f"check the scene's textures; POV-Ray's log: {log}")
+            f"{where}POV-Ray rendered non-finite pixels for {light.label or light.kind}{more}: "
+            "usually a texture that makes light from nothing (a transmit or filter outside "
+            "0..1, reflection above 1), which radiosity multiplies without bound; keep those "
+            f"within 0..1 for the bake. POV-Ray's log: {log}")
     path = ctx.image_path(key)
     pixels = np.ascontiguousarray(raw, dtype=np.float32)
     images.write_exr(path, pixels, {"povsky:key": key,
@@ -183,6 +187,22 @@ def _store_image(ctx: BakeContext, light: Light, key: str, raw_path: Path, secon
               "quality": ctx.options.quality.as_dict()}
     atomic.write_json(ctx.record_path(key), record)
     return record
+
+
+_OUT_OF_RANGE = re.compile(rb"\b(transmit|filter|reflection)\s+(-?\d*\.?\d+(?:[eE][-+]?\d+)?)")
+
+
+def _light_from_nothing(ctx: BakeContext) -> list[str]:
+    """``file:line: transmit 2`` for each literal transmit, filter or reflection outside 0..1
+    in the scene's files: what makes radiosity renders blow up to non-finite pixels."""
+    found = []
+    for path, data in ctx.analysis.sources.items():
+        for m in _OUT_OF_RANGE.finditer(data):
+            value = float(m.group(2))
+            if not 0.0 <= value <= 1.0:
+                line = data.count(b"\n", 0, m.start()) + 1
+                found.append(f"{path}:{line}: {m.group(1).decode()} {m.group(2).decode()}")
+    return found
 
 
 #: POV-Ray 3.7 on a loaded machine sometimes gives up before it renders ("Timed out waiting

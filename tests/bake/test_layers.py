@@ -195,3 +195,21 @@ def test_a_sky_dome_is_replaced_by_povskys_sky(tmp_path, dome):
               exact_sky=False, lamps_gain=0.0)
     a, b = read_exr(east), read_exr(west)
     assert np.linalg.norm(a - b) / np.linalg.norm(b) > 0.05  # the sky reaches the scene
+
+
+def test_light_from_nothing_stops_naming_the_texture(tmp_path):
+    """transmit outside 0..1 (POV-Ray's own transmitfx.pov does it on purpose) blows radiosity
+    up to non-finite pixels: the bake stops at the first (probe) render, naming the line."""
+    from povsky.errors import PovskyError
+
+    scene = tmp_path / "scene.pov"
+    scene.write_text("#version 3.7;\nglobal_settings { assumed_gamma 1 }\n"
+                     "camera { location <0,1,-3> look_at <0,0.5,0> }\n"
+                     "plane { y, 0 pigment { rgb 0.8 } }\n"
+                     "sphere { <0,0.5,0>, 0.5 pigment { rgb 0.5 transmit 1000 } }\n"
+                     "box { <-2,0,1>, <2,2,1.2> pigment { rgb 0.5 transmit -1 } }\n")
+    options = BakeOptions(size=(16, 12), quality=get_quality("draft"), order=1,
+                          out=tmp_path / "bake", quiet=True)
+    with pytest.raises(PovskyError, match=r"scene.pov:5: transmit 1000: POV-Ray rendered "
+                                          r"non-finite pixels.*scene.pov:6: transmit -1"):
+        bake(scene, options)
