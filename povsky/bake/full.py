@@ -29,10 +29,14 @@ def bake(scene: Path, options: BakeOptions, runner: JobRunner | None = None) -> 
     lock = acquire_lock(ctx.directory)
     try:
         # a tiny probe first: a scene the sky cannot reach stops before the full-size renders
-        probe_visibility(pilot_context(ctx, PILOT_SCALE),
-                         runner or pilot_runner(options))
+        probe = probe_visibility(pilot_context(ctx, PILOT_SCALE),
+                                 runner or pilot_runner(options))
         records, timings = ensure_images(ctx, basis_lights(ctx), runner,
                                          frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
+        timings = add_timings(timings, {  # the probe counts as rendered or reused too
+            "rendered": int(probe["rendered"]), "reused": int(not probe["rendered"]),
+            "render_seconds": [probe["seconds"]] if probe["rendered"] else [],
+            "wall_seconds": 0.0})
         section, esc_timings = bake_escape(ctx, runner)
         timings = add_timings(timings, esc_timings)
         extra = {"escape": section}

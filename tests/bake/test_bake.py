@@ -92,14 +92,14 @@ def test_bake_is_deterministic_and_incremental(open_scene, tmp_path):
     for a, b in zip(first.manifest["images"], second.manifest["images"], strict=True):
         assert np.array_equal(read_exr(first.directory / a["file"]),
                               read_exr(second.directory / b["file"]))
-    # 9 sky lights + overcast + the escape pass's 2; no lamps in this scene
-    assert first.timings["rendered"] == 12
+    # the sky-visibility probe + 9 sky lights + overcast + the escape pass's 2; no lamps
+    assert first.timings["rendered"] == 13
     assert first.manifest["escape"]["direction"]["pixel_sha256"] == \
         second.manifest["escape"]["direction"]["pixel_sha256"]
     again = bake(open_scene, tiny_options(tmp_path, out=tmp_path / "a"))
-    assert again.timings["rendered"] == 0 and again.timings["reused"] == 12
+    assert again.timings["rendered"] == 0 and again.timings["reused"] == 13
     bigger = bake(open_scene, tiny_options(tmp_path, out=tmp_path / "a", size=(40, 30)))
-    assert bigger.timings["rendered"] == 12
+    assert bigger.timings["rendered"] == 13
 
 
 def test_truncated_or_missing_image_is_rendered_again(open_scene, tmp_path):

@@ -81,12 +81,17 @@ def test_second_bake_of_another_scene_is_refused_and_the_first_stays_right(tmp_p
     deadline = time.time() + 60
     while time.time() < deadline and not list((shared / "logs").glob("*.log")):
         time.sleep(0.01)  # the first bake is rendering
-    sdl_before = {p.name: p.read_bytes() for p in (shared / "sdl").glob("*.pov")}
+    def copies() -> dict[str, bytes]:  # the rewritten scene (the first bake adds wrappers)
+        return {p.name: p.read_bytes() for p in (shared / "sdl").glob("*.pov")
+                if not p.name.startswith("render_")}
+
+    sdl_before = copies()
+    assert sdl_before
     second = subprocess.run(_bake_cmd(_other_room(tmp_path / "other"), shared),
                             capture_output=True, text=True, timeout=120)
     assert second.returncode != 0
     assert "another povsky bake is running" in second.stderr
-    assert {p.name: p.read_bytes() for p in (shared / "sdl").glob("*.pov")} == sdl_before
+    assert copies() == sdl_before
     assert first.wait(timeout=300) == 0, first.stderr.read()
     assert _pixel_hashes(shared) == _pixel_hashes(clean)
     load_bake(shared)  # every image matches its recorded pixels
