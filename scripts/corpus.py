@@ -208,7 +208,7 @@ def _kill_group(proc: subprocess.Popen) -> None:
 def classify_povsky_error(message: str) -> str:
     """``refused`` (names the user's file:line), ``refused-unclear`` or ``error`` (a povray
     run of povsky's copy failed: not a refusal of a construct)."""
-    names_construct = bool(_FILE_LINE.match(message))  # "FILE:LINE: what ..." first
+    names_construct = bool(re.match(r"\S+\.\w+:\d+: ", message))  # "FILE:LINE: what" first
     if ("povsky bug" in message or message.startswith("rendering ")
             or "does not parse in POV-Ray itself" in message or "POV-Ray wrote" in message
             or ("non-finite" in message and not names_construct)):
