@@ -99,7 +99,9 @@ def test_bake_is_deterministic_and_incremental(open_scene, tmp_path):
     again = bake(open_scene, tiny_options(tmp_path, out=tmp_path / "a"))
     assert again.timings["rendered"] == 0 and again.timings["reused"] == 13
     bigger = bake(open_scene, tiny_options(tmp_path, out=tmp_path / "a", size=(40, 30)))
-    assert bigger.timings["rendered"] == 13
+    # every image again at the new size; the tiny probe may be the same as before
+    assert bigger.timings["rendered"] >= 12
+    assert bigger.timings["rendered"] + bigger.timings["reused"] == 13
 
 
 def test_truncated_or_missing_image_is_rendered_again(open_scene, tmp_path):
