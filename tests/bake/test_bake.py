@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -179,7 +180,8 @@ def test_ctrl_c_stops_children_and_keeps_finished_images(open_scene, tmp_path):
     assert leftover == [], "povray children still running"
     resumed = subprocess.run(cmd, capture_output=True, text=True)
     assert resumed.returncode == 0, resumed.stderr
-    assert f"{len(finished)} reused" in resumed.stderr
+    reused = re.search(r"(\d+) reused", resumed.stderr)  # + the sky probe, when kept
+    assert reused and len(finished) <= int(reused.group(1)) <= len(finished) + 1
 
 
 COMPASS_SCENE = """#version 3.7;

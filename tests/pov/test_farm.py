@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -193,7 +194,8 @@ def test_the_client_killed_part_way_and_a_rerun_reuses_what_it_wrote(tmp_path, c
     kept = len(list(out.glob("images/*.json")))
     again = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert again.returncode == 0, again.stderr
-    assert kept >= 1 and f"{kept} reused" in again.stderr
+    reused = re.search(r"(\d+) reused", again.stderr)  # + the sky probe, when kept
+    assert kept >= 1 and reused and kept <= int(reused.group(1)) <= kept + 1, again.stderr
     local = _bake(ROOM, tmp_path / "local", "--quiet")
     assert local.returncode == 0, local.stderr
     assert _files(out) == _files(tmp_path / "local")

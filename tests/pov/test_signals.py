@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import resource
 import shutil
 import signal
@@ -154,7 +155,8 @@ def test_stop_signal_stops_children_keeps_images_and_resumes(scene, clean_bake, 
 
     resumed = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert resumed.returncode == 0, resumed.stderr
-    assert f"{len(kept)} reused" in resumed.stderr
+    reused = re.search(r"(\d+) reused", resumed.stderr)  # + the sky probe, when kept
+    assert reused and len(kept) <= int(reused.group(1)) <= len(kept) + 1, resumed.stderr
     manifest, hashes = clean_bake
     assert _records(out) == hashes  # every image, the kept ones too, as a clean bake's
     resumed_manifest = json.loads((out / "manifest.json").read_text())
