@@ -14,7 +14,7 @@ import tempfile
 from pathlib import Path
 
 from povsky.bake.context import BakeOptions
-from povsky.bake.full import bake
+from povsky.bake.execute import bake
 from povsky.pov.quality import get_quality
 
 REPO = Path(__file__).resolve().parent.parent

@@ -25,7 +25,7 @@ REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
 from povsky.bake.context import BakeOptions, parse_size  # noqa: E402
-from povsky.bake.full import bake  # noqa: E402
+from povsky.bake.execute import bake  # noqa: E402
 from povsky.pov.quality import get_quality  # noqa: E402
 
 

@@ -35,8 +35,8 @@ from povsky.bake.bakedir import load_bake
 from povsky.bake.baker import render_light
 from povsky.bake.context import BakeOptions
 from povsky.bake.direct import direct_sky_light
-from povsky.bake.full import bake
-from povsky.bake.plan import execute_plan, make_plan
+from povsky.bake.execute import bake, execute_plan
+from povsky.bake.plan import make_plan
 from povsky.bake.request import Request
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.sun import HORIZON_DEG, solar_position

@@ -43,7 +43,8 @@ from povsky.bake.bakedir import load_bake  # noqa: E402
 from povsky.bake.baker import ensure_images  # noqa: E402
 from povsky.bake.context import BakeOptions, parse_size, prepare  # noqa: E402
 from povsky.bake.direct import direct_sky_light  # noqa: E402
-from povsky.bake.plan import execute_plan, make_plan  # noqa: E402
+from povsky.bake.execute import execute_plan  # noqa: E402
+from povsky.bake.plan import make_plan  # noqa: E402
 from povsky.bake.request import Request  # noqa: E402
 from povsky.bake.sun import FRAMES_PER_PROCESS  # noqa: E402
 from povsky.compose.exactsky import ExactSkyLayer  # noqa: E402

@@ -245,7 +245,7 @@ def bake_and_compare(scene_file: Path, library: Sequence[Path], work: Path) -> d
     """Bake ``scene_file`` tiny and compose the two suns: the result's fields."""
     from povsky.bake.bakedir import load_bake
     from povsky.bake.context import BakeOptions
-    from povsky.bake.full import bake
+    from povsky.bake.execute import bake
     from povsky.compose.outputs import still
     from povsky.daylight.frames import compass_to_math
     from povsky.errors import PovskyError

@@ -163,8 +163,8 @@ def test_bake_warns_before_it_renders(tmp_path, monkeypatch, name, request_args)
     def stop(*args, **kwargs):
         raise PovskyError("stopped before rendering")
 
-    monkeypatch.setattr("povsky.bake.full.bake", stop)
-    monkeypatch.setattr("povsky.bake.plan.plan_and_bake", stop)
+    monkeypatch.setattr("povsky.bake.execute.bake", stop)
+    monkeypatch.setattr("povsky.bake.execute.plan_and_bake", stop)
     with no_renders():
         result = CliRunner().invoke(main, ["bake", str(tmp_path / name), "--size", "8x6",
                                            "--quiet", *request_args])

@@ -1,7 +1,9 @@
 """The package's layout: imports run one way along the pipeline (docs/design.md).
 
-sky -> daylight -> pov -> bake -> compose -> report -> cli, with the shared helpers
-(``errors``, ``atomic``, ``images``, ``metrics``) usable from every stage that needs them.
+sky -> daylight -> pov -> bake -> compose -> report -> api -> cli, with the shared helpers
+(``errors``, ``atomic``, ``signals``, ``progress``, ``resources``, ``images``, ``metrics``)
+usable from every stage that needs them.  The command line reaches the library only through
+its public API (:mod:`povsky.api`).
 The graph is read from the source with :mod:`ast` (every import, also those inside functions,
 except ``if TYPE_CHECKING:`` blocks, which only annotate).
 """
@@ -16,8 +18,10 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "povsky"
 
-#: Importable from anywhere: errors, atomic writes, stop signals (and the root's ``__version__``).
-BASE = ("povsky.errors", "povsky.atomic", "povsky.signals")
+#: Importable from anywhere: errors, atomic writes, stop signals, progress events, povsky's own
+#: data files (and the root's ``__version__``).
+BASE = ("povsky.errors", "povsky.atomic", "povsky.signals", "povsky.progress",
+        "povsky.resources")
 #: Shared file and number helpers (no stage of their own).
 SHARED = ("povsky.images", "povsky.metrics")
 
@@ -26,6 +30,8 @@ ALLOWED: dict[str, tuple[str, ...]] = {
     "povsky.errors": (),
     "povsky.atomic": ("povsky.errors",),
     "povsky.signals": (),
+    "povsky.progress": (),
+    "povsky.resources": (),
     "povsky.images": BASE,
     "povsky.metrics": BASE,
     "povsky.sky": BASE,
@@ -37,8 +43,10 @@ ALLOWED: dict[str, tuple[str, ...]] = {
                       "povsky.bake", "povsky.compose"),
     "povsky.view": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.bake.bakedir",
                     "povsky.compose"),
-    "povsky.cli": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.pov", "povsky.bake",
+    "povsky.api": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.pov", "povsky.bake",
                    "povsky.compose", "povsky.report", "povsky.view"),
+    #: the command line parses, calls one job of the public API, prints
+    "povsky.cli": (*BASE, "povsky.api"),
 }
 #: Never reachable, even through other modules, from these stages.
 NEVER_REACHES: dict[str, tuple[str, ...]] = {
@@ -219,6 +227,13 @@ def test_the_checker_catches_a_wrong_import(module, source, needle):
     graph[module] = graph.get(module, set()) | {m for m in fake if m in graph}
     found = violations(graph)
     assert any(module in v and needle in v for v in found), found
+
+
+def test_the_cli_uses_only_the_public_api():
+    graph = import_graph()
+    assert "povsky.api" in graph["povsky.cli"]
+    graph["povsky.cli"] = graph["povsky.cli"] | {"povsky.bake.plan"}
+    assert any(v.startswith("povsky.cli imports povsky.bake.plan") for v in violations(graph))
 
 
 def test_the_checker_catches_an_indirect_reach_and_a_cycle():

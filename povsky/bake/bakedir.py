@@ -11,7 +11,6 @@ needs only ``weights @ basis`` (eq. 4 / eq. 12).
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 import os
 from dataclasses import dataclass, field
@@ -19,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from povsky.bake import manifest as _manifest
 from povsky.errors import PovskyError
 from povsky.images import read_exr, read_exr_header
 
@@ -26,7 +26,7 @@ __all__ = ["Bake", "load_bake", "KIND_ORDER"]
 
 #: Basis image kinds, in the order of the weight columns.
 KIND_ORDER = ("sky", "overcast", "lamps")
-_RERUN = "re-run `povsky bake` to render it again"
+_RERUN = _manifest.RERUN
 
 
 @dataclass
@@ -400,21 +400,6 @@ class Bake:
         return self._read_sun_image(path, "direct-sun image").reshape(-1)
 
 
-def _manifest_path(path: Path) -> tuple[Path, Path]:
-    if path.is_file() and path.name == "manifest.json":
-        return path.parent, path
-    if not path.exists():
-        raise PovskyError(f"bake directory {path} does not exist; run `povsky bake SCENE` first")
-    if not path.is_dir():
-        raise PovskyError(f"{path} is not a bake directory (expected SCENE.povsky/)")
-    mpath = path / "manifest.json"
-    if not mpath.is_file():
-        raise PovskyError(
-            f"{path} has no manifest.json: not a (finished) bake; run `povsky bake SCENE`"
-        )
-    return path, mpath
-
-
 def _check_entry(entry, i: int, mpath: Path) -> dict:
     where = f"{mpath}: images[{i}]"
     if not isinstance(entry, dict):
@@ -443,18 +428,8 @@ def load_bake(path: str | os.PathLike, *, verify_pixels: bool = True) -> Bake:
     given); with ``verify_pixels`` (default) the pixels are read now (into the cached basis),
     which also catches truncated files.  Errors name the file and say to re-run ``povsky bake``.
     """
-    bdir, mpath = _manifest_path(Path(path))
-    try:
-        manifest = json.loads(mpath.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise PovskyError(f"{mpath}:{exc.lineno}: invalid JSON ({exc.msg}); {_RERUN}") from None
-    except OSError as exc:
-        raise PovskyError(f"cannot read {mpath}: {exc.strerror or exc}") from None
-    if not isinstance(manifest, dict):
-        raise PovskyError(f"{mpath}: expected a JSON object; {_RERUN}")
-    fmt = manifest.get("format")
-    if fmt != 1:
-        raise PovskyError(f"{mpath}: unsupported manifest format {fmt!r} (this povsky reads 1)")
+    bdir, manifest = _manifest.read(path)
+    mpath = bdir / _manifest.MANIFEST
     if manifest.get("complete") is False:
         raise PovskyError(f"{mpath}: the bake is incomplete; {_RERUN}")
     entries = manifest.get("images")

@@ -12,7 +12,6 @@ import math
 import os
 import re
 import shutil
-import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -22,7 +21,6 @@ import numpy as np
 
 from povsky import __version__, atomic, images
 from povsky.bake.context import (
-    MANIFEST_FORMAT,
     BakeContext,
     BakeOptions,
     acquire_lock,
@@ -32,6 +30,7 @@ from povsky.bake.context import (
     prepare,
     sha256_file,
 )
+from povsky.bake.manifest import FORMAT as MANIFEST_FORMAT
 from povsky.bake.progress import RenderProgress
 from povsky.bake.runners import default_runner
 from povsky.errors import PovskyError
@@ -300,7 +299,7 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
         for group in groups:
             job = make(group)
             jobs[job.key] = (job, group)
-        progress = RenderProgress(len(jobs), what, quiet=ctx.options.quiet)
+        progress = RenderProgress(len(jobs), what)
         try:
             pending = [job for job, _ in jobs.values()]
             for attempt in range(1 + TRANSIENT_RETRIES):
@@ -406,7 +405,3 @@ def render_light(scene: Path, options: BakeOptions, light: Light, output: Path |
             raise PovskyError(f"{output}: direct renders are written as linear EXR (.exr)")
         path = output
     return path, timings | {"record": record}
-
-
-def print_summary(text: str) -> None:
-    print(text, file=sys.stderr)

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from filelock import FileLock, Timeout
 
+from povsky.bake.manifest import MANIFEST
 from povsky.daylight.frames import SceneFrame, parse_axis
 from povsky.errors import PovskyError
 from povsky.pov.analysis import SceneAnalysis
@@ -45,8 +46,6 @@ from povsky.sky.models import CieSky, indicatrix, parse_sky_model
 #: identifiers whose value differs between a single render and a frame of an animation
 _ANIMATION_WORDS = re.compile(rb"\b(frame_number|clock_on|clock_delta|initial_frame|final_frame|"
                               rb"initial_clock|final_clock)\b")
-MANIFEST = "manifest.json"
-MANIFEST_FORMAT = 1
 #: Bumped whenever povsky's generated SDL changes meaning; part of every image key.
 SDL_REVISION = 2  # 2: one copy per layer, literal edits only
 

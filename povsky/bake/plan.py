@@ -27,7 +27,8 @@ only what that needs, saying why for each image and why everything else is left 
    it is black (:func:`povsky.sky.stability.sky_visibility` ~ 0, a closed room) the plan stops with
    a PovskyError before any full-size render.
 
-:func:`make_plan` returns a :class:`Plan` (``to_json``, ``format``); :func:`execute_plan` renders
+The plan's model is :class:`Plan`; :func:`make_plan` returns one (``to_json``, ``format``);
+:func:`povsky.bake.execute.execute_plan` renders
 it into the bake directory and writes a manifest that :func:`povsky.bake.bakedir.load_bake` reads
 (``"directions": "key-suns"``, ``"steering": "least-squares"``, ``"tolerance"``, ``"metric"``).
 Pilot and probe renders are keyed images in the same bake directory, so they are reused too.
@@ -35,7 +36,6 @@ Pilot and probe renders are keyed images in the same bake directory, so they are
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import time
@@ -45,17 +45,8 @@ from pathlib import Path
 
 import numpy as np
 
-from povsky import atomic
-from povsky.bake.baker import (
-    RADIOSITY_FRAMES_PER_PROCESS,
-    BakeResult,
-    add_timings,
-    ensure_images,
-    manifest_data,
-)
-from povsky.bake.constant import bake_constant
+from povsky.bake import manifest
 from povsky.bake.context import (
-    MANIFEST,
     BakeContext,
     BakeOptions,
     acquire_lock,
@@ -64,7 +55,6 @@ from povsky.bake.context import (
     existing_record,
     prepare,
 )
-from povsky.bake.escape import bake_escape
 from povsky.bake.estimate import estimate, sun_estimate
 from povsky.bake.pilot import (
     DEFAULT_MAX_ORDER,
@@ -79,7 +69,7 @@ from povsky.bake.pilot import (
 from povsky.bake.plantext import format_plan
 from povsky.bake.request import Request
 from povsky.bake.runners import default_runner
-from povsky.bake.sun import DEFAULT_KEY_SPACING, SunPlan, bake_sun, plan_sun
+from povsky.bake.sun import DEFAULT_KEY_SPACING, SunPlan, plan_sun
 from povsky.bake.sunpilot import DEFAULT_SUN_TOLERANCE, run_sun_pilot
 from povsky.daylight.frames import math_to_compass
 from povsky.errors import PovskyError
@@ -100,10 +90,8 @@ __all__ = [
     "Plan",
     "PlannedImage",
     "Request",
-    "execute_plan",
     "format_plan",
     "make_plan",
-    "plan_and_bake",
 ]
 
 #: The key-sun residual's metric (:func:`povsky.sky.keysuns.steering_vectors` with ``sky``).
@@ -308,7 +296,7 @@ def _full_estimate(ctx: BakeContext) -> dict:
 def _manifest_order_fit(ctx: BakeContext) -> tuple[int, str] | None:
     """(order, fit) of the bake directory's manifest, if it is for this scene and settings."""
     try:
-        sky = json.loads((ctx.directory / MANIFEST).read_text())["sky"]
+        sky = (manifest.section(ctx.directory, "sky") or {})
         order, fit = int(sky["order"]), str(sky["fit"])
         check_order(order)
     except (OSError, ValueError, KeyError, TypeError, PovskyError):
@@ -327,8 +315,10 @@ def _base_manifest(ctx: BakeContext) -> dict | None:
     """The bake directory's manifest if every image in it is intact and would have the same
     key under ``ctx`` (same scene, size, quality, polynomial): its images can be kept."""
     try:
-        manifest = json.loads((ctx.directory / MANIFEST).read_text())
-        sky = manifest["sky"]
+        earlier = manifest.read_if_valid(ctx.directory)
+        if earlier is None:
+            return None
+        sky = earlier["sky"]
         if (sky.get("model") != ctx.options.sky or sky.get("fit") != ctx.options.fit
                 or int(sky.get("order")) != ctx.options.order):
             return None
@@ -336,7 +326,7 @@ def _base_manifest(ctx: BakeContext) -> dict | None:
         if legendre.shape != ctx.polynomial.legendre.shape or not np.allclose(
                 legendre, ctx.polynomial.legendre, rtol=1e-12, atol=1e-14):
             return None
-        for image in manifest["images"]:
+        for image in earlier["images"]:
             kind = image["kind"]
             if kind == "sky":
                 light = basis_light(ctx.sky, ctx.polynomial, image["direction"])
@@ -350,7 +340,7 @@ def _base_manifest(ctx: BakeContext) -> dict | None:
                 return None
     except (OSError, ValueError, KeyError, TypeError):
         return None
-    return manifest
+    return earlier
 
 
 def _key_reason(request: Request, frame: int, k: int, n: int, tol: float) -> str:
@@ -717,48 +707,3 @@ def _request_plan(scene: Path, ctx: BakeContext, request: Request, active: np.nd
         raise PovskyError("the request needs no image at all")
     return Plan(scene=Path(scene), ctx=ctx, request=request, mode=mode, images=images,
                 left_out=left_out, sky=sky, key_basis=key_basis, residual=residual)
-
-
-# --------------------------------------------------------------------------------------------
-# baking a plan
-
-
-def execute_plan(plan: Plan, runner: JobRunner | None = None) -> BakeResult:
-    """Render the plan's missing images and write the manifest (atomically, when complete)."""
-    ctx = plan.ctx
-    lock = acquire_lock(ctx.directory)
-    try:
-        records, timings = ensure_images(ctx, [im.light for im in plan.images], runner,
-                                         frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
-        extra = {"plan": plan.manifest_section()}
-        if any(im.kind == "sky" for im in plan.images):
-            extra["escape"], esc_timings = bake_escape(ctx, runner)
-            timings = add_timings(timings, esc_timings)
-        constant, constant_timings = bake_constant(ctx, runner)
-        if constant is not None:
-            extra["constant"] = constant
-            timings = add_timings(timings, constant_timings)
-        if plan.sun is not None:
-            section, sun_timings = bake_sun(ctx, plan.sun, _previous_sun(ctx), runner)
-            extra["sun"] = section
-            timings = add_timings(timings, sun_timings) | {"sun": sun_timings}
-        manifest = manifest_data(ctx, records, sky=plan.sky, extra=extra)
-        atomic.write_json(ctx.directory / MANIFEST, manifest)
-    finally:
-        lock.release()
-    return BakeResult(ctx.directory, manifest, timings)
-
-
-def _previous_sun(ctx: BakeContext) -> dict | None:
-    """The ``sun`` section of the bake directory's manifest, if there is one."""
-    try:
-        return json.loads((ctx.directory / MANIFEST).read_text()).get("sun")
-    except (OSError, ValueError, AttributeError):
-        return None
-
-
-def plan_and_bake(scene: Path, options: BakeOptions, request: Request | None = None,
-                  runner: JobRunner | None = None, **plan_options) -> tuple[Plan, BakeResult]:
-    """:func:`make_plan` then :func:`execute_plan` (what ``povsky bake``/``animate`` run)."""
-    plan = make_plan(scene, options, request, runner=runner, **plan_options)
-    return plan, execute_plan(plan, runner)

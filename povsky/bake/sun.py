@@ -25,17 +25,15 @@ reuses every image.  The manifest's ``sun`` section lists what was rendered.
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from povsky import atomic
+from povsky.bake import manifest as _manifest
 from povsky.bake.bakedir import off_sun_path, sun_reach
 from povsky.bake.baker import RADIOSITY_FRAMES_PER_PROCESS, add_timings, ensure_images
 from povsky.bake.context import (
-    MANIFEST,
     BakeContext,
     acquire_lock,
     existing_record,
@@ -223,9 +221,7 @@ def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
     The bake's scene is prepared again from the manifest's ``options``, so the new images are
     keyed and rendered exactly like the bake's own; a scene changed since the bake is refused.
     """
-    bake_dir = Path(bake_dir).absolute()
-    mpath = bake_dir / MANIFEST
-    manifest = json.loads(mpath.read_text())
+    bake_dir, manifest = _manifest.read(Path(bake_dir).absolute())
     previous = manifest.get("sun")
     spacing = float(key_spacing or (previous or {}).get("key_spacing_deg", DEFAULT_KEY_SPACING))
     plan = plan_sun(suns, b, spacing)
@@ -258,7 +254,7 @@ def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
         plan.key_suns = keys
         section, timings = bake_sun(ctx, plan, previous, runner)
         manifest["sun"] = section
-        atomic.write_json(mpath, manifest)
+        _manifest.write(bake_dir, manifest)
     finally:
         lock.release()
     return timings

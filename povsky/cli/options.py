@@ -10,11 +10,10 @@ from pathlib import Path
 
 import click
 
-from povsky.errors import PovskyError
+from povsky import api
+from povsky.errors import ParameterError, PovskyError
 
-BUNDLED_SCENES = Path(__file__).resolve().parents[2] / "scenes"
-DEFAULT_SCENE = BUNDLED_SCENES / "interior.pov"
-MAX_ORDER = 12  # povsky.sky.fit.MAX_ORDER (not imported here: scipy is slow to import)
+MAX_ORDER = api.MAX_ORDER
 
 
 class _Command(click.Command):
@@ -44,24 +43,21 @@ class _Finite(click.FloatRange):
 FINITE = _Finite()
 
 
-def _check(option: str, ok: bool, expected: str, got: object = None) -> None:
-    """PovskyError ``OPTION: expected ...; got ...`` unless ``ok``."""
-    if not ok:
-        raise PovskyError(f"{option}: expected {expected}" + (f"; got {got!r}" if got else ""))
-
-
 def _fail_cleanly(func):
     """Turn a PovskyError into ``povsky: error: ...`` and exit status 2; Ctrl-C into 130,
     SIGTERM / SIGHUP (:class:`povsky.signals.Stopped`) into 128 + the signal's number."""
 
     @functools.wraps(func)
     def wrapper(*args, **kwargs):
-        import contextlib
 
         from povsky import signals
 
         try:
             return func(*args, **kwargs)
+        except ParameterError as exc:  # the library names its parameter; show the flag
+            signals.stop_children()
+            click.echo(f"povsky: error: {exc.text(flag_of)}", err=True)
+            sys.exit(2)
         except PovskyError as exc:
             signals.stop_children()  # e.g. a failed render: the others need not finish
             click.echo(f"povsky: error: {exc}", err=True)
@@ -73,6 +69,35 @@ def _fail_cleanly(func):
             sys.exit(signals.exit_status(exc))
 
     return wrapper
+
+
+#: Library parameters whose flag is not ``--`` + the name with dashes.
+_FLAGS = {"output": "-o", "library_paths": "-L", "lamps_gain": "--lamps", "out": "--out",
+          "exact_sky": "--no-exact-sky", "with_sun": "--no-sun", "lamps": "--lamps",
+          "sky": "--sky"}
+
+
+def flag_of(parameter: str) -> str:
+    """The command-line flag of a library parameter (``sun_tolerance`` -> ``--sun-tolerance``)."""
+    return _FLAGS.get(parameter, "--" + parameter.replace("_", "-"))
+
+
+#: Command-line names that differ from the library's: CLI name -> (library name, convert).
+_RENAMES = {"out_dir": ("out", None), "no_sun": ("sun", lambda v: not v),
+            "no_exact_sky": ("exact_sky", lambda v: not v),
+            "compose_no_sun": ("with_sun", lambda v: not v), "clock": ("time", None),
+            "kind": ("sky", None), "b": ("cloudiness", None), "lamps_on": ("lamps", None)}
+
+
+def given(kwargs: dict, always: tuple[str, ...] = ()) -> dict:
+    """The options given on the command line (not defaulted), renamed for the library;
+    ``always`` are passed even when defaulted."""
+    out = {}
+    for name, value in kwargs.items():
+        if name in always or _given(name):
+            new, convert = _RENAMES.get(name, (name, None))
+            out[new] = convert(value) if convert else value
+    return out
 
 
 def bake_options(func):
@@ -137,98 +162,6 @@ def farm_options(func):
                              "jobs (default: $POVSKY_SCHEDULER, else this machine).")(func)
 
 
-def farm(options, scheduler: str | None, shared_fs: bool):
-    """``options`` (BakeOptions) for the cluster at ``scheduler``, connected and checked now."""
-    from dataclasses import replace
-
-    from povsky.bake.runners import with_farm
-
-    _check("--scheduler", scheduler is None or bool(scheduler.strip()),
-           "a Dask scheduler address such as tcp://HOST:8786")
-    if shared_fs and not scheduler:
-        raise PovskyError("--shared-fs: only with --scheduler (or POVSKY_SCHEDULER)")
-    return with_farm(replace(options, scheduler=scheduler or None, shared_fs=shared_fs))
-
-
-def make_bake_options(size, quality, radiosity, supersample, order, directions, fit, sky_model,
-                      overcast, out_dir, jobs, lights, north, up, library_paths, quiet,
-                      scene_sun="replace", scheduler=None, shared_fs=False, keep_dome=()):
-    from povsky.bake.context import BakeOptions, parse_size
-    from povsky.pov.quality import get_quality
-
-    for option, value in (("--north", north), ("--up", up), ("--radiosity", radiosity)):
-        _check(option, value is None or bool(value.strip()), "a value (or leave it out)")
-    _check_sky(directions, sky_model)
-    _check_radiosity(radiosity or "")
-    options = BakeOptions(size=parse_size(size),
-                          quality=get_quality(quality, radiosity, supersample),
-                          order=order, directions=directions, fit=fit, sky=sky_model,
-                          overcast=overcast, lights=lights, scene_sun=scene_sun, north=north,
-                          up=up, jobs=jobs, library_paths=_folders(library_paths), out=out_dir,
-                          quiet=quiet, **({"keep_dome": tuple(keep_dome)} if keep_dome else {}))
-    return farm(options, scheduler, shared_fs)
-
-
-_BAKE_KEYS = ("size", "quality", "radiosity", "supersample", "order", "directions", "fit",
-              "sky_model", "overcast", "out_dir", "jobs", "lights", "north", "up",
-              "library_paths", "quiet", "scene_sun", "scheduler", "shared_fs", "keep_dome")
-
-
-def _split_bake_kwargs(kwargs: dict) -> dict:
-    return {key: kwargs.pop(key) for key in _BAKE_KEYS}
-
-
-def _check_sky(directions: str | None, sky_model: str) -> None:
-    """--directions and --sky-model, with errors that name the option."""
-    from povsky.sky.directions import available
-    from povsky.sky.models import parse_sky_model
-
-    sets = ", ".join(available())
-    _check("--directions", directions in (None, *available()), f"one of {sets}", directions)
-    try:
-        parse_sky_model(sky_model)
-    except PovskyError as exc:
-        raise PovskyError(f"--sky-model: {exc}") from None
-
-
-#: --radiosity values POV-Ray 3.7 accepts: key -> (lowest, highest, whole number); the others
-#: must be above 0.  count is capped where a render takes hours (POV-Ray has no cap).
-_RADIOSITY = {"count": (1, 1e4, 1), "nearest_count": (1, 20, 1), "recursion_limit": (1, 20, 1),
-              "gray_threshold": (0, 1, 0), "minimum_reuse": (0, 1, 0),
-              "pretrace_start": (1e-9, 1, 0), "pretrace_end": (1e-9, 1, 0)}
-
-
-def _check_radiosity(text: str) -> None:
-    for key, _, value in (item.strip().partition("=") for item in text.split(",")):
-        with contextlib.suppress(ValueError):  # get_quality names what is not a number
-            v, (low, high, whole) = float(value), _RADIOSITY.get(key, (1e-9, 1e9, 0))
-            _check("--radiosity", low <= v <= high and (v.is_integer() or not whole),
-                   f"{key} from {low:g} to {high:g}" + (", a whole number" if whole else ""),
-                   f"{key}={value}")
-
-
-def _folders(paths) -> tuple[Path, ...]:
-    """-L paths must be folders (POV-Ray ignores a missing one silently)."""
-    for path in paths:
-        _check("-L", path.is_dir(), "a folder of include files", str(path))
-    return tuple(paths)
-
-
-def _parse_sun(text: str) -> tuple[float, float]:
-    try:
-        azimuth, elevation = (float(v) for v in text.split(","))
-    except ValueError:
-        raise PovskyError(f"--sun: expected AZIMUTH,ELEVATION in degrees (azimuth east of "
-                          f"north), e.g. 180,45; got {text!r}") from None
-    _check("--sun", math.isfinite(azimuth + elevation), "finite degrees AZ,EL", text)
-    if not -90 <= elevation <= 90:
-        raise PovskyError(f"--sun: elevation {elevation} is outside [-90, 90]")
-    return azimuth, elevation
-
-
-DEFAULT_PLACE = {"lat": 39.95, "lon": -75.19, "tz": "America/New_York"}  # Philadelphia
-
-
 def day_options(func):
     """When and where: date, place, time range, step, cloudiness."""
     options = [
@@ -250,41 +183,6 @@ def day_options(func):
         click.option("--place", default=None, help="Place name for the clock label."),
     ]
     return functools.reduce(lambda f, option: option(f), reversed(options), func)
-
-
-_DAY_KEYS = ("date", "lat", "lon", "tz", "start", "end", "step", "cloudiness", "keep_night",
-             "place")
-
-
-def _timeline(date, lat, lon, tz, start, end, step, cloudiness, keep_night, place, **names):
-    """The request's timeline; ``names`` (start_option, end_option) are the options an
-    error about the start or end names (e.g. ``--time`` for a still)."""
-    import datetime as dt
-
-    from povsky.daylight.timeline import build_timeline
-
-    for option, value in (("--date", date), ("--tz", tz)):  # '' is not the default
-        _check(option, value is None or bool(value.strip()), "a value (or leave it out)")
-    defaulted = lat is None and lon is None and tz is None
-    lat = DEFAULT_PLACE["lat"] if lat is None else lat
-    lon = DEFAULT_PLACE["lon"] if lon is None else lon
-    tz = tz or (DEFAULT_PLACE["tz"] if defaulted or lon == DEFAULT_PLACE["lon"] else "UTC")
-    if place is None and defaulted:
-        place = "Philadelphia"
-    try:
-        b: float | str = float(cloudiness)
-    except ValueError:
-        b = cloudiness
-    try:
-        return build_timeline(date or dt.date.today().isoformat(), lat, lon, tz, start, end,
-                              step, b, keep_night, place=place, **names)
-    except UnicodeDecodeError as exc:  # only the CSV is read as text
-        raise PovskyError(f"--cloudiness: {cloudiness} is not UTF-8 text (byte {exc.start}); "
-                          "give a CSV of time,b rows") from None
-
-
-def _day_kwargs(kwargs: dict) -> dict:
-    return {key: kwargs.pop(key) for key in _DAY_KEYS}
 
 
 def plan_options(func):
@@ -320,30 +218,11 @@ def plan_options(func):
     return functools.reduce(lambda f, option: option(f), reversed(options), func)
 
 
-_PLAN_KEYS = ("tolerance", "full", "key_tolerance", "max_order", "no_sun", "sun_key_spacing",
-              "sun_tolerance", "sun_fit")
-
-
-def _plan_kwargs(kwargs: dict) -> dict:
-    return {key: kwargs.pop(key) for key in _PLAN_KEYS}
-
-
 def _given(name: str) -> bool:
     """True when the option ``name`` was given on the command line (not its default)."""
     source = click.get_current_context().get_parameter_source(name)
     return source not in (None, click.core.ParameterSource.DEFAULT,
                           click.core.ParameterSource.DEFAULT_MAP)
-
-
-def _output_dir_for(output: Path, option: str = "-o", folder: bool = False) -> None:
-    """Create the output's folder (with ``folder``: ``output``); a clear error if impossible."""
-    _check(option, folder or not output.is_dir(), "a file name, not a folder", str(output))
-    target = output if folder else output.parent
-    try:
-        target.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise PovskyError(f"{option}: cannot create {target}: {exc.strerror}; choose a "
-                          f"writable location") from None
 
 
 def compose_options(func):
@@ -359,18 +238,3 @@ def compose_options(func):
                           "composite) instead of the exact sky from the bake's escape pass."),
     ]
     return functools.reduce(lambda f, option: option(f), reversed(options), func)
-
-
-def _exposure(text: str | None, default: str) -> str | float:
-    if text is None:
-        return default
-    mode = {"auto": "frame", "auto-frame": "frame", "frame": "frame", "auto-day": "day",
-            "day": "day"}.get(text.lower())
-    if mode:
-        return mode
-    try:
-        ev = float(text)
-    except ValueError:
-        ev = math.nan
-    _check("--exposure", abs(ev) <= 64, "auto, auto-day or an EV from -64 to 64", text)
-    return ev

@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import datetime as dt
 import os
-import sys
 import time as _time
 from pathlib import Path
 
 import numpy as np
 
+from povsky import progress as _progress
 from povsky.bake.bakedir import Bake
 from povsky.compose.compositor import (
     LUMA,
@@ -227,7 +227,6 @@ def animate(
     tonemap: str = "aces",
     lamps_gain: float = 1.0,
     frames_dir: str | os.PathLike | None = None,
-    progress: bool = True,
     *,
     ev: float = 0.0,
     stat: str = "logavg",
@@ -237,7 +236,6 @@ def animate(
     preset: str = DEFAULT_PRESET,
     crf: int = 20,
     chunk: int | None = None,
-    print_summary: bool = True,
     with_sun: bool = True,
     exact_sky: bool = True,
 ) -> dict:
@@ -245,8 +243,9 @@ def animate(
 
     ``exposure``: ``"day"`` (one automatic exposure for the whole day, so it brightens and
     dims), ``"frame"`` (automatic per frame) or a fixed EV.  ``frames_dir``: also write
-    numbered PNGs ``frame_00001.png``.  Returns (and with ``print_summary`` prints, one line)
-    frames, seconds, frames/s and the time spent composing, labelling, encoding.
+    numbered PNGs ``frame_00001.png``.  Each composed frame is a ``"frame"`` progress event
+    (:mod:`povsky.progress`).  Returns frames, seconds, frames/s and the time spent composing,
+    labelling, encoding, and that as one ``line``.
     """
     if len(timeline) == 0:
         raise PovskyError("the timeline has no frames")
@@ -278,12 +277,7 @@ def animate(
     H, W = bake.height, bake.width
     clock = ClockLabel(H, W) if label else None
     texts = [label_text(t, show_date=show_date, place=place) for t in timeline.times]
-    bar = None
-    if progress:
-        from tqdm import tqdm
-
-        bar = tqdm(total=len(timeline), unit="frame", desc=out.name, leave=False,
-                   file=sys.stderr, disable=not sys.stderr.isatty())  # no \r noise in logs
+    n_frames = len(timeline)
     t_comp = t_label = t_enc = t_png = 0.0
     negative = 0
     neg_frames = 0
@@ -309,14 +303,12 @@ def animate(
                 t_png += t - t3
                 negative += st.negative
                 neg_frames += st.negative > 0
-                if bar is not None:
-                    bar.update(1)
+                _progress.emit(_progress.Event("frame", stage="compose", what=out.name,
+                                               done=st.index + 1, total=n_frames))
             t4 = _time.perf_counter()
         t_enc += _time.perf_counter() - t4  # finishing the encode
     finally:
         gen.close()  # restores the BLAS thread count even when we stop early
-        if bar is not None:
-            bar.close()
     seconds = _time.perf_counter() - t_start
     n = len(timeline)
     summary = {
@@ -342,6 +334,4 @@ def animate(
         f"label {t_label:.2f} s, encode {t_enc:.2f} s"
         + (f", png {t_png:.2f} s" if fdir is not None else "") + ")"
     )
-    if print_summary:
-        print(summary["line"])
     return summary

@@ -1,26 +1,17 @@
-"""Locate and fill povsky's SDL and ini templates (``templates/`` at the top of the repo)."""
+"""Fill povsky's SDL and ini templates (``templates/``, found by :mod:`povsky.resources`)."""
 
 from __future__ import annotations
 
 from functools import cache
-from pathlib import Path
 from string import Template
 
-_CANDIDATES = (
-    Path(__file__).resolve().parent.parent / "templates",          # packaged
-    Path(__file__).resolve().parent.parent.parent / "templates",   # source tree / editable
-)
+from povsky.resources import template_path
 
 
 @cache
 def template(name: str) -> Template:
-    """The template ``name`` from povsky's templates directory."""
-    for folder in _CANDIDATES:
-        path = folder / name
-        if path.is_file():
-            return Template(path.read_text())
-    searched = ", ".join(map(str, _CANDIDATES))
-    raise FileNotFoundError(f"povsky template {name!r} not found in {searched}")
+    """The template ``name`` from povsky's templates folder."""
+    return Template(template_path(name).read_text())
 
 
 def fill(name: str, **values: object) -> str:

@@ -10,14 +10,13 @@ import io
 import math
 import os
 import platform
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from povsky import __version__, atomic
+from povsky import __version__, atomic, progress
 from povsky.bake.bakedir import Bake
 from povsky.bake.context import BakeOptions
 from povsky.compose.compositor import compose_frames
@@ -27,10 +26,12 @@ from povsky.pov.runner import povray_version
 from povsky.report.options import METRICS, Log, ReportOptions
 
 
-def stderr_log(quiet: bool) -> Log:
+def step_log(quiet: bool) -> Log:
+    """The report's steps as ``"message"`` progress events (stage ``report``; printed by the
+    caller's callback, :mod:`povsky.progress`); ``quiet`` sends none."""
     def log(message: str) -> None:
         if not quiet:
-            print(f"povsky report: {message}", file=sys.stderr, flush=True)
+            progress.message(message, stage="report")
 
     return log
 

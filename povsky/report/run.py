@@ -71,7 +71,7 @@ from povsky.bake.bakedir import Bake, load_bake
 from povsky.bake.baker import ensure_images
 from povsky.bake.context import BakeOptions, locked, prepare
 from povsky.bake.direct import direct_sky_light
-from povsky.bake.full import bake
+from povsky.bake.execute import bake
 from povsky.compose.compositor import compose_chunks
 from povsky.daylight.frames import compass_to_math
 from povsky.errors import PovskyError
@@ -88,7 +88,7 @@ from povsky.report.common import (
     metrics_of,
     now_text,
     quality_options,
-    stderr_log,
+    step_log,
     write_csv,
 )
 from povsky.report.figures import error_vs_time_plot, side_by_side
@@ -267,7 +267,7 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
     if not scene.is_file():
         raise PovskyError(f"{scene}: no such scene file")
     out = Path(options.out or default_report_dir(scene)).absolute()
-    log = log or stderr_log(options.base.quiet)
+    log = log or step_log(options.base.quiet)
     start = time.perf_counter()
     best = options.best_quality
     size = options.base.size

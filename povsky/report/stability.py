@@ -14,9 +14,9 @@ import numpy as np
 
 from povsky import atomic
 from povsky.bake.bakedir import Bake, load_bake
-from povsky.bake.full import bake
+from povsky.bake.execute import bake
 from povsky.pov.runner import JobRunner
-from povsky.report.common import json_ready, machine_info, now_text, quality_options, stderr_log
+from povsky.report.common import json_ready, machine_info, now_text, quality_options, step_log
 from povsky.report.markdown import fmt_e, negativity_table
 from povsky.report.options import SWEEP_AZIMUTH_STEP, SWEEP_BS, Log, ReportOptions, negativity_sweep
 from povsky.sky.stability import (
@@ -96,7 +96,7 @@ def run_stability(out: Path, orders: Sequence[int] = range(1, 7), scene: Path | 
     """
     out = Path(out).absolute()
     quiet = options.base.quiet if options else False
-    log = log or stderr_log(quiet)
+    log = log or step_log(quiet)
     start = time.perf_counter()
     orders = list(orders)
     log(f"steering stability for orders {','.join(map(str, orders))}")

@@ -19,7 +19,7 @@ from synthetic import OPEN_SCENE
 from povsky.bake.baker import render_light
 from povsky.bake.context import BakeOptions
 from povsky.bake.direct import direct_sky_light
-from povsky.bake.full import bake
+from povsky.bake.execute import bake
 from povsky.daylight.frames import compass_to_math
 from povsky.errors import PovskyError
 from povsky.images import read_exr

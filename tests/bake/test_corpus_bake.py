@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from povsky.bake.context import BakeOptions
-from povsky.bake.full import bake
+from povsky.bake.execute import bake
 from povsky.errors import PovskyError
 from povsky.images import read_exr
 from povsky.pov.quality import get_quality

@@ -15,7 +15,7 @@ import pytest
 
 from povsky.bake.bakedir import load_bake
 from povsky.bake.context import BakeOptions
-from povsky.bake.full import bake
+from povsky.bake.execute import bake
 from povsky.errors import PovskyError
 from povsky.pov.quality import get_quality
 

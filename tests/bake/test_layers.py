@@ -18,7 +18,7 @@ from povsky.bake.bakedir import load_bake
 from povsky.bake.baker import render_light
 from povsky.bake.context import BakeOptions
 from povsky.bake.direct import direct_sky_light
-from povsky.bake.full import bake
+from povsky.bake.execute import bake
 from povsky.compose.outputs import still
 from povsky.daylight.frames import compass_to_math
 from povsky.images import read_exr

@@ -14,8 +14,9 @@ from povsky.bake.bakedir import load_bake
 from povsky.bake.baker import render_light
 from povsky.bake.context import BakeOptions
 from povsky.bake.direct import direct_sky_light
+from povsky.bake.execute import execute_plan, plan_and_bake
 from povsky.bake.pilot import pilot_size
-from povsky.bake.plan import execute_plan, make_plan, plan_and_bake
+from povsky.bake.plan import make_plan
 from povsky.bake.request import Request
 from povsky.cli import main
 from povsky.daylight.frames import math_to_compass

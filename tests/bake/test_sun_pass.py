@@ -10,7 +10,8 @@ import pytest
 
 from povsky.bake.bakedir import load_bake
 from povsky.bake.context import BakeOptions
-from povsky.bake.plan import execute_plan, make_plan
+from povsky.bake.execute import execute_plan
+from povsky.bake.plan import make_plan
 from povsky.bake.request import Request
 from povsky.bake.sun import plan_sun
 from povsky.compose.outputs import SunLayer

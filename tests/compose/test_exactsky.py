@@ -13,7 +13,8 @@ from povsky.bake.bakedir import load_bake
 from povsky.bake.baker import render_light
 from povsky.bake.context import BakeOptions
 from povsky.bake.direct import direct_sky_light
-from povsky.bake.plan import execute_plan, make_plan
+from povsky.bake.execute import execute_plan
+from povsky.bake.plan import make_plan
 from povsky.bake.request import Request
 from povsky.compose.exactsky import MIN_THROUGHPUT, ExactSkyLayer, decode_escape
 from povsky.daylight.frames import compass_to_math

@@ -169,7 +169,7 @@ def test_overcast_fit_figure_matches_the_images(tiny_report):
     """Spot check: an overcast-fit figure recomputed from the bake's own images."""
     import dataclasses
 
-    from povsky.bake.full import bake as run_bake
+    from povsky.bake.execute import bake as run_bake
     from povsky.daylight.frames import compass_to_math
     from povsky.sky.weights import image_weights
 

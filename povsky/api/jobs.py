@@ -1,0 +1,471 @@
+"""povsky's jobs, one call each: inspect, basis, render, plan, bake, weights, still, animate,
+report, stability.
+
+Each takes the scene (a ``.pov``) or a bake directory and flat keyword arguments (the request's
+day, the bake's and the plan's settings, :mod:`povsky.api.settings`), does the whole job
+(plan -> bake -> the sun's images -> compose) and returns its results.  Progress goes to the
+``progress`` callback as :class:`povsky.progress.Event` s; nothing is printed.  Errors are
+:class:`povsky.errors.PovskyError`; a bad parameter is a
+:class:`~povsky.errors.ParameterError` naming it.
+"""
+
+from __future__ import annotations
+
+import os
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import povsky.api.settings as _s
+from povsky import progress as _progress
+from povsky.errors import ParameterError, PovskyError, check
+from povsky.progress import Callback
+from povsky.resources import bundled_scene
+
+PathLike = str | os.PathLike
+
+
+def _scene_path(scene: PathLike | None) -> Path:
+    return bundled_scene() if scene is None else Path(scene)
+
+
+def _warn(text: str) -> None:
+    _progress.emit(_progress.Event("warning", message=text))
+
+
+def _say(text: str) -> None:
+    _progress.message(text)
+
+
+# --------------------------------------------------------------------------------------------
+# inspect, basis
+
+
+@dataclass(frozen=True)
+class Inspection:
+    """What bake finds in a scene: ``text`` (for people), ``data`` (JSON-ready), and the
+    :class:`~povsky.pov.scene.SceneAnalysis` itself."""
+
+    analysis: Any
+    text: str
+    data: dict
+
+
+def inspect(scene: PathLike, *, lights: str = "keep", scene_sun: str = "replace",
+            library_paths=(), keep_dome=()) -> Inspection:
+    """What bake finds in ``scene`` (file:line) and exactly what it will change."""
+    from povsky.pov.inspect_report import format_inspection, inspection_json
+    from povsky.pov.scene import analyze
+
+    scene = Path(scene)
+    if not scene.is_file():
+        raise PovskyError(f"{scene}: " + ("a folder, not a" if scene.is_dir() else "no such")
+                          + " scene file")
+    analysis = analyze(scene, _s.folders(library_paths))
+    return Inspection(analysis,
+                      format_inspection(analysis, lights, scene_sun=scene_sun,
+                                        keep_dome=keep_dome),
+                      inspection_json(analysis, lights, scene_sun=scene_sun,
+                                      keep_dome=keep_dome))
+
+
+def basis(order: int = 2, *, directions: str | None = None, fit: str = "solid-angle",
+          sky_model: str = "cie:12") -> dict:
+    """Diagnostics of a steerable basis (polynomial, conditioning, noise gain, residual);
+    its text is ``["text"]``."""
+    from povsky.sky.diagnostics import basis_report, format_basis_report
+
+    check("order", isinstance(order, int) and 0 <= order <= _s.MAX_ORDER,
+          f"a whole number from 0 to {_s.MAX_ORDER}", order)
+    check("fit", fit in ("angle", "solid-angle"), "angle or solid-angle", fit)
+    _s.check_sky(directions, sky_model)
+    report = basis_report(order, directions or ("paper" if order == 2 else "optimal"), fit,
+                          sky=sky_model)
+    return report | {"text": format_basis_report(report)}
+
+
+# --------------------------------------------------------------------------------------------
+# render, plan, bake
+
+
+@dataclass(frozen=True)
+class RenderResult:
+    """One direct render: the EXR written, its wall seconds, whether it was reused."""
+
+    path: Path
+    seconds: float
+    reused: bool
+
+
+def render(scene: PathLike, *, sun, output: PathLike, sky: str = "clear",
+           cloudiness: float = 1.0, lamps: bool = False, with_sun: bool = False,
+           progress: Callback | None = None, **bake_settings: Any) -> RenderResult:
+    """Render ``scene`` once directly for one sky (``sky``: clear, poly, poly:N, overcast),
+    with the bake's settings: the ground truth a composite is checked against.
+    ``sun``: ``"AZ,EL"`` or ``(az, el)`` in degrees; ``output``: a linear ``.exr``."""
+    from povsky.bake.baker import render_light
+    from povsky.bake.direct import direct_sky_light
+
+    (settings,) = _s.split(bake_settings, _s.BAKE)
+    with _progress.reporting(progress):
+        options = _s.bake_options(**settings)
+        output = Path(output)
+        check("output", output.suffix.lower() == ".exr", "a linear .exr file", str(output))
+        _s.output_dir_for(output)
+        b = _s.finite("cloudiness", cloudiness, 0, 1)
+        light = direct_sky_light(options, sky, _s.parse_sun(sun), b, lamps, with_sun=with_sun)
+        path, timings = render_light(Path(scene), options, light, output)
+    return RenderResult(Path(path), float(timings["wall_seconds"]), bool(timings["reused"]))
+
+
+@dataclass
+class _Job:
+    """A request's parts: the bake's options, the timeline (None: no request), the plan's."""
+
+    options: Any
+    timeline: Any
+    plan: dict
+    fit_given: bool
+    order_given: bool
+
+
+def _job(given: dict, *, own: tuple[str, ...] = (), need_day: bool = True,
+         start_option: str = "--start", end_option: str = "--end") -> tuple[_Job, dict]:
+    day, bake_s, plan_s, rest = (*_s.split(given, _s.DAY, _s.BAKE, _s.PLAN, own=own), {})
+    rest = {k: v for k, v in given.items() if k in own}
+    timeline = (_s.day_timeline(start_option=start_option, end_option=end_option, **day)
+                if need_day or day else None)
+    if plan_s.get("tolerance") is not None and "order" in bake_s:
+        raise ParameterError("tolerance", "give {order} N or {tolerance} T, not both (the "
+                             "tolerance picks the order)")
+    options = _s.bake_options(**bake_s)
+    return _Job(options, timeline, {**_s.PLAN, **plan_s}, "fit" in bake_s,
+                "order" in bake_s), rest
+
+
+def _plan(scene: Path, job: _Job, *, bake_it: bool):
+    """Plan (and with ``bake_it`` bake) ``scene`` for the job's request."""
+    from povsky.bake.execute import plan_and_bake
+    from povsky.bake.plan import make_plan
+    from povsky.bake.request import Request
+
+    p = job.plan
+    tol = p["tolerance"]
+    if tol is not None:
+        _s.finite("tolerance", tol, 0)
+    kw = {"tolerance": tol, "full": bool(p["full"]),
+          "key_tolerance": _s.finite("key_tolerance", p["key_tolerance"], 1e-11, 1),
+          "max_order": p["max_order"], "fits": (job.options.fit,) if job.fit_given else None,
+          "sun": bool(p["sun"]) and job.timeline is not None,
+          "sun_key_spacing": (None if p["sun_key_spacing"] is None else
+                              _s.finite("sun_key_spacing", p["sun_key_spacing"], 1e-9, 180)),
+          "sun_tolerance": _s.finite("sun_tolerance", p["sun_tolerance"]),
+          "sun_fit": p["sun_fit"]}
+    check("sun_fit", kw["sun_fit"] in ("nnls", "linear"), "nnls or linear", kw["sun_fit"])
+    check("max_order", isinstance(kw["max_order"], int) and 1 <= kw["max_order"] <= _s.MAX_ORDER,
+          f"a whole number from 1 to {_s.MAX_ORDER}", kw["max_order"])
+    request = Request.from_timeline(job.timeline) if job.timeline is not None else None
+    if bake_it:
+        return plan_and_bake(scene, job.options, request, **kw)
+    return make_plan(scene, job.options, request, **kw), None
+
+
+def plan(scene: PathLike | None = None, *, progress: Callback | None = None,
+         **request: Any):
+    """What a bake for a request needs, why, what is left out, and the cost
+    (:class:`povsky.bake.plan.Plan`; ``.format()`` for people, ``.to_json()``).  Renders only
+    tiny probes and pilots into the bake directory, never full size.  ``request``: the day
+    (date, lat, lon, tz, start, end, step, cloudiness, keep_night, place), the bake's
+    settings (size, quality, order, ...) and the plan's (tolerance, full, sun, ...)."""
+    with _progress.reporting(progress):
+        job, _ = _job(request)
+        result, _ = _plan(_scene_path(scene), job, bake_it=False)
+    return result
+
+
+@dataclass
+class BakeJob:
+    """A finished bake: its directory, the plan (None for the complete basis), the
+    :class:`~povsky.bake.baker.BakeResult` (manifest, timings) and the scene's warnings."""
+
+    directory: Path
+    plan: Any
+    result: Any
+    warnings: list[str] = field(default_factory=list)
+
+    def summary(self) -> str:
+        return self.result.summary()
+
+
+def _content_warnings(scene: Path, options) -> list[str]:
+    from povsky.pov.scene import analyze, content_warnings
+
+    if not scene.is_file():
+        return []
+    found = content_warnings(analyze(scene, options.library_paths))
+    for text in found:  # what is odd about the scene itself, said before rendering
+        _warn(text)
+    return found
+
+
+def bake(scene: PathLike, *, progress: Callback | None = None, **request: Any) -> BakeJob:
+    """Render the basis images of ``scene`` into its bake directory (incremental, resumable).
+
+    Without a day (date, lat, ...; or cloudiness): the paper's complete basis.  With one, only
+    what that request needs (:func:`plan`); ``full=True`` bakes the complete basis for it."""
+    scene = Path(scene)
+    planned = any(k in request for k in _s.DAY)
+    with _progress.reporting(progress):
+        job, _ = _job(request, need_day=planned)
+        if not planned and job.plan["tolerance"] is not None:
+            raise ParameterError("tolerance", "plans for a request: give it one (date, lat, "
+                                 "lon, tz, cloudiness ... as for animate)")
+        warnings = _content_warnings(scene, job.options)
+        the_plan, result = _plan(scene, job, bake_it=True)
+        _say(the_plan.summary())
+    return BakeJob(Path(result.directory), the_plan if planned or job.plan["full"] else None,
+                   result, warnings)
+
+
+# --------------------------------------------------------------------------------------------
+# composing: weights, still, animate
+
+
+def _load(bake_dir: PathLike):
+    from povsky.bake.bakedir import load_bake
+
+    return load_bake(bake_dir)
+
+
+def _with_sun_for(bake, suns, b, what: str):
+    """``bake``, after rendering what ``suns``/``b`` need of the sun into it (cached)."""
+    from povsky.bake.sun import extend_sun
+
+    timings = extend_sun(bake.path, suns, b)
+    if timings is None:
+        return bake, None
+    _say(f"rendered the sun for {what}: {timings['rendered']} images ({timings['reused']} "
+         f"reused) in {timings['wall_seconds']:.1f} s")
+    return _load(bake.path), timings
+
+
+def _add_illuminances(table: dict, bake, timeline) -> None:
+    """Each frame's sun (direct normal, klux) and sky (horizontal, klux) illuminance."""
+    from povsky.daylight.frames import math_to_compass
+    from povsky.daylight.photometry import beam_normal_illuminance
+    from povsky.sky.illuminance import horizontal_illuminance
+
+    _, el = math_to_compass(timeline.suns)
+    beam = beam_normal_illuminance(el, timeline.b)
+    sky = horizontal_illuminance(bake.spec.sky, timeline.suns, timeline.b, bake.spec.turbidity)
+    table["illuminance"] = {"model": "gensky clear sky (CIE sky, eq. 9; gensky sun)",
+                            "units": "klux"}
+    for frame, e_n, e_s, h in zip(table["frames"], beam, sky, el, strict=True):
+        frame["sun_normal_klux"] = round(float(e_n), 4)
+        frame["sun_horizontal_klux"] = round(float(e_n * max(np.sin(np.radians(h)), 0.0)), 4)
+        frame["sky_horizontal_klux"] = round(float(e_s), 4)
+
+
+def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, **day: Any) -> dict:
+    """Per frame of the day: time, sun azimuth/elevation, b, every image's weight (columns
+    labelled by kind, key, file and direction) and the sun's and sky's illuminance."""
+    from povsky.daylight.timeline import weights_table
+
+    (day,) = _s.split(day, _s.DAY)
+    lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
+    bake_ = _load(bake_dir)
+    timeline = _s.day_timeline(**day)
+    table = weights_table(timeline, bake_.weights(timeline.suns, timeline.b, lamps_gain),
+                          images=bake_.images, root=bake_.path)
+    _add_illuminances(table, bake_, timeline)
+    return table
+
+
+def weights_csv(table: dict) -> str:
+    """The frames of a :func:`weights` table as CSV (time, azimuth, elevation, b, weights)."""
+    from povsky.daylight.timeline import weights_csv_text
+
+    return weights_csv_text(table)
+
+
+def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = None,
+          exposure: str | float | None = None, tonemap: str = "aces", lamps_gain: float = 1.0,
+          exact_sky: bool = True, with_sun: bool = True, label: bool = False,
+          progress: Callback | None = None, **day: Any) -> dict:
+    """One re-rendered image (``output``: ``.png`` tone mapped, ``.exr`` linear) for a sun
+    position (``sun="AZ,EL"`` with a constant ``cloudiness``) or a local ``time`` ``"HH:MM"``
+    of a day (date, lat, lon, tz, cloudiness ...).  With the sun (the default) a sun the bake
+    has not rendered yet gets its direct-sun image (and, where the bake's keys do not reach it,
+    its bounced light) rendered now, cached in the bake.  Returns the still's summary."""
+    from povsky.compose.outputs import still as compose_still
+    from povsky.daylight.frames import compass_to_math
+
+    (day,) = _s.split(day, _s.DAY)
+    check("tonemap", tonemap in ("aces", "hable", "linear"), "aces, hable or linear", tonemap)
+    lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
+    with _progress.reporting(progress):
+        mode = _s.exposure_mode(exposure, "frame")
+        bake_ = _load(bake_dir)
+        output = _s.output_dir_for(output)
+        if sun is not None:
+            if time is not None:
+                raise ParameterError("sun", "give either {sun} or {time}, not both")
+            try:
+                b = float(day.get("cloudiness", 1.0))
+            except (TypeError, ValueError):
+                b = float("nan")
+            check("cloudiness", 0 <= b <= 1, "one number b in [0, 1] with a sun position (a "
+                  "CSV of time,b needs a time)", day.get("cloudiness"))
+            vec = compass_to_math(*_s.parse_sun(sun))
+            target, when, place, bval = vec, None, day.get("place"), b
+        else:
+            if time is None:
+                raise ParameterError("time", "give {sun} AZ,EL or {time} HH:MM (with {date} and "
+                                     "{lat})")
+            timeline = _s.day_timeline(**{**day, "start": time, "end": time,
+                                          "keep_night": True},
+                                       start_option="--time", end_option="--time")
+            target, b, when, place = timeline.frame(0), None, timeline.times[0], timeline.place
+            vec, bval = target.sun, target.b
+        sun_timings = None
+        if with_sun:
+            bake_, sun_timings = _with_sun_for(bake_, [vec], [bval], "this still")
+        info = compose_still(bake_, target, b, out_path=output, exposure=mode, tonemap=tonemap,
+                             lamps_gain=lamps_gain, time=when, place=place, label=label,
+                             with_sun=with_sun, exact_sky=exact_sky)
+    return info | {"sun_render": sun_timings}
+
+
+def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/day.mp4",
+            fps: float = 12.0, exposure: str | float | None = None, tonemap: str = "aces",
+            lamps_gain: float = 1.0, exact_sky: bool = True,
+            frames_dir: PathLike | None = None, show_date: bool = False,
+            progress: Callback | None = None, **request: Any) -> dict:
+    """A timed MP4 of a day.  Given a ``.pov`` (default: the bundled interior) it first bakes
+    what the day needs (:func:`plan`; ``full=True``: the complete basis), reusing every image
+    already rendered; given a bake directory it renders only the sun's missing images.
+    ``request``: the day, the bake's and the plan's settings as for :func:`plan`.  Returns the
+    video's summary with ``total_seconds``, ``bake_seconds`` and the ``plan`` (None for a
+    bake directory)."""
+    from povsky.compose.outputs import animate as compose_animate
+
+    start = _time.perf_counter()
+    check("tonemap", tonemap in ("aces", "hable", "linear"), "aces, hable or linear", tonemap)
+    fps = _s.finite("fps", fps, 1e-3, 1e3)
+    lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
+    source = _scene_path(scene_or_bake)
+    with _progress.reporting(progress):
+        job, _ = _job(request)  # check the request before any render
+        mode = _s.exposure_mode(exposure, "day")
+        output = _s.output_dir_for(output)
+        if frames_dir is not None:
+            frames_dir = _s.output_dir_for(frames_dir, "frames_dir", folder=True)
+        bake_seconds, the_plan = 0.0, None
+        with_sun = bool(job.plan["sun"])
+        if source.suffix.lower() == ".pov":
+            _content_warnings(source, job.options)
+            the_plan, result = _plan(source, job, bake_it=True)
+            _say(the_plan.summary())
+            _say(result.summary())
+            bake_seconds = float(result.timings["wall_seconds"])
+            bake_ = _load(result.directory)
+        else:
+            if job.plan["tolerance"] is not None or job.plan["full"]:
+                raise ParameterError("tolerance" if job.plan["tolerance"] is not None else "full",
+                                     "plans a bake: give the scene (.pov), not a bake directory")
+            bake_ = _load(source)
+            if with_sun:
+                bake_, _ = _with_sun_for(bake_, job.timeline.suns, job.timeline.b, "this day")
+        summary = compose_animate(bake_, job.timeline, output, fps=fps, exposure=mode,
+                                  tonemap=tonemap, lamps_gain=lamps_gain, frames_dir=frames_dir,
+                                  show_date=show_date, with_sun=with_sun, exact_sky=exact_sky)
+    total = _time.perf_counter() - start
+    return summary | {"total_seconds": round(total, 3), "bake_seconds": round(bake_seconds, 3),
+                      "plan": the_plan,
+                      "line": f"{summary['line']}; total {total:.1f} s (bake {bake_seconds:.1f} s)"}
+
+
+# --------------------------------------------------------------------------------------------
+# the report
+
+
+#: The report's own parameters and their defaults (``povsky report --help``).
+REPORT: dict[str, Any] = {"orders": "1,2,3,4", "qualities": "draft,medium,final", "suns": None,
+                          "partly_cloudy": 0.5, "frames": 48, "out": None,
+                          "sun": True, "sun_key_spacing": None}
+#: The bake settings a report takes (it bakes every order and quality itself).
+REPORT_BAKE = ("size", "fit", "sky_model", "jobs", "lights", "scene_sun", "north", "up",
+               "library_paths", "scheduler", "shared_fs")
+
+
+def _report_options(given: dict):
+    import re
+
+    from povsky.bake.sun import DEFAULT_KEY_SPACING
+    from povsky.report.options import (
+        DEFAULT_SUNS,
+        ReportOptions,
+        parse_orders,
+        parse_qualities,
+        parse_suns,
+    )
+
+    own, bake_s = _s.split(given, REPORT, {k: None for k in REPORT_BAKE})
+    r = {**REPORT, **own}
+    suns = r["suns"]
+    check("suns", not re.search("(?i)nan|inf", suns or ""), "finite degrees AZ,EL;...", suns)
+    base = _s.bake_options(**bake_s)
+    spacing = r["sun_key_spacing"]
+    return ReportOptions(orders=parse_orders(str(r["orders"])),
+                         qualities=parse_qualities(str(r["qualities"])),
+                         suns=parse_suns(suns) if suns else DEFAULT_SUNS,
+                         partly_cloudy=_s.finite("partly_cloudy", r["partly_cloudy"], 0, 1),
+                         frames=int(r["frames"]),
+                         out=Path(r["out"]) if r["out"] is not None else None, base=base,
+                         sun=bool(r["sun"]),
+                         sun_key_spacing=(DEFAULT_KEY_SPACING if spacing is None
+                                          else _s.finite("sun_key_spacing", spacing, 1e-9, 180)))
+
+
+def report(scene: PathLike | None = None, *, progress: Callback | None = None,
+           **settings: Any) -> dict:
+    """Errors (linearity, sky fit, render noise, total; with the sun also its bounced light's
+    interpolation) and run times of composites against direct renders, per order and quality,
+    written as ``report.md``/``report.json`` and figures into ``out`` (default SCENE.report).
+    ``settings``: orders, qualities, suns, partly_cloudy, frames, out, sun, sun_key_spacing
+    and the bake settings size, fit, sky_model, jobs, lights, scene_sun, north, up,
+    library_paths, scheduler, shared_fs.  Returns the report's data."""
+    from povsky.report.run import run_report
+
+    with _progress.reporting(progress):
+        options = _report_options(settings)
+        if options.out is not None:
+            _s.output_dir_for(options.out, "out", folder=True)
+        return run_report(_scene_path(scene), options)
+
+
+def stability(target: PathLike | None = None, *, orders=None,
+              progress: Callback | None = None, **settings: Any) -> dict:
+    """The numerical stability report (``stability.md``/``.json`` in ``out``): steering
+    conditioning and sun sweeps for ``orders`` (default 1-6); with a scene or bake directory
+    also the negativity of its real composites.  Returns its data (``["text"]``)."""
+    from povsky.report.options import default_report_dir
+    from povsky.report.stability import run_stability
+
+    with _progress.reporting(progress):
+        options = _report_options(settings if orders is None else {**settings, "orders": orders})
+        out = options.out
+        if out is None:
+            out = (default_report_dir(Path(target)) if target is not None
+                   and Path(target).suffix == ".pov" else Path("povsky-stability"))
+        else:
+            _s.output_dir_for(out, "out", folder=True)
+        return run_stability(out, range(1, 7) if orders is None else options.orders,
+                             Path(target) if target is not None else None, options)
+
+
+__all__ = ["BakeJob", "Inspection", "RenderResult", "animate", "bake", "basis", "inspect",
+           "plan", "render", "report", "stability", "still", "weights", "weights_csv"]
