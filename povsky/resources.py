@@ -34,6 +34,24 @@ def bundled_scene(name: str = DEFAULT_SCENE_NAME) -> Path:
     return data_dir("scenes") / name
 
 
+def is_packaged(path: str | Path) -> bool:
+    """True for a file inside the installed package (a bundled scene of a wheel install):
+    nothing povsky makes may be written beside it."""
+    try:
+        Path(path).resolve().relative_to(_PACKAGE)
+    except ValueError:
+        return False
+    return True
+
+
+def beside(scene: str | Path, suffix: str) -> Path:
+    """``SCENE<suffix>`` beside the scene (``room.povsky`` for ``room.pov``); for a scene
+    shipped inside the installed package, in the current folder instead."""
+    scene = Path(scene)
+    name = scene.stem + suffix
+    return Path.cwd() / name if is_packaged(scene) else scene.with_name(name)
+
+
 def template_path(name: str) -> Path:
     """The template file ``name`` (FileNotFoundError naming the folder when it is missing)."""
     path = data_dir("templates") / name

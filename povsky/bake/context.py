@@ -39,6 +39,7 @@ from povsky.pov.rewrite import needs_constant_layer, rewrite
 from povsky.pov.runner import povray_version
 from povsky.pov.scene import analyze
 from povsky.pov.scenesun import SunSearch, check_mode, find_scene_suns
+from povsky.resources import beside
 from povsky.sky.directions import available, get_directions
 from povsky.sky.fit import SkyPolynomial, fit_indicatrix
 from povsky.sky.models import CieSky, indicatrix, parse_sky_model
@@ -103,7 +104,9 @@ def parse_size(text: str) -> tuple[int, int]:
 
 
 def default_bake_dir(scene: Path) -> Path:
-    return scene.with_name(scene.stem + ".povsky")
+    """``SCENE.povsky/`` beside the scene (in the current folder for a bundled scene of an
+    installed povsky)."""
+    return beside(scene, ".povsky")
 
 
 def sha256_file(path: Path) -> str:

@@ -14,6 +14,7 @@ from povsky.bake.sun import DEFAULT_KEY_SPACING
 from povsky.daylight.frames import compass_to_math
 from povsky.errors import PovskyError
 from povsky.pov.quality import PRESETS, get_quality
+from povsky.resources import beside
 from povsky.sky.stability import SWEEP_ELEVATIONS
 
 #: a mid sun south-south-west, a high sun in the west-south-west, a morning sun in the east.
@@ -86,9 +87,9 @@ class ReportOptions:
 
 
 def default_report_dir(scene: Path) -> Path:
-    """``SCENE.report/`` beside the scene."""
-    scene = Path(scene)
-    return scene.with_name(scene.stem + ".report")
+    """``SCENE.report/`` beside the scene (in the current folder for a bundled scene of an
+    installed povsky)."""
+    return beside(scene, ".report")
 
 
 def parse_orders(text: str) -> tuple[int, ...]:

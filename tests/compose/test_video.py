@@ -119,11 +119,11 @@ def test_animate_writes_video_pngs_and_summary(tmp_path, capsys):
     tl = build_timeline("2026-06-21", 39.95, -75.19, "America/New_York", step_minutes=60,
                         place="Philadelphia")
     out = tmp_path / "day.mp4"
-    s = animate(bake, tl, out, fps=8, frames_dir=tmp_path / "frames", progress=False,
+    s = animate(bake, tl, out, fps=8, frames_dir=tmp_path / "frames",
                 show_date=True)
     assert s["frames"] == len(tl) == 15
     assert s["fps_rendered"] > 0 and "frames/s" in s["line"]
-    assert s["line"] in capsys.readouterr().out
+    assert capsys.readouterr().out == ""  # the library prints nothing
     assert s["exposure_min"] == s["exposure_max"]  # one exposure for the day
     back = _decode(out)
     assert len(back) == 15 and back[0].shape == (30, 40, 3)
@@ -133,10 +133,10 @@ def test_animate_writes_video_pngs_and_summary(tmp_path, capsys):
     first, noon = read_exr(pngs[0]).mean(), read_exr(pngs[7]).mean()
     assert noon > first
     s2 = animate(bake, tl, tmp_path / "frame.mp4", exposure="frame", tonemap="linear",
-                 progress=False, label=False, print_summary=False)
+                 label=False)
     assert s2["exposure_min"] < s2["exposure_max"]
     with pytest.raises(PovskyError, match=".mp4"):
-        animate(bake, tl, tmp_path / "x.gif", progress=False)
+        animate(bake, tl, tmp_path / "x.gif")
 
 
 def test_still_png_and_exr(tmp_path):
