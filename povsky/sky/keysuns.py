@@ -57,8 +57,7 @@ from numpy.polynomial import legendre as npleg
 
 from povsky.errors import PovskyError
 from povsky.sky.fit import SkyPolynomial, check_order
-from povsky.sky.models import CieSky, gradation, zenith_luminance_clear
-from povsky.sky.scales import sky_scales
+from povsky.sky.models import CieSky, gradation
 from povsky.sky.sh import real_sh, sh_index, unit_vectors
 from povsky.sky.steering import BAND_TOL
 
@@ -66,15 +65,12 @@ __all__ = [
     "DEFAULT_TOLERANCE",
     "NumericalRank",
     "KeySunBasis",
-    "KeySunSpec",
     "steering_vectors",
     "sky_metric",
     "rank_residuals",
     "numerical_rank",
     "select_key_suns",
     "extend_key_suns",
-    "key_sun_spec",
-    "key_sun_image_weights",
 ]
 
 #: Default relative sky error per frame.
@@ -529,117 +525,3 @@ def extend_key_suns(
     Yk = np.vstack([basis._key_vectors, V[new]])
     idx = np.concatenate([np.full(basis.n_keys, -1), new])
     return _make_basis(c, basis.sky, dirs, Yk, idx, rank, sv, tol, V)
-
-
-# --------------------------------------------------------------------------------------------
-# image weights (the columns of povsky.sky.weights.image_weights)
-
-
-@dataclass(frozen=True, eq=False)
-class KeySunSpec:
-    """A bake on key suns: what :class:`povsky.sky.weights.BasisSpec` holds, with a key basis.
-
-    ``BasisSpec(directions=key_directions)`` raises RankDeficientError (a request's key suns
-    do not span all ``(N+1)^2`` SH), so this carries the same fields (``sky``, ``polynomial``,
-    ``directions``, ``overcast_image``, ``lamps_image``, ``turbidity``, ``overcast_beta``,
-    ``overcast_relative_rms``) plus ``key_basis`` and ``overcast_key_residual``.
-    """
-
-    sky: CieSky
-    polynomial: SkyPolynomial
-    key_basis: KeySunBasis
-    overcast_image: bool
-    lamps_image: bool
-    turbidity: float = 2.45
-    overcast_beta: np.ndarray | None = field(init=False, repr=False)
-    overcast_relative_rms: float | None = field(init=False, repr=False)
-    overcast_key_residual: float | None = field(init=False, repr=False)
-
-    def __post_init__(self) -> None:
-        if not isinstance(self.sky, CieSky):
-            raise PovskyError(f"sky must be a CieSky, got {type(self.sky).__name__}")
-        poly = self.polynomial
-        if not isinstance(poly, SkyPolynomial):
-            poly = SkyPolynomial(np.asarray(poly, dtype=float))
-            object.__setattr__(self, "polynomial", poly)
-        kb = self.key_basis.legendre
-        if poly.legendre.shape != kb.shape or not np.allclose(
-            poly.legendre, kb, rtol=1e-12, atol=1e-14
-        ):
-            raise PovskyError(
-                "the key-sun basis was built for another polynomial "
-                f"({kb.tolist()} vs {poly.legendre.tolist()}); select the key suns again"
-            )
-        zenith_luminance_clear(45.0, self.turbidity)  # validates the turbidity
-        beta = rel = res = None
-        if not self.overcast_image:
-            beta, rel, res = self.key_basis.overcast_weights(self.sky)
-            beta.setflags(write=False)
-        object.__setattr__(self, "overcast_beta", beta)
-        object.__setattr__(self, "overcast_relative_rms", rel)
-        object.__setattr__(self, "overcast_key_residual", res)
-
-    @property
-    def directions(self) -> np.ndarray:
-        return self.key_basis.directions
-
-    @property
-    def n_sky_images(self) -> int:
-        return self.key_basis.n_keys
-
-    @property
-    def n_images(self) -> int:
-        return self.n_sky_images + int(bool(self.overcast_image)) + int(bool(self.lamps_image))
-
-    def image_kinds(self) -> list[tuple[str, list[float] | None]]:
-        """``(kind, direction)`` per weight column, as :func:`povsky.sky.weights.image_kinds`."""
-        out: list[tuple[str, list[float] | None]] = [
-            ("sky", d.tolist()) for d in self.directions
-        ]
-        if self.overcast_image:
-            out.append(("overcast", None))
-        if self.lamps_image:
-            out.append(("lamps", None))
-        return out
-
-
-def key_sun_spec(spec, key_basis: KeySunBasis) -> KeySunSpec:
-    """A :class:`KeySunSpec` from anything with BasisSpec's fields (``sky``, ``polynomial``,
-    ``overcast_image``, ``lamps_image``, ``turbidity``; its ``directions`` are ignored)."""
-    if isinstance(spec, KeySunSpec) and spec.key_basis is key_basis:
-        return spec
-    return KeySunSpec(
-        sky=spec.sky, polynomial=spec.polynomial, key_basis=key_basis,
-        overcast_image=bool(spec.overcast_image), lamps_image=bool(spec.lamps_image),
-        turbidity=float(getattr(spec, "turbidity", 2.45)),
-    )
-
-
-def key_sun_image_weights(spec, key_basis: KeySunBasis, suns, b, lamps_gain=1.0) -> np.ndarray:
-    """Weights (F, n_images) on the key-sun images, the columns of
-    :func:`povsky.sky.weights.image_weights`: K sky images (key order), overcast, lamps.
-
-    Sky columns ``clear_scale(s) w(s)`` with ``w`` the key-sun least squares and the scales of
-    :func:`povsky.sky.scales.sky_scales` (eq. (12), section 4.4); the overcast column
-    ``overcast_scale``; without an overcast image ``overcast_scale * beta`` is added to the sky
-    columns (:meth:`KeySunBasis.overcast_weights`).  ``spec``: a BasisSpec-like or KeySunSpec.
-    """
-    ks = key_sun_spec(spec, key_basis)
-    s = unit_vectors(suns, "sun vectors")
-    if s.ndim == 1:
-        s = s[None, :]
-    if s.ndim != 2:
-        raise PovskyError(f"suns must have shape (F, 3), got {np.shape(suns)}")
-    F = s.shape[0]
-    clear, overcast = sky_scales(ks.sky, s, b, turbidity=ks.turbidity)
-    cols = [clear[:, None] * key_basis.weights(s)]
-    if ks.overcast_image:
-        cols.append(overcast[:, None])
-    else:
-        cols[0] = cols[0] + overcast[:, None] * ks.overcast_beta[None, :]
-    if ks.lamps_image:
-        gain = np.asarray(lamps_gain, dtype=float)
-        if not np.all(np.isfinite(gain)) or gain.ndim > 1 or gain.size not in (1, F):
-            raise PovskyError("lamps_gain must be a finite number or one per frame")
-        cols.append(np.broadcast_to(gain.reshape(-1), (F,))[:, None])
-    return np.hstack(cols)

@@ -25,8 +25,9 @@ from povsky.errors import PovskyError
 from povsky.images import read_exr
 from povsky.pov.quality import get_quality
 from povsky.sky.fit import fit_indicatrix
-from povsky.sky.keysuns import KeySunBasis, key_sun_image_weights, select_key_suns
+from povsky.sky.keysuns import KeySunBasis, select_key_suns
 from povsky.sky.models import CLEAR
+from povsky.sky.scales import sky_scales
 from povsky.sky.weights import BasisSpec, image_weights
 
 REPO = Path(__file__).resolve().parents[2]
@@ -92,6 +93,18 @@ def june(tmp_path_factory):
 # pure: the least-squares BasisSpec
 
 
+def _oracle_weights(kb, suns, b, lamps_gain=1.0, overcast_image=True, lamps_image=True):
+    """The weights of a key-sun bake written out from eq. (12) and section 4.4: the clear
+    sky's scale times the key suns' least squares, then the overcast scale, then the lamps."""
+    clear, overcast = sky_scales(CLEAR, suns, b)
+    cols = [clear[:, None] * kb.weights(suns)]
+    if overcast_image:
+        cols.append(overcast[:, None])
+    if lamps_image:
+        cols.append(np.full((len(clear), 1), lamps_gain))
+    return np.hstack(cols)
+
+
 def test_least_squares_spec_reproduces_key_sun_weights():
     poly = fit_indicatrix(CLEAR, 3)
     request = day("2026-06-21", b=0.4)
@@ -100,7 +113,7 @@ def test_least_squares_spec_reproduces_key_sun_weights():
                      tolerance=1e-3)
     assert isinstance(spec.steering, KeySunBasis)
     got = image_weights(spec, request.suns, request.b, lamps_gain=0.5)
-    want = key_sun_image_weights(spec, kb, request.suns, request.b, lamps_gain=0.5)
+    want = _oracle_weights(kb, request.suns, request.b, lamps_gain=0.5)
     np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
     assert spec.steering.residual(request.suns).max() <= 1e-3
     clear_only = BasisSpec(CLEAR, poly, kb.directions, False, False,
@@ -206,7 +219,9 @@ def test_key_sun_composite_equals_direct_polynomial_render(june):
     # the manifest's spec gives the plan's weights for every requested frame
     w = bake.weights(request.suns, request.b)
     np.testing.assert_allclose(
-        w, key_sun_image_weights(bake.spec, plan.key_basis, request.suns, request.b),
+        w, _oracle_weights(plan.key_basis, request.suns, request.b,
+                           overcast_image=bake.spec.overcast_image,
+                           lamps_image=bake.spec.lamps_image),
         rtol=1e-9, atol=1e-12)
     keys = {im.frame for im in plan.images}
     res = plan.key_basis.residual(request.suns)

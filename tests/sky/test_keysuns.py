@@ -16,15 +16,13 @@ from povsky.sky.directions import get_directions
 from povsky.sky.fit import fit_indicatrix
 from povsky.sky.keysuns import (
     KeySunBasis,
-    KeySunSpec,
     extend_key_suns,
-    key_sun_image_weights,
     numerical_rank,
     rank_residuals,
     select_key_suns,
     steering_vectors,
 )
-from povsky.sky.models import CIE_SKIES, CLEAR, gradation, overcast_sky
+from povsky.sky.models import CLEAR, gradation, overcast_sky
 from povsky.sky.steering import make_steering
 from povsky.sky.weights import BasisSpec, basis_spec, image_kinds, image_weights, sky_scales
 
@@ -333,11 +331,12 @@ def test_full_direction_set_equals_image_weights(overcast_image, name, N):
     b = RNG.uniform(0, 1, 300)
     np.testing.assert_allclose(kb.weights(suns), spec.steering.weights(suns), atol=1e-10)
     assert kb.residual(suns).max() < 1e-12
-    got = key_sun_image_weights(spec, kb, suns, b, lamps_gain=0.7)
+    ls = BasisSpec(spec.sky, spec.polynomial, spec.directions, overcast_image, True,
+                   spec.turbidity, steering_mode="least-squares")
+    got = image_weights(ls, suns, b, lamps_gain=0.7)
     want = image_weights(spec, suns, b, lamps_gain=0.7)
     np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9)
-    ks = KeySunSpec(spec.sky, spec.polynomial, kb, overcast_image, True, spec.turbidity)
-    got_kinds, want_kinds = ks.image_kinds(), image_kinds(spec)
+    got_kinds, want_kinds = image_kinds(ls), image_kinds(spec)
     assert [k for k, _ in got_kinds] == [k for k, _ in want_kinds]
     for (_, d1), (_, d2) in zip(got_kinds, want_kinds, strict=True):
         assert (d1 is None) == (d2 is None)
@@ -346,12 +345,16 @@ def test_full_direction_set_equals_image_weights(overcast_image, name, N):
 
 
 def test_key_sun_image_weights_compose_the_sky():
+    """The production weights of a key-sun bake (BasisSpec, least squares) against the exact
+    sky itself, evaluated on the sphere: the oracle is the sky model, not another solver."""
     N = 3
     spec = basis_spec("cie:12", N, directions="optimal", overcast_image=True, lamps_image=True)
     suns = day("2024-06-20", 40.0, -75.0, "America/New_York")
     basis = select_key_suns(spec.polynomial, suns, 1e-3, sky=spec.sky)
     b = np.linspace(0.0, 1.0, len(suns))
-    W = key_sun_image_weights(spec, basis, suns, b, lamps_gain=0.5)
+    keyed = BasisSpec(spec.sky, spec.polynomial, basis.directions, True, True,
+                      steering_mode="least-squares", tolerance=1e-3)
+    W = image_weights(keyed, suns, b, lamps_gain=0.5)
     K = basis.n_keys
     assert W.shape == (len(suns), K + 2)
     np.testing.assert_allclose(W[:, -1], 0.5)
@@ -365,17 +368,13 @@ def test_key_sun_image_weights_compose_the_sky():
     err = np.sqrt(np.mean((composed - exact) ** 2, axis=1) / np.mean(exact**2, axis=1))
     assert err.max() <= 1.15e-3
     # no overcast image: beta on the key suns, whose span misses the zonal overcast sky
-    spec2 = basis_spec("cie:12", N, directions="optimal", overcast_image=False)
-    ks = KeySunSpec(spec2.sky, spec2.polynomial, basis, False, False)
+    ks = BasisSpec(spec.sky, spec.polynomial, basis.directions, False, False,
+                   steering_mode="least-squares", tolerance=1e-3)
     assert ks.overcast_key_residual > 0.05  # reported: bake an overcast image for key suns
-    W2 = key_sun_image_weights(ks, basis, suns, b)
+    W2 = image_weights(ks, suns, b)
     assert W2.shape == (len(suns), K)
     np.testing.assert_allclose(W2 - clear[:, None] * basis.weights(suns),
                                overcast[:, None] * ks.overcast_beta[None, :], atol=1e-12)
-    # a key basis of another polynomial is refused
-    other = select_key_suns(fit_indicatrix(CIE_SKIES[7], N), suns, 1e-3)
-    with pytest.raises(PovskyError, match="another polynomial"):
-        key_sun_image_weights(spec, other, suns, b)
 
 
 def test_from_directions_matches_steering_and_bad_input():
