@@ -261,7 +261,7 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
 
     ``frames_per_process`` > 1 renders up to that many lights per povray process (animation
     frames; the lamps render always alone), spread evenly over the job slots, which hides
-    POV-Ray's start-up time (~0.65 s wall, FACTS.md).  A render that fails at POV-Ray's
+    POV-Ray's start-up time (~0.65 s wall, ``docs/pov-facts.md``).  A render that fails at POV-Ray's
     start-up (:data:`TRANSIENT_RETRIES`) is run again.
     """
     start = time.perf_counter()

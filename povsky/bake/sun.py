@@ -7,8 +7,8 @@ exact), each term in the sky's units (kcd/m^2; :mod:`povsky.daylight.photometry`
 * ``D_f``: the **direct sun** of frame f: a radiosity-off render with a unit ``parallel`` light
   from the frame's own sun and its disc in an otherwise black sky (kind ``sun``).  Sharp
   shadows, sun patches through windows, highlights and light through glass come from POV-Ray
-  itself.  Radiosity-off renders are mostly POV-Ray start-up (FACTS.md), so many frames run in
-  one povray process (animation frames, :func:`povsky.bake.baker.ensure_images`).
+  itself.  Radiosity-off renders are mostly POV-Ray start-up (``docs/pov-facts.md``), so many
+  frames run in one povray process (animation frames, :func:`povsky.bake.baker.ensure_images`).
 * ``T_j - B_j``: the sun's **bounced light** at key sun ``j``: a radiosity render with the unit
   sun and a black sky (``sun-total``) minus the same render without radiosity (``sun-bare``).
   It varies smoothly with the sun, so keys along the sun's path

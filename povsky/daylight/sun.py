@@ -3,8 +3,8 @@
 Conventions (``docs/design.md``): azimuth in degrees **east of north** (compass), elevation in
 degrees above the horizon. :func:`solar_position` reports the **apparent** (refraction-corrected)
 elevation: that is NREL SPA's "topocentric zenith angle" (Reda & Andreas 2004, eq. 42-43), which
-the SPA test case in ``FACTS.md`` checks (50.111622 deg = pvlib's ``apparent_zenith``; pvlib's
-``zenith`` is the geometric one).  Unit sun vectors in the math frame (x = east, y = north,
+the SPA test case in ``docs/pov-facts.md`` checks (50.111622 deg = pvlib's ``apparent_zenith``;
+pvlib's ``zenith`` is the geometric one).  Unit sun vectors in the math frame (x = east, y = north,
 z = up) come from :func:`povsky.daylight.frames.compass_to_math`.
 
 Sunrise and sunset follow the usual almanac definition (NREL SPA, NOAA, USNO): the moment the

@@ -14,7 +14,7 @@ becomes one task:
   ``lib/N/``), runs single-threaded povray there and returns the output files' bytes, their
   sha256 and POV-Ray's log.  The client checks each file's hash before it writes it
   (atomically) where the local runner would have, so the bake stores it exactly as a local
-  render.  POV-Ray 3.7 single-threaded is bit-exact (FACTS.md), so a cluster bake is
+  render.  POV-Ray 3.7 single-threaded is bit-exact (``docs/pov-facts.md``), so a cluster bake is
   byte-identical to a local one when the POV-Ray versions agree; :meth:`DaskRunner.check`
   refuses workers whose POV-Ray differs from the client's (or is missing), naming them.
 * ``shared_fs=True`` sends nothing: workers that see the bake directory at the same path run

@@ -1,7 +1,8 @@
 """Quality presets: radiosity and sampling settings that keep rendering linear in the light.
 
-Every setting here is decided by geometry, never by brightness (FACTS.md): no ``max_sample``
-(it clamps brightness), no adaptive anti-aliasing and no jitter (adaptive AA compares colours).
+Every setting here is decided by geometry, never by brightness (``docs/pov-facts.md``): no
+``max_sample`` (it clamps brightness), no adaptive anti-aliasing and no jitter (adaptive AA
+compares colours).
 Anti-aliasing is done instead by rendering ``supersample`` times larger and box-filtering,
 which is exactly linear. The same settings are used for every basis image and direct render.
 """

@@ -1,8 +1,9 @@
 """SDL for a povsky light: the sky_sphere function pigment, radiosity and background.
 
 The sky is a ``function`` pigment evaluated at the ray direction. POV-Ray wraps function
-values modulo 1 before the color_map (FACTS.md), so the function returns the radiance divided
-by an upper bound ``K`` of it, clamped into [0, 1], and the color_map ends at ``rgb K``. The
+values modulo 1 before the color_map (``docs/pov-facts.md``), so the function returns the
+radiance divided by an upper bound ``K`` of it, clamped into [0, 1], and the color_map ends at
+``rgb K``. The
 directions of the math frame (x east, y north, z up) are mapped to the scene's axes with the
 bake's :class:`~povsky.daylight.frames.SceneFrame`; the sky is zero below the scene's horizon.
 

@@ -9,9 +9,10 @@ direction on the sky, ``s`` the unit vector to the sun; all skies are returned *
 their zenith luminance** (``Lz = 1``), zenith luminances in kcd/m^2 are separate functions.
 
 Below the horizon (``u_z <= 0``) every sky is 0 (black): the CIE gradation diverges there for
-``a < 0`` (FACTS.md), so it is defined as 0 instead.  A sun below the horizon (``s_z < 0``) is
-allowed everywhere: the CIE formulas stay finite (``f`` is positive on the whole sphere for all
-15 types, so :func:`l1` is finite), and the zenith luminances fall to 0 as documented below.
+``a < 0`` (``docs/pov-facts.md``), so it is defined as 0 instead.  A sun below the horizon
+(``s_z < 0``) is allowed everywhere: the CIE formulas stay finite (``f`` is positive on the
+whole sphere for all 15 types, so :func:`l1` is finite), and the zenith luminances fall to 0 as
+documented below.
 """
 
 from __future__ import annotations

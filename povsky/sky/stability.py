@@ -6,10 +6,10 @@ and how large it gets:
 * **Conditioning of the steering** (section 3).  ``alpha(s) = Y^+ y(s)`` with ``Y`` the SH
   matrix of the basis directions.  Its condition number and the noise gain
   ``G = max_s sum_i |alpha_i(s)|`` (suns above the horizon and over the sphere) bound how much
-  independent per-image noise (render noise, half-float rounding, 5e-4 relative, FACTS.md)
-  grows in a composite.  :func:`stability_table` lists them per direction set and order, with
-  the numbers of :func:`povsky.sky.diagnostics.basis_report` (reused, not recomputed) and the
-  largest single weight ``max_s max_i |alpha_i(s)|``.
+  independent per-image noise (render noise, half-float rounding, 5e-4 relative,
+  ``docs/pov-facts.md``) grows in a composite.  :func:`stability_table` lists them per direction
+  set and order, with the numbers of :func:`povsky.sky.diagnostics.basis_report` (reused, not
+  recomputed) and the largest single weight ``max_s max_i |alpha_i(s)|``.
 * **Suns anywhere** (:func:`sun_sweep`): every elevation (zenith, horizon, below it), every
   azimuth step and cloudiness ``b``; weights must be finite and
   ``sum_i |alpha_i| <= G``; the image weights of :func:`povsky.sky.weights.image_weights` carry
@@ -90,7 +90,7 @@ STIFF_NOISE_GAIN = 20.0
 HALF_EPS = 2.0**-11
 #: Smallest normal half float ``2^-14`` (6.1e-5); below it precision is absolute (6e-8).
 HALF_MIN_NORMAL = 2.0**-14
-#: Default relative floor for negative composite pixels (half-float precision, FACTS.md).
+#: Default relative floor for negative composite pixels (half-float precision, docs/pov-facts.md).
 NOISE_FLOOR = 5e-4
 #: :func:`sky_visibility` below this: the scene barely sees the sky (a warning, not an error).
 VISIBILITY_WARN = 1e-3
@@ -494,16 +494,17 @@ def composite_negativity(
     linear, so in exact arithmetic ``sum_i w_i B_i`` *is* a render of a non-negative sky and
     is >= 0.  But the steering weights are signed (``min_weight_above_horizon`` of the table),
     and each stored ``B_i`` carries its own error ``n_i``: radiosity noise and half-float
-    rounding (relative precision ``2^-11`` ~ 5e-4; FACTS.md measured 2.8e-4 RMS for the
-    linearity of single-threaded renders).  ``sum_i w_i n_i`` does not cancel: it is bounded
-    by ``sum_i |w_i| |n_i|``, up to noise gain x 5e-4 x the basis images' level.  Where the
-    true composite is ~0 (shadows, below-horizon parts of the sky images) while the weighted
-    images are bright, the pixel can come out slightly negative.
+    rounding (relative precision ``2^-11`` ~ 5e-4; ``docs/pov-facts.md`` measured 2.4e-4
+    relative RMS for the linearity of single-threaded renders).  ``sum_i w_i n_i`` does not
+    cancel: it is bounded by ``sum_i |w_i| |n_i|``, up to noise gain x 5e-4 x the basis images'
+    level.  Where the true composite is ~0 (shadows, below-horizon parts of the sky images)
+    while the weighted images are bright, the pixel can come out slightly negative.
 
     What the floor means: ``floor`` (default 5e-4 = half-float precision) times the frame's
     level is the noise one has to expect and clamp; pixels below ``-floor * level`` are
     counted.  Much deeper values (``min_noise_ratio`` well below ``-HALF_EPS * few``) mean the
-    basis images are inconsistent (e.g. multi-threaded radiosity, FACTS.md) or not linear.
+    basis images are inconsistent (e.g. multi-threaded radiosity, ``docs/pov-facts.md``) or not
+    linear.
 
     Returns ``min_relative`` (min over frames and pixels of composite / level; 0.0 when every
     frame is 0), ``share_below_floor`` and ``n_below_floor`` (pixels < -floor * level),

@@ -221,7 +221,7 @@ def test_key_sun_composite_equals_direct_polynomial_render(june):
     assert errors[0] <= 1e-3, errors
     # The residual is the sky's error over the whole hemisphere, not this room's: the worst
     # frame (09:00 here, sky residual 7.7e-4) measured 1.24e-3 in the image, which includes
-    # the ~3e-4 linearity floor of half-float renders (FACTS.md).
+    # the ~3e-4 linearity floor of half-float renders (docs/pov-facts.md).
     assert errors[1] <= 2.0 * res[others[0]] + 5e-4, (errors, res[others[0]])
 
 

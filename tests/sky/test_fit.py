@@ -27,7 +27,8 @@ def test_eq11_reproduced_by_angle_fit():
     assert np.all(np.abs(p.monomial - EQ11) <= 4e-3), p.monomial
     assert np.allclose(p.monomial, [0.50211, 1.91001, 3.38801], atol=1e-5)
     assert not p.constrained and p.weighting == "angle"
-    # with the printed 0.91 in place of 1 - 10 exp(-3 pi/2) = 0.91017: FACTS.md's digits
+    # with the printed 0.91 in place of 1 - 10 exp(-3 pi/2) = 0.91017: the digits in
+    # docs/pov-facts.md
     q = fit_indicatrix(printed_l3, 2, "angle")
     assert np.allclose(q.monomial, [0.5019, 1.9100, 3.3880], atol=6e-5)
     # the solid-angle fit does not reproduce eq. (11)
@@ -42,7 +43,7 @@ def test_solid_angle_fit_is_the_legendre_projection():
         ref = (2 * l + 1) / 2 * quad(lambda t, Pl=Pl: indicatrix(CLEAR, t) * Pl(t), -1, 1,
                                      limit=400, epsabs=1e-13, epsrel=1e-13)[0]
         assert p.legendre[l] == pytest.approx(ref, abs=1e-10)
-    # FACTS.md lists 0.7847 + 1.1543 t + 2.3264 t^2 (its quadrature in t is less accurate)
+    # a coarser quadrature in t gave 0.7847 + 1.1543 t + 2.3264 t^2 (docs/pov-facts.md)
     assert np.allclose(fit_indicatrix(CLEAR, 2, "solid-angle").monomial,
                        [0.7852, 1.1538, 2.3252], atol=1e-4)
 

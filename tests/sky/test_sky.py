@@ -27,7 +27,7 @@ from povsky.sky.models import (
 
 ZENITH = np.array([0.0, 0.0, 1.0])
 
-# ISO 15469 / FACTS.md table, a b c d e
+# ISO 15469 table (docs/pov-facts.md), a b c d e
 TABLE = {
     1: (4, -0.7, 0, -1, 0), 2: (4, -0.7, 2, -1.5, 0.15), 3: (1.1, -0.8, 0, -1, 0),
     4: (1.1, -0.8, 2, -1.5, 0.15), 5: (0, -1, 0, -1, 0), 6: (0, -1, 2, -1.5, 0.15),
