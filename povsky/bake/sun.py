@@ -11,10 +11,18 @@ exact), each term in the sky's units (kcd/m^2; :mod:`povsky.daylight.photometry`
   frames run in one povray process (animation frames, :func:`povsky.bake.baker.ensure_images`).
 * ``T_j - B_j``: the sun's **bounced light** at key sun ``j``: a radiosity render with the unit
   sun and a black sky (``sun-total``) minus the same render without radiosity (``sun-bare``).
-  It varies smoothly with the sun, so keys along the sun's path
-  (:func:`povsky.daylight.sunpath.path_keys`, ``key_spacing`` degrees apart) and linear
-  interpolation between them (``w_fj``, :func:`~povsky.daylight.sunpath.interpolation_weights`)
-  serve every frame.
+  It varies smoothly with the sun, so a few keys serve every frame.  By default the sun pilot
+  (:mod:`povsky.bake.sunpilot`, run by :func:`povsky.bake.plan.make_plan`) chooses the keys by
+  measured error and fits the weights ``w_fj``: at each of its candidate suns the non-negative
+  least-squares mix of *all* keys' pilot images closest to its own (``fit="nnls"``, stored as
+  the manifest's ``sun.pilot.key_weights``), a frame taking its candidates' weights interpolated
+  along their path (:meth:`povsky.bake.bakedir.Bake.sun_weights`).  With ``--sun-fit linear``
+  the pilot still chooses the keys but ``w_fj`` interpolates linearly between the two keys
+  either side (:func:`~povsky.daylight.sunpath.interpolation_weights`); with
+  ``--sun-key-spacing`` (no pilot, :func:`plan_sun`) the keys are every ``key_spacing`` degrees
+  of path (:func:`povsky.daylight.sunpath.path_keys`), weighted the same linear way.  When
+  :func:`extend_sun` adds keys for frames off the pilot's path, the fitted weights no longer
+  apply and the extended bake weights every frame linearly.
 * ``C_f = b_f E_n(el_f) / pi``: the beam's colour, gensky's direct normal illuminance ``E_n``
   (klux) scaled by the cloudiness b.
 
@@ -54,7 +62,7 @@ __all__ = ["DEFAULT_KEY_SPACING", "FRAMES_PER_PROCESS", "SUN_MODEL", "SunPlan", 
            "extend_sun", "plan_sun"]
 
 SUN_MODEL = "gensky"
-#: Degrees of sun path between two key suns of the bounced light (see the README's table).
+#: Degrees of sun path between two fixed-spacing key suns (``docs/results.md``, the sun).
 DEFAULT_KEY_SPACING = 15.0
 #: Direct-sun frames per povray process.
 FRAMES_PER_PROCESS = 24

@@ -3,8 +3,8 @@
 No renders: every image is ``weights @ basis`` (eq. 4 / eq. 12), the weights from
 :meth:`povsky.bake.bakedir.Bake.weights` (:func:`povsky.sky.weights.image_weights`), plus,
 when the bake has a sun pass (:mod:`povsky.bake.sun`) and ``with_sun`` is on, the sun: each frame's
-own direct-sun image times its beam colour and the interpolated bounced light
-(:class:`SunLayer`).
+own direct-sun image times its beam colour, and the bounced light of the bake's key suns
+weighted for the frame (:meth:`povsky.bake.bakedir.Bake.sun_weights`; :class:`SunLayer`).
 """
 
 from __future__ import annotations

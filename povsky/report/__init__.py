@@ -9,6 +9,8 @@
 * :mod:`~povsky.report.stability` - ``--stability``: the tables of
   :mod:`povsky.sky.stability` over orders and direction sets, stability.md.
 * :mod:`~povsky.report.figures` - error-against-time and side-by-side figures.
+* :mod:`~povsky.report.common` - helpers the parts share: logging, JSON-ready values, CSV,
+  machine info, comparison metrics and their means.
 
 Imports: every earlier stage and the shared helpers; only the CLI imports this package.
 """

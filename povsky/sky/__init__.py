@@ -16,6 +16,9 @@ POV-Ray, a bake directory, a date or an image file (``tests/test_layout.py`` che
 * :mod:`~povsky.sky.scales` - each frame's clear and overcast scales (eq. (12), section 4.4).
 * :mod:`~povsky.sky.keysuns` - request-aware bases: key suns, least-squares weights.
 * :mod:`~povsky.sky.weights` - a bake's per-frame image weights.
+* :mod:`~povsky.sky.illuminance` - horizontal illuminance of a frame's composed sky.
 * :mod:`~povsky.sky.diagnostics`, :mod:`~povsky.sky.stability` - conditioning, noise gain,
-  sweeps, negativity of composites.
+  sweeps, negativity of composites, a scene's sky visibility.
+
+Data: ``povsky/sky/data/directions.json``, the optimised direction sets.
 """
