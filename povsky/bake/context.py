@@ -66,7 +66,7 @@ class BakeOptions:
     quality: Quality = field(default_factory=lambda: get_quality("draft"))
     order: int = 2
     directions: str | None = None  # default: "paper" for order 2, else "optimal"
-    fit: str = "solid-angle"  # lower image error than the paper's angle fit (README)
+    fit: str = "solid-angle"  # lower image error than the paper's angle fit (docs/results.md)
     sky: str = "cie:12"
     overcast: str = "image"  # "image": exact extra light; "fit": the paper's v0 (section 4.4)
     lights: str = "keep"  # "keep": a lamps layer; "drop": remove the scene's light sources

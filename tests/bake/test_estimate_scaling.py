@@ -83,6 +83,7 @@ def test_a_render_at_the_requested_settings_is_used_as_measured(tmp_path):
 
 
 def test_the_default_model_matches_the_measured_interior(tmp_path):
-    """README: a 40x30 draft image takes 0.70 s, 320x240 draft 0.86 s on 2 cores."""
+    """The measured times of povsky/bake/estimate.py's default model: a 40x30 draft image
+    of the interior takes 0.70 s, 320x240 draft 0.86 s on 2 cores."""
     assert estimate_seconds(_ctx(tmp_path, (40, 30), "draft"))[0] == pytest.approx(0.70, 0.02)
     assert estimate_seconds(_ctx(tmp_path, (320, 240), "draft"))[0] == pytest.approx(0.86, 0.02)
