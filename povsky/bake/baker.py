@@ -1,8 +1,10 @@
-"""Render the images a bake needs into its bake directory and write the manifest.
+"""Render the images a bake needs into its bake directory, and the manifest's content.
 
 Images are keyed (:meth:`povsky.bake.context.BakeContext.key`): a re-run renders only what is
-missing.  ``manifest.json`` is written (atomically) only when every basis image of the bake is
-complete, so it never points at a missing or partial image.
+missing (:func:`ensure_images`).  :func:`manifest_data` builds the manifest from the image
+records; its writers (:mod:`povsky.bake.full`, :mod:`povsky.bake.plan`,
+:mod:`povsky.bake.sun`) write it atomically only when every image it lists is complete, so it
+never points at a missing or partial image.
 """
 
 from __future__ import annotations
