@@ -255,7 +255,7 @@ class Plan:
 
 
 def _prepare(scene: Path, options: BakeOptions) -> BakeContext:
-    """:func:`povsky.bake.baker.prepare` for any order 0..MAX_ORDER (key suns need no table)."""
+    """:func:`povsky.bake.context.prepare` for any order 0..MAX_ORDER (key suns need no table)."""
     order = check_order(options.order)
     if direction_table(options.direction_set, order) is not None:
         return prepare(scene, options)
