@@ -1,8 +1,10 @@
-"""Render the images a bake needs into its bake directory and write the manifest.
+"""Render the images a bake needs into its bake directory, and the manifest's content.
 
 Images are keyed (:meth:`povsky.bake.context.BakeContext.key`): a re-run renders only what is
-missing.  ``manifest.json`` is written (atomically) only when every basis image of the bake is
-complete, so it never points at a missing or partial image.
+missing (:func:`ensure_images`).  :func:`manifest_data` builds the manifest from the image
+records; its writers (:mod:`povsky.bake.full`, :mod:`povsky.bake.plan`,
+:mod:`povsky.bake.sun`) write it atomically only when every image it lists is complete, so it
+never points at a missing or partial image.
 """
 
 from __future__ import annotations
@@ -260,7 +262,7 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
 
     ``frames_per_process`` > 1 renders up to that many lights per povray process (animation
     frames; the lamps render always alone), spread evenly over the job slots, which hides
-    POV-Ray's start-up time (~0.65 s wall, FACTS.md).  A render that fails at POV-Ray's
+    POV-Ray's start-up time (~0.65 s wall, ``docs/pov-facts.md``).  A render that fails at POV-Ray's
     start-up (:data:`TRANSIENT_RETRIES`) is run again.
     """
     start = time.perf_counter()
