@@ -6,15 +6,16 @@ Preparing a bake:
   scene, frame, image keys), the bake-directory lock.
 * :mod:`~povsky.bake.runners` - which engine runs the povray jobs: local processes or the
   ``--scheduler`` Dask cluster.
-* :mod:`~povsky.bake.progress` - progress bars and lines for render jobs.
+* :mod:`~povsky.bake.progress` - progress events of a group of renders (the caller draws them).
 
 Rendering:
 
 * :mod:`~povsky.bake.baker` - render the images a bake needs (keyed, incremental, batched as
   animation frames) and store them with their records (``ensure_images``), the manifest's
   content (``manifest_data``), one direct render (``render_light``).
-* :mod:`~povsky.bake.full` - ``povsky bake`` without a request: the paper's complete basis,
-  the escape pass and the constant layer.
+* :mod:`~povsky.bake.execute` - the one bake pipeline: a plan's images, the escape pass,
+  the constant layer, the sun pass, then the manifest; the complete basis (``bake``) is a
+  plan like any other.
 * :mod:`~povsky.bake.escape` - the escape pass: where camera rays reach the sky, for the
   exact sky in the composite.
 * :mod:`~povsky.bake.constant` - the constant layer: the glow of fog and emitting media.
@@ -26,7 +27,7 @@ Planning (``povsky plan``, and ``bake``/``animate`` with a request):
 
 * :mod:`~povsky.bake.request` - what a bake is for: each frame's sun and cloudiness.
 * :mod:`~povsky.bake.plan` - the plan (what a request and a scene need, what is left out and
-  why) and its execution into the bake directory.
+  why); :mod:`~povsky.bake.execute` renders it.
 * :mod:`~povsky.bake.pilot` - the sky-visibility probe and the order pilot (small renders).
 * :mod:`~povsky.bake.sunpilot` - the sun pilot: frames whose beam the camera does not see,
   bounced-light keys chosen by measured error, their fitted weights.
@@ -35,6 +36,8 @@ Planning (``povsky plan``, and ``bake``/``animate`` with a request):
 
 Reading:
 
+* :mod:`~povsky.bake.manifest` - the one reader and writer of ``manifest.json`` (format
+  version and section types checked, written atomically).
 * :mod:`~povsky.bake.bakedir` - the read side: load and validate a bake directory, image and
   sun weights per frame.
 

@@ -2,9 +2,9 @@
 
 Images are keyed (:meth:`povsky.bake.context.BakeContext.key`): a re-run renders only what is
 missing (:func:`ensure_images`).  :func:`manifest_data` builds the manifest from the image
-records; its writers (:mod:`povsky.bake.full`, :mod:`povsky.bake.plan`,
-:mod:`povsky.bake.sun`) write it atomically only when every image it lists is complete, so it
-never points at a missing or partial image.
+records; :mod:`povsky.bake.manifest` writes it (from :mod:`povsky.bake.execute` and
+:mod:`povsky.bake.sun`) atomically only when every image it lists is complete, so it never
+points at a missing or partial image.
 """
 
 from __future__ import annotations

@@ -39,8 +39,10 @@ all ``(N + 1)^2`` for N <= 2 and e.g. 22 of 25 for N = 4, 50 of 81 for N = 8):
 Frame weights are least squares onto the span of the key suns' vectors (the paper's
 ``M^#`` of eq. (13), restricted to the span); :meth:`KeySunBasis.residual` reports each frame's
 ``rho``, large for suns outside the request's span (a later request learns that it needs more
-images: :func:`extend_key_suns`).  :func:`key_sun_image_weights` returns the columns of
-:func:`povsky.sky.weights.image_weights` (sky images, overcast, lamps; eq. (12) and section 4.4).
+images: :func:`extend_key_suns`).  A bake on key suns is a
+:class:`povsky.sky.weights.BasisSpec` with ``steering_mode="least-squares"``, whose
+:func:`~povsky.sky.weights.image_weights` are the columns (sky images, overcast, lamps; eq. (12)
+and section 4.4).
 
 All functions are pure numpy/scipy; vectors in the math frame (x = east, y = north, z = up).
 """
