@@ -272,7 +272,7 @@ def _add_illuminances(table: dict, bake, timeline) -> None:
 def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, **day: Any) -> dict:
     """Per frame of the day: time, sun azimuth/elevation, b, every image's weight (columns
     labelled by kind, key, file and direction) and the sun's and sky's illuminance."""
-    from povsky.daylight.timeline import weights_table
+    from povsky.compose.weights_table import weights_table
 
     (day,) = _s.split(day, _s.DAY)
     lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
@@ -286,7 +286,7 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, **day: Any) -> dict:
 
 def weights_csv(table: dict) -> str:
     """The frames of a :func:`weights` table as CSV (time, azimuth, elevation, b, weights)."""
-    from povsky.daylight.timeline import weights_csv_text
+    from povsky.compose.weights_table import weights_csv_text
 
     return weights_csv_text(table)
 

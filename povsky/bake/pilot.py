@@ -29,7 +29,7 @@ from povsky.pov.runner import JobRunner
 from povsky.sky.fit import MAX_ORDER
 from povsky.sky.keysuns import select_key_suns
 from povsky.sky.scales import sky_scales
-from povsky.sky.stability import VISIBILITY_WARN, sky_visibility
+from povsky.sky.visibility import VISIBILITY_WARN, sky_visibility
 
 __all__ = ["DEFAULT_MAX_ORDER", "FITS", "INVISIBLE", "PILOT_JOBS_FACTOR", "PILOT_QUALITY",
            "PILOT_SCALE", "PILOT_SUNS", "Pilot", "load_images", "pilot_context", "pilot_size",

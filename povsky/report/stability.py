@@ -26,12 +26,11 @@ from povsky.sky.stability import (
     SWEEP_ELEVATIONS,
     VISIBILITY_WARN,
     composite_negativity,
-    format_stability,
     sky_visibility,
     stability_report,
 )
 
-__all__ = ["format_stability_md", "run_stability", "scene_stability"]
+__all__ = ["format_stability", "format_stability_md", "run_stability", "scene_stability"]
 
 
 def scene_stability(bake_: Bake, basis: np.ndarray | None = None) -> dict:
@@ -89,7 +88,7 @@ def run_stability(out: Path, orders: Sequence[int] = range(1, 7), scene: Path | 
 
     Always: :func:`povsky.sky.stability.stability_report` for ``orders`` (table, sun sweeps,
     poor set of order ``poor_order``, nearly invisible sky) and its text
-    (:func:`povsky.sky.stability.format_stability`).  With ``scene``: a bake directory (or its
+    (:func:`format_stability`).  With ``scene``: a bake directory (or its
     ``manifest.json``) is used as it is; a ``.pov`` scene is baked (reusing finished images,
     ``options.orders`` x ``options.qualities``, in ``<out>/bakes/<quality>/``), and for every
     bake :func:`scene_stability` (negative composites over the sun sweep, sky visibility).
@@ -180,4 +179,55 @@ def format_stability_md(data: dict) -> str:
             f"sum|w_k||B_k|) / {HALF_EPS:.3g}.",
             "",
         ]
+    return "\n".join(lines)
+
+
+def _g(v, fmt: str = ".4g") -> str:
+    return "-" if v is None else format(v, fmt)
+
+
+def format_stability(table: Sequence[dict], sweeps: Sequence[dict] | dict | None = None) -> str:
+    """A readable text table of :func:`stability_table` rows and :func:`sun_sweep` results."""
+    head = (f"{'set':<18}{'N':>3}{'K':>4}{'cond':>10}{'G up':>10}{'G sph':>10}{'P min':>8}"
+            f"{'|a| up':>10}{'|a| sph':>10}{'a min':>10}{'resid':>10}  flags")
+    lines = ["Steering stability (G = max sum|alpha|, |a| = max |alpha_i|)", head,
+             "-" * len(head)]
+    for r in table:
+        flag = "STIFF" if r.get("stiff") else ""
+        if r.get("error"):
+            flag = "RANK DEFICIENT"
+        lines.append(
+            f"{str(r['directions']):<18}{r['order']:>3}{r['n_images']:>4}"
+            f"{_g(r['condition_number']):>10}{_g(r['noise_gain_above_horizon']):>10}"
+            f"{_g(r['noise_gain_sphere']):>10}{_g(r['polynomial_min'], '.3f'):>8}"
+            f"{_g(r['max_weight_above_horizon']):>10}{_g(r['max_weight_sphere']):>10}"
+            f"{_g(r['min_weight_above_horizon']):>10}{_g(r['max_residual'], '.1e'):>10}  {flag}"
+        )
+    if sweeps is None:
+        return "\n".join(lines)
+    if isinstance(sweeps, dict):
+        sweeps = [sweeps]
+    for sw in sweeps:
+        bd = sw["basis_direction_suns"]
+        lines += [
+            "",
+            f"Sun sweep {sw.get('label') or ''} (order {sw['order']}, {sw['n_sky_images']} sky "
+            f"images, overcast image {'yes' if sw['overcast_image'] else 'no'}): finite "
+            f"{'yes' if sw['all_finite'] else 'NO'}, alpha within G "
+            f"{'yes' if sw['alpha_within_bound'] else 'NO'}, weights within bound "
+            f"{'yes' if sw['weights_within_bound'] else 'NO'}; sun at a basis direction: "
+            f"|alpha - e_j| <= {bd['max_deviation']:.1e}",
+            f"  {'elev':>6}{'b':>5}{'sum|a|':>9}{'max|a|':>9}{'min a':>9}{'G':>8}"
+            f"{'clear':>9}{'overc':>8}{'sum|w|':>9}{'max|w|':>9}{'min w':>9}{'w/bnd':>7}",
+        ]
+        for r in sw["rows"]:
+            ok = "" if (r["all_finite"] and r["alpha_within_bound"]
+                        and r["weight_within_bound"]) else "  !"
+            lines.append(
+                f"  {r['elevation']:>6.1f}{r['b']:>5.1f}{r['alpha_max_sum_abs']:>9.3f}"
+                f"{r['alpha_max_abs']:>9.3f}{r['alpha_min']:>9.3f}{r['alpha_bound']:>8.3f}"
+                f"{r['clear_scale_max']:>9.3f}{r['overcast_scale_max']:>8.3f}"
+                f"{r['weight_max_sum_abs']:>9.3f}{r['weight_max_abs']:>9.3f}"
+                f"{r['weight_min']:>9.3f}{r['weight_bound_ratio']:>7.3f}{ok}"
+            )
     return "\n".join(lines)

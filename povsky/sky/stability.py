@@ -56,6 +56,7 @@ from povsky.sky.fit import fit_indicatrix
 from povsky.sky.models import gradation, parse_sky_model
 from povsky.sky.sh import unit_vectors
 from povsky.sky.steering import Steering, make_steering
+from povsky.sky.visibility import VISIBILITY_WARN, basis_light_level, sky_visibility
 from povsky.sky.weights import BasisSpec, basis_spec, image_weights, sky_scales
 
 __all__ = [
@@ -78,7 +79,6 @@ __all__ = [
     "sky_visibility",
     "nearly_invisible_sky_case",
     "stability_report",
-    "format_stability",
 ]
 
 #: A basis is *stiff* above this condition number of its SH matrix (the stored sets: <= 2.5).
@@ -92,8 +92,6 @@ HALF_EPS = 2.0**-11
 HALF_MIN_NORMAL = 2.0**-14
 #: Default relative floor for negative composite pixels (half-float precision, docs/pov-facts.md).
 NOISE_FLOOR = 5e-4
-#: :func:`sky_visibility` below this: the scene barely sees the sky (a warning, not an error).
-VISIBILITY_WARN = 1e-3
 #: The sun elevations (deg) that :func:`sun_sweep` visits by default.
 SWEEP_ELEVATIONS = (90.0, 45.0, 10.0, 2.0, 0.5, 0.0, -5.0)
 
@@ -567,43 +565,6 @@ def composite_negativity(
 # --------------------------------------------------------------------------------------------
 
 
-def basis_light_level(spec: BasisSpec, n: int = 4096) -> float:
-    """Mean radiance of the basis lights ``L2(u) P(u . s_i)`` over the upper hemisphere
-    (uniform in solid angle), averaged over the K sky images: what a camera looking straight
-    at the sky would see on average in a basis image (Lz = 1 units, like the renders)."""
-    u = fibonacci_sphere(n, upper=True)
-    vals = gradation(spec.sky, u[:, 2])[:, None] * spec.steering.basis_values(u)
-    return float(np.mean(vals))
-
-
-def sky_visibility(basis: np.ndarray, spec: BasisSpec | None = None) -> float:
-    """How much of the sky a scene's basis images see.
-
-    Without ``spec``: the mean absolute level of ``basis`` (K, P) (the sky images only; drop
-    overcast and lamps rows first).  With ``spec``: that level divided by
-    :func:`basis_light_level`, using the first ``spec.n_sky_images`` rows: ~1 for a camera
-    that sees open sky, ~albedo x window fraction indoors, 0 when no sky is visible.
-
-    How the report and the plan should use it: below :data:`VISIBILITY_WARN` (1e-3) say that
-    the scene barely sees the sky (check the openings, or that the sky is the only light
-    meant to be steered); this is a property of the scene, not a numerical failure — float32
-    composition is relative and unaffected (:func:`nearly_invisible_sky_case`).  Exactly 0:
-    the bake is useless (the sky is not seen at all).  Separately, when the *absolute* mean
-    level (no ``spec``) is below ~``100 * HALF_MIN_NORMAL`` (6e-3), many pixels of the
-    half-float EXR files are subnormal and lose relative precision: raise the basis lights'
-    magnitude for the render and divide the weights by the same factor (rendering is linear).
-    """
-    B = np.asarray(basis, dtype=np.float64)
-    if B.ndim != 2 or B.size == 0:
-        raise PovskyError(f"basis must be a non-empty (K, P) array, got shape {B.shape}")
-    if spec is not None:
-        B = B[: spec.n_sky_images]
-    level = float(np.mean(np.abs(B)))
-    if spec is None:
-        return level
-    return level / basis_light_level(spec)
-
-
 def _synthetic_basis(spec: BasisSpec, n_pixels: int, seed: int) -> np.ndarray:
     """A camera seeing the sky: pixel p looks at ``u_p`` (upper hemisphere) with a factor
     ``a_p`` in [0.05, 1]: ``B_i(p) = a_p L2(u_p) P(u_p . s_i)`` (float64, K x P)."""
@@ -701,54 +662,3 @@ def stability_report(
         "poor_set": poor_set_case(poor_order, fit=fit, sky=sky),
         "invisible_sky": nearly_invisible_sky_case(),
     }
-
-
-def _g(v, fmt: str = ".4g") -> str:
-    return "-" if v is None else format(v, fmt)
-
-
-def format_stability(table: Sequence[dict], sweeps: Sequence[dict] | dict | None = None) -> str:
-    """A readable text table of :func:`stability_table` rows and :func:`sun_sweep` results."""
-    head = (f"{'set':<18}{'N':>3}{'K':>4}{'cond':>10}{'G up':>10}{'G sph':>10}{'P min':>8}"
-            f"{'|a| up':>10}{'|a| sph':>10}{'a min':>10}{'resid':>10}  flags")
-    lines = ["Steering stability (G = max sum|alpha|, |a| = max |alpha_i|)", head,
-             "-" * len(head)]
-    for r in table:
-        flag = "STIFF" if r.get("stiff") else ""
-        if r.get("error"):
-            flag = "RANK DEFICIENT"
-        lines.append(
-            f"{str(r['directions']):<18}{r['order']:>3}{r['n_images']:>4}"
-            f"{_g(r['condition_number']):>10}{_g(r['noise_gain_above_horizon']):>10}"
-            f"{_g(r['noise_gain_sphere']):>10}{_g(r['polynomial_min'], '.3f'):>8}"
-            f"{_g(r['max_weight_above_horizon']):>10}{_g(r['max_weight_sphere']):>10}"
-            f"{_g(r['min_weight_above_horizon']):>10}{_g(r['max_residual'], '.1e'):>10}  {flag}"
-        )
-    if sweeps is None:
-        return "\n".join(lines)
-    if isinstance(sweeps, dict):
-        sweeps = [sweeps]
-    for sw in sweeps:
-        bd = sw["basis_direction_suns"]
-        lines += [
-            "",
-            f"Sun sweep {sw.get('label') or ''} (order {sw['order']}, {sw['n_sky_images']} sky "
-            f"images, overcast image {'yes' if sw['overcast_image'] else 'no'}): finite "
-            f"{'yes' if sw['all_finite'] else 'NO'}, alpha within G "
-            f"{'yes' if sw['alpha_within_bound'] else 'NO'}, weights within bound "
-            f"{'yes' if sw['weights_within_bound'] else 'NO'}; sun at a basis direction: "
-            f"|alpha - e_j| <= {bd['max_deviation']:.1e}",
-            f"  {'elev':>6}{'b':>5}{'sum|a|':>9}{'max|a|':>9}{'min a':>9}{'G':>8}"
-            f"{'clear':>9}{'overc':>8}{'sum|w|':>9}{'max|w|':>9}{'min w':>9}{'w/bnd':>7}",
-        ]
-        for r in sw["rows"]:
-            ok = "" if (r["all_finite"] and r["alpha_within_bound"]
-                        and r["weight_within_bound"]) else "  !"
-            lines.append(
-                f"  {r['elevation']:>6.1f}{r['b']:>5.1f}{r['alpha_max_sum_abs']:>9.3f}"
-                f"{r['alpha_max_abs']:>9.3f}{r['alpha_min']:>9.3f}{r['alpha_bound']:>8.3f}"
-                f"{r['clear_scale_max']:>9.3f}{r['overcast_scale_max']:>8.3f}"
-                f"{r['weight_max_sum_abs']:>9.3f}{r['weight_max_abs']:>9.3f}"
-                f"{r['weight_min']:>9.3f}{r['weight_bound_ratio']:>7.3f}{ok}"
-            )
-    return "\n".join(lines)

@@ -9,14 +9,10 @@ import json
 import numpy as np
 import pytest
 
+from povsky.compose.weights_table import weights_table, write_weights_csv, write_weights_json
 from povsky.daylight.frames import compass_to_math
 from povsky.daylight.sun import HORIZON_DEG, parse_timezone, solar_position
-from povsky.daylight.timeline import (
-    build_timeline,
-    weights_table,
-    write_weights_csv,
-    write_weights_json,
-)
+from povsky.daylight.timeline import build_timeline
 from povsky.errors import PovskyError
 
 PHILLY = dict(date="2026-06-21", lat=39.95, lon=-75.19, tz="America/New_York")

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from povsky.errors import PovskyError, RankDeficientError
+from povsky.report.stability import format_stability
 from povsky.sky.diagnostics import basis_report
 from povsky.sky.directions import direction_metrics, fibonacci_sphere, get_directions
 from povsky.sky.fit import fit_indicatrix
@@ -13,7 +14,6 @@ from povsky.sky.models import CLEAR
 from povsky.sky.stability import (
     VISIBILITY_WARN,
     composite_negativity,
-    format_stability,
     max_abs_weight,
     min_weight,
     nearly_invisible_sky_case,

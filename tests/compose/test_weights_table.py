@@ -16,12 +16,8 @@ from synthetic import make_bake
 
 from povsky.bake.bakedir import load_bake
 from povsky.cli import main
-from povsky.daylight.timeline import (
-    build_timeline,
-    weight_columns,
-    weights_csv_text,
-    weights_table,
-)
+from povsky.compose.weights_table import weight_columns, weights_csv_text, weights_table
+from povsky.daylight.timeline import build_timeline
 
 PLACE = ["--date", "2026-06-21", "--lat", "39.95", "--lon", "-75.19", "--tz", "America/New_York",
          "--step", "60"]
