@@ -35,6 +35,7 @@ from povsky.bake.context import (
 from povsky.bake.progress import RenderProgress
 from povsky.bake.runners import default_runner
 from povsky.errors import PovskyError
+from povsky.pov.filewrites import write_failure
 from povsky.pov.lights import Light
 from povsky.pov.parsecheck import original_parse_error, to_user_paths
 from povsky.pov.quality import Quality
@@ -244,6 +245,13 @@ def render_failure(ctx: BakeContext, result: RenderResult) -> str:
     where = f"\n  full POV-Ray log: {result.job.log}"
     if "Parse Error" not in log and "parse error" not in message:
         return f"rendering {result.job.label} failed: {message}{where}"
+    refused = write_failure(log)
+    if refused is not None:  # povray is confined to the bake directory (povsky.pov.confine)
+        at = message.split(": POV-Ray parse error", 1)[0]
+        return (f"{at}: the scene writes {refused}, outside the bake directory: povsky runs "
+                "the scene many times and lets it write files only into the folder its "
+                "povray runs in (the bake's sdl/): give #fopen a bare file name such as "
+                "\"log.txt\", or remove the #fopen/#write")
     own = original_parse_error(ctx.scene, ctx.options.library_paths)
     if own is not None:
         return (f"{own}\n  the scene does not parse in POV-Ray itself (povsky's copy stops at "

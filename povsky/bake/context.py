@@ -25,6 +25,7 @@ from povsky.daylight.frames import SceneFrame, parse_axis
 from povsky.errors import PovskyError
 from povsky.pov.analysis import SceneAnalysis
 from povsky.pov.domes import check_sky_reachable, find_domes
+from povsky.pov.filewrites import refusal as write_refusal
 from povsky.pov.lights import (
     Light,
     SunStyle,
@@ -243,6 +244,9 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
     if not scene.is_file():
         raise PovskyError(f"{scene}: no such scene file")
     analysis = analyze(scene, options.library_paths)
+    refused = write_refusal(analysis)  # before anything is written or rendered
+    if refused is not None:
+        raise PovskyError(refused)
     up = parse_axis(options.up, "--up") if options.up else np.asarray(analysis.up, dtype=float)
     north = parse_axis(options.north, "--north") if options.north else None
     frame = SceneFrame.make(up, north, analysis.handedness)

@@ -10,8 +10,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-__all__ = ["Block", "Finding", "Include", "IncludeStatus", "SceneAnalysis", "Span", "Vec3",
-           "relative_to_scene"]
+__all__ = ["Block", "FileWrite", "Finding", "Include", "IncludeStatus", "SceneAnalysis", "Span",
+           "Vec3", "relative_to_scene"]
 
 Vec3 = tuple[float, float, float]
 IncludeStatus = Literal["local", "standard", "computed", "missing"]
@@ -44,6 +44,26 @@ class Include:
     start: int  # byte span of the name's string token (or of the directive, if computed)
     end: int
     conditional: bool  # inside #if/#macro/#while...: it may never run
+
+
+@dataclass(frozen=True)
+class FileWrite:
+    """A file the scene itself writes: ``#fopen ID NAME write|append`` or ``save_file NAME``
+    (photons); ``name`` is the literal file name, None when computed."""
+
+    file: Path  # the file that holds the statement
+    line: int
+    mode: str  # "write", "append" or "save_file"
+    name: str | None
+    conditional: bool  # inside #if/#macro/#while...: it may never run
+
+    @property
+    def statement(self) -> str:
+        """The statement as the user wrote it, roughly: ``#fopen ... "x.txt" append``."""
+        shown = f'"{self.name}"' if self.name is not None else "(a computed name)"
+        if self.mode == "save_file":
+            return f"save_file {shown}"
+        return f"#fopen ... {shown} {self.mode}"
 
 
 @dataclass(frozen=True)
@@ -108,6 +128,8 @@ class SceneAnalysis:
     handedness: int = 1
     handedness_source: str = "default"
     sources: dict[Path, bytes] = field(repr=False, default_factory=dict)
+    #: every file write of the scene's own (``#fopen ... write/append``, ``save_file``)
+    writes: list[FileWrite] = field(default_factory=list)
 
     def of_kind(self, kind: str) -> list[Finding]:
         """Findings of one kind, in scene order."""

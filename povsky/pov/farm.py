@@ -41,12 +41,13 @@ from pathlib import Path
 
 from povsky import atomic
 from povsky.errors import PovskyError
+from povsky.pov import confine
 from povsky.pov.runner import (
     ProgressFn,
     RenderJob,
     RenderResult,
-    die_with_parent,
     explain_failure,
+    job_writable,
     povray_binary,
     povray_version,
 )
@@ -97,7 +98,8 @@ def render_task(spec: dict, blobs: dict[str, bytes]) -> dict:
     if spec.get("shared"):
         proc = subprocess.run([binary, spec["ini"]], cwd=spec["cwd"], capture_output=True,
                               stdin=subprocess.DEVNULL, check=False,
-                              preexec_fn=die_with_parent())
+                              preexec_fn=confine.child_setup(spec.get("writable")
+                                                             or [spec["cwd"]]))
         return {"returncode": proc.returncode, "log": _log_text(proc.stderr),
                 "seconds": time.perf_counter() - start, "worker": address}
     with tempfile.TemporaryDirectory(prefix="povsky-task-") as tmp:
@@ -115,7 +117,7 @@ def render_task(spec: dict, blobs: dict[str, bytes]) -> dict:
         (work / spec["ini"]).write_text(spec["ini_text"])
         proc = subprocess.run([binary, spec["ini"]], cwd=work, capture_output=True,
                               stdin=subprocess.DEVNULL, check=False,
-                              preexec_fn=die_with_parent())
+                              preexec_fn=confine.child_setup([root]))
         outputs = {p.name: p.read_bytes() for p in sorted((root / "images").iterdir())
                    if p.is_file() and p.suffix == ".exr"}
     return {"returncode": proc.returncode, "log": _log_text(proc.stderr),
@@ -245,7 +247,8 @@ class DaskRunner:
 
     def _submit(self, job: RenderJob):
         if self.shared_fs:
-            spec = {"shared": True, "ini": str(job.ini), "cwd": str(Path(job.cwd).absolute())}
+            spec = {"shared": True, "ini": str(job.ini), "cwd": str(Path(job.cwd).absolute()),
+                    "writable": [str(p) for p in job_writable(job)]}
             return self.client.submit(render_task, spec, {}, pure=False, key=_task_key(job))
         bundle = self._bundle(job)
         work = _work_dir(job)

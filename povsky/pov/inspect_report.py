@@ -19,6 +19,7 @@ from povsky.daylight.frames import SceneFrame, math_to_compass
 from povsky.errors import PovskyError
 from povsky.pov.analysis import SceneAnalysis
 from povsky.pov.domes import DomeSearch, check_sky_reachable, find_domes
+from povsky.pov.filewrites import refusal, verdict
 from povsky.pov.rewrite import Lights, plan
 from povsky.pov.scenesun import (
     FAR_FACTOR,
@@ -149,6 +150,8 @@ def format_inspection(analysis: SceneAnalysis, lights: Lights, suns: SunSearch |
     out.append("")
     out.extend(_dome_lines(analysis, domes))
     out.append("")
+    out.extend(_write_lines(analysis))
+    out.append("")
     out.append("Found:")
     findings = sorted(analysis.findings, key=lambda f: _order(analysis, f.file, f.line))
     if not findings:
@@ -168,14 +171,27 @@ def format_inspection(analysis: SceneAnalysis, lights: Lights, suns: SunSearch |
     out.append("  povsky then adds its own sky_sphere, background { rgb 0 } and radiosity.")
     out.append("")
     stop = _sky_stop(analysis, domes)
+    refused = refusal(analysis)
     warnings = [*analysis.warnings, *suns.warnings, *domes.warnings(),
-                *([f"bake will stop: {stop}"] if stop else [])]
+                *([f"bake will stop: {stop}"] if stop else []),
+                *([f"bake will refuse the scene: {refused}"] if refused else [])]
     if warnings:
         out.append("Warnings:")
         out.extend(f"  - {w}" for w in warnings)
     else:
         out.append("Warnings: none")
     return "\n".join(out) + "\n"
+
+
+def _write_lines(analysis: SceneAnalysis) -> list[str]:
+    """``Files the scene writes:`` each #fopen write/append and save_file, with its verdict."""
+    if not analysis.writes:
+        return ["Files the scene writes: none"]
+    out = [f"Files the scene writes ({len(analysis.writes)}; povray runs it from the bake's "
+           "sdl/ folder, many times):"]
+    for w in sorted(analysis.writes, key=lambda w: _order(analysis, w.file, w.line)):
+        out.append(f"  {_loc(analysis, w.file, w.line):<28} {w.statement}: {verdict(w)[1]}")
+    return out
 
 
 def inspection_json(analysis: SceneAnalysis, lights: Lights, suns: SunSearch | None = None,
@@ -222,6 +238,11 @@ def inspection_json(analysis: SceneAnalysis, lights: Lights, suns: SunSearch | N
         "changes": [
             {"kind": c.kind, "file": analysis.rel(c.file), "line": c.line, "text": c.text}
             for c in p.changes
+        ],
+        "writes": [
+            {"file": analysis.rel(w.file), "line": w.line, "mode": w.mode, "name": w.name,
+             "conditional": w.conditional, "allowed": verdict(w)[0], "verdict": verdict(w)[1]}
+            for w in analysis.writes
         ],
         "warnings": [*analysis.warnings, *suns.warnings, *domes.warnings()],
     }

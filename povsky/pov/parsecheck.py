@@ -21,7 +21,8 @@ import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from povsky.pov.runner import die_with_parent, povray_binary
+from povsky.pov import confine
+from povsky.pov.runner import povray_binary
 from povsky.pov.safepaths import LINK_DIR, library_links
 
 _MARK = "povsky parse check: end of scene"
@@ -58,7 +59,7 @@ def _povray(binary: str | None, args: list[str], cwd: Path, timeout: float = 120
     cmd = [binary or povray_binary(), *args, "-D", "-F", "+W1", "+H1", "Work_Threads=1"]
     try:
         proc = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, errors="replace",
-                              check=False, preexec_fn=die_with_parent(),
+                              check=False, preexec_fn=confine.child_setup([cwd]),
                               stdin=subprocess.DEVNULL, timeout=timeout)
     except subprocess.TimeoutExpired as exc:
         return f"{exc.stdout or ''}\n{exc.stderr or ''}\n(timed out)"

@@ -36,6 +36,7 @@ from typing import Protocol
 
 from povsky import signals
 from povsky.errors import PovskyError
+from povsky.pov import confine
 
 INSTALL_HINT = ("POV-Ray was not found. Install it with `sudo apt-get install povray "
                 "povray-includes` (Debian/Ubuntu), or set POVSKY_POVRAY to the povray binary.")
@@ -43,6 +44,7 @@ INSTALL_HINT = ("POV-Ray was not found. Install it with `sudo apt-get install po
 _PROGRESS = re.compile(rb"Rendered (\d+) of (\d+) pixels")
 _PARSE_ERROR = re.compile(r"File '([^']+)' line (\d+): (?:Parse Error|Possible Parse Error): ?(.*)")
 _FATAL = re.compile(r"(Fatal error.*|Render failed.*|Parse Error.*|.*[Ee]rror: .*)")
+_REFUSED_WRITE = re.compile(r"Cannot open user file\s.+\s\((write|append)\)", re.S)
 _INI_FRAME = re.compile(r"^\s*(Initial|Final)_Frame\s*=\s*(-?\d+)", re.IGNORECASE | re.MULTILINE)
 
 #: Lines of povray's log quoted in a failure message (the whole log is in ``job.log``).
@@ -149,7 +151,10 @@ def explain_failure(log_text: str, returncode: int, output: Path | None = None) 
         file, line, what = match.groups()
         lines = log_text[match.end():].splitlines()
         extra = lines[0].strip() if lines and lines[0].strip() else ""
-        return f"{file}:{line}: POV-Ray parse error: {what} {extra}".strip()
+        text = f"{file}:{line}: POV-Ray parse error: {what} {extra}".strip()
+        if _REFUSED_WRITE.search(f"{what} {extra}"):
+            text += f" ({confine.WRITE_HINT})"
+        return text
     head = describe_exit(returncode)
     fatal = [m.group(1).strip() for m in _FATAL.finditer(log_text)]
     if fatal:
@@ -212,6 +217,13 @@ def die_with_parent() -> Callable[[], None] | None:
     return setup
 
 
+def job_writable(job: RenderJob) -> list[Path]:
+    """The folders a job's povray may write into: the one it runs in, its output's."""
+    cwd = Path(job.cwd).absolute()
+    output = Path(job.output) if Path(job.output).is_absolute() else cwd / job.output
+    return [cwd, output.parent]
+
+
 def _signal_group(proc: subprocess.Popen, signum: int) -> None:
     """Signal a child's process group (it leads its own session)."""
     with contextlib.suppress(ProcessLookupError, PermissionError):
@@ -258,10 +270,12 @@ class LocalRunner:
             return RenderResult(job, False, 0.0, "cancelled")
         start = time.perf_counter()
         job.log.parent.mkdir(parents=True, exist_ok=True)
+        # povray may write only into its own folder and its output's (povsky.pov.confine)
+        setup = confine.child_setup(job_writable(job))
         proc = subprocess.Popen([self.binary, str(job.ini)], cwd=job.cwd,
                                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.PIPE, start_new_session=True,
-                                preexec_fn=die_with_parent())
+                                preexec_fn=setup)
         with self._lock:  # cancel() either sees this child or has set the flag before
             self._children.add(proc)
             cancelled = self._cancelled.is_set()

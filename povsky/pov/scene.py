@@ -26,6 +26,7 @@ from pathlib import Path
 from povsky.errors import PovskyError
 from povsky.pov.analysis import (
     Block,
+    FileWrite,
     Finding,
     Include,
     SceneAnalysis,
@@ -34,6 +35,7 @@ from povsky.pov.analysis import (
     relative_to_scene,
 )
 from povsky.pov.domeshape import SHAPES, candidate_text
+from povsky.pov.filewrites import fopen_target, save_file_target
 from povsky.pov.includes import resolve_include, system_include_dirs
 from povsky.pov.tokenizer import (
     OPENING_DIRECTIVES,
@@ -55,7 +57,8 @@ _FAST_PATH_BYTES = 1 << 20
 _INTERESTING_WORDS = (
     b"light_source", b"sky_sphere", b"background", b"radiosity", b"global_settings",
     b"camera", b"finish", b"media", b"fog", b"emission", b"ambient", b"looks_like",
-    b"include", b"version", b"sphere", b"plane", b"disc", b"box", b"O_Cloud",
+    b"include", b"version", b"sphere", b"plane", b"disc", b"box", b"O_Cloud", b"fopen",
+    b"save_file",
 )
 _CONDITIONAL = frozenset({"if", "ifdef", "ifndef", "switch", "while", "for"})
 _DOME_PARENTS = frozenset({None, "union", "merge", "object"})
@@ -115,6 +118,7 @@ class _Analyzer:
         self.ambient_light: Value | None = 1.0
         self.lamp_reasons: list[str] = []
         self.gamma_spans: list[Span] = []
+        self.writes: list[FileWrite] = []
         self.main_tokens: int | None = None  # tokens of the main file (None: not tokenized)
 
     # -- helpers --
@@ -365,6 +369,10 @@ class _FileScan:
                 self.directives.pop()
         elif name == "include":
             self.include(i, tok)
+        elif name == "fopen":
+            target, mode = fopen_target(self.toks, i)
+            if mode in ("write", "append"):
+                self.add_write(tok, mode, target)
         elif name == "version":
             value, _ = eval_literal(self.toks, i + 1)
             if isinstance(value, float):
@@ -412,6 +420,14 @@ class _FileScan:
                                    cond))
         an.find("include", tok, f'#include "{name}" -> {an.rel(path)}')
         an.scan(path)
+
+    def add_write(self, tok: Token, mode: str, name: str | None) -> None:
+        write = FileWrite(tok.file, tok.line, mode, name, self.may_not_run())
+        self.an.writes.append(write)
+        self.an.find("file_write", tok, write.statement)
+
+    def on_save_file(self, i: int, tok: Token) -> None:
+        self.add_write(tok, "save_file", save_file_target(self.toks, i))
 
     # -- keyword handlers --
     def add_block(self, i: int, kind: str, **extra: object) -> Block | None:
@@ -643,6 +659,7 @@ _KEYWORDS: dict[str, Callable[[_FileScan, int, Token], None]] = {
     "finish": _FileScan.on_finish,
     "emission": _FileScan.on_emission,
     "ambient": _FileScan.on_ambient,
+    "save_file": _FileScan.on_save_file,
     **{shape: _FileScan.on_shape for shape in SHAPES},
 }
 
@@ -735,4 +752,5 @@ def analyze(scene: Path, library_paths: Sequence[Path] = ()) -> SceneAnalysis:
         handedness=handedness,
         handedness_source=handedness_source,
         sources=an.sources,
+        writes=an.writes,
     )

@@ -34,10 +34,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from povsky import atomic
+from povsky.pov import confine
 from povsky.pov.analysis import Block, SceneAnalysis
 from povsky.pov.lightbody import Body, Transform
 from povsky.pov.rewrite import rewrite
-from povsky.pov.runner import die_with_parent, povray_binary, povray_version
+from povsky.pov.runner import povray_binary, povray_version
 from povsky.pov.safepaths import library_links
 from povsky.pov.tokenizer import Token
 
@@ -218,7 +219,7 @@ def _probe_once(analysis: SceneAnalysis, items: Sequence[ProbeItem]) -> tuple[st
         cmd = [povray_binary(), f"+I{wrapper.name}", "-D", "-F", "+W1", "+H1",
                "Work_Threads=1", *(f"+L{p}" for p in library_links(out, scene.library_paths))]
         proc = subprocess.run(cmd, cwd=out, capture_output=True, text=True, errors="replace",
-                              check=False, preexec_fn=die_with_parent())
+                              check=False, preexec_fn=confine.child_setup([Path(tmp)]))
     text = proc.stdout + "\n" + proc.stderr
     return text, f"{_TAG} end done" in text
 
