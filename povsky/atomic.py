@@ -52,8 +52,10 @@ def disk_error(dest: str | os.PathLike, exc: OSError) -> PovskyError | None:
 
 
 @contextlib.contextmanager
-def atomic_output(path: str | os.PathLike, make_dirs: bool = False) -> Iterator[Path]:
-    """Yield a temp path beside ``path`` (same suffix); on success rename it over ``path``.
+def atomic_output(path: str | os.PathLike, make_dirs: bool = False,
+                  mode: int | None = None) -> Iterator[Path]:
+    """Yield a temp path beside ``path`` (same suffix); on success rename it over ``path``
+    with permission bits ``mode`` (default: what ``open()`` gives under the umask).
 
     On an exception the temp file is removed and the exception propagates. A missing (unless
     ``make_dirs``) or unwritable directory, or a target that is not a regular file (a device,
@@ -85,7 +87,7 @@ def atomic_output(path: str | os.PathLike, make_dirs: bool = False) -> Iterator[
     tmp_path = Path(tmp)
     try:
         yield tmp_path
-        os.chmod(tmp_path, _FILE_MODE)
+        os.chmod(tmp_path, _FILE_MODE if mode is None else mode)
         os.replace(tmp_path, dest)
     except BaseException as exc:
         with contextlib.suppress(OSError):
@@ -112,8 +114,10 @@ def write_text(path: str | os.PathLike, text: str) -> None:
     atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
-def write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    atomic_write(path, lambda tmp: tmp.write_bytes(data))
+def write_bytes(path: str | os.PathLike, data: bytes, mode: int | None = None) -> None:
+    """Write ``data`` atomically; ``mode``: the file's permission bits (default as ``open()``)."""
+    with atomic_output(path, make_dirs=True, mode=mode) as tmp:
+        tmp.write_bytes(data)
 
 
 def write_json(path: str | os.PathLike, data: object) -> None:

@@ -30,6 +30,7 @@ from povsky.bake.context import (
     existing_record,
     options_record,
     prepare,
+    remove_copies,
     sha256_file,
 )
 from povsky.bake.progress import RenderProgress
@@ -254,6 +255,7 @@ def render_failure(ctx: BakeContext, result: RenderResult) -> str:
                 "\"log.txt\", or remove the #fopen/#write")
     own = original_parse_error(ctx.scene, ctx.options.library_paths)
     if own is not None:
+        remove_copies(ctx)  # a scene that does not parse leaves no copy of its files
         return (f"{own}\n  the scene does not parse in POV-Ray itself (povsky's copy stops at "
                 "the same place): fix it there and run povsky again")
     return (f"rendering {result.job.label} failed: povsky's rewritten copy of the scene does "

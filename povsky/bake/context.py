@@ -284,6 +284,22 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
                        copies=dict(rewritten.copies), layer_mains=layers, lock_hold=hold)
 
 
+def remove_copies(ctx: BakeContext) -> None:
+    """Delete the copies of the user's files that :func:`prepare` wrote (every layer's), and
+    the folders made for them that are left empty: what a scene that does not parse leaves."""
+    folders = {ctx.sdl_dir, *(Path(main).parent for main in ctx.layer_mains.values())}
+    for folder in folders:
+        for rel in ctx.copies:
+            copy = folder / rel
+            with contextlib.suppress(OSError):
+                copy.unlink(missing_ok=True)
+            for parent in copy.parents:
+                if parent == folder or not parent.is_relative_to(folder):
+                    break
+                with contextlib.suppress(OSError):
+                    parent.rmdir()  # only when empty
+
+
 def basis_lights(ctx: BakeContext) -> list[Light]:
     """The lights a full bake renders: one per basis direction, overcast, lamps if any."""
     lights = [basis_light(ctx.sky, ctx.polynomial, d) for d in ctx.directions]

@@ -26,6 +26,7 @@ reuses every image.  The manifest's ``sun`` section lists what was rendered.
 from __future__ import annotations
 
 import json
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -41,8 +42,8 @@ from povsky.bake.context import (
     existing_record,
     options_from_record,
     prepare,
-    sha256_file,
 )
+from povsky.bake.provenance import scene_changes, scene_run_note
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.photometry import SUN_DIAMETER_DEG, beam_colour
 from povsky.daylight.sunpath import find_directions, interpolation_weights, path_keys
@@ -247,11 +248,15 @@ def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
     if need_direct == 0 and len(keys) == old_keys and previous is not None:
         return None
     scene = Path(manifest["scene"]["path"])
-    if not scene.is_file() or sha256_file(scene) != manifest["scene"]["sha256"]:
-        raise PovskyError(f"{scene}: the scene is missing or changed since {bake_dir} was "
-                          "baked, so a sun render now would not match the bake's images; "
-                          "bake it again (povsky bake / animate SCENE.pov)")
+    changes = scene_changes(manifest)  # the main file and its includes
+    if not scene.is_file() or changes:
+        what = f"changed ({changes[0]})" if changes else "is missing"
+        raise PovskyError(f"{scene}: the scene {what} since {bake_dir} was baked, so a sun "
+                          "render now would not match the bake's images; bake it again "
+                          "(povsky bake / animate SCENE.pov)")
     options = options_from_record(manifest.get("options") or {}, bake_dir, quiet=quiet)
+    if not quiet:  # a received bake runs the scene its manifest names: say which
+        print(f"povsky: {scene_run_note(scene, mpath, bake_dir)}", file=sys.stderr, flush=True)
     lock = acquire_lock(bake_dir)
     try:
         ctx = prepare(scene, options)

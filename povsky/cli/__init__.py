@@ -216,6 +216,14 @@ def _load(bake_dir: Path):
     return load_bake(bake_dir)
 
 
+def _say_if_scene_changed(bake, output: str) -> None:
+    """Warn when the bake's scene was edited since it was baked (povsky.bake.provenance)."""
+    from povsky.bake.provenance import scene_change
+
+    if (text := scene_change(bake.manifest, bake.path, output)) is not None:
+        click.echo(f"povsky: warning: {text}", err=True)
+
+
 def _with_sun_for(bake_dir: Path, bake, suns, b, what: str):
     """``bake``, after rendering what ``suns``/``b`` need of the sun into it (cached)."""
     from povsky.bake.sun import extend_sun
@@ -300,6 +308,7 @@ def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, no_exact_sky, lab
 
     exposure = _exposure(exposure, "frame")
     bake = _load(bake_dir)
+    _say_if_scene_changed(bake, "still")
     day = _day_kwargs(kwargs)
     _output_dir_for(output)
     if sun is not None:
@@ -375,6 +384,7 @@ def animate(scene_or_bake, exposure, tonemap, lamps_gain, no_exact_sky, fps, fra
                               "a bake directory")
         bake_dir = source
         bake = _load(bake_dir)
+        _say_if_scene_changed(bake, "video")
         if with_sun:
             bake = _with_sun_for(bake_dir, bake, timeline.suns, timeline.b, "this day")
     summary = render_animate(bake, timeline, output, fps=fps,

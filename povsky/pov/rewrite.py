@@ -79,6 +79,7 @@ from __future__ import annotations
 import hashlib
 import os
 import re
+import stat
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -409,6 +410,43 @@ def _apply(data: bytes, edits: Iterable[_Edit]) -> bytes:
     return b"".join(out)
 
 
+def _private_mode(mode: int, folder_mode: int) -> int:
+    """``mode`` without the group/other bits that ``folder_mode`` (the folder holding the
+    file) keeps from them (no search bit: they cannot reach the file)."""
+    if not folder_mode & stat.S_IXOTH:
+        mode &= ~0o007
+    if not folder_mode & stat.S_IXGRP:
+        mode &= ~0o070
+    return mode
+
+
+def copy_modes(src: Path, dest: Path, out_dir: Path) -> int:
+    """The permission bits of ``src``'s copy ``dest``, and its folders under ``out_dir`` made
+    (or narrowed) to no more than the source's: a copy is never readable by anyone who could
+    not read the original (a 0600 file, or one in a 0700 folder, stays the owner's).  The
+    copy keeps the source's read/write bits (never execute, setuid or sticky; always the
+    owner's read and write, for povray and the next bake)."""
+    try:
+        folder = os.stat(src.parent).st_mode
+        mode = _private_mode(stat.S_IMODE(os.stat(src).st_mode) & 0o666 | 0o600, folder)
+    except OSError:
+        return 0o600
+    ancestors = [src.parent, *src.parent.parents]
+    folders = [d for d in [dest.parent, *dest.parent.parents] if d.is_relative_to(out_dir)
+               and d != out_dir]
+    for depth, made in reversed(list(enumerate(folders))):
+        source = ancestors[min(depth, len(ancestors) - 1)]
+        try:
+            wanted = stat.S_IMODE(os.stat(source).st_mode) & 0o777 | 0o700
+            made.mkdir(exist_ok=True)
+            current = stat.S_IMODE(os.stat(made).st_mode)
+            if current & ~wanted:
+                os.chmod(made, current & wanted)
+        except OSError as exc:
+            raise PovskyError(f"cannot create {made}: {exc.strerror or exc}") from None
+    return mode
+
+
 def rewrite(analysis: SceneAnalysis, out_dir: Path, lights: Lights, *,
             removed: Mapping[tuple[Path, int], str] | None = None,
             extra: Mapping[Path, Sequence[tuple[int, str]]] | None = None,
@@ -441,7 +479,9 @@ def rewrite(analysis: SceneAnalysis, out_dir: Path, lights: Lights, *,
     written: list[Path] = []
     for src, rel in p.dest.items():
         dest = out_dir / rel
-        atomic.write_bytes(dest, _apply(analysis.sources[src], p.edits.get(src, [])))
+        file_mode = copy_modes(src, dest, out_dir)
+        atomic.write_bytes(dest, _apply(analysis.sources[src], p.edits.get(src, [])),
+                           mode=file_mode)
         written.append(dest)
     return RewrittenScene(
         main=out_dir / p.dest[analysis.main.resolve()],
