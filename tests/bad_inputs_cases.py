@@ -10,7 +10,8 @@ take a scene a tiny one, and every case asks for tiny images in case a check is 
 Placeholders in the command lines: ``{tmp}`` the work folder, ``{bake}`` the synthetic bake,
 ``{scene}`` a tiny scene, ``{folder}`` a folder, ``{notes}`` a plain text file, ``{binary}``
 random bytes, ``{latin1}`` a CSV that is not UTF-8, ``{nan_csv}`` a CSV with b = nan,
-``{csv}`` a good ``time,b`` CSV.  A case's ``fault`` names a failure injected while it runs
+``{csv}`` a good ``time,b`` CSV, ``{writes_abs}`` / ``{writes_up}`` scenes that ``#fopen`` a file
+outside their folder (an absolute name, ``../``) for ``append`` at line 3.  A case's ``fault`` names a failure injected while it runs
 (:data:`FAULTS`: a full disk, a file too large, a read-only file system...).
 """
 
@@ -141,6 +142,19 @@ CASES: list[Case] = [
         ("bake missing library path", "{scene} -L {tmp}/nowhere " + TINY, "-L"),
         ("bake rewritten scene too large", "{scene} " + TINY, "scene.pov", "efbig-scene"),
         ("bake disk full", "{scene} " + TINY, "scene.pov", "enospc"),
+        ("bake scene writes an absolute file", "{writes_abs} " + TINY, "writes_abs.pov:3"),
+        ("bake scene writes a file in ../", "{writes_up} " + TINY, "writes_up.pov:3"),
+    ]),
+    *_cases("plan", "", [
+        ("plan scene writes an absolute file", "{writes_abs} " + TINY, "writes_abs.pov:3"),
+    ]),
+    *_cases("render", "", [
+        ("render scene writes an absolute file",
+         "{writes_abs} --sun 180,30 -o {tmp}/r.exr " + TINY, "writes_abs.pov:3"),
+    ]),
+    *_cases("animate", "", [
+        ("animate scene writes a file in ../", "{writes_up} -o {tmp}/day.mp4 " + TINY,
+         "writes_up.pov:3"),
     ]),
     *_cases("plan", "{scene}", [
         ("plan step nan", "--step nan " + TINY, "--step"),
@@ -262,10 +276,15 @@ def make_workspace(root: Path) -> dict[str, str]:
     (root / "latin1.csv").write_bytes("time,b\n08:00,0.5\n# caf\xe9\n".encode("latin-1"))
     (root / "nan.csv").write_text("time,b\n08:00,nan\n09:00,0.5\n")
     (root / "b.csv").write_text("time,b\n08:00,0.5\n16:00,1\n")
+    for name, target in (("writes_abs", root / "outside" / "x.txt"), ("writes_up", "../x.txt")):
+        lines = SCENE.splitlines(keepends=True)
+        lines[2:2] = [f'#fopen F "{target}" append\n', '#write (F, "x")\n', "#fclose F\n"]
+        (root / f"{name}.pov").write_text("".join(lines))
     return {"tmp": str(root), "bake": str(bake), "scene": str(root / "scene.pov"),
             "folder": str(root / "folder"), "notes": str(root / "notes.txt"),
             "binary": str(root / "random.bin"), "latin1": str(root / "latin1.csv"),
-            "nan_csv": str(root / "nan.csv"), "csv": str(root / "b.csv")}
+            "nan_csv": str(root / "nan.csv"), "csv": str(root / "b.csv"),
+            "writes_abs": str(root / "writes_abs.pov"), "writes_up": str(root / "writes_up.pov")}
 
 
 # --------------------------------------------------------------------------------------------
