@@ -10,9 +10,10 @@ take a scene a tiny one, and every case asks for tiny images in case a check is 
 Placeholders in the command lines: ``{tmp}`` the work folder, ``{bake}`` the synthetic bake,
 ``{scene}`` a tiny scene, ``{folder}`` a folder, ``{notes}`` a plain text file, ``{binary}``
 random bytes, ``{latin1}`` a CSV that is not UTF-8, ``{nan_csv}`` a CSV with b = nan,
-``{csv}`` a good ``time,b`` CSV, ``{writes_abs}`` / ``{writes_up}`` scenes that ``#fopen`` a file
-outside their folder (an absolute name, ``../``) for ``append`` at line 3.  A case's ``fault`` names a failure injected while it runs
-(:data:`FAULTS`: a full disk, a file too large, a read-only file system...).
+``{csv}`` a good ``time,b`` CSV, ``{writes_abs}`` / ``{writes_up}`` scenes that ``#fopen`` a
+file outside their folder (an absolute name, ``../``) for ``append`` at line 3.  A case's
+``fault`` names a failure injected while it runs (:data:`FAULTS`: a full disk, a file too
+large, a read-only file system...).
 """
 
 from __future__ import annotations
