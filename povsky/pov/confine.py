@@ -102,9 +102,9 @@ def child_setup(writable: Sequence[Path], die_with_parent: bool = True
     started it ends (``PR_SET_PDEATHSIG``, see :mod:`povsky.pov.runner`), and it may write
     only beneath ``writable`` (Landlock, when :func:`available`).  ``None`` off Linux.
 
-    Everything is prepared here, in the parent; the child only makes system calls (no
-    allocation, no imports), and exits with :data:`EXIT_NOT_CONFINED` and a line on its
-    stderr if the kernel refuses."""
+    The buffers and folder names are prepared here, in the parent; the child only opens the
+    folders and makes the system calls, and exits with :data:`EXIT_NOT_CONFINED` and a line
+    on its stderr if the kernel refuses."""
     if _LIBC is None:
         return None
     libc, parent = _LIBC, os.getpid()
@@ -120,7 +120,7 @@ def child_setup(writable: Sequence[Path], die_with_parent: bool = True
 
     def setup() -> None:
         if die_with_parent:
-            libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
             if os.getppid() != parent:
                 os._exit(1)
         if abi < 1:
