@@ -240,6 +240,15 @@ def _load(bake_dir: PathLike):
     return load_bake(bake_dir)
 
 
+def _say_if_scene_changed(bake, output: str) -> None:
+    """Warn when the bake's scene was edited since it was baked (:mod:`povsky.bake.provenance`):
+    the composite is the old scene's."""
+    from povsky.bake.provenance import scene_change
+
+    if (text := scene_change(bake.manifest, bake.path, output)) is not None:
+        _warn(text)
+
+
 def _with_sun_for(bake, suns, b, what: str):
     """``bake``, after rendering what ``suns``/``b`` need of the sun into it (cached)."""
     from povsky.bake.sun import extend_sun
@@ -309,6 +318,7 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
     with _progress.reporting(progress):
         mode = _s.exposure_mode(exposure, "frame")
         bake_ = _load(bake_dir)
+        _say_if_scene_changed(bake_, "still")
         output = _s.output_dir_for(output)
         if sun is not None:
             if time is not None:
@@ -377,6 +387,7 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
                 raise ParameterError("tolerance" if job.plan["tolerance"] is not None else "full",
                                      "plans a bake: give the scene (.pov), not a bake directory")
             bake_ = _load(source)
+            _say_if_scene_changed(bake_, "video")
             if with_sun:
                 bake_, _ = _with_sun_for(bake_, job.timeline.suns, job.timeline.b, "this day")
         summary = compose_animate(bake_, job.timeline, output, fps=fps, exposure=mode,

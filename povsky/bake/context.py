@@ -26,6 +26,7 @@ from povsky.daylight.frames import SceneFrame, parse_axis
 from povsky.errors import PovskyError
 from povsky.pov.analysis import SceneAnalysis
 from povsky.pov.domes import check_sky_reachable, find_domes
+from povsky.pov.filewrites import refusal as write_refusal
 from povsky.pov.lights import (
     Light,
     SunStyle,
@@ -245,6 +246,9 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
     if not scene.is_file():
         raise PovskyError(f"{scene}: no such scene file")
     analysis = analyze(scene, options.library_paths)
+    refused = write_refusal(analysis)  # before anything is written or rendered
+    if refused is not None:
+        raise PovskyError(refused)
     up = parse_axis(options.up, "--up") if options.up else np.asarray(analysis.up, dtype=float)
     north = parse_axis(options.north, "--north") if options.north else None
     frame = SceneFrame.make(up, north, analysis.handedness)
@@ -280,6 +284,22 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
                        povray_version=povray_version(), sky=sky, polynomial=polynomial,
                        directions=directions, scene_suns=suns, sun_style=suns.style(mode),
                        copies=dict(rewritten.copies), layer_mains=layers, lock_hold=hold)
+
+
+def remove_copies(ctx: BakeContext) -> None:
+    """Delete the copies of the user's files that :func:`prepare` wrote (every layer's), and
+    the folders made for them that are left empty: what a scene that does not parse leaves."""
+    folders = {ctx.sdl_dir, *(Path(main).parent for main in ctx.layer_mains.values())}
+    for folder in folders:
+        for rel in ctx.copies:
+            copy = folder / rel
+            with contextlib.suppress(OSError):
+                copy.unlink(missing_ok=True)
+            for parent in copy.parents:
+                if parent == folder or not parent.is_relative_to(folder):
+                    break
+                with contextlib.suppress(OSError):
+                    parent.rmdir()  # only when empty
 
 
 def basis_lights(ctx: BakeContext) -> list[Light]:

@@ -38,6 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
+from povsky import progress as _progress
 from povsky.bake import manifest as _manifest
 from povsky.bake.bakedir import off_sun_path, sun_reach
 from povsky.bake.baker import RADIOSITY_FRAMES_PER_PROCESS, add_timings, ensure_images
@@ -47,8 +48,8 @@ from povsky.bake.context import (
     existing_record,
     options_from_record,
     prepare,
-    sha256_file,
 )
+from povsky.bake.provenance import scene_changes, scene_run_note
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.photometry import SUN_DIAMETER_DEG, beam_colour
 from povsky.daylight.sunpath import find_directions, interpolation_weights, path_keys
@@ -251,11 +252,15 @@ def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
     if need_direct == 0 and len(keys) == old_keys and previous is not None:
         return None
     scene = Path(manifest["scene"]["path"])
-    if not scene.is_file() or sha256_file(scene) != manifest["scene"]["sha256"]:
-        raise PovskyError(f"{scene}: the scene is missing or changed since {bake_dir} was "
-                          "baked, so a sun render now would not match the bake's images; "
-                          "bake it again (povsky bake / animate SCENE.pov)")
+    changes = scene_changes(manifest)  # the main file and its includes
+    if not scene.is_file() or changes:
+        what = f"changed ({changes[0]})" if changes else "is missing"
+        raise PovskyError(f"{scene}: the scene {what} since {bake_dir} was baked, so a sun "
+                          "render now would not match the bake's images; bake it again "
+                          "(povsky bake / animate SCENE.pov)")
     options = options_from_record(manifest.get("options") or {}, bake_dir, quiet=quiet)
+    # a received bake runs the scene its manifest names: say which
+    _progress.message(scene_run_note(scene, bake_dir / _manifest.MANIFEST, bake_dir))
     lock = acquire_lock(bake_dir)
     try:
         ctx = prepare(scene, options)
