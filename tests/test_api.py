@@ -43,10 +43,13 @@ def test_bad_values_raise_parameter_errors_before_any_render(call, parameter, mo
 
 
 def test_a_message_naming_two_parameters_shows_both_flags():
-    err = ParameterError("tolerance", "give {order} N or {tolerance} T, not both")
+    err = ParameterError("tolerance", "give {order} N or {tolerance} T, not both",
+                         refs=("order", "tolerance"))
     assert str(err) == "tolerance: give order N or tolerance T, not both"
     assert err.text(flag_of) == "--tolerance: give --order N or --tolerance T, not both"
     assert flag_of("library_paths") == "-L" and flag_of("sun_tolerance") == "--sun-tolerance"
+    literal = ParameterError("quality", "unknown preset '{order}'")  # user text, not a name
+    assert literal.text(flag_of) == "--quality: unknown preset '{order}'"
 
 
 def _defaults(command: click.Command) -> dict:

@@ -140,7 +140,7 @@ def _job(given: dict, *, own: tuple[str, ...] = (), need_day: bool = True,
                 if need_day or day else None)
     if plan_s.get("tolerance") is not None and "order" in bake_s:
         raise ParameterError("tolerance", "give {order} N or {tolerance} T, not both (the "
-                             "tolerance picks the order)")
+                             "tolerance picks the order)", refs=("order", "tolerance"))
     options = _s.bake_options(**bake_s)
     return _Job(options, timeline, {**_s.PLAN, **plan_s}, "fit" in bake_s,
                 "order" in bake_s), rest
@@ -322,7 +322,8 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
         output = _s.output_dir_for(output)
         if sun is not None:
             if time is not None:
-                raise ParameterError("sun", "give either {sun} or {time}, not both")
+                raise ParameterError("sun", "give either {sun} or {time}, not both",
+                                     refs=("sun", "time"))
             try:
                 b = float(day.get("cloudiness", 1.0))
             except (TypeError, ValueError):
@@ -334,7 +335,7 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
         else:
             if time is None:
                 raise ParameterError("time", "give {sun} AZ,EL or {time} HH:MM (with {date} and "
-                                     "{lat})")
+                                     "{lat})", refs=("sun", "time", "date", "lat"))
             timeline = _s.day_timeline(**{**day, "start": time, "end": time,
                                           "keep_night": True},
                                        start_option="--time", end_option="--time")

@@ -7,7 +7,7 @@ import numpy as np
 from povsky.bake.context import BakeOptions
 from povsky.daylight.frames import compass_to_math
 from povsky.daylight.photometry import beam_colour
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError
 from povsky.pov.lights import Light, direct_light
 from povsky.sky.fit import fit_indicatrix
 from povsky.sky.models import indicatrix, parse_sky_model
@@ -27,7 +27,7 @@ def direct_sky_light(options: BakeOptions, kind: str, sun: tuple[float, float], 
     sun_vector = compass_to_math(*sun)
     name, _, order_text = kind.partition(":")
     if name not in ("clear", "overcast", "poly") or (order_text and name != "poly"):
-        raise PovskyError(f"--sky: expected clear, overcast, poly or poly:N; got {kind!r}")
+        raise ParameterError("sky", f"expected clear, overcast, poly or poly:N; got {kind!r}")
     if name == "overcast":
         b = 0.0
     polynomial = None
@@ -35,7 +35,7 @@ def direct_sky_light(options: BakeOptions, kind: str, sun: tuple[float, float], 
         try:
             order = int(order_text) if order_text else options.order
         except ValueError:
-            raise PovskyError(f"--sky: poly:N needs a whole number N; got {kind!r}") from None
+            raise ParameterError("sky", f"poly:N needs a whole number N; got {kind!r}") from None
         polynomial = fit_indicatrix(lambda t: indicatrix(sky, t), order, options.fit)
     clear, overcast = sky_scales(sky, np.atleast_2d(sun_vector), np.atleast_1d(float(b)))
     colour = float(beam_colour(sun[1], b)) if with_sun else 0.0

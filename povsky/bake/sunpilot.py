@@ -50,7 +50,7 @@ from povsky.bake.pilot import PILOT_QUALITY, PILOT_SCALE, load_images, pilot_siz
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.photometry import beam_colour
 from povsky.daylight.sunpath import angle_between, interpolation_weights, path_keys
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError
 from povsky.pov.lights import Light, sun_light
 from povsky.pov.quality import get_quality
 from povsky.pov.runner import JobRunner
@@ -179,7 +179,7 @@ def run_sun_pilot(ctx: BakeContext, suns: np.ndarray, b: np.ndarray, runner: Job
     bounced-light keys.  Returns ``{"dark": (F,) bool, "keys": (K, 3), "reach_deg",
     "report"}``."""
     if not (np.isfinite(tolerance) and 0 < tolerance < 1):
-        raise PovskyError(f"--sun-tolerance: expected a relative RMS error in (0, 1), e.g. "
+        raise ParameterError("sun_tolerance", f"expected a relative RMS error in (0, 1), e.g. "
                           f"0.01, got {tolerance}")
     start = time.perf_counter()
     suns = np.asarray(suns, dtype=float).reshape(-1, 3)

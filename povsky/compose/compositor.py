@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from povsky.compose.tonemap import ToneMapper, display_input
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError, PovskyError
 
 __all__ = [
     "DEFAULT_BUDGET",
@@ -181,7 +181,7 @@ def frame_statistic(
             q = -1.0
         if 0 < q <= 100:
             return np.percentile(y, q, axis=1)
-    raise PovskyError(f"--exposure-stat: unknown statistic {stat!r}; use p99, mean or logavg")
+    raise ParameterError("exposure_stat", f"unknown statistic {stat!r}; use p99, mean or logavg")
 
 
 def exposure_scales(

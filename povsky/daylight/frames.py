@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError, PovskyError
 
 _AXES = {
     "+x": (1.0, 0.0, 0.0), "x": (1.0, 0.0, 0.0), "-x": (-1.0, 0.0, 0.0),
@@ -69,7 +69,7 @@ class SceneFrame:
         north = np.asarray(north, dtype=float)
         north = north - np.dot(north, up) * up  # make it horizontal
         if np.linalg.norm(north) < 1e-9:
-            raise PovskyError("--north: north must not be parallel to the scene's up axis")
+            raise ParameterError("north", "north must not be parallel to the scene's up axis")
         return cls(up=up, north=north / np.linalg.norm(north),
                    handedness=1 if handedness >= 0 else -1)
 

@@ -59,7 +59,7 @@ from pathlib import Path
 
 import numpy as np
 
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError, PovskyError
 from povsky.pov.analysis import SceneAnalysis
 from povsky.pov.domeshape import (
     SHAPES,
@@ -543,7 +543,7 @@ def _apply_keep(analysis: SceneAnalysis, items: list[Dome], keep: Sequence[str])
     for spec in keep:
         file, sep, line = str(spec).rpartition(":")
         if not sep or not file or not line.strip().isdigit():
-            raise PovskyError(f"--keep-dome: expected FILE:LINE (as `povsky inspect` lists "
+            raise ParameterError("keep_dome", f"expected FILE:LINE (as `povsky inspect` lists "
                               f"the sky domes); got {spec!r}")
         hits = [d for d in domes if any(_same_file(analysis, file, path) and n == int(line)
                                         for path, n in d.keys)]

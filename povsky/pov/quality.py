@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError
 
 _BASE_RADIOSITY: dict[str, float] = {
     "pretrace_start": 0.08,
@@ -68,7 +68,8 @@ PRESETS: dict[str, Quality] = {
 def get_quality(name: str, overrides: str | None = None, supersample: int | None = None) -> Quality:
     """A preset by name, with optional ``key=value,...`` radiosity overrides (``--radiosity``)."""
     if name not in PRESETS:
-        raise PovskyError(f"--quality: unknown preset {name!r}; choose one of {', '.join(PRESETS)}")
+        raise ParameterError("quality", f"unknown preset {name!r}; choose one of "
+                             f"{', '.join(PRESETS)}")
     quality = PRESETS[name]
     radiosity = dict(quality.radiosity)
     custom = False
@@ -76,19 +77,19 @@ def get_quality(name: str, overrides: str | None = None, supersample: int | None
         key, sep, value = item.partition("=")
         key = key.strip()
         if key == "max_sample":
-            raise PovskyError("--radiosity: max_sample clamps brightness and breaks linearity; "
+            raise ParameterError("radiosity", "max_sample clamps brightness and breaks linearity; "
                               "povsky never sets it")
         if not sep or key not in ALLOWED_KEYS:
-            raise PovskyError(f"--radiosity: expected key=value with key one of "
+            raise ParameterError("radiosity", f"expected key=value with key one of "
                               f"{', '.join(sorted(ALLOWED_KEYS))}; got {item!r}")
         try:
             radiosity[key] = float(value)
         except ValueError:
-            raise PovskyError(f"--radiosity: {key} needs a number, got {value!r}") from None
+            raise ParameterError("radiosity", f"{key} needs a number, got {value!r}") from None
         custom = True
     if supersample is not None:
         if supersample < 1 or supersample > 8:
-            raise PovskyError("--supersample: expected a whole number from 1 to 8")
+            raise ParameterError("supersample", "expected a whole number from 1 to 8")
         custom = custom or supersample != quality.supersample
     label = f"{name}+custom" if custom else name
     return replace(quality, name=label, radiosity=radiosity,

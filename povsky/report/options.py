@@ -12,7 +12,7 @@ import numpy as np
 from povsky.bake.context import BakeOptions
 from povsky.bake.sun import DEFAULT_KEY_SPACING
 from povsky.daylight.frames import compass_to_math
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError
 from povsky.pov.quality import PRESETS, get_quality
 from povsky.resources import beside
 from povsky.sky.stability import SWEEP_ELEVATIONS
@@ -59,20 +59,20 @@ class ReportOptions:
 
     def __post_init__(self) -> None:
         if not self.orders:
-            raise PovskyError("--orders: give at least one order")
+            raise ParameterError("orders", "give at least one order")
         if not self.qualities:
-            raise PovskyError("--qualities: give at least one quality preset")
+            raise ParameterError("qualities", "give at least one quality preset")
         if not self.suns:
-            raise PovskyError("--suns: give at least one sun")
+            raise ParameterError("suns", "give at least one sun")
         for q in self.qualities:
             get_quality(q)  # a clear error for an unknown preset
         if not 0.0 < self.partly_cloudy < 1.0:
-            raise PovskyError(f"--partly-cloudy: b must be strictly between 0 and 1, got "
+            raise ParameterError("partly_cloudy", f"b must be strictly between 0 and 1, got "
                               f"{self.partly_cloudy}")
         if self.frames < 1:
-            raise PovskyError("--frames: expected a whole number >= 1")
+            raise ParameterError("frames", "expected a whole number >= 1")
         if not (math.isfinite(self.sun_key_spacing) and 0.0 < self.sun_key_spacing <= 180.0):
-            raise PovskyError(f"--sun-key-spacing: expected degrees in (0, 180], got "
+            raise ParameterError("sun_key_spacing", f"expected degrees in (0, 180], got "
                               f"{self.sun_key_spacing}")
 
     @property
@@ -97,10 +97,10 @@ def parse_orders(text: str) -> tuple[int, ...]:
     try:
         orders = tuple(int(v) for v in text.split(",") if v.strip())
     except ValueError:
-        raise PovskyError(f"--orders: expected whole numbers such as 1,2,3,4; got {text!r}"
+        raise ParameterError("orders", f"expected whole numbers such as 1,2,3,4; got {text!r}"
                           ) from None
     if not orders or any(not 1 <= o <= 6 for o in orders) or len(set(orders)) != len(orders):
-        raise PovskyError(f"--orders: expected distinct orders from 1 to 6; got {text!r}")
+        raise ParameterError("orders", f"expected distinct orders from 1 to 6; got {text!r}")
     return orders
 
 
@@ -109,7 +109,7 @@ def parse_qualities(text: str) -> tuple[str, ...]:
     names = tuple(v.strip() for v in text.split(",") if v.strip())
     bad = [n for n in names if n not in PRESETS]
     if not names or bad or len(set(names)) != len(names):
-        raise PovskyError(f"--qualities: expected distinct presets from {', '.join(PRESETS)}; "
+        raise ParameterError("qualities", f"expected distinct presets from {', '.join(PRESETS)}; "
                           f"got {text!r}")
     return names
 
@@ -123,16 +123,16 @@ def parse_suns(text: str) -> tuple[tuple[float, float], ...]:
         try:
             az, el = (float(v) for v in item.split(","))
         except ValueError:
-            raise PovskyError(f"--suns: expected AZ,EL;AZ,EL... in degrees, e.g. "
+            raise ParameterError("suns", f"expected AZ,EL;AZ,EL... in degrees, e.g. "
                               f"135,4;250,65; got {item!r}") from None
         if not (math.isfinite(az) and math.isfinite(el)):
-            raise PovskyError(f"--suns: {item!r} is not two finite numbers AZ,EL in degrees")
+            raise ParameterError("suns", f"{item!r} is not two finite numbers AZ,EL in degrees")
         if not 0.0 <= el <= 90.0:
-            raise PovskyError(f"--suns: elevation {el} is outside [0, 90] (a sun below the "
+            raise ParameterError("suns", f"elevation {el} is outside [0, 90] (a sun below the "
                               f"horizon has a black sky to compare)")
         suns.append((az % 360.0, el))
     if not suns:
-        raise PovskyError(f"--suns: no sun in {text!r}")
+        raise ParameterError("suns", f"no sun in {text!r}")
     return tuple(suns)
 
 

@@ -237,8 +237,8 @@ def test_keep_dome_opts_out_and_the_bake_would_stop(tmp_path, monkeypatch):
     ("skydome.pov:7", "--keep-dome skydome.pov:7: no sky dome there; the sky domes povsky "
                       "found: skydome.pov:6"),
     ("other.pov:6", "no sky dome there"),
-    ("skydome.pov", "--keep-dome: expected FILE:LINE"),
-    ("skydome.pov:six", "--keep-dome: expected FILE:LINE"),
+    ("skydome.pov", "keep_dome: expected FILE:LINE"),
+    ("skydome.pov:six", "keep_dome: expected FILE:LINE"),
 ])
 def test_unknown_keep_dome(spec, needle):
     with pytest.raises(PovskyError, match=needle.replace(".", r"\.")):

@@ -56,12 +56,12 @@ def test_parse_options():
     assert parse_suns("135,4; 200,35;") == ((135.0, 4.0), (200.0, 35.0))
     assert parse_suns("-90,10") == ((270.0, 10.0),)
     for bad in ("", "0,1", "1,1", "a"):
-        with pytest.raises(PovskyError, match="--orders"):
+        with pytest.raises(PovskyError, match="orders"):
             parse_orders(bad)
-    with pytest.raises(PovskyError, match="--qualities"):
+    with pytest.raises(PovskyError, match="qualities"):
         parse_qualities("draft,best")
     for bad in ("135", "135,-3", "x,y", ";"):
-        with pytest.raises(PovskyError, match="--suns"):
+        with pytest.raises(PovskyError, match="suns"):
             parse_suns(bad)
     with pytest.raises(PovskyError, match="partly"):
         ReportOptions(partly_cloudy=1.0)

@@ -68,7 +68,7 @@ def test_only_suns_and_skies_with_a_beam():
     options = ReportOptions(suns=((100.0, 0.0), (200.0, 35.0)))
     assert lit_suns(options) == [1]  # a sun on the horizon has no beam
     assert [b for _, b in sun_skies(options)] == [1.0, 0.5]  # overcast b = 0: none
-    with pytest.raises(PovskyError, match="--sun-key-spacing"):
+    with pytest.raises(PovskyError, match="sun_key_spacing"):
         ReportOptions(sun_key_spacing=0.0)
 
 
