@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import fcntl
 import json
 import os
+import re
 import stat
 import tempfile
 from collections.abc import Callable, Iterator
@@ -41,6 +43,29 @@ _DISK_ERRORS: dict[int, tuple[str, str]] = {
 }
 
 
+def disk_full(path: str | os.PathLike, slack: int = 1 << 20) -> bool:
+    """True when the file system holding ``path`` (a file or folder, existing or not: its
+    nearest existing parent) has less than ``slack`` bytes left for this user."""
+    where = Path(path)
+    while not where.exists() and where != where.parent:
+        where = where.parent
+    try:
+        info = os.statvfs(where)
+    except OSError:
+        return False
+    return info.f_bavail * info.f_frsize < slack
+
+
+def full_disk_error(dest: str | os.PathLike, detail: str = "") -> PovskyError:
+    """The error for a write to ``dest`` that failed because its disk is full (as a
+    program other than Python, e.g. POV-Ray or an image library, reported it)."""
+    where = Path(dest).parent if str(Path(dest).parent) else Path(".")
+    more = f"; {detail}" if detail else ""
+    return PovskyError(f"cannot write {dest}: the disk is full (the file system of "
+                       f"{where.absolute()} has no space left{more}); free some space or "
+                       "write to another disk")
+
+
 def disk_error(dest: str | os.PathLike, exc: OSError) -> PovskyError | None:
     """The user-facing error for an ``OSError`` that hit writing ``dest`` (full disk, too
     large a file, read-only file system...), or None for other errors (bugs propagate)."""
@@ -51,14 +76,79 @@ def disk_error(dest: str | os.PathLike, exc: OSError) -> PovskyError | None:
     return PovskyError(f"cannot write {dest}: {what} ({exc.strerror or exc}); {todo}")
 
 
+def _temp_pattern(dest: Path) -> re.Pattern:
+    """The names :func:`atomic_output` gives its temp files for ``dest`` (mkstemp's 8
+    random characters between ``.STEM.`` and ``.tmpSUFFIX``)."""
+    return re.compile(rf"\.{re.escape(dest.stem)}\.[a-z0-9_]{{8}}\.tmp{re.escape(dest.suffix)}")
+
+
+def remove_stale_temps(dest: str | os.PathLike) -> list[Path]:
+    """Remove the temp files of ``dest`` that a killed writer left beside it (SIGKILL runs no
+    clean-up): only names :func:`atomic_output` gives, and only those no running writer holds
+    (each writer keeps an exclusive ``flock`` on its temp file while it writes).  Returns
+    what was removed."""
+    dest = Path(dest)
+    directory = dest.parent if str(dest.parent) else Path(".")
+    pattern = _temp_pattern(dest)
+    removed = []
+    try:
+        names = [e.name for e in os.scandir(directory) if pattern.fullmatch(e.name)]
+    except OSError:
+        return removed
+    for name in names:
+        path = directory / name
+        try:
+            fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW | os.O_NONBLOCK)
+        except OSError:
+            continue
+        try:
+            if not stat.S_ISREG(os.fstat(fd).st_mode):
+                continue
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                continue  # a running writer's
+            with contextlib.suppress(OSError):
+                path.unlink()
+                removed.append(path)
+        finally:
+            os.close(fd)
+    return removed
+
+
+def stdout_failure(exc: OSError) -> str | None:
+    """The one-line message when ``exc`` came from writing the standard output (a full disk,
+    ``/dev/full``), after pointing the standard output at ``/dev/null`` so that nothing
+    fails again at exit; None for an error that is not the standard output's."""
+    import sys
+
+    broken = False
+    try:
+        sys.stdout.flush()
+    except OSError:
+        broken = True
+    if not broken and not (exc.filename is None and exc.errno in _DISK_ERRORS):
+        return None
+    with contextlib.suppress(OSError, ValueError, AttributeError):
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, sys.stdout.fileno())
+        os.close(null)
+    error = disk_error("the standard output", exc)
+    return str(error) if error is not None else (
+        f"cannot write the standard output ({exc.strerror or exc})")
+
+
 @contextlib.contextmanager
-def atomic_output(path: str | os.PathLike, make_dirs: bool = False) -> Iterator[Path]:
+def atomic_output(path: str | os.PathLike, make_dirs: bool = False,
+                  clean_stale: bool = False) -> Iterator[Path]:
     """Yield a temp path beside ``path`` (same suffix); on success rename it over ``path``.
 
     On an exception the temp file is removed and the exception propagates. A missing (unless
     ``make_dirs``) or unwritable directory, or a target that is not a regular file (a device,
     say), raises :class:`PovskyError`; so does a full disk (or too large a file, see
-    :func:`disk_error`) while the caller writes the temp file or while it is renamed.
+    :func:`disk_error`) while the caller writes the temp file or while it is renamed.  The
+    temp file is ``flock``-ed while in use; with ``clean_stale`` a success also removes the
+    temp files of ``path`` that killed writers left (:func:`remove_stale_temps`).
     """
     dest = Path(path)
     directory = dest.parent if str(dest.parent) else Path(".")
@@ -81,7 +171,8 @@ def atomic_output(path: str | os.PathLike, make_dirs: bool = False) -> Iterator[
         raise PovskyError(f"cannot write {dest}: directory {directory} is not writable "
                           f"({exc.strerror}); choose another output path or fix its "
                           "permissions") from None
-    os.close(fd)
+    with contextlib.suppress(OSError):  # marks it in use for remove_stale_temps
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
     tmp_path = Path(tmp)
     try:
         yield tmp_path
@@ -94,6 +185,10 @@ def atomic_output(path: str | os.PathLike, make_dirs: bool = False) -> Iterator[
         if full is not None:
             raise full from None
         raise
+    finally:
+        os.close(fd)
+    if clean_stale:
+        remove_stale_temps(dest)
 
 
 def atomic_write(path: str | os.PathLike, write: Callable[[Path], None], suffix: str = "",
@@ -118,3 +213,27 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> None:
 
 def write_json(path: str | os.PathLike, data: object) -> None:
     write_text(path, json.dumps(data, indent=2) + "\n")
+
+
+#: The largest input file povsky reads whole (a cloudiness CSV, a manifest, an image
+#: record): far above any real one, far below what would exhaust the memory.
+MAX_INPUT_BYTES = 64 << 20
+
+
+def read_limited(path: str | os.PathLike, what: str, limit: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of the input file ``path``, refused (PovskyError naming ``what`` and the file)
+    when it is not a regular file or holds more than ``limit`` bytes: ``/dev/zero`` or a
+    huge file is never read whole."""
+    p = Path(path)
+    try:
+        with open(p, "rb") as handle:
+            if not stat.S_ISREG(os.fstat(handle.fileno()).st_mode):
+                raise PovskyError(f"{what}: {p} is not a regular file (a device or a pipe); "
+                                  "give a file")
+            data = handle.read(limit + 1)
+    except OSError as exc:
+        raise PovskyError(f"{what}: cannot read {p}: {exc.strerror or exc}") from None
+    if len(data) > limit:
+        raise PovskyError(f"{what}: {p} is larger than {limit >> 20} MiB, far more than a "
+                          "povsky input holds; give the right file")
+    return data

@@ -101,18 +101,33 @@ def read_exr(path: str | os.PathLike, what: str = "image") -> np.ndarray:
     return np.ascontiguousarray(pix[:, :, idx])
 
 
-def _write(path: Path, pixels: np.ndarray, spec: oiio.ImageSpec) -> None:
-    with atomic_output(path) as tmp:
+def _write(path: Path, pixels: np.ndarray, spec: oiio.ImageSpec,
+           clean_stale: bool = False) -> None:
+    """Write ``pixels`` atomically; every error OpenImageIO reports (some writers, e.g.
+    PNG's, report a full disk only as an error message, not as a failed call, or only when the
+    file is closed) is a PovskyError naming the file, so no empty or partial file is left."""
+    with atomic_output(path, clean_stale=clean_stale) as tmp:
         out = oiio.ImageOutput.create(str(tmp))
         if out is None:
             raise PovskyError(f"cannot write {path}: {oiio.geterror().strip()}")
         try:
-            if not out.open(str(tmp), spec):
-                raise PovskyError(f"cannot write {path}: {out.geterror().strip()}")
-            if not out.write_image(pixels):
-                raise PovskyError(f"cannot write {path}: {out.geterror().strip()}")
+            ok = out.open(str(tmp), spec) and out.write_image(pixels)
+            errors = out.geterror().strip()
         finally:
-            out.close()
+            closed = out.close()
+        errors = "\n".join(e for e in (errors, out.geterror().strip()) if e)
+        if not (ok and closed) or errors or tmp.stat().st_size == 0:
+            _write_failed(path, errors)
+
+
+def _write_failed(path: Path, errors: str) -> None:
+    """Raise the PovskyError for a failed image write of ``path``: a full disk says so."""
+    from povsky.atomic import disk_full, full_disk_error
+
+    first = errors.splitlines()[0].strip() if errors else "the file came out empty"
+    if disk_full(path) or "could only write" in errors:
+        raise full_disk_error(path, first)
+    raise PovskyError(f"cannot write {path}: {first}")
 
 
 def write_exr(
@@ -122,11 +137,13 @@ def write_exr(
     *,
     half: bool = True,
     compression: str = "zip",
+    clean_stale: bool = False,
 ) -> None:
     """Write linear ``(H, W, 3)`` RGB as OpenEXR (half or float), atomically.
 
     ``metadata`` values are stored as string attributes (non-strings are ``json``-ish ``str``);
-    keys without a namespace get ``povsky:``.
+    keys without a namespace get ``povsky:``.  ``clean_stale``: also remove the temp files
+    that killed writers of ``path`` left (:func:`povsky.atomic.remove_stale_temps`).
     """
     import json
 
@@ -141,14 +158,14 @@ def write_exr(
     for k, v in (metadata or {}).items():
         key = k if ":" in k else f"povsky:{k}"
         spec.attribute(key, v if isinstance(v, str) else json.dumps(v, default=str))
-    _write(Path(path), a, spec)
+    _write(Path(path), a, spec, clean_stale)
 
 
-def write_png(path: str | os.PathLike, rgb8: np.ndarray) -> None:
-    """Write ``(H, W, 3)`` uint8 sRGB as PNG, atomically."""
+def write_png(path: str | os.PathLike, rgb8: np.ndarray, clean_stale: bool = False) -> None:
+    """Write ``(H, W, 3)`` uint8 sRGB as PNG, atomically (``clean_stale``: see write_exr)."""
     a = np.ascontiguousarray(rgb8)
     if a.dtype != np.uint8 or a.ndim != 3 or a.shape[2] != 3:
         raise ValueError(f"write_png expects (H, W, 3) uint8, got {a.shape} {a.dtype}")
     spec = oiio.ImageSpec(a.shape[1], a.shape[0], 3, "uint8")
     spec.attribute("png:compressionLevel", 3)
-    _write(Path(path), a, spec)
+    _write(Path(path), a, spec, clean_stale)

@@ -25,6 +25,7 @@ from povsky.cli.options import (
     _Finite,
     _folders,
     _given,
+    _Group,
     _output_dir_for,
     _parse_sun,
     _plan_kwargs,
@@ -42,7 +43,7 @@ from povsky.cli.options import (
 from povsky.errors import PovskyError
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="povsky")
 def main():
     """povsky: re-render a POV-Ray scene for any sun and sky from a few basis images."""
@@ -334,7 +335,7 @@ def still(bake_dir, sun, clock, exposure, tonemap, lamps_gain, no_exact_sky, lab
 @click.argument("scene_or_bake", required=False, type=click.Path(path_type=Path))
 @day_options
 @compose_options
-@click.option("--fps", type=FINITE, default=12.0, show_default=True)
+@click.option("--fps", type=_Finite(0.1, 240), default=12.0, show_default=True)
 @click.option("--frames-dir", type=click.Path(path_type=Path), default=None,
               help="Also write numbered PNG frames here.")
 @click.option("--show-date", is_flag=True, help="Put the date in the clock label.")

@@ -29,6 +29,24 @@ class _Command(click.Command):
             raise
 
 
+class _Group(click.Group):
+    """The ``povsky`` group: a standard output that cannot be written (``> /dev/full``, a full
+    disk) is one line on stderr and exit status 2, not a traceback."""
+
+    def main(self, *args, **kwargs):
+        try:
+            return super().main(*args, **kwargs)
+        except OSError as exc:
+            from povsky.atomic import stdout_failure
+
+            message = stdout_failure(exc)
+            if message is None:
+                raise
+            with contextlib.suppress(OSError):
+                click.echo(f"povsky: error: {message}", err=True)
+            sys.exit(2)
+
+
 class _Finite(click.FloatRange):
     """A number option that refuses nan and inf (and, as a FloatRange, values out of range)."""
 

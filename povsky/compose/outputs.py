@@ -201,7 +201,7 @@ def still(
             float(np.percentile(img[::7, ::7], 99)), 1e-30)))
         meta = {k: v for k, v in info.items() if k not in ("path", "width", "height")}
         meta["kinds"] = bake.kinds
-        write_exr(out, img, meta, half=False)
+        write_exr(out, img, meta, half=False, clean_stale=True)
     else:
         samples = luminance_samples(basis)
         mode = "frame" if isinstance(exposure, str) and exposure.lower() in (

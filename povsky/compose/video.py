@@ -1,10 +1,13 @@
 """MP4 (H.264, yuv420p) through imageio-ffmpeg's bundled ffmpeg, streamed and atomic.
 
-Frames go one by one down a pipe to ffmpeg (``imageio_ffmpeg.write_frames``), never all in
-memory.  The video is written to a temporary file next to the destination and renamed over it
-on :meth:`VideoWriter.close`; on an error the temporary file is removed.  yuv420p needs even
-sizes: an odd width or height is padded by repeating the last column/row (``size_note`` says
-so).
+Frames go one by one down a pipe to ffmpeg (the command ``imageio_ffmpeg.write_frames``
+builds), never all in memory.  The video is written to a temporary file next to the
+destination and renamed over it on :meth:`VideoWriter.close`; on an error the temporary file
+is removed, and a later success removes the temp files a killed run left
+(:func:`povsky.atomic.remove_stale_temps`).  ffmpeg's own messages are kept (a temporary file,
+not the terminal) and the last of them are part of povsky's one error, so no raw ffmpeg line
+precedes it.  yuv420p needs even sizes: an odd width or height is padded by repeating the last
+column/row (``size_note`` says so).
 """
 
 from __future__ import annotations
@@ -12,27 +15,28 @@ from __future__ import annotations
 import contextlib
 import os
 import queue
+import subprocess
+import tempfile
 import threading
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
 
+from povsky.atomic import disk_full, full_disk_error
 from povsky.errors import PovskyError
 from povsky.images import atomic_output
 
-__all__ = ["VideoWriter", "even_size", "DEFAULT_PRESET"]
+__all__ = ["VideoWriter", "even_size", "DEFAULT_PRESET", "FPS_RANGE"]
 
 #: x264 preset.  Measured on the 2-core machine (bench/bench_compose.py, 640x480, with the
 #: compositor running): "ultrafast" ~200-250 frames/s end to end, "veryfast" ~150 (the
 #: encoder then needs more CPU than the compositor); the PSNR against the 8-bit frames was
 #: the same (46.3 dB, limited by yuv420p), ultrafast's files ~1.6x larger (0.6 KB/frame).
 DEFAULT_PRESET = "ultrafast"
-
-
-def _short(exc: BaseException) -> str:
-    lines = [ln for ln in str(exc).splitlines() if ln.strip()]
-    first = lines[0] if lines else type(exc).__name__
-    return f"{first}; see ffmpeg's own message above"
+#: Frames per second a video may have (``--fps``): one frame per 10 s up to 240 frames/s
+#: (ffmpeg writes an empty or broken file far outside, e.g. at 1e6 or 1e-300).
+FPS_RANGE = (0.1, 240.0)
 
 
 def even_size(width: int, height: int) -> tuple[int, int]:
@@ -52,8 +56,10 @@ class VideoWriter:
     def __init__(self, path: str | os.PathLike, width: int, height: int, fps: float = 24.0,
                  *, preset: str = DEFAULT_PRESET, crf: int = 20, threads: int | None = None,
                  background: bool = True, queue_frames: int = 4) -> None:
-        if not (float(fps) > 0):
-            raise PovskyError(f"--fps: frames per second must be positive, got {fps}")
+        low, high = FPS_RANGE
+        if not (low <= float(fps) <= high):
+            raise PovskyError(f"--fps: frames per second must be from {low:g} to {high:g}, "
+                              f"got {fps}")
         if not str(path).lower().endswith(".mp4"):
             raise PovskyError(f"{path}: the video output must end in .mp4")
         self.path = Path(path)
@@ -62,7 +68,8 @@ class VideoWriter:
         self.fps = float(fps)
         self.preset, self.crf, self.threads = preset, int(crf), threads
         self.frames = 0
-        self._gen = None
+        self._gen: subprocess.Popen | None = None  # the running ffmpeg
+        self._log = None  # ffmpeg's stderr (a temporary file)
         self._cm = None
         self._tmp: Path | None = None
         self._pad: np.ndarray | None = None
@@ -72,7 +79,6 @@ class VideoWriter:
         self._todo: queue.Queue | None = None
         self._free: queue.Queue | None = None
         self._error: BaseException | None = None
-        self._proc = None
 
     @property
     def size_note(self) -> str | None:
@@ -81,27 +87,52 @@ class VideoWriter:
         return (f"{self.width}x{self.height} is odd; padded to {self.out_width}x"
                 f"{self.out_height} for H.264 yuv420p (which needs even sizes)")
 
-    def open(self) -> VideoWriter:
+    def _command(self) -> list[str]:
+        """ffmpeg's command line (as ``imageio_ffmpeg.write_frames`` builds it)."""
         import imageio_ffmpeg
 
-        self._cm = atomic_output(self.path)
-        self._tmp = self._cm.__enter__()
-        params = ["-preset", self.preset, "-crf", str(self.crf), "-movflags", "+faststart"]
+        fps = str(Fraction(self.fps).limit_denominator())
+        cmd = [imageio_ffmpeg.get_ffmpeg_exe(), "-y", "-f", "rawvideo", "-vcodec", "rawvideo",
+               "-s", f"{self.out_width}x{self.out_height}", "-pix_fmt", "rgb24", "-r", fps,
+               "-i", "-", "-an", "-vcodec", "libx264", "-pix_fmt", "yuv420p",
+               "-v", "error", "-preset", self.preset, "-crf", str(self.crf),
+               "-movflags", "+faststart"]
         if self.threads:
-            params += ["-threads", str(int(self.threads))]
+            cmd += ["-threads", str(int(self.threads))]
+        return [*cmd, str(self._tmp)]
+
+    def _ffmpeg_says(self) -> str:
+        """The last lines ffmpeg wrote to its stderr (its own words), or ''."""
+        if self._log is None:
+            return ""
+        with contextlib.suppress(OSError, ValueError):
+            self._log.flush()
+            self._log.seek(0)
+            text = self._log.read()[-4000:].decode("utf-8", "replace")
+            lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
+            return "; ".join(lines[-3:])
+        return ""
+
+    def _message(self, what: str, exc: BaseException | None = None) -> PovskyError:
+        """The one error for a failed encode: a full disk says so; else ffmpeg's words."""
+        if self._tmp is not None and disk_full(self._tmp):
+            return full_disk_error(self.path, "ffmpeg could not write the video")
+        said = self._ffmpeg_says()
+        if not said and exc is not None:
+            said = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+        return PovskyError(f"ffmpeg failed {what} {self.path}" + (f": {said}" if said else ""))
+
+    def open(self) -> VideoWriter:
+        self._cm = atomic_output(self.path, clean_stale=True)
+        self._tmp = self._cm.__enter__()
         try:
-            self._gen = imageio_ffmpeg.write_frames(
-                str(self._tmp), (self.out_width, self.out_height), pix_fmt_in="rgb24",
-                pix_fmt_out="yuv420p", fps=self.fps, codec="libx264", quality=None,
-                macro_block_size=1, ffmpeg_log_level="error", output_params=params,
-            )
-            self._gen.send(None)
-            # the ffmpeg process, to check its exit status on close (write_frames does not)
-            frame = getattr(self._gen, "gi_frame", None)
-            self._proc = frame.f_locals.get("p") if frame is not None else None
+            self._log = tempfile.TemporaryFile(prefix="povsky-ffmpeg-")  # noqa: SIM115
+            self._gen = subprocess.Popen(self._command(), stdin=subprocess.PIPE,
+                                         stdout=subprocess.DEVNULL, stderr=self._log)
         except Exception as exc:
+            error = self._message("to start for", exc)
             self._fail(exc)
-            raise PovskyError(f"cannot start ffmpeg for {self.path}: {_short(exc)}") from None
+            raise error from None
         shape = (self.out_height, self.out_width, 3)
         if self.background:
             self._todo = queue.Queue()
@@ -124,10 +155,14 @@ class VideoWriter:
                 return
             if self._error is None:
                 try:
-                    self._gen.send(buf)
+                    self._send(buf)
                 except BaseException as exc:  # reported by the next write() or close()
                     self._error = exc
             self._free.put(buf)
+
+    def _send(self, frame: np.ndarray) -> None:
+        assert self._gen is not None and self._gen.stdin is not None
+        self._gen.stdin.write(memoryview(frame).cast("B"))
 
     def _stop_thread(self) -> None:
         if self._thread is not None:
@@ -153,8 +188,9 @@ class VideoWriter:
                              f"{f.shape} {f.dtype}")
         if self._error is not None:
             exc = self._error
+            error = self._message("while writing", exc)
             self._fail(exc)
-            raise PovskyError(f"ffmpeg failed while writing {self.path}: {_short(exc)}") from None
+            raise error from None
         if self._thread is not None:
             buf = self._free.get()
             self._todo.put(self._copy_in(f, buf))
@@ -165,10 +201,11 @@ class VideoWriter:
         elif not f.flags.c_contiguous:
             f = np.ascontiguousarray(f)
         try:
-            self._gen.send(f)
+            self._send(f)
         except Exception as exc:
+            error = self._message("while writing", exc)
             self._fail(exc)
-            raise PovskyError(f"ffmpeg failed while writing {self.path}: {_short(exc)}") from None
+            raise error from None
         self.frames += 1
 
     def close(self) -> None:
@@ -178,26 +215,35 @@ class VideoWriter:
         self._stop_thread()
         if self._error is not None:
             exc = self._error
+            error = self._message("while writing", exc)
             self._fail(exc)
-            raise PovskyError(f"ffmpeg failed while writing {self.path}: {_short(exc)}") from None
-        gen, self._gen = self._gen, None
+            raise error from None
+        proc = self._gen
         try:
-            gen.close()
+            proc.stdin.close()
+            rc = proc.wait()
         except Exception as exc:
+            error = self._message("finishing", exc)
             self._fail(exc)
-            raise PovskyError(f"ffmpeg failed finishing {self.path}: {_short(exc)}") from None
+            raise error from None
         if self.frames == 0:
             self._fail(PovskyError("no frames"))
             raise PovskyError(f"no frames were written to {self.path}")
-        rc = self._proc.poll() if self._proc is not None else 0
         size = self._tmp.stat().st_size if self._tmp is not None and self._tmp.exists() else 0
         if rc or size == 0:
+            error = self._message(f"(exit status {rc}) writing")
             self._fail(PovskyError("ffmpeg failed"))
-            raise PovskyError(
-                f"ffmpeg failed writing {self.path} (exit status {rc}); see its message above"
-            )
+            raise error
+        self._gen = None
+        self._close_log()
         cm, self._cm = self._cm, None
         cm.__exit__(None, None, None)
+
+    def _close_log(self) -> None:
+        log, self._log = self._log, None
+        if log is not None:
+            with contextlib.suppress(OSError):
+                log.close()
 
     def abort(self) -> None:
         """Stop ffmpeg and remove the temporary file (the destination is left alone)."""
@@ -206,10 +252,15 @@ class VideoWriter:
     def _fail(self, exc: BaseException) -> None:
         self._error = self._error or exc
         self._stop_thread()
-        gen, self._gen = self._gen, None
-        if gen is not None:
-            with contextlib.suppress(Exception):  # already failing; ffmpeg's complaint is secondary
-                gen.close()
+        proc, self._gen = self._gen, None
+        if proc is not None:  # already failing; ffmpeg's complaint is in the error
+            with contextlib.suppress(Exception):
+                proc.stdin.close()
+            with contextlib.suppress(Exception):
+                proc.kill()
+            with contextlib.suppress(Exception):
+                proc.wait()
+        self._close_log()
         cm, self._cm = self._cm, None
         if cm is not None:
             try:
