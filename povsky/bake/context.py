@@ -91,16 +91,40 @@ class BakeOptions:
         return self.directions or ("paper" if self.order == 2 else "optimal")
 
 
+#: The largest image povsky renders, each way, supersampling included (``--size`` times
+#: ``--supersample``): 16384 x 16384 is 3 GB a float image, more than a machine composes often.
+MAX_SIDE = 16384
+
+
 def parse_size(text: str) -> tuple[int, int]:
-    """``WxH`` -> (W, H), a clear error for anything else."""
+    """``WxH`` -> (W, H), a clear error for anything else (naming the limit)."""
     width, sep, height = text.lower().partition("x")
     try:
         size = (int(width), int(height))
     except ValueError:
         size = (0, 0)
-    if not sep or min(size) < 1 or max(size) > 16384:
+    if not sep or min(size) < 1:
         raise PovskyError(f"--size: expected WIDTHxHEIGHT such as 320x240; got {text!r}")
+    if max(size) > MAX_SIDE:
+        raise PovskyError(f"--size: {size[0]}x{size[1]} is larger than povsky renders: at most "
+                          f"{MAX_SIDE} pixels each way")
     return size
+
+
+def check_render_size(options: BakeOptions) -> None:
+    """PovskyError naming the options when ``--size`` times ``--supersample`` is more than
+    :data:`MAX_SIDE` pixels each way (POV-Ray would render for hours, then povsky could not
+    hold the image)."""
+    width, height = options.size
+    factor = options.quality.supersample
+    if max(width, height) > MAX_SIDE:
+        raise PovskyError(f"--size: {width}x{height} is larger than povsky renders: at most "
+                          f"{MAX_SIDE} pixels each way")
+    if factor > 1 and max(width, height) * factor > MAX_SIDE:
+        raise PovskyError(f"--size {width}x{height} with supersample {factor} (--supersample "
+                          "or --quality) renders "
+                          f"{width * factor}x{height * factor} pixels; povsky renders at most "
+                          f"{MAX_SIDE} each way: lower --size or --supersample")
 
 
 def default_bake_dir(scene: Path) -> Path:
@@ -242,6 +266,7 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
         raise PovskyError(f"{scene} is a folder, not a scene file: give the .pov file")
     if not scene.is_file():
         raise PovskyError(f"{scene}: no such scene file")
+    check_render_size(options)
     analysis = analyze(scene, options.library_paths)
     up = parse_axis(options.up, "--up") if options.up else np.asarray(analysis.up, dtype=float)
     north = parse_axis(options.north, "--north") if options.north else None

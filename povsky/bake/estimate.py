@@ -16,7 +16,7 @@ import numpy as np
 from povsky.bake.context import BakeContext
 from povsky.pov.quality import Quality
 
-__all__ = ["estimate", "estimate_seconds"]
+__all__ = ["check_memory", "compose_memory", "estimate", "estimate_seconds", "memory_text"]
 
 # Render-time model when nothing comparable was measured: overhead + rate * pixels * cost.
 # Measured on this project's 2-core machine (POV-Ray 3.7, bundled interior): a 40x30 draft
@@ -157,3 +157,65 @@ def estimate(ctx: BakeContext, n_render: int, n_total: int) -> dict:
     return {"images": n_total, "to_render": n_render, "reused": n_total - n_render,
             "seconds_per_image": round(per, 3), "source": source, "jobs": jobs,
             "cpu_seconds": round(per * n_render, 2), "wall_seconds": round(per * waves, 2)}
+
+
+#: Composing may use at most this share of the machine's memory (the rest: the system, the
+#: other programs, POV-Ray).
+MEMORY_SHARE = 0.75
+#: Direct-sun images kept in memory while composing (povsky.compose.outputs.SunLayer).
+_DIRECT_SUN_BUDGET = 512 * 2**20
+
+
+def machine_memory() -> int:
+    """This machine's physical memory in bytes (0 when the system does not say)."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 0
+
+
+def _gb(n: float) -> str:
+    if n >= 2**30:
+        return f"{n / 2**30:.1f} GB"
+    return f"{n / 2**20:.0f} MB" if n >= 2**20 else f"{max(1, round(n / 2**10))} KB"
+
+
+def compose_memory(size: tuple[int, int], rows: int, direct_frames: int = 0) -> dict:
+    """The memory a still or a video of a bake of ``rows`` basis images (sky, overcast,
+    lamps, constant, two per bounced-light key) at ``size`` needs: the float32 basis read
+    once and joined with the sun's rows (a second copy), the escape pass, the direct-sun
+    images kept (up to their budget).  ``{"bytes", "image_bytes", "rows", "machine_bytes",
+    "fits"}``."""
+    width, height = size
+    image = width * height * 3 * 4
+    need = 2 * rows * image + 4 * image + min(direct_frames * image, _DIRECT_SUN_BUDGET)
+    machine = machine_memory()
+    return {"bytes": int(need), "image_bytes": int(image), "rows": int(rows),
+            "machine_bytes": int(machine),
+            "fits": bool(machine == 0 or need <= MEMORY_SHARE * machine)}
+
+
+def memory_text(memory: dict) -> str:
+    """``memory: composing needs about 1.2 GB of this machine's 23.5 GB``."""
+    return (f"memory: composing needs about {_gb(memory['bytes'])} ({memory['rows']} basis "
+            f"images of {_gb(memory['image_bytes'])}) of this machine's "
+            f"{_gb(memory['machine_bytes'])}")
+
+
+def check_memory(size: tuple[int, int], rows: int, direct_frames: int = 0) -> dict:
+    """:func:`compose_memory`, or PovskyError naming ``--size`` (and the largest size that
+    would fit) when composing would not fit in this machine's memory."""
+    from povsky.errors import PovskyError
+
+    memory = compose_memory(size, rows, direct_frames)
+    if not memory["fits"]:
+        width, height = size
+        shrink = math.sqrt(MEMORY_SHARE * memory["machine_bytes"] / memory["bytes"])
+        raise PovskyError(
+            f"--size {width}x{height}: composing this bake needs about "
+            f"{_gb(memory['bytes'])} of memory ({rows} basis images of "
+            f"{_gb(memory['image_bytes'])}, held twice while composing), more than this "
+            f"machine's {_gb(memory['machine_bytes'])} allows ({MEMORY_SHARE:.0%}); choose a "
+            f"smaller --size (about {max(1, int(width * shrink))}x"
+            f"{max(1, int(height * shrink))} or less) or fewer images (--order)")
+    return memory

@@ -39,6 +39,10 @@ __all__ = ["DEFAULT_MAX_ORDER", "FITS", "INVISIBLE", "PILOT_JOBS_FACTOR", "PILOT
 PILOT_SCALE = 8
 #: ... but never narrower than this many pixels.
 PILOT_MIN_WIDTH = 16
+#: ... nor larger than this many pixels either way, whatever the bake's size: pilots and
+#: probes stay tiny renders (a 16384x16384 bake's pilots were 2048x2048 and more, and the plan
+#: held them all in memory).
+PILOT_MAX_SIDE = 256
 #: ... at this quality preset (no supersampling).
 PILOT_QUALITY = "draft"
 #: Exact-sky references of the pilot: this many of the request's suns (one tiny render each;
@@ -61,13 +65,17 @@ _OVERCAST_LEVEL = 2.0 / 3.0
 
 
 def pilot_size(size: tuple[int, int], scale: int = PILOT_SCALE) -> tuple[int, int]:
-    """The pilot's image size: ``size / scale`` each way, at least PILOT_MIN_WIDTH wide."""
+    """The pilot's image size: ``size / scale`` each way, at least PILOT_MIN_WIDTH wide and at
+    most PILOT_MAX_SIDE either way (the aspect ratio kept)."""
     if scale < 1:
         raise PovskyError(f"the pilot scale must be a whole number >= 1, got {scale}")
     width, height = size
     w = max(PILOT_MIN_WIDTH, round(width / scale))
     w = min(w, width)
     h = max(1, round(w * height / width))
+    if max(w, h) > PILOT_MAX_SIDE:
+        shrink = PILOT_MAX_SIDE / max(w, h)
+        w, h = max(1, round(w * shrink)), max(1, round(h * shrink))
     return int(w), int(h)
 
 

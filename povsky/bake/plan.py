@@ -65,7 +65,7 @@ from povsky.bake.context import (
     prepare,
 )
 from povsky.bake.escape import bake_escape
-from povsky.bake.estimate import estimate, sun_estimate
+from povsky.bake.estimate import check_memory, estimate, sun_estimate
 from povsky.bake.pilot import (
     DEFAULT_MAX_ORDER,
     FITS,
@@ -377,6 +377,8 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
         raise PovskyError("the sun pass renders the sun of requested frames: give a date and "
                           "a place (--date, --lat, ...) or leave the sun out (--no-sun)")
     plan = _make_sky_plan(scene, options, request, **sky_options)
+    # the sky's images alone may not fit: say so before the sun pilot renders
+    check_memory(plan.ctx.options.size, len(plan.images) + int(plan.ctx.has_constant))
     if sun:
         spacing = DEFAULT_KEY_SPACING if sun_key_spacing is None else float(sun_key_spacing)
         plan.sun = plan_sun(request.suns, request.b, spacing)
@@ -389,6 +391,10 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
         missing_keys = sum(not _record_cached(plan.ctx, plan.ctx.key(t)) for t in total)
         missing_direct = sum(not _record_cached(plan.ctx, plan.ctx.key(d)) for d in direct)
         plan.estimate["sun"] = sun_estimate(plan.ctx, missing_keys, missing_direct)
+    rows = len(plan.images) + int(plan.ctx.has_constant) + (
+        2 * len(plan.sun.key_suns) if plan.sun is not None else 0)
+    plan.estimate["memory"] = check_memory(plan.ctx.options.size, rows,
+                                           plan.sun.n_direct if plan.sun is not None else 0)
     return plan
 
 

@@ -80,6 +80,10 @@ def format_plan(plan: Plan) -> str:
                      f"{se['direct_frames']} direct-sun frames x "
                      f"{se['seconds_per_direct_frame']:.2f} s ({se['direct_source']}) = "
                      f"{_fmt_seconds(se['wall_seconds'])} wall more")
+    if "memory" in est:
+        from povsky.bake.estimate import memory_text
+
+        lines.append(memory_text(est["memory"]))
     if plan.pilot:
         p = plan.pilot
         pw, ph = p["size"]

@@ -128,7 +128,8 @@ class ClockLabel:
         margin = max(2, self.size // 3)
         y = margin if self.position.startswith("top") else self.height - bh - margin
         x = self.width - bw - margin if self.position.endswith("right") else margin
-        y, x = max(0, y), max(0, x)
+        # a frame smaller than the margin (1x1, 2x2): the box starts inside it, clipped
+        y, x = min(max(0, y), self.height), min(max(0, x), self.width)
         mult = mult[: self.height - y, : self.width - x]
         add = add[: self.height - y, : self.width - x]
         return y, x, mult[:, :, None], add[:, :, None]

@@ -246,7 +246,7 @@ class LocalRunner:
                 if last_total is not None and done < last_total:
                     pass_index += 1
                 last_total = done
-                if progress:
+                if progress and total > 0:  # POV-Ray prints 0 of 0 for a size it overflows
                     passes = max(job.passes, pass_index + 1)
                     phase = "render" if pass_index == passes - 1 else f"pretrace {pass_index + 1}"
                     progress(job, min(1.0, (pass_index + done / total) / passes), phase)
