@@ -14,11 +14,13 @@ import hashlib
 import json
 import math
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from povsky.atomic import read_limited
 from povsky.errors import PovskyError
 from povsky.images import read_exr, read_exr_header
 
@@ -267,7 +269,8 @@ class Bake:
             return None
         if self._escape is None:  # read once (each still, day or report case asks again)
             self._escape = tuple(
-                self._read_sun_image(self._sun_path(section[part]),
+                self._read_sun_image(self._checked_sun_path(section[part],
+                                                            f"escape image ({part})"),
                                      f"escape image ({part})").reshape(-1, 3)
                 for part in ("direction", "throughput"))
         return self._escape
@@ -283,7 +286,9 @@ class Bake:
         """The constant layer's image (H*W*3,) float32, added once to every frame, or None."""
         if self.constant is None:
             return None
-        return self._read_sun_image(self._sun_path(self.constant), "constant-layer image")
+        return self._read_sun_image(self._checked_sun_path(self.constant,
+                                                           "constant-layer image"),
+                                    "constant-layer image")
 
     # -- the sun (povsky.bake.sun) --------------------------------------------------------
     @property
@@ -293,8 +298,16 @@ class Bake:
         return section if isinstance(section, dict) else None
 
     def _sun_path(self, entry: dict) -> Path:
-        f = Path(entry["file"])
-        return f if f.is_absolute() else self.path / f
+        where = f"{self.path / 'manifest.json'}: the image of {entry.get('kind', 'an entry')}"
+        return self.path / _named_file(entry, where)
+
+    def _checked_sun_path(self, entry: dict, what: str) -> Path:
+        """:meth:`_sun_path`, after checking the file's header against ``entry``."""
+        path = self._sun_path(entry)
+        if path.is_file() and not path.is_symlink():
+            _check_header(path, entry, read_exr_header(path, what=what).metadata,
+                          f"{self.path / 'manifest.json'}: {what}")
+        return path
 
     def _read_sun_image(self, path: Path, what: str) -> np.ndarray:
         if not path.is_file():
@@ -314,8 +327,10 @@ class Bake:
             rows = np.empty((2 * len(entries), self.width * self.height * 3), dtype=np.float32)
             for j, e in enumerate(entries):
                 for part, offset in (("total", 0), ("bare", len(entries))):
-                    rows[offset + j] = self._read_sun_image(self._sun_path(e[part]),
-                                                            f"sun key image ({part})")
+                    what = f"sun key image ({part})"  # its kind and its key sun's direction
+                    entry = e[part] | {"direction": e["direction"], "kind": f"sun-{part}"}
+                    rows[offset + j] = self._read_sun_image(
+                        self._checked_sun_path(entry, what), what)
             self._sun_basis = rows
         return self._sun_basis
 
@@ -375,7 +390,7 @@ class Bake:
                 if colours[i] > 0 and not dark[i]:
                     missing.append(i)
                 continue
-            out.append(self._sun_path(entries[j]))
+            out.append(self._checked_sun_path(entries[j] | {"kind": "sun"}, "direct-sun image"))
         lit = np.nonzero(colours > 0)[0]
         far = []
         if lit.size:
@@ -398,6 +413,65 @@ class Bake:
         if path is None:
             return None
         return self._read_sun_image(path, "direct-sun image").reshape(-1)
+
+
+def light_direction(light: dict) -> list[float] | None:
+    """The direction a light dict (``Light.to_dict()``, as records and EXR headers keep it) is
+    for: a sky light's first term's, a sun's beam's; None for the others."""
+    kind = str(light.get("kind", ""))
+    if kind == "sky":
+        return [float(v) for v in light["terms"][0]["direction"]]
+    if kind.startswith("sun"):
+        return [float(v) for v in light["sun"]["direction"]]
+    return None
+
+
+_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def _named_file(entry: dict, where: str) -> Path:
+    """The file of a manifest entry, which must be ``images/<its key>.exr`` and nothing else
+    (no other folder, no path out of the bake directory)."""
+    key, file = entry.get("key"), entry.get("file")
+    if not isinstance(key, str) or not _KEY.fullmatch(key) or file != f"images/{key}.exr":
+        raise PovskyError(f"{where}: names {file!r}, but an image of this bake can only be "
+                          f"images/<its key>.exr (key {key!r}): the manifest was changed; "
+                          f"{_RERUN}")
+    return Path(file)
+
+
+def _check_header(path: Path, entry: dict, metadata: dict, where: str) -> None:
+    """The image's own header (key and light, written when it was rendered) must agree with
+    its manifest entry: a swapped file, direction or kind is refused."""
+    problem = None
+    key = metadata.get("povsky:key")
+    if key is not None and key != entry.get("key"):
+        problem = f"the file is image {key}'s, not {entry.get('key')}'s"
+    text = metadata.get("povsky:light")
+    if problem is None and isinstance(text, str):
+        try:
+            light = json.loads(text)
+            direction = light_direction(light)
+        except (ValueError, KeyError, TypeError, IndexError, AttributeError):
+            light, direction = None, None
+        if isinstance(light, dict):
+            kind = entry.get("kind")
+            if kind is not None and kind != light.get("kind"):
+                problem = f"its kind {kind!r} is not the rendered light's {light.get('kind')!r}"
+            elif "direction" in entry and not _same_direction(entry["direction"], direction):
+                problem = "its direction is not the one its image was rendered for"
+    if problem is not None:
+        raise PovskyError(f"{where} ({path}): {problem}: the manifest was changed; {_RERUN}")
+
+
+def _same_direction(a, b) -> bool:
+    if a is None or b is None:
+        return a is None and b is None
+    try:
+        return bool(np.allclose(np.asarray(a, dtype=float), np.asarray(b, dtype=float),
+                                rtol=0, atol=1e-9))
+    except (TypeError, ValueError):
+        return False
 
 
 def _manifest_path(path: Path) -> tuple[Path, Path]:
@@ -444,12 +518,13 @@ def load_bake(path: str | os.PathLike, *, verify_pixels: bool = True) -> Bake:
     which also catches truncated files.  Errors name the file and say to re-run ``povsky bake``.
     """
     bdir, mpath = _manifest_path(Path(path))
+    data = read_limited(mpath, "the bake's manifest")
     try:
-        manifest = json.loads(mpath.read_text(encoding="utf-8"))
+        manifest = json.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise PovskyError(f"{mpath}: not UTF-8 text (byte {exc.start}); {_RERUN}") from None
     except json.JSONDecodeError as exc:
         raise PovskyError(f"{mpath}:{exc.lineno}: invalid JSON ({exc.msg}); {_RERUN}") from None
-    except OSError as exc:
-        raise PovskyError(f"cannot read {mpath}: {exc.strerror or exc}") from None
     if not isinstance(manifest, dict):
         raise PovskyError(f"{mpath}: expected a JSON object; {_RERUN}")
     fmt = manifest.get("format")
@@ -472,14 +547,18 @@ def load_bake(path: str | os.PathLike, *, verify_pixels: bool = True) -> Bake:
     size: tuple[int, int] | None = None
     first: Path | None = None
     for e in ordered:
-        f = Path(e["file"])
-        f = f if f.is_absolute() else bdir / f
+        where = f"{mpath}: images[{next(i for i, x in enumerate(entries) if x is e)}]"
+        f = bdir / _named_file(e, where)
+        if f.is_symlink():
+            raise PovskyError(f"basis image {f} is a symbolic link, not a file this bake "
+                              f"rendered; {_RERUN}")
         if not f.exists():
             raise PovskyError(f"basis image {f} ({e['kind']}) is missing; {_RERUN}")
         try:
             hdr = read_exr_header(f, what=f"basis image ({e['kind']})")
         except PovskyError as exc:
             raise PovskyError(f"{exc}; {_RERUN}") from None
+        _check_header(f, e, hdr.metadata, where)
         wh = (hdr.width, hdr.height)
         if size is None:
             size, first = wh, f

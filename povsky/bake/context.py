@@ -21,6 +21,8 @@ from pathlib import Path
 import numpy as np
 from filelock import FileLock, Timeout
 
+from povsky.atomic import read_limited
+from povsky.bake.bakedir import light_direction
 from povsky.daylight.frames import SceneFrame, parse_axis
 from povsky.errors import PovskyError
 from povsky.pov.analysis import SceneAnalysis
@@ -224,10 +226,15 @@ class BakeContext:
 
     def key(self, light: Light) -> str:
         """The image key: a hash of the light and of everything else that sets its pixels."""
+        return self.key_of(self.styled(light).to_dict())
+
+    def key_of(self, light: dict) -> str:
+        """The key of a light given as its ``to_dict()`` (as an image record keeps it): what
+        :func:`existing_record` recomputes to check a record against its own name."""
         width, height = self.options.size
         data = {
             "sdl_revision": SDL_REVISION,
-            "light": self.styled(light).to_dict(),
+            "light": light,
             "frame": {"up": self.frame.up.tolist(), "north": self.frame.north.tolist(),
                       "east": self.frame.east.tolist()},
             "quality": self.options.quality.as_dict() | {"name": None},
@@ -320,18 +327,56 @@ def constant_lights(ctx: BakeContext) -> list[Light]:
     return [constant_light()] if ctx.has_constant else []
 
 
-def existing_record(ctx: BakeContext, key: str) -> dict | None:
-    """The record of a finished image, if its file is there and intact."""
-    try:
-        record = json.loads(ctx.record_path(key).read_text())
-        path = ctx.directory / record["file"]
-        if (record["key"] == key and path.is_file()
-                and sha256_file(path) == record["sha256"]):
-            return record
-    except (OSError, ValueError, KeyError, TypeError):
-        pass
+#: The largest image record (``images/<key>.json``) read; real ones are ~2 KB.
+RECORD_MAX_BYTES = 1 << 20
+
+
+def image_file(key: str) -> str:
+    """The one file name an image record may name: ``images/<key>.exr``."""
+    return f"images/{key}.exr"
+
+
+def record_problem(ctx: BakeContext, key: str, record: dict) -> str | None:
+    """Why ``record`` is not the record of image ``key`` under ``ctx``, or None when it is:
+    it must name ``images/<key>.exr`` and nothing else, its key must be the hash of its
+    light and this bake's settings (recomputed), its kind and direction must be its light's,
+    and the file must be intact and carry the key."""
+    from povsky.images import read_exr_header
+
+    if record.get("key") != key:
+        return f"its key {record.get('key')!r} is not {key}"
+    if record.get("file") != image_file(key):
+        return f"it names {record.get('file')!r}, not {image_file(key)}"
+    light = record["light"]
+    if ctx.key_of(light) != key:
+        return "its light and this bake's settings hash to another key"
+    if record.get("kind") != light.get("kind"):
+        return f"its kind {record.get('kind')!r} is not its light's {light.get('kind')!r}"
+    direction = record.get("direction")
+    if (None if direction is None else [float(v) for v in direction]) != light_direction(light):
+        return "its direction is not its light's"
+    path = ctx.directory / image_file(key)
+    if path.is_symlink() or not path.is_file():
+        return f"{path} is missing"
+    if sha256_file(path) != record.get("sha256"):
+        return f"{path} is not the file it recorded"
+    if read_exr_header(path).metadata.get("povsky:key", key) != key:
+        return f"{path} is another image's"
     return None
 
+
+def existing_record(ctx: BakeContext, key: str) -> dict | None:
+    """The record of a finished image, if it is this key's own (:func:`record_problem`) and
+    its file is there and intact; else None (the image is rendered again)."""
+    try:
+        record = json.loads(read_limited(ctx.record_path(key), "an image record",
+                                         RECORD_MAX_BYTES))
+        if record_problem(ctx, key, record) is None:
+            return record
+    except (OSError, ValueError, KeyError, TypeError, IndexError, AttributeError,
+            PovskyError):
+        pass
+    return None
 
 
 @contextlib.contextmanager

@@ -13,7 +13,9 @@ import os
 
 import numpy as np
 
-from povsky.bake.context import BakeContext
+from povsky.atomic import read_limited
+from povsky.bake.context import RECORD_MAX_BYTES, BakeContext
+from povsky.errors import PovskyError
 from povsky.pov.quality import Quality
 
 __all__ = ["check_memory", "compose_memory", "estimate", "estimate_seconds", "memory_text"]
@@ -41,9 +43,9 @@ def _read_records(ctx: BakeContext) -> list[dict]:
         return out
     for path in ctx.image_dir.glob("*.json"):
         try:
-            rec = json.loads(path.read_text())
+            rec = json.loads(read_limited(path, "an image record", RECORD_MAX_BYTES))
             seconds = float(rec["seconds"])
-        except (OSError, ValueError, KeyError, TypeError):
+        except (OSError, ValueError, KeyError, TypeError, PovskyError):
             continue
         if seconds > 0 and isinstance(rec.get("size"), list) and isinstance(
                 rec.get("quality"), dict):
@@ -205,8 +207,6 @@ def memory_text(memory: dict) -> str:
 def check_memory(size: tuple[int, int], rows: int, direct_frames: int = 0) -> dict:
     """:func:`compose_memory`, or PovskyError naming ``--size`` (and the largest size that
     would fit) when composing would not fit in this machine's memory."""
-    from povsky.errors import PovskyError
-
     memory = compose_memory(size, rows, direct_frames)
     if not memory["fits"]:
         width, height = size

@@ -305,10 +305,18 @@ def _full_estimate(ctx: BakeContext) -> dict:
     return estimate(ctx, n_render, len(lights)) | {"directions": ctx.options.direction_set}
 
 
+def _manifest(ctx: BakeContext) -> dict | None:
+    """The bake directory's manifest as JSON (read with a size limit), or None."""
+    try:
+        return json.loads(atomic.read_limited(ctx.directory / MANIFEST, "the bake's manifest"))
+    except (PovskyError, ValueError):
+        return None
+
+
 def _manifest_order_fit(ctx: BakeContext) -> tuple[int, str] | None:
     """(order, fit) of the bake directory's manifest, if it is for this scene and settings."""
     try:
-        sky = json.loads((ctx.directory / MANIFEST).read_text())["sky"]
+        sky = _manifest(ctx)["sky"]
         order, fit = int(sky["order"]), str(sky["fit"])
         check_order(order)
     except (OSError, ValueError, KeyError, TypeError, PovskyError):
@@ -327,7 +335,7 @@ def _base_manifest(ctx: BakeContext) -> dict | None:
     """The bake directory's manifest if every image in it is intact and would have the same
     key under ``ctx`` (same scene, size, quality, polynomial): its images can be kept."""
     try:
-        manifest = json.loads((ctx.directory / MANIFEST).read_text())
+        manifest = _manifest(ctx)
         sky = manifest["sky"]
         if (sky.get("model") != ctx.options.sky or sky.get("fit") != ctx.options.fit
                 or int(sky.get("order")) != ctx.options.order):
@@ -758,7 +766,7 @@ def execute_plan(plan: Plan, runner: JobRunner | None = None) -> BakeResult:
 def _previous_sun(ctx: BakeContext) -> dict | None:
     """The ``sun`` section of the bake directory's manifest, if there is one."""
     try:
-        return json.loads((ctx.directory / MANIFEST).read_text()).get("sun")
+        return _manifest(ctx).get("sun")
     except (OSError, ValueError, AttributeError):
         return None
 

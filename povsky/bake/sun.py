@@ -159,7 +159,13 @@ def _entry(record: dict) -> dict:
 
 def _intact(ctx: BakeContext, entries: list[dict]) -> list[dict]:
     """The entries of an earlier sun section whose images are still there, unchanged."""
-    return [e for e in entries if existing_record(ctx, e["key"]) is not None]
+    out = []
+    for e in entries:  # the entry as its record has it: never a file the record does not name
+        record = existing_record(ctx, e["key"])
+        if record is not None and e.get("file") == record["file"] \
+                and e.get("sha256") == record["sha256"]:
+            out.append(e)
+    return out
 
 
 def bake_sun(ctx: BakeContext, plan: SunPlan, previous: dict | None = None,
@@ -225,7 +231,7 @@ def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
     """
     bake_dir = Path(bake_dir).absolute()
     mpath = bake_dir / MANIFEST
-    manifest = json.loads(mpath.read_text())
+    manifest = json.loads(atomic.read_limited(mpath, "the bake's manifest"))
     previous = manifest.get("sun")
     spacing = float(key_spacing or (previous or {}).get("key_spacing_deg", DEFAULT_KEY_SPACING))
     plan = plan_sun(suns, b, spacing)

@@ -45,6 +45,7 @@ from pathlib import Path
 import numpy as np
 
 from povsky import atomic
+from povsky.atomic import read_limited
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.sun import (
     HORIZON_DEG,
@@ -224,6 +225,9 @@ def _parse_csv_time(text: str, date: dt.date, tz: dt.tzinfo, where: str) -> dt.d
     return local_time(date, clock, tz, option=where)
 
 
+#: The largest cloudiness CSV read (a day of rows each second is ~2 MB).
+CSV_MAX_BYTES = 16 << 20
+
 def read_cloudiness_csv(
     path: str | os.PathLike, date: str | dt.date, tz: str | dt.tzinfo
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -235,10 +239,8 @@ def read_cloudiness_csv(
     p = Path(path)
     day = parse_date(date)
     zone = parse_timezone(tz)
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except OSError as exc:
-        raise PovskyError(f"--cloudiness: cannot read {p}: {exc.strerror or exc}") from None
+    # a size limit: /dev/zero or a huge file is refused, never read whole
+    text = read_limited(p, "--cloudiness", CSV_MAX_BYTES).decode("utf-8-sig")
     secs: list[float] = []
     vals: list[float] = []
     first = True
