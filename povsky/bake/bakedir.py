@@ -415,6 +415,28 @@ class Bake:
         return self._read_sun_image(path, "direct-sun image").reshape(-1)
 
 
+#: The folders and files povsky writes at the top of a bake directory (and nothing else).
+BAKE_FOLDERS = ("images", "sdl", "logs")
+BAKE_FILES = ("manifest.json", "lock", ".povsky-bake")
+#: The file that marks a directory as a povsky bake directory (written when a bake starts).
+MARKER = ".povsky-bake"
+
+
+def refuse_own_file(bake_dir: str | os.PathLike, output: str | os.PathLike,
+                    option: str = "-o") -> None:
+    """PovskyError naming ``option`` when ``output`` is one of the bake directory's own files
+    (anything in ``images/``, ``sdl/``, ``logs/``, or its manifest, lock or marker): an output
+    never replaces a basis image or what the bake needs."""
+    bake = Path(bake_dir).resolve()
+    out = Path(output).resolve()
+    own = [bake / name for name in BAKE_FOLDERS]
+    if out in [bake / name for name in BAKE_FILES] or out in own or any(
+            out.is_relative_to(folder) for folder in own):
+        raise PovskyError(f"{option} {output}: that is one of the bake directory {bake}'s own "
+                          f"files ({', '.join(f + '/' for f in BAKE_FOLDERS)}, "
+                          f"{', '.join(BAKE_FILES)}); write the output elsewhere")
+
+
 def light_direction(light: dict) -> list[float] | None:
     """The direction a light dict (``Light.to_dict()``, as records and EXR headers keep it) is
     for: a sky light's first term's, a sun's beam's; None for the others."""

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from povsky import __version__, atomic, images
+from povsky.bake.bakedir import refuse_own_file
 from povsky.bake.context import (
     MANIFEST_FORMAT,
     BakeContext,
@@ -392,6 +393,8 @@ def render_light(scene: Path, options: BakeOptions, light: Light, output: Path |
                  runner: JobRunner | None = None) -> tuple[Path, dict]:
     """``povsky render``: one image with the bake's settings; cached like basis images."""
     ctx = prepare(scene, options)
+    if output is not None:
+        refuse_own_file(ctx.directory, output)
     lock = acquire_lock(ctx.directory)
     try:
         (record,), timings = ensure_images(ctx, [light], runner, what="direct render")

@@ -12,6 +12,7 @@ import contextlib
 import functools
 import hashlib
 import json
+import os
 import re
 import weakref
 from collections.abc import Iterator
@@ -21,8 +22,9 @@ from pathlib import Path
 import numpy as np
 from filelock import FileLock, Timeout
 
+from povsky import atomic
 from povsky.atomic import read_limited
-from povsky.bake.bakedir import light_direction
+from povsky.bake.bakedir import BAKE_FILES, BAKE_FOLDERS, MARKER, light_direction
 from povsky.daylight.frames import SceneFrame, parse_axis
 from povsky.errors import PovskyError
 from povsky.pov.analysis import SceneAnalysis
@@ -87,6 +89,8 @@ class BakeOptions:
     shared_fs: bool = False
     #: sky domes (povsky.pov.domes) kept as the scene has them, as FILE:LINE (--keep-dome)
     keep_dome: tuple[str, ...] = ()
+    #: bake into a directory that holds a finished bake of another scene (--force)
+    force: bool = False
 
     @property
     def direction_set(self) -> str:
@@ -286,6 +290,11 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
     # nothing is written into the bake directory before its lock is held: a second bake of
     # another scene into it must not replace the SDL a running bake renders from
     hold = LockHold(directory)
+    try:
+        check_same_scene(directory, scene, options.force)
+    except PovskyError:
+        hold.release()
+        raise
     # sky domes: povsky's sky takes their place, as it takes the sky_sphere's (domes.py)
     domes = find_domes(analysis, options.keep_dome, up=tuple(float(v) for v in frame.up))
     check_sky_reachable(analysis, domes)
@@ -394,14 +403,91 @@ def locked(directory: Path) -> Iterator[None]:
 _HELD: dict[Path, FileLock] = {}
 
 
+#: The partial files a killed render leaves in ``images/`` (povsky.bake.baker: a render's
+#: ``<key>.partial.exr``, a batch's ``batch_<hash>.partial-<frame>.exr``, POV-Ray's trace
+#: state): the clean-up removes these names and nothing else.
+_PARTIAL = re.compile(r"(batch_)?[0-9a-f]{16}\.partial(-\d*)?\.(exr|pov-state)")
+
+
+def _bake_dir_problem(directory: Path) -> str | None:
+    """Why povsky must not bake into ``directory`` (None: it may).  It may when the folder is
+    new or empty, or povsky's own: its marker, a povsky manifest, or (a bake killed before
+    markers) a lock and only povsky's names.  Its own folders must be real folders."""
+    if not directory.exists():
+        return None
+    if not directory.is_dir():
+        return f"{directory} is a file, not a folder"
+    for name in BAKE_FOLDERS:
+        path = directory / name
+        if path.is_symlink():
+            return (f"{path} is a symbolic link (to {os.readlink(path)}); povsky writes its "
+                    "bake only into real folders of the bake directory: remove the link")
+        if path.exists() and not path.is_dir():
+            return (f"{path} is a file, not the folder povsky keeps its {name} in: move it "
+                    "away")
+    for name in BAKE_FILES:
+        path = directory / name
+        if path.is_symlink() or (path.exists() and not path.is_file()):
+            return f"{path} is not a plain file as povsky writes it: move it away"
+    names = sorted(p.name for p in directory.iterdir())
+    if not names or MARKER in names:
+        return None
+    if _povsky_manifest(directory / "manifest.json"):
+        return None
+    if "lock" in names and set(names) <= {*BAKE_FOLDERS, *BAKE_FILES}:
+        return None
+    foreign = [n + ("/" if (directory / n).is_dir() else "") for n in names]
+    listed = ", ".join(foreign[:4]) + (f" and {len(foreign) - 4} more" if len(foreign) > 4
+                                       else "")
+    return (f"{directory} is not a povsky bake directory: it holds {listed} and no povsky "
+            "manifest; povsky bakes only into a new or empty folder or its own bake "
+            "directory (it would overwrite or delete files there)")
+
+
+def _povsky_manifest(path: Path) -> bool:
+    """True when ``path`` is a manifest povsky wrote (format 1, a povsky version)."""
+    try:
+        data = json.loads(read_limited(path, "manifest", RECORD_MAX_BYTES * 64))
+    except (PovskyError, ValueError):
+        return False
+    return isinstance(data, dict) and data.get("format") == MANIFEST_FORMAT \
+        and "povsky_version" in data
+
+
+def check_same_scene(directory: Path, scene: Path, force: bool = False) -> None:
+    """PovskyError unless ``force`` when ``directory`` holds a finished bake of a scene other
+    than ``scene``: baking there would silently replace that bake."""
+    try:
+        data = json.loads(read_limited(directory / MANIFEST, "manifest", RECORD_MAX_BYTES * 64))
+        baked = str(data["scene"]["path"])
+    except (PovskyError, ValueError, KeyError, TypeError):
+        return
+    if force or Path(baked) == Path(scene).resolve():
+        return
+    raise PovskyError(f"--out: {directory} holds a finished bake of {baked}, not of "
+                      f"{Path(scene).resolve()}; baking this scene there replaces it: give "
+                      "--force to do so, or choose another --out")
+
+
+def check_bake_dir(directory: Path) -> None:
+    """PovskyError (naming the folder and what to do) unless povsky may bake into it."""
+    problem = _bake_dir_problem(Path(directory))
+    if problem is not None:
+        raise PovskyError(f"--out: {problem}; choose another --out (or move the files)")
+
+
 def acquire_lock(directory: Path) -> FileLock:
     """Take the bake directory's lock now (PovskyError if another process holds it) and, when
     this process did not hold it yet, remove the partial images a killed run left behind.
 
-    The lock is re-entrant within a process: each ``acquire_lock`` is matched by one
-    ``release()`` of the returned lock, and the lock is free when the last one is released.
+    The directory must be povsky's (:func:`check_bake_dir`: new, empty or a bake); it gets
+    its marker.  The lock is re-entrant within a process: each ``acquire_lock`` is matched by
+    one ``release()`` of the returned lock, and the lock is free when the last one is released.
     """
     directory = Path(directory).absolute()
+    held = _HELD.get(directory)
+    if held is None or not held.is_locked:
+        check_bake_dir(directory)
     try:
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -417,8 +503,18 @@ def acquire_lock(directory: Path) -> FileLock:
         raise PovskyError(f"{directory}: cannot take the bake's lock "
                           f"({directory / 'lock'}: {exc.strerror or exc})") from None
     if first:  # partial renders of a run that was killed (nothing else writes here now)
-        for stale in (directory / "images").glob("*.partial*"):
-            stale.unlink(missing_ok=True)
+        if not (directory / MARKER).exists():
+            try:
+                atomic.write_text(directory / MARKER, "povsky bake directory\n")
+            except PovskyError:
+                lock.release()
+                raise
+        images = directory / "images"
+        stale = [e for e in os.scandir(images) if _PARTIAL.fullmatch(e.name)] \
+            if images.is_dir() else []
+        for entry in stale:
+            with contextlib.suppress(OSError):
+                os.unlink(entry.path)
     return lock
 
 

@@ -132,6 +132,8 @@ def bake_options(func):
         click.option("-L", "--library-path", "library_paths", multiple=True,
                      type=click.Path(path_type=Path), help="Extra include path (like +L)."),
         keep_dome_option(),
+        click.option("--force", is_flag=True,
+                     help="Bake into a --out that holds a finished bake of another scene."),
         click.option("--quiet", is_flag=True, help="No progress bars."),
     ]
     return farm_options(functools.reduce(lambda f, option: option(f), reversed(options), func))
@@ -170,7 +172,8 @@ def farm(options, scheduler: str | None, shared_fs: bool):
 
 def make_bake_options(size, quality, radiosity, supersample, order, directions, fit, sky_model,
                       overcast, out_dir, jobs, lights, north, up, library_paths, quiet,
-                      scene_sun="replace", scheduler=None, shared_fs=False, keep_dome=()):
+                      scene_sun="replace", scheduler=None, shared_fs=False, keep_dome=(),
+                      force=False):
     from povsky.bake.context import BakeOptions, parse_size
     from povsky.pov.quality import get_quality
 
@@ -183,13 +186,15 @@ def make_bake_options(size, quality, radiosity, supersample, order, directions, 
                           order=order, directions=directions, fit=fit, sky=sky_model,
                           overcast=overcast, lights=lights, scene_sun=scene_sun, north=north,
                           up=up, jobs=jobs, library_paths=_folders(library_paths), out=out_dir,
-                          quiet=quiet, **({"keep_dome": tuple(keep_dome)} if keep_dome else {}))
+                          quiet=quiet, force=force,
+                          **({"keep_dome": tuple(keep_dome)} if keep_dome else {}))
     return farm(options, scheduler, shared_fs)
 
 
 _BAKE_KEYS = ("size", "quality", "radiosity", "supersample", "order", "directions", "fit",
               "sky_model", "overcast", "out_dir", "jobs", "lights", "north", "up",
-              "library_paths", "quiet", "scene_sun", "scheduler", "shared_fs", "keep_dome")
+              "library_paths", "quiet", "scene_sun", "scheduler", "shared_fs", "keep_dome",
+              "force")
 
 
 def _split_bake_kwargs(kwargs: dict) -> dict:

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from povsky.bake.bakedir import Bake
+from povsky.bake.bakedir import Bake, refuse_own_file
 from povsky.compose.compositor import (
     LUMA,
     NOISE_FLOOR,
@@ -168,6 +168,7 @@ def still(
     ext = out.suffix.lower()
     if ext not in (".png", ".exr"):
         raise PovskyError(f"{out}: a still must be .png or .exr")
+    refuse_own_file(bake.path, out)
     s, bval, t = _sun_input(sun, b)
     if not (0.0 <= bval <= 1.0):
         raise PovskyError(f"cloudiness b = {bval} is outside [0, 1] (1 = clear, 0 = overcast)")
@@ -253,9 +254,11 @@ def animate(
     out = Path(out_mp4)
     if out.suffix.lower() != ".mp4":
         raise PovskyError(f"{out}: the video output must end in .mp4")
+    refuse_own_file(bake.path, out)
     tm = ToneMapper(tonemap)
     fdir = Path(frames_dir) if frames_dir is not None else None
     if fdir is not None:
+        refuse_own_file(bake.path, fdir, "--frames-dir")
         try:
             fdir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
