@@ -116,26 +116,32 @@ def remove_stale_temps(dest: str | os.PathLike) -> list[Path]:
     return removed
 
 
+def _from_echo(exc: BaseException) -> bool:
+    """True when ``exc`` was raised writing a standard stream (``click.echo``, innermost)."""
+    tb = exc.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    code = tb.tb_frame.f_code if tb is not None else None
+    return code is not None and code.co_name == "echo" and "click" in code.co_filename
+
+
 def stdout_failure(exc: OSError) -> str | None:
-    """The one-line message when ``exc`` came from writing the standard output (a full disk,
-    ``/dev/full``), after pointing the standard output at ``/dev/null`` so that nothing
-    fails again at exit; None for an error that is not the standard output's."""
+    """The one-line message for an ``OSError`` no other part of povsky turned into a
+    PovskyError: the standard output could not be written (a full disk, ``/dev/full``; the
+    standard output is then pointed at ``/dev/null`` so nothing fails again at exit), or a
+    full disk (or another :func:`disk_error`) under another file.  None for other errors."""
     import sys
 
-    broken = False
-    try:
-        sys.stdout.flush()
-    except OSError:
-        broken = True
-    if not broken and not (exc.filename is None and exc.errno in _DISK_ERRORS):
-        return None
-    with contextlib.suppress(OSError, ValueError, AttributeError):
-        null = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(null, sys.stdout.fileno())
-        os.close(null)
-    error = disk_error("the standard output", exc)
-    return str(error) if error is not None else (
-        f"cannot write the standard output ({exc.strerror or exc})")
+    if _from_echo(exc):
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            null = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(null, sys.stdout.fileno())
+            os.close(null)
+        error = disk_error("the standard output", exc)
+        return str(error) if error is not None else (
+            f"cannot write the standard output ({exc.strerror or exc})")
+    error = disk_error(exc.filename or "a file", exc)
+    return None if error is None else str(error)
 
 
 @contextlib.contextmanager

@@ -230,6 +230,22 @@ def _remove_partials(ctx: BakeContext, job: RenderJob, group: Sequence) -> None:
         path.with_suffix(".pov-state").unlink(missing_ok=True)  # POV-Ray's trace state
 
 
+#: What POV-Ray 3.7 says when it cannot write its output (on a full disk: "Cannot access
+#: data in file", then "Frontend halted render").
+_WRITE_FAILURES = ("Cannot access data in file", "No space left on device",
+                   "Cannot write", "Frontend halted render")
+
+
+def _disk_full_failure(ctx: BakeContext, log: str) -> bool:
+    """True when a failed render failed writing its image because the disk is full: POV-Ray
+    says it could not write, and the bake's disk has less room than such an image needs."""
+    if not any(marker in log for marker in _WRITE_FAILURES):
+        return False
+    width, height = ctx.options.size
+    factor = ctx.options.quality.supersample
+    return atomic.disk_full(ctx.image_dir, max(1 << 20, 2 * 16 * width * height * factor ** 2))
+
+
 def render_failure(ctx: BakeContext, result: RenderResult) -> str:
     """The message for a failed render, naming the user's files and lines, not the copies.
 
@@ -243,6 +259,9 @@ def render_failure(ctx: BakeContext, result: RenderResult) -> str:
     except OSError:
         log = ""
     where = f"\n  full POV-Ray log: {result.job.log}"
+    if _disk_full_failure(ctx, log or result.message):
+        return str(atomic.full_disk_error(
+            result.job.output, f"POV-Ray stopped: {result.job.label} could not be written"))
     if "Parse Error" not in log and "parse error" not in message:
         return f"rendering {result.job.label} failed: {message}{where}"
     own = original_parse_error(ctx.scene, ctx.options.library_paths)
@@ -311,8 +330,9 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
                         if attempt < TRANSIENT_RETRIES and _transient_failure(result):
                             retry.append(result.job.key)
                             continue
+                        message = render_failure(ctx, result)  # before the partials go
                         _remove_partials(ctx, result.job, jobs[result.job.key][1])
-                        raise PovskyError(render_failure(ctx, result))
+                        raise PovskyError(message)
                     group = jobs[result.job.key][1]
                     outputs = ([result.job.output] if len(group) == 1 else
                                _batch_outputs(ctx, result.job.key, len(group)))
