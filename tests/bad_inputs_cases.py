@@ -114,6 +114,9 @@ CASES: list[Case] = [
         ("render zero jobs", "--sun 180,30 --jobs 0", "--jobs"),
         ("render missing sun", "", "--sun"),
         ("render library path is a file", "--sun 180,30 -L {notes}", "-L"),
+        ("render size above the limit", "--sun 180,30 --size 20000x20000", "16384"),
+        ("render size times supersample above the limit",
+         "--sun 180,30 --size 16384x16384 --supersample 8", "--supersample"),
     ]),
     *_cases("render", "", [
         ("render missing scene", "{tmp}/missing.pov --sun 180,30 -o {tmp}/r.exr " + TINY,
@@ -141,6 +144,15 @@ CASES: list[Case] = [
         ("bake missing library path", "{scene} -L {tmp}/nowhere " + TINY, "-L"),
         ("bake rewritten scene too large", "{scene} " + TINY, "scene.pov", "efbig-scene"),
         ("bake disk full", "{scene} " + TINY, "scene.pov", "enospc"),
+        ("bake out holds a user's files", "{scene} --out {userdir} " + TINY, "userdir"),
+        ("bake out has a file named images", "{scene} --out {images_file} " + TINY,
+         "images"),
+        ("bake out has a file named logs", "{scene} --out {logs_file} " + TINY, "logs"),
+        ("bake out has images as a symlink", "{scene} --out {images_link} " + TINY,
+         "symbolic link"),
+        ("bake out holds another scene's bake", "{scene} --out {bake} " + TINY, "--force"),
+        ("bake size needs more memory than the machine",
+         "{scene} --size 16384x16384 --quiet", "--size"),
     ]),
     *_cases("plan", "{scene}", [
         ("plan step nan", "--step nan " + TINY, "--step"),
@@ -154,6 +166,8 @@ CASES: list[Case] = [
         ("plan cloudiness folder", "--cloudiness {folder} " + TINY, "--cloudiness"),
         ("plan sun tolerance inf", "--sun-tolerance inf " + TINY, "--sun-tolerance"),
         ("plan order and tolerance", "--order 2 --tolerance 0.1 " + TINY, "--order"),
+        ("plan full basis needs more memory than the machine",
+         "--size 16384x16384 --full --quiet", "--size"),
     ]),
     *_cases("plan", "", [
         ("plan missing scene", "{tmp}/missing.pov " + TINY, "missing.pov"),
@@ -175,6 +189,8 @@ CASES: list[Case] = [
         ("weights cloudiness empty", "--cloudiness ''", "--cloudiness"),
         ("weights lamps nan", "--lamps nan", "--lamps"),
         ("weights lamps negative", "--lamps -1", "--lamps"),
+        ("weights cloudiness from /dev/zero", "--cloudiness /dev/zero", "/dev/zero"),
+        ("weights cloudiness file too large", "--cloudiness {huge}", "huge.csv"),
     ]),
     *_cases("weights", "", [
         ("weights missing bake", "{tmp}/nobake", "nobake"),
@@ -211,6 +227,10 @@ CASES: list[Case] = [
         ("still file too large", "--sun 180,30 -o {tmp}/o.exr", "o.exr", "efbig"),
         ("still read-only file system", "--sun 180,30 -o {tmp}/o.png", "o.png", "erofs"),
         ("still folder not writable", "--sun 180,30 -o {tmp}/o.png", "o.png", "eacces"),
+        ("still output replaces a basis image", "--sun 180,30 -o {bake}/images/sky00.exr",
+         "sky00.exr"),
+        ("still output over the bake's manifest", "--sun 180,30 -o {bake}/manifest.json",
+         "manifest.json"),
     ]),
     *_cases("still", "", [
         ("still missing bake", "{tmp}/nobake --sun 180,30 -o {tmp}/o.png", "nobake"),
@@ -227,6 +247,12 @@ CASES: list[Case] = [
          "--frames-dir"),
         ("animate full with a bake", "--full -o {tmp}/day.mp4", "--full"),
         ("animate disk full", "-o {tmp}/day.mp4", "day.mp4", "enospc"),
+        ("animate fps huge", "--fps 1000000 -o {tmp}/day.mp4", "--fps"),
+        ("animate fps tiny", "--fps 1e-300 -o {tmp}/day.mp4", "--fps"),
+        ("animate fps 1e300", "--fps 1e300 -o {tmp}/day.mp4", "--fps"),
+        ("animate output into the bake's images", "-o {bake}/images/day.mp4", "-o"),
+        ("animate frames dir in the bake's images", "--frames-dir {bake}/images "
+         "-o {tmp}/day.mp4", "--frames-dir"),
     ]),
     *_cases("animate", "", [
         ("animate missing scene", "{tmp}/missing.pov -o {tmp}/day.mp4 " + TINY, "missing.pov"),
@@ -262,10 +288,29 @@ def make_workspace(root: Path) -> dict[str, str]:
     (root / "latin1.csv").write_bytes("time,b\n08:00,0.5\n# caf\xe9\n".encode("latin-1"))
     (root / "nan.csv").write_text("time,b\n08:00,nan\n09:00,0.5\n")
     (root / "b.csv").write_text("time,b\n08:00,0.5\n16:00,1\n")
+    with open(root / "huge.csv", "wb") as handle:  # sparse: 100 MB that take no disk
+        handle.truncate(100 << 20)
+    user = root / "userdir"  # a user's folder: nothing of povsky's
+    (user / "Documents").mkdir(parents=True)
+    (user / "sdl").mkdir()
+    (user / "images").mkdir()
+    (user / "notes.txt").write_text("my notes\n")
+    (user / "manifest.json").write_text('{"my": "own manifest"}\n')
+    (user / "sdl" / "room.pov").write_text("// mine\n")
+    (user / "images" / "thesis.partial.docx").write_text("three years of work\n")
+    for name in ("images", "logs"):  # a file where povsky keeps a folder
+        (root / f"{name}_file").mkdir()
+        (root / f"{name}_file" / name).write_text("a file\n")
+    (root / "images_link").mkdir()
+    (root / "elsewhere").mkdir()
+    (root / "images_link" / "images").symlink_to(root / "elsewhere")
     return {"tmp": str(root), "bake": str(bake), "scene": str(root / "scene.pov"),
             "folder": str(root / "folder"), "notes": str(root / "notes.txt"),
             "binary": str(root / "random.bin"), "latin1": str(root / "latin1.csv"),
-            "nan_csv": str(root / "nan.csv"), "csv": str(root / "b.csv")}
+            "nan_csv": str(root / "nan.csv"), "csv": str(root / "b.csv"),
+            "huge": str(root / "huge.csv"), "userdir": str(user),
+            "images_file": str(root / "images_file"), "logs_file": str(root / "logs_file"),
+            "images_link": str(root / "images_link")}
 
 
 # --------------------------------------------------------------------------------------------

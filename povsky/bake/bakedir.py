@@ -456,9 +456,10 @@ def _named_file(entry: dict, where: str) -> Path:
     (no other folder, no path out of the bake directory)."""
     key, file = entry.get("key"), entry.get("file")
     if not isinstance(key, str) or not _KEY.fullmatch(key) or file != f"images/{key}.exr":
+        own = f"images/{key}.exr" if isinstance(key, str) and _KEY.fullmatch(key) else (
+            "images/<its key>.exr")
         raise PovskyError(f"{where}: names {file!r}, but an image of this bake can only be "
-                          f"images/<its key>.exr (key {key!r}): the manifest was changed; "
-                          f"{_RERUN}")
+                          f"its own {own}: the manifest was changed; {_RERUN}")
     return Path(file)
 
 

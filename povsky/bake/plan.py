@@ -479,7 +479,9 @@ def _make_sky_plan(
     visibility = None
     pilot = None
 
-    if full or request is None:
+    if full or request is None:  # the complete basis: its memory is known before the probe
+        check_memory(ctx.options.size, _full_basis_count(ctx, ctx.options.order)
+                     + int(ctx.has_constant))
         if probe:
             lock = acquire_lock(ctx.directory)
             try:
