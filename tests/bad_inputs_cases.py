@@ -10,7 +10,10 @@ take a scene a tiny one, and every case asks for tiny images in case a check is 
 Placeholders in the command lines: ``{tmp}`` the work folder, ``{bake}`` the synthetic bake,
 ``{scene}`` a tiny scene, ``{folder}`` a folder, ``{notes}`` a plain text file, ``{binary}``
 random bytes, ``{latin1}`` a CSV that is not UTF-8, ``{nan_csv}`` a CSV with b = nan,
-``{csv}`` a good ``time,b`` CSV.  A case's ``fault`` names a failure injected while it runs
+``{csv}`` a good ``time,b`` CSV, ``{huge}`` a 100 MB (sparse) file, ``{userdir}`` a folder of
+the user's (notes, a manifest and ``sdl/room.pov`` of their own), ``{images_file}`` and
+``{logs_file}`` folders with a file named ``images`` / ``logs``, ``{images_link}`` one whose
+``images`` is a symbolic link.  A case's ``fault`` names a failure injected while it runs
 (:data:`FAULTS`: a full disk, a file too large, a read-only file system...).
 """
 
@@ -229,8 +232,8 @@ CASES: list[Case] = [
         ("still folder not writable", "--sun 180,30 -o {tmp}/o.png", "o.png", "eacces"),
         ("still output replaces a basis image", "--sun 180,30 -o {bake}/images/sky00.exr",
          "sky00.exr"),
-        ("still output over the bake's manifest", "--sun 180,30 -o {bake}/manifest.json",
-         "manifest.json"),
+        ("still output into the bake's sdl folder", "--sun 180,30 -o {bake}/sdl/o.png",
+         "sdl/o.png"),
     ]),
     *_cases("still", "", [
         ("still missing bake", "{tmp}/nobake --sun 180,30 -o {tmp}/o.png", "nobake"),

@@ -416,19 +416,21 @@ def _bake_dir_problem(directory: Path) -> str | None:
     if not directory.exists():
         return None
     if not directory.is_dir():
-        return f"{directory} is a file, not a folder"
+        return f"{directory} is a file, not a folder: choose another --out"
     for name in BAKE_FOLDERS:
         path = directory / name
         if path.is_symlink():
             return (f"{path} is a symbolic link (to {os.readlink(path)}); povsky writes its "
-                    "bake only into real folders of the bake directory: remove the link")
+                    "bake only into real folders of the bake directory: remove the link or "
+                    "choose another --out")
         if path.exists() and not path.is_dir():
             return (f"{path} is a file, not the folder povsky keeps its {name} in: move it "
-                    "away")
+                    "away or choose another --out")
     for name in BAKE_FILES:
         path = directory / name
         if path.is_symlink() or (path.exists() and not path.is_file()):
-            return f"{path} is not a plain file as povsky writes it: move it away"
+            return (f"{path} is not a plain file as povsky writes it: move it away or choose "
+                    "another --out")
     names = sorted(p.name for p in directory.iterdir())
     if not names or MARKER in names:
         return None
@@ -441,7 +443,7 @@ def _bake_dir_problem(directory: Path) -> str | None:
                                        else "")
     return (f"{directory} is not a povsky bake directory: it holds {listed} and no povsky "
             "manifest; povsky bakes only into a new or empty folder or its own bake "
-            "directory (it would overwrite or delete files there)")
+            "directory (it would overwrite or delete files there): choose another --out")
 
 
 def _povsky_manifest(path: Path) -> bool:
@@ -473,7 +475,7 @@ def check_bake_dir(directory: Path) -> None:
     """PovskyError (naming the folder and what to do) unless povsky may bake into it."""
     problem = _bake_dir_problem(Path(directory))
     if problem is not None:
-        raise PovskyError(f"--out: {problem}; choose another --out (or move the files)")
+        raise PovskyError(f"--out: {problem}")
 
 
 def acquire_lock(directory: Path) -> FileLock:

@@ -213,11 +213,11 @@ def test_an_entry_pointing_out_of_the_bake_is_refused(bake, tmp_path):
     manifest = _manifest(bake)
     entry = _sky(manifest)[0]
     shutil.copyfile(bake / entry["file"], outside / "foreign.exr")
-    entry["file"] = "../../outside/foreign.exr"
+    entry["file"] = "../outside/foreign.exr"
     _write_manifest(bake, manifest)
     line = _one_error_line(_povsky("still", bake, "--sun", "180,40", "--no-sun", "-o",
                                    tmp_path / "s.png"))
-    assert "../../outside/foreign.exr" in line and f"images/{entry['key']}.exr" in line
+    assert "../outside/foreign.exr" in line and f"images/{entry['key']}.exr" in line
 
 
 def _record(bake: Path, key: str) -> Path:
@@ -239,7 +239,7 @@ def test_a_record_that_is_not_its_images_own_is_rendered_again(bake, clean, tmp_
     elif change == "outside":
         (tmp_path / "outside").mkdir()
         shutil.copyfile(bake / b["file"], tmp_path / "outside" / "foreign.exr")
-        record["file"] = "../../outside/foreign.exr"
+        record["file"] = "../outside/foreign.exr"
         record["sha256"] = other["sha256"]
     else:
         record["direction"] = other["direction"]
