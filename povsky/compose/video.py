@@ -128,7 +128,8 @@ class VideoWriter:
         try:
             self._log = tempfile.TemporaryFile(prefix="povsky-ffmpeg-")  # noqa: SIM115
             self._gen = subprocess.Popen(self._command(), stdin=subprocess.PIPE,
-                                         stdout=subprocess.DEVNULL, stderr=self._log)
+                                         stdout=subprocess.DEVNULL, stderr=self._log,
+                                         start_new_session=True)  # Ctrl-C is povsky's
         except Exception as exc:
             error = self._message("to start for", exc)
             self._fail(exc)
