@@ -365,7 +365,7 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
 
     start = _time.perf_counter()
     check("tonemap", tonemap in ("aces", "hable", "linear"), "aces, hable or linear", tonemap)
-    fps = _s.finite("fps", fps, 1e-3, 1e3)
+    fps = _s.finite("fps", fps, 0.1, 240)
     lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
     source = _scene_path(scene_or_bake)
     with _progress.reporting(progress):

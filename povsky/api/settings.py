@@ -29,7 +29,7 @@ BAKE: dict[str, Any] = {"size": "320x240", "quality": "draft", "radiosity": None
                         "fit": "solid-angle", "sky_model": "cie:12", "overcast": "image",
                         "out": None, "jobs": None, "lights": "keep", "scene_sun": "replace",
                         "north": None, "up": None, "library_paths": (), "keep_dome": (),
-                        "scheduler": None, "shared_fs": False}
+                        "scheduler": None, "shared_fs": False, "force": False}
 #: How a bake is planned for a request (``povsky plan --help``).
 PLAN: dict[str, Any] = {"tolerance": None, "full": False, "key_tolerance": 1e-3,
                         "max_order": 8, "sun": True, "sun_key_spacing": None,
@@ -154,7 +154,7 @@ def bake_options(**settings: Any):
         overcast=s["overcast"], lights=s["lights"], scene_sun=s["scene_sun"], north=s["north"],
         up=s["up"], jobs=s["jobs"], library_paths=folders(s["library_paths"]),
         out=Path(s["out"]) if s["out"] is not None else None,
-        keep_dome=tuple(s["keep_dome"]))
+        keep_dome=tuple(s["keep_dome"]), force=bool(s["force"]))
     return with_farm(replace(options, scheduler=scheduler or None, shared_fs=bool(s["shared_fs"])))
 
 

@@ -12,6 +12,7 @@ import contextlib
 import functools
 import hashlib
 import json
+import os
 import re
 import weakref
 from collections.abc import Iterator
@@ -21,6 +22,10 @@ from pathlib import Path
 import numpy as np
 from filelock import FileLock, Timeout
 
+from povsky import atomic
+from povsky.atomic import read_limited
+from povsky.bake import manifest
+from povsky.bake.bakedir import BAKE_FILES, BAKE_FOLDERS, MARKER, light_direction
 from povsky.bake.manifest import MANIFEST
 from povsky.daylight.frames import SceneFrame, parse_axis
 from povsky.errors import PovskyError
@@ -86,22 +91,48 @@ class BakeOptions:
     shared_fs: bool = False
     #: sky domes (povsky.pov.domes) kept as the scene has them, as FILE:LINE (--keep-dome)
     keep_dome: tuple[str, ...] = ()
+    #: bake into a directory that holds a finished bake of another scene (--force)
+    force: bool = False
 
     @property
     def direction_set(self) -> str:
         return self.directions or ("paper" if self.order == 2 else "optimal")
 
 
+#: The largest image povsky renders, each way, supersampling included (``--size`` times
+#: ``--supersample``): 16384 x 16384 is 3 GB a float image, more than a machine composes often.
+MAX_SIDE = 16384
+
+
 def parse_size(text: str) -> tuple[int, int]:
-    """``WxH`` -> (W, H), a clear error for anything else."""
+    """``WxH`` -> (W, H), a clear error for anything else (naming the limit)."""
     width, sep, height = text.lower().partition("x")
     try:
         size = (int(width), int(height))
     except ValueError:
         size = (0, 0)
-    if not sep or min(size) < 1 or max(size) > 16384:
+    if not sep or min(size) < 1:
         raise PovskyError(f"--size: expected WIDTHxHEIGHT such as 320x240; got {text!r}")
+    if max(size) > MAX_SIDE:
+        raise PovskyError(f"--size: {size[0]}x{size[1]} is larger than povsky renders: at most "
+                          f"{MAX_SIDE} pixels each way")
     return size
+
+
+def check_render_size(options: BakeOptions) -> None:
+    """PovskyError naming the options when ``--size`` times ``--supersample`` is more than
+    :data:`MAX_SIDE` pixels each way (POV-Ray would render for hours, then povsky could not
+    hold the image)."""
+    width, height = options.size
+    factor = options.quality.supersample
+    if max(width, height) > MAX_SIDE:
+        raise PovskyError(f"--size: {width}x{height} is larger than povsky renders: at most "
+                          f"{MAX_SIDE} pixels each way")
+    if factor > 1 and max(width, height) * factor > MAX_SIDE:
+        raise PovskyError(f"--size {width}x{height} with supersample {factor} (--supersample "
+                          "or --quality) renders "
+                          f"{width * factor}x{height * factor} pixels; povsky renders at most "
+                          f"{MAX_SIDE} each way: lower --size or --supersample")
 
 
 def default_bake_dir(scene: Path) -> Path:
@@ -203,10 +234,15 @@ class BakeContext:
 
     def key(self, light: Light) -> str:
         """The image key: a hash of the light and of everything else that sets its pixels."""
+        return self.key_of(self.styled(light).to_dict())
+
+    def key_of(self, light: dict) -> str:
+        """The key of a light given as its ``to_dict()`` (as an image record keeps it): what
+        :func:`existing_record` recomputes to check a record against its own name."""
         width, height = self.options.size
         data = {
             "sdl_revision": SDL_REVISION,
-            "light": self.styled(light).to_dict(),
+            "light": light,
             "frame": {"up": self.frame.up.tolist(), "north": self.frame.north.tolist(),
                       "east": self.frame.east.tolist()},
             "quality": self.options.quality.as_dict() | {"name": None},
@@ -245,6 +281,7 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
         raise PovskyError(f"{scene} is a folder, not a scene file: give the .pov file")
     if not scene.is_file():
         raise PovskyError(f"{scene}: no such scene file")
+    check_render_size(options)
     analysis = analyze(scene, options.library_paths)
     refused = write_refusal(analysis)  # before anything is written or rendered
     if refused is not None:
@@ -260,6 +297,11 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
     # nothing is written into the bake directory before its lock is held: a second bake of
     # another scene into it must not replace the SDL a running bake renders from
     hold = LockHold(directory)
+    try:
+        check_same_scene(directory, scene, options.force)
+    except PovskyError:
+        hold.release()
+        raise
     # sky domes: povsky's sky takes their place, as it takes the sky_sphere's (domes.py)
     domes = find_domes(analysis, options.keep_dome, up=tuple(float(v) for v in frame.up))
     check_sky_reachable(analysis, domes)
@@ -317,18 +359,56 @@ def constant_lights(ctx: BakeContext) -> list[Light]:
     return [constant_light()] if ctx.has_constant else []
 
 
-def existing_record(ctx: BakeContext, key: str) -> dict | None:
-    """The record of a finished image, if its file is there and intact."""
-    try:
-        record = json.loads(ctx.record_path(key).read_text())
-        path = ctx.directory / record["file"]
-        if (record["key"] == key and path.is_file()
-                and sha256_file(path) == record["sha256"]):
-            return record
-    except (OSError, ValueError, KeyError, TypeError):
-        pass
+#: The largest image record (``images/<key>.json``) read; real ones are ~2 KB.
+RECORD_MAX_BYTES = 1 << 20
+
+
+def image_file(key: str) -> str:
+    """The one file name an image record may name: ``images/<key>.exr``."""
+    return f"images/{key}.exr"
+
+
+def record_problem(ctx: BakeContext, key: str, record: dict) -> str | None:
+    """Why ``record`` is not the record of image ``key`` under ``ctx``, or None when it is:
+    it must name ``images/<key>.exr`` and nothing else, its key must be the hash of its
+    light and this bake's settings (recomputed), its kind and direction must be its light's,
+    and the file must be intact and carry the key."""
+    from povsky.images import read_exr_header
+
+    if record.get("key") != key:
+        return f"its key {record.get('key')!r} is not {key}"
+    if record.get("file") != image_file(key):
+        return f"it names {record.get('file')!r}, not {image_file(key)}"
+    light = record["light"]
+    if ctx.key_of(light) != key:
+        return "its light and this bake's settings hash to another key"
+    if record.get("kind") != light.get("kind"):
+        return f"its kind {record.get('kind')!r} is not its light's {light.get('kind')!r}"
+    direction = record.get("direction")
+    if (None if direction is None else [float(v) for v in direction]) != light_direction(light):
+        return "its direction is not its light's"
+    path = ctx.directory / image_file(key)
+    if path.is_symlink() or not path.is_file():
+        return f"{path} is missing"
+    if sha256_file(path) != record.get("sha256"):
+        return f"{path} is not the file it recorded"
+    if read_exr_header(path).metadata.get("povsky:key", key) != key:
+        return f"{path} is another image's"
     return None
 
+
+def existing_record(ctx: BakeContext, key: str) -> dict | None:
+    """The record of a finished image, if it is this key's own (:func:`record_problem`) and
+    its file is there and intact; else None (the image is rendered again)."""
+    try:
+        record = json.loads(read_limited(ctx.record_path(key), "an image record",
+                                         RECORD_MAX_BYTES))
+        if record_problem(ctx, key, record) is None:
+            return record
+    except (OSError, ValueError, KeyError, TypeError, IndexError, AttributeError,
+            PovskyError):
+        pass
+    return None
 
 
 @contextlib.contextmanager
@@ -346,14 +426,88 @@ def locked(directory: Path) -> Iterator[None]:
 _HELD: dict[Path, FileLock] = {}
 
 
+#: The partial files a killed render leaves in ``images/`` (povsky.bake.baker: a render's
+#: ``<key>.partial.exr``, a batch's ``batch_<hash>.partial-<frame>.exr``, POV-Ray's trace
+#: state): the clean-up removes these names and nothing else.
+_PARTIAL = re.compile(r"(batch_)?[0-9a-f]{16}\.partial(-\d*)?\.(exr|pov-state)")
+
+
+def _bake_dir_problem(directory: Path) -> str | None:
+    """Why povsky must not bake into ``directory`` (None: it may).  It may when the folder is
+    new or empty, or povsky's own: its marker, a povsky manifest, or (a bake killed before
+    markers) a lock and only povsky's names.  Its own folders must be real folders."""
+    if not directory.exists():
+        return None
+    if not directory.is_dir():
+        return f"{directory} is a file, not a folder: choose another --out"
+    for name in BAKE_FOLDERS:
+        path = directory / name
+        if path.is_symlink():
+            return (f"{path} is a symbolic link (to {os.readlink(path)}); povsky writes its "
+                    "bake only into real folders of the bake directory: remove the link or "
+                    "choose another --out")
+        if path.exists() and not path.is_dir():
+            return (f"{path} is a file, not the folder povsky keeps its {name} in: move it "
+                    "away or choose another --out")
+    for name in BAKE_FILES:
+        path = directory / name
+        if path.is_symlink() or (path.exists() and not path.is_file()):
+            return (f"{path} is not a plain file as povsky writes it: move it away or choose "
+                    "another --out")
+    names = sorted(p.name for p in directory.iterdir())
+    if not names or MARKER in names:
+        return None
+    if _povsky_manifest(directory / "manifest.json"):
+        return None
+    if "lock" in names and set(names) <= {*BAKE_FOLDERS, *BAKE_FILES}:
+        return None
+    foreign = [n + ("/" if (directory / n).is_dir() else "") for n in names]
+    listed = ", ".join(foreign[:4]) + (f" and {len(foreign) - 4} more" if len(foreign) > 4
+                                       else "")
+    return (f"{directory} is not a povsky bake directory: it holds {listed} and no povsky "
+            "manifest; povsky bakes only into a new or empty folder or its own bake "
+            "directory (it would overwrite or delete files there): choose another --out")
+
+
+def _povsky_manifest(path: Path) -> bool:
+    """True when ``path`` is a manifest povsky wrote (a valid one, with a povsky version)."""
+    data = manifest.read_if_valid(path.parent) if path.name == MANIFEST else None
+    return data is not None and "povsky_version" in data
+
+
+def check_same_scene(directory: Path, scene: Path, force: bool = False) -> None:
+    """PovskyError unless ``force`` when ``directory`` holds a finished bake of a scene other
+    than ``scene``: baking there would silently replace that bake."""
+    try:
+        baked = str((manifest.section(directory, "scene") or {})["path"])
+    except (KeyError, TypeError):
+        return
+    if force or Path(baked) == Path(scene).resolve():
+        return
+    raise PovskyError(f"--out: {directory} holds a finished bake of {baked}, not of "
+                      f"{Path(scene).resolve()}; baking this scene there replaces it: give "
+                      "--force to do so, or choose another --out")
+
+
+def check_bake_dir(directory: Path) -> None:
+    """PovskyError (naming the folder and what to do) unless povsky may bake into it."""
+    problem = _bake_dir_problem(Path(directory))
+    if problem is not None:
+        raise PovskyError(f"--out: {problem}")
+
+
 def acquire_lock(directory: Path) -> FileLock:
     """Take the bake directory's lock now (PovskyError if another process holds it) and, when
     this process did not hold it yet, remove the partial images a killed run left behind.
 
-    The lock is re-entrant within a process: each ``acquire_lock`` is matched by one
-    ``release()`` of the returned lock, and the lock is free when the last one is released.
+    The directory must be povsky's (:func:`check_bake_dir`: new, empty or a bake); it gets
+    its marker.  The lock is re-entrant within a process: each ``acquire_lock`` is matched by
+    one ``release()`` of the returned lock, and the lock is free when the last one is released.
     """
     directory = Path(directory).absolute()
+    held = _HELD.get(directory)
+    if held is None or not held.is_locked:
+        check_bake_dir(directory)
     try:
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -369,8 +523,18 @@ def acquire_lock(directory: Path) -> FileLock:
         raise PovskyError(f"{directory}: cannot take the bake's lock "
                           f"({directory / 'lock'}: {exc.strerror or exc})") from None
     if first:  # partial renders of a run that was killed (nothing else writes here now)
-        for stale in (directory / "images").glob("*.partial*"):
-            stale.unlink(missing_ok=True)
+        if not (directory / MARKER).exists():
+            try:
+                atomic.write_text(directory / MARKER, "povsky bake directory\n")
+            except PovskyError:
+                lock.release()
+                raise
+        images = directory / "images"
+        stale = [e for e in os.scandir(images) if _PARTIAL.fullmatch(e.name)] \
+            if images.is_dir() else []
+        for entry in stale:
+            with contextlib.suppress(OSError):
+                os.unlink(entry.path)
     return lock
 
 

@@ -70,14 +70,13 @@ def validate(manifest: object, mpath: Path) -> dict:
 def read(path: str | os.PathLike) -> tuple[Path, dict]:
     """(bake directory, manifest) of a bake directory or its manifest file, validated."""
     bdir, mpath = manifest_path(path)
+    raw = atomic.read_limited(mpath, "the bake's manifest")  # never a /dev/zero read whole
     try:
-        data = json.loads(mpath.read_text(encoding="utf-8"))
+        data = json.loads(raw.decode("utf-8"))
     except json.JSONDecodeError as exc:
         raise PovskyError(f"{mpath}:{exc.lineno}: invalid JSON ({exc.msg}); {RERUN}") from None
-    except UnicodeDecodeError:
-        raise PovskyError(f"{mpath}: not UTF-8 text; {RERUN}") from None
-    except OSError as exc:
-        raise PovskyError(f"cannot read {mpath}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise PovskyError(f"{mpath}: not UTF-8 text (byte {exc.start}); {RERUN}") from None
     return bdir, validate(data, mpath)
 
 

@@ -55,7 +55,7 @@ from povsky.bake.context import (
     existing_record,
     prepare,
 )
-from povsky.bake.estimate import estimate, sun_estimate
+from povsky.bake.estimate import check_memory, estimate, sun_estimate
 from povsky.bake.pilot import (
     DEFAULT_MAX_ORDER,
     FITS,
@@ -367,6 +367,8 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
         raise PovskyError("the sun pass renders the sun of requested frames: give a date and "
                           "a place (--date, --lat, ...) or leave the sun out (--no-sun)")
     plan = _make_sky_plan(scene, options, request, **sky_options)
+    # the sky's images alone may not fit: say so before the sun pilot renders
+    check_memory(plan.ctx.options.size, len(plan.images) + int(plan.ctx.has_constant))
     if sun:
         spacing = DEFAULT_KEY_SPACING if sun_key_spacing is None else float(sun_key_spacing)
         plan.sun = plan_sun(request.suns, request.b, spacing)
@@ -379,6 +381,10 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
         missing_keys = sum(not _record_cached(plan.ctx, plan.ctx.key(t)) for t in total)
         missing_direct = sum(not _record_cached(plan.ctx, plan.ctx.key(d)) for d in direct)
         plan.estimate["sun"] = sun_estimate(plan.ctx, missing_keys, missing_direct)
+    rows = len(plan.images) + int(plan.ctx.has_constant) + (
+        2 * len(plan.sun.key_suns) if plan.sun is not None else 0)
+    plan.estimate["memory"] = check_memory(plan.ctx.options.size, rows,
+                                           plan.sun.n_direct if plan.sun is not None else 0)
     return plan
 
 
@@ -455,7 +461,9 @@ def _make_sky_plan(
     visibility = None
     pilot = None
 
-    if full or request is None:
+    if full or request is None:  # the complete basis: its memory is known before the probe
+        check_memory(ctx.options.size, _full_basis_count(ctx, ctx.options.order)
+                     + int(ctx.has_constant))
         if probe:
             lock = acquire_lock(ctx.directory)
             try:

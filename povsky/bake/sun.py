@@ -166,7 +166,13 @@ def _entry(record: dict) -> dict:
 
 def _intact(ctx: BakeContext, entries: list[dict]) -> list[dict]:
     """The entries of an earlier sun section whose images are still there, unchanged."""
-    return [e for e in entries if existing_record(ctx, e["key"]) is not None]
+    out = []
+    for e in entries:  # the entry as its record has it: never a file the record does not name
+        record = existing_record(ctx, e["key"])
+        if record is not None and e.get("file") == record["file"] \
+                and e.get("sha256") == record["sha256"]:
+            out.append(e)
+    return out
 
 
 def bake_sun(ctx: BakeContext, plan: SunPlan, previous: dict | None = None,

@@ -20,6 +20,7 @@ from povsky.cli.options import (
     _Command,
     _fail_cleanly,
     _Finite,
+    _Group,
     bake_options,
     compose_options,
     day_options,
@@ -30,7 +31,7 @@ from povsky.cli.options import (
 )
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.group(cls=_Group, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(__version__, prog_name="povsky")
 def main():
     """povsky: re-render a POV-Ray scene for any sun and sky from a few basis images."""
@@ -191,7 +192,7 @@ def still(bake_dir, **kwargs):
 @click.argument("scene_or_bake", required=False, type=click.Path(path_type=Path))
 @day_options
 @compose_options
-@click.option("--fps", type=_Finite(1e-3, 1e3), default=12.0, show_default=True)
+@click.option("--fps", type=_Finite(0.1, 240), default=12.0, show_default=True)
 @click.option("--frames-dir", type=click.Path(path_type=Path), default=None,
               help="Also write numbered PNG frames here.")
 @click.option("--show-date", is_flag=True, help="Put the date in the clock label.")

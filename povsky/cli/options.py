@@ -28,6 +28,24 @@ class _Command(click.Command):
             raise
 
 
+class _Group(click.Group):
+    """The ``povsky`` group: a standard output that cannot be written (``> /dev/full``, a full
+    disk) is one line on stderr and exit status 2, not a traceback."""
+
+    def main(self, *args, **kwargs):
+        try:
+            return super().main(*args, **kwargs)
+        except OSError as exc:
+            from povsky.atomic import stdout_failure
+
+            message = stdout_failure(exc)
+            if message is None:
+                raise
+            with contextlib.suppress(OSError):
+                click.echo(f"povsky: error: {message}", err=True)
+            sys.exit(2)
+
+
 class _Finite(click.FloatRange):
     """A number option that refuses nan and inf (and, as a FloatRange, values out of range)."""
 
@@ -139,6 +157,8 @@ def bake_options(func):
         click.option("-L", "--library-path", "library_paths", multiple=True,
                      type=click.Path(path_type=Path), help="Extra include path (like +L)."),
         keep_dome_option(),
+        click.option("--force", is_flag=True,
+                     help="Bake into a --out that holds a finished bake of another scene."),
         click.option("--quiet", is_flag=True, help="No progress bars."),
     ]
     return farm_options(functools.reduce(lambda f, option: option(f), reversed(options), func))
