@@ -3,7 +3,7 @@
 ``BakeOptions.scheduler`` (``--scheduler``, ``POVSKY_SCHEDULER``) sends every render of the
 bake (basis images, the sun pass, pilots, probes, direct renders) to that Dask cluster
 (:class:`povsky.pov.farm.DaskRunner`); one connection per scheduler is kept for the process, so
-files scattered to the workers stay there between the bake's stages.
+files sent to the workers stay there between the bake's stages.
 """
 
 from __future__ import annotations

@@ -8,8 +8,9 @@ becomes one task:
   from its ini (``Input_File_Name``, every ``"string"`` that names a file of the bake's
   ``sdl/`` folder: the wrapper, the light includes, the rewritten scene and its includes) and
   every string that names a file in one of the ini's ``Library_Path`` folders (image maps,
-  height fields, fonts, ``#read`` data).  Each file is ``scatter``-ed once per bake, keyed by
-  its sha256; Dask moves it to a worker once and keeps it there, not once per task.
+  height fields, fonts, ``#read`` data).  Each file is sent once per bake as a task that
+  returns its bytes, keyed by its sha256; Dask moves it to a worker once and keeps it there,
+  not once per task, and runs it again elsewhere when the worker holding it dies.
 * **The worker** lays the files out in a fresh folder like the bake's (``sdl/``, ``images/``,
   ``lib/N/``), runs single-threaded povray there and returns the output files' bytes, their
   sha256 and POV-Ray's log.  The client checks each file's hash before it writes it
@@ -20,9 +21,10 @@ becomes one task:
 * ``shared_fs=True`` sends nothing: workers that see the bake directory at the same path run
   povray in it directly.
 
-Faults are Dask's: a worker that dies mid-render has its task run again elsewhere (the
-scheduler's ``allowed-failures``); a task's files are written by the client only, so a killed
-client leaves at most ``.partial`` files that the next run removes.
+Faults are Dask's: a worker that dies mid-render, or while it holds a file, has its tasks run
+again elsewhere (the scheduler's ``allowed-failures``): nothing waits on a dead worker.  A
+task's files are written by the client only, so a killed client leaves at most ``.partial``
+files that the next run removes.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ import socket
 import subprocess
 import tempfile
 import time
+import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -123,6 +126,11 @@ def render_task(spec: dict, blobs: dict[str, bytes]) -> dict:
             "sha256": {name: _sha256(data) for name, data in outputs.items()}}
 
 
+def file_bytes(data: bytes) -> bytes:
+    """A file's bytes as a task's result (module level: workers import it by name)."""
+    return data
+
+
 def _log_text(stderr: bytes) -> str:
     """POV-Ray's stderr without its progress lines (as the local runner keeps it)."""
     pieces = re.split(r"[\r\n]", stderr.decode("utf-8", "replace"))
@@ -152,10 +160,10 @@ class DaskRunner:
             raise PovskyError("--scheduler needs Dask: pip install 'povsky[farm]' (or "
                               "pip install distributed)") from None
         if client is None:
-            _reachable(address, timeout)
+            _reachable(address)
             try:
                 client = Client(address, timeout=timeout, set_as_default=False)
-            except (OSError, TimeoutError) as exc:
+            except (OSError, TimeoutError) as exc:  # it went away since _reachable
                 raise PovskyError(f"--scheduler {address}: cannot reach the Dask scheduler "
                                   f"({exc}); start one with `dask scheduler` (README)") from None
         self.client = client
@@ -236,11 +244,20 @@ class DaskRunner:
         return bundle
 
     def _scatter(self, path: Path) -> str:
+        """Send ``path``'s bytes to the cluster once per bake, as a task that returns them.
+
+        Not ``Client.scatter``: scattered data lives only on the workers that hold it, and a
+        broadcast scatter replicates to a worker list fixed when it starts, retrying a worker
+        that died meanwhile for ever (the bake hung).  A task's bytes stay in its spec on the
+        scheduler, so when the worker holding them dies the scheduler runs it again on a
+        living one: a dead worker costs a retry, never a hang or a lost file."""
         data = path.read_bytes()
         sha = _sha256(data)
         if sha not in self._blobs:
-            # to every worker (once each): a worker that dies loses no file others need
-            (self._blobs[sha],) = self.client.scatter([data], hash=False, broadcast=True)
+            with warnings.catch_warnings():  # an image map is big; that is its job
+                warnings.filterwarnings("ignore", message=".*[Ll]arge object")
+                self._blobs[sha] = self.client.submit(file_bytes, data, pure=False,
+                                                      key=f"povsky-file-{sha}")
         return sha
 
     def _submit(self, job: RenderJob):
@@ -319,18 +336,33 @@ def _work_dir(job: RenderJob) -> str:
     return rel.as_posix()
 
 
-def _reachable(address: str, timeout: float) -> None:
-    """Fail at once (not after Dask's connect timeout) when nothing listens at ``address``."""
+#: seconds a scheduler has to accept a connection and greet it (a LAN or WAN answers in far
+#: less; an address where nothing answers, e.g. a firewalled host, fails this soon)
+CONNECT_TIMEOUT = 5.0
+
+
+def _reachable(address: str, timeout: float = CONNECT_TIMEOUT) -> None:
+    """Fail in one line within ``timeout`` s (not after Dask's retries, or never: a listener
+    that does not speak Dask's protocol keeps a Dask client waiting for ever) unless a Dask
+    scheduler answers at ``address``: it accepts the connection and greets first."""
     m = re.fullmatch(r"(?:tcp://)?\[?([^\]/]+?)\]?:(\d+)/?", address.strip())
     if m is None:
         raise PovskyError(f"--scheduler {address!r}: expected tcp://HOST:PORT, e.g. "
                           "tcp://127.0.0.1:8786")
+    hint = "start one with `dask scheduler` (README), or check the address"
     try:
-        socket.create_connection((m.group(1), int(m.group(2))), timeout=timeout).close()
+        with socket.create_connection((m.group(1), int(m.group(2))), timeout=timeout) as conn:
+            conn.settimeout(timeout)
+            greeting = conn.recv(1)
+    except TimeoutError:
+        raise PovskyError(f"--scheduler {address}: no Dask scheduler answered within "
+                          f"{timeout:g} s; {hint}") from None
     except OSError as exc:
         raise PovskyError(f"--scheduler {address}: cannot reach the Dask scheduler "
-                          f"({exc.strerror or exc}); start one with `dask scheduler` "
-                          "(README)") from None
+                          f"({exc.strerror or exc}); {hint}") from None
+    if not greeting:
+        raise PovskyError(f"--scheduler {address}: something there closed the connection "
+                          f"without a word: not a Dask scheduler; {hint}")
 
 
 def _task_key(job: RenderJob) -> str:

@@ -77,10 +77,11 @@ def cluster(tmp_path):
             _stop(proc)
 
 
-def _bake(scene: Path, out: Path, *extra: str) -> subprocess.CompletedProcess:
+def _bake(scene: Path, out: Path, *extra: str, timeout: float = 600
+          ) -> subprocess.CompletedProcess:
     cmd = [sys.executable, "-m", "povsky.cli", "bake", str(scene), "--size", "32x24",
            "--quality", "draft", "--order", "2", "--full", "--out", str(out), *extra]
-    return subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
 
 
 def _files(out: Path) -> dict[str, str]:
@@ -113,23 +114,87 @@ def test_cluster_bake_is_byte_identical_to_a_local_bake(tmp_path, cluster):
     assert again.returncode == 0 and "0 rendered" in again.stderr  # a re-run renders nothing
 
 
+def _stalling_povray(folder: Path) -> tuple[Path, Path]:
+    """A POV-Ray for one worker that answers ``--version`` as the real one but, given a render,
+    marks that it started and never finishes: the worker is killed while it holds a task."""
+    marker = folder / "w1-started-a-render"
+    script = folder / "stalling-povray"
+    real = os.environ.get("POVSKY_POVRAY") or "povray"
+    script.write_text("#!/bin/sh\n"
+                      f'case "$1" in --version) exec {real} "$@";; esac\n'
+                      f'touch "{marker}"\nexec sleep 600\n')
+    script.chmod(0o755)
+    return script, marker
+
+
 def test_a_worker_killed_part_way_and_the_bake_completes(tmp_path, cluster):
-    address, workers, _ = cluster
+    """w1 is killed while it renders (its POV-Ray stalls, so the kill always lands mid-task,
+    whatever the machine's speed); the bake finishes on w2 within bounded time."""
+    address, workers, procs = cluster
+    _stop(workers["w1"])
+    script, marker = _stalling_povray(tmp_path)
+    w1 = _worker(address, "w1", os.environ | {"POVSKY_POVRAY": str(script)})
+    procs.append(w1)
+    _wait_workers(address, 2, ("w1", "w2"))
     out = tmp_path / "farm"
-    cmd = [sys.executable, "-m", "povsky.cli", "bake", str(ROOM), "--size", "64x48",
-           "--quality", "draft", "--order", "3", "--full", "--out", str(out),
+    cmd = [sys.executable, "-m", "povsky.cli", "bake", str(ROOM), "--size", "32x24",
+           "--quality", "draft", "--order", "2", "--full", "--out", str(out),
            "--scheduler", address]
-    bake = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 120
-    while time.time() < deadline and not list(out.glob("images/*.json")):
-        time.sleep(0.02)
-    assert bake.poll() is None, "the bake finished before a worker could be killed"
-    os.kill(workers["w1"].pid, signal.SIGKILL)
-    _, err = bake.communicate(timeout=600)
+    bake = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and not marker.exists() and bake.poll() is None:
+            time.sleep(0.02)
+        assert marker.exists() and bake.poll() is None, "w1 was never given a render"
+        os.killpg(w1.pid, signal.SIGKILL)
+        _, err = bake.communicate(timeout=240)  # a hang (e.g. a broadcast to the dead) fails
+    finally:
+        if bake.poll() is None:
+            os.killpg(bake.pid, signal.SIGKILL)
+            bake.wait(timeout=30)
     assert bake.returncode == 0, err
-    local = _bake(ROOM, tmp_path / "local", "--size", "64x48", "--order", "3", "--quiet")
+    local = _bake(ROOM, tmp_path / "local", "--quiet")
     assert local.returncode == 0, local.stderr
     assert _files(out) == _files(tmp_path / "local")
+
+
+def test_a_worker_that_dies_while_files_are_sent_costs_a_retry_not_a_hang(tmp_path, cluster):
+    """w1 stops answering (SIGSTOP: a machine gone without a word) before the first file is
+    sent, then dies (SIGKILL).  Replicating a file to every worker (the old broadcast
+    scatter) retried the dead worker for ever; now the bake finishes on w2."""
+    import threading
+
+    from povsky.bake.baker import ensure_images
+    from povsky.bake.context import BakeOptions, basis_lights, prepare
+    from povsky.pov.quality import get_quality
+
+    address, workers, _ = cluster
+    runner = DaskRunner(address)  # connected and checked while both workers answer
+    options = BakeOptions(size=(16, 12), quality=get_quality("draft"), order=1, quiet=True,
+                          out=tmp_path / "farm")
+    ctx = prepare(ROOM, options)
+    done: dict = {}
+
+    def bake() -> None:
+        try:
+            done["records"] = ensure_images(ctx, basis_lights(ctx), runner)[0]
+        except BaseException as exc:  # reported below
+            done["error"] = exc
+
+    os.kill(workers["w1"].pid, signal.SIGSTOP)
+    thread = threading.Thread(target=bake, daemon=True)
+    try:
+        thread.start()
+        time.sleep(2)  # the client is now sending files / tasks to the frozen w1
+        os.kill(workers["w1"].pid, signal.SIGKILL)
+        thread.join(timeout=180)
+        assert not thread.is_alive(), "the bake hung after a worker died"
+        assert "error" not in done, repr(done.get("error"))
+    finally:
+        runner.close()
+    local_ctx = prepare(ROOM, BakeOptions(**{**options.__dict__, "out": tmp_path / "local"}))
+    local, _ = ensure_images(local_ctx, basis_lights(local_ctx))
+    assert [r["sha256"] for r in done["records"]] == [r["sha256"] for r in local]
 
 
 def test_workers_without_povray_or_with_another_are_refused(tmp_path, cluster):
@@ -176,6 +241,38 @@ def test_a_local_cluster_and_a_missing_scheduler(tmp_path):
     result = _bake(ROOM, tmp_path / "x", "--scheduler", "tcp://127.0.0.1:9")
     assert result.returncode != 0 and "Traceback" not in result.stderr
     assert "cannot reach the Dask scheduler" in result.stderr
+
+
+@pytest.mark.parametrize("kind", ["drops-connections", "never-speaks"])
+def test_a_scheduler_address_that_never_answers_is_one_line_soon(tmp_path, kind):
+    """On 127.0.0.1 only: a listener whose queue is full drops new connections unanswered (as
+    a firewalled host does), or one that accepts and never speaks; one line, in seconds."""
+    import socket
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(0)
+    held = [socket.create_connection(server.getsockname(), timeout=5)]  # fills its queue
+    if kind == "never-speaks":
+        held.append(server)
+        server = socket.socket()
+        server.bind(("127.0.0.1", 0))
+        server.listen(8)
+    port = server.getsockname()[1]
+    try:
+        start = time.monotonic()
+        result = _bake(ROOM, tmp_path / "x", "--scheduler", f"tcp://127.0.0.1:{port}",
+                       timeout=60)  # the old client waited for ever on the silent one
+        seconds = time.monotonic() - start
+    finally:
+        for sock in (server, *held):
+            sock.close()
+    assert result.returncode == 2 and "Traceback" not in result.stderr, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1, lines
+    assert lines[0].startswith("povsky: error: --scheduler tcp://127.0.0.1:"), lines
+    assert "within 5 s" in lines[0] and seconds < 20, (seconds, lines)
+    assert not (tmp_path / "x").exists()
 
 
 def test_the_client_killed_part_way_and_a_rerun_reuses_what_it_wrote(tmp_path, cluster):
