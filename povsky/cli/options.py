@@ -34,6 +34,12 @@ class _Finite(click.FloatRange):
 
     name = "float"
 
+    def _describe_range(self) -> str:
+        """No range in --help when there is none (click would print ``x<=None``)."""
+        if self.min is None and self.max is None:
+            return ""
+        return super()._describe_range()
+
     def convert(self, value, param, ctx):
         number = super().convert(value, param, ctx)
         if not math.isfinite(number):
@@ -226,23 +232,26 @@ def _parse_sun(text: str) -> tuple[float, float]:
     return azimuth, elevation
 
 
-DEFAULT_PLACE = {"lat": 39.95, "lon": -75.19, "tz": "America/New_York"}  # Philadelphia
-
-
 def day_options(func):
     """When and where: date, place, time range, step, cloudiness."""
     options = [
         click.option("--date", default=None, help="Day YYYY-MM-DD (default: today)."),
         click.option("--lat", type=FINITE, default=None,
-                     help="Latitude in degrees, north positive (default 39.95, Philadelphia)."),
+                     help="Latitude in degrees, north positive; with --lon (default: "
+                          "Philadelphia, 39.95)."),
         click.option("--lon", type=FINITE, default=None,
-                     help="Longitude in degrees, east positive (default -75.19)."),
+                     help="Longitude in degrees, east positive; with --lat (default: "
+                          "Philadelphia, -75.19)."),
         click.option("--tz", default=None,
-                     help="Time zone: IANA name or UTC offset (default America/New_York)."),
+                     help="Time zone: IANA name or UTC offset, with --lat/--lon (default: "
+                          "America/New_York for the default place; with --lat/--lon, the "
+                          "longitude's whole-hour UTC offset, without daylight saving time)."),
         click.option("--start", default=None, help="First frame HH:MM (default: sunrise)."),
         click.option("--end", default=None, help="Last frame HH:MM (default: sunset)."),
         click.option("--step", type=FINITE, default=15.0, show_default=True,
-                     help="Minutes between frames."),
+                     help="Minutes between frames, on a grid counted from local midnight "
+                          "(without --start the first frame is the first grid time after "
+                          "sunrise)."),
         click.option("--cloudiness", default="1", show_default=True,
                      help="b in [0,1] (1 clear, 0 overcast) or a CSV of time,b."),
         click.option("--keep-night", is_flag=True,
@@ -257,30 +266,13 @@ _DAY_KEYS = ("date", "lat", "lon", "tz", "start", "end", "step", "cloudiness", "
 
 
 def _timeline(date, lat, lon, tz, start, end, step, cloudiness, keep_night, place, **names):
-    """The request's timeline; ``names`` (start_option, end_option) are the options an
-    error about the start or end names (e.g. ``--time`` for a still)."""
-    import datetime as dt
+    """The request's timeline (the place rule: :mod:`povsky.daylight.place`); ``names``
+    (start_option, end_option) are the options an error about the start or end names."""
+    from povsky.daylight.place import request_timeline
 
-    from povsky.daylight.timeline import build_timeline
-
-    for option, value in (("--date", date), ("--tz", tz)):  # '' is not the default
-        _check(option, value is None or bool(value.strip()), "a value (or leave it out)")
-    defaulted = lat is None and lon is None and tz is None
-    lat = DEFAULT_PLACE["lat"] if lat is None else lat
-    lon = DEFAULT_PLACE["lon"] if lon is None else lon
-    tz = tz or (DEFAULT_PLACE["tz"] if defaulted or lon == DEFAULT_PLACE["lon"] else "UTC")
-    if place is None and defaulted:
-        place = "Philadelphia"
-    try:
-        b: float | str = float(cloudiness)
-    except ValueError:
-        b = cloudiness
-    try:
-        return build_timeline(date or dt.date.today().isoformat(), lat, lon, tz, start, end,
-                              step, b, keep_night, place=place, **names)
-    except UnicodeDecodeError as exc:  # only the CSV is read as text
-        raise PovskyError(f"--cloudiness: {cloudiness} is not UTF-8 text (byte {exc.start}); "
-                          "give a CSV of time,b rows") from None
+    return request_timeline(date, lat, lon, tz, start, end, step, cloudiness, keep_night,
+                            place, say=lambda note: click.echo(f"povsky: note: {note}",
+                                                               err=True), **names)
 
 
 def _day_kwargs(kwargs: dict) -> dict:

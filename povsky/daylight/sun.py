@@ -42,6 +42,7 @@ __all__ = [
     "parse_date",
     "parse_clock",
     "check_location",
+    "check_date",
     "local_datetime",
     "solar_position",
     "sun_vectors",
@@ -73,7 +74,8 @@ def parse_timezone(tz: str | dt.tzinfo) -> dt.tzinfo:
     m = _OFFSET_RE.match(text)
     if m:
         hours, minutes = int(m["h"]), int(m["m"] or 0)
-        if hours > 14 or minutes >= 60 or hours * 60 + minutes > 14 * 60:
+        limit = 14 * 60 if m["sign"] == "+" else 12 * 60
+        if minutes >= 60 or hours * 60 + minutes > limit:
             raise PovskyError(
                 f"--tz: UTC offset {text!r} is out of range; offsets go from -12:00 to +14:00"
             )
@@ -112,11 +114,24 @@ def parse_date(date: str | dt.date, option: str = "--date") -> dt.date:
     if isinstance(date, dt.date):
         return date
     try:
-        return dt.date.fromisoformat(str(date).strip())
+        day = dt.date.fromisoformat(str(date).strip())
     except ValueError:
         raise PovskyError(
             f"{option}: {date!r} is not a valid date; use YYYY-MM-DD, e.g. 2026-06-21"
         ) from None
+    return check_date(day, option)
+
+
+#: the last year of the sun's position model (NREL SPA's Delta T table; pvlib warns after it)
+LAST_YEAR = 3000
+
+
+def check_date(day: dt.date, option: str = "--date") -> dt.date:
+    """``day``, or :class:`PovskyError` naming ``option`` when the sun model does not reach it."""
+    if day.year > LAST_YEAR:
+        raise PovskyError(f"{option}: {day} is after {LAST_YEAR}-12-31, the last year the sun's "
+                          f"position model (NREL SPA) is made for; give an earlier date")
+    return day
 
 
 def parse_clock(text: str | dt.time, option: str = "--time") -> dt.time:
@@ -324,9 +339,14 @@ def sunrise_sunset(
     check_location(latitude, longitude)
     day = parse_date(date)
     zone = parse_timezone(tz)
-    start = _local_midnight(day, zone)
-    stop = _local_midnight(day + dt.timedelta(days=1), zone)
-    t0 = start.astimezone(dt.UTC)
+    try:
+        start = _local_midnight(day, zone)
+        stop = _local_midnight(day + dt.timedelta(days=1), zone)
+        t0 = start.astimezone(dt.UTC)
+    except OverflowError:  # 0001-01-01 east of Greenwich begins before year 1 in UTC
+        raise PovskyError(f"--date: {day} in {timezone_name(zone)} begins before "
+                          "0001-01-01 00:00 UTC, the earliest time povsky can count; give a "
+                          "later date") from None
     span = (stop - start).total_seconds()
     n = int(np.ceil(span / step_seconds)) + 1
     secs = np.minimum(np.arange(n) * float(step_seconds), span)

@@ -105,6 +105,8 @@ class Timeline:
     step_minutes: float
     place: str | None = None
     notes: list[str] = field(default_factory=list)
+    #: what the step did to the day's first frame when no start was given (said at once)
+    step_note: str | None = None
 
     @property
     def tz_name(self) -> str:
@@ -404,9 +406,11 @@ def build_timeline(
             f"{sun_times.transit:%H:%M}). Choose another date or place, or keep night frames"
         )
     step_td = dt.timedelta(minutes=step)
+    grid_from: dt.datetime | None = None  # the day's start that the step's grid moved on
     if t_start is None:
         lo = sun_times.day_start if sun_times.day_start is not None else sun_times.midnight
         t_start = _first_on_grid(lo, sun_times.midnight, step, zone)
+        grid_from = lo
     if t_end is None:
         t_end = sun_times.day_end if sun_times.day_end is not None else sun_times.next_midnight
         if t_end == sun_times.next_midnight:
@@ -417,6 +421,16 @@ def build_timeline(
     # subtract by their wall clocks, which is off by the DST jump on a DST day)
     t0 = t_start.astimezone(dt.UTC)
     t1 = t_end.astimezone(dt.UTC)
+    if t0 > t1 and grid_from is not None:
+        first = "sunrise" if grid_from == sun_times.sunrise else "the day's start"
+        last = (end_option if end is not None else
+                "sunset" if t_end == sun_times.sunset else "the day's end")
+        raise PovskyError(
+            f"--step {step_minutes:g}: frames fall on a {step:g}-minute grid counted from "
+            f"local midnight, and none falls between {first} "
+            f"{grid_from.astimezone(zone):%H:%M} and {last} "
+            f"{t_end.astimezone(zone):%H:%M} on {day}; give a smaller --step, or "
+            f"{start_option} HH:MM for the first frame")
     if t0 > t1:
         a, b_ = t_start.astimezone(zone), t_end.astimezone(zone)
         tag = a.tzname() != b_.tzname() or a.utcoffset() != b_.utcoffset()
@@ -430,6 +444,7 @@ def build_timeline(
     if n > 1_000_000:
         raise PovskyError(f"--step: {step_minutes} minutes gives {n} frames; use a larger step")
     times = [(t0 + i * step_td).astimezone(zone) for i in range(n)]
+    step_note = _step_note(step, grid_from, t_start, sun_times, zone, start_option)
 
     pos = solar_position(times, lat, lon, **spa)
     daylight = pos.true_elevation > HORIZON_DEG
@@ -451,8 +466,26 @@ def build_timeline(
         azimuth=pos.azimuth[keep], elevation=pos.elevation[keep],
         suns=sun_vectors(pos.azimuth[keep], pos.elevation[keep]), b=b,
         daylight=daylight[keep], sun_times=sun_times, step_minutes=step, place=place,
-        notes=notes,
+        notes=notes, step_note=step_note,
     )
+
+
+#: a default start moved this far past the day's start by the step's grid is said
+_GRID_DELAY_NOTE = dt.timedelta(minutes=30)
+
+
+def _step_note(step: float, grid_from: dt.datetime | None, first: dt.datetime,
+               sun_times: DaylightTimes, zone: dt.tzinfo, start_option: str) -> str | None:
+    """What the step did to the day when no start was given and the grid moved the first
+    frame well past sunrise (``None`` otherwise)."""
+    if grid_from is None or first - grid_from < _GRID_DELAY_NOTE:
+        return None
+    what = "sunrise" if grid_from == sun_times.sunrise else "the day's start"
+    delay = (first - grid_from).total_seconds() / 3600.0
+    return (f"--step {step:g}: frames fall on a {step:g}-minute grid counted from local "
+            f"midnight, so the first is {first.astimezone(zone):%H:%M}, {delay:.1f} h after "
+            f"{what} {grid_from.astimezone(zone):%H:%M}; give {start_option} HH:MM to choose "
+            "the first frame")
 
 
 # --------------------------------------------------------------------------------------------

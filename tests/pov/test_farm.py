@@ -145,7 +145,9 @@ def test_a_worker_killed_part_way_and_the_bake_completes(tmp_path, cluster):
         deadline = time.time() + 120
         while time.time() < deadline and not marker.exists() and bake.poll() is None:
             time.sleep(0.02)
-        assert marker.exists() and bake.poll() is None, "w1 was never given a render"
+        if bake.poll() is not None:
+            raise AssertionError(f"the bake ended before w1 rendered: {bake.stderr.read()}")
+        assert marker.exists(), "w1 was never given a render"
         os.killpg(w1.pid, signal.SIGKILL)
         _, err = bake.communicate(timeout=240)  # a hang (e.g. a broadcast to the dead) fails
     finally:
