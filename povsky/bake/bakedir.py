@@ -329,25 +329,27 @@ class Bake:
 
     def sun_weights(self, suns, b) -> np.ndarray:
         """Weights (F, 2K) of :meth:`load_sun_basis`: ``C_f w_fj`` on the totals, minus that
-        on the bare renders (the interpolated bounced light, scaled by the beam).  ``w``: the
-        sun pilot's fitted weights (``pilot.key_weights``, per candidate sun) interpolated
-        along the candidates' path when the bake has them, else linear along the keys."""
-        from povsky.daylight.sunpath import interpolation_weights
-
+        on the bare renders (the interpolated bounced light, scaled by the beam).  ``w``: of
+        the key group (:func:`sun_groups`) whose path the sun lies nearest: its sun pilot's
+        fitted weights (``pilot.key_weights``, per candidate sun) interpolated along the
+        candidates' path when it has them, else linear along its keys."""
         colours = self.beam_colours(suns, b)
         keys = self.sun_keys
         if keys.shape[0] == 0:
             return np.zeros((colours.shape[0], 0))
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
-        pilot = (self.sun or {}).get("pilot") or {}
-        fitted = pilot.get("key_weights")
-        if fitted is not None and np.shape(fitted) == (len(pilot["candidate_suns"]),
-                                                       keys.shape[0]):
-            # the pilot's fitted weights at its candidates, interpolated along their path
-            along, _ = interpolation_weights(pilot["candidate_suns"], suns)
-            w = along @ np.asarray(fitted, dtype=float)
-        else:
-            w, _ = interpolation_weights(keys, suns)
+        w = np.zeros((suns.shape[0], keys.shape[0]))
+        best = np.full(suns.shape[0], np.inf)
+        for group in sun_groups(self.sun or {}):
+            found = group_weights(self.sun or {}, group, suns)
+            if found is None:
+                continue
+            gw, dist = found
+            better = dist < best - 1e-12
+            best[better] = dist[better]
+            w[better] = 0.0
+            if group["keys"]:
+                w[np.ix_(better, group["keys"])] = gw[better]
         cw = colours[:, None] * w
         return np.hstack([cw, -cw])
 
@@ -506,27 +508,71 @@ def load_bake(path: str | os.PathLike, *, verify_pixels: bool = True) -> Bake:
     return bake
 
 
-def sun_reach(section: dict) -> tuple[np.ndarray, float, bool]:
-    """Where the bounced light of a manifest ``sun`` section holds: the path (directions in
-    path order) lit frames must lie near, how near (deg), and whether that path is the sun
-    pilot's candidates (keys it chose with fitted weights, or none because the bounced light
-    is negligible) rather than the keys themselves."""
-    pilot = section.get("pilot") or {}
-    keys = [e["direction"] for e in section.get("indirect", [])]
-    by_pilot = bool((not keys and section.get("bounced_negligible"))
+def sun_groups(section: dict) -> list[dict]:
+    """The bounced light's key groups of a manifest ``sun`` section: one per request that chose
+    keys (a June bake's, then a December bake's into the same directory), each
+    ``{"keys": [indices into indirect], "pilot": its sun pilot or None, "key_spacing_deg",
+    "bounced_negligible"}``.  A section without ``groups`` (one request) is one group."""
+    groups = section.get("groups")
+    if groups is None:
+        groups = [{"keys": list(range(len(section.get("indirect", [])))),
+                   "pilot": section.get("pilot"),
+                   "key_spacing_deg": section.get("key_spacing_deg", 15.0),
+                   "bounced_negligible": section.get("bounced_negligible", False)}]
+    return [{"keys": [int(i) for i in g.get("keys", [])], "pilot": g.get("pilot"),
+             "key_spacing_deg": float(g.get("key_spacing_deg",
+                                            section.get("key_spacing_deg", 15.0))),
+             "bounced_negligible": bool(g.get("bounced_negligible", False))} for g in groups]
+
+
+def group_reach(section: dict, group: dict) -> tuple[np.ndarray, float, bool]:
+    """Where one key group's bounced light holds: the path (directions in path order) lit
+    frames must lie near, how near (deg), and whether that path is the sun pilot's candidates
+    (keys it chose with fitted weights, or none because the bounced light is negligible)
+    rather than the keys themselves."""
+    pilot = group["pilot"] or {}
+    entries = section.get("indirect", [])
+    keys = [entries[i]["direction"] for i in group["keys"]]
+    by_pilot = bool((not keys and group["bounced_negligible"])
                     or pilot.get("key_weights") is not None)
     path = pilot.get("candidate_suns", []) if by_pilot else keys
-    return (np.asarray(path, dtype=float).reshape(-1, 3),
-            float(section.get("key_spacing_deg", 15.0)), by_pilot)
+    return (np.asarray(path, dtype=float).reshape(-1, 3), group["key_spacing_deg"], by_pilot)
+
+
+def group_weights(section: dict, group: dict, suns: np.ndarray
+                  ) -> tuple[np.ndarray, np.ndarray] | None:
+    """(weights (F, len(group keys)), distance (F,) deg of each sun from the group's path), or
+    None for a group with no path: the pilot's fitted weights at its candidates interpolated
+    along their path when it has them, else linear along the group's keys."""
+    from povsky.daylight.sunpath import interpolation_weights
+
+    path, _, _ = group_reach(section, group)
+    if path.shape[0] == 0:
+        return None
+    along, dist = interpolation_weights(path, suns)
+    pilot = group["pilot"] or {}
+    fitted = pilot.get("key_weights")
+    n = len(group["keys"])
+    if fitted is not None and np.shape(fitted) == (path.shape[0], n):
+        return along @ np.asarray(fitted, dtype=float), dist
+    if not n:  # the pilot found the bounced light negligible along its path
+        return np.zeros((suns.shape[0], 0)), dist
+    if fitted is not None:  # weights that do not fit its keys: linear along the keys
+        entries = section.get("indirect", [])
+        return interpolation_weights([entries[i]["direction"] for i in group["keys"]], suns)
+    return along, dist
 
 
 def off_sun_path(section: dict, suns) -> np.ndarray:
-    """(F,) bool: lit ``suns`` (F, 3) farther from :func:`sun_reach`'s path than its reach."""
+    """(F,) bool: lit ``suns`` (F, 3) farther than its reach from every key group's path."""
     from povsky.daylight.sunpath import interpolation_weights
 
     suns = np.asarray(suns, dtype=float).reshape(-1, 3)
-    path, spacing, _ = sun_reach(section)
-    if path.shape[0] == 0 or suns.shape[0] == 0:
-        return np.ones(suns.shape[0], dtype=bool)
-    _, dist = interpolation_weights(path, suns)
-    return dist > spacing
+    off = np.ones(suns.shape[0], dtype=bool)
+    if suns.shape[0] == 0:
+        return off
+    for group in sun_groups(section):
+        path, spacing, _ = group_reach(section, group)
+        if path.shape[0]:
+            off &= interpolation_weights(path, suns)[1] > spacing
+    return off

@@ -13,6 +13,7 @@ import functools
 import hashlib
 import json
 import re
+import sys
 import weakref
 from collections.abc import Iterator
 from dataclasses import dataclass, field, replace
@@ -249,7 +250,9 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
     sky = parse_sky_model(options.sky)
     polynomial = fit_indicatrix(lambda t: indicatrix(sky, t), options.order, options.fit)
     directions = get_directions(options.direction_set, options.order)
-    directory = (Path(options.out) if options.out else default_bake_dir(scene)).absolute()
+    # resolved once here (and in acquire_lock): '../BAKE' from a subfolder and the scene's
+    # resolved copies must compare as paths under one another
+    directory = (Path(options.out) if options.out else default_bake_dir(scene)).resolve()
     mode = check_mode(options.scene_sun)
     # nothing is written into the bake directory before its lock is held: a second bake of
     # another scene into it must not replace the SDL a running bake renders from
@@ -324,14 +327,16 @@ def locked(directory: Path) -> Iterator[None]:
 _HELD: dict[Path, FileLock] = {}
 
 
-def acquire_lock(directory: Path) -> FileLock:
-    """Take the bake directory's lock now (PovskyError if another process holds it) and, when
-    this process did not hold it yet, remove the partial images a killed run left behind.
+def acquire_lock(directory: Path, *, wait: bool = False, quiet: bool = False) -> FileLock:
+    """Take the bake directory's lock now (PovskyError if another process holds it; with
+    ``wait``, as composing commands do, wait for it, saying so on stderr unless ``quiet``)
+    and, when this process did not hold it yet, remove the partial images a killed run left
+    behind.
 
     The lock is re-entrant within a process: each ``acquire_lock`` is matched by one
     ``release()`` of the returned lock, and the lock is free when the last one is released.
     """
-    directory = Path(directory).absolute()
+    directory = Path(directory).resolve()
     try:
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
@@ -339,7 +344,16 @@ def acquire_lock(directory: Path) -> FileLock:
     lock = _HELD.setdefault(directory, FileLock(str(directory / "lock"), timeout=0))
     first = not lock.is_locked
     try:
-        lock.acquire()
+        try:
+            lock.acquire()
+        except Timeout:
+            if not wait:
+                raise
+            if not quiet:
+                print(f"povsky: waiting for another povsky working in {directory} (its lock "
+                      f"{directory / 'lock'}) to finish; Ctrl-C to stop", file=sys.stderr,
+                      flush=True)
+            lock.acquire(timeout=-1, poll_interval=0.1)
     except Timeout:
         raise PovskyError(f"{directory}: another povsky bake is running in this directory; "
                           f"wait for it to finish (lock: {directory / 'lock'})") from None

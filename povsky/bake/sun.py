@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from povsky import atomic
-from povsky.bake.bakedir import off_sun_path, sun_reach
+from povsky.bake.bakedir import off_sun_path, sun_groups
 from povsky.bake.baker import RADIOSITY_FRAMES_PER_PROCESS, add_timings, ensure_images
 from povsky.bake.context import (
     MANIFEST,
@@ -45,7 +45,7 @@ from povsky.bake.context import (
 )
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.photometry import SUN_DIAMETER_DEG, beam_colour
-from povsky.daylight.sunpath import find_directions, interpolation_weights, path_keys
+from povsky.daylight.sunpath import find_directions, path_keys
 from povsky.errors import PovskyError
 from povsky.pov.lights import sun_light
 from povsky.pov.runner import JobRunner
@@ -183,35 +183,88 @@ def bake_sun(ctx: BakeContext, plan: SunPlan, previous: dict | None = None,
     known = [e["direction"] for e in entries.values()]
     old_dark = [d for d in (previous or {}).get("dark", [])
                 if find_directions(known + dark, [d])[0] < 0]
+    indirect, groups = _merged_keys(ctx, plan, previous, [
+        {"direction": t["direction"], "total": _entry(t), "bare": _entry(b)}
+        for t, b in zip(t_rec, b_rec, strict=True)])
+    mine = groups[-1] if groups and groups[-1].get("current") else None
     section = {
         "model": SUN_MODEL, "disc_deg": SUN_DIAMETER_DEG, "key_spacing_deg": plan.key_spacing,
         "direct": list(entries.values()),
         "dark": old_dark + dark,
-        "indirect": [{"direction": t["direction"], "total": _entry(t), "bare": _entry(b)}
-                     for t, b in zip(t_rec, b_rec, strict=True)],
-        "bounced_negligible": plan.bounced_negligible,
+        "indirect": indirect,
+        "bounced_negligible": plan.bounced_negligible if mine else bool(
+            (previous or {}).get("bounced_negligible", False)),
         "left_out": plan.left_out,
+        "groups": [{k: v for k, v in g.items() if k != "current"} for g in groups],
     }
-    if plan.pilot is not None:
-        section["pilot"] = plan.pilot
+    pilot = plan.pilot if mine else (previous or {}).get("pilot")
+    if pilot is not None:
+        section["pilot"] = pilot
     timings = add_timings(d_t, b_t, t_t) | {"direct_seconds": d_t["render_seconds"]}
     return section, timings
 
 
-def _extended_keys(previous: dict | None, plan: SunPlan) -> np.ndarray:
-    """An earlier bake's key suns, with this plan's keys appended where the earlier ones do
-    not reach a lit frame (farther than the key spacing from their path)."""
-    old = np.asarray([e["direction"] for e in (previous or {}).get("indirect", [])],
-                     dtype=float).reshape(-1, 3)
+def _merged_keys(ctx: BakeContext, plan: SunPlan, previous: dict | None,
+                 mine: list[dict]) -> tuple[list[dict], list[dict]]:
+    """The bounced light's keys and key groups after this plan (:func:`sun_groups`): an earlier
+    request's group whose images are intact is kept (a December bake into a June bake keeps
+    June's keys and pilot), unless this plan's keys include all of its own; this plan's keys
+    (``mine``, with its pilot) are one group more, when it has keys or a pilot."""
+    indirect: list[dict] = []
+    index: dict[str, int] = {}
+
+    def add(entry: dict) -> int:
+        key = entry["total"]["key"]
+        if key not in index:
+            index[key] = len(indirect)
+            indirect.append(entry)
+        return index[key]
+
+    old_entries = (previous or {}).get("indirect", [])
+    kept = []
+    mine_keys = {e["total"]["key"] for e in mine}
+    for group in sun_groups(previous) if previous else []:
+        members = [old_entries[i] for i in group["keys"] if i < len(old_entries)]
+        if len(members) != len(group["keys"]):
+            continue
+        own = {e["total"]["key"] for e in members}
+        if (mine or plan.pilot is not None) and own <= mine_keys and (own or not mine):
+            continue  # this plan's keys cover the group's: its group replaces it
+        if any(len(_intact(ctx, [e["total"], e["bare"]])) != 2 for e in members):
+            continue  # an image of it is gone or changed: the group cannot be composed
+        kept.append((group, members))
+    groups = [{"keys": [add(e) for e in members], "pilot": group["pilot"],
+               "key_spacing_deg": group["key_spacing_deg"],
+               "bounced_negligible": group["bounced_negligible"]} for group, members in kept]
+    if mine or plan.pilot is not None or not groups:
+        groups.append({"keys": [add(e) for e in mine], "pilot": plan.pilot,
+                       "key_spacing_deg": plan.key_spacing,
+                       "bounced_negligible": plan.bounced_negligible, "current": True})
+    return indirect, groups
+
+
+def _sun_needs(bake_dir: Path, suns, b, key_spacing: float | None
+               ) -> tuple[dict, SunPlan, np.ndarray] | None:
+    """(manifest, plan, new keys) of what ``suns``/``b`` need of the sun that the bake at
+    ``bake_dir`` lacks, or None when it has all of it."""
+    manifest = json.loads((bake_dir / MANIFEST).read_text())
+    previous = manifest.get("sun")
+    spacing = float(key_spacing or (previous or {}).get("key_spacing_deg", DEFAULT_KEY_SPACING))
+    plan = plan_sun(suns, b, spacing)
+    known = [e["direction"] for e in (previous or {}).get("direct", [])]
+    dark = list((previous or {}).get("dark", []))
+    plan.dark = plan.lit & (find_directions(dark, plan.suns) >= 0) if dark else None
+    need_direct = np.count_nonzero(find_directions(known + dark, plan.suns[plan.lit]) < 0)
+    if previous is None:
+        return manifest, plan, plan.key_suns
+    # keys only where no key group of the bake reaches, as a group of their own: the bake's
+    # groups (their pilots' fitted weights) stay as they are
     lit = plan.suns[plan.lit]
-    if old.shape[0] == 0 or lit.shape[0] == 0:
-        return plan.key_suns if old.shape[0] == 0 else old
-    _, dist = interpolation_weights(old, lit)
-    far = dist > plan.key_spacing
-    if not np.any(far):
-        return old
-    new = lit[far][path_keys(lit[far], plan.key_spacing)]
-    return np.vstack([old, new])
+    far = lit[off_sun_path(previous, lit)]
+    keys = far[path_keys(far, plan.key_spacing)] if len(far) else np.zeros((0, 3))
+    if need_direct == 0 and not len(keys):
+        return None
+    return manifest, plan, keys
 
 
 def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
@@ -222,43 +275,29 @@ def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
 
     The bake's scene is prepared again from the manifest's ``options``, so the new images are
     keyed and rendered exactly like the bake's own; a scene changed since the bake is refused.
+    When another povsky holds the bake's lock (another still rendering its sun), this waits
+    for it, saying so unless ``quiet``, and then looks again at what is missing.
     """
-    bake_dir = Path(bake_dir).absolute()
-    mpath = bake_dir / MANIFEST
-    manifest = json.loads(mpath.read_text())
-    previous = manifest.get("sun")
-    spacing = float(key_spacing or (previous or {}).get("key_spacing_deg", DEFAULT_KEY_SPACING))
-    plan = plan_sun(suns, b, spacing)
-    known = [e["direction"] for e in (previous or {}).get("direct", [])]
-    dark = list((previous or {}).get("dark", []))
-    plan.dark = plan.lit & (find_directions(dark, plan.suns) >= 0) if dark else None
-    need_direct = np.count_nonzero(find_directions(known + dark, plan.suns[plan.lit]) < 0)
-    old_keys = len((previous or {}).get("indirect", []))
-    if previous is not None and sun_reach(previous)[2] \
-            and not np.any(off_sun_path(previous, plan.suns[plan.lit])):
-        # the pilot's keys (or none) and fitted weights hold along its candidates' path
-        keys = np.asarray([e["direction"] for e in previous.get("indirect", [])],
-                          dtype=float).reshape(-1, 3)
-        plan.pilot = previous.get("pilot")
-    else:
-        keys = _extended_keys(previous, plan)
-        if len(keys) == old_keys:  # the same keys: the pilot's fitted weights still hold
-            plan.pilot = (previous or {}).get("pilot")
-    if need_direct == 0 and len(keys) == old_keys and previous is not None:
+    bake_dir = Path(bake_dir).resolve()  # once, at the boundary ('../BAKE' from a subfolder)
+    if _sun_needs(bake_dir, suns, b, key_spacing) is None:
         return None
-    scene = Path(manifest["scene"]["path"])
-    if not scene.is_file() or sha256_file(scene) != manifest["scene"]["sha256"]:
-        raise PovskyError(f"{scene}: the scene is missing or changed since {bake_dir} was "
-                          "baked, so a sun render now would not match the bake's images; "
-                          "bake it again (povsky bake / animate SCENE.pov)")
-    options = options_from_record(manifest.get("options") or {}, bake_dir, quiet=quiet)
-    lock = acquire_lock(bake_dir)
+    lock = acquire_lock(bake_dir, wait=True, quiet=quiet)
     try:
+        needs = _sun_needs(bake_dir, suns, b, key_spacing)  # what the other one left to do
+        if needs is None:
+            return None
+        manifest, plan, keys = needs
+        scene = Path(manifest["scene"]["path"])
+        if not scene.is_file() or sha256_file(scene) != manifest["scene"]["sha256"]:
+            raise PovskyError(f"{scene}: the scene is missing or changed since {bake_dir} was "
+                              "baked, so a sun render now would not match the bake's images; "
+                              "bake it again (povsky bake / animate SCENE.pov)")
+        options = options_from_record(manifest.get("options") or {}, bake_dir, quiet=quiet)
         ctx = prepare(scene, options)
         plan.key_suns = keys
-        section, timings = bake_sun(ctx, plan, previous, runner)
+        section, timings = bake_sun(ctx, plan, manifest.get("sun"), runner)
         manifest["sun"] = section
-        atomic.write_json(mpath, manifest)
+        atomic.write_json(bake_dir / MANIFEST, manifest)
     finally:
         lock.release()
     return timings
