@@ -262,6 +262,7 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
     check_sky_reachable(analysis, domes)
     cuts = domes.cuts()
     suns = find_scene_suns(analysis, cache_dir=directory / "sdl")
+    suns.check_unread(options.scene_sun)
     removed = suns.removed(mode)
     rewritten = rewrite(domes.for_bake(analysis), directory / "sdl", options.lights,
                         removed=removed, cuts=cuts)

@@ -11,7 +11,11 @@ POV-Ray daylight scenes carry their own sun.  A light_source is a **sun** when i
 and not a ``spotlight``, ``cylinder``, ``shadowless`` or ``projected_through`` light, not
 inside a ``light_group`` and not only ``#declare``d without being used.  Of several suns the
 brightest (luminance) is *the scene's sun*; the others stay in the lamps layer, with a
-warning.  A light whose body holds directives (``#if`` inside the block) is not read.
+warning.  A light whose body holds conditional directives (``#if (AreaLight=on) area_light
+... #end`` inside the block) is read in the branches POV-Ray takes (the probe decides them,
+:mod:`povsky.pov.lightdirectives`); one holding other directives, or whose runs take different
+branches, is not read, and a bake that would add povsky's sun beside it is refused naming its
+line (:meth:`SunSearch.check_unread`): never two suns.
 
 Positions, colours and area_light axes are often computed (``#declare``d vectors,
 ``vrotate``, sunpos.inc's ``SunPos``, transforms after the location), so unless every light
@@ -56,6 +60,7 @@ from pathlib import Path
 from povsky.errors import PovskyError
 from povsky.pov.analysis import Block, SceneAnalysis, Vec3
 from povsky.pov.lightbody import Body, camera_body, light_body
+from povsky.pov.lightdirectives import branching, marks, resolve, taken_branches
 from povsky.pov.lights import AreaSun, SunStyle
 from povsky.pov.rewrite import block_key
 from povsky.pov.sunprobe import ProbeItem, run_probe
@@ -196,6 +201,21 @@ class SunSearch:
         if not suns:
             return None
         return max(suns, key=lambda f: (f.luminance or 0.0, -suns.index(f)))
+
+    def check_unread(self, mode: str) -> None:
+        """PovskyError naming the first light_source whose directives povsky could not resolve
+        (:mod:`povsky.pov.lightdirectives`) when povsky adds its own sun beside the scene's
+        lights (``replace``/``drop``): that light may be the scene's sun, and two suns would
+        cast two shadows."""
+        if check_mode(mode) == "keep":
+            return
+        for f in self.lights:
+            if f.status == "unread" and f.reason.startswith(_DIRECTIVES):
+                raise PovskyError(
+                    f"{f.where}: povsky cannot read this light_source ({f.reason}), so it "
+                    "cannot tell whether it is the scene's sun, and its own sun beside it "
+                    "could make two suns: write the block without those directives, or give "
+                    "--scene-sun keep (it stays as written, beside povsky's sun)")
 
     def removed(self, mode: str) -> dict[tuple[Path, int], str]:
         """The blocks the rewrite blacks out for ``mode`` (:func:`povsky.pov.rewrite.plan`)."""
@@ -487,6 +507,52 @@ def _classify(item: ProbeItem, runs: list[dict], scale: float, evaluated: str,
                         area=area, notes=tuple(notes), **common)
 
 
+_DIRECTIVES = "directives inside the light_source block"
+
+
+def _resolve_directives(analysis: SceneAnalysis, raw: list, declared: frozenset[str],
+                        probe: bool, cache_dir: Path | None) -> list:
+    """``raw`` (block, tokens, pairs, open, close, body) with the bodies of blocks that hold
+    conditional directives read again without them, in the branches POV-Ray takes (one probe
+    run, :mod:`povsky.pov.lightdirectives`); a block that cannot be resolved keeps a problem
+    naming why and where."""
+    todo = []
+    out = list(raw)
+    for k, (block, tokens, _pairs, open_, close, body) in enumerate(raw):
+        if body.problem != _DIRECTIVES:
+            continue
+        br = branching(tokens, open_, close)
+        if br.problem:
+            body.problem = f"{_DIRECTIVES}: {br.problem}"
+            continue
+        item = ProbeItem(f"D{k}", block, block.file, block.line, list(tokens), open_, close,
+                         body, marks=tuple(marks(f"D{k}", tokens, open_, br)), marks_only=True)
+        todo.append((k, item, br))
+    if not todo:
+        return out
+    if not probe:
+        for _, item, _ in todo:
+            item.body.problem = f"{_DIRECTIVES}: POV-Ray must decide its branches (probe off)"
+        return out
+    runs, info = run_probe(analysis, [item for _, item, _ in todo], cache_dir,
+                           cache_name="scene_sun_branches.json")
+    for k, item, br in todo:
+        block, tokens, pairs, open_, close, body = raw[k]
+        if info.get("error"):
+            body.problem = f"{_DIRECTIVES}: the probe of its branches failed ({info['error']})"
+            continue
+        taken = taken_branches(runs.get(item.id, []), br)
+        if taken is None:
+            body.problem = (f"{_DIRECTIVES}: " + ("its runs take different branches"
+                                                  if runs.get(item.id) else "it never runs"))
+            continue
+        plain = resolve(tokens, open_, close, br, taken)
+        new = light_body(plain, analysis.sources[block.file.resolve()], 0, len(plain) - 1,
+                         declared)
+        out[k] = (block, tokens, pairs, open_, close, new)
+    return out
+
+
 def find_scene_suns(analysis: SceneAnalysis, *, probe: bool = True,
                     cache_dir: Path | None = None) -> SunSearch:
     """Find the scene's suns (see the module docstring for the rule and the probe).
@@ -498,8 +564,8 @@ def find_scene_suns(analysis: SceneAnalysis, *, probe: bool = True,
     declared = _declared_names(files, "light_source")
     items: list[ProbeItem] = []
     findings: dict[str, LightFinding] = {}
+    raw = []
     for block in analysis.blocks_of("light_source"):
-        where = f"{analysis.rel(block.file)}:{block.line}"
         tokens, pairs = files.of(block.file)
         open_ = _index_at(tokens, block.open)
         close = pairs.get(open_)
@@ -507,6 +573,10 @@ def find_scene_suns(analysis: SceneAnalysis, *, probe: bool = True,
             continue
         body = light_body(tokens, analysis.sources[block.file.resolve()], open_, close,
                           declared)
+        raw.append((block, tokens, pairs, open_, close, body))
+    raw = _resolve_directives(analysis, raw, declared, probe, cache_dir)
+    for block, tokens, pairs, open_, close, body in raw:
+        where = f"{analysis.rel(block.file)}:{block.line}"
         item = ProbeItem(f"L{len(items)}", block, block.file, block.line, tokens, open_, close,
                      body, bool(block.macro or block.conditional))
         not_sun = [w for w in _NOT_SUN if w in body.flags]

@@ -43,7 +43,7 @@ from povsky.pov.tokenizer import Token
 
 __all__ = ["ProbeItem", "camera_probe_sdl", "light_probe_sdl", "parse_probe", "run_probe"]
 
-_PROBE_REVISION = 1
+_PROBE_REVISION = 2
 _PROBE_CACHE = "scene_sun_probe.json"
 _TAG = "POVSKY_PROBE"
 _LINE = re.compile(rf"^{_TAG} (\w+) ([\w.]+)(?: (\S+))?\s*$")
@@ -63,6 +63,9 @@ class ProbeItem:
     close: int  # token index of '}'
     body: Body
     conditional: bool = False  # inside a macro or #if/#while: may run 0 or many times
+    #: (byte offset, SDL) inserted besides the values (povsky.pov.lightdirectives' marks)
+    marks: tuple[tuple[int, str], ...] = ()
+    marks_only: bool = False  # print only the marks (the block's branches), no values
 
 
 def _transform_sdl(name: str, transforms: Sequence[Transform]) -> str:
@@ -161,15 +164,16 @@ def _povray_version() -> str:
 def _probe_key(analysis: SceneAnalysis, items: Sequence[ProbeItem]) -> str:
     data = {"revision": _PROBE_REVISION, "files": {str(k): v for k, v in analysis.files.items()},
             "library_paths": [str(p) for p in analysis.library_paths],
-            "items": [(i.id, str(i.file), i.line) for i in items],
+            "items": [(i.id, str(i.file), i.line, i.marks_only) for i in items],
             "povray": _povray_version()}
     return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()
 
 
-def run_probe(analysis: SceneAnalysis, items: list[ProbeItem], cache_dir: Path | None
-               ) -> tuple[dict[str, list[dict]], dict]:
-    """Run (or read from the cache) the probe of ``items``; (runs per item id, info)."""
-    cache = Path(cache_dir) / _PROBE_CACHE if cache_dir else None
+def run_probe(analysis: SceneAnalysis, items: list[ProbeItem], cache_dir: Path | None,
+              cache_name: str = _PROBE_CACHE) -> tuple[dict[str, list[dict]], dict]:
+    """Run (or read from the cache ``cache_dir/cache_name``) the probe of ``items``; (runs per
+    item id, info)."""
+    cache = Path(cache_dir) / cache_name if cache_dir else None
     key = _probe_key(analysis, items) if cache is not None else ""
     if cache is not None and cache.is_file():
         try:
@@ -204,8 +208,12 @@ def run_probe(analysis: SceneAnalysis, items: list[ProbeItem], cache_dir: Path |
 def _probe_once(analysis: SceneAnalysis, items: Sequence[ProbeItem]) -> tuple[str, bool]:
     extra: dict[Path, list[tuple[int, str]]] = {}
     for item in items:
+        inserts = extra.setdefault(item.file.resolve(), [])
+        inserts.extend(item.marks)
+        if item.marks_only:
+            continue
         sdl = light_probe_sdl(item) if item.block is not None else camera_probe_sdl(item)
-        extra.setdefault(item.file.resolve(), []).append((item.tokens[item.close].start, sdl))
+        inserts.append((item.tokens[item.close].start, sdl))
     with tempfile.TemporaryDirectory(prefix="povsky-sun-probe-") as tmp:
         scene = rewrite(analysis, Path(tmp), "keep", extra=extra, layer="full")
         out = scene.out_dir  # POV-Ray runs here, as the render driver does (rewrite's contract)
