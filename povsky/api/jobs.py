@@ -278,7 +278,8 @@ def _add_illuminances(table: dict, bake, timeline) -> None:
         frame["sky_horizontal_klux"] = round(float(e_s), 4)
 
 
-def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, **day: Any) -> dict:
+def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, progress: Callback | None = None,
+            **day: Any) -> dict:
     """Per frame of the day: time, sun azimuth/elevation, b, every image's weight (columns
     labelled by kind, key, file and direction) and the sun's and sky's illuminance."""
     from povsky.compose.weights_table import weights_table
@@ -286,7 +287,8 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, **day: Any) -> dict:
     (day,) = _s.split(day, _s.DAY)
     lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
     bake_ = _load(bake_dir)
-    timeline = _s.day_timeline(**day)
+    with _progress.reporting(progress):
+        timeline = _s.day_timeline(**day)
     table = weights_table(timeline, bake_.weights(timeline.suns, timeline.b, lamps_gain),
                           images=bake_.images, root=bake_.path)
     _add_illuminances(table, bake_, timeline)
@@ -335,7 +337,7 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
         else:
             if time is None:
                 raise ParameterError("time", "give {sun} AZ,EL or {time} HH:MM (with {date} and "
-                                     "{lat})", refs=("sun", "time", "date", "lat"))
+                                     "{lat}/{lon})", refs=("sun", "time", "date", "lat", "lon"))
             timeline = _s.day_timeline(**{**day, "start": time, "end": time,
                                           "keep_night": True},
                                        start_option="--time", end_option="--time")

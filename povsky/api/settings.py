@@ -10,13 +10,13 @@ and :class:`~povsky.daylight.timeline.Timeline`.
 from __future__ import annotations
 
 import contextlib
-import datetime as dt
 import math
 import os
 from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+from povsky import progress as _progress
 from povsky.errors import ParameterError, PovskyError, check
 
 #: When and where: the request's day (defaults: today, Philadelphia, sunrise to sunset).
@@ -35,7 +35,7 @@ PLAN: dict[str, Any] = {"tolerance": None, "full": False, "key_tolerance": 1e-3,
                         "max_order": 8, "sun": True, "sun_key_spacing": None,
                         "sun_tolerance": 0.01, "sun_fit": "nnls"}
 
-#: The default place: Philadelphia (the bundled scenes' demo day).
+#: The default place: Philadelphia (the bundled scenes' demo day; povsky.daylight.place).
 DEFAULT_PLACE = {"lat": 39.95, "lon": -75.19, "tz": "America/New_York", "name": "Philadelphia"}
 
 MAX_ORDER = 12  # povsky.sky.fit.MAX_ORDER (not imported: scipy is slow to import)
@@ -172,31 +172,21 @@ def cloudiness_value(value: float | str | os.PathLike) -> float | str | os.PathL
 def day_timeline(*, start_option: str = "--start", end_option: str = "--end", **day: Any):
     """The request's :class:`~povsky.daylight.timeline.Timeline` from :data:`DAY` settings.
 
-    No place at all: Philadelphia.  A latitude or longitude without a zone: UTC, unless the
-    longitude is the default's.  ``start_option``/``end_option`` name the parameters an error
-    about the first or last frame names (``time`` for a still at one time)."""
-    from povsky.daylight.timeline import build_timeline
+    The place is whole or refused (:mod:`povsky.daylight.place`: none given is Philadelphia;
+    a latitude needs its longitude; a longitude without a zone gets its whole-hour offset,
+    said as a note).  ``start_option``/``end_option`` name the parameters an error about the
+    first or last frame names (``--time`` for a still at one time)."""
+    from povsky.daylight.place import request_timeline
 
     d = {**DAY, **day}
-    for name in ("date", "tz"):  # '' is not the default
-        check(name, d[name] is None or bool(str(d[name]).strip()), "a value (or leave it out)")
-    defaulted = d["lat"] is None and d["lon"] is None and d["tz"] is None
-    lat = DEFAULT_PLACE["lat"] if d["lat"] is None else finite("lat", d["lat"])
-    lon = DEFAULT_PLACE["lon"] if d["lon"] is None else finite("lon", d["lon"])
-    tz = d["tz"] or (DEFAULT_PLACE["tz"] if defaulted or lon == DEFAULT_PLACE["lon"] else "UTC")
-    place = d["place"]
-    if place is None and defaulted:
-        place = DEFAULT_PLACE["name"]
+    lat = None if d["lat"] is None else finite("lat", d["lat"])
+    lon = None if d["lon"] is None else finite("lon", d["lon"])
     step = finite("step", d["step"])
     b = cloudiness_value(d["cloudiness"])
-    date = d["date"] or dt.date.today().isoformat()
-    try:
-        return build_timeline(date, lat, lon, tz, d["start"], d["end"], step, b,
-                              bool(d["keep_night"]), place=place,
-                              start_option=start_option, end_option=end_option)
-    except UnicodeDecodeError as exc:  # only the CSV is read as text
-        raise ParameterError("cloudiness", f"{b} is not UTF-8 text (byte {exc.start}); give a "
-                             "CSV of time,b rows") from None
+    return request_timeline(d["date"], lat, lon, d["tz"], d["start"], d["end"], step, b,
+                            bool(d["keep_night"]), d["place"],
+                            say=lambda note: _progress.message(f"povsky: note: {note}"),
+                            start_option=start_option, end_option=end_option)
 
 
 def parse_sun(value: str | tuple[float, float]) -> tuple[float, float]:

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 from filelock import FileLock, Timeout
 
-from povsky import atomic
+from povsky import atomic, progress
 from povsky.atomic import read_limited
 from povsky.bake import manifest
 from povsky.bake.bakedir import BAKE_FILES, BAKE_FOLDERS, MARKER, light_direction
@@ -292,7 +292,9 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
     sky = parse_sky_model(options.sky)
     polynomial = fit_indicatrix(lambda t: indicatrix(sky, t), options.order, options.fit)
     directions = get_directions(options.direction_set, options.order)
-    directory = (Path(options.out) if options.out else default_bake_dir(scene)).absolute()
+    # resolved once here (and in acquire_lock): '../BAKE' from a subfolder and the scene's
+    # resolved copies must compare as paths under one another
+    directory = (Path(options.out) if options.out else default_bake_dir(scene)).resolve()
     mode = check_mode(options.scene_sun)
     # nothing is written into the bake directory before its lock is held: a second bake of
     # another scene into it must not replace the SDL a running bake renders from
@@ -307,6 +309,7 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
     check_sky_reachable(analysis, domes)
     cuts = domes.cuts()
     suns = find_scene_suns(analysis, cache_dir=directory / "sdl")
+    suns.check_unread(options.scene_sun)
     removed = suns.removed(mode)
     rewritten = rewrite(domes.for_bake(analysis), directory / "sdl", options.lights,
                         removed=removed, cuts=cuts)
@@ -496,15 +499,17 @@ def check_bake_dir(directory: Path) -> None:
         raise PovskyError(f"--out: {problem}")
 
 
-def acquire_lock(directory: Path) -> FileLock:
-    """Take the bake directory's lock now (PovskyError if another process holds it) and, when
-    this process did not hold it yet, remove the partial images a killed run left behind.
+def acquire_lock(directory: Path, *, wait: bool = False, quiet: bool = False) -> FileLock:
+    """Take the bake directory's lock now (PovskyError if another process holds it; with
+    ``wait``, as composing commands do, wait for it, saying so on stderr unless ``quiet``)
+    and, when this process did not hold it yet, remove the partial images a killed run left
+    behind.
 
     The directory must be povsky's (:func:`check_bake_dir`: new, empty or a bake); it gets
     its marker.  The lock is re-entrant within a process: each ``acquire_lock`` is matched by
     one ``release()`` of the returned lock, and the lock is free when the last one is released.
     """
-    directory = Path(directory).absolute()
+    directory = Path(directory).resolve()
     held = _HELD.get(directory)
     if held is None or not held.is_locked:
         check_bake_dir(directory)
@@ -515,7 +520,15 @@ def acquire_lock(directory: Path) -> FileLock:
     lock = _HELD.setdefault(directory, FileLock(str(directory / "lock"), timeout=0))
     first = not lock.is_locked
     try:
-        lock.acquire()
+        try:
+            lock.acquire()
+        except Timeout:
+            if not wait:
+                raise
+            if not quiet:
+                progress.message(f"povsky: waiting for another povsky working in {directory} "
+                                 f"(its lock {directory / 'lock'}) to finish; Ctrl-C to stop")
+            lock.acquire(timeout=-1, poll_interval=0.1)
     except Timeout:
         raise PovskyError(f"{directory}: another povsky bake is running in this directory; "
                           f"wait for it to finish (lock: {directory / 'lock'})") from None

@@ -154,7 +154,7 @@ def weights(bake_dir, as_json, as_csv, **kwargs):
 
     --json labels each weight column ("columns": kind, image key, file relative to the bake
     directory, direction as azimuth/elevation); --csv names them in its header."""
-    table = api.weights(bake_dir, **given(kwargs))
+    table = api.weights(bake_dir, progress=Display(), **given(kwargs))
     if as_csv:
         click.echo(api.weights_csv(table), nl=False)
     elif as_json:

@@ -51,6 +51,12 @@ class _Finite(click.FloatRange):
 
     name = "float"
 
+    def _describe_range(self) -> str:
+        """No range in --help when there is none (click would print ``x<=None``)."""
+        if self.min is None and self.max is None:
+            return ""
+        return super()._describe_range()
+
     def convert(self, value, param, ctx):
         number = super().convert(value, param, ctx)
         if not math.isfinite(number):
@@ -187,15 +193,21 @@ def day_options(func):
     options = [
         click.option("--date", default=None, help="Day YYYY-MM-DD (default: today)."),
         click.option("--lat", type=FINITE, default=None,
-                     help="Latitude in degrees, north positive (default 39.95, Philadelphia)."),
+                     help="Latitude in degrees, north positive; with --lon (default: "
+                          "Philadelphia, 39.95)."),
         click.option("--lon", type=FINITE, default=None,
-                     help="Longitude in degrees, east positive (default -75.19)."),
+                     help="Longitude in degrees, east positive; with --lat (default: "
+                          "Philadelphia, -75.19)."),
         click.option("--tz", default=None,
-                     help="Time zone: IANA name or UTC offset (default America/New_York)."),
+                     help="Time zone: IANA name or UTC offset, with --lat/--lon (default: "
+                          "America/New_York for the default place; with --lat/--lon, the "
+                          "longitude's whole-hour UTC offset, without daylight saving time)."),
         click.option("--start", default=None, help="First frame HH:MM (default: sunrise)."),
         click.option("--end", default=None, help="Last frame HH:MM (default: sunset)."),
         click.option("--step", type=FINITE, default=15.0, show_default=True,
-                     help="Minutes between frames."),
+                     help="Minutes between frames, on a grid counted from local midnight "
+                          "(without --start the first frame is the first grid time after "
+                          "sunrise)."),
         click.option("--cloudiness", default="1", show_default=True,
                      help="b in [0,1] (1 clear, 0 overcast) or a CSV of time,b."),
         click.option("--keep-night", is_flag=True,

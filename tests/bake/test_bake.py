@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from filelock import FileLock
+from records import finished_records
 from synthetic import OPEN_SCENE
 
 from povsky.bake.baker import render_light
@@ -160,13 +161,13 @@ def test_ctrl_c_stops_children_and_keeps_finished_images(open_scene, tmp_path):
            "--jobs", "1", "--out", str(out), "--quiet", "--radiosity", "count=80"]
     proc = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
-    while time.time() < deadline and len(list(out.glob("images/*.json"))) < 1:
+    while time.time() < deadline and len(finished_records(out)) < 1:
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode == 130, err
     assert "interrupted" in err
-    finished = list(out.glob("images/*.json"))
+    finished = finished_records(out)
     assert len(finished) >= 1
     assert not (out / "manifest.json").exists()
     time.sleep(0.2)

@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from records import finished_records
 
 from povsky.bake.bakedir import load_bake
 from povsky.bake.context import BakeOptions, prepare
@@ -130,7 +131,7 @@ def test_sigkill_part_way_then_resume_gives_a_clean_bakes_pixels(tmp_path):
     proc = subprocess.Popen(_bake_cmd(ROOM, killed), stderr=subprocess.DEVNULL,
                             start_new_session=True)
     deadline = time.time() + 120
-    while time.time() < deadline and not list(killed.glob("images/*.json")):
+    while time.time() < deadline and not finished_records(killed):
         time.sleep(0.01)
     assert proc.poll() is None, "the bake finished before it could be killed"
     os.killpg(proc.pid, signal.SIGKILL)

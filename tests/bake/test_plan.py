@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from click.testing import CliRunner
+from records import finished_records
 
 from povsky.bake.bakedir import load_bake
 from povsky.bake.baker import render_light
@@ -325,7 +326,7 @@ def test_closed_room_stops_before_any_full_size_render(tmp_path):
     out = tmp_path / "closed.povsky"
     with pytest.raises(PovskyError, match="cannot see the sky at all"):
         make_plan(scene, tiny(out), day("2026-06-21"))
-    sizes = {tuple(json.loads(p.read_text())["size"]) for p in out.glob("images/*.json")}
+    sizes = {tuple(json.loads(p.read_text())["size"]) for p in finished_records(out)}
     assert sizes == {pilot_size(TINY)}  # only the probe was rendered
     assert not (out / "manifest.json").exists()
 

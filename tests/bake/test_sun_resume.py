@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from records import finished_records
 
 from povsky.bake.bakedir import load_bake
 from povsky.bake.baker import render_light
@@ -27,7 +28,7 @@ INTERIOR = REPO / "scenes" / "interior.pov"
 
 def _sun_records(out: Path) -> list[dict]:
     records = []
-    for f in out.glob("images/*.json"):
+    for f in finished_records(out):
         try:
             r = json.loads(f.read_text())
         except ValueError:  # pragma: no cover - records are written atomically

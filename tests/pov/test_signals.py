@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import pytest
+from records import finished_records
 from synthetic import OPEN_SCENE
 
 from povsky import signals
@@ -89,7 +90,7 @@ def _bake_cmd(scene: Path, out: Path) -> list[str]:
 def _records(out: Path) -> dict[str, str]:
     """key -> pixel_sha256 of every finished image of a bake directory."""
     found = {}
-    for f in out.glob("images/*.json"):
+    for f in finished_records(out):
         record = json.loads(f.read_text())
         found[record["key"]] = record["pixel_sha256"]
     return found
@@ -121,7 +122,7 @@ def _start_and_wait_for_a_child(cmd: list[str], out: Path, min_records: int = 1,
     deadline = time.time() + 120
     while time.time() < deadline and proc.poll() is None:
         children = [c for c in _children(proc.pid) if c["comm"] == comm]
-        if children and len(list(out.glob("images/*.json"))) >= min_records:
+        if children and len(finished_records(out)) >= min_records:
             return proc, children
         time.sleep(0.01)
     proc.kill()
