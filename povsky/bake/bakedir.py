@@ -252,6 +252,25 @@ class Bake:
             )
         return w
 
+    def colour_weights(self, suns, b, lamps_gain: float = 1.0, *, check: bool = True
+                       ) -> tuple[np.ndarray, np.ndarray]:
+        """Per-channel image weights (F, 3, K) of the coloured sky (Preetham's chromaticity,
+        :func:`povsky.sky.colourfit.colour_image_weights`) and each frame's per-channel
+        residual of the clear sky's fit (F, 3).  Coverage is checked as in :meth:`weights`."""
+        from povsky.sky.colourfit import colour_image_weights
+
+        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+        b = np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],))
+        if check and self.planned:
+            self.check_coverage(suns, b)
+        w, res = colour_image_weights(self.spec, suns, b, lamps_gain=lamps_gain)
+        if w.shape != (suns.shape[0], 3, self.n_images):
+            raise PovskyError(
+                f"{self.path}: the weights have {w.shape[-1]} columns for {self.n_images} "
+                f"images; {_RERUN}"
+            )
+        return w, res
+
     # -- the escape pass (povsky.bake.escape) ----------------------------------------------
     @property
     def escape(self) -> dict | None:
@@ -319,25 +338,37 @@ class Bake:
             self._sun_basis = rows
         return self._sun_basis
 
-    def beam_colours(self, suns, b) -> np.ndarray:
-        """Each frame's beam colour ``b E_n / pi`` (F,) (:mod:`povsky.daylight.photometry`)."""
+    def beam_colours(self, suns, b, sky_colour: str = "none") -> np.ndarray:
+        """Each frame's beam colour ``b E_n / pi`` (F,) (:mod:`povsky.daylight.photometry`);
+        with ``sky_colour="preetham"`` per channel (F, 3), times the sun's colour of luminance
+        1 at its zenith angle (:func:`povsky.sky.colour.sun_rgb`, the bake's turbidity)."""
         from povsky.daylight.frames import math_to_compass
         from povsky.daylight.photometry import beam_colour
 
         _, el = math_to_compass(np.asarray(suns, dtype=float).reshape(-1, 3))
-        return beam_colour(el, np.broadcast_to(np.asarray(b, dtype=float), el.shape))
+        el = np.atleast_1d(el)
+        colours = beam_colour(el, np.broadcast_to(np.asarray(b, dtype=float), el.shape))
+        if sky_colour == "none":
+            return colours
+        from povsky.sky.colour import check_sky_colour, sun_rgb
 
-    def sun_weights(self, suns, b) -> np.ndarray:
+        check_sky_colour(sky_colour)
+        return colours[:, None] * sun_rgb(90.0 - el, self.spec.turbidity)
+
+    def sun_weights(self, suns, b, sky_colour: str = "none") -> np.ndarray:
         """Weights (F, 2K) of :meth:`load_sun_basis`: ``C_f w_fj`` on the totals, minus that
         on the bare renders (the interpolated bounced light, scaled by the beam).  ``w``: the
         sun pilot's fitted weights (``pilot.key_weights``, per candidate sun) interpolated
-        along the candidates' path when the bake has them, else linear along the keys."""
+        along the candidates' path when the bake has them, else linear along the keys.  With
+        ``sky_colour="preetham"`` (F, 3, 2K): the beam's colour per channel
+        (:meth:`beam_colours`)."""
         from povsky.daylight.sunpath import interpolation_weights
 
-        colours = self.beam_colours(suns, b)
+        colours = self.beam_colours(suns, b, sky_colour)
         keys = self.sun_keys
         if keys.shape[0] == 0:
-            return np.zeros((colours.shape[0], 0))
+            return np.zeros((*colours.shape, 0)) if colours.ndim == 2 else np.zeros(
+                (colours.shape[0], 0))
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
         pilot = (self.sun or {}).get("pilot") or {}
         fitted = pilot.get("key_weights")
@@ -348,6 +379,9 @@ class Bake:
             w = along @ np.asarray(fitted, dtype=float)
         else:
             w, _ = interpolation_weights(keys, suns)
+        if colours.ndim == 2:  # per channel
+            cw = colours[:, :, None] * w[:, None, :]
+            return np.concatenate([cw, -cw], axis=-1)
         cw = colours[:, None] * w
         return np.hstack([cw, -cw])
 

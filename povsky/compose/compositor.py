@@ -43,6 +43,8 @@ from povsky.errors import PovskyError
 __all__ = [
     "DEFAULT_BUDGET",
     "NOISE_FLOOR",
+    "channel_matmul",
+    "channel_samples",
     "chunk_size",
     "compose_chunks",
     "compose_frames",
@@ -78,11 +80,29 @@ def _check(basis: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarr
     w = np.asarray(weights, dtype=np.float32)
     if w.ndim == 1:
         w = w[None, :]
-    if w.ndim != 2 or w.shape[1] != b.shape[0]:
-        raise ValueError(f"weights {w.shape} do not match basis {b.shape} (need (F, {b.shape[0]}))")
+    colour = w.ndim == 3 and w.shape[1] == 3
+    if not (w.ndim == 2 or colour) or w.shape[-1] != b.shape[0]:
+        raise ValueError(f"weights {w.shape} do not match basis {b.shape} (need (F, "
+                         f"{b.shape[0]}) or, per channel, (F, 3, {b.shape[0]}))")
+    if colour and b.shape[1] % 3:
+        raise ValueError(f"per-channel weights need RGB basis rows, got {b.shape[1]} values")
     if not np.all(np.isfinite(w)):
         raise PovskyError("the image weights contain NaN or infinity (check the sun and b values)")
     return b, w
+
+
+def channel_matmul(w: np.ndarray, b: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``out[f, 3p + c] = sum_k w[f, c, k] b[k, 3p + c]``: per-channel weights (m, 3, K) on
+    interleaved RGB rows (K, 3Q) into ``out`` (m, 3Q) float32 (one GEMM per channel on a
+    contiguous copy of that channel's values).  Plain ``w @ b`` for weights (m, K)."""
+    if w.ndim == 2:
+        return np.matmul(w, b, out=out)
+    m = w.shape[0]
+    o3 = out.reshape(m, -1, 3)
+    b3 = b.reshape(b.shape[0], -1, 3)
+    for c in range(3):
+        o3[:, :, c] = np.ascontiguousarray(w[:, c, :]) @ np.ascontiguousarray(b3[:, :, c])
+    return out
 
 
 def compose_chunks(
@@ -105,7 +125,7 @@ def compose_chunks(
     for i in range(0, F, n):
         m = min(n, F - i)
         out = buf[:m] if buf is not None else np.empty((m, P), dtype=np.float32)
-        np.matmul(w[i:i + m], b, out=out)
+        channel_matmul(w[i:i + m], b, out)
         yield i, out
 
 
@@ -156,15 +176,31 @@ def luminance_samples(basis: np.ndarray, n_samples: int = 16384, seed: int = 0) 
 sample_luminance = luminance_samples
 
 
+def channel_samples(basis: np.ndarray, n_samples: int = 16384, seed: int = 0) -> np.ndarray:
+    """Each channel of every basis image at :func:`luminance_samples`' pixels, (3, K, S): for
+    per-channel weights (F, 3, K) the frames' luminances there are
+    ``sum_c LUMA_c weights[:, c] @ samples[c]``."""
+    b = np.asarray(basis)
+    n_pix = b.shape[1] // 3
+    pix = sample_pixels(n_pix, n_samples, seed)
+    rgb = b.reshape(b.shape[0], n_pix, 3)[:, pix, :].astype(np.float32)
+    return np.ascontiguousarray(rgb.transpose(2, 0, 1))
+
+
 def frame_statistic(
     weights: np.ndarray, samples: np.ndarray, stat: str = "logavg",
     extra_samples: np.ndarray | None = None,
 ) -> np.ndarray:
     """Per-frame luminance statistic from :func:`luminance_samples` (F,): ``p99`` (or any
     ``pNN``) percentile, ``mean``, or ``logavg`` (log-average, Reinhard 2002).
-    ``extra_samples`` (F, S): per-frame images' luminances at the same pixels, added."""
+    ``extra_samples`` (F, S): per-frame images' luminances at the same pixels, added.
+    Per-channel weights (F, 3, K) take :func:`channel_samples` (3, K, S)."""
     w = np.asarray(weights, dtype=np.float32)
-    y = np.atleast_2d(w) @ np.asarray(samples, dtype=np.float32)
+    if w.ndim == 3:
+        smp = np.asarray(samples, dtype=np.float32)
+        y = sum(LUMA[c] * (w[:, c, :] @ smp[c]) for c in range(3))
+    else:
+        y = np.atleast_2d(w) @ np.asarray(samples, dtype=np.float32)
     if extra_samples is not None:
         y = y + np.asarray(extra_samples, dtype=np.float32)
     y = np.maximum(y, 0.0)
@@ -201,7 +237,7 @@ def exposure_scales(
     and ``mean``, -> 0.18; ``pNN`` -> display 0.9 through the tone curve) is scaled to its
     target, then ``ev`` is added.
     """
-    F = np.atleast_2d(weights).shape[0]
+    F = np.asarray(weights).shape[0] if np.ndim(weights) > 1 else 1
     if not isinstance(exposure, str):
         return np.full(F, 2.0 ** (float(exposure) + ev))
     mode = exposure.strip().lower()
@@ -333,10 +369,13 @@ def render_uint8(
         raise ValueError(f"basis rows have {nv} values, not {height}x{width}x3")
     F = w.shape[0]
     sc = np.broadcast_to(np.asarray(scales, dtype=np.float64), (F,))
-    ws = (w.astype(np.float64) * (sc * tm.index_scale)[:, None]).astype(np.float32)
+    fold = (sc * tm.index_scale).reshape((F,) + (1,) * (w.ndim - 1))
+    ws = (w.astype(np.float64) * fold).astype(np.float32)
     n = chunk if chunk is not None else FAST_CHUNK
     n = max(1, min(int(n), max(F, 1), memory_budget // max(1, nv + 6 * int(tile))))
     T = max(1, min(int(tile), nv))
+    if w.ndim == 3:  # per-channel weights: whole pixels per tile
+        T = max(3, T - T % 3)
     out8 = np.empty((n, nv), dtype=np.uint8)
     fbuf = np.empty((n, T), dtype=np.float32)
     ibuf = np.empty((n, T), dtype=np.uint16)
@@ -356,7 +395,10 @@ def render_uint8(
             for p0 in range(0, nv, T):
                 p1 = min(nv, p0 + T)
                 o = fbuf[:m, : p1 - p0]
-                np.matmul(wi, b[:, p0:p1], out=o)
+                if wi.ndim == 2:
+                    np.matmul(wi, b[:, p0:p1], out=o)
+                else:
+                    channel_matmul(wi, b[:, p0:p1], o)
                 if more is not None:
                     o += more[:, p0:p1]
                 lows = np.nonzero(np.minimum.reduce(o, axis=1) < floor)[0]

@@ -15,11 +15,11 @@ __all__ = ["join_constant"]
 
 def join_constant(bake: Bake, basis: np.ndarray, weights: np.ndarray
                   ) -> tuple[np.ndarray, np.ndarray]:
-    """``basis`` (K, N) and ``weights`` (F, K) with the constant layer appended (weight 1 in
-    every frame); unchanged when the bake has none."""
+    """``basis`` (K, N) and ``weights`` (F, K), or per channel (F, 3, K), with the constant
+    layer appended (weight 1 in every frame and channel); unchanged when the bake has none."""
     image = bake.load_constant()
     if image is None:
         return basis, weights
-    ones = np.ones((weights.shape[0], 1), dtype=weights.dtype)
+    ones = np.ones((*weights.shape[:-1], 1), dtype=weights.dtype)
     return (np.vstack([basis, image[None, :].astype(basis.dtype)]),
-            np.hstack([weights, ones]))
+            np.concatenate([weights, ones], axis=-1))

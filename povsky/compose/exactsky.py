@@ -20,6 +20,8 @@ import numpy as np
 
 from povsky.bake.bakedir import Bake
 from povsky.compose.compositor import LUMA, sample_pixels
+from povsky.sky.colour import sky_rgb
+from povsky.sky.colourfit import basis_functions
 from povsky.sky.models import gradation, indicatrix
 from povsky.sky.scales import sky_scales
 
@@ -51,26 +53,42 @@ def decode_escape(direction: np.ndarray, throughput: np.ndarray, mid: float = 0.
 
 class ExactSkyLayer:
     """Each frame's exact-sky correction (see the module docstring), ``extra`` images for the
-    compositor like :class:`povsky.compose.outputs.SunLayer`'s."""
+    compositor like :class:`povsky.compose.outputs.SunLayer`'s.
 
-    def __init__(self, bake: Bake, suns, b, escape: tuple[np.ndarray, np.ndarray]) -> None:
+    With per-channel ``colour_weights`` (F, 3, K) (the coloured sky,
+    :mod:`povsky.sky.colourfit`) the correction is per channel::
+
+        correction_fc(p) = t_c(p) (sky_c(d_p) - sum_j W[f, c, j] B_j(d_p))
+
+    the exact coloured sky ``clear L2 L3 g_c + overcast (1 + 2 u_z) / 3`` minus what the
+    frame's basis weights put there (:func:`povsky.sky.colourfit.basis_functions`)."""
+
+    def __init__(self, bake: Bake, suns, b, escape: tuple[np.ndarray, np.ndarray],
+                 colour_weights: np.ndarray | None = None) -> None:
         direction, throughput = escape
         self.n_pixels = bake.width * bake.height
         self.index, self.d, self.t = decode_escape(direction, throughput)
         spec = bake.spec
+        self.spec = spec
         self.sky = spec.sky
         self.monomial = np.asarray(spec.polynomial.monomial, dtype=float)
         self.suns = np.asarray(suns, dtype=float).reshape(-1, 3)
-        self.clear, _ = sky_scales(spec.sky, self.suns, b)
+        self.clear, self.overcast = sky_scales(spec.sky, self.suns, b)
         self.l2 = gradation(self.sky, self.d[:, 2])  # 0 below the horizon
+        self.colour_weights = None
+        if colour_weights is not None:
+            self.colour_weights = np.asarray(colour_weights, dtype=float)
+            self.basis_at = basis_functions(spec, self.d)  # (M, J)
+            self.overcast_at = np.where(self.d[:, 2] > 0, (1.0 + 2.0 * self.d[:, 2]) / 3.0, 0.0)
 
     @classmethod
-    def make(cls, bake: Bake, suns, b, enabled: bool) -> ExactSkyLayer | None:
+    def make(cls, bake: Bake, suns, b, enabled: bool,
+             colour_weights: np.ndarray | None = None) -> ExactSkyLayer | None:
         """The layer, or None when off, without an escape pass, or when no pixel sees sky."""
         escape = bake.load_escape() if enabled else None
         if escape is None:
             return None
-        layer = cls(bake, suns, b, escape)
+        layer = cls(bake, suns, b, escape, colour_weights)
         return layer if layer.index.size else None
 
     @property
@@ -80,6 +98,8 @@ class ExactSkyLayer:
 
     def delta(self, i: int) -> np.ndarray | None:
         """Frame i's correction at the sky pixels, (M, 3), or None for no clear sky."""
+        if self.colour_weights is not None:
+            return self._colour_delta(i)
         c = float(self.clear[i])
         if c == 0.0:
             return None
@@ -87,6 +107,19 @@ class ExactSkyLayer:
         diff = indicatrix(self.sky, cosine) - np.polynomial.polynomial.polyval(cosine,
                                                                                self.monomial)
         return self.t * (c * self.l2 * diff)[:, None]
+
+    def _colour_delta(self, i: int) -> np.ndarray | None:
+        c = float(self.clear[i])
+        if c == 0.0 and (self.spec.overcast_image or float(self.overcast[i]) == 0.0):
+            return None  # overcast (neutral) and exact in its own image, or no sky at all
+        s = self.suns[i]
+        cosine = np.clip(self.d @ s, -1.0, 1.0)
+        exact = (c * self.l2 * indicatrix(self.sky, cosine))[:, None] * sky_rgb(
+            self.d, s[None, :], self.spec.turbidity) + (
+            float(self.overcast[i]) * self.overcast_at)[:, None]
+        n_j = self.basis_at.shape[1]
+        fitted = self.basis_at @ self.colour_weights[i, :, :n_j].T  # (M, 3)
+        return self.t * (exact - fitted)
 
     def image(self, i: int) -> np.ndarray | None:
         """Frame i's correction as a whole image (P*3,) float32, or None."""

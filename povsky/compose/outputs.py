@@ -21,6 +21,8 @@ from povsky.bake.bakedir import Bake
 from povsky.compose.compositor import (
     LUMA,
     NOISE_FLOOR,
+    channel_matmul,
+    channel_samples,
     exposure_scales,
     luminance_samples,
     render_uint8,
@@ -36,7 +38,7 @@ from povsky.daylight.timeline import Timeline, TimelineFrame
 from povsky.errors import PovskyError
 from povsky.images import write_exr, write_png
 
-__all__ = ["SunLayer", "still", "animate"]
+__all__ = ["SunLayer", "frame_weights", "still", "animate"]
 
 
 class SunLayer:
@@ -46,12 +48,13 @@ class SunLayer:
     #: Direct-sun images up to this many bytes in all are read once and kept.
     MEMORY_BUDGET = 512 * 2**20
 
-    def __init__(self, bake: Bake, suns, b) -> None:
+    def __init__(self, bake: Bake, suns, b, sky_colour: str = "none") -> None:
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
         self.bake = bake
-        self.colours = bake.beam_colours(suns, b)
+        #: (F,) beam colours, or (F, 3) per channel for a coloured sun
+        self.colours = bake.beam_colours(suns, b, sky_colour)
         self.files = bake.direct_sun_files(suns, b)
-        self.weights = bake.sun_weights(suns, b)
+        self.weights = bake.sun_weights(suns, b, sky_colour)
         self.basis = bake.load_sun_basis()
         frame_bytes = bake.width * bake.height * 3 * 4
         lit = sum(f is not None for f in self.files)
@@ -61,23 +64,31 @@ class SunLayer:
         self._cache: dict[int, np.ndarray] = {}
 
     @classmethod
-    def make(cls, bake: Bake, suns, b, enabled: bool) -> SunLayer | None:
+    def make(cls, bake: Bake, suns, b, enabled: bool, sky_colour: str = "none"
+             ) -> SunLayer | None:
         """The layer, or None when ``enabled`` is off or the bake has no sun pass."""
-        return cls(bake, suns, b) if enabled and bake.sun is not None else None
+        return cls(bake, suns, b, sky_colour) if enabled and bake.sun is not None else None
 
     def join(self, basis: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Basis and weights with the bounced-light rows and columns appended."""
+        """Basis and weights (F, K) or (F, 3, K) with the bounced-light rows and columns
+        appended."""
         if self.basis.shape[0] == 0:
             return basis, weights
         return (np.vstack([basis, self.basis]),
-                np.hstack([np.asarray(weights), self.weights]))
+                np.concatenate([np.asarray(weights), self.weights], axis=-1))
 
     def direct(self, i: int) -> np.ndarray | None:
         """Frame i's direct sun, weighted by its beam colour (P,), or None."""
         if i in self._cache:
             return self._cache[i]
         img = self.bake.load_direct_sun(self.files[i])
-        out = None if img is None else img * np.float32(self.colours[i])
+        colour = self.colours[i]
+        if img is None:
+            out = None
+        elif np.ndim(colour):  # per channel
+            out = (img.reshape(-1, 3) * colour.astype(np.float32)).reshape(-1)
+        else:
+            out = img * np.float32(colour)
         if self._keep and out is not None:
             self._cache[i] = out
         return out
@@ -137,6 +148,22 @@ def _sun_input(sun, b: float | None) -> tuple[np.ndarray, float, dt.datetime | N
     return v / np.linalg.norm(v), 1.0 if b is None else float(b), None
 
 
+def frame_weights(bake: Bake, suns, b, lamps_gain=1.0, sky_colour: str = "none"
+                  ) -> tuple[np.ndarray, np.ndarray | None]:
+    """The frames' image weights and, for a coloured sky, each channel's fit residual:
+    ``sky_colour="none"``: (F, K) luminance weights (:meth:`Bake.weights`), residual None;
+    ``"preetham"``: (F, 3, K) per channel (:meth:`Bake.colour_weights`) and (F, 3)."""
+    from povsky.sky.colour import check_sky_colour
+
+    if check_sky_colour(sky_colour) == "none":
+        return bake.weights(suns, b, lamps_gain=lamps_gain), None
+    return bake.colour_weights(suns, b, lamps_gain=lamps_gain)
+
+
+def _samples(basis: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    return channel_samples(basis) if np.ndim(weights) == 3 else luminance_samples(basis)
+
+
 def still(
     bake: Bake,
     sun: np.ndarray | TimelineFrame,
@@ -153,11 +180,14 @@ def still(
     stat: str = "logavg",
     with_sun: bool = True,
     exact_sky: bool = True,
+    sky_colour: str = "none",
 ) -> dict:
     """Re-render one image for a sun direction (math frame) or a :class:`TimelineFrame`.
 
     ``with_sun``: add the bake's sun pass; ``exact_sky``: the exact sky where the camera sees
-    it (:mod:`povsky.compose.exactsky`), when the bake has an escape pass.
+    it (:mod:`povsky.compose.exactsky`), when the bake has an escape pass.  ``sky_colour``:
+    ``"none"`` (grey sky, white sun) or ``"preetham"`` (the sky's and the sun's colour,
+    :mod:`povsky.sky.colour`, composed with per-channel weights from the same images).
 
     ``.exr``: linear (scene-referred, no exposure), half float, with metadata (time, place,
     sun azimuth/elevation, b, weights).  ``.png``: exposed (``exposure``: ``"frame"``/
@@ -174,26 +204,34 @@ def still(
     t = time if time is not None else t
     az, el = math_to_compass(s)
     t0 = _time.perf_counter()
-    w = bake.weights(s[None, :], np.array([bval]), lamps_gain=lamps_gain)
+    w, residual = frame_weights(bake, s[None, :], np.array([bval]), lamps_gain, sky_colour)
+    image_w = w
     basis, w = join_constant(bake, bake.load_basis(), w)
-    layer = SunLayer.make(bake, s[None, :], np.array([bval]), with_sun)
+    layer = SunLayer.make(bake, s[None, :], np.array([bval]), with_sun, sky_colour)
     if layer is not None:
         basis, w = layer.join(basis, w)
-    sky_layer = ExactSkyLayer.make(bake, s[None, :], np.array([bval]), exact_sky)
+    sky_layer = ExactSkyLayer.make(bake, s[None, :], np.array([bval]), exact_sky,
+                                   image_w if residual is not None else None)
     extras = _Extras(layer, sky_layer)
     info = {
         "path": str(out), "time": t.isoformat(timespec="seconds") if t else None,
         "place": place, "azimuth": float(az), "elevation": float(el), "b": bval,
-        "lamps_gain": float(lamps_gain), "weights": [float(v) for v in w[0]],
+        "lamps_gain": float(lamps_gain), "weights": np.asarray(w[0], dtype=float).tolist(),
         "width": bake.width, "height": bake.height,
         "sun": layer is not None,
-        "beam_colour": float(layer.colours[0]) if layer is not None else 0.0,
-        "sun_normal_klux": float(layer.colours[0] * np.pi) if layer is not None else 0.0,
+        "beam_colour": (np.asarray(layer.colours[0], dtype=float).tolist()
+                        if layer is not None else 0.0),
+        "sun_normal_klux": (float(bake.beam_colours(s[None, :], np.array([bval]))[0] * np.pi)
+                            if layer is not None else 0.0),
         "exact_sky": sky_layer is not None,
         "exact_sky_pixels": round(sky_layer.share, 4) if sky_layer is not None else 0.0,
     }
+    if residual is not None:
+        info["sky_colour"] = sky_colour
+        info["sky_colour_residual"] = [float(v) for v in residual[0]]
     if ext == ".exr":
-        img = w.astype(np.float32) @ basis
+        img = (w.astype(np.float32) @ basis if w.ndim == 2 else channel_matmul(
+            w.astype(np.float32), basis, np.empty((1, basis.shape[1]), np.float32))[0])
         if (more := extras.frame(0)) is not None:
             img = img + more
         img = img.reshape(bake.height, bake.width, 3)
@@ -203,7 +241,7 @@ def still(
         meta["kinds"] = bake.kinds
         write_exr(out, img, meta, half=False)
     else:
-        samples = luminance_samples(basis)
+        samples = _samples(basis, w)
         mode = "frame" if isinstance(exposure, str) and exposure.lower() in (
             "day", "auto", "auto-day") else exposure
         scales = exposure_scales(w, samples, mode, tonemap, ev, stat, extras.samples())
@@ -238,14 +276,16 @@ def animate(
     chunk: int | None = None,
     with_sun: bool = True,
     exact_sky: bool = True,
+    sky_colour: str = "none",
 ) -> dict:
     """Render a day video (MP4) from a bake and a :class:`Timeline`, streamed frame by frame.
 
     ``exposure``: ``"day"`` (one automatic exposure for the whole day, so it brightens and
     dims), ``"frame"`` (automatic per frame) or a fixed EV.  ``frames_dir``: also write
-    numbered PNGs ``frame_00001.png``.  Each composed frame is a ``"frame"`` progress event
-    (:mod:`povsky.progress`).  Returns frames, seconds, frames/s and the time spent composing,
-    labelling, encoding, and that as one ``line``.
+    numbered PNGs ``frame_00001.png``.  ``sky_colour`` as for :func:`still`.  Each composed
+    frame is a ``"frame"`` progress event (:mod:`povsky.progress`).  Returns frames,
+    seconds, frames/s and the time spent composing, labelling, encoding, and that as one
+    ``line``.
     """
     if len(timeline) == 0:
         raise PovskyError("the timeline has no frames")
@@ -262,14 +302,16 @@ def animate(
     place = place if place is not None else timeline.place
 
     t_start = _time.perf_counter()
-    w = bake.weights(timeline.suns, timeline.b, lamps_gain=lamps_gain)
+    w, residual = frame_weights(bake, timeline.suns, timeline.b, lamps_gain, sky_colour)
+    image_w = w
     basis, w = join_constant(bake, bake.load_basis(), w)
-    layer = SunLayer.make(bake, timeline.suns, timeline.b, with_sun)
+    layer = SunLayer.make(bake, timeline.suns, timeline.b, with_sun, sky_colour)
     if layer is not None:
         basis, w = layer.join(basis, w)
-    sky_layer = ExactSkyLayer.make(bake, timeline.suns, timeline.b, exact_sky)
+    sky_layer = ExactSkyLayer.make(bake, timeline.suns, timeline.b, exact_sky,
+                                   image_w if residual is not None else None)
     extras = _Extras(layer, sky_layer)
-    samples = luminance_samples(basis) if isinstance(exposure, str) else None
+    samples = _samples(basis, w) if isinstance(exposure, str) else None
     extra = extras.samples() if samples is not None else None
     scales = exposure_scales(w, samples, exposure, tonemap, ev, stat, extra)
     t_weights = _time.perf_counter() - t_start
@@ -324,6 +366,9 @@ def animate(
         "frames_dir": str(fdir) if fdir is not None else None,
         "sun": layer is not None,
         "exact_sky": sky_layer is not None,
+        "sky_colour": sky_colour,
+        "sky_colour_residual_max": ([float(v) for v in residual.max(axis=0)]
+                                    if residual is not None else None),
         "notes": [*timeline.notes, *([writer.size_note] if writer.size_note else [])],
         "first": timeline.times[0].isoformat(timespec="minutes"),
         "last": timeline.times[-1].isoformat(timespec="minutes"),
