@@ -102,10 +102,13 @@ class RenderResult:
 
 def render(scene: PathLike, *, sun, output: PathLike, sky: str = "clear",
            cloudiness: float = 1.0, lamps: bool = False, with_sun: bool = False,
-           progress: Callback | None = None, **bake_settings: Any) -> RenderResult:
+           sky_colour: str = "preetham", progress: Callback | None = None,
+           **bake_settings: Any) -> RenderResult:
     """Render ``scene`` once directly for one sky (``sky``: clear, poly, poly:N, overcast),
     with the bake's settings: the ground truth a composite is checked against.
-    ``sun``: ``"AZ,EL"`` or ``(az, el)`` in degrees; ``output``: a linear ``.exr``."""
+    ``sun``: ``"AZ,EL"`` or ``(az, el)`` in degrees; ``output``: a linear ``.exr``;
+    ``sky_colour``: ``preetham`` (the sky's and sun's colour, :mod:`povsky.sky.colour`) or
+    ``none`` (grey sky, white sun)."""
     from povsky.bake.baker import render_light
     from povsky.bake.direct import direct_sky_light
 
@@ -116,7 +119,8 @@ def render(scene: PathLike, *, sun, output: PathLike, sky: str = "clear",
         check("output", output.suffix.lower() == ".exr", "a linear .exr file", str(output))
         _s.output_dir_for(output)
         b = _s.finite("cloudiness", cloudiness, 0, 1)
-        light = direct_sky_light(options, sky, _s.parse_sun(sun), b, lamps, with_sun=with_sun)
+        light = direct_sky_light(options, sky, _s.parse_sun(sun), b, lamps, with_sun=with_sun,
+                                 sky_colour=_sky_colour(sky_colour))
         path, timings = render_light(Path(scene), options, light, output)
     return RenderResult(Path(path), float(timings["wall_seconds"]), bool(timings["reused"]))
 
@@ -278,18 +282,44 @@ def _add_illuminances(table: dict, bake, timeline) -> None:
         frame["sky_horizontal_klux"] = round(float(e_s), 4)
 
 
-def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, **day: Any) -> dict:
+def _sky_colour(value: str) -> str:
+    from povsky.sky.colour import SKY_COLOURS
+
+    check("sky_colour", isinstance(value, str) and value.strip().lower() in SKY_COLOURS,
+          " or ".join(SKY_COLOURS), value)
+    return value.strip().lower()
+
+
+def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "preetham",
+            **day: Any) -> dict:
     """Per frame of the day: time, sun azimuth/elevation, b, every image's weight (columns
-    labelled by kind, key, file and direction) and the sun's and sky's illuminance."""
+    labelled by kind, key, file and direction) and the sun's and sky's illuminance.  With
+    ``sky_colour="preetham"`` each frame also has ``weights_rgb`` (per channel: the coloured
+    sky's weights, :mod:`povsky.sky.colourfit`), ``sky_colour_residual`` (the fit's relative
+    error per channel) and ``sun_rgb`` (the beam's colour of luminance 1)."""
+    from povsky.compose.outputs import frame_weights
     from povsky.compose.weights_table import weights_table
 
     (day,) = _s.split(day, _s.DAY)
     lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
+    sky_colour = _sky_colour(sky_colour)
     bake_ = _load(bake_dir)
     timeline = _s.day_timeline(**day)
     table = weights_table(timeline, bake_.weights(timeline.suns, timeline.b, lamps_gain),
                           images=bake_.images, root=bake_.path)
     _add_illuminances(table, bake_, timeline)
+    table["sky_colour"] = sky_colour
+    if sky_colour != "none":
+        from povsky.daylight.frames import math_to_compass
+        from povsky.sky.colour import sun_rgb
+
+        w, res = frame_weights(bake_, timeline.suns, timeline.b, lamps_gain, sky_colour)
+        _, el = math_to_compass(timeline.suns)
+        rgb = sun_rgb(90.0 - np.atleast_1d(el), bake_.spec.turbidity)
+        for frame, wf, rf, sf in zip(table["frames"], w, res, rgb, strict=True):
+            frame["weights_rgb"] = [[float(v) for v in row] for row in wf]
+            frame["sky_colour_residual"] = [round(float(v), 6) for v in rf]
+            frame["sun_rgb"] = [round(float(v), 6) for v in sf]
     return table
 
 
@@ -303,18 +333,22 @@ def weights_csv(table: dict) -> str:
 def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = None,
           exposure: str | float | None = None, tonemap: str = "aces", lamps_gain: float = 1.0,
           exact_sky: bool = True, with_sun: bool = True, label: bool = False,
-          progress: Callback | None = None, **day: Any) -> dict:
+          sky_colour: str = "preetham", progress: Callback | None = None,
+          **day: Any) -> dict:
     """One re-rendered image (``output``: ``.png`` tone mapped, ``.exr`` linear) for a sun
     position (``sun="AZ,EL"`` with a constant ``cloudiness``) or a local ``time`` ``"HH:MM"``
     of a day (date, lat, lon, tz, cloudiness ...).  With the sun (the default) a sun the bake
     has not rendered yet gets its direct-sun image (and, where the bake's keys do not reach it,
-    its bounced light) rendered now, cached in the bake.  Returns the still's summary."""
+    its bounced light) rendered now, cached in the bake.  ``sky_colour``: ``preetham`` (blue
+    sky, the sun's colour; per-channel weights of the same images) or ``none`` (grey sky,
+    white sun).  Returns the still's summary."""
     from povsky.compose.outputs import still as compose_still
     from povsky.daylight.frames import compass_to_math
 
     (day,) = _s.split(day, _s.DAY)
     check("tonemap", tonemap in ("aces", "hable", "linear"), "aces, hable or linear", tonemap)
     lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
+    sky_colour = _sky_colour(sky_colour)
     with _progress.reporting(progress):
         mode = _s.exposure_mode(exposure, "frame")
         bake_ = _load(bake_dir)
@@ -345,7 +379,7 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
             bake_, sun_timings = _with_sun_for(bake_, [vec], [bval], "this still")
         info = compose_still(bake_, target, b, out_path=output, exposure=mode, tonemap=tonemap,
                              lamps_gain=lamps_gain, time=when, place=place, label=label,
-                             with_sun=with_sun, exact_sky=exact_sky)
+                             with_sun=with_sun, exact_sky=exact_sky, sky_colour=sky_colour)
     return info | {"sun_render": sun_timings}
 
 
@@ -353,19 +387,21 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
             fps: float = 12.0, exposure: str | float | None = None, tonemap: str = "aces",
             lamps_gain: float = 1.0, exact_sky: bool = True,
             frames_dir: PathLike | None = None, show_date: bool = False,
-            progress: Callback | None = None, **request: Any) -> dict:
+            sky_colour: str = "preetham", progress: Callback | None = None,
+            **request: Any) -> dict:
     """A timed MP4 of a day.  Given a ``.pov`` (default: the bundled interior) it first bakes
     what the day needs (:func:`plan`; ``full=True``: the complete basis), reusing every image
     already rendered; given a bake directory it renders only the sun's missing images.
     ``request``: the day, the bake's and the plan's settings as for :func:`plan`.  Returns the
     video's summary with ``total_seconds``, ``bake_seconds`` and the ``plan`` (None for a
-    bake directory)."""
+    bake directory).  ``sky_colour`` as for :func:`still`."""
     from povsky.compose.outputs import animate as compose_animate
 
     start = _time.perf_counter()
     check("tonemap", tonemap in ("aces", "hable", "linear"), "aces, hable or linear", tonemap)
     fps = _s.finite("fps", fps, 1e-3, 1e3)
     lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
+    sky_colour = _sky_colour(sky_colour)
     source = _scene_path(scene_or_bake)
     with _progress.reporting(progress):
         job, _ = _job(request)  # check the request before any render
@@ -392,7 +428,8 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
                 bake_, _ = _with_sun_for(bake_, job.timeline.suns, job.timeline.b, "this day")
         summary = compose_animate(bake_, job.timeline, output, fps=fps, exposure=mode,
                                   tonemap=tonemap, lamps_gain=lamps_gain, frames_dir=frames_dir,
-                                  show_date=show_date, with_sun=with_sun, exact_sky=exact_sky)
+                                  show_date=show_date, with_sun=with_sun, exact_sky=exact_sky,
+                                  sky_colour=sky_colour)
     total = _time.perf_counter() - start
     return summary | {"total_seconds": round(total, 3), "bake_seconds": round(bake_seconds, 3),
                       "plan": the_plan,

@@ -15,14 +15,22 @@ from povsky.sky.scales import sky_scales
 
 
 def direct_sky_light(options: BakeOptions, kind: str, sun: tuple[float, float], b: float,
-                     lamps: bool = False, with_sun: bool = False) -> Light:
+                     lamps: bool = False, with_sun: bool = False,
+                     sky_colour: str = "none") -> Light:
     """The light of a direct render: ``kind`` is clear, overcast, poly or poly:N.
 
     It is scaled exactly as the compositor scales the basis (``weights.sky_scales``), so a
     composite and a direct render of the same sky are comparable pixel for pixel.
     ``with_sun`` adds the sun's beam (gensky, scaled by b) and its disc: the ground truth of
-    a composite with the sun (:mod:`povsky.bake.sun`).
+    a composite with the sun (:mod:`povsky.bake.sun`).  ``sky_colour="preetham"``: the clear
+    sky in Preetham's colour and the sun in its own (:mod:`povsky.sky.colour`, at the default
+    turbidity the bake's weights use), the overcast part grey: the ground truth of a colour
+    composite.
     """
+    from povsky.sky.colour import check_sky_colour, sun_rgb
+    from povsky.sky.scales import DEFAULT_TURBIDITY
+
+    colour = check_sky_colour(sky_colour) != "none"
     sky = parse_sky_model(options.sky)
     sun_vector = compass_to_math(*sun)
     name, _, order_text = kind.partition(":")
@@ -38,6 +46,8 @@ def direct_sky_light(options: BakeOptions, kind: str, sun: tuple[float, float], 
             raise PovskyError(f"--sky: poly:N needs a whole number N; got {kind!r}") from None
         polynomial = fit_indicatrix(lambda t: indicatrix(sky, t), order, options.fit)
     clear, overcast = sky_scales(sky, np.atleast_2d(sun_vector), np.atleast_1d(float(b)))
-    colour = float(beam_colour(sun[1], b)) if with_sun else 0.0
+    beam = float(beam_colour(sun[1], b)) if with_sun else 0.0
     return direct_light(sky, polynomial, sun_vector, float(clear[0]), float(overcast[0]),
-                        lamps_gain=int(lamps), beam_colour=colour)
+                        lamps_gain=int(lamps), beam_colour=beam,
+                        sky_colour=DEFAULT_TURBIDITY if colour else None,
+                        sun_rgb=sun_rgb(90.0 - sun[1], DEFAULT_TURBIDITY) if colour else None)

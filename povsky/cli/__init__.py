@@ -27,6 +27,7 @@ from povsky.cli.options import (
     given,
     keep_dome_option,
     plan_options,
+    sky_colour_option,
 )
 
 
@@ -94,6 +95,7 @@ def inspect(scene, as_json, **kwargs):
                    "composite with the sun.")
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
               help="Output EXR (linear).")
+@sky_colour_option()
 @bake_options
 @_fail_cleanly
 def render(scene, **kwargs):
@@ -147,6 +149,7 @@ def plan(scene, as_json, **kwargs):
               help="Gain of the scene's own lamps layer.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @click.option("--csv", "as_csv", is_flag=True, help="Print CSV.")
+@sky_colour_option()
 @_fail_cleanly
 def weights(bake_dir, as_json, as_csv, **kwargs):
     """Per frame: time, sun azimuth/elevation, b and every basis image's weight.

@@ -225,8 +225,18 @@ def _given(name: str) -> bool:
                           click.core.ParameterSource.DEFAULT_MAP)
 
 
+def sky_colour_option():
+    """--sky-colour preetham|none: the sky's and the sun's colour, or today's grey sky."""
+    return click.option("--sky-colour", "sky_colour", default="preetham", show_default=True,
+                        type=click.Choice(["preetham", "none"]),
+                        help="Colour of daylight: preetham (blue sky by Preetham et al. 1999, "
+                             "the sun reddening along its air mass) or none (grey sky, white "
+                             "sun).")
+
+
 def compose_options(func):
     options = [
+        sky_colour_option(),
         click.option("--exposure", default=None,
                      help="auto-day (one exposure for the day), auto (per frame) or an EV."),
         click.option("--tonemap", default="aces", show_default=True,

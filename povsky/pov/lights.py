@@ -131,11 +131,16 @@ class SunBeam:
     colour: float = 1.0
     tint: tuple[float, float, float] | None = None
     area: AreaSun | None = None
+    #: the sun's own colour (linear sRGB of luminance 1, :func:`povsky.sky.colour.sun_rgb`),
+    #: multiplying the beam and its disc besides ``tint`` (None: white)
+    rgb: tuple[float, float, float] | None = None
 
     def to_dict(self) -> dict:
         out = {"direction": [float(v) for v in self.direction], "colour": float(self.colour)}
         if self.tint is not None:  # the plain sun keeps the keys it always had
             out["tint"] = [float(v) for v in self.tint]
+        if self.rgb is not None:
+            out["rgb"] = [float(v) for v in self.rgb]
         if self.area is not None:
             out["area"] = self.area.to_dict()
         return out
@@ -165,12 +170,20 @@ class Light:
     scale: float = 1.0
     #: kind ``escape``: what the sky encodes, ``"direction"`` or ``"throughput"``
     escape: str | None = None
+    #: a coloured sky: the clear terms (``cie``, ``poly``) times Preetham's colour factor
+    #: (:func:`povsky.sky.colour.sky_rgb`) at this turbidity for the sun ``sky_colour_sun``;
+    #: overcast terms stay grey (None: every term grey)
+    sky_colour: float | None = None
+    sky_colour_sun: tuple[float, float, float] | None = None
 
     def to_dict(self) -> dict:
         out = {"kind": self.kind, "lamps": self.lamps,
                "terms": [t.to_dict() for t in self.terms]}
         if self.escape is not None:
             out["escape"] = self.escape
+        if self.sky_colour is not None:  # grey skies keep the keys they always had
+            out["sky_colour"] = {"model": "preetham", "turbidity": float(self.sky_colour),
+                                 "sun": _floats(self.sky_colour_sun)}
         if self.sun is not None:  # sky-only lights keep the keys they always had
             out["sun"] = self.sun.to_dict()
         if not self.radiosity:
@@ -235,7 +248,8 @@ _HALF_SAFE = 3.0e4
 
 def direct_light(sky: sky_models.CieSky, polynomial: SkyPolynomial | None, sun,
                  clear_scale: float, overcast_scale: float, lamps_gain: float = 0.0,
-                 beam_colour: float = 0.0, style: SunStyle | None = None) -> Light:
+                 beam_colour: float = 0.0, style: SunStyle | None = None,
+                 sky_colour: float | None = None, sun_rgb=None) -> Light:
     """The sky for one sun: ``clear_scale * L2 * (P or L3)(u . s) + overcast_scale * (1+2u_z)/3``.
 
     ``polynomial=None`` gives the exact CIE sky (eq. 9); otherwise its approximation (eq. 11).
@@ -243,6 +257,8 @@ def direct_light(sky: sky_models.CieSky, polynomial: SkyPolynomial | None, sun,
     ``beam_colour`` > 0 adds the sun's beam of that colour (``E_n / pi``,
     :func:`povsky.daylight.photometry.beam_colour`) and its disc: the ground truth of a
     composite with the sun; ``style`` gives that sun the scene's sun's design.
+    ``sky_colour``: a turbidity colours the clear sky (Preetham, :class:`Light`);
+    ``sun_rgb``: the sun's colour of luminance 1 on its beam and disc.
     """
     terms = []
     if clear_scale != 0:
@@ -257,15 +273,20 @@ def direct_light(sky: sky_models.CieSky, polynomial: SkyPolynomial | None, sun,
         terms.append(SkyTerm(overcast_scale, "overcast"))
     if lamps_gain not in (0, 1):
         raise ValueError("a direct render has the lamps on (1) or off (0)")
+    colour = {} if sky_colour is None else {"sky_colour": float(sky_colour),
+                                            "sky_colour_sun": _unit(sun)}
     if beam_colour <= 0:
-        return Light("direct", tuple(terms), lamps=bool(lamps_gain), label="direct sky")
+        return Light("direct", tuple(terms), lamps=bool(lamps_gain), label="direct sky",
+                     **colour)
     disc = float(beam_colour) * disc_radiance_per_colour()
     scale = 1.0
-    while disc / scale > _HALF_SAFE:
+    peak = disc * (max(1.0, *(float(v) for v in sun_rgb)) if sun_rgb is not None else 1.0)
+    while peak / scale > _HALF_SAFE:
         scale *= 2.0
     terms.append(sun_disc_term(sun, disc))
+    rgb = None if sun_rgb is None else tuple(float(v) for v in sun_rgb)
     return Light("direct", tuple(terms), lamps=bool(lamps_gain), label="direct sky and sun",
-                 sun=SunBeam(_unit(sun), float(beam_colour)), scale=scale
+                 sun=SunBeam(_unit(sun), float(beam_colour), rgb=rgb), scale=scale, **colour
                  ).with_sun_style(style)
 
 

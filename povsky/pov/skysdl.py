@@ -83,6 +83,117 @@ def _rgb(value: float, tint) -> str:
     return "<" + ", ".join(_num(value * t) for t in tint) + ">"
 
 
+def _sun_rgb(value: float, sun) -> str:
+    """The colour of a sun of magnitude ``value``: its tint times its own rgb (either may be
+    None: a grey ``value`` when both are)."""
+    if sun is None or (sun.tint is None and sun.rgb is None):
+        return _num(value)
+    tint = np.ones(3) if sun.tint is None else np.asarray(sun.tint, dtype=float)
+    rgb = np.ones(3) if sun.rgb is None else np.asarray(sun.rgb, dtype=float)
+    return _rgb(value, tint * rgb)
+
+
+#: Directions sampled for the bound of a coloured sky's channels (a Fibonacci sphere's upper
+#: half); the bound is their maximum times :data:`_COLOUR_MARGIN`.
+_COLOUR_SAMPLES = 40000
+_COLOUR_MARGIN = 1.05
+
+
+def _colour_bounds(turbidity: float, sun) -> np.ndarray:
+    """An upper bound per channel of Preetham's colour factor over the upper hemisphere."""
+    from povsky.sky.colour import sky_rgb
+
+    n = _COLOUR_SAMPLES
+    i = np.arange(n) + 0.5
+    z = i / n
+    phi = np.pi * (1 + 5 ** 0.5) * i
+    r = np.sqrt(1 - z * z)
+    u = np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=-1)
+    g = sky_rgb(u, np.asarray(sun, dtype=float)[None, :], turbidity)
+    return _COLOUR_MARGIN * g.max(axis=0)
+
+
+def _colour_sdl(light: Light, frame: SceneFrame) -> str:
+    """The declarations of ``povsky_g0..2(x, y, z)``: Preetham's colour factor per channel
+    (:func:`povsky.sky.colour.sky_rgb`, in gamut and of luminance 1) for the light's sun."""
+    from povsky.sky.colour import (
+        RGB_TO_XYZ,
+        XYZ_TO_RGB,
+        perez,
+        perez_coefficients,
+        zenith_chromaticity,
+    )
+
+    turbidity = float(light.sky_colour)
+    sun = np.asarray(light.sky_colour_sun, dtype=float)
+    sun_zenith = float(np.arccos(np.clip(sun[2], -1.0, 1.0)))
+    cx, cy = perez_coefficients(turbidity)
+    xz, yz = zenith_chromaticity(turbidity, sun_zenith)
+    kx = float(xz / perez(1.0, sun_zenith, cx))
+    ky = float(yz / perez(1.0, sun_zenith, cy))
+    sx, sy, sz = frame.to_scene(tuple(sun))
+    gamma = (f"acos(min(max(povsky_dot(x, y, z, {_num(sx)}, {_num(sy)}, {_num(sz)}), -1), 1))")
+
+    def perez_sdl(c) -> str:
+        a, b, cc, d, e = (float(v) for v in c)
+        return (f"(1 + {_num(a)}*exp({_num(b)} / max(povsky_up(x, y, z), 1e-9)))"
+                f" * (1 + {_num(cc)}*exp({_num(d)}*povsky_gam(x, y, z))"
+                f" + {_num(e)}*pow(cos(povsky_gam(x, y, z)), 2))")
+
+    lines = [f"#declare povsky_gam = function(x, y, z) {{ {gamma} }}",
+             f"#declare povsky_cx = function(x, y, z) {{ {_num(kx)} * {perez_sdl(cx)} }}",
+             f"#declare povsky_cy = function(x, y, z) {{ {_num(ky)} * {perez_sdl(cy)} }}",
+             # X/Y and Z/Y of the chromaticity
+             "#declare povsky_xr = function(x, y, z) { povsky_cx(x, y, z) / povsky_cy(x, y, z) }",
+             "#declare povsky_zr = function(x, y, z) "
+             "{ (1 - povsky_cx(x, y, z) - povsky_cy(x, y, z)) / povsky_cy(x, y, z) }"]
+    for c in range(3):
+        m0, m1, m2 = (float(v) for v in XYZ_TO_RGB[c])
+        lines.append(f"#declare povsky_lin{c} = function(x, y, z) {{ max({_num(m0)}*"
+                     f"povsky_xr(x, y, z) + {_num(m1)} + {_num(m2)}*povsky_zr(x, y, z), 0) }}")
+    luma = " + ".join(f"{_num(float(RGB_TO_XYZ[1, c]))}*povsky_lin{c}(x, y, z)"
+                      for c in range(3))
+    lines.append(f"#declare povsky_luma = function(x, y, z) {{ max({luma}, 1e-12) }}")
+    for c in range(3):
+        lines.append(f"#declare povsky_g{c} = function(x, y, z) "
+                     f"{{ povsky_lin{c}(x, y, z) / povsky_luma(x, y, z) }}")
+    return "\n".join(lines)
+
+
+def _coloured_sky_sdl(light: Light, frame: SceneFrame, terms) -> str:
+    """A coloured sky: channel c is the clear terms times ``povsky_g<c>`` plus the grey
+    (overcast) terms, an ``average`` of three function pigments (so each is scaled by 3),
+    each channel divided by its own bound into [0, 1] as the grey sky is."""
+    declarations: list[str] = []
+    clear = [(i, t) for i, t in terms if t.shape in ("cie", "poly")]
+    grey = [(i, t) for i, t in terms if t.shape not in ("cie", "poly")]
+    bounds = _colour_bounds(float(light.sky_colour), light.sky_colour_sun)
+    clear_bound = sum(t.bound() for _, t in clear) / light.scale
+    grey_bound = sum(t.bound() for _, t in grey) / light.scale
+    ux, uy, uz = frame.up
+    parts = [f"#declare povsky_up = function(x, y, z) {{ (x*({_num(ux)}) + y*({_num(uy)}) + "
+             f"z*({_num(uz)})) / sqrt(x*x + y*y + z*z) }}",
+             "#declare povsky_dot = function(x, y, z, sx, sy, sz) "
+             "{ (x*sx + y*sy + z*sz) / sqrt(x*x + y*y + z*z) }",
+             _colour_sdl(light, frame)]
+    for name, group in (("povsky_clear", clear), ("povsky_grey", grey)):
+        body = _products(light, frame, group, declarations) if group else "    0"
+        parts.append(f"#declare {name} = function(x, y, z) {{\n  select(povsky_up(x, y, z), "
+                     f"0, 0,\n{body}\n  )\n}}")
+    entries = []
+    for c, channel in enumerate(("<3, 0, 0>", "<0, 3, 0>", "<0, 0, 3>")):
+        k = 1.0001 * (clear_bound * float(bounds[c]) + grey_bound)
+        k = k if k > 0 else 1.0
+        top = channel.replace("3", repr(3 * k))
+        entries.append(
+            f"    [1 function {{ min(max((povsky_clear(x, y, z) * povsky_g{c}(x, y, z)"
+            f" + povsky_grey(x, y, z)) / {k!r}, 0), 1) }}\n"
+            f"       color_map {{ [0 rgb 0] [1 rgb {top}] }}]")
+    return "\n".join([*parts[:2], *declarations, *parts[2:],
+                      "sky_sphere {\n  pigment { average pigment_map {\n" + "\n".join(entries)
+                      + "\n  } }\n  emission rgb 1\n}"])
+
+
 def sky_sphere_sdl(light: Light, frame: SceneFrame) -> str:
     """The ``sky_sphere`` (and the functions it uses) for a light's sky terms; the sun's disc
     terms are objects (:func:`disc_sdl`), not sky."""
@@ -90,6 +201,8 @@ def sky_sphere_sdl(light: Light, frame: SceneFrame) -> str:
     terms = [(i, t) for i, t in enumerate(light.terms) if t.shape != "disc"]
     if not terms:
         return "// no sky: black"
+    if light.sky_colour is not None:
+        return _coloured_sky_sdl(light, frame, terms)
     products = _products(light, frame, terms, declarations)
     scale = 1.0001 * sum(t.bound() for _, t in terms) / light.scale
     ux, uy, uz = frame.up
@@ -103,7 +216,6 @@ def disc_sdl(light: Light, frame: SceneFrame) -> str:
     see but radiosity does not (``no_radiosity``; in a radiosity render a sky term this
     bright would be sampled by radiosity rays as a second, noisy copy of the beam) and that
     cast no shadow (the ``parallel`` light sits at their centre).  A tinted sun tints them."""
-    tint = light.sun.tint if light.sun is not None else None
     out = []
     for term in light.terms:
         if term.shape != "disc":
@@ -113,7 +225,7 @@ def disc_sdl(light: Light, frame: SceneFrame) -> str:
         cx, cy, cz = (SUN_DISTANCE * float(v) for v in d)
         radius = SUN_DISTANCE * math.tan(math.radians(term.coefficients[0]))
         value = term.weight / light.scale
-        rgb = _num(value) if tint is None else _rgb(value, tint)
+        rgb = _sun_rgb(value, light.sun)
         out.append(f"sphere {{ <{_num(cx)}, {_num(cy)}, {_num(cz)}>, {_num(radius)}\n"
                    f"  pigment {{ rgb 1 }}\n"
                    f"  finish {{ ambient 0 diffuse 0 specular 0 phong 0 reflection 0 "
@@ -167,7 +279,7 @@ def sun_sdl(light: Light, frame: SceneFrame) -> str:
     d = np.asarray(frame.to_scene(light.sun.direction), dtype=float)
     sx, sy, sz = (SUN_DISTANCE * v for v in d)
     colour = light.sun.colour / light.scale
-    rgb = _num(colour) if light.sun.tint is None else _rgb(colour, light.sun.tint)
+    rgb = _sun_rgb(colour, light.sun)
     area = ("" if light.sun.area is None
             else "\n  " + _area_sdl(light.sun.area, d / np.linalg.norm(d), frame))
     return (f"\nlight_source {{ <{_num(sx)}, {_num(sy)}, {_num(sz)}> color rgb {rgb}\n"
