@@ -44,8 +44,8 @@ from povsky.sky.colour import sky_rgb
 from povsky.sky.models import gradation
 from povsky.sky.scales import as_sun_vectors, sky_scales
 
-__all__ = ["FRAME_CHUNK", "basis_functions", "clear_colour_weights", "colour_image_weights",
-           "hemisphere_quadrature"]
+__all__ = ["FRAME_CHUNK", "RIDGE", "basis_functions", "clear_colour_weights",
+           "colour_image_weights", "hemisphere_quadrature"]
 
 #: Frames fitted at once (bounds the memory of the targets: chunk x quadrature x 3 floats).
 FRAME_CHUNK = 256
@@ -81,27 +81,49 @@ def basis_functions(spec, u) -> np.ndarray:
     return np.hstack(cols)
 
 
+#: Ridge of the fit relative to the basis's largest singular value (see :class:`_Fit`).
+RIDGE = 0.01
+
+
 class _Fit:
-    """The weighted least-squares operator of one basis on the quadrature."""
+    """The regularised least-squares operator of one basis on the quadrature.
+
+    ``G_c = G + R (t_c - A G)`` with ``G`` the luminance (grey) weights and ``R = (A^T A +
+    lambda^2 I)^-1 A^T``, ``lambda = RIDGE sigma_max``: the colour's correction of the grey
+    weights, damped along directions the basis barely spans (key suns close together:
+    without it weights of +-900 appeared, multiplying the images' render noise).  The
+    luminance of the three channels is ``G + R (t_lum - A G)``, i.e. ``G`` wherever the grey
+    weights represent the luminance (exactly for a complete basis)."""
 
     def __init__(self, spec) -> None:
         self.u, w = hemisphere_quadrature()
         self.sqrt_w = np.sqrt(w)
         self.a = basis_functions(spec, self.u) * self.sqrt_w[:, None]  # (Q, J)
-        self.pinv = np.linalg.pinv(self.a, rcond=1e-10) if self.a.shape[1] else self.a.T
+        if self.a.shape[1]:
+            uu, sv, vt = np.linalg.svd(self.a, full_matrices=False)
+            lam = RIDGE * sv[0]
+            self.pinv = (vt.T * (sv / (sv * sv + lam * lam))) @ uu.T  # (J, Q)
+        else:
+            self.pinv = self.a.T
         self.l2 = gradation(spec.sky, self.u[:, 2])
         self.monomial = np.asarray(spec.polynomial.monomial, dtype=float)
         self.turbidity = float(spec.turbidity)
 
 
-def clear_colour_weights(spec, suns) -> tuple[np.ndarray, np.ndarray]:
+def clear_colour_weights(spec, suns, grey=None) -> tuple[np.ndarray, np.ndarray]:
     """Per-channel weights ``G`` (F, 3, J) of each sun's clear sky ``L2(u) P(u . s) g_c(u, s)``
     on :func:`basis_functions` (unit clear scale), and the relative residual (F, 3) of each
     channel's fit (see the module docstring).  ``spec``: a
-    :class:`povsky.sky.weights.BasisSpec`; the colour uses its turbidity."""
+    :class:`povsky.sky.weights.BasisSpec`; the colour uses its turbidity.  ``grey`` (F, J):
+    the luminance weights the fit corrects (:class:`_Fit`; default: the steering weights)."""
     s = as_sun_vectors(suns)
     fit = _Fit(spec)
     n_f, n_j = s.shape[0], fit.a.shape[1]
+    if grey is None:
+        grey = np.zeros((n_f, n_j))
+        if spec.n_sky_images:
+            grey[:, :spec.n_sky_images] = spec.steering.weights(s)
+    grey = np.asarray(grey, dtype=float)
     out = np.zeros((n_f, 3, n_j))
     res = np.zeros((n_f, 3))
     for i in range(0, n_f, FRAME_CHUNK):
@@ -110,7 +132,10 @@ def clear_colour_weights(spec, suns) -> tuple[np.ndarray, np.ndarray]:
         lum = fit.l2[None, :] * np.polynomial.polynomial.polyval(t, fit.monomial)
         g = sky_rgb(fit.u[None, :, :], part[:, None, :], fit.turbidity)  # (n, Q, 3)
         target = (lum[:, :, None] * g) * fit.sqrt_w[None, :, None]  # (n, Q, 3)
-        weights = np.einsum("jq,nqc->ncj", fit.pinv, target)
+        g0 = grey[i:i + FRAME_CHUNK]  # (n, J)
+        start = (fit.a @ g0.T).T  # (n, Q)
+        weights = g0[:, None, :] + np.einsum("jq,nqc->ncj", fit.pinv,
+                                             target - start[:, :, None])
         approx = np.einsum("qj,ncj->nqc", fit.a, weights)
         norm = np.linalg.norm(target, axis=1)
         err = np.linalg.norm(approx - target, axis=1)
@@ -136,7 +161,9 @@ def colour_image_weights(spec, suns, b, lamps_gain=1.0) -> tuple[np.ndarray, np.
     if n_sky == 0 or lit.size == 0:
         return out, res
     steer = np.asarray(spec.steering.weights(s[lit]), dtype=float)  # (n, n_sky)
-    g, r = clear_colour_weights(spec, s[lit])
+    grey = np.zeros((lit.size, n_sky + int(bool(spec.overcast_image))))
+    grey[:, :n_sky] = steer
+    g, r = clear_colour_weights(spec, s[lit], grey)
     n_j = g.shape[2]
     out[lit, :, :n_sky] -= (clear[lit, None] * steer)[:, None, :]
     out[lit, :, :n_j] += clear[lit, None, None] * g

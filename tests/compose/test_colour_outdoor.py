@@ -1,0 +1,53 @@
+"""The bundled outdoor scene in colour (tiny): the colour composite against a direct render of
+the same coloured sky and sun (``povsky render --with-sun --sky-colour preetham``) at 07:00,
+12:00 and 19:30 on 21 June at 40 N, within 0.02 relative RMS; a blue sky, a warm low sun."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+from povsky import api
+from povsky.images import read_exr
+from povsky.resources import bundled_scene
+
+pytestmark = pytest.mark.povray
+
+PLACE = {"date": "2026-06-21", "lat": 40.0, "lon": -75.19, "tz": "America/New_York"}
+SIZE = "48x36"
+
+
+@pytest.fixture(scope="module")
+def outdoor(tmp_path_factory):
+    root = tmp_path_factory.mktemp("outdoor")
+    scene = root / "outdoor.pov"
+    shutil.copy(bundled_scene("outdoor.pov"), scene)
+    api.bake(scene, size=SIZE, start="07:00", end="19:30", step=30, **PLACE)
+    return scene, root / "outdoor.povsky"
+
+
+def _rel(a, b) -> float:
+    return float(np.linalg.norm(a - b) / np.linalg.norm(b))
+
+
+@pytest.mark.parametrize("hhmm", ["07:00", "12:00", "19:30"])
+def test_colour_composite_matches_a_direct_coloured_render(outdoor, tmp_path, hhmm):
+    scene, bake_dir = outdoor
+    info = api.still(bake_dir, time=hhmm, output=tmp_path / "c.exr", **PLACE)
+    assert info["sky_colour"] == "preetham"
+    sun = f"{info['azimuth']},{info['elevation']}"
+    api.render(scene, sun=sun, output=tmp_path / "gt.exr", sky="clear", with_sun=True,
+               size=SIZE)
+    composite, truth = read_exr(tmp_path / "c.exr"), read_exr(tmp_path / "gt.exr")
+    assert _rel(composite, truth) <= 0.02
+    # the grey composite is far from the coloured truth: the test sees colour
+    api.still(bake_dir, time=hhmm, output=tmp_path / "g.exr", sky_colour="none", **PLACE)
+    assert _rel(read_exr(tmp_path / "g.exr"), truth) > 0.03
+    # the sky seen in the top rows is blue
+    top = truth[:4].reshape(-1, 3).mean(axis=0)
+    assert top[2] > 1.2 * top[0]
+    beam = np.asarray(info["beam_colour"])
+    if hhmm == "19:30":  # a warm low sun
+        assert beam[0] > 1.5 * beam[1] > 1.5 * beam[2]
