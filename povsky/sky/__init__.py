@@ -17,8 +17,14 @@ POV-Ray, a bake directory, a date or an image file (``tests/test_layout.py`` che
 * :mod:`~povsky.sky.keysuns` - request-aware bases: key suns, least-squares weights.
 * :mod:`~povsky.sky.weights` - a bake's per-frame image weights.
 * :mod:`~povsky.sky.illuminance` - horizontal illuminance of a frame's composed sky.
+* :mod:`~povsky.sky.colour` - the colour of daylight: the sky's chromaticity (Preetham,
+  Shirley & Smits 1999), the sun's colour from its spectral transmittance, xyY -> linear sRGB.
+* :mod:`~povsky.sky.colourfit` - per-channel image weights of the coloured sky (least
+  squares in the bake's basis).
 * :mod:`~povsky.sky.diagnostics`, :mod:`~povsky.sky.stability` - conditioning, noise gain,
   sweeps, negativity of composites, a scene's sky visibility.
 
-Data: ``povsky/sky/data/directions.json``, the optimised direction sets.
+Data: ``povsky/sky/data/directions.json``, the optimised direction sets;
+``cie1931_2deg_5nm.csv`` (CIE 015:2004) and ``spectrl2_380_780.csv`` (Bird & Riordan 1986),
+the colour tables.
 """
