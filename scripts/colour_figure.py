@@ -4,6 +4,8 @@ composite against a direct render of the same coloured sky and sun (``povsky ren
 clear --with-sun --sky-colour preetham``), relative RMS of the image, per channel too.
 
     python scripts/colour_figure.py [--size 240x180] [--work DIR] [--png docs/outdoor-colour.png]
+    python scripts/colour_figure.py --scene interior.pov --lat 39.95 --times 09:00,16:00,18:30 \
+        --size 64x48 --png /tmp/interior-colour.png
 
 Prints a JSON line per frame and a markdown table.  Bakes into ``--work`` (default a temporary
 folder), never into the repository.
@@ -44,22 +46,27 @@ def main() -> None:
     ap.add_argument("--quality", default="draft")
     ap.add_argument("--work", type=Path, default=None)
     ap.add_argument("--png", type=Path, default=REPO / "docs" / "outdoor-colour.png")
+    ap.add_argument("--scene", default="outdoor.pov", help="a bundled scene")
+    ap.add_argument("--lat", type=float, default=PLACE["lat"])
+    ap.add_argument("--times", default=",".join(TIMES))
     args = ap.parse_args()
+    place = {**PLACE, "lat": args.lat}
+    times = args.times.split(",")
     work = args.work or Path(tempfile.mkdtemp(prefix="povsky-colour-"))
     work.mkdir(parents=True, exist_ok=True)
-    scene = work / "outdoor.pov"
-    shutil.copy(bundled_scene("outdoor.pov"), scene)
+    scene = work / args.scene
+    shutil.copy(bundled_scene(args.scene), scene)
     t0 = time.perf_counter()
-    api.bake(scene, size=args.size, quality=args.quality, start="07:00", end="19:30", step=30,
-             **PLACE)
+    api.bake(scene, size=args.size, quality=args.quality, start=times[0], end=times[-1],
+             step=30, **place)
     bake_s = time.perf_counter() - t0
-    bake_dir = work / "outdoor.povsky"
+    bake_dir = work / f"{Path(args.scene).stem}.povsky"
     rows, tiles = [], []
-    for hhmm in TIMES:
+    for hhmm in times:
         tag = hhmm.replace(":", "")
-        info = api.still(bake_dir, time=hhmm, output=work / f"c{tag}.exr", **PLACE)
-        api.still(bake_dir, time=hhmm, output=work / f"c{tag}.png", label=True, **PLACE)
-        api.still(bake_dir, time=hhmm, output=work / f"g{tag}.exr", sky_colour="none", **PLACE)
+        info = api.still(bake_dir, time=hhmm, output=work / f"c{tag}.exr", **place)
+        api.still(bake_dir, time=hhmm, output=work / f"c{tag}.png", label=True, **place)
+        api.still(bake_dir, time=hhmm, output=work / f"g{tag}.exr", sky_colour="none", **place)
         sun = f"{info['azimuth']},{info['elevation']}"
         t1 = time.perf_counter()
         api.render(scene, sun=sun, output=work / f"t{tag}.exr", sky="clear", with_sun=True,
