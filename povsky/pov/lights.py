@@ -273,8 +273,8 @@ def direct_light(sky: sky_models.CieSky, polynomial: SkyPolynomial | None, sun,
         terms.append(SkyTerm(overcast_scale, "overcast"))
     if lamps_gain not in (0, 1):
         raise ValueError("a direct render has the lamps on (1) or off (0)")
-    colour = {} if sky_colour is None else {"sky_colour": float(sky_colour),
-                                            "sky_colour_sun": _unit(sun)}
+    colour = {} if sky_colour is None or clear_scale == 0 else {  # overcast: grey anyway
+        "sky_colour": float(sky_colour), "sky_colour_sun": _unit(sun)}
     if beam_colour <= 0:
         return Light("direct", tuple(terms), lamps=bool(lamps_gain), label="direct sky",
                      **colour)

@@ -95,3 +95,20 @@ def test_overcast_stays_neutral(bake, tmp_path):
     np.testing.assert_allclose(w[1], grey["weights"], rtol=1e-12)
     np.testing.assert_allclose(read_exr(tmp_path / "o.exr"), read_exr(tmp_path / "g.exr"),
                                rtol=1e-6)
+
+
+def test_an_unknown_colour_model_is_refused_naming_the_option(bake, tmp_path):
+    from click.testing import CliRunner
+
+    from povsky import api
+    from povsky.cli import main
+    from povsky.errors import ParameterError
+
+    with pytest.raises(ParameterError, match="sky_colour"):
+        api.still(bake.path, sun="180,30", output=tmp_path / "o.png", sky_colour="rainbow")
+    result = CliRunner().invoke(main, ["still", str(bake.path), "--sun", "180,30",
+                                       "--sky-colour", "rainbow", "-o", str(tmp_path / "o.png")])
+    assert result.exit_code == 2
+    lines = result.output.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("povsky: error:") and "--sky-colour" in lines[0]
+    assert not (tmp_path / "o.png").exists()

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from povsky import api
+from povsky.bake.bakedir import load_bake
 from povsky.images import read_exr
 from povsky.resources import bundled_scene
 
@@ -48,6 +49,13 @@ def test_colour_composite_matches_a_direct_coloured_render(outdoor, tmp_path, hh
     # the sky seen in the top rows is blue
     top = truth[:4].reshape(-1, 3).mean(axis=0)
     assert top[2] > 1.2 * top[0]
+    # where the camera sees the sky, the composite's exact coloured sky (numpy) is POV-Ray's
+    # coloured sky_sphere (SDL): the same model twice, per channel
+    _, throughput = load_bake(bake_dir).load_escape()
+    sky = (throughput.min(axis=1) > 0.999).reshape(truth.shape[:2])
+    assert sky.mean() > 0.2
+    for c in range(3):
+        assert _rel(composite[sky][:, c], truth[sky][:, c]) < 0.005
     beam = np.asarray(info["beam_colour"])
     if hhmm == "19:30":  # a warm low sun
         assert beam[0] > 1.5 * beam[1] > 1.5 * beam[2]
