@@ -24,6 +24,11 @@ exposure, tone mapping.  Pure numpy, bounded memory.
   interior it exposed the room well, where the 99th percentile (``p99``, mapped to display
   0.9, the alternative that avoids clipping) exposed for the sky seen through the window and
   left the room at ~6 % grey.
+* **Colour** (:mod:`povsky.sky.colourfit`): weights may be per channel, ``(F, 3, K)``; channel
+  c of a frame is then ``weights[:, c] @ basis[:, c::3]`` (:func:`channel_matmul`: one GEMM
+  per channel on a contiguous copy of that channel's values; tiles hold whole pixels).
+  Measured on the 2-core AMD EPYC with 25 images at 640x480: 102 frames/s to 8-bit frames
+  against 136 with grey weights; exposure statistics take :func:`channel_samples`.
 * Negative composite values are clamped at 0; the values below ``-noise_floor`` (exposed
   display-linear units, white = 1) are counted per frame.
 """
