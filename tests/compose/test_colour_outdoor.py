@@ -59,3 +59,25 @@ def test_colour_composite_matches_a_direct_coloured_render(outdoor, tmp_path, hh
     beam = np.asarray(info["beam_colour"])
     if hhmm == "19:30":  # a warm low sun
         assert beam[0] > 1.5 * beam[1] > 1.5 * beam[2]
+
+
+def test_weights_and_video_in_colour(outdoor, tmp_path):
+    _, bake_dir = outdoor
+    day = {**PLACE, "start": "07:00", "end": "19:30", "step": 150}
+    table = api.weights(bake_dir, **day)
+    grey = api.weights(bake_dir, sky_colour="none", **day)
+    assert table["sky_colour"] == "preetham" and grey["sky_colour"] == "none"
+    assert "weights_rgb" not in grey["frames"][0]
+    luma = np.array([0.2126, 0.7152, 0.0722])
+    for frame, plain in zip(table["frames"], grey["frames"], strict=True):
+        w = np.asarray(frame["weights_rgb"])
+        assert w.shape == (3, len(frame["weights"]))
+        np.testing.assert_allclose(luma @ w, plain["weights"],
+                                   atol=1e-3 * np.abs(plain["weights"]).max())
+        assert float(luma @ frame["sun_rgb"]) == pytest.approx(1.0, abs=1e-5)
+        assert len(frame["sky_colour_residual"]) == 3
+    low, high = table["frames"][-1]["sun_rgb"], table["frames"][2]["sun_rgb"]
+    assert low[0] / low[2] > high[0] / high[2]  # the evening sun is the warmer
+    video = api.animate(bake_dir, output=tmp_path / "day.mp4", **day)
+    assert video["sky_colour"] == "preetham" and video["frames"] == len(table["frames"])
+    assert (tmp_path / "day.mp4").stat().st_size > 0
