@@ -52,16 +52,19 @@ def _copy(june: tuple[Path, Path], tmp_path: Path) -> Path:
     return work
 
 
-def _still(bake: str, date: str, clock: str, out: Path, cwd: Path | None = None
-           ) -> subprocess.CompletedProcess:
+def _still(bake: str, date: str, clock: str, out: Path, cwd: Path | None = None,
+           *more: str) -> subprocess.CompletedProcess:
     return _povsky("still", bake, "--date", date, *PLACE, "--time", clock, "-o", str(out),
-                   cwd=cwd)
+                   *more, cwd=cwd)
 
 
 def test_a_december_bake_keeps_junes_keys_and_pilot(june, tmp_path):
     root = _copy(june, tmp_path)
     bake = root / "BAKE"
-    before = _still(str(bake), "2026-06-21", "12:00", tmp_path / "before.png")
+    # grey: the sky's colour fit (povsky.sky.colourfit) spans every sky image of the bake, so
+    # a coloured June still may change a little when December adds images; the grey one not
+    grey = ("--sky-colour", "none")
+    before = _still(str(bake), "2026-06-21", "12:00", tmp_path / "before.png", None, *grey)
     assert before.returncode == 0 and "rendered the sun" not in before.stderr, before.stderr
     june_sun = json.loads((bake / "manifest.json").read_text())["sun"]
     december = _povsky("bake", str(root / "room.pov"), "--date", "2026-12-21", *PLACE, *TINY,
@@ -72,9 +75,11 @@ def test_a_december_bake_keeps_junes_keys_and_pilot(june, tmp_path):
     assert {e["total"]["key"] for e in june_sun["indirect"]} <= keys  # June's keys are kept
     assert len(keys) > len(june_sun["indirect"])  # ... and December's added
     assert any(g["pilot"] == june_sun["pilot"] for g in sun["groups"])  # and June's pilot
-    after = _still(str(bake), "2026-06-21", "12:00", tmp_path / "after.png")
+    after = _still(str(bake), "2026-06-21", "12:00", tmp_path / "after.png", None, *grey)
     assert after.returncode == 0, after.stderr
     assert "rendered the sun" not in after.stderr  # the June still renders nothing again
+    coloured = _still(str(bake), "2026-06-21", "12:00", tmp_path / "colour.png")
+    assert coloured.returncode == 0 and "rendered the sun" not in coloured.stderr
     assert (tmp_path / "after.png").read_bytes() == (tmp_path / "before.png").read_bytes()
 
 
