@@ -28,6 +28,7 @@ from povsky.api.jobs import (
     report,
     stability,
     still,
+    view,
     weights,
     weights_csv,
 )
@@ -37,5 +38,5 @@ from povsky.progress import Event
 
 __all__ = ["BAKE", "DAY", "DEFAULT_PLACE", "MAX_ORDER", "PLAN", "BakeJob", "Event",
            "Inspection", "ParameterError", "PovskyError", "RenderResult", "animate", "bake",
-           "basis", "inspect", "plan", "render", "report", "stability", "still", "weights",
+           "basis", "inspect", "plan", "render", "report", "stability", "still", "view", "weights",
            "weights_csv"]

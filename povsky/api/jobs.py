@@ -389,6 +389,95 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
 
 
 # --------------------------------------------------------------------------------------------
+# view
+
+
+def _day_factory(base: dict):
+    """``timeline(**day)`` for the view: ``base`` (the view's place and day) updated with the
+    page's date, time and cloudiness (None values keep ``base``'s)."""
+
+    def timeline(start_option: str = "--start", end_option: str = "--end", **day: Any):
+        given = {k: v for k, v in day.items() if v is not None}
+        return _s.day_timeline(start_option=start_option, end_option=end_option,
+                               **{**base, **given})
+
+    return timeline
+
+
+def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port: int = 0,
+         open_browser: bool = False, render: bool = True, wait: bool = True,
+         progress: Callback | None = None, **request: Any):
+    """Serve the live relighting page (:mod:`povsky.view`) for a bake directory, or for a
+    ``.pov`` (default: the bundled interior) after baking what the day's request needs.
+
+    ``host``/``port``: where to listen (127.0.0.1 and a free port by default; another host
+    is warned about).  ``render``: render the direct sun of times the bake lacks (cached in
+    the bake directory).  With ``wait`` (the command line) it serves until Ctrl-C or SIGTERM
+    and returns ``{"url", "requests", "renders", "stopped_by"}``; without, it returns the
+    started :class:`~povsky.view.server.ViewServer` (``.url``, ``.close()``).
+    ``request``: the day (date, lat, lon, tz, cloudiness, place, ...) and, for a scene, the
+    bake's and plan's settings as for :func:`bake`."""
+    import ipaddress
+    import webbrowser
+
+    from povsky import signals
+    from povsky.bake.sun import extend_sun
+    from povsky.view.renders import SunRenders
+    from povsky.view.scene import ViewScene
+    from povsky.view.server import ViewServer
+
+    check("port", isinstance(port, int) and 0 <= port <= 65535, "a port number 0-65535", port)
+    check("host", isinstance(host, str) and bool(host.strip()), "a host name or address", host)
+    source = _scene_path(bake_or_scene)
+    day, _bake_s, _plan_s = _s.split(request, _s.DAY, _s.BAKE, _s.PLAN)
+    with _progress.reporting(progress):
+        if source.suffix.lower() == ".pov":
+            bake_dir = bake(source, **request).directory
+        else:
+            if set(request) - set(day):
+                extra = sorted(set(request) - set(day))[0]
+                raise ParameterError(extra, "bakes a scene: give the scene (.pov), not a bake "
+                                     "directory")
+            bake_dir = source
+        day_timeline = _day_factory(day)
+        day_timeline(step=60)  # the place and day checked before serving
+        scene = ViewScene(bake_dir, day_timeline)
+
+        def render_sun(suns):
+            extend_sun(scene.path, suns, [1.0] * len(suns), quiet=True)
+
+        renders = SunRenders(render_sun if render else None, done=scene.reload)
+        defaults = {k: day[k] for k in ("date", "place") if day.get(k) is not None}
+        try:
+            defaults["cloudiness"] = float(day.get("cloudiness", 1.0))
+        except (TypeError, ValueError):  # a CSV of time,b: the page starts clear
+            defaults["cloudiness"] = 1.0
+        server = ViewServer(scene, renders, host=host, port=port, defaults=defaults)
+        try:
+            loop = ipaddress.ip_address(server.host).is_loopback
+        except ValueError:
+            loop = False
+        if not loop:
+            _warn(f"serving on {server.host}, not only this machine: anyone who can reach "
+                  f"port {server.port} sees the bake's images (read-only)")
+        _progress.emit(_progress.Event("message", stage="view",
+                                       message=f"povsky view: {server.url} (Ctrl-C stops)"))
+        if not wait:
+            return server.start()
+        if open_browser:
+            webbrowser.open(server.url)
+        stopped_by = None
+        try:
+            server.serve()
+        except KeyboardInterrupt as exc:
+            stopped_by = exc.name if isinstance(exc, signals.Stopped) else "Ctrl-C"
+        finally:
+            server.close()
+    return {"url": server.url, "requests": server.requests, "renders": renders.started,
+            "stopped_by": stopped_by}
+
+
+# --------------------------------------------------------------------------------------------
 # the report
 
 
@@ -468,4 +557,4 @@ def stability(target: PathLike | None = None, *, orders=None,
 
 
 __all__ = ["BakeJob", "Inspection", "RenderResult", "animate", "bake", "basis", "inspect",
-           "plan", "render", "report", "stability", "still", "weights", "weights_csv"]
+           "plan", "render", "report", "stability", "still", "view", "weights", "weights_csv"]

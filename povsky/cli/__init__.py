@@ -211,6 +211,29 @@ def animate(scene_or_bake, **kwargs):
 
 
 @main.command()
+@click.argument("bake_or_scene", required=False, type=click.Path(path_type=Path))
+@click.option("--host", default="127.0.0.1", show_default=True,
+              help="Address to listen on (another than this machine's is warned about).")
+@click.option("--port", type=click.IntRange(0, 65535), default=0, show_default=True,
+              help="Port (0: any free one).")
+@click.option("--open", "open_browser", is_flag=True, help="Open the page in the browser.")
+@click.option("--render/--no-render", default=True, show_default=True,
+              help="Render the direct sun of times the bake lacks (cached in the bake), or "
+                   "show the nearest direct-sun image.")
+@day_options
+@plan_options
+@bake_options
+@_fail_cleanly
+def view(bake_or_scene, **kwargs):
+    """Relight a bake live in the browser: drag the sun through the day (a local web page
+    composing on the GPU); given a .pov it first bakes what the day needs."""
+    display = _display(kwargs)
+    done = api.view(bake_or_scene, progress=display, **given(kwargs))
+    click.echo(f"povsky view: stopped ({done['stopped_by'] or 'closed'}); {done['requests']} "
+               f"requests, {done['renders']} sun renders", err=True)
+
+
+@main.command()
 @click.argument("scene", required=False, type=click.Path(path_type=Path))
 @click.option("--orders", default="1,2,3,4", show_default=True,
               help="Orders N of the sky polynomial to compare.")

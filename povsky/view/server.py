@@ -1,0 +1,277 @@
+"""The ``povsky view`` web server: the page's files and the bake's images, read-only.
+
+Routes (GET unless said; nothing else is served):
+
+* ``/`` and ``/static/NAME``: the page (``povsky/view/static/``; only the files shipped
+  there, listed when the server starts, never a path built from the URL).
+* ``/api/info``: the bake's description (:meth:`ViewScene.info`) and the view's defaults.
+* ``/api/day?date=&b=&lamps=&sun=&sky=``: the day's table (:meth:`ViewScene.day`).
+* ``/api/frame?date=&time=HH:MM&b=&lamps=&sun=&sky=``: one frame, as ``povsky still``.
+* ``POST /api/render?date=&time=``: queue the direct-sun render of that time
+  (:class:`~povsky.view.renders.SunRenders`); ``GET`` the same URL: its state.
+* ``/data/layer/I``, ``/data/escape/direction``, ``/data/escape/tl2``, ``/data/direct/ID``:
+  images in :mod:`povsky.view.arrays`' raw format.  A direct-sun image is found by its id in
+  the manifest; a file that resolves outside the bake directory (a symlink) is refused.
+
+Bound to 127.0.0.1 by default; requests whose ``Host`` header names another machine are
+refused while bound to a loopback address (DNS rebinding).  Errors are JSON
+``{"error": "..."}`` with a 4xx/5xx status; the page shows them.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ipaddress
+import json
+import mimetypes
+import re
+import threading
+import traceback
+from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
+from pathlib import Path
+from urllib.parse import parse_qs, unquote, urlsplit
+
+from povsky.errors import PovskyError
+from povsky.view import arrays
+from povsky.view.renders import SunRenders
+from povsky.view.scene import ViewScene
+
+__all__ = ["STATIC", "ViewServer"]
+
+STATIC = Path(__file__).resolve().parent / "static"
+_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.-]*$")
+_TYPES = {".js": "text/javascript", ".html": "text/html", ".css": "text/css",
+          ".svg": "image/svg+xml"}
+
+
+class _RefusedError(Exception):
+    def __init__(self, status: int, message: str) -> None:
+        super().__init__(message)
+        self.status = status
+
+
+def _static_files() -> dict[str, Path]:
+    """The page's own files: regular files directly in ``static/``, no symlinks."""
+    out = {}
+    for p in sorted(STATIC.iterdir()):
+        if p.is_file() and not p.is_symlink() and _NAME.match(p.name):
+            out[p.name] = p
+    return out
+
+
+def _flag(query: dict, name: str, default: bool = True) -> bool:
+    v = query.get(name)
+    return default if v is None else v.lower() not in ("0", "false", "off", "no")
+
+
+def _number(query: dict, name: str, default: float, lo: float, hi: float) -> float:
+    raw = query.get(name)
+    if raw is None:
+        return default
+    try:
+        v = float(raw)
+    except ValueError:
+        v = float("nan")
+    if not lo <= v <= hi:
+        raise _RefusedError(400, f"{name}={raw!r}: expected a number from {lo:g} to {hi:g}")
+    return v
+
+
+class ViewServer:
+    """The server for one :class:`ViewScene`; :meth:`start` serves in a thread, or
+    :meth:`serve` in the calling one until :meth:`close` (or Ctrl-C / SIGTERM there)."""
+
+    def __init__(self, scene: ViewScene, renders: SunRenders, *, host: str = "127.0.0.1",
+                 port: int = 0, defaults: dict | None = None) -> None:
+        self.scene = scene
+        self.renders = renders
+        self.defaults = dict(defaults or {})
+        self.static = _static_files()
+        self.requests = 0
+        handler = type("Handler", (_Handler,), {"view": self})
+        try:
+            self.httpd = ThreadingHTTPServer((host, int(port)), handler)
+        except OSError as exc:
+            raise PovskyError(f"--port {port}: cannot listen on {host}:{port}: "
+                              f"{exc.strerror or exc}; give another --port (0: any free one)"
+                              ) from None
+        self.httpd.daemon_threads = True
+        self.host, self.port = self.httpd.server_address[:2]
+        try:
+            self.loopback = ipaddress.ip_address(self.host).is_loopback
+        except ValueError:
+            self.loopback = False
+        self._thread: threading.Thread | None = None
+
+    @property
+    def url(self) -> str:
+        host = f"[{self.host}]" if ":" in str(self.host) else self.host
+        return f"http://{host}:{self.port}/"
+
+    def start(self) -> ViewServer:
+        self._thread = threading.Thread(target=self.httpd.serve_forever, name="povsky-view",
+                                        daemon=True)
+        self._thread.start()
+        return self
+
+    def serve(self) -> None:
+        self.httpd.serve_forever()
+
+    def close(self) -> None:
+        """Stop serving, stop a render in progress, free the port."""
+        if self._thread is not None:
+            self.httpd.shutdown()
+            self._thread.join(10)
+        self.httpd.server_close()
+        self.renders.close()
+
+    # -- requests ----------------------------------------------------------------------------
+    def route(self, method: str, raw_path: str, host: str | None) -> tuple[int, str, bytes]:
+        """(status, content type, body) of a request."""
+        self.requests += 1
+        if self.loopback and host is not None:
+            name = host.rsplit(":", 1)[0].strip("[]").lower() if host else ""
+            if name not in ("127.0.0.1", "localhost", "::1", str(self.host)):
+                raise _RefusedError(403, f"Host {host!r} refused: this server answers only to "
+                               "localhost (start it with --host to serve others)")
+        split = urlsplit(raw_path)
+        path = split.path
+        if "\\" in path or "\0" in unquote(path):
+            raise _RefusedError(400, "bad path")
+        query = {k: v[-1] for k, v in parse_qs(split.query, keep_blank_values=True).items()}
+        parts = path.split("/")[1:]
+        if any(p in ("..", ".") or unquote(p) != p for p in parts) or "//" in path:
+            raise _RefusedError(404, f"{path}: not found")
+        if method == "POST":
+            if path == "/api/render":
+                return self._json(self._render(query, start=True))
+            raise _RefusedError(405, f"{path}: POST not allowed")
+        if path in ("/", "/index.html"):
+            return self._file("index.html")
+        if len(parts) == 2 and parts[0] == "static":
+            return self._file(parts[1])
+        if path == "/api/info":
+            return self._json(self._info())
+        if path == "/api/day":
+            return self._json(self.scene.day(**self._day_args(query)))
+        if path == "/api/frame":
+            args = self._day_args(query)
+            return self._json(self.scene.frame(time=self._time(query), **args))
+        if path == "/api/render":
+            return self._json(self._render(query, start=False))
+        if len(parts) == 3 and parts[0] == "data":
+            return self._data(parts[1], parts[2])
+        raise _RefusedError(404, f"{path}: not found")
+
+    def _file(self, name: str) -> tuple[int, str, bytes]:
+        p = self.static.get(name)
+        if p is None or not p.resolve().is_relative_to(STATIC):
+            raise _RefusedError(404, f"/static/{name}: not found")
+        ctype = _TYPES.get(p.suffix) or mimetypes.guess_type(p.name)[0] or "text/plain"
+        return 200, ctype + ("; charset=utf-8" if ctype.startswith("text") else ""), \
+            p.read_bytes()
+
+    @staticmethod
+    def _json(data) -> tuple[int, str, bytes]:
+        return 200, "application/json", json.dumps(data).encode()
+
+    def _info(self) -> dict:
+        return self.scene.info() | {"defaults": self.defaults,
+                                    "renders": self.renders.enabled}
+
+    def _day_args(self, query: dict) -> dict:
+        date = query.get("date") or self.defaults.get("date")
+        if date is not None and not re.fullmatch(r"\d{4}-\d{2}-\d{2}", date):
+            raise _RefusedError(400, f"date={date!r}: expected YYYY-MM-DD")
+        return {"date": date,
+                "cloudiness": _number(query, "b", float(self.defaults.get("cloudiness", 1.0)),
+                                      0, 1),
+                "lamps_gain": _number(query, "lamps", 1.0, 0, 1e6),
+                "with_sun": _flag(query, "sun"), "exact_sky": _flag(query, "sky")}
+
+    @staticmethod
+    def _time(query: dict) -> str:
+        t = query.get("time", "")
+        if not re.fullmatch(r"\d{1,2}:\d{2}", t):
+            raise _RefusedError(400, f"time={t!r}: expected HH:MM")
+        return t
+
+    def _render(self, query: dict, start: bool) -> dict:
+        args = self._day_args(query)
+        time = self._time(query)
+        key = f"{args['date']} {time}"
+        if not start:
+            return self.renders.status(key) | {"key": key}
+        frame = self.scene.frame(time=time, **args | {"cloudiness": 1.0})
+        if frame["direct_exact"]:
+            return {"state": "done", "key": key, "cached": True}
+        return self.renders.request(key, frame["sun"]) | {"key": key}
+
+    def _data(self, group: str, name: str) -> tuple[int, str, bytes]:
+        scene = self.scene
+        kind = "application/octet-stream"
+        with scene.lock:
+            if group == "layer" and name.isdigit() and int(name) < scene.layers.shape[0]:
+                img = scene.layers[int(name)].reshape(scene.bake.height, scene.bake.width, 3)
+                return 200, kind, arrays.encode(img, "<f2")
+            if group == "escape" and name in ("direction", "tl2"):
+                img = scene.escape_direction if name == "direction" else scene.escape_tl2
+                if img is None:
+                    raise _RefusedError(404, "this bake has no escape pass (or its camera sees no "
+                                   "sky)")
+                return 200, kind, arrays.encode(
+                    img.reshape(scene.bake.height, scene.bake.width, 3), "<f4")
+            if group == "direct" and name in scene.direct_by_id:
+                path = scene.direct_by_id[name].path
+                if not path.resolve().is_relative_to(scene.path.resolve()):
+                    raise _RefusedError(403, f"direct-sun image {name}: its file resolves outside "
+                                   f"the bake directory {scene.path}; refused")
+        if group == "direct" and name in scene.direct_by_id:
+            return 200, kind, arrays.encode(scene.direct_image(name), "<f2")
+        raise _RefusedError(404, f"/data/{group}/{name}: not found")
+
+
+class _Handler(BaseHTTPRequestHandler):
+    view: ViewServer
+    server_version = "povsky-view"
+    protocol_version = "HTTP/1.1"
+
+    def log_message(self, format, *args) -> None:  # noqa: A002 - quiet: no access log
+        pass
+
+    def _answer(self, method: str) -> None:
+        try:
+            status, ctype, body = self.view.route(method, self.path, self.headers.get("Host"))
+        except _RefusedError as exc:
+            status, ctype, body = exc.status, "application/json", json.dumps(
+                {"error": str(exc)}).encode()
+        except PovskyError as exc:
+            status, ctype, body = 409, "application/json", json.dumps(
+                {"error": str(exc)}).encode()
+        except Exception as exc:  # noqa: BLE001 - one request fails, the server goes on
+            status, ctype = 500, "application/json"
+            body = json.dumps({"error": f"internal error: {type(exc).__name__}: {exc}",
+                               "detail": traceback.format_exc(limit=3)}).encode()
+        with contextlib.suppress(BrokenPipeError, ConnectionResetError):
+            self.send_response(status)
+            self.send_header("Content-Type", ctype)
+            self.send_header("Content-Length", str(len(body)))
+            self.send_header("Cache-Control", "no-store")
+            self.send_header("X-Content-Type-Options", "nosniff")
+            self.send_header("Content-Security-Policy",
+                             "default-src 'self'; style-src 'self'; img-src 'self' data:")
+            self.end_headers()
+            if method != "HEAD":
+                self.wfile.write(body)
+
+    def do_GET(self) -> None:  # noqa: N802 - http.server's names
+        self._answer("GET")
+
+    def do_HEAD(self) -> None:  # noqa: N802
+        self._answer("HEAD")
+
+    def do_POST(self) -> None:  # noqa: N802
+        length = int(self.headers.get("Content-Length") or 0)
+        if length:
+            self.rfile.read(min(length, 65536))
+        self._answer("POST")

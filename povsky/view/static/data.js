@@ -1,0 +1,44 @@
+// povsky view: talking to the server (JSON endpoints and raw half/float arrays).
+
+export class ServerError extends Error {}
+
+export async function json(url, options) {
+  let response;
+  try {
+    response = await fetch(url, options);
+  } catch (err) {
+    throw new ServerError(`the povsky view server does not answer (${err.message}): ` +
+      "is it still running?");
+  }
+  let body = null;
+  try {
+    body = await response.json();
+  } catch (err) {
+    throw new ServerError(`${url}: HTTP ${response.status}, not JSON`);
+  }
+  if (!response.ok) throw new ServerError(body && body.error ? body.error : `HTTP ${response.status}`);
+  return body;
+}
+
+/** A raw array (povsky/view/arrays.py): {shape, dtype, data: Uint16Array | Float32Array}. */
+export async function array(url) {
+  const response = await fetch(url);
+  if (!response.ok) {
+    let message = `HTTP ${response.status}`;
+    try { message = (await response.json()).error || message; } catch (err) { /* keep */ }
+    throw new ServerError(`${url}: ${message}`);
+  }
+  const buf = await response.arrayBuffer();
+  const n = new DataView(buf).getUint32(0, true);
+  const head = JSON.parse(new TextDecoder().decode(new Uint8Array(buf, 4, n)));
+  const offset = 4 + n;
+  const data = head.dtype === "<f4" ? new Float32Array(buf, offset)
+    : head.dtype === "<f2" ? new Uint16Array(buf, offset) : null;
+  if (data === null) throw new ServerError(`${url}: unknown dtype ${head.dtype}`);
+  return { shape: head.shape, dtype: head.dtype, data };
+}
+
+export function query(params) {
+  return Object.entries(params).filter(([, v]) => v !== null && v !== undefined)
+    .map(([k, v]) => `${encodeURIComponent(k)}=${encodeURIComponent(v)}`).join("&");
+}

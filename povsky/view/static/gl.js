@@ -1,0 +1,294 @@
+// povsky view: the GPU compositor (WebGL2).
+//
+// One fragment shader composes a frame exactly as `povsky still` does
+// (povsky/compose/outputs.py): sum_k w_k L_k (basis images, constant layer, the sun's
+// bounced-light keys; a half-float texture array) + colour * D (the frame's direct-sun image,
+// blended with the next one while it arrives) + the exact seen sky
+// (povsky/compose/exactsky.py: tl2 * clear * (L3(d.s) - P(d.s)) at the escape direction d),
+// then exposure, the tone curve (ACES / Hable / linear, povsky/compose/tonemap.py) and sRGB.
+
+const MAX_LAYERS = 128;
+const MAX_MONOMIAL = 16;
+
+const VERTEX = `#version 300 es
+in vec2 a_pos;
+void main() { gl_Position = vec4(a_pos, 0.0, 1.0); }`;
+
+const FRAGMENT = `#version 300 es
+precision highp float;
+precision highp int;
+precision highp sampler2D;
+precision highp sampler2DArray;
+uniform sampler2DArray u_layers;
+uniform int u_n;
+uniform vec4 u_w[${MAX_LAYERS / 4}];
+uniform sampler2DArray u_direct;
+uniform int u_da;
+uniform int u_db;
+uniform float u_blend;
+uniform float u_colour;
+uniform sampler2D u_dir;
+uniform sampler2D u_tl2;
+uniform int u_sky;
+uniform float u_clear;
+uniform vec3 u_sun;
+uniform vec3 u_cde;
+uniform float u_mono[${MAX_MONOMIAL}];
+uniform int u_nmono;
+uniform float u_exposure;
+uniform int u_curve;
+uniform int u_height;
+out vec4 o_colour;
+
+const float PI = 3.14159265358979323846;
+
+float hable_raw(float x) {
+  const float a = 0.15, b = 0.50, c = 0.10, d = 0.20, e = 0.02, f = 0.30;
+  return ((x * (a * x + c * b) + d * e) / (x * (a * x + b) + d * f)) - e / f;
+}
+
+vec3 curve(vec3 x) {
+  if (u_curve == 1) {  // Narkowicz 2015 ACES fit
+    return (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14);
+  }
+  if (u_curve == 2) {  // Hable, exposure bias 2, white 11.2
+    float w = hable_raw(11.2);
+    return vec3(hable_raw(2.0 * x.r), hable_raw(2.0 * x.g), hable_raw(2.0 * x.b)) / w;
+  }
+  return x;
+}
+
+vec3 srgb(vec3 x) {
+  x = clamp(x, 0.0, 1.0);
+  vec3 lo = 12.92 * x;
+  vec3 hi = 1.055 * pow(x, vec3(1.0 / 2.4)) - 0.055;
+  return mix(hi, lo, vec3(lessThanEqual(x, vec3(0.0031308))));
+}
+
+void main() {
+  ivec2 p = ivec2(int(gl_FragCoord.x), u_height - 1 - int(gl_FragCoord.y));
+  vec3 c = vec3(0.0);
+  for (int k = 0; k < ${MAX_LAYERS}; k++) {
+    if (k >= u_n) break;
+    c += u_w[k >> 2][k & 3] * texelFetch(u_layers, ivec3(p, k), 0).rgb;
+  }
+  if (u_da >= 0 && u_colour > 0.0) {
+    vec3 d = texelFetch(u_direct, ivec3(p, u_da), 0).rgb;
+    if (u_db >= 0 && u_blend > 0.0) {
+      d = mix(d, texelFetch(u_direct, ivec3(p, u_db), 0).rgb, u_blend);
+    }
+    c += u_colour * d;
+  }
+  if (u_sky == 1 && u_clear != 0.0) {
+    vec3 t = texelFetch(u_tl2, p, 0).rgb;
+    if (t != vec3(0.0)) {
+      vec3 dir = texelFetch(u_dir, p, 0).rgb;
+      float cs = clamp(dot(dir, u_sun), -1.0, 1.0);
+      float chi = acos(cs);
+      float ind = 1.0 + u_cde.x * (exp(u_cde.y * chi) - exp(u_cde.y * PI / 2.0))
+                  + u_cde.z * cs * cs;
+      float poly = 0.0;
+      for (int j = ${MAX_MONOMIAL - 1}; j >= 0; j--) {
+        if (j < u_nmono) poly = poly * cs + u_mono[j];
+      }
+      c += t * (u_clear * (ind - poly));
+    }
+  }
+  vec3 x = max(c * u_exposure, vec3(0.0));
+  o_colour = vec4(srgb(clamp(curve(x), 0.0, 1.0)), 1.0);
+}`;
+
+function compile(gl, type, source) {
+  const s = gl.createShader(type);
+  gl.shaderSource(s, source);
+  gl.compileShader(s);
+  if (!gl.getShaderParameter(s, gl.COMPILE_STATUS)) {
+    throw new Error("shader: " + gl.getShaderInfoLog(s));
+  }
+  return s;
+}
+
+function arrayTexture(gl, unit, internal, type, width, height, depth, data) {
+  const tex = gl.createTexture();
+  gl.activeTexture(gl.TEXTURE0 + unit);
+  gl.bindTexture(gl.TEXTURE_2D_ARRAY, tex);
+  gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+  gl.texImage3D(gl.TEXTURE_2D_ARRAY, 0, internal, width, height, depth, 0, gl.RGB, type, data);
+  return tex;
+}
+
+function planeTexture(gl, unit, width, height, data) {
+  const tex = gl.createTexture();
+  gl.activeTexture(gl.TEXTURE0 + unit);
+  gl.bindTexture(gl.TEXTURE_2D, tex);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+  gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGB32F, width, height, 0, gl.RGB, gl.FLOAT, data);
+  return tex;
+}
+
+export const CURVES = { linear: 0, aces: 1, hable: 2 };
+
+export class Compositor {
+  constructor(canvas, width, height) {
+    const gl = canvas.getContext("webgl2", {
+      antialias: false, alpha: false, depth: false, stencil: false,
+      premultipliedAlpha: false, preserveDrawingBuffer: true,
+    });
+    if (!gl) throw new Error("this browser has no WebGL2: the page cannot compose");
+    canvas.width = width;
+    canvas.height = height;
+    this.gl = gl;
+    this.width = width;
+    this.height = height;
+    gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+    const prog = gl.createProgram();
+    gl.attachShader(prog, compile(gl, gl.VERTEX_SHADER, VERTEX));
+    gl.attachShader(prog, compile(gl, gl.FRAGMENT_SHADER, FRAGMENT));
+    gl.linkProgram(prog);
+    if (!gl.getProgramParameter(prog, gl.LINK_STATUS)) {
+      throw new Error("shader link: " + gl.getProgramInfoLog(prog));
+    }
+    this.prog = prog;
+    gl.useProgram(prog);
+    const buf = gl.createBuffer();
+    gl.bindBuffer(gl.ARRAY_BUFFER, buf);
+    gl.bufferData(gl.ARRAY_BUFFER, new Float32Array([-1, -1, 3, -1, -1, 3]), gl.STATIC_DRAW);
+    const loc = gl.getAttribLocation(prog, "a_pos");
+    gl.enableVertexAttribArray(loc);
+    gl.vertexAttribPointer(loc, 2, gl.FLOAT, false, 0, 0);
+    this.u = {};
+    for (const name of ["u_layers", "u_n", "u_w", "u_direct", "u_da", "u_db", "u_blend",
+      "u_colour", "u_dir", "u_tl2", "u_sky", "u_clear", "u_sun", "u_cde", "u_mono", "u_nmono",
+      "u_exposure", "u_curve", "u_height"]) {
+      this.u[name] = gl.getUniformLocation(prog, name);
+    }
+    gl.uniform1i(this.u.u_layers, 0);
+    gl.uniform1i(this.u.u_direct, 1);
+    gl.uniform1i(this.u.u_dir, 2);
+    gl.uniform1i(this.u.u_tl2, 3);
+    gl.uniform1i(this.u.u_height, height);
+    gl.viewport(0, 0, width, height);
+    this.nLayers = 0;
+    this.directSlots = new Map(); // id -> layer of the direct texture array
+    this.directData = [];
+    this.directCapacity = 0;
+    this.hasSky = false;
+    // empty placeholders so every sampler is complete
+    const one = new Uint16Array(3);
+    this.layerTex = arrayTexture(gl, 0, gl.RGB16F, gl.HALF_FLOAT, 1, 1, 1, one);
+    this.directTex = arrayTexture(gl, 1, gl.RGB16F, gl.HALF_FLOAT, 1, 1, 1, one);
+    this.dirTex = planeTexture(gl, 2, 1, 1, new Float32Array(3));
+    this.tl2Tex = planeTexture(gl, 3, 1, 1, new Float32Array(3));
+  }
+
+  /** The layers (each a Uint16Array of H*W*3 half floats), uploaded once. */
+  setLayers(layers) {
+    const gl = this.gl;
+    if (layers.length > MAX_LAYERS) throw new Error(`more than ${MAX_LAYERS} layers`);
+    const n = this.width * this.height * 3;
+    const all = new Uint16Array(n * Math.max(1, layers.length));
+    layers.forEach((a, k) => all.set(a, k * n));
+    gl.deleteTexture(this.layerTex);
+    this.layerTex = arrayTexture(gl, 0, gl.RGB16F, gl.HALF_FLOAT, this.width, this.height,
+      Math.max(1, layers.length), all);
+    this.nLayers = layers.length;
+  }
+
+  /** The decoded escape pass: directions and throughput x gradation (Float32Array each). */
+  setEscape(direction, tl2) {
+    const gl = this.gl;
+    gl.deleteTexture(this.dirTex);
+    gl.deleteTexture(this.tl2Tex);
+    this.dirTex = planeTexture(gl, 2, this.width, this.height, direction);
+    this.tl2Tex = planeTexture(gl, 3, this.width, this.height, tl2);
+    this.hasSky = true;
+  }
+
+  hasDirect(id) { return this.directSlots.has(id); }
+
+  /** Add a direct-sun image (Uint16Array); the texture array grows by doubling. */
+  addDirect(id, data) {
+    if (this.directSlots.has(id)) return this.directSlots.get(id);
+    const gl = this.gl;
+    const slot = this.directData.length;
+    this.directData.push(data);
+    this.directSlots.set(id, slot);
+    const n = this.width * this.height * 3;
+    if (slot >= this.directCapacity) {
+      this.directCapacity = Math.max(8, 2 * this.directCapacity, slot + 1);
+      const all = new Uint16Array(n * this.directCapacity);
+      this.directData.forEach((a, k) => all.set(a, k * n));
+      gl.deleteTexture(this.directTex);
+      this.directTex = arrayTexture(gl, 1, gl.RGB16F, gl.HALF_FLOAT, this.width, this.height,
+        this.directCapacity, all);
+    } else {
+      gl.activeTexture(gl.TEXTURE1);
+      gl.bindTexture(gl.TEXTURE_2D_ARRAY, this.directTex);
+      gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, 0, 0, 0, slot, this.width, this.height, 1,
+        gl.RGB, gl.HALF_FLOAT, data);
+    }
+    return slot;
+  }
+
+  /**
+   * Compose one frame.  f: {weights (array), colour, directA, directB (ids or null), blend,
+   * sun [x,y,z], clear, exposure, curve ("aces"...), sky (bool)}; sky: {c, d, e, monomial}.
+   */
+  draw(f, sky) {
+    const gl = this.gl;
+    const u = this.u;
+    const w = new Float32Array(MAX_LAYERS);
+    for (let k = 0; k < Math.min(this.nLayers, f.weights.length); k++) w[k] = f.weights[k];
+    gl.useProgram(this.prog);
+    gl.activeTexture(gl.TEXTURE0);
+    gl.bindTexture(gl.TEXTURE_2D_ARRAY, this.layerTex);
+    gl.activeTexture(gl.TEXTURE1);
+    gl.bindTexture(gl.TEXTURE_2D_ARRAY, this.directTex);
+    gl.activeTexture(gl.TEXTURE2);
+    gl.bindTexture(gl.TEXTURE_2D, this.dirTex);
+    gl.activeTexture(gl.TEXTURE3);
+    gl.bindTexture(gl.TEXTURE_2D, this.tl2Tex);
+    gl.uniform1i(u.u_n, this.nLayers);
+    gl.uniform4fv(u.u_w, w);
+    const slot = (id) => (id != null && this.directSlots.has(id) ? this.directSlots.get(id) : -1);
+    gl.uniform1i(u.u_da, slot(f.directA));
+    gl.uniform1i(u.u_db, slot(f.directB));
+    gl.uniform1f(u.u_blend, f.blend || 0);
+    gl.uniform1f(u.u_colour, f.colour || 0);
+    gl.uniform1i(u.u_sky, f.sky && this.hasSky ? 1 : 0);
+    gl.uniform1f(u.u_clear, f.clear || 0);
+    gl.uniform3fv(u.u_sun, f.sun);
+    gl.uniform3f(u.u_cde, sky.c, sky.d, sky.e);
+    const mono = new Float32Array(MAX_MONOMIAL);
+    sky.monomial.slice(0, MAX_MONOMIAL).forEach((v, j) => { mono[j] = v; });
+    gl.uniform1fv(u.u_mono, mono);
+    gl.uniform1i(u.u_nmono, Math.min(MAX_MONOMIAL, sky.monomial.length));
+    gl.uniform1f(u.u_exposure, f.exposure);
+    gl.uniform1i(u.u_curve, CURVES[f.curve] ?? 1);
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+  }
+
+  /** The canvas as RGB bytes, top row first (for tests). */
+  pixels() {
+    const gl = this.gl;
+    const { width, height } = this;
+    const rgba = new Uint8Array(width * height * 4);
+    gl.readPixels(0, 0, width, height, gl.RGBA, gl.UNSIGNED_BYTE, rgba);
+    const rgb = new Uint8Array(width * height * 3);
+    for (let y = 0; y < height; y++) {
+      const src = (height - 1 - y) * width * 4;
+      for (let x = 0; x < width; x++) {
+        rgb.set(rgba.subarray(src + 4 * x, src + 4 * x + 3), (y * width + x) * 3);
+      }
+    }
+    return rgb;
+  }
+
+  /** Wait until the GPU has composed what was drawn (one pixel read back). */
+  sync() {
+    const px = new Uint8Array(4);
+    this.gl.readPixels(0, 0, 1, 1, this.gl.RGBA, this.gl.UNSIGNED_BYTE, px);
+  }
+}
