@@ -107,6 +107,17 @@ class SunRenders:
                 self._cond.wait(left)
             return dict(self._state.get(key, {"state": "unknown"}))
 
+    def wait_idle(self, timeout: float) -> bool:
+        """Block until nothing waits or renders (tests, the benchmark); True if idle."""
+        end = time.monotonic() + timeout
+        with self._cond:
+            while self._waiting or self._running is not None:
+                left = end - time.monotonic()
+                if left <= 0:
+                    return False
+                self._cond.wait(left)
+            return True
+
     def close(self, timeout: float = 10.0) -> None:
         """Stop: nothing new starts; a render running is stopped (its povray children too,
         :func:`povsky.signals.stop_children`) and the worker joined."""

@@ -258,13 +258,24 @@ class ViewScene:
                       "sunrise_minute": rise.hour * 60 + rise.minute,
                       "sunset_minute": sset.hour * 60 + sset.minute}
 
+    def sun_at(self, *, date: str | None, time: str) -> tuple[list[float], bool]:
+        """The sun (math frame) at local time ``HH:MM`` and whether the bake has its direct
+        image (or knows it is dark, or the sun is down): nothing to render."""
+        timeline = self.timeline(date=date, start=time, end=time, keep_night=True,
+                                 start_option="--time", end_option="--time")
+        sun = np.asarray(timeline.suns, dtype=float).reshape(-1, 3)
+        if sun[0, 2] <= 0:
+            return [float(v) for v in sun[0]], True
+        (_, exact), = self.direct_for(sun)
+        return [float(v) for v in sun[0]], exact
+
     def frame(self, *, date: str | None, time: str, cloudiness: float, lamps_gain: float = 1.0,
-              with_sun: bool = True, exact_sky: bool = True) -> dict:
+              with_sun: bool = True, exact_sky: bool = True, illuminance: bool = True) -> dict:
         """One frame at local time ``HH:MM``: the one ``povsky still --time`` composes."""
         timeline = self.timeline(date=date, cloudiness=cloudiness, start=time, end=time,
                                  keep_night=True, start_option="--time", end_option="--time")
         if len(timeline) != 1:
             raise PovskyError(f"time {time!r}: expected one frame")
         out = self.frames(timeline, lamps_gain=lamps_gain, with_sun=with_sun,
-                          exact_sky=exact_sky)
+                          exact_sky=exact_sky, illuminance=illuminance)
         return out["frames"][0] | {"version": out["version"]}

@@ -202,10 +202,10 @@ class ViewServer:
         key = f"{args['date']} {time}"
         if not start:
             return self.renders.status(key) | {"key": key}
-        frame = self.scene.frame(time=time, **args | {"cloudiness": 1.0})
-        if frame["direct_exact"]:
+        sun, known = self.scene.sun_at(date=args["date"], time=time)
+        if known:
             return {"state": "done", "key": key, "cached": True}
-        return self.renders.request(key, frame["sun"]) | {"key": key}
+        return self.renders.request(key, sun) | {"key": key}
 
     def _data(self, group: str, name: str) -> tuple[int, str, bytes]:
         scene = self.scene
