@@ -1,0 +1,135 @@
+"""``povsky view`` in a real browser (Debian's chromium, headless, software GL through
+SwiftShader, driven by Selenium and chromium-driver): the page composes on the GPU what
+``povsky still`` writes for the same time and cloudiness, within 2/255 per channel after tone
+mapping; two browsers at once; a bake that breaks under the page is a clear message on it;
+the arrow keys step the time."""
+
+from __future__ import annotations
+
+import base64
+import json
+
+import numpy as np
+import pytest
+from conftest import PLACE, browser_or_skip, copy_bake
+from PIL import Image
+
+from povsky import api
+
+pytestmark = pytest.mark.povray
+
+_WAIT = """const done = arguments[arguments.length - 1];
+window.povskyView.{what}({ms}).then(() => done("ok"), (e) => done("error: " + e.message));"""
+
+
+def _call(driver, what: str, ms: int = 120000) -> str:
+    return driver.execute_async_script(_WAIT.format(what=what, ms=ms))
+
+
+def _open(driver, url: str) -> None:
+    driver.get(url)
+    driver.execute_script("return 1")
+    got = _call(driver, "waitLoaded")
+    assert got == "ok", f"{got}; page says: {driver.find_element('id', 'error').text}"
+
+
+def _pixels(driver) -> np.ndarray:
+    st = driver.execute_script("return window.povskyView.state()")
+    raw = base64.b64decode(driver.execute_script("return window.povskyView.pixels()"))
+    return np.frombuffer(raw, np.uint8).reshape(st["height"], st["width"], 3)
+
+
+def _show(driver, time: str, **settings) -> np.ndarray:
+    driver.execute_script("window.povskyView.set(arguments[0]);"
+                          "window.povskyView.setTime(arguments[1])", settings, time)
+    got = _call(driver, "waitSharp")
+    assert got == "ok", f"{got}; page says: {driver.find_element('id', 'error').text}"
+    return _pixels(driver)
+
+
+def _still(bake, tmp_path, time: str, **settings) -> np.ndarray:
+    out = tmp_path / f"still-{time.replace(':', '')}-{abs(hash(str(settings)))}.png"
+    api.still(bake, time=time, output=out, **PLACE, **settings)
+    return np.asarray(Image.open(out).convert("RGB"))
+
+
+@pytest.fixture(scope="module")
+def served(day_bake, tmp_path_factory):
+    bake = copy_bake(day_bake, tmp_path_factory.mktemp("browser"))
+    server = api.view(bake, wait=False, date=PLACE["date"])
+    yield server
+    server.close()
+
+
+@pytest.mark.parametrize(("time", "page", "still"), [
+    # a time the bake has (a planned frame), clear
+    ("15:00", {"b": 1.0}, {"cloudiness": 1.0}),
+    # a time it lacks: the server renders its direct sun, the page blends it in; partly cloudy
+    ("10:37", {"b": 0.5}, {"cloudiness": 0.5}),
+    # the same dimmer, where the exact seen sky changes the window by up to 25/255
+    ("10:37", {"b": 0.5, "exposure": "ev", "ev": -4}, {"cloudiness": 0.5, "exposure": -4}),
+    # the sun off, the polynomial sky, another tone curve and lamps gain, fixed exposure
+    ("17:00", {"b": 0.3, "sun": False, "sky": False, "curve": "hable", "exposure": "ev",
+               "ev": 1.5},
+     {"cloudiness": 0.3, "with_sun": False, "exact_sky": False, "tonemap": "hable",
+      "exposure": 1.5}),
+])
+def test_the_page_composes_what_povsky_still_writes(served, browser, tmp_path, time, page,
+                                                   still):
+    _open(browser, served.url)
+    shown = _show(browser, time, **page)
+    expected = _still(served.scene.path, tmp_path, time, **still)
+    assert shown.shape == expected.shape == (48, 64, 3)
+    diff = np.abs(shown.astype(int) - expected.astype(int))
+    assert diff.max() <= 2, f"max {diff.max()}/255 at {np.unravel_index(diff.argmax(), diff.shape)}"
+    assert expected.mean() > 10  # not two black images
+    note = browser.find_element("id", "sunnote").text
+    assert ("sharp" in note) if page.get("sun", True) else "sharp" not in note
+
+
+def test_two_browsers_at_once(served, browser, tmp_path):
+    other = browser_or_skip()
+    try:
+        _open(browser, served.url)
+        _open(other, served.url)
+        browser.execute_script("window.povskyView.set({b: 0.8}); "
+                               "window.povskyView.setTime('09:00')")
+        other.execute_script("window.povskyView.set({b: 0.2}); "
+                             "window.povskyView.setTime('16:00')")
+        assert _call(browser, "waitSharp") == "ok" and _call(other, "waitSharp") == "ok"
+        for driver, time, b in ((browser, "09:00", 0.8), (other, "16:00", 0.2)):
+            diff = np.abs(_pixels(driver).astype(int)
+                          - _still(served.scene.path, tmp_path, time, cloudiness=b).astype(int))
+            assert diff.max() <= 2
+    finally:
+        other.quit()
+
+
+def test_arrow_keys_step_the_time(served, browser):
+    from selenium.webdriver.common.keys import Keys
+
+    _open(browser, served.url)
+    browser.execute_script("window.povskyView.setTime('12:00')")
+    body = browser.find_element("tag name", "body")
+    body.send_keys(Keys.ARROW_RIGHT)
+    body.send_keys(Keys.ARROW_RIGHT)
+    body.send_keys(Keys.SHIFT, Keys.ARROW_LEFT)
+    state = browser.execute_script("return window.povskyView.state()")
+    assert state["minute"] == 12 * 60 + 9
+    assert _call(browser, "waitSharp") == "ok"
+    assert browser.find_element("id", "clock").text == "12:09"
+
+
+def test_a_bake_broken_under_the_page_is_a_clear_message(day_bake, browser, tmp_path):
+    bake = copy_bake(day_bake, tmp_path)
+    server = api.view(bake, wait=False, render=False, date=PLACE["date"])
+    try:
+        manifest = json.loads((bake / "manifest.json").read_text())
+        (bake / manifest["sun"]["direct"][0]["file"]).unlink()  # deleted while serving
+        browser.get(server.url)
+        assert _call(browser, "waitLoaded").startswith("error")
+        text = browser.find_element("id", "error").text
+        assert text.startswith("povsky view: ") and "is missing" in text
+        assert "povsky bake" in text  # says what to do
+    finally:
+        server.close()
