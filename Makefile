@@ -23,9 +23,9 @@ OUT     ?= out
 JOBS    ?=
 JOBS_OPT := $(if $(JOBS),--jobs $(JOBS),)
 
-.PHONY: setup povray test demo bake still animate basis plan report lint bench clean corpus
+.PHONY: setup povray browser test demo bake still animate basis plan report lint bench clean corpus
 
-setup: povray $(VENV)/.installed
+setup: povray browser $(VENV)/.installed
 
 povray:
 	@{ command -v povray >/dev/null 2>&1 && [ -d $(POV_EXAMPLES) ]; } || { \
@@ -36,6 +36,18 @@ povray:
 	    echo "povsky: POV-Ray is missing. Install it with: sudo apt-get install povray povray-includes povray-examples" >&2; exit 1; \
 	  fi; }
 	@povray --version 2>&1 | grep -m1 'POV-Ray' || true
+
+# Debian's chromium + chromium-driver for the browser tests of `povsky view`
+# (tests/view/test_view_browser.py; they skip, saying why, when no browser can be installed)
+browser:
+	@{ command -v chromium >/dev/null 2>&1 && command -v chromedriver >/dev/null 2>&1; } || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "povsky: chromium not found, installing Debian's chromium, chromium-driver (apt-get) for the view tests"; \
+	    { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium chromium-driver >/dev/null; } \
+	      || echo "povsky: could not install chromium; the browser tests of povsky view will skip" >&2; \
+	  else \
+	    echo "povsky: no chromium + chromedriver (sudo apt-get install chromium chromium-driver); the browser tests of povsky view will skip" >&2; \
+	  fi; }
 
 $(VENV)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -78,6 +90,7 @@ bench: setup
 	$(BIN)/python bench/bench_compose.py
 	$(BIN)/python bench/bench_plan.py
 	$(BIN)/python bench/bench_farm.py
+	$(BIN)/python bench/bench_view.py
 
 clean:
 	rm -rf $(OUT) scenes/*.povsky .pytest_cache .ruff_cache .hypothesis
