@@ -5,9 +5,11 @@ A frame on the page is ``sum_k w_k L_k + C D + E``, then exposure, tone curve an
 
 * ``L_k``, the **layers**: the basis images (:meth:`~povsky.bake.bakedir.Bake.load_basis`),
   the constant layer (weight 1, :func:`povsky.compose.constant.join_constant`) and the sun's
-  bounced-light keys (:meth:`~povsky.bake.bakedir.Bake.load_sun_basis`), in the order the
-  still joins them; ``w`` from :meth:`~povsky.bake.bakedir.Bake.weights` and
-  :meth:`~povsky.bake.bakedir.Bake.sun_weights` (0 with the sun off).
+  bounced light at each key, ``T_j - B_j`` (:meth:`~povsky.bake.bakedir.Bake.load_sun_basis`:
+  the still weighs ``T_j`` by ``C w_j`` and ``B_j`` by ``-C w_j``; one layer reads half as
+  much), in the order the still joins them; ``w`` from
+  :meth:`~povsky.bake.bakedir.Bake.weights` and :meth:`~povsky.bake.bakedir.Bake.sun_weights`
+  (0 with the sun off).
 * ``C D``: the frame's own direct-sun image times its beam colour.  A time the bake has no
   direct-sun image for gets the nearest one meanwhile (``direct_exact`` false) until the
   server has rendered it (:mod:`povsky.view.renders`).
@@ -86,9 +88,10 @@ class ViewScene:
         sun_basis = bake.load_sun_basis() if bake.sun is not None else np.zeros((0, basis.shape[1]),
                                                                                np.float32)
         n_keys = sun_basis.shape[0] // 2
-        rows.append(sun_basis)
-        names += [f"sun-total:{j}" for j in range(n_keys)] + [f"sun-bare:{j}"
-                                                               for j in range(n_keys)]
+        # the still weighs key j's total by C w_j and its bare render by -C w_j: one layer
+        # T_j - B_j (the bounced light) does the same with half the texture reads
+        rows.append(sun_basis[:n_keys] - sun_basis[n_keys:])
+        names += [f"sun-bounced:{j}" for j in range(n_keys)]
         layers = np.ascontiguousarray(np.vstack(rows), dtype=np.float32)
         direction = tl2 = None
         escape = bake.load_escape()
@@ -120,6 +123,7 @@ class ViewScene:
             self.dark = np.asarray(section.get("dark", []), dtype=float).reshape(-1, 3)
             self.samples = luminance_samples(layers)
             self._direct_samples: dict[str, np.ndarray] = {}
+            self._days: dict[tuple, dict] = {}  # the day tables asked for, newest last
             self.version += old is not None and old != names  # the page reloads its layers
 
     # -- what the page uploads once ----------------------------------------------------------
@@ -200,7 +204,7 @@ class ViewScene:
             colours = bake.beam_colours(suns, b) if sun_on else np.zeros(n)
             if self.n_sun_keys:
                 sw = bake.sun_weights(suns, b) if sun_on else np.zeros((n, 2 * self.n_sun_keys))
-                w = np.hstack([w, sw])
+                w = np.hstack([w, sw[:, :self.n_sun_keys]])  # C w_j on T_j - B_j
             direct = self.direct_for(suns) if sun_on else [(None, True)] * n
             extra = np.zeros((n, self.samples.shape[1]), np.float32)
             for i, (image_id, _) in enumerate(direct):
@@ -214,11 +218,12 @@ class ViewScene:
             auto = np.where((stat > 0) & np.isfinite(stat), 0.18 / np.where(stat > 0, stat, 1),
                             1.0)
             day = float(exposure_scales(w, self.samples, "day", "aces", 0.0, STAT, extra)[0])
-            az, el = math_to_compass(suns)
-            az, el = np.atleast_1d(az), np.atleast_1d(el)
-            e_n = beam_normal_illuminance(el, b)
-            e_sky = (horizontal_illuminance(bake.spec.sky, suns, b, bake.spec.turbidity,
-                                            rtol=1e-3) if illuminance else np.full(n, np.nan))
+            version = self.version
+        az, el = math_to_compass(suns)
+        az, el = np.atleast_1d(az), np.atleast_1d(el)
+        e_n = beam_normal_illuminance(el, b)
+        e_sky = (horizontal_illuminance(bake.spec.sky, suns, b, bake.spec.turbidity, rtol=1e-3)
+                 if illuminance else np.full(n, np.nan))
         frames = []
         for i, t in enumerate(timeline.times):
             image_id, exact = direct[i]
@@ -239,24 +244,35 @@ class ViewScene:
                 "sky_horizontal_klux": (None if not np.isfinite(e_sky[i])
                                         else round(float(e_sky[i]), 3)),
             })
-        return {"frames": frames, "day_exposure": day, "version": self.version}
+        return {"frames": frames, "day_exposure": day, "version": version}
 
     def day(self, *, date: str | None, cloudiness: float, lamps_gain: float = 1.0,
             with_sun: bool = True, exact_sky: bool = True, step: float = TABLE_STEP) -> dict:
         """The day's table: a frame every ``step`` minutes from sunrise to sunset."""
+        key = (date, float(cloudiness), float(lamps_gain), bool(with_sun), bool(exact_sky),
+               float(step))
+        with self.lock:
+            cached = self._days.get(key)
+        if cached is not None:  # a second browser, or the page reloaded
+            return cached
         timeline = self.timeline(date=date, cloudiness=cloudiness, step=step)
         st = timeline.sun_times
         out = self.frames(timeline, lamps_gain=lamps_gain, with_sun=with_sun,
                           exact_sky=exact_sky, illuminance=True)
         rise = st.sunrise or timeline.times[0]
         sset = st.sunset or timeline.times[-1]
-        return out | {"date": timeline.date.isoformat(), "place": timeline.place,
-                      "latitude": timeline.latitude, "longitude": timeline.longitude,
-                      "tz": timeline.tz_name, "step": step,
-                      "sunrise": rise.isoformat(timespec="minutes"),
-                      "sunset": sset.isoformat(timespec="minutes"),
-                      "sunrise_minute": rise.hour * 60 + rise.minute,
-                      "sunset_minute": sset.hour * 60 + sset.minute}
+        table = out | {"date": timeline.date.isoformat(), "place": timeline.place,
+                       "latitude": timeline.latitude, "longitude": timeline.longitude,
+                       "tz": timeline.tz_name, "step": step,
+                       "sunrise": rise.isoformat(timespec="minutes"),
+                       "sunset": sset.isoformat(timespec="minutes"),
+                       "sunrise_minute": rise.hour * 60 + rise.minute,
+                       "sunset_minute": sset.hour * 60 + sset.minute}
+        with self.lock:
+            self._days[key] = table
+            while len(self._days) > 8:
+                self._days.pop(next(iter(self._days)))
+        return table
 
     def sun_at(self, *, date: str | None, time: str) -> tuple[list[float], bool]:
         """The sun (math frame) at local time ``HH:MM`` and whether the bake has its direct

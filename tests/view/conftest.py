@@ -53,8 +53,11 @@ def browser_or_skip():
         pytest.skip("no chromium + chromedriver (make setup installs Debian's chromium and "
                     "chromium-driver when run as root; else apt-get install them)")
     options = webdriver.ChromeOptions()
+    # WebGL on SwiftShader (software GL); the page's own compositing on the CPU
+    # (--disable-gpu-compositing: ~3x the frame rate in software, bench/bench_view.py)
     for arg in ("--headless=new", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-                "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1200,900"):
+                "--disable-gpu-compositing", "--no-sandbox", "--disable-dev-shm-usage",
+                "--window-size=1200,900"):
         options.add_argument(arg)
     options.binary_location = paths[0]
     try:
@@ -62,7 +65,7 @@ def browser_or_skip():
     except Exception as exc:  # the browser cannot start here: say so, do not hide it as a pass
         out = subprocess.run([paths[0], "--version"], capture_output=True, text=True)
         pytest.skip(f"chromium ({out.stdout.strip()}) does not start headless: {exc}")
-    driver.set_script_timeout(180)
+    driver.set_script_timeout(400)
     return driver
 
 

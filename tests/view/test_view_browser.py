@@ -22,7 +22,7 @@ _WAIT = """const done = arguments[arguments.length - 1];
 window.povskyView.{what}({ms}).then(() => done("ok"), (e) => done("error: " + e.message));"""
 
 
-def _call(driver, what: str, ms: int = 120000) -> str:
+def _call(driver, what: str, ms: int = 300000) -> str:
     return driver.execute_async_script(_WAIT.format(what=what, ms=ms))
 
 
@@ -43,8 +43,14 @@ def _show(driver, time: str, **settings) -> np.ndarray:
     driver.execute_script("window.povskyView.set(arguments[0]);"
                           "window.povskyView.setTime(arguments[1])", settings, time)
     got = _call(driver, "waitSharp")
-    assert got == "ok", f"{got}; page says: {driver.find_element('id', 'error').text}"
+    assert got == "ok", _why(driver, got)
     return _pixels(driver)
+
+
+def _why(driver, got: str) -> str:
+    state = driver.execute_script("return window.povskyView.state()")
+    return (f"{got}; page says: {driver.find_element('id', 'error').text!r}, "
+            f"{driver.find_element('id', 'sunnote').text!r}; state {state}")
 
 
 def _still(bake, tmp_path, time: str, **settings) -> np.ndarray:
@@ -96,7 +102,9 @@ def test_two_browsers_at_once(served, browser, tmp_path):
                                "window.povskyView.setTime('09:00')")
         other.execute_script("window.povskyView.set({b: 0.2}); "
                              "window.povskyView.setTime('16:00')")
-        assert _call(browser, "waitSharp") == "ok" and _call(other, "waitSharp") == "ok"
+        for driver in (browser, other):
+            got = _call(driver, "waitSharp")
+            assert got == "ok", _why(driver, got)
         for driver, time, b in ((browser, "09:00", 0.8), (other, "16:00", 0.2)):
             diff = np.abs(_pixels(driver).astype(int)
                           - _still(served.scene.path, tmp_path, time, cloudiness=b).astype(int))
@@ -116,7 +124,8 @@ def test_arrow_keys_step_the_time(served, browser):
     body.send_keys(Keys.SHIFT, Keys.ARROW_LEFT)
     state = browser.execute_script("return window.povskyView.state()")
     assert state["minute"] == 12 * 60 + 9
-    assert _call(browser, "waitSharp") == "ok"
+    got = _call(browser, "waitSharp")
+    assert got == "ok", _why(browser, got)
     assert browser.find_element("id", "clock").text == "12:09"
 
 

@@ -114,7 +114,10 @@ def test_the_frame_is_the_one_povsky_still_composes(served, day_bake, tmp_path):
                       **PLACE)
     assert status == 200 and frame["direct_exact"]
     assert frame["azimuth"] == pytest.approx(still["azimuth"], abs=1e-3)
-    assert frame["weights"] == pytest.approx(still["weights"], rel=1e-9, abs=1e-12)
+    keys = served.scene.n_sun_keys  # the still's T_j and B_j columns are one T_j - B_j here
+    assert keys > 0 and still["weights"][-keys:] == pytest.approx(
+        [-v for v in still["weights"][-2 * keys:-keys]])
+    assert frame["weights"] == pytest.approx(still["weights"][:-keys], rel=1e-9, abs=1e-12)
     assert frame["colour"] == pytest.approx(still["beam_colour"])
 
 

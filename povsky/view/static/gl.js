@@ -14,14 +14,15 @@ const VERTEX = `#version 300 es
 in vec2 a_pos;
 void main() { gl_Position = vec4(a_pos, 0.0, 1.0); }`;
 
-const FRAGMENT = `#version 300 es
+const FRAGMENT = (n) => `#version 300 es
+#define N ${n}
 precision highp float;
 precision highp int;
 precision highp sampler2D;
 precision highp sampler2DArray;
 uniform sampler2DArray u_layers;
-uniform int u_n;
-uniform vec4 u_w[${MAX_LAYERS / 4}];
+uniform float u_w[N];
+uniform int u_idx[N];
 uniform sampler2DArray u_direct;
 uniform int u_da;
 uniform int u_db;
@@ -68,9 +69,8 @@ vec3 srgb(vec3 x) {
 void main() {
   ivec2 p = ivec2(int(gl_FragCoord.x), u_height - 1 - int(gl_FragCoord.y));
   vec3 c = vec3(0.0);
-  for (int k = 0; k < ${MAX_LAYERS}; k++) {
-    if (k >= u_n) break;
-    c += u_w[k >> 2][k & 3] * texelFetch(u_layers, ivec3(p, k), 0).rgb;
+  for (int k = 0; k < N; k++) {
+    c += u_w[k] * texelFetch(u_layers, ivec3(p, u_idx[k]), 0).rgb;
   }
   if (u_da >= 0 && u_colour > 0.0) {
     vec3 d = texelFetch(u_direct, ivec3(p, u_da), 0).rgb;
@@ -134,7 +134,7 @@ export class Compositor {
   constructor(canvas, width, height) {
     const gl = canvas.getContext("webgl2", {
       antialias: false, alpha: false, depth: false, stencil: false,
-      premultipliedAlpha: false, preserveDrawingBuffer: true,
+      premultipliedAlpha: false, preserveDrawingBuffer: false,
     });
     if (!gl) throw new Error("this browser has no WebGL2: the page cannot compose");
     canvas.width = width;
@@ -143,32 +143,10 @@ export class Compositor {
     this.width = width;
     this.height = height;
     gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
-    const prog = gl.createProgram();
-    gl.attachShader(prog, compile(gl, gl.VERTEX_SHADER, VERTEX));
-    gl.attachShader(prog, compile(gl, gl.FRAGMENT_SHADER, FRAGMENT));
-    gl.linkProgram(prog);
-    if (!gl.getProgramParameter(prog, gl.LINK_STATUS)) {
-      throw new Error("shader link: " + gl.getProgramInfoLog(prog));
-    }
-    this.prog = prog;
-    gl.useProgram(prog);
     const buf = gl.createBuffer();
     gl.bindBuffer(gl.ARRAY_BUFFER, buf);
     gl.bufferData(gl.ARRAY_BUFFER, new Float32Array([-1, -1, 3, -1, -1, 3]), gl.STATIC_DRAW);
-    const loc = gl.getAttribLocation(prog, "a_pos");
-    gl.enableVertexAttribArray(loc);
-    gl.vertexAttribPointer(loc, 2, gl.FLOAT, false, 0, 0);
-    this.u = {};
-    for (const name of ["u_layers", "u_n", "u_w", "u_direct", "u_da", "u_db", "u_blend",
-      "u_colour", "u_dir", "u_tl2", "u_sky", "u_clear", "u_sun", "u_cde", "u_mono", "u_nmono",
-      "u_exposure", "u_curve", "u_height"]) {
-      this.u[name] = gl.getUniformLocation(prog, name);
-    }
-    gl.uniform1i(this.u.u_layers, 0);
-    gl.uniform1i(this.u.u_direct, 1);
-    gl.uniform1i(this.u.u_dir, 2);
-    gl.uniform1i(this.u.u_tl2, 3);
-    gl.uniform1i(this.u.u_height, height);
+    this.programs = new Map();
     gl.viewport(0, 0, width, height);
     this.nLayers = 0;
     this.directSlots = new Map(); // id -> layer of the direct texture array
@@ -181,6 +159,38 @@ export class Compositor {
     this.directTex = arrayTexture(gl, 1, gl.RGB16F, gl.HALF_FLOAT, 1, 1, 1, one);
     this.dirTex = planeTexture(gl, 2, 1, 1, new Float32Array(3));
     this.tl2Tex = planeTexture(gl, 3, 1, 1, new Float32Array(3));
+  }
+
+  /** The shader summing n layers (the loop's length a constant, so it is unrolled), built
+   * once per n: a frame sums only its layers of non-zero weight (on the bundled interior
+   * 6-11 of 14: the sun's bounced light needs only the keys near the sun). */
+  program(n) {
+    n = Math.max(1, n);
+    const known = this.programs.get(n);
+    if (known) return known;
+    const gl = this.gl;
+    const prog = gl.createProgram();
+    gl.attachShader(prog, compile(gl, gl.VERTEX_SHADER, VERTEX));
+    gl.attachShader(prog, compile(gl, gl.FRAGMENT_SHADER, FRAGMENT(n)));
+    gl.linkProgram(prog);
+    if (!gl.getProgramParameter(prog, gl.LINK_STATUS)) {
+      throw new Error("shader link: " + gl.getProgramInfoLog(prog));
+    }
+    gl.useProgram(prog);
+    const u = {};
+    for (const name of ["u_layers", "u_w", "u_idx", "u_direct", "u_da", "u_db", "u_blend",
+      "u_colour", "u_dir", "u_tl2", "u_sky", "u_clear", "u_sun", "u_cde", "u_mono", "u_nmono",
+      "u_exposure", "u_curve", "u_height"]) {
+      u[name] = gl.getUniformLocation(prog, name);
+    }
+    gl.uniform1i(u.u_layers, 0);
+    gl.uniform1i(u.u_direct, 1);
+    gl.uniform1i(u.u_dir, 2);
+    gl.uniform1i(u.u_tl2, 3);
+    gl.uniform1i(u.u_height, this.height);
+    const entry = { prog, u, loc: gl.getAttribLocation(prog, "a_pos") };
+    this.programs.set(n, entry);
+    return entry;
   }
 
   /** The layers (each a Uint16Array of H*W*3 half floats), uploaded once. */
@@ -238,10 +248,16 @@ export class Compositor {
    */
   draw(f, sky) {
     const gl = this.gl;
-    const u = this.u;
-    const w = new Float32Array(MAX_LAYERS);
-    for (let k = 0; k < Math.min(this.nLayers, f.weights.length); k++) w[k] = f.weights[k];
-    gl.useProgram(this.prog);
+    const idx = [];
+    const wts = [];
+    for (let k = 0; k < Math.min(this.nLayers, f.weights.length); k++) {
+      if (f.weights[k] !== 0) { idx.push(k); wts.push(f.weights[k]); }
+    }
+    if (idx.length === 0) { idx.push(0); wts.push(0); }
+    const { prog, u, loc } = this.program(idx.length);
+    gl.useProgram(prog);
+    gl.enableVertexAttribArray(loc);
+    gl.vertexAttribPointer(loc, 2, gl.FLOAT, false, 0, 0);
     gl.activeTexture(gl.TEXTURE0);
     gl.bindTexture(gl.TEXTURE_2D_ARRAY, this.layerTex);
     gl.activeTexture(gl.TEXTURE1);
@@ -250,8 +266,8 @@ export class Compositor {
     gl.bindTexture(gl.TEXTURE_2D, this.dirTex);
     gl.activeTexture(gl.TEXTURE3);
     gl.bindTexture(gl.TEXTURE_2D, this.tl2Tex);
-    gl.uniform1i(u.u_n, this.nLayers);
-    gl.uniform4fv(u.u_w, w);
+    gl.uniform1fv(u.u_w, new Float32Array(wts));
+    gl.uniform1iv(u.u_idx, new Int32Array(idx));
     const slot = (id) => (id != null && this.directSlots.has(id) ? this.directSlots.get(id) : -1);
     gl.uniform1i(u.u_da, slot(f.directA));
     gl.uniform1i(u.u_db, slot(f.directB));

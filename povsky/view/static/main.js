@@ -12,6 +12,7 @@ const $ = (id) => document.getElementById(id);
 const SETTLE_MS = 180; // the slider rests this long: fetch the exact frame
 const BLEND_MS = 400; // the sharp sun image fades in over this long
 const POLL_MS = 300;
+const READOUT_MS = 150; // the readout's refresh while the time moves
 
 const state = {
   date: null, minute: 720, b: 1, lamps: 1, exposure: "auto", ev: 0, curve: "aces",
@@ -30,6 +31,8 @@ let dayTimer = null;
 let render = null; // {key, minute, state, message}
 let failure = null;
 let frameCount = 0;
+let lastMove = -Infinity; // when the time last changed
+let benchRunning = false;
 let ready = false; // main() finished: the page answers to its controls
 
 function clock(minute) {
@@ -180,7 +183,19 @@ function draw(now) {
     sky: state.sky }, info.sky);
   shown = directB == null ? directA : shown;
   frameCount++;
-  readout(f);
+  // the text and the sun-path diagram at most every READOUT_MS while the time moves: in
+  // software GL the page's own repaint costs more than composing a frame
+  if (now - (draw.readAt ?? -Infinity) >= READOUT_MS || !moving()) {
+    draw.readAt = now;
+    readout(f);
+  } else {
+    clearTimeout(draw.late);
+    draw.late = setTimeout(() => readout(current()), READOUT_MS);
+  }
+}
+
+function moving() {
+  return state.playing || benchRunning || performance.now() - lastMove < READOUT_MS;
 }
 
 function readout(f) {
@@ -290,6 +305,7 @@ async function requestRender(minute, time) {
 
 function setMinute(m) {
   if (!day) return;
+  lastMove = performance.now();
   state.minute = Math.min(Math.max(Math.round(m), day.sunrise_minute), day.sunset_minute);
   $("time").value = String(state.minute);
   dirty = true;
@@ -317,6 +333,15 @@ function syncControls() {
   if (state.date) $("date").value = state.date;
 }
 
+/** The canvas shown at its own size, twice that, or fitted to the page (scaling the canvas
+ * costs frames in software GL: 1x is the default from 320 pixels wide). */
+function zoom(how) {
+  const canvas = $("canvas");
+  $("zoom").value = how;
+  canvas.classList.toggle("fit", how === "fit");
+  canvas.style.width = how === "fit" ? "" : `${comp.width * Number(how)}px`;
+}
+
 function play(on) {
   state.playing = on;
   $("play").textContent = on ? "pause" : "play";
@@ -336,6 +361,7 @@ function bindControls() {
     if (Number.isFinite(v)) setParams({ ev: v, exposure: "ev" });
   });
   $("curve").addEventListener("change", (e) => setParams({ curve: e.target.value }));
+  $("zoom").addEventListener("change", (e) => zoom(e.target.value));
   $("play").addEventListener("click", () => play(!state.playing));
   $("speed").addEventListener("change", (e) => { state.speed = Number(e.target.value); });
   document.addEventListener("keydown", (e) => {
@@ -386,16 +412,32 @@ window.povskyView = {
   waitSharp: (timeoutMs = 60000) => waitFor(isSharp, timeoutMs),
   waitLoaded: (timeoutMs = 60000) => waitFor(() => ready && !!day && dayKey === paramsKey(), timeoutMs),
   pixels() { draw(performance.now()); return toBase64(comp.pixels()); },
+  /** Milliseconds per composed frame drawn back to back (no animation frames), median of n. */
+  composeMs(n = 20) {
+    const times = [];
+    for (let i = 0; i < n; i++) {
+      const t = performance.now();
+      state.minute = day.sunrise_minute + (day.sunset_minute - day.sunrise_minute) * (i / n);
+      exact = null;
+      draw(t);
+      comp.sync();
+      times.push(performance.now() - t);
+    }
+    times.sort((a, b) => a - b);
+    return Promise.resolve(times[Math.floor(n / 2)]);
+  },
   /** Frames composed per second while the time moves across the day (one per animation frame). */
   bench(ms = 3000) {
     return new Promise((resolve) => {
       tick.paused = true;
+      benchRunning = true;
       const start = performance.now();
       let n = 0;
       const step = (now) => {
         const t = (now - start) / ms;
         if (t >= 1) {
           tick.paused = false;
+          benchRunning = false;
           resolve({ frames: n, seconds: (now - start) / 1000, fps: n / ((now - start) / 1000),
             width: comp.width, height: comp.height });
           return;
@@ -404,7 +446,7 @@ window.povskyView = {
         $("time").value = String(Math.round(state.minute));
         exact = null;
         draw(now);
-        comp.sync();
+        if (!window.NOSYNC) comp.sync();
         n++;
         requestAnimationFrame(step);
       };
@@ -427,6 +469,7 @@ async function main() {
   state.b = d.cloudiness ?? 1;
   try {
     comp = new Compositor($("canvas"), info.width, info.height);
+    zoom(info.width >= 320 ? "1" : "fit");
     await loadLayers();
     syncControls();
     await loadDay();

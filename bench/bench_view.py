@@ -1,0 +1,156 @@
+"""Benchmark ``povsky view``: frames composed per second while the time slider moves, and the
+latency from a new time to its sharp sun image, in headless chromium's software GL.
+
+For each size the bundled interior is baked for a day (draft, a frame an hour; kept in
+``--cache`` so a second run renders nothing), served by :func:`povsky.api.view`, and opened in
+Debian's chromium (``--headless=new --use-angle=swiftshader``, Selenium + chromium-driver):
+
+* ``fps``: the page's ``povskyView.bench(ms)``: for ``ms`` milliseconds, at every
+  ``requestAnimationFrame`` the time moves on (sunrise to sunset over the run, as a slider
+  drag: the day's table interpolated, the nearest direct-sun image), one frame is composed and
+  one pixel read back (so the frame was really composed, not only queued); frames / seconds.
+  Best and median of ``--runs`` runs.
+* ``latency``: ``setTime`` to a time the bake has no direct-sun image of, until the page shows
+  that time's own image (``waitSharp``: the slider's rest delay, the exact frame fetched, the
+  render queued, POV-Ray's render, the bake re-read, the image uploaded and blended in);
+  ``render_seconds``: the render's part, as the server measured it.  Also ``latency_baked``: to
+  a time the bake has (the exact frame and no render).
+
+The machine is shared (2 cores, several agents): numbers are noisy; compare within one run.
+Run: ``.venv/bin/python bench/bench_view.py [--quick] [--json out.json]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from povsky import api  # noqa: E402
+from povsky.resources import bundled_scene  # noqa: E402
+
+PLACE = {"date": "2026-06-21", "lat": 39.95, "lon": -75.19, "tz": "America/New_York"}
+_ASYNC = """const done = arguments[arguments.length - 1];
+{call}.then((r) => done(r === true ? "ok" : r), (e) => done("error: " + e.message));"""
+
+
+#: chromium's own compositing of the page through SwiftShader (its default with
+#: --use-angle=swiftshader), or in software (Skia on the CPU; WebGL stays on SwiftShader)
+COMPOSITING = {"gpu": (), "software": ("--disable-gpu-compositing",)}
+
+
+def browser(compositing: str = "gpu"):
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    options = webdriver.ChromeOptions()
+    for arg in ("--headless=new", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
+                "--no-sandbox", "--disable-dev-shm-usage", "--window-size=1400,1000",
+                *COMPOSITING[compositing]):
+        options.add_argument(arg)
+    options.binary_location = shutil.which("chromium") or "/usr/bin/chromium"
+    driver = webdriver.Chrome(options=options,
+                              service=Service(shutil.which("chromedriver") or "chromedriver"))
+    driver.set_script_timeout(600)
+    return driver
+
+
+def call(driver, js: str):
+    return driver.execute_async_script(_ASYNC.format(call=js))
+
+
+def baked(cache: Path, size: str) -> tuple[Path, float]:
+    folder = cache / size
+    folder.mkdir(parents=True, exist_ok=True)
+    scene = folder / "interior.pov"
+    if not scene.exists():
+        shutil.copy(bundled_scene(), scene)
+    t = time.perf_counter()
+    job = api.bake(scene, size=size, step=60, **PLACE)
+    return Path(job.directory), time.perf_counter() - t
+
+
+def unbaked_time(server, start_minute: int) -> str:
+    """A time of the afternoon whose direct sun the bake has not rendered yet."""
+    for m in range(start_minute, 17 * 60):
+        t = f"{m // 60:02d}:{m % 60:02d}"
+        _, known = server.scene.sun_at(date=PLACE["date"], time=t)
+        if not known:
+            return t
+    raise SystemExit("bench_view: no unbaked time left in the afternoon; clear --cache")
+
+
+def measure(size: str, cache: Path, ms: int, runs: int, driver) -> dict:
+    bake_dir, bake_seconds = baked(cache, size)
+    server = api.view(bake_dir, wait=False, date=PLACE["date"])
+    try:
+        t = time.perf_counter()
+        driver.get(server.url)
+        assert call(driver, "window.povskyView.waitLoaded(300000)") == "ok"
+        load = time.perf_counter() - t
+        fps = []
+        for _ in range(runs):
+            got = call(driver, f"window.povskyView.bench({ms})")
+            fps.append(got["fps"])
+        # latency to a time the bake has (no render), then to one it lacks
+        driver.execute_script("window.povskyView.setTime('15:00')")
+        t = time.perf_counter()
+        assert call(driver, "window.povskyView.waitSharp(300000)") == "ok"
+        latency_baked = time.perf_counter() - t
+        when = unbaked_time(server, 14 * 60 + 1)
+        t = time.perf_counter()
+        driver.execute_script("window.povskyView.setTime(arguments[0])", when)
+        got = call(driver, "window.povskyView.waitSharp(300000)")
+        latency = time.perf_counter() - t
+        assert got == "ok", got
+        render = server.renders.status(f"{PLACE['date']} {when}")
+        state = driver.execute_script("return window.povskyView.state()")
+    finally:
+        server.close()
+    return {"size": size, "width": state["width"], "height": state["height"],
+            "layers": len(server.scene.layer_names), "bake_seconds": round(bake_seconds, 2),
+            "page_load_seconds": round(load, 2), "fps_runs": [round(v, 1) for v in fps],
+            "fps_best": round(max(fps), 1), "fps_median": round(statistics.median(fps), 1),
+            "latency_baked_seconds": round(latency_baked, 3), "unbaked_time": when,
+            "latency_seconds": round(latency, 3),
+            "render_seconds": render.get("seconds"), "render_state": render.get("state")}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true",
+                        help="one 2-second run per size (else 3 runs of 5 s)")
+    parser.add_argument("--sizes", default="320x240,640x480")
+    parser.add_argument("--cache", type=Path, default=Path("out/bench_view"),
+                        help="where the bakes are kept between runs")
+    parser.add_argument("--json", type=Path, default=None, help="also write the JSON here")
+    args = parser.parse_args()
+    ms, runs = (2000, 1) if args.quick else (5000, 3)
+    driver = browser()
+    try:
+        version = driver.capabilities.get("browserVersion")
+        rows = [measure(size, args.cache, ms, runs, driver) for size in args.sizes.split(",")]
+    finally:
+        driver.quit()
+    result = {"benchmark": "povsky view", "browser": f"chromium {version} headless, "
+              "SwiftShader (software GL)", "quick": args.quick, "run_ms": ms, "runs": runs,
+              "note": "shared 2-core machine: noisy", "rows": rows}
+    print(json.dumps(result, indent=2))
+    if args.json:
+        args.json.write_text(json.dumps(result, indent=2) + "\n")
+    print(f"\n{'size':>8} {'layers':>6} {'fps best':>9} {'fps median':>11} "
+          f"{'sharp sun s':>12} {'(render s)':>10} {'baked time s':>13}")
+    for r in rows:
+        print(f"{r['size']:>8} {r['layers']:>6} {r['fps_best']:>9} {r['fps_median']:>11} "
+              f"{r['latency_seconds']:>12} {r['render_seconds'] or '-':>10} "
+              f"{r['latency_baked_seconds']:>13}")
+
+
+if __name__ == "__main__":
+    main()
