@@ -10,6 +10,12 @@ Debian's chromium (``--headless=new --use-angle=swiftshader``, Selenium + chromi
   drag: the day's table interpolated, the nearest direct-sun image), one frame is composed and
   one pixel read back (so the frame was really composed, not only queued); frames / seconds.
   Best and median of ``--runs`` runs.
+* ``compose_ms``: the page's ``composeMs(20)``: frames drawn back to back, each read back (one
+  pixel), median milliseconds: the shader's cost without the page's own compositing.
+* ``compositing``: chromium composites the page through SwiftShader by default; with
+  ``--disable-gpu-compositing`` on the CPU (WebGL itself stays on SwiftShader), which on this
+  machine gave about 3x the frame rate (each visible change of the page cost ~60-90 ms of
+  SwiftShader compositing).  Both are measured.
 * ``latency``: ``setTime`` to a time the bake has no direct-sun image of, until the page shows
   that time's own image (``waitSharp``: the slider's rest delay, the exact frame fetched, the
   render queued, POV-Ray's render, the bake re-read, the image uploaded and blended in);
@@ -98,6 +104,7 @@ def measure(size: str, cache: Path, ms: int, runs: int, driver) -> dict:
         for _ in range(runs):
             got = call(driver, f"window.povskyView.bench({ms})")
             fps.append(got["fps"])
+        compose_ms = call(driver, "window.povskyView.composeMs(20)")
         # latency to a time the bake has (no render), then to one it lacks
         driver.execute_script("window.povskyView.setTime('15:00')")
         t = time.perf_counter()
@@ -117,6 +124,7 @@ def measure(size: str, cache: Path, ms: int, runs: int, driver) -> dict:
             "layers": len(server.scene.layer_names), "bake_seconds": round(bake_seconds, 2),
             "page_load_seconds": round(load, 2), "fps_runs": [round(v, 1) for v in fps],
             "fps_best": round(max(fps), 1), "fps_median": round(statistics.median(fps), 1),
+            "compose_ms_median": round(compose_ms, 1),
             "latency_baked_seconds": round(latency_baked, 3), "unbaked_time": when,
             "latency_seconds": round(latency, 3),
             "render_seconds": render.get("seconds"), "render_state": render.get("state")}
@@ -129,27 +137,35 @@ def main() -> None:
     parser.add_argument("--sizes", default="320x240,640x480")
     parser.add_argument("--cache", type=Path, default=Path("out/bench_view"),
                         help="where the bakes are kept between runs")
+    parser.add_argument("--compositing", default="software,gpu",
+                        help="chromium's page compositing: software (--disable-gpu-compositing)"
+                             ", gpu (SwiftShader, chromium's default) or both")
     parser.add_argument("--json", type=Path, default=None, help="also write the JSON here")
     args = parser.parse_args()
     ms, runs = (2000, 1) if args.quick else (5000, 3)
-    driver = browser()
-    try:
-        version = driver.capabilities.get("browserVersion")
-        rows = [measure(size, args.cache, ms, runs, driver) for size in args.sizes.split(",")]
-    finally:
-        driver.quit()
+    rows = []
+    version = None
+    for compositing in args.compositing.split(","):
+        driver = browser(compositing)
+        try:
+            version = driver.capabilities.get("browserVersion")
+            for size in args.sizes.split(","):
+                rows.append(measure(size, args.cache, ms, runs, driver)
+                            | {"compositing": compositing})
+        finally:
+            driver.quit()
     result = {"benchmark": "povsky view", "browser": f"chromium {version} headless, "
               "SwiftShader (software GL)", "quick": args.quick, "run_ms": ms, "runs": runs,
               "note": "shared 2-core machine: noisy", "rows": rows}
     print(json.dumps(result, indent=2))
     if args.json:
         args.json.write_text(json.dumps(result, indent=2) + "\n")
-    print(f"\n{'size':>8} {'layers':>6} {'fps best':>9} {'fps median':>11} "
-          f"{'sharp sun s':>12} {'(render s)':>10} {'baked time s':>13}")
+    print(f"\n{'compositing':>11} {'size':>8} {'layers':>6} {'fps best':>9} {'fps median':>11}"
+          f" {'compose ms':>11} {'sharp sun s':>12} {'(render s)':>10} {'baked time s':>13}")
     for r in rows:
-        print(f"{r['size']:>8} {r['layers']:>6} {r['fps_best']:>9} {r['fps_median']:>11} "
-              f"{r['latency_seconds']:>12} {r['render_seconds'] or '-':>10} "
-              f"{r['latency_baked_seconds']:>13}")
+        print(f"{r['compositing']:>11} {r['size']:>8} {r['layers']:>6} {r['fps_best']:>9} "
+              f"{r['fps_median']:>11} {r['compose_ms_median']:>11} {r['latency_seconds']:>12} "
+              f"{r['render_seconds'] or '-':>10} {r['latency_baked_seconds']:>13}")
 
 
 if __name__ == "__main__":
