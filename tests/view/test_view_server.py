@@ -264,3 +264,22 @@ def test_sigterm_stops_the_server_and_its_renders(day_bake, tmp_path):
     assert not [p for p in seen if _alive(p)], "a povray child outlived the server"
     with pytest.raises(OSError):
         _get(url, "/api/info")
+
+
+def test_a_scene_is_baked_first_and_another_host_is_warned_about(day_bake):
+    events: list[api.Event] = []
+    scene = day_bake.parent / "interior.pov"  # the fixture's bake is this scene's
+    server = api.view(scene, wait=False, host="0.0.0.0", progress=events.append,
+                      size="64x48", step=60, cloudiness=0.5, **PLACE)
+    try:
+        assert server.scene.path == day_bake.absolute()
+        warnings = [e.message for e in events if e.kind == "warning"]
+        assert any("not only this machine" in w for w in warnings), warnings
+        assert any(server.url in e.message for e in events if e.kind == "message")
+        status, _ = _get(f"http://127.0.0.1:{server.port}/", "/api/info")
+        assert status == 200  # any Host is answered once serving others was asked for
+    finally:
+        server.close()
+    with pytest.raises(api.ParameterError) as info:
+        api.view(day_bake, wait=False, size="64x48")
+    assert info.value.parameter == "size"
