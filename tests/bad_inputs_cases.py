@@ -231,6 +231,17 @@ CASES: list[Case] = [
     *_cases("animate", "", [
         ("animate missing scene", "{tmp}/missing.pov -o {tmp}/day.mp4 " + TINY, "missing.pov"),
     ]),
+    *_cases("view", "{bake}", [
+        ("view port out of range", "--port 70000", "--port"),
+        ("view port not a number", "--port http", "--port"),
+        ("view empty host", "--host ''", "--host"),
+        ("view impossible date", "--date 2026-02-30", "--date"),
+        ("view latitude nan", "--lat nan", "--lat"),
+        ("view bake settings with a bake directory", "--size 8x6", "--size"),
+    ]),
+    *_cases("view", "", [
+        ("view missing bake", "{tmp}/nobake", "nobake"),
+    ]),
     *_cases("report", "{scene} --size 8x6 --orders 1 --qualities draft --quiet", [
         ("report orders not numbers", "--orders 1,x", "--orders"),
         ("report order too high", "--orders 99", "--orders"),

@@ -21,7 +21,7 @@ from povsky.errors import PovskyError
 
 REPO = Path(__file__).resolve().parents[1]
 COMMANDS = ("inspect", "render", "bake", "plan", "weights", "still", "animate", "report",
-            "basis")
+            "basis", "view")
 
 
 @pytest.fixture(scope="module")
