@@ -1,6 +1,7 @@
 # povsky — daylight re-rendering for POV-Ray.
 # Fresh machine:  make demo   (set up, bake the bundled interior, a still and a day video in out/)
 #                 make test   (set up, run the test suite with real POV-Ray renders)
+#                 make check  (the tests that need no POV-Ray: the fast loop)
 
 PYTHON ?= python3
 VENV   ?= .venv
@@ -23,7 +24,7 @@ OUT     ?= out
 JOBS    ?=
 JOBS_OPT := $(if $(JOBS),--jobs $(JOBS),)
 
-.PHONY: setup povray test demo bake still animate basis plan report lint bench clean corpus
+.PHONY: setup povray test check demo bake still animate basis plan report lint bench clean corpus
 
 setup: povray $(VENV)/.installed
 
@@ -43,8 +44,21 @@ $(VENV)/.installed: pyproject.toml
 	$(BIN)/pip install -q -e '.[dev]'
 	@touch $@
 
+# The suite in parallel (pytest-xdist): one worker per core; a file's tests stay on one worker,
+# so the bakes its module-scoped fixtures share are made once.  TEST_JOBS=0 runs it serially.
+TEST_JOBS ?= auto
+PYTEST_PAR := $(if $(filter 0,$(TEST_JOBS)),,-n $(TEST_JOBS) --dist loadfile)
+# pytest's exit status 5 means it collected no test at all: a broken suite, said so in words.
+NO_TESTS = rc=$$?; [ $$rc -ne 5 ] || echo "povsky: error: pytest collected no tests (exit 5):" \
+	"the test suite did not load; run $(BIN)/pytest --collect-only to see why" >&2; exit $$rc
+
 test: setup
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q $(PYTEST_PAR); $(NO_TESTS)
+
+# The fast loop: every test that needs no POV-Ray, with POV-Ray hidden (tests/conftest.py), so
+# a test that runs it without the `povray` marker fails here.
+check: $(VENV)/.installed
+	POVSKY_TEST_NO_POVRAY=1 $(BIN)/pytest -q -m "not povray" $(PYTEST_PAR); $(NO_TESTS)
 
 lint: setup
 	$(BIN)/ruff check povsky tests bench scripts

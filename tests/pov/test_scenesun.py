@@ -25,7 +25,14 @@ from povsky.pov.scenesun import FAR_FACTOR, SunSearch, find_scene_suns
 from povsky.pov.tokenizer import match_braces, tokenize
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
-needs_povray = pytest.mark.skipif(shutil.which("povray") is None, reason="povray not installed")
+_no_povray = pytest.mark.skipif(shutil.which("povray") is None, reason="povray not installed")
+
+
+def needs_povray(test):
+    """The test runs POV-Ray (the scene-sun probe): marked ``povray``."""
+    return pytest.mark.povray(_no_povray(test))
+
+
 LUMA = np.array([0.2126, 0.7152, 0.0722])
 #: y up, north +z, east +x: the default frame of these scenes
 FRAME = SceneFrame.make((0.0, 1.0, 0.0))
