@@ -24,7 +24,7 @@ OUT     ?= out
 JOBS    ?=
 JOBS_OPT := $(if $(JOBS),--jobs $(JOBS),)
 
-.PHONY: setup povray test check demo bake still animate basis plan report lint bench clean corpus
+.PHONY: setup povray test check bench-quick demo bake still animate basis plan report lint bench clean corpus
 
 setup: povray $(VENV)/.installed
 
@@ -44,21 +44,23 @@ $(VENV)/.installed: pyproject.toml
 	$(BIN)/pip install -q -e '.[dev]'
 	@touch $@
 
-# The suite in parallel (pytest-xdist): one worker per core; a file's tests stay on one worker,
-# so the bakes its module-scoped fixtures share are made once.  TEST_JOBS=0 runs it serially.
+# The suite in parallel (pytest-xdist): one worker per core; the tests of a module that share a
+# module-scoped bake stay on one worker (tests/conftest.py).  TEST_JOBS=0 runs it serially.
 TEST_JOBS ?= auto
-PYTEST_PAR := $(if $(filter 0,$(TEST_JOBS)),,-n $(TEST_JOBS) --dist loadfile)
+PYTEST_PAR := $(if $(filter 0,$(TEST_JOBS)),,-n $(TEST_JOBS) --dist loadgroup)
+# more pytest options, e.g. make test PYTEST_ARGS="--durations=25"
+PYTEST_ARGS ?=
 # pytest's exit status 5 means it collected no test at all: a broken suite, said so in words.
 NO_TESTS = rc=$$?; [ $$rc -ne 5 ] || echo "povsky: error: pytest collected no tests (exit 5):" \
 	"the test suite did not load; run $(BIN)/pytest --collect-only to see why" >&2; exit $$rc
 
 test: setup
-	$(BIN)/pytest -q $(PYTEST_PAR); $(NO_TESTS)
+	$(BIN)/pytest -q $(PYTEST_PAR) $(PYTEST_ARGS); $(NO_TESTS)
 
 # The fast loop: every test that needs no POV-Ray, with POV-Ray hidden (tests/conftest.py), so
 # a test that runs it without the `povray` marker fails here.
 check: $(VENV)/.installed
-	POVSKY_TEST_NO_POVRAY=1 $(BIN)/pytest -q -m "not povray" $(PYTEST_PAR); $(NO_TESTS)
+	POVSKY_TEST_NO_POVRAY=1 $(BIN)/pytest -q -m "not povray" $(PYTEST_PAR) $(PYTEST_ARGS); $(NO_TESTS)
 
 lint: setup
 	$(BIN)/ruff check povsky tests bench scripts
@@ -85,6 +87,10 @@ animate: setup
 
 basis: setup
 	$(POVSKY) basis --order $(ORDER) --directions paper
+
+# every bench in seconds at tiny sizes (tests/test_bench_quick.py runs these in make test)
+bench-quick: setup
+	@set -e; for b in bench/bench_*.py; do echo "== $$b --quick"; $(BIN)/python $$b --quick >/dev/null; done
 
 bench: setup
 	$(BIN)/python bench/bench_weights.py

@@ -2,6 +2,7 @@
 
 Both bakes run in one process, one after the other, into fresh directories, so the ratio is
 measured on the same machine state. Prints JSON and a short table. Goal: ratio >= 1.8.
+``--quick``: the same at 32x24, order 1 (a smoke run in seconds: ``make test`` runs it).
 """
 
 from __future__ import annotations
@@ -18,10 +19,14 @@ from povsky.bake.full import bake
 from povsky.pov.quality import get_quality
 
 REPO = Path(__file__).resolve().parent.parent
+#: --quick: a smoke run (seconds)
+QUICK = {"size": "32x24", "order": 1}
 
 
-def run(scene: Path, size: tuple[int, int], quality: str, jobs: int, out: Path) -> dict:
-    options = BakeOptions(size=size, quality=get_quality(quality), jobs=jobs, out=out, quiet=True)
+def run(scene: Path, size: tuple[int, int], quality: str, jobs: int, out: Path,
+        order: int = 2) -> dict:
+    options = BakeOptions(size=size, quality=get_quality(quality), order=order, jobs=jobs,
+                          out=out, quiet=True)
     result = bake(scene, options)
     per_image = result.timings["render_seconds"]
     return {"jobs": jobs, "wall_seconds": round(result.timings["wall_seconds"], 2),
@@ -34,14 +39,21 @@ def main() -> None:
     parser.add_argument("--scene", type=Path, default=REPO / "scenes" / "interior.pov")
     parser.add_argument("--size", default="320x240")
     parser.add_argument("--quality", default="draft")
+    parser.add_argument("--order", type=int, default=2)
+    parser.add_argument("--quick", action="store_true",
+                        help=f"a smoke run ({QUICK}); given options still win")
     args = parser.parse_args()
+    if args.quick:
+        parser.set_defaults(**QUICK)
+        args = parser.parse_args()
     size = tuple(int(v) for v in args.size.split("x"))
     with tempfile.TemporaryDirectory() as tmp:
-        one = run(args.scene, size, args.quality, 1, Path(tmp) / "j1")
-        two = run(args.scene, size, args.quality, 2, Path(tmp) / "j2")
+        one = run(args.scene, size, args.quality, 1, Path(tmp) / "j1", args.order)
+        two = run(args.scene, size, args.quality, 2, Path(tmp) / "j2", args.order)
     ratio = one["wall_seconds"] / two["wall_seconds"]
     report = {"benchmark": "bake", "scene": args.scene.name, "size": args.size,
-              "quality": args.quality, "machine": f"{platform.machine()}, {os.cpu_count()} cores",
+              "quality": args.quality, "order": args.order,
+              "machine": f"{platform.machine()}, {os.cpu_count()} cores",
               "jobs_1": one, "jobs_2": two, "ratio_jobs2_over_jobs1": round(ratio, 3),
               "goal_ratio": 1.8, "goal_met": ratio >= 1.8}
     print(json.dumps(report, indent=2))

@@ -12,7 +12,8 @@ All numbers come from one run (ratios are never mixed across runs):
 * ``mp4``: :func:`povsky.compose.outputs.animate` end to end (weights, exposure, compose, tone
   map, label, H.264 encode through ffmpeg) for two x264 presets, best of 2 runs each.
 
-Run: ``.venv/bin/python bench/bench_compose.py [--frames N] [--json out.json]``.
+Run: ``.venv/bin/python bench/bench_compose.py [--frames N] [--size WxH] [--json out.json]``;
+``--quick`` (tiny sizes, a few seconds: ``make test`` runs it so the bench cannot rot).
 """
 
 from __future__ import annotations
@@ -29,6 +30,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from povsky.bake.bakedir import Bake  # noqa: E402
 from povsky.compose.compositor import (  # noqa: E402
     FAST_CHUNK,
     FAST_TILE,
@@ -42,7 +44,9 @@ from povsky.compose.outputs import animate  # noqa: E402
 from povsky.compose.tonemap import ToneMapper  # noqa: E402
 from povsky.daylight.timeline import build_timeline  # noqa: E402
 
-W, H, K = 640, 480, 9
+K = 9
+#: --quick: a smoke run of every step at a tiny size (seconds)
+QUICK = {"frames": 12, "size": "64x48", "repeat": 1, "presets": "ultrafast"}
 
 
 def best_of(fn, n=7) -> float:
@@ -71,18 +75,19 @@ def synthetic_basis(k: int, h: int, w: int, seed: int = 0) -> np.ndarray:
     return out
 
 
-class FakeBake:
-    """The parts of :class:`povsky.bake.bakedir.Bake` that ``animate`` uses, with smooth
-    positive weights (what povsky.sky.weights would give for a day is similar in magnitude)."""
+class FakeBake(Bake):
+    """A real :class:`povsky.bake.bakedir.Bake` of ``basis`` (in memory: no files, no sun,
+    escape or constant layer), with smooth positive weights (what povsky.sky.weights would
+    give for a day is similar in magnitude).  Everything else ``animate`` asks of a bake is
+    the real class's, so the bench follows the compositor as it grows."""
 
     def __init__(self, basis: np.ndarray, h: int, w: int) -> None:
-        self._basis, self.height, self.width = basis, h, w
-        self.n_images = basis.shape[0]
+        images = [{"kind": "sky", "direction": [0.0, 0.0, 1.0], "key": f"sky{i:02d}",
+                   "file": f"images/sky{i:02d}.exr"} for i in range(basis.shape[0])]
+        super().__init__(path=Path("synthetic.povsky"), manifest={"images": images},
+                         images=images, files=[], width=w, height=h, _basis=basis)
 
-    def load_basis(self) -> np.ndarray:
-        return self._basis
-
-    def weights(self, suns, b, lamps_gain=1.0):
+    def weights(self, suns, b, lamps_gain=1.0, *, check=True):
         suns = np.atleast_2d(suns)
         k = self.n_images
         phase = np.linspace(0, np.pi, k)
@@ -94,9 +99,19 @@ class FakeBake:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--frames", type=int, default=240)
+    ap.add_argument("--size", default="640x480", help="WxH of the synthetic basis images")
+    ap.add_argument("--repeat", type=int, default=3, help="best of this many timed runs")
+    ap.add_argument("--presets", default="ultrafast,veryfast", help="x264 presets of the MP4s")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--quick", action="store_true",
+                    help=f"a smoke run in seconds ({QUICK}); given options still win")
     args = ap.parse_args()
+    if args.quick:
+        ap.set_defaults(**QUICK)
+        args = ap.parse_args()
     F = args.frames
+    W, H = (int(v) for v in args.size.lower().split("x"))
+    R = max(1, args.repeat)
 
     basis = synthetic_basis(K, H, W)
     P = basis.shape[1]
@@ -104,9 +119,9 @@ def main() -> None:
     big = np.concatenate([basis] * 4)
 
     # --- memory bandwidth -------------------------------------------------------------
-    t_sum = best_of(lambda: basis.sum(), 9)
+    t_sum = best_of(lambda: basis.sum(), 3 * R)
     bw = basis_bytes / t_sum
-    t_big = best_of(lambda: big.sum(), 5)
+    t_big = best_of(lambda: big.sum(), 2 * R - 1)
     bw_big = big.nbytes / t_big
     big = None  # free it
     bound_fps = bw / basis_bytes  # reading the whole basis once per frame
@@ -125,7 +140,7 @@ def main() -> None:
             pass
 
     run_compose()  # warm up (page faults, BLAS threads)
-    t_compose = best_of(run_compose, 3)
+    t_compose = best_of(run_compose, R)
     compose_fps = F / t_compose
 
     def run_gemm():  # the fast path's GEMMs alone (same blocking, one BLAS thread)
@@ -137,7 +152,7 @@ def main() -> None:
                     p1 = min(P, p0 + FAST_TILE)
                     np.matmul(wi, basis[:, p0:p1], out=buf[: wi.shape[0], : p1 - p0])
 
-    t_gemm = best_of(run_gemm, 3)
+    t_gemm = best_of(run_gemm, R)
     row = (weights[:1] @ basis)[0] * np.float32(tm.index_scale * 0.3)
     out8 = np.empty(P, np.uint8)
     work = np.empty_like(row)
@@ -153,7 +168,7 @@ def main() -> None:
     t_label = best_of(lambda: label.draw(frame, "12:00 EDT"), 50)
     texts = iter([f"{h:02d}:{m:02d} EDT" for h in range(24) for m in range(60)])
     t_label_new = best_of(lambda: label.draw(frame, next(texts)), 50)
-    t_samples = best_of(lambda: luminance_samples(basis), 3)
+    t_samples = best_of(lambda: luminance_samples(basis), R)
 
     # --- MP4 end to end ----------------------------------------------------------------
     bake = FakeBake(basis, H, W)
@@ -161,10 +176,10 @@ def main() -> None:
     tl = build_timeline("2026-06-21", 39.95, -75.19, "America/New_York", step_minutes=step)
     mp4 = {}
     with tempfile.TemporaryDirectory() as tmp:
-        for preset in ("ultrafast", "veryfast"):
+        for preset in args.presets.split(","):
             out = Path(tmp) / f"{preset}.mp4"
             runs = [animate(bake, tl, out, fps=30, progress=False, preset=preset,
-                            print_summary=False) for _ in range(2)]  # best of 2
+                            print_summary=False) for _ in range(min(2, R))]  # best of 2
             s = min(runs, key=lambda r: r["seconds"])
             mp4[preset] = {"frames": s["frames"], "seconds": s["seconds"],
                            "fps": s["frames"] / s["seconds"], "timings": s["timings"],
@@ -196,7 +211,7 @@ def main() -> None:
     print(f"{'memory bandwidth (basis-sized sum)':44s} {bw / 1e9:9.1f} GB/s")
     print(f"{'memory bandwidth (4x basis, beyond L3)':44s} {bw_big / 1e9:9.1f} GB/s")
     print(f"{'bound: bandwidth / basis bytes per frame':44s} {bound_fps:9.0f} f/s")
-    print(f"{'compositor 640x480x9 -> uint8 (aces)':44s} {compose_fps:9.0f} f/s")
+    print(f"{f'compositor {W}x{H}x{K} -> uint8 (aces)':44s} {compose_fps:9.0f} f/s")
     print(f"{'  ratio to bound (goal >= 0.5)':44s} {compose_fps / bound_fps:9.2f}")
     print(f"{'  bound if the basis is read once per chunk':44s} {bound_chunk_fps:9.0f} f/s")
     print(f"{'  ratio to that (compute-bound)':44s} {compose_fps / bound_chunk_fps:9.2f}")

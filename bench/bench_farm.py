@@ -7,7 +7,8 @@ and the fastest of each counts (the machine is noisy).  The cluster (a ``LocalCl
 worker processes on 127.0.0.1) is started before the timed bakes.  Reported: wall seconds of
 each, the cluster's overhead per image ``(cluster wall - local wall) x workers / images`` as
 seconds and as a share of the mean image's render time (goal <= 5 % of a 3 s image), and that
-the two bakes' image files are byte-identical.  Prints JSON and a table.
+the two bakes' image files are byte-identical.  Prints JSON and a table.  ``--quick``: one
+round at 32x24 draft, order 1 (a smoke run in seconds: ``make test`` runs it).
 """
 
 from __future__ import annotations
@@ -28,6 +29,9 @@ from povsky.bake.context import BakeOptions, parse_size  # noqa: E402
 from povsky.bake.full import bake  # noqa: E402
 from povsky.pov.quality import get_quality  # noqa: E402
 
+#: --quick: a smoke run (seconds)
+QUICK = {"size": "32x24", "quality": "draft", "order": 1, "repeat": 1}
+
 
 def _bake(scene: Path, options: BakeOptions, out: Path) -> tuple[float, dict]:
     start = time.perf_counter()
@@ -45,7 +49,12 @@ def main() -> None:
     parser.add_argument("--order", type=int, default=2)
     parser.add_argument("--repeat", type=int, default=2)
     parser.add_argument("--out", default=None)
+    parser.add_argument("--quick", action="store_true",
+                        help=f"a smoke run ({QUICK}); given options still win")
     args = parser.parse_args()
+    if args.quick:
+        parser.set_defaults(**QUICK)
+        args = parser.parse_args()
     scene = Path(args.scene)
     options = BakeOptions(size=parse_size(args.size), quality=get_quality(args.quality),
                           order=args.order, jobs=2, quiet=True)

@@ -15,7 +15,8 @@ All in one run, into fresh directories (so nothing is reused between the configu
 * **a year** at the same place (hourly, daylight): how many images the tolerance needs;
 * **overcast only** (b = 0 all day): images and time, against the paper's basis.
 
-Prints JSON and a short table.
+Prints JSON and a short table.  ``--quick``: the same steps at 32x24 draft, one tolerance, two
+evaluated frames (a smoke run: ``make test`` runs it so the bench cannot rot).
 """
 
 from __future__ import annotations
@@ -48,6 +49,9 @@ from povsky.pov.quality import get_quality
 
 REPO = Path(__file__).resolve().parent.parent
 PLACE = {"lat": 39.95, "lon": -75.19, "tz": "America/New_York"}
+#: --quick: a smoke run of every step (tiny renders)
+QUICK = {"size": "32x24", "quality": "draft", "day_tolerances": "0.5", "tolerances": "0.5",
+         "max_order": 3, "eval_frames": 2, "step": 120}
 
 
 def machine() -> str:
@@ -174,9 +178,15 @@ def main() -> None:
                         help="Tolerances of the interior/outdoor pilot comparison.")
     parser.add_argument("--max-order", type=int, default=10)
     parser.add_argument("--eval-frames", type=int, default=6)
+    parser.add_argument("--step", type=float, default=15, help="minutes between the day's frames")
     parser.add_argument("--keep", type=Path, default=None,
                         help="Keep the bake directories here (default: a temporary one).")
+    parser.add_argument("--quick", action="store_true",
+                        help=f"a smoke run ({QUICK}); given options still win")
     args = parser.parse_args()
+    if args.quick:
+        parser.set_defaults(**QUICK)
+        args = parser.parse_args()
     size = tuple(int(v) for v in args.size.split("x"))
     q = args.quality
     interior, outdoor = REPO / "scenes" / "interior.pov", REPO / "scenes" / "outdoor.pov"
@@ -184,7 +194,7 @@ def main() -> None:
     t0 = time.perf_counter()
     with tempfile.TemporaryDirectory() as tmp_name:
         root = args.keep or Path(tmp_name)
-        request = Request.from_timeline(build_timeline(args.date, step_minutes=15, **PLACE))
+        request = Request.from_timeline(build_timeline(args.date, step_minutes=args.step, **PLACE))
         n = len(request)
         eval_idx = np.unique(np.linspace(2, n - 3, args.eval_frames).round().astype(int))
         eval_suns = request.suns[eval_idx]
@@ -211,7 +221,7 @@ def main() -> None:
 
         tolerances = [float(v) for v in args.tolerances.split(",")]
         morning = Request.from_timeline(build_timeline(args.date, start="06:00", end="09:30",
-                                                       step_minutes=15, **PLACE))
+                                                       step_minutes=args.step, **PLACE))
         scenes: dict = {}
         for label, req in (("day", request), ("morning 06:00-09:30", morning)):
             for scene in (interior, outdoor):
@@ -241,7 +251,7 @@ def main() -> None:
                 year_rows[str(tol)] = {"frames": len(year), "met": False,
                                        "message": str(exc)[:300]}
 
-        cloudy = Request.from_timeline(build_timeline(args.date, step_minutes=15,
+        cloudy = Request.from_timeline(build_timeline(args.date, step_minutes=args.step,
                                                       cloudiness=0.0, **PLACE))
         oopts = options(root / "overcast", size, q)
         overcast = planned_bake(interior, oopts, cloudy)

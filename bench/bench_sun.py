@@ -9,7 +9,8 @@ frame every 30 minutes):
   interpolated from the keys) against the same composite with the frame's own bounced light:
   the interpolation's error, relative RMS of the whole frame (the error the spacing costs).
 
-Prints JSON and a table.  ``python bench/bench_sun.py [--size 160x120] [--quality medium]``.
+Prints JSON and a table.  ``python bench/bench_sun.py [--size 160x120] [--quality medium]``;
+``--quick``: 32x24 draft, a frame every 2 hours (a smoke run: ``make test`` runs it).
 """
 
 from __future__ import annotations
@@ -40,6 +41,8 @@ from povsky.pov.quality import get_quality  # noqa: E402
 from povsky.sky.keysuns import select_key_suns  # noqa: E402
 
 SPACINGS = (10.0, 15.0, 20.0, 30.0, 45.0, 60.0, 90.0)
+#: --quick: a smoke run (tiny renders)
+QUICK = {"size": "32x24", "quality": "draft", "step": 120}
 
 
 def _children_cpu() -> float:
@@ -53,11 +56,25 @@ def main() -> None:
     ap.add_argument("--size", default="160x120")
     ap.add_argument("--quality", default="medium")
     ap.add_argument("--step", type=int, default=30, help="minutes between frames")
-    ap.add_argument("--out", default=None)
+    ap.add_argument("--out", default=None, help="keep the renders here (default: a temporary "
+                    "directory, removed at the end)")
+    ap.add_argument("--quick", action="store_true",
+                    help=f"a smoke run ({QUICK}); given options still win")
     args = ap.parse_args()
+    if args.quick:
+        ap.set_defaults(**QUICK)
+        args = ap.parse_args()
+    if args.out is None:
+        with tempfile.TemporaryDirectory(prefix="povsky-bench-sun-") as tmp:
+            run(args, Path(tmp))
+    else:
+        run(args, Path(args.out))
+
+
+def run(args: argparse.Namespace, out: Path) -> None:
+    """The benchmark, its renders in ``out``."""
     tl = build_timeline(date="2026-06-21", lat=39.95, lon=-75.19, tz="America/New_York",
                         step_minutes=args.step)
-    out = Path(args.out or tempfile.mkdtemp(prefix="povsky-bench-sun-"))
     options = BakeOptions(size=parse_size(args.size), quality=get_quality(args.quality),
                           out=out, quiet=True)
     ctx = prepare(Path(args.scene), options)

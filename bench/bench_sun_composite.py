@@ -19,7 +19,8 @@ exact sky and the sun at the same quality, as POV-Ray animations (24 frames per 
 process, one process per core, so start-up is paid once per core, not per frame).  Also: the
 sun pass's CPU seconds per direct-sun frame (getrusage of the povray processes), and longer
 days (``--long-steps``) against the baseline's measured per-frame time.  Prints JSON and a
-table.
+table.  ``--quick``: 32x24 draft, a frame every 2 hours, one variant, two checked frames (a
+smoke run: ``make test`` runs it so the bench cannot rot).
 """
 
 from __future__ import annotations
@@ -53,6 +54,10 @@ from povsky.daylight.timeline import build_timeline  # noqa: E402
 from povsky.images import read_exr  # noqa: E402
 from povsky.pov.lights import sun_light  # noqa: E402
 from povsky.pov.quality import get_quality  # noqa: E402
+
+#: --quick: a smoke run of every step (tiny renders)
+QUICK = {"size": "32x24", "quality": "draft", "step": 120.0, "check": 2,
+         "sun_tolerances": "0.05", "spacings": "", "long_steps": "90"}
 
 
 def _rel(a, b) -> float:
@@ -107,12 +112,26 @@ def main() -> None:
     ap.add_argument("--spacings", default="15")
     ap.add_argument("--long-steps", default="5",
                     help="Minutes between frames of longer days baked with the first variant")
-    ap.add_argument("--out", default=None)
+    ap.add_argument("--out", default=None, help="keep the bakes here (default: a temporary "
+                    "directory, removed at the end)")
+    ap.add_argument("--quick", action="store_true",
+                    help=f"a smoke run ({QUICK}); given options still win")
     args = ap.parse_args()
+    if args.quick:
+        ap.set_defaults(**QUICK)
+        args = ap.parse_args()
+    if args.out is None:
+        with tempfile.TemporaryDirectory(prefix="povsky-bench-suncomp-") as tmp:
+            run(args, Path(tmp))
+    else:
+        run(args, Path(args.out))
+
+
+def run(args: argparse.Namespace, out: Path) -> None:
+    """The benchmark, its bakes in ``out``."""
     scene = Path(args.scene)
     tl = build_timeline("2026-06-21", 39.95, -75.19, "America/New_York",
                         step_minutes=args.step)
-    out = Path(args.out or tempfile.mkdtemp(prefix="povsky-bench-suncomp-"))
     cpus = os.cpu_count() or 1
 
     def options(name: str) -> BakeOptions:

@@ -1,6 +1,8 @@
 """Benchmark: per-frame image weights for 10^5 suns with the paper basis (not a test).
 
-    .venv/bin/python bench/bench_weights.py [--suns 100000] [--repeat 5]
+    .venv/bin/python bench/bench_weights.py [--suns 100000] [--repeat 5] [--quick]
+
+``--quick``: 1000 suns, once (a smoke run in about a second: ``make test`` runs it).
 
 Prints one JSON line (suns/s, seconds) and a short table.
 """
@@ -15,12 +17,20 @@ import numpy as np
 
 from povsky.sky.weights import basis_spec, image_weights
 
+#: --quick: a smoke run (about a second)
+QUICK = {"suns": 1000, "repeat": 1}
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--suns", type=int, default=100_000)
     ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--quick", action="store_true",
+                    help=f"a smoke run ({QUICK}); given options still win")
     args = ap.parse_args()
+    if args.quick:
+        ap.set_defaults(**QUICK)
+        args = ap.parse_args()
     rng = np.random.default_rng(0)
     suns = rng.normal(size=(args.suns, 3))
     suns /= np.linalg.norm(suns, axis=1, keepdims=True)

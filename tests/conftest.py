@@ -11,6 +11,12 @@ that is not marked but runs povray then fails, and even if it tolerates povray's
 probe falling back, a version read as "unknown") the session fails at its end, naming the
 tests that called it.  Under pytest-xdist the workers inherit the stand-in from the controller,
 which reads the record when all of them are done.
+
+In parallel (``make test``: pytest-xdist, ``--dist loadgroup``) a module whose tests share a
+module-scoped fixture (a bake made once for the module) stays on one worker
+(``xdist_group``: the module's path); the tests of the other modules go one by one to whichever
+worker is free.  Workers take the modules that share a fixture and run POV-Ray first, then the
+other POV-Ray tests, then the rest, so no long module starts last.
 """
 
 from __future__ import annotations
@@ -58,6 +64,39 @@ def _called() -> list[str]:
     if not log or not Path(log).exists():
         return []
     return [line for line in Path(log).read_text().splitlines() if line.strip()]
+
+
+_SHARED_SCOPES = {"module", "package", "class"}
+
+
+def _shares_a_fixture(item: pytest.Item) -> bool:
+    """Whether the test uses a fixture made once for several tests (module scope or wider
+    than a test but narrower than the session, which every worker makes once anyway)."""
+    info = getattr(item, "_fixtureinfo", None)
+    if info is None:  # not a plain test function: keep it with its module
+        return True
+    for defs in info.name2fixturedefs.values():
+        if defs and str(getattr(defs[-1], "scope", "function")) in _SHARED_SCOPES:
+            return True
+    return False
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    if not hasattr(config, "workerinput"):  # only xdist's workers schedule
+        return
+    modules: dict[str, list[pytest.Item]] = {}
+    for item in items:
+        modules.setdefault(item.nodeid.split("::", 1)[0], []).append(item)
+    rank: dict[str, int] = {}
+    for name, tests in modules.items():
+        shared = any(_shares_a_fixture(t) for t in tests)
+        povray = any(t.get_closest_marker("povray") is not None for t in tests)
+        if shared:
+            for t in tests:
+                if t.get_closest_marker("xdist_group") is None:
+                    t.add_marker(pytest.mark.xdist_group(name))
+        rank[name] = 0 if shared and povray else 1 if povray else 2
+    items[:] = [t for name in sorted(modules, key=rank.__getitem__) for t in modules[name]]
 
 
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
