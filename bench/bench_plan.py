@@ -51,7 +51,7 @@ REPO = Path(__file__).resolve().parent.parent
 PLACE = {"lat": 39.95, "lon": -75.19, "tz": "America/New_York"}
 #: --quick: a smoke run of every step (tiny renders)
 QUICK = {"size": "32x24", "quality": "draft", "day_tolerances": "0.5", "tolerances": "0.5",
-         "max_order": 3, "eval_frames": 2, "step": 120}
+         "max_order": 3, "eval_frames": 2, "step": 120, "full_order": 3}
 
 
 def machine() -> str:
@@ -179,6 +179,8 @@ def main() -> None:
     parser.add_argument("--max-order", type=int, default=10)
     parser.add_argument("--eval-frames", type=int, default=6)
     parser.add_argument("--step", type=float, default=15, help="minutes between the day's frames")
+    parser.add_argument("--full-order", type=int, default=4,
+                        help="order of the second complete basis the plan is compared with")
     parser.add_argument("--keep", type=Path, default=None,
                         help="Keep the bake directories here (default: a temporary one).")
     parser.add_argument("--quick", action="store_true",
@@ -212,10 +214,11 @@ def main() -> None:
             row["pilot_orders"] = [{k: r[k] for k in ("order", "fit", "images", "error")}
                                    for r in row["plan"].pilot["orders"]]
             planned[str(tol)] = row
-        fits4 = [r["fit"] for r in planned.values() if r["order"] == 4] or ["solid-angle"]
+        fo = args.full_order
+        fits4 = [r["fit"] for r in planned.values() if r["order"] == fo] or ["solid-angle"]
         paper = full_bake(interior, options(root / "paper", size, q, order=2))
         paper["error"] = errors_against(paper["directory"], eval_suns, refs)
-        order4 = full_bake(interior, options(root / "order4", size, q, order=4, fit=fits4[0]))
+        order4 = full_bake(interior, options(root / "order4", size, q, order=fo, fit=fits4[0]))
         order4["fit"] = fits4[0]
         order4["error"] = errors_against(order4["directory"], eval_suns, refs)
 
@@ -272,7 +275,8 @@ def main() -> None:
         "date": args.date, "place": PLACE, "frames": n,
         "eval_frames": [request.frame_label(int(i)) for i in eval_idx],
         "exact_reference_seconds": round(ref_seconds, 2),
-        "day": {"planned": planned, "paper_full": paper, "order4_full": order4},
+        "day": {"planned": planned, "paper_full": paper, "order4_full": order4,
+                "full_order": args.full_order},
         "scenes": scenes, "year": year_rows, "overcast_only": overcast,
         "total_seconds": round(time.perf_counter() - t0, 1),
     }
@@ -285,7 +289,8 @@ def main() -> None:
     rows = [(f"plan --tolerance {tol}: order {r['order']} {r['fit']}", r)
             for tol, r in planned.items()]
     rows += [("paper: order 2 angle, 9 dirs + overcast", paper),
-             (f"full order 4 {order4['fit']}, 25 + overcast", order4)]
+             (f"full order {args.full_order} {order4['fit']}, "
+              f"{(args.full_order + 1) ** 2} + overcast", order4)]
     for label, row in rows:
         print(f"{label:40s} {row['images']:>6} {row['wall_seconds']:>7.1f} "
               f"{row['error']['mean']:>9.4f} {row['error']['max']:>8.4f}")

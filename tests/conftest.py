@@ -23,10 +23,19 @@ from __future__ import annotations
 
 import os
 import stat
+import sys
 import tempfile
 from pathlib import Path
 
 import pytest
+
+# One OpenBLAS thread in the tests and the povsky processes they start (set before numpy
+# loads): the suite runs a worker per core beside povray processes, where a second BLAS thread
+# only spins -- measured on the 2-core machine: numpy's leggauss(256) (an eigvalsh) took 0.37 s
+# with two threads and 0.03 s with one.  An explicit setting in the environment wins.
+if "numpy" not in sys.modules:
+    for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS"):
+        os.environ.setdefault(_var, "1")
 
 HIDE_ENV = "POVSKY_TEST_NO_POVRAY"
 LOG_ENV = "POVSKY_TEST_POVRAY_LOG"
