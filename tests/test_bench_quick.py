@@ -30,7 +30,7 @@ def _param(path: Path):
 def test_every_bench_is_found():
     names = {p.name for p in BENCHES}
     assert {"bench_bake.py", "bench_compose.py", "bench_weights.py"} <= names
-    assert NO_POVRAY <= names  # no stale entry
+    assert names >= NO_POVRAY  # no stale entry
 
 
 @pytest.mark.parametrize("bench", [_param(p) for p in BENCHES])
