@@ -29,7 +29,14 @@ def paths(tmp_path_factory) -> dict[str, str]:
     return make_workspace(tmp_path_factory.mktemp("bad-inputs"))
 
 
-@pytest.mark.parametrize("case", CASES, ids=[c.id for c in CASES])
+#: Cases refused only once the scene is prepared (which asks POV-Ray its version): their
+#: memory is known from the scene's images, after ``povray --version`` and before any render.
+_ASKS_POVRAY = ("memory",)
+
+
+@pytest.mark.parametrize("case", [
+    pytest.param(c, marks=pytest.mark.povray) if any(w in c.id for w in _ASKS_POVRAY) else c
+    for c in CASES], ids=[c.id for c in CASES])
 def test_bad_input_fails_in_one_line_naming_it(case, paths):
     result = run_case(case, paths)
     assert problems(case, result) == [], result.output
