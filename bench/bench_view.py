@@ -61,8 +61,15 @@ def browser(compositing: str = "gpu"):
                 *COMPOSITING[compositing]):
         options.add_argument(arg)
     options.binary_location = shutil.which("chromium") or "/usr/bin/chromium"
-    driver = webdriver.Chrome(options=options,
-                              service=Service(shutil.which("chromedriver") or "chromedriver"))
+    for attempt in range(3):  # a loaded machine sometimes loses a chromium start-up
+        try:
+            driver = webdriver.Chrome(
+                options=options, service=Service(shutil.which("chromedriver") or "chromedriver"))
+            break
+        except Exception:
+            if attempt == 2:
+                raise
+            time.sleep(2.0)
     driver.set_script_timeout(600)
     return driver
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import shutil
 import subprocess
+import time
 from pathlib import Path
 
 import pytest
@@ -60,11 +61,16 @@ def browser_or_skip():
                 "--window-size=1200,900"):
         options.add_argument(arg)
     options.binary_location = paths[0]
-    try:
-        driver = webdriver.Chrome(options=options, service=Service(paths[1]))
-    except Exception as exc:  # the browser cannot start here: say so, do not hide it as a pass
-        out = subprocess.run([paths[0], "--version"], capture_output=True, text=True)
-        pytest.skip(f"chromium ({out.stdout.strip()}) does not start headless: {exc}")
+    for attempt in range(3):  # a loaded machine sometimes loses a chromium start-up
+        try:
+            driver = webdriver.Chrome(options=options, service=Service(paths[1]))
+            break
+        except Exception as exc:  # the browser cannot start: say so, do not hide it as a pass
+            if attempt == 2:
+                out = subprocess.run([paths[0], "--version"], capture_output=True, text=True)
+                pytest.skip(f"chromium ({out.stdout.strip()}) does not start headless "
+                            f"(3 tries): {exc}")
+            time.sleep(2.0)
     driver.set_script_timeout(400)
     return driver
 
