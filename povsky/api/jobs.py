@@ -457,15 +457,17 @@ def _day_factory(base: dict):
 
 def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port: int = 0,
          open_browser: bool = False, render: bool = True, wait: bool = True,
-         progress: Callback | None = None, **request: Any):
+         sky_colour: str = "preetham", progress: Callback | None = None, **request: Any):
     """Serve the live relighting page (:mod:`povsky.view`) for a bake directory, or for a
     ``.pov`` (default: the bundled interior) after baking what the day's request needs.
 
     ``host``/``port``: where to listen (127.0.0.1 and a free port by default; another host
     is warned about).  ``render``: render the direct sun of times the bake lacks (cached in
-    the bake directory).  With ``wait`` (the command line) it serves until Ctrl-C or SIGTERM
-    and returns ``{"url", "requests", "renders", "stopped_by"}``; without, it returns the
-    started :class:`~povsky.view.server.ViewServer` (``.url``, ``.close()``).
+    the bake directory).  ``sky_colour``: the page's colour model at start (``preetham`` as
+    :func:`still`, or ``none``; the page can switch).  With ``wait`` (the command line) it
+    serves until Ctrl-C or SIGTERM and returns ``{"url", "requests", "renders",
+    "stopped_by"}``; without, it returns the started
+    :class:`~povsky.view.server.ViewServer` (``.url``, ``.close()``).
     ``request``: the day (date, lat, lon, tz, cloudiness, place, ...) and, for a scene, the
     bake's and plan's settings as for :func:`bake`."""
     import ipaddress
@@ -479,6 +481,7 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
 
     check("port", isinstance(port, int) and 0 <= port <= 65535, "a port number 0-65535", port)
     check("host", isinstance(host, str) and bool(host.strip()), "a host name or address", host)
+    sky_colour = _sky_colour(sky_colour)
     source = _scene_path(bake_or_scene)
     day, _bake_s, _plan_s = _s.split(request, _s.DAY, _s.BAKE, _s.PLAN)
     with _progress.reporting(progress):
@@ -500,6 +503,7 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
 
         renders = SunRenders(render_sun if render else None, done=scene.reload)
         defaults = {k: day[k] for k in ("date", "place") if day.get(k) is not None}
+        defaults["sky_colour"] = sky_colour
         try:
             defaults["cloudiness"] = float(day.get("cloudiness", 1.0))
         except (TypeError, ValueError):  # a CSV of time,b: the page starts clear

@@ -224,6 +224,7 @@ def animate(scene_or_bake, **kwargs):
 @click.option("--render/--no-render", default=True, show_default=True,
               help="Render the direct sun of times the bake lacks (cached in the bake), or "
                    "show the nearest direct-sun image.")
+@sky_colour_option()
 @day_options
 @plan_options
 @bake_options

@@ -1,25 +1,37 @@
 """What the page composes, from a bake directory, with the same code as ``povsky still``.
 
 A frame on the page is ``sum_k w_k L_k + C D + E``, then exposure, tone curve and sRGB
-(:mod:`povsky.compose.tonemap`), exactly the terms of :func:`povsky.compose.outputs.still`:
+(:mod:`povsky.compose.tonemap`), exactly the terms of :func:`povsky.compose.outputs.still`;
+with ``sky_colour="preetham"`` (the still's default) every weight and ``C`` are per channel
+(:func:`povsky.compose.outputs.frame_weights`, :meth:`~povsky.bake.bakedir.Bake.beam_colours`),
+with ``"none"`` one number each (the grey sky):
 
 * ``L_k``, the **layers**: the basis images (:meth:`~povsky.bake.bakedir.Bake.load_basis`),
   the constant layer (weight 1, :func:`povsky.compose.constant.join_constant`) and the sun's
   bounced light at each key, ``T_j - B_j`` (:meth:`~povsky.bake.bakedir.Bake.load_sun_basis`:
   the still weighs ``T_j`` by ``C w_j`` and ``B_j`` by ``-C w_j``; one layer reads half as
   much), in the order the still joins them; ``w`` from
-  :meth:`~povsky.bake.bakedir.Bake.weights` and :meth:`~povsky.bake.bakedir.Bake.sun_weights`
-  (0 with the sun off).
+  :meth:`~povsky.bake.bakedir.Bake.weights` (or ``colour_weights``) and
+  :meth:`~povsky.bake.bakedir.Bake.sun_weights` (0 with the sun off).
 * ``C D``: the frame's own direct-sun image times its beam colour.  A time the bake has no
   direct-sun image for gets the nearest one meanwhile (``direct_exact`` false) until the
   server has rendered it (:mod:`povsky.view.renders`).
-* ``E``: the exact seen sky (:mod:`povsky.compose.exactsky`), evaluated per pixel by the page:
-  ``tl2(p) * clear * (L3(d_p . s) - P(d_p . s))``; this module hands it ``d_p`` (the decoded
-  escape direction) and ``tl2 = t(p) L2(d_p)`` (throughput times gradation, frame-independent),
-  the indicatrix's ``c, d, e`` and the polynomial's monomial coefficients.
+* ``E``: the exact seen sky (:mod:`povsky.compose.exactsky`), evaluated per pixel by the page.
+  Grey: ``tl2(p) * clear * (L3(d_p . s) - P(d_p . s))``.  In colour
+  (:meth:`~povsky.compose.exactsky.ExactSkyLayer._colour_delta`), per channel c::
+
+      tl2_c (clear L3(d.s) g_c(d, s) - sum_j W_cj P(d.s_j)) + t_c ovc(d) (overcast - W_c,ovc)
+
+  with ``g_c`` Preetham's chromaticity as linear sRGB (:func:`povsky.sky.colour.sky_rgb`: the
+  Perez coefficients of x and y, this frame's zenith chromaticity over ``F(0, theta_s)``,
+  :data:`~povsky.sky.colour.XYZ_TO_RGB`, into the gamut), ``W`` the frame's weights of the sky
+  images ``s_j`` and of the overcast image, ``ovc(d) = (1 + 2 d_z) / 3`` and ``t = tl2 / L2``.
+  This module hands the page ``d_p`` (the decoded escape direction) and ``tl2 = t(p) L2(d_p)``
+  (throughput times gradation, frame-independent), the sky's constants and, per frame, the
+  scales and chromaticity factors.
 * The automatic exposure (``"auto"``: per frame, as the still; ``"auto-day"``: one for the
   day's table, as the video) from :func:`povsky.compose.compositor.frame_statistic` over the
-  same luminance samples as the still.
+  same samples as the still (per channel in colour).
 """
 
 from __future__ import annotations
@@ -32,14 +44,29 @@ from pathlib import Path
 import numpy as np
 
 from povsky.bake.bakedir import Bake, load_bake
-from povsky.compose.compositor import LUMA, exposure_scales, frame_statistic, luminance_samples
+from povsky.compose.compositor import (
+    LUMA,
+    channel_samples,
+    exposure_scales,
+    frame_statistic,
+    luminance_samples,
+    sample_pixels,
+)
 from povsky.compose.exactsky import ExactSkyLayer, decode_escape
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.photometry import beam_normal_illuminance
 from povsky.daylight.sunpath import find_directions
 from povsky.errors import PovskyError
+from povsky.sky.colour import (
+    XYZ_TO_RGB,
+    check_sky_colour,
+    perez,
+    perez_coefficients,
+    zenith_chromaticity,
+)
 from povsky.sky.illuminance import horizontal_illuminance
 from povsky.sky.models import gradation
+from povsky.sky.scales import sky_scales
 
 __all__ = ["DirectImage", "ViewScene"]
 
@@ -121,7 +148,7 @@ class ViewScene:
             self.direct = direct
             self.direct_by_id = {im.id: im for im in direct}
             self.dark = np.asarray(section.get("dark", []), dtype=float).reshape(-1, 3)
-            self.samples = luminance_samples(layers)
+            self._samples: dict[bool, np.ndarray] = {}  # per channel or not
             self._direct_samples: dict[str, np.ndarray] = {}
             self._days: dict[tuple, dict] = {}  # the day tables asked for, newest last
             self.version += old is not None and old != names  # the page reloads its layers
@@ -131,8 +158,6 @@ class ViewScene:
         """The page's description of the bake (sizes, layers, sky constants, direct images)."""
         with self.lock:
             bake = self.bake
-            spec = bake.spec
-            sky = spec.sky
             return {
                 "bake": self.path.name, "width": bake.width, "height": bake.height,
                 "version": self.version,
@@ -140,11 +165,28 @@ class ViewScene:
                 "n_basis": self.n_basis, "n_sun_keys": self.n_sun_keys,
                 "has_sun": bake.sun is not None,
                 "exact_sky": self.escape_tl2 is not None,
-                "sky": {"c": float(sky.c), "d": float(sky.d), "e": float(sky.e),
-                        "monomial": [float(v) for v in np.asarray(spec.polynomial.monomial)]},
+                "sky": self._sky_constants(),
                 "direct": [{"id": im.id, "direction": list(im.direction)} for im in self.direct],
                 "planned": bool(bake.planned),
             }
+
+    def _sky_constants(self) -> dict:
+        """The exact sky's frame-independent constants (see the module docstring)."""
+        spec = self.bake.spec
+        sky = spec.sky
+        out = {"a": float(sky.a), "b": float(sky.b), "c": float(sky.c), "d": float(sky.d),
+               "e": float(sky.e),
+               "monomial": [float(v) for v in np.asarray(spec.polynomial.monomial)],
+               "directions": np.asarray(spec.directions, float).reshape(-1, 3).tolist(),
+               "overcast_image": bool(spec.overcast_image),
+               "xyz_to_rgb": XYZ_TO_RGB.tolist()}  # rows: R, G, B
+        try:
+            cx, cy = perez_coefficients(spec.turbidity)
+        except PovskyError:  # a turbidity Preetham's fit does not cover: grey only
+            return out
+        out["perez_x"] = [float(v) for v in cx]
+        out["perez_y"] = [float(v) for v in cy]
+        return out
 
     def direct_image(self, image_id: str) -> np.ndarray:
         """A direct-sun image (H, W, 3) float32 by id (KeyError for an unknown id)."""
@@ -153,16 +195,22 @@ class ViewScene:
             bake = self.bake
         return bake.load_direct_sun(im.path).reshape(bake.height, bake.width, 3)
 
-    def _direct_luminance(self, image_id: str) -> np.ndarray:
+    def _direct_rgb(self, image_id: str) -> np.ndarray:
+        """A direct-sun image at the exposure's sample pixels, (S, 3) float32."""
         got = self._direct_samples.get(image_id)
         if got is None:
             img = self.direct_image(image_id).reshape(-1)
             n_pix = self.bake.width * self.bake.height
-            from povsky.compose.compositor import sample_pixels
-
-            pix = sample_pixels(n_pix)
-            got = img.reshape(n_pix, 3)[pix] @ LUMA
+            got = img.reshape(n_pix, 3)[sample_pixels(n_pix)]
             self._direct_samples[image_id] = got
+        return got
+
+    def _layer_samples(self, rgb: bool) -> np.ndarray:
+        """The layers at the sample pixels: luminance (K, S) or per channel (3, K, S)."""
+        got = self._samples.get(rgb)
+        if got is None:
+            got = channel_samples(self.layers) if rgb else luminance_samples(self.layers)
+            self._samples[rgb] = got
         return got
 
     # -- frames ----------------------------------------------------------------------------
@@ -188,36 +236,55 @@ class ViewScene:
         return out
 
     def frames(self, timeline, *, lamps_gain: float = 1.0, with_sun: bool = True,
-               exact_sky: bool = True, illuminance: bool = True) -> dict:
+               exact_sky: bool = True, illuminance: bool = True,
+               sky_colour: str = "preetham") -> dict:
         """Every frame of ``timeline`` as the page composes it (see the module docstring),
-        and the day's automatic exposure (``"day_exposure"``)."""
+        and the day's automatic exposure (``"day_exposure"``).  ``sky_colour``: ``"preetham"``
+        (weights and beam colour per channel, as ``povsky still``'s default) or ``"none"``."""
+        rgb = check_sky_colour(sky_colour) != "none"
         with self.lock:
             bake = self.bake
             suns = np.asarray(timeline.suns, dtype=float).reshape(-1, 3)
             b = np.asarray(timeline.b, dtype=float)
             n = suns.shape[0]
-            w = bake.weights(suns, b, lamps_gain=lamps_gain, check=False)
+            if rgb:
+                w, _ = bake.colour_weights(suns, b, lamps_gain=lamps_gain, check=False)
+            else:
+                w = bake.weights(suns, b, lamps_gain=lamps_gain, check=False)
+            image_w = w
             coverage = bake.coverage(suns, b) if bake.planned else None
+            lead = w.shape[:-1]  # (F,) or (F, 3)
             if self.has_constant:
-                w = np.hstack([w, np.ones((n, 1))])
+                w = np.concatenate([w, np.ones((*lead, 1))], axis=-1)
             sun_on = with_sun and bake.sun is not None
-            colours = bake.beam_colours(suns, b) if sun_on else np.zeros(n)
+            colours = bake.beam_colours(suns, b, sky_colour) if sun_on else np.zeros(lead)
             if self.n_sun_keys:
-                sw = bake.sun_weights(suns, b) if sun_on else np.zeros((n, 2 * self.n_sun_keys))
-                w = np.hstack([w, sw[:, :self.n_sun_keys]])  # C w_j on T_j - B_j
+                sw = (bake.sun_weights(suns, b, sky_colour) if sun_on
+                      else np.zeros((*lead, 2 * self.n_sun_keys)))
+                w = np.concatenate([w, sw[..., :self.n_sun_keys]], axis=-1)  # C w_j, T_j - B_j
+            lit = colours.max(axis=-1) > 0 if rgb else colours > 0
             direct = self.direct_for(suns) if sun_on else [(None, True)] * n
-            extra = np.zeros((n, self.samples.shape[1]), np.float32)
+            samples = self._layer_samples(rgb)
+            extra = np.zeros((n, samples.shape[-1]), np.float32)
             for i, (image_id, _) in enumerate(direct):
-                if image_id is not None and colours[i] > 0:
-                    extra[i] = self._direct_luminance(image_id) * np.float32(colours[i])
-            sky_layer = ExactSkyLayer.make(bake, suns, b, exact_sky)
-            clear = np.zeros(n) if sky_layer is None else np.asarray(sky_layer.clear, float)
+                if image_id is not None and lit[i]:
+                    extra[i] = self._direct_rgb(image_id) @ (
+                        np.asarray(colours[i], np.float32) * LUMA).astype(np.float32)
+            sky_layer = ExactSkyLayer.make(bake, suns, b, exact_sky, image_w if rgb else None)
+            clear, overcast = sky_scales(bake.spec, suns, b)
+            if sky_layer is None:
+                fix = np.zeros(n, bool)
+            elif rgb:
+                fix = (clear != 0) | ((not bake.spec.overcast_image) & (overcast != 0))
+            else:
+                fix = clear != 0
             if sky_layer is not None:
                 extra = extra + sky_layer.samples()
-            stat = frame_statistic(w, self.samples, STAT, extra)
+            chroma = self._chroma(suns) if rgb and fix.any() else np.zeros((n, 2))
+            stat = frame_statistic(w, samples, STAT, extra)
             auto = np.where((stat > 0) & np.isfinite(stat), 0.18 / np.where(stat > 0, stat, 1),
                             1.0)
-            day = float(exposure_scales(w, self.samples, "day", "aces", 0.0, STAT, extra)[0])
+            day = float(exposure_scales(w, samples, "day", "aces", 0.0, STAT, extra)[0])
             version = self.version
         az, el = math_to_compass(suns)
         az, el = np.atleast_1d(az), np.atleast_1d(el)
@@ -227,15 +294,18 @@ class ViewScene:
         frames = []
         for i, t in enumerate(timeline.times):
             image_id, exact = direct[i]
-            lit = bool(colours[i] > 0)
+            on = bool(lit[i])
             frames.append({
                 "time": t.isoformat(timespec="seconds"), "clock": t.strftime("%H:%M"),
                 "minute": t.hour * 60 + t.minute + t.second / 60.0,
                 "azimuth": round(float(az[i]), 4), "elevation": round(float(el[i]), 4),
                 "sun": [float(v) for v in suns[i]], "b": float(b[i]),
-                "weights": [float(v) for v in w[i]],
-                "colour": float(colours[i]), "clear": float(clear[i]),
-                "direct": image_id if lit else None, "direct_exact": bool(exact or not lit),
+                "weights": np.asarray(w[i], float).tolist(),
+                "colour": np.asarray(colours[i], float).tolist(),
+                "clear": float(clear[i]) if fix[i] else 0.0,
+                "overcast": float(overcast[i]) if fix[i] else 0.0,
+                "sky_fix": bool(fix[i]), "chroma": [float(v) for v in chroma[i]],
+                "direct": image_id if on else None, "direct_exact": bool(exact or not on),
                 "exposure": float(auto[i]),
                 "covered": True if coverage is None else bool(coverage["ok"][i]),
                 "sun_normal_klux": round(float(e_n[i]), 3),
@@ -244,13 +314,25 @@ class ViewScene:
                 "sky_horizontal_klux": (None if not np.isfinite(e_sky[i])
                                         else round(float(e_sky[i]), 3)),
             })
-        return {"frames": frames, "day_exposure": day, "version": version}
+        return {"frames": frames, "day_exposure": day, "version": version,
+                "sky_colour": "preetham" if rgb else "none"}
+
+    def _chroma(self, suns: np.ndarray) -> np.ndarray:
+        """Per sun (F, 2): Preetham's zenith chromaticity over ``F(0, theta_s)``, of x and of
+        y (:func:`povsky.sky.colour.sky_chromaticity`'s frame-dependent factors)."""
+        turbidity = self.bake.spec.turbidity
+        cx, cy = perez_coefficients(turbidity)
+        zenith = np.arccos(np.clip(suns[:, 2], -1.0, 1.0))
+        xz, yz = zenith_chromaticity(turbidity, zenith)
+        return np.stack([xz / perez(1.0, zenith, cx), yz / perez(1.0, zenith, cy)], axis=-1)
 
     def day(self, *, date: str | None, cloudiness: float, lamps_gain: float = 1.0,
-            with_sun: bool = True, exact_sky: bool = True, step: float = TABLE_STEP) -> dict:
+            with_sun: bool = True, exact_sky: bool = True, step: float = TABLE_STEP,
+            sky_colour: str = "preetham") -> dict:
         """The day's table: a frame every ``step`` minutes from sunrise to sunset."""
+        sky_colour = check_sky_colour(sky_colour)
         key = (date, float(cloudiness), float(lamps_gain), bool(with_sun), bool(exact_sky),
-               float(step))
+               float(step), sky_colour)
         with self.lock:
             cached = self._days.get(key)
         if cached is not None:  # a second browser, or the page reloaded
@@ -258,7 +340,7 @@ class ViewScene:
         timeline = self.timeline(date=date, cloudiness=cloudiness, step=step)
         st = timeline.sun_times
         out = self.frames(timeline, lamps_gain=lamps_gain, with_sun=with_sun,
-                          exact_sky=exact_sky, illuminance=True)
+                          exact_sky=exact_sky, illuminance=True, sky_colour=sky_colour)
         rise = st.sunrise or timeline.times[0]
         sset = st.sunset or timeline.times[-1]
         table = out | {"date": timeline.date.isoformat(), "place": timeline.place,
@@ -286,12 +368,13 @@ class ViewScene:
         return [float(v) for v in sun[0]], exact
 
     def frame(self, *, date: str | None, time: str, cloudiness: float, lamps_gain: float = 1.0,
-              with_sun: bool = True, exact_sky: bool = True, illuminance: bool = True) -> dict:
+              with_sun: bool = True, exact_sky: bool = True, illuminance: bool = True,
+              sky_colour: str = "preetham") -> dict:
         """One frame at local time ``HH:MM``: the one ``povsky still --time`` composes."""
         timeline = self.timeline(date=date, cloudiness=cloudiness, start=time, end=time,
                                  keep_night=True, start_option="--time", end_option="--time")
         if len(timeline) != 1:
             raise PovskyError(f"time {time!r}: expected one frame")
         out = self.frames(timeline, lamps_gain=lamps_gain, with_sun=with_sun,
-                          exact_sky=exact_sky, illuminance=illuminance)
-        return out["frames"][0] | {"version": out["version"]}
+                          exact_sky=exact_sky, illuminance=illuminance, sky_colour=sky_colour)
+        return out["frames"][0] | {"version": out["version"], "sky_colour": out["sky_colour"]}

@@ -5,8 +5,9 @@ Routes (GET unless said; nothing else is served):
 * ``/`` and ``/static/NAME``: the page (``povsky/view/static/``; only the files shipped
   there, listed when the server starts, never a path built from the URL).
 * ``/api/info``: the bake's description (:meth:`ViewScene.info`) and the view's defaults.
-* ``/api/day?date=&b=&lamps=&sun=&sky=``: the day's table (:meth:`ViewScene.day`).
-* ``/api/frame?date=&time=HH:MM&b=&lamps=&sun=&sky=``: one frame, as ``povsky still``.
+* ``/api/day?date=&b=&lamps=&sun=&sky=&colour=``: the day's table (:meth:`ViewScene.day`;
+  ``colour``: ``preetham`` or ``none``, default the view's ``sky_colour``).
+* ``/api/frame?date=&time=HH:MM&b=&lamps=&sun=&sky=&colour=``: one frame, as ``povsky still``.
 * ``POST /api/render?date=&time=``: queue the direct-sun render of that time
   (:class:`~povsky.view.renders.SunRenders`); ``GET`` the same URL: its state.
 * ``/data/layer/I``, ``/data/escape/direction``, ``/data/escape/tl2``, ``/data/direct/ID``:
@@ -32,6 +33,7 @@ from pathlib import Path
 from urllib.parse import parse_qs, unquote, urlsplit
 
 from povsky.errors import PovskyError
+from povsky.sky.colour import SKY_COLOURS
 from povsky.view import arrays
 from povsky.view.renders import SunRenders
 from povsky.view.scene import ViewScene
@@ -187,7 +189,14 @@ class ViewServer:
                 "cloudiness": _number(query, "b", float(self.defaults.get("cloudiness", 1.0)),
                                       0, 1),
                 "lamps_gain": _number(query, "lamps", 1.0, 0, 1e6),
-                "with_sun": _flag(query, "sun"), "exact_sky": _flag(query, "sky")}
+                "with_sun": _flag(query, "sun"), "exact_sky": _flag(query, "sky"),
+                "sky_colour": self._colour(query)}
+
+    def _colour(self, query: dict) -> str:
+        raw = query.get("colour") or self.defaults.get("sky_colour", "preetham")
+        if raw not in SKY_COLOURS:
+            raise _RefusedError(400, f"colour={raw!r}: expected " + " or ".join(SKY_COLOURS))
+        return raw
 
     @staticmethod
     def _time(query: dict) -> str:

@@ -54,9 +54,9 @@ def _why(driver, got: str) -> str:
 
 
 def _still(bake, tmp_path, time: str, **settings) -> np.ndarray:
-    """``povsky still`` as the page composes it: the grey sky (the page has no colour yet)."""
+    """``povsky still`` (by default in colour, as the page)."""
     out = tmp_path / f"still-{time.replace(':', '')}-{abs(hash(str(settings)))}.png"
-    api.still(bake, time=time, output=out, sky_colour="none", **PLACE, **settings)
+    api.still(bake, time=time, output=out, **PLACE, **settings)
     return np.asarray(Image.open(out).convert("RGB"))
 
 
@@ -80,6 +80,8 @@ def served(day_bake, tmp_path_factory):
                "ev": 1.5},
      {"cloudiness": 0.3, "with_sun": False, "exact_sky": False, "tonemap": "hable",
       "exposure": 1.5}),
+    # the grey sky on both (--sky-colour none)
+    ("10:37", {"b": 0.5, "colour": "none"}, {"cloudiness": 0.5, "sky_colour": "none"}),
 ])
 def test_the_page_composes_what_povsky_still_writes(served, browser, tmp_path, time, page,
                                                    still):
@@ -90,6 +92,10 @@ def test_the_page_composes_what_povsky_still_writes(served, browser, tmp_path, t
     diff = np.abs(shown.astype(int) - expected.astype(int))
     assert diff.max() <= 2, f"max {diff.max()}/255 at {np.unravel_index(diff.argmax(), diff.shape)}"
     assert expected.mean() > 10  # not two black images
+    # the other colour model is another image: the comparison tells them apart
+    other = _still(served.scene.path, tmp_path, time, **(still | {"sky_colour": "preetham"
+                   if still.get("sky_colour") == "none" else "none"}))
+    assert np.abs(other.astype(int) - expected.astype(int)).max() > 2
     note = browser.find_element("id", "sunnote").text
     assert ("sharp" in note) if page.get("sun", True) else "sharp" not in note
 

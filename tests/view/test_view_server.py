@@ -107,23 +107,30 @@ def test_a_symlink_out_of_the_bake_is_refused(day_bake, tmp_path):
         server.close()
 
 
-def test_the_frame_is_the_one_povsky_still_composes(served, day_bake, tmp_path):
-    status, body = _get(served.url, "/api/frame?time=15:00&b=0.5")
+@pytest.mark.parametrize("colour", [None, "none"])  # the default (preetham), and grey
+def test_the_frame_is_the_one_povsky_still_composes(served, day_bake, tmp_path, colour):
+    query = "" if colour is None else f"&colour={colour}"
+    status, body = _get(served.url, f"/api/frame?time=15:00&b=0.5{query}")
     frame = json.loads(body)
+    settings = {} if colour is None else {"sky_colour": colour}
     still = api.still(day_bake, time="15:00", cloudiness=0.5, output=tmp_path / "s.exr",
-                      sky_colour="none", **PLACE)  # the page is grey (no colour yet)
+                      **settings, **PLACE)
     assert status == 200 and frame["direct_exact"]
+    assert frame["sky_colour"] == (colour or "preetham")
     assert frame["azimuth"] == pytest.approx(still["azimuth"], abs=1e-3)
     keys = served.scene.n_sun_keys  # the still's T_j and B_j columns are one T_j - B_j here
-    assert keys > 0 and still["weights"][-keys:] == pytest.approx(
-        [-v for v in still["weights"][-2 * keys:-keys]])
-    assert frame["weights"] == pytest.approx(still["weights"][:-keys], rel=1e-9, abs=1e-12)
-    assert frame["colour"] == pytest.approx(still["beam_colour"])
+    weights = np.asarray(still["weights"])  # (K,) grey, (3, K) per channel in colour
+    assert weights.ndim == (1 if colour == "none" else 2)
+    assert keys > 0 and weights[..., -keys:] == pytest.approx(-weights[..., -2 * keys:-keys])
+    assert np.asarray(frame["weights"]) == pytest.approx(weights[..., :-keys], rel=1e-9,
+                                                         abs=1e-12)
+    assert np.asarray(frame["colour"]) == pytest.approx(np.asarray(still["beam_colour"]))
 
 
 def test_bad_query_values_are_named(served):
     for path, word in (("/api/frame?time=25h", "time"), ("/api/day?b=2", "b=")
-                       , ("/api/day?date=June", "date"), ("/api/day?lamps=nan", "lamps")):
+                       , ("/api/day?date=June", "date"), ("/api/day?lamps=nan", "lamps"),
+                       ("/api/frame?time=12:00&colour=blue", "colour=")):
         status, body = _get(served.url, path)
         assert status == 400 and word in json.loads(body)["error"], path
 
@@ -283,3 +290,6 @@ def test_a_scene_is_baked_first_and_another_host_is_warned_about(day_bake):
     with pytest.raises(api.ParameterError) as info:
         api.view(day_bake, wait=False, size="64x48")
     assert info.value.parameter == "size"
+    with pytest.raises(api.ParameterError) as info:
+        api.view(day_bake, wait=False, sky_colour="sepia")
+    assert info.value.parameter == "sky_colour"

@@ -2,32 +2,38 @@
 //
 // One fragment shader composes a frame exactly as `povsky still` does
 // (povsky/compose/outputs.py): sum_k w_k L_k (basis images, constant layer, the sun's
-// bounced-light keys; a half-float texture array) + colour * D (the frame's direct-sun image,
-// blended with the next one while it arrives) + the exact seen sky
-// (povsky/compose/exactsky.py: tl2 * clear * (L3(d.s) - P(d.s)) at the escape direction d),
-// then exposure, the tone curve (ACES / Hable / linear, povsky/compose/tonemap.py) and sRGB.
+// bounced-light keys; a half-float texture array; w_k per channel, a vec3: the coloured sky's
+// weights, or the same number thrice for the grey sky) + colour * D (the frame's direct-sun
+// image times the beam's colour per channel, blended with the next one while it arrives) + the
+// exact seen sky at the escape direction d (povsky/compose/exactsky.py; povsky/view/scene.py's
+// docstring): grey, tl2 * clear * (L3(d.s) - P(d.s)); in colour, per channel,
+// tl2 (clear L3(d.s) g(d, s) - sum_j W_j P(d.s_j)) + t ovc(d) (overcast - W_ovc) with g
+// Preetham's sky chromaticity as linear sRGB (povsky/sky/colour.py: sky_rgb), then exposure,
+// the tone curve (ACES / Hable / linear, povsky/compose/tonemap.py) and sRGB.
 
 const MAX_LAYERS = 128;
 const MAX_MONOMIAL = 16;
+const MAX_SKY = 64;
 
 const VERTEX = `#version 300 es
 in vec2 a_pos;
 void main() { gl_Position = vec4(a_pos, 0.0, 1.0); }`;
 
-const FRAGMENT = (n) => `#version 300 es
+const FRAGMENT = (n, nsky) => `#version 300 es
 #define N ${n}
+#define NSKY ${nsky}
 precision highp float;
 precision highp int;
 precision highp sampler2D;
 precision highp sampler2DArray;
 uniform sampler2DArray u_layers;
-uniform float u_w[N];
+uniform vec3 u_w[N];
 uniform int u_idx[N];
 uniform sampler2DArray u_direct;
 uniform int u_da;
 uniform int u_db;
 uniform float u_blend;
-uniform float u_colour;
+uniform vec3 u_colour;
 uniform sampler2D u_dir;
 uniform sampler2D u_tl2;
 uniform int u_sky;
@@ -36,6 +42,15 @@ uniform vec3 u_sun;
 uniform vec3 u_cde;
 uniform float u_mono[${MAX_MONOMIAL}];
 uniform int u_nmono;
+uniform float u_overcast;
+uniform vec2 u_ab;
+uniform vec2 u_chroma;
+uniform float u_perez_x[5];
+uniform float u_perez_y[5];
+uniform mat3 u_xyz2rgb;
+uniform vec3 u_sdir[NSKY];
+uniform vec3 u_skyw[NSKY];
+uniform vec3 u_ovcw;
 uniform float u_exposure;
 uniform int u_curve;
 uniform int u_height;
@@ -59,6 +74,31 @@ vec3 curve(vec3 x) {
   return x;
 }
 
+float perez(float ct, float gamma, float cg, float k[5]) {
+  return (1.0 + k[0] * exp(k[1] / ct)) * (1.0 + k[2] * exp(k[3] * gamma) + k[4] * cg * cg);
+}
+
+float poly(float x) {
+  float p = 0.0;
+  for (int j = ${MAX_MONOMIAL - 1}; j >= 0; j--) {
+    if (j < u_nmono) p = p * x + u_mono[j];
+  }
+  return p;
+}
+
+// Preetham's sky colour at d for the sun s: linear sRGB of luminance 1, in gamut
+vec3 sky_rgb(vec3 d, vec3 s, float cs) {
+  float ct = max(d.z, 1e-9);
+  float gamma = atan(length(cross(d, s)), cs);
+  float x = u_chroma.x * perez(ct, gamma, cs, u_perez_x);
+  float y = u_chroma.y * perez(ct, gamma, cs, u_perez_y);
+  vec3 rgb = u_xyz2rgb * vec3(x / y, 1.0, (1.0 - x - y) / y);
+  const vec3 LUM = vec3(0.2126, 0.7152, 0.0722);
+  vec3 c = max(rgb, vec3(0.0));
+  float cl = dot(c, LUM);
+  return cl > 0.0 ? c * (dot(rgb, LUM) / cl) : vec3(0.0);
+}
+
 vec3 srgb(vec3 x) {
   x = clamp(x, 0.0, 1.0);
   vec3 lo = 12.92 * x;
@@ -72,14 +112,14 @@ void main() {
   for (int k = 0; k < N; k++) {
     c += u_w[k] * texelFetch(u_layers, ivec3(p, u_idx[k]), 0).rgb;
   }
-  if (u_da >= 0 && u_colour > 0.0) {
+  if (u_da >= 0 && u_colour != vec3(0.0)) {
     vec3 d = texelFetch(u_direct, ivec3(p, u_da), 0).rgb;
     if (u_db >= 0 && u_blend > 0.0) {
       d = mix(d, texelFetch(u_direct, ivec3(p, u_db), 0).rgb, u_blend);
     }
     c += u_colour * d;
   }
-  if (u_sky == 1 && u_clear != 0.0) {
+  if (u_sky != 0) {  // 1: grey, 2: in colour
     vec3 t = texelFetch(u_tl2, p, 0).rgb;
     if (t != vec3(0.0)) {
       vec3 dir = texelFetch(u_dir, p, 0).rgb;
@@ -87,11 +127,17 @@ void main() {
       float chi = acos(cs);
       float ind = 1.0 + u_cde.x * (exp(u_cde.y * chi) - exp(u_cde.y * PI / 2.0))
                   + u_cde.z * cs * cs;
-      float poly = 0.0;
-      for (int j = ${MAX_MONOMIAL - 1}; j >= 0; j--) {
-        if (j < u_nmono) poly = poly * cs + u_mono[j];
+      if (u_sky == 1) {
+        c += t * (u_clear * (ind - poly(cs)));
+      } else {
+        vec3 fit = vec3(0.0);
+        for (int j = 0; j < NSKY; j++) {
+          fit += u_skyw[j] * poly(clamp(dot(dir, u_sdir[j]), -1.0, 1.0));
+        }
+        vec3 e = u_clear * ind * sky_rgb(dir, u_sun, cs) - fit;
+        float l2 = 1.0 + u_ab.x * exp(u_ab.y / dir.z);  // t = tl2 / L2 (dir.z > 0 here)
+        c += t * e + (t / l2) * ((1.0 + 2.0 * dir.z) / 3.0) * (u_overcast - u_ovcw);
       }
-      c += t * (u_clear * (ind - poly));
     }
   }
   vec3 x = max(c * u_exposure, vec3(0.0));
@@ -153,6 +199,7 @@ export class Compositor {
     this.directData = [];
     this.directCapacity = 0;
     this.hasSky = false;
+    this.nSky = 0; // the bake's sky images (the coloured exact sky's fitted part)
     // empty placeholders so every sampler is complete
     const one = new Uint16Array(3);
     this.layerTex = arrayTexture(gl, 0, gl.RGB16F, gl.HALF_FLOAT, 1, 1, 1, one);
@@ -166,12 +213,14 @@ export class Compositor {
    * 6-11 of 14: the sun's bounced light needs only the keys near the sun). */
   program(n) {
     n = Math.max(1, n);
-    const known = this.programs.get(n);
+    const nsky = Math.max(1, this.nSky);
+    const key = `${n}|${nsky}`;
+    const known = this.programs.get(key);
     if (known) return known;
     const gl = this.gl;
     const prog = gl.createProgram();
     gl.attachShader(prog, compile(gl, gl.VERTEX_SHADER, VERTEX));
-    gl.attachShader(prog, compile(gl, gl.FRAGMENT_SHADER, FRAGMENT(n)));
+    gl.attachShader(prog, compile(gl, gl.FRAGMENT_SHADER, FRAGMENT(n, nsky)));
     gl.linkProgram(prog);
     if (!gl.getProgramParameter(prog, gl.LINK_STATUS)) {
       throw new Error("shader link: " + gl.getProgramInfoLog(prog));
@@ -180,7 +229,8 @@ export class Compositor {
     const u = {};
     for (const name of ["u_layers", "u_w", "u_idx", "u_direct", "u_da", "u_db", "u_blend",
       "u_colour", "u_dir", "u_tl2", "u_sky", "u_clear", "u_sun", "u_cde", "u_mono", "u_nmono",
-      "u_exposure", "u_curve", "u_height"]) {
+      "u_overcast", "u_ab", "u_chroma", "u_perez_x", "u_perez_y", "u_xyz2rgb", "u_sdir",
+      "u_skyw", "u_ovcw", "u_exposure", "u_curve", "u_height"]) {
       u[name] = gl.getUniformLocation(prog, name);
     }
     gl.uniform1i(u.u_layers, 0);
@@ -189,7 +239,7 @@ export class Compositor {
     gl.uniform1i(u.u_tl2, 3);
     gl.uniform1i(u.u_height, this.height);
     const entry = { prog, u, loc: gl.getAttribLocation(prog, "a_pos") };
-    this.programs.set(n, entry);
+    this.programs.set(key, entry);
     return entry;
   }
 
@@ -242,18 +292,41 @@ export class Compositor {
     return slot;
   }
 
+  /** The sky's constants (info.sky: a..e, monomial, directions, perez_x/y, xyz_to_rgb). */
+  setSky(sky) {
+    this.sky = sky;
+    this.nSky = Math.min(MAX_SKY, sky.directions.length);
+    const dirs = new Float32Array(3 * Math.max(1, this.nSky));
+    sky.directions.slice(0, this.nSky).forEach((d, j) => dirs.set(d, 3 * j));
+    this.skyDirs = dirs;
+    this.mono = new Float32Array(MAX_MONOMIAL);
+    sky.monomial.slice(0, MAX_MONOMIAL).forEach((v, j) => { this.mono[j] = v; });
+    // column-major for uniformMatrix3fv: the transpose of the rows
+    const m = sky.xyz_to_rgb;
+    this.xyz2rgb = new Float32Array([m[0][0], m[1][0], m[2][0], m[0][1], m[1][1], m[2][1],
+      m[0][2], m[1][2], m[2][2]]);
+  }
+
   /**
-   * Compose one frame.  f: {weights (array), colour, directA, directB (ids or null), blend,
-   * sun [x,y,z], clear, exposure, curve ("aces"...), sky (bool)}; sky: {c, d, e, monomial}.
+   * Compose one frame.  f: {weights (K numbers, or 3 rows of K: per channel), colour (a
+   * number or [r, g, b]), directA, directB (ids or null), blend, sun [x,y,z], clear, overcast,
+   * chroma [kx, ky], sky_fix (bool), exposure, curve ("aces"...), sky (bool)}; the sky's
+   * constants from setSky.  Coloured when the weights are per channel.
    */
-  draw(f, sky) {
+  draw(f) {
     const gl = this.gl;
+    const sky = this.sky;
+    const rgb = Array.isArray(f.weights[0]);
+    const rows = rgb ? f.weights : [f.weights, f.weights, f.weights];
     const idx = [];
     const wts = [];
-    for (let k = 0; k < Math.min(this.nLayers, f.weights.length); k++) {
-      if (f.weights[k] !== 0) { idx.push(k); wts.push(f.weights[k]); }
+    for (let k = 0; k < Math.min(this.nLayers, rows[0].length); k++) {
+      if (rows[0][k] !== 0 || rows[1][k] !== 0 || rows[2][k] !== 0) {
+        idx.push(k);
+        wts.push(rows[0][k], rows[1][k], rows[2][k]);
+      }
     }
-    if (idx.length === 0) { idx.push(0); wts.push(0); }
+    if (idx.length === 0) { idx.push(0); wts.push(0, 0, 0); }
     const { prog, u, loc } = this.program(idx.length);
     gl.useProgram(prog);
     gl.enableVertexAttribArray(loc);
@@ -266,21 +339,42 @@ export class Compositor {
     gl.bindTexture(gl.TEXTURE_2D, this.dirTex);
     gl.activeTexture(gl.TEXTURE3);
     gl.bindTexture(gl.TEXTURE_2D, this.tl2Tex);
-    gl.uniform1fv(u.u_w, new Float32Array(wts));
+    gl.uniform3fv(u.u_w, new Float32Array(wts));
     gl.uniform1iv(u.u_idx, new Int32Array(idx));
     const slot = (id) => (id != null && this.directSlots.has(id) ? this.directSlots.get(id) : -1);
     gl.uniform1i(u.u_da, slot(f.directA));
     gl.uniform1i(u.u_db, slot(f.directB));
     gl.uniform1f(u.u_blend, f.blend || 0);
-    gl.uniform1f(u.u_colour, f.colour || 0);
-    gl.uniform1i(u.u_sky, f.sky && this.hasSky ? 1 : 0);
+    const colour = Array.isArray(f.colour) ? f.colour : [f.colour || 0, f.colour || 0,
+      f.colour || 0];
+    gl.uniform3fv(u.u_colour, new Float32Array(colour));
+    // the correction's frames (scene.py: sky_fix): grey, a clear sky; in colour also an
+    // overcast one the bake has no overcast image of
+    const skyOn = f.sky && this.hasSky && (rgb ? !!f.sky_fix : (f.clear || 0) !== 0);
+    gl.uniform1i(u.u_sky, skyOn ? (rgb ? 2 : 1) : 0);
     gl.uniform1f(u.u_clear, f.clear || 0);
     gl.uniform3fv(u.u_sun, f.sun);
     gl.uniform3f(u.u_cde, sky.c, sky.d, sky.e);
-    const mono = new Float32Array(MAX_MONOMIAL);
-    sky.monomial.slice(0, MAX_MONOMIAL).forEach((v, j) => { mono[j] = v; });
-    gl.uniform1fv(u.u_mono, mono);
+    gl.uniform1fv(u.u_mono, this.mono);
     gl.uniform1i(u.u_nmono, Math.min(MAX_MONOMIAL, sky.monomial.length));
+    if (rgb && skyOn) {
+      const nsky = Math.max(1, this.nSky);
+      const sw = new Float32Array(3 * nsky);
+      for (let j = 0; j < this.nSky; j++) {
+        sw[3 * j] = rows[0][j]; sw[3 * j + 1] = rows[1][j]; sw[3 * j + 2] = rows[2][j];
+      }
+      const o = this.nSky; // the overcast image follows the sky images
+      const ovc = sky.overcast_image ? [rows[0][o], rows[1][o], rows[2][o]] : [0, 0, 0];
+      gl.uniform3fv(u.u_sdir, this.skyDirs);
+      gl.uniform3fv(u.u_skyw, sw);
+      gl.uniform3fv(u.u_ovcw, new Float32Array(ovc));
+      gl.uniform1f(u.u_overcast, f.overcast || 0);
+      gl.uniform2f(u.u_ab, sky.a, sky.b);
+      gl.uniform2fv(u.u_chroma, new Float32Array(f.chroma));
+      gl.uniform1fv(u.u_perez_x, new Float32Array(sky.perez_x));
+      gl.uniform1fv(u.u_perez_y, new Float32Array(sky.perez_y));
+      gl.uniformMatrix3fv(u.u_xyz2rgb, false, this.xyz2rgb);
+    }
     gl.uniform1f(u.u_exposure, f.exposure);
     gl.uniform1i(u.u_curve, CURVES[f.curve] ?? 1);
     gl.drawArrays(gl.TRIANGLES, 0, 3);

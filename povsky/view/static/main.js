@@ -16,7 +16,7 @@ const READOUT_MS = 150; // the readout's refresh while the time moves
 
 const state = {
   date: null, minute: 720, b: 1, lamps: 1, exposure: "auto", ev: 0, curve: "aces",
-  sun: true, sky: true, playing: false, speed: 60,
+  sun: true, sky: true, colour: "preetham", playing: false, speed: 60,
 };
 let info = null;
 let comp = null;
@@ -41,12 +41,13 @@ function clock(minute) {
 }
 
 function paramsKey() {
-  return [state.date, state.b.toFixed(2), state.lamps.toFixed(2), state.sun, state.sky].join("|");
+  return [state.date, state.b.toFixed(2), state.lamps.toFixed(2), state.sun, state.sky,
+    state.colour].join("|");
 }
 
 function dayQuery() {
   return query({ date: state.date, b: state.b.toFixed(2), lamps: state.lamps.toFixed(2),
-    sun: state.sun ? 1 : 0, sky: state.sky ? 1 : 0 });
+    sun: state.sun ? 1 : 0, sky: state.sky ? 1 : 0, colour: state.colour });
 }
 
 function showError(message) {
@@ -68,6 +69,7 @@ async function loadLayers() {
   $("status").textContent = `loading ${info.layers.length} layers...`;
   const layers = await Promise.all(info.layers.map((l) => array(`/data/layer/${l.index}?v=${info.version}`)));
   comp.setLayers(layers.map((a) => a.data));
+  comp.setSky(info.sky);
   if (info.exact_sky) {
     const [dir, tl2] = await Promise.all([array("/data/escape/direction"), array("/data/escape/tl2")]);
     comp.setEscape(dir.data, tl2.data);
@@ -125,13 +127,17 @@ function interpolated(minute) {
   const b = rows[Math.min(i + 1, rows.length - 1)];
   const t = b.minute > a.minute ? Math.min(1, Math.max(0, (minute - a.minute) / (b.minute - a.minute))) : 0;
   const lerp = (x, y) => x + (y - x) * t;
+  // a number, or per channel (rows of numbers)
+  const lerpAll = (x, y) => (Array.isArray(x) ? x.map((v, k) => lerpAll(v, y[k])) : lerp(x, y));
   const s = a.sun.map((v, k) => lerp(v, b.sun[k]));
   const n = Math.hypot(...s);
   const sun = s.map((v) => v / n);
   const near = t < 0.5 ? a : b;
   return {
-    minute, sun, weights: a.weights.map((w, k) => lerp(w, b.weights[k])),
-    colour: lerp(a.colour, b.colour), clear: lerp(a.clear, b.clear),
+    minute, sun, weights: lerpAll(a.weights, b.weights),
+    colour: lerpAll(a.colour, b.colour), clear: lerp(a.clear, b.clear),
+    overcast: lerp(a.overcast, b.overcast), chroma: lerpAll(a.chroma, b.chroma),
+    sky_fix: a.sky_fix || b.sky_fix,
     exposure: lerp(a.exposure, b.exposure),
     azimuth: (Math.atan2(sun[0], sun[1]) * 180 / Math.PI + 360) % 360,
     elevation: Math.asin(sun[2]) * 180 / Math.PI,
@@ -149,6 +155,11 @@ function current() {
   return interpolated(state.minute);
 }
 
+/** Whether the frame's beam lights anything (its colour a number or per channel). */
+function beamOn(f) {
+  return Array.isArray(f.colour) ? f.colour.some((v) => v > 0) : f.colour > 0;
+}
+
 function exposureOf(f) {
   if (state.exposure === "auto-day") return day.day_exposure;
   if (state.exposure === "ev") return 2 ** state.ev;
@@ -160,7 +171,7 @@ function isSharp() {
   const f = current();
   if (f.interpolated) return false;
   if (blend) return false;
-  if (!state.sun || f.colour <= 0 || f.direct == null) return true;
+  if (!state.sun || !beamOn(f) || f.direct == null) return true;
   return f.direct_exact && comp.hasDirect(f.direct) && shown === f.direct;
 }
 
@@ -179,8 +190,8 @@ function draw(now) {
     directA = shown; // not loaded yet: keep what was shown
   }
   comp.draw({ weights: f.weights, colour: state.sun ? f.colour : 0, directA, directB,
-    blend: mix, sun: f.sun, clear: f.clear, exposure: exposureOf(f), curve: state.curve,
-    sky: state.sky }, info.sky);
+    blend: mix, sun: f.sun, clear: f.clear, overcast: f.overcast, chroma: f.chroma,
+    sky_fix: f.sky_fix, exposure: exposureOf(f), curve: state.curve, sky: state.sky });
   shown = directB == null ? directA : shown;
   frameCount++;
   // the text and the sun-path diagram at most every READOUT_MS while the time moves: in
@@ -208,7 +219,7 @@ function readout(f) {
   $("exposure-value").textContent = `EV ${Math.log2(exposureOf(f)).toFixed(2)}`;
   sunpath.setSun(f.azimuth, f.elevation);
   let note = "";
-  if (state.sun && f.colour > 0 && f.direct != null) {
+  if (state.sun && beamOn(f) && f.direct != null) {
     if (f.direct_exact && !blend) note = "sun: sharp (this time's own direct-sun image)";
     else if (blend) note = "sun: the new image blending in";
     else {
@@ -219,7 +230,7 @@ function readout(f) {
             : render.state === "dropped" ? "" : ` — rendering ${clock(state.minute)}...`;
       }
     }
-  } else if (state.sun && f.colour <= 0) note = "sun: no beam (below the horizon or overcast)";
+  } else if (state.sun && !beamOn(f)) note = "sun: no beam (below the horizon or overcast)";
   $("sunnote").textContent = note;
   const warn = $("warning");
   warn.hidden = f.covered !== false;
@@ -274,7 +285,7 @@ async function settle() {
     blend = { from: old, to: f.direct, start: performance.now() };
   }
   dirty = true;
-  if (state.sun && f.colour > 0 && !f.direct_exact) requestRender(minute, time);
+  if (state.sun && beamOn(f) && !f.direct_exact) requestRender(minute, time);
 }
 
 function nearestClock(minute) {
@@ -327,6 +338,7 @@ function syncControls() {
   $("lamps-value").textContent = state.lamps.toFixed(2);
   $("sun").checked = state.sun;
   $("sky").checked = state.sky;
+  $("colour").value = state.colour;
   $("exposure").value = state.exposure;
   $("ev").value = String(state.ev);
   $("curve").value = state.curve;
@@ -355,6 +367,7 @@ function bindControls() {
   $("date").addEventListener("change", (e) => { if (e.target.value) setParams({ date: e.target.value }); });
   $("sun").addEventListener("change", (e) => setParams({ sun: e.target.checked }));
   $("sky").addEventListener("change", (e) => setParams({ sky: e.target.checked }));
+  $("colour").addEventListener("change", (e) => setParams({ colour: e.target.value }));
   $("exposure").addEventListener("change", (e) => setParams({ exposure: e.target.value }));
   $("ev").addEventListener("input", (e) => {
     const v = Number(e.target.value);
@@ -467,6 +480,7 @@ async function main() {
   const d = info.defaults || {};
   state.date = d.date || null;
   state.b = d.cloudiness ?? 1;
+  state.colour = d.sky_colour || "preetham";
   try {
     comp = new Compositor($("canvas"), info.width, info.height);
     zoom(info.width >= 320 ? "1" : "fit");
