@@ -23,7 +23,7 @@ Debian's chromium (``--headless=new --use-angle=swiftshader``, Selenium + chromi
   a time the bake has (the exact frame and no render).
 
 The machine is shared (2 cores, several agents): numbers are noisy; compare within one run.
-Run: ``.venv/bin/python bench/bench_view.py [--quick] [--json out.json]``.
+Run: ``.venv/bin/python bench/bench_view.py [--quick] [--sky-colour none] [--json out.json]``.
 """
 
 from __future__ import annotations
@@ -92,9 +92,10 @@ def unbaked_time(server, start_minute: int) -> str:
     raise SystemExit("bench_view: no unbaked time left in the afternoon; clear --cache")
 
 
-def measure(size: str, cache: Path, ms: int, runs: int, driver) -> dict:
+def measure(size: str, cache: Path, ms: int, runs: int, driver,
+            sky_colour: str = "preetham") -> dict:
     bake_dir, bake_seconds = baked(cache, size)
-    server = api.view(bake_dir, wait=False, date=PLACE["date"])
+    server = api.view(bake_dir, wait=False, date=PLACE["date"], sky_colour=sky_colour)
     try:
         t = time.perf_counter()
         driver.get(server.url)
@@ -137,6 +138,9 @@ def main() -> None:
     parser.add_argument("--sizes", default="320x240,640x480")
     parser.add_argument("--cache", type=Path, default=Path("out/bench_view"),
                         help="where the bakes are kept between runs")
+    parser.add_argument("--sky-colour", default="preetham", choices=("preetham", "none"),
+                        help="the page's colour model (per-channel weights and the coloured "
+                             "exact sky, or the grey sky)")
     parser.add_argument("--compositing", default="software,gpu",
                         help="chromium's page compositing: software (--disable-gpu-compositing)"
                              ", gpu (SwiftShader, chromium's default) or both")
@@ -150,8 +154,8 @@ def main() -> None:
         try:
             version = driver.capabilities.get("browserVersion")
             for size in args.sizes.split(","):
-                rows.append(measure(size, args.cache, ms, runs, driver)
-                            | {"compositing": compositing})
+                rows.append(measure(size, args.cache, ms, runs, driver, args.sky_colour)
+                            | {"compositing": compositing, "sky_colour": args.sky_colour})
         finally:
             driver.quit()
     result = {"benchmark": "povsky view", "browser": f"chromium {version} headless, "
