@@ -28,7 +28,7 @@ from povsky.bake import manifest
 from povsky.bake.bakedir import BAKE_FILES, BAKE_FOLDERS, MARKER, light_direction
 from povsky.bake.manifest import MANIFEST
 from povsky.daylight.frames import SceneFrame, parse_axis
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError, PovskyError
 from povsky.pov.analysis import SceneAnalysis
 from povsky.pov.domes import check_sky_reachable, find_domes
 from povsky.pov.filewrites import refusal as write_refusal
@@ -112,9 +112,9 @@ def parse_size(text: str) -> tuple[int, int]:
     except ValueError:
         size = (0, 0)
     if not sep or min(size) < 1:
-        raise PovskyError(f"--size: expected WIDTHxHEIGHT such as 320x240; got {text!r}")
+        raise ParameterError("size", f"expected WIDTHxHEIGHT such as 320x240; got {text!r}")
     if max(size) > MAX_SIDE:
-        raise PovskyError(f"--size: {size[0]}x{size[1]} is larger than povsky renders: at most "
+        raise ParameterError("size", f"{size[0]}x{size[1]} is larger than povsky renders: at most "
                           f"{MAX_SIDE} pixels each way")
     return size
 
@@ -126,7 +126,7 @@ def check_render_size(options: BakeOptions) -> None:
     width, height = options.size
     factor = options.quality.supersample
     if max(width, height) > MAX_SIDE:
-        raise PovskyError(f"--size: {width}x{height} is larger than povsky renders: at most "
+        raise ParameterError("size", f"{width}x{height} is larger than povsky renders: at most "
                           f"{MAX_SIDE} pixels each way")
     if factor > 1 and max(width, height) * factor > MAX_SIDE:
         raise PovskyError(f"--size {width}x{height} with supersample {factor} (--supersample "
@@ -487,7 +487,7 @@ def check_same_scene(directory: Path, scene: Path, force: bool = False) -> None:
         return
     if force or Path(baked) == Path(scene).resolve():
         return
-    raise PovskyError(f"--out: {directory} holds a finished bake of {baked}, not of "
+    raise ParameterError("out", f"{directory} holds a finished bake of {baked}, not of "
                       f"{Path(scene).resolve()}; baking this scene there replaces it: give "
                       "--force to do so, or choose another --out")
 
@@ -496,7 +496,7 @@ def check_bake_dir(directory: Path) -> None:
     """PovskyError (naming the folder and what to do) unless povsky may bake into it."""
     problem = _bake_dir_problem(Path(directory))
     if problem is not None:
-        raise PovskyError(f"--out: {problem}")
+        raise ParameterError("out", f"{problem}")
 
 
 def acquire_lock(directory: Path, *, wait: bool = False, quiet: bool = False) -> FileLock:
@@ -516,7 +516,7 @@ def acquire_lock(directory: Path, *, wait: bool = False, quiet: bool = False) ->
     try:
         directory.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise PovskyError(f"--out: cannot create {directory}: {exc.strerror}") from None
+        raise ParameterError("out", f"cannot create {directory}: {exc.strerror}") from None
     lock = _HELD.setdefault(directory, FileLock(str(directory / "lock"), timeout=0))
     first = not lock.is_locked
     try:

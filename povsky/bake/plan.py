@@ -72,7 +72,7 @@ from povsky.bake.runners import default_runner
 from povsky.bake.sun import DEFAULT_KEY_SPACING, SunPlan, plan_sun
 from povsky.bake.sunpilot import DEFAULT_SUN_TOLERANCE, run_sun_pilot
 from povsky.daylight.frames import math_to_compass
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError, PovskyError
 from povsky.pov.lights import Light, basis_light, lamps_light, overcast_light
 from povsky.pov.runner import JobRunner, LocalRunner
 from povsky.sky.directions import available, get_directions
@@ -444,15 +444,15 @@ def _make_sky_plan(
         try:
             tolerance = float(tolerance)
         except (TypeError, ValueError):
-            raise PovskyError(f"--tolerance: expected a number, got {tolerance!r}") from None
+            raise ParameterError("tolerance", f"expected a number, got {tolerance!r}") from None
         if not (math.isfinite(tolerance) and 0 < tolerance < 10):
-            raise PovskyError("--tolerance: the relative RMS error against the exact sky must "
+            raise ParameterError("tolerance", "the relative RMS error against the exact sky must "
                               f"be a number above 0 (e.g. 0.1 for 10 %), got {tolerance}")
         if request is None:
             raise PovskyError("--tolerance needs a request to plan for (--date, --lat, ...)")
     max_order = check_order(max_order)
     if max_order < 1:
-        raise PovskyError("--max-order: expected an order from 1 to 12")
+        raise ParameterError("max_order", "expected an order from 1 to 12")
     ctx = prepare(scene, options) if full or request is None else _prepare(scene, options)
     pctx = pilot_context(ctx, pilot_scale)
     if runner is None and probe:

@@ -254,8 +254,8 @@ def exposure_scales(
         try:
             return np.full(F, 2.0 ** (float(mode) + ev))
         except ValueError:
-            raise PovskyError(
-                f"--exposure: {exposure!r} is not 'day', 'frame' or a number of EV"
+            raise ParameterError(
+                "exposure", f"{exposure!r} is not 'day', 'frame' or a number of EV"
             ) from None
     if samples is None:
         raise ValueError("automatic exposure needs luminance samples")

@@ -35,7 +35,7 @@ from povsky.compose.tonemap import ToneMapper
 from povsky.compose.video import DEFAULT_PRESET, VideoWriter
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.timeline import Timeline, TimelineFrame
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError, PovskyError
 from povsky.images import write_exr, write_png
 
 __all__ = ["SunLayer", "frame_weights", "still", "animate"]
@@ -301,7 +301,7 @@ def animate(
         try:
             fdir.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise PovskyError(f"--frames-dir: cannot create {fdir}: {exc.strerror}") from None
+            raise ParameterError("frames_dir", f"cannot create {fdir}: {exc.strerror}") from None
     place = place if place is not None else timeline.place
 
     t_start = _time.perf_counter()

@@ -20,6 +20,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from povsky.errors import ParameterError
+
 __all__ = [
     "CURVES",
     "srgb_encode",
@@ -81,10 +83,8 @@ def tone_curve(x, curve: str = "aces") -> np.ndarray:
     try:
         fn = CURVES[curve]
     except KeyError:
-        from povsky.errors import PovskyError
-
-        raise PovskyError(
-            f"--tonemap: unknown tone curve {curve!r}; choose one of {', '.join(CURVES)}"
+        raise ParameterError(
+            "tonemap", f"unknown tone curve {curve!r}; choose one of {', '.join(CURVES)}"
         ) from None
     x = np.maximum(np.asarray(x, dtype=np.float32), np.float32(0))
     return np.clip(fn(x), 0.0, 1.0).astype(np.float32)

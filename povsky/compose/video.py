@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from povsky.atomic import disk_full, full_disk_error
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError, PovskyError
 from povsky.images import atomic_output
 
 __all__ = ["VideoWriter", "even_size", "DEFAULT_PRESET", "FPS_RANGE"]
@@ -58,7 +58,7 @@ class VideoWriter:
                  background: bool = True, queue_frames: int = 4) -> None:
         low, high = FPS_RANGE
         if not (low <= float(fps) <= high):
-            raise PovskyError(f"--fps: frames per second must be from {low:g} to {high:g}, "
+            raise ParameterError("fps", f"frames per second must be from {low:g} to {high:g}, "
                               f"got {fps}")
         if not str(path).lower().endswith(".mp4"):
             raise PovskyError(f"{path}: the video output must end in .mp4")

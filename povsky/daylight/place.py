@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 from povsky.daylight.sun import check_location, parse_timezone, timezone_name
 from povsky.daylight.timeline import Timeline, build_timeline
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError, PovskyError
 
 __all__ = ["DEFAULT_PLACE", "Place", "resolve_place", "request_timeline"]
 
@@ -54,7 +54,7 @@ def resolve_place(lat: float | None, lon: float | None, tz: str | None,
     """The place of ``--lat``/``--lon``/``--tz`` (``None``: not given) by the module's rule;
     :class:`PovskyError` naming the option for a part that is missing or wrong."""
     if tz is not None and not str(tz).strip():
-        raise PovskyError("--tz: expected a value (or leave it out)")
+        raise ParameterError("tz", "expected a value (or leave it out)")
     if tz is not None:
         parse_timezone(tz)  # an unknown zone or an offset out of range first
     if lat is not None:
@@ -94,7 +94,7 @@ def request_timeline(date: str | None, lat: float | None, lon: float | None, tz:
     defaults to today, the place by :func:`resolve_place`).  ``say`` is told what must be said
     before anything runs: how the place was completed, what the step does to the day."""
     if date is not None and not str(date).strip():
-        raise PovskyError("--date: expected a value (or leave it out)")
+        raise ParameterError("date", "expected a value (or leave it out)")
     where = resolve_place(lat, lon, tz, place)
     try:
         b: float | str = float(cloudiness)
@@ -105,7 +105,7 @@ def request_timeline(date: str | None, lat: float | None, lon: float | None, tz:
                                   where.tz, start, end, step, b, keep_night, place=where.name,
                                   start_option=start_option, end_option=end_option)
     except UnicodeDecodeError as exc:  # only the CSV is read as text
-        raise PovskyError(f"--cloudiness: {cloudiness} is not UTF-8 text (byte {exc.start}); "
+        raise ParameterError("cloudiness", f"{cloudiness} is not UTF-8 text (byte {exc.start}); "
                           "give a CSV of time,b rows") from None
     if say is not None:
         for note in (where.note, timeline.step_note):

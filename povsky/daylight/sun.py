@@ -31,7 +31,7 @@ import pandas as pd
 import pvlib
 
 from povsky.daylight.frames import compass_to_math
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError, PovskyError
 
 __all__ = [
     "HORIZON_DEG",
@@ -76,8 +76,8 @@ def parse_timezone(tz: str | dt.tzinfo) -> dt.tzinfo:
         hours, minutes = int(m["h"]), int(m["m"] or 0)
         limit = 14 * 60 if m["sign"] == "+" else 12 * 60
         if minutes >= 60 or hours * 60 + minutes > limit:
-            raise PovskyError(
-                f"--tz: UTC offset {text!r} is out of range; offsets go from -12:00 to +14:00"
+            raise ParameterError(
+                "tz", f"UTC offset {text!r} is out of range; offsets go from -12:00 to +14:00"
             )
         delta = dt.timedelta(hours=hours, minutes=minutes)
         return dt.timezone(-delta if m["sign"] == "-" else delta)
@@ -86,8 +86,8 @@ def parse_timezone(tz: str | dt.tzinfo) -> dt.tzinfo:
             raise ValueError(text)
         return ZoneInfo(text)
     except (ZoneInfoNotFoundError, ValueError, OSError):
-        raise PovskyError(
-            f"--tz: unknown time zone {text!r}; give an IANA name such as 'America/New_York' "
+        raise ParameterError(
+            "tz", f"unknown time zone {text!r}; give an IANA name such as 'America/New_York' "
             "or 'Europe/Berlin', or a UTC offset such as '+02:00' or 'UTC-7'"
         ) from None
 
@@ -154,19 +154,19 @@ def check_location(latitude: float, longitude: float) -> None:
     try:
         lat = float(latitude)
     except (TypeError, ValueError):
-        raise PovskyError(f"--lat: {latitude!r} is not a number; give degrees north") from None
+        raise ParameterError("lat", f"{latitude!r} is not a number; give degrees north") from None
     try:
         lon = float(longitude)
     except (TypeError, ValueError):
-        raise PovskyError(f"--lon: {longitude!r} is not a number; give degrees east") from None
+        raise ParameterError("lon", f"{longitude!r} is not a number; give degrees east") from None
     if not (np.isfinite(lat) and -90.0 <= lat <= 90.0):
-        raise PovskyError(
-            f"--lat: latitude {latitude} is outside [-90, 90]; give degrees north "
+        raise ParameterError(
+            "lat", f"latitude {latitude} is outside [-90, 90]; give degrees north "
             "(south negative), e.g. --lat 39.95"
         )
     if not (np.isfinite(lon) and -180.0 <= lon <= 180.0):
-        raise PovskyError(
-            f"--lon: longitude {longitude} is outside [-180, 180]; give degrees east "
+        raise ParameterError(
+            "lon", f"longitude {longitude} is outside [-180, 180]; give degrees east "
             "(west negative), e.g. --lon -75.19"
         )
 
@@ -344,7 +344,7 @@ def sunrise_sunset(
         stop = _local_midnight(day + dt.timedelta(days=1), zone)
         t0 = start.astimezone(dt.UTC)
     except OverflowError:  # 0001-01-01 east of Greenwich begins before year 1 in UTC
-        raise PovskyError(f"--date: {day} in {timezone_name(zone)} begins before "
+        raise ParameterError("date", f"{day} in {timezone_name(zone)} begins before "
                           "0001-01-01 00:00 UTC, the earliest time povsky can count; give a "
                           "later date") from None
     span = (stop - start).total_seconds()

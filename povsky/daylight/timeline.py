@@ -56,7 +56,7 @@ from povsky.daylight.sun import (
     sunrise_sunset,
     timezone_name,
 )
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError, PovskyError
 
 __all__ = [
     "Timeline",
@@ -294,8 +294,8 @@ def parse_cloudiness(
         try:
             value = float(cloudiness)
         except ValueError:
-            raise PovskyError(
-                f"--cloudiness: {cloudiness!r} is neither a number in [0, 1] nor an existing "
+            raise ParameterError(
+                "cloudiness", f"{cloudiness!r} is neither a number in [0, 1] nor an existing "
                 "CSV file of 'time,b' rows"
             ) from None
     if value is not None:
@@ -382,10 +382,10 @@ def build_timeline(
     try:
         step = float(step_minutes)
     except (TypeError, ValueError):
-        raise PovskyError(f"--step: {step_minutes!r} is not a number of minutes") from None
+        raise ParameterError("step", f"{step_minutes!r} is not a number of minutes") from None
     if not (math.isfinite(step) and step > 0):
-        raise PovskyError(
-            f"--step: the step must be a positive number of minutes, got {step_minutes}"
+        raise ParameterError(
+            "step", f"the step must be a positive number of minutes, got {step_minutes}"
         )
     spa = dict(altitude=altitude, pressure=pressure, temperature=temperature, delta_t=delta_t)
     sun_times = sunrise_sunset(day, lat, lon, zone, **spa)
@@ -437,7 +437,7 @@ def build_timeline(
     span = (t1 - t0).total_seconds()
     n = int(math.floor(span / (step * 60.0) + 1e-9)) + 1
     if n > 1_000_000:
-        raise PovskyError(f"--step: {step_minutes} minutes gives {n} frames; use a larger step")
+        raise ParameterError("step", f"{step_minutes} minutes gives {n} frames; use a larger step")
     times = [(t0 + i * step_td).astimezone(zone) for i in range(n)]
     step_note = _step_note(step, grid_from, t_start, sun_times, zone, start_option)
 

@@ -44,7 +44,7 @@ from importlib import resources
 
 import numpy as np
 
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError, PovskyError
 
 __all__ = [
     "ANGSTROM_ALPHA",
@@ -104,7 +104,7 @@ def check_sky_colour(name: str) -> str:
     """``name`` as one of :data:`SKY_COLOURS` (PovskyError naming the valid ones)."""
     key = str(name).strip().lower()
     if key not in SKY_COLOURS:
-        raise PovskyError(f"--sky-colour: unknown colour model {name!r}; use "
+        raise ParameterError("sky_colour", f"unknown colour model {name!r}; use "
                           + " or ".join(SKY_COLOURS))
     return key
 

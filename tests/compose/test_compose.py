@@ -136,5 +136,5 @@ def test_exposure_modes():
     assert np.allclose(p99 * frame_statistic(weights, samples, "p99"), 0.9, rtol=1e-4)
     dark = exposure_scales(np.zeros((2, 3)), samples, "frame")
     assert np.allclose(dark, 1.0)
-    with pytest.raises(PovskyError, match="--exposure"):
+    with pytest.raises(PovskyError, match="exposure"):
         exposure_scales(weights, samples, "bright")

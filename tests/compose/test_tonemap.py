@@ -92,5 +92,5 @@ def test_map_indices_counts_negatives_and_works_in_place():
 
 
 def test_unknown_curve():
-    with pytest.raises(PovskyError, match="--tonemap"):
+    with pytest.raises(PovskyError, match="tonemap"):
         ToneMapper("sepia")

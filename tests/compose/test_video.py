@@ -71,7 +71,7 @@ def test_failed_video_leaves_nothing(tmp_path):
     assert list(tmp_path.iterdir()) == []
     with pytest.raises(PovskyError, match="does not exist"):
         VideoWriter(tmp_path / "no" / "c.mp4", 32, 32).open()
-    with pytest.raises(PovskyError, match="--fps"):
+    with pytest.raises(PovskyError, match="fps"):
         VideoWriter(out, 32, 32, fps=0)
     with pytest.raises(PovskyError, match=".mp4"):
         VideoWriter(tmp_path / "c.avi", 32, 32)

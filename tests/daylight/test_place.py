@@ -25,8 +25,8 @@ def _timeline(**given):
     return request_timeline(**{**DAY, **given}, say=said.append), said
 
 
-@pytest.mark.parametrize("given, missing", [(dict(lat=27.7, tz="Asia/Kathmandu"), "--lon"),
-                                            (dict(lon=85.3), "--lat"),
+@pytest.mark.parametrize("given, missing", [(dict(lat=27.7, tz="Asia/Kathmandu"), "lon"),
+                                            (dict(lon=85.3), "lat"),
                                             (dict(tz="Asia/Kathmandu"), "--lat and --lon")])
 def test_a_place_is_whole_or_refused(given, missing):
     """--lat without --lon kept Philadelphia's longitude (a day in two pieces); now refused."""
@@ -82,7 +82,7 @@ def test_help_shows_no_empty_ranges_and_states_the_place_rule():
 
 @pytest.mark.parametrize("text", ["UTC-12:01", "-12:30", "UTC+14:01", "UTC-13"])
 def test_offsets_outside_minus_12_to_plus_14_are_refused(text):
-    with pytest.raises(PovskyError, match="--tz: UTC offset .* out of range"):
+    with pytest.raises(PovskyError, match="tz: UTC offset .* out of range"):
         parse_timezone(text)
 
 
@@ -97,7 +97,7 @@ def test_offsets_at_the_limits_are_accepted():
 def test_dates_the_sun_cannot_reach_are_a_clear_error(date, tz, words):
     """An OverflowError traceback in sunrise_sunset before."""
     given = dict(date=date) | (dict(lat=0.0, lon=170.0, tz=tz) if tz else {})
-    with pytest.raises(PovskyError, match=f"--date: .*{words}"):
+    with pytest.raises(PovskyError, match=f"date: .*{words}"):
         _timeline(**given)
 
 

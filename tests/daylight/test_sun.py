@@ -101,9 +101,9 @@ def test_midnight_sun_ending_day_does_not_crash():
     assert st.day_start == st.midnight and st.day_end == st.next_midnight
 
 
-@pytest.mark.parametrize("lat,lon,option", [(91, 0, "--lat"), (-90.5, 0, "--lat"),
-                                            (0, 181, "--lon"), (0, -180.01, "--lon"),
-                                            (float("nan"), 0, "--lat"), ("x", 0, "--lat")])
+@pytest.mark.parametrize("lat,lon,option", [(91, 0, "lat"), (-90.5, 0, "lat"),
+                                            (0, 181, "lon"), (0, -180.01, "lon"),
+                                            (float("nan"), 0, "lat"), ("x", 0, "lat")])
 def test_bad_location(lat, lon, option):
     with pytest.raises(PovskyError, match=option):
         check_location(lat, lon)
@@ -113,7 +113,7 @@ def test_bad_location(lat, lon, option):
 
 @pytest.mark.parametrize("text", ["Mars/Olympus_Mons", "", "+25:00", "UTC+99", "../etc/passwd"])
 def test_bad_timezone(text):
-    with pytest.raises(PovskyError, match="--tz"):
+    with pytest.raises(PovskyError, match="tz"):
         parse_timezone(text)
 
 
@@ -133,7 +133,7 @@ def test_timezone_names_and_dst():
     assert winter.utcoffset() == dt.timedelta(hours=1)
     with pytest.raises(PovskyError, match="does not exist"):  # skipped by the spring change
         local_datetime("2026-03-08", "02:30", "America/New_York", option="--start")
-    with pytest.raises(PovskyError, match="--date"):
+    with pytest.raises(PovskyError, match="date"):
         local_datetime("2026-02-30", "12:00", "UTC")
     with pytest.raises(PovskyError, match="--time"):
         local_datetime("2026-02-03", "24:10", "UTC")

@@ -68,22 +68,22 @@ def test_frames_match_independent_solar_positions():
 
 
 @pytest.mark.parametrize("kwargs,match", [
-    (dict(date="2026-02-30"), "--date"),
-    (dict(date="yesterday"), "--date"),
+    (dict(date="2026-02-30"), "date"),
+    (dict(date="yesterday"), "date"),
     (dict(start="25:00"), "--start"),
     (dict(end="12:61"), "--end"),
     (dict(start="noon"), "--start"),
-    (dict(step_minutes=0), "--step"),
-    (dict(step_minutes=-5), "--step"),
-    (dict(step_minutes="abc"), "--step"),
+    (dict(step_minutes=0), "step"),
+    (dict(step_minutes=-5), "step"),
+    (dict(step_minutes="abc"), "step"),
     (dict(start="14:00", end="10:00"), "after"),
     (dict(start="21:30", end="23:30"), "no daylight between"),
     (dict(cloudiness=1.5), r"outside \[0, 1\]"),
     (dict(cloudiness=-0.1), r"outside \[0, 1\]"),
-    (dict(cloudiness="cloudy"), "--cloudiness"),
-    (dict(lat=95), "--lat"),
-    (dict(lon=200), "--lon"),
-    (dict(tz="Nowhere/Special"), "--tz"),
+    (dict(cloudiness="cloudy"), "cloudiness"),
+    (dict(lat=95), "lat"),
+    (dict(lon=200), "lon"),
+    (dict(tz="Nowhere/Special"), "tz"),
 ])
 def test_bad_input(kwargs, match):
     with pytest.raises(PovskyError, match=match):
@@ -127,7 +127,7 @@ def test_empty_or_missing_csv(tmp_path):
     p.write_text("time,b\n")
     with pytest.raises(PovskyError, match="no 'time,b' rows"):
         build_timeline(**PHILLY, cloudiness=p)
-    with pytest.raises(PovskyError, match="--cloudiness"):
+    with pytest.raises(PovskyError, match="cloudiness"):
         build_timeline(**PHILLY, cloudiness=str(tmp_path / "nope.csv"))
 
 

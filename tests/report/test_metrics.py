@@ -7,7 +7,7 @@ import math
 import numpy as np
 import OpenImageIO as oiio  # noqa: N813
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
@@ -330,6 +330,9 @@ def test_rel_rms_scale_invariant(pair, k):
 @given(_pairs(), st.floats(1e-3, 1e3))
 def test_psnr_scale_invariant(pair, k):
     a, b = pair
+    # differences at float64 rounding (PSNR above ~250 dB, a 1e-12 error of the peak) change
+    # with the rounding of k * a - k * b: no meaningful PSNR there (hypothesis found one)
+    assume(not math.isfinite(compare(a, b)["psnr_db"]) or compare(a, b)["psnr_db"] < 250)
     assert _same(compare(k * a, k * b)["psnr_db"], compare(a, b)["psnr_db"], rel=0, abs_=1e-9)
 
 

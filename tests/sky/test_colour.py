@@ -139,5 +139,5 @@ def test_data_tables():
 def test_bad_turbidity_and_model_name():
     with pytest.raises(PovskyError, match="turbidity"):
         colour.sun_rgb(30.0, 0.5)
-    with pytest.raises(PovskyError, match="--sky-colour"):
+    with pytest.raises(PovskyError, match="sky_colour"):
         colour.check_sky_colour("rainbow")
