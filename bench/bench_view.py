@@ -29,10 +29,13 @@ Run: ``.venv/bin/python bench/bench_view.py [--quick] [--sky-colour none] [--jso
 from __future__ import annotations
 
 import argparse
+import atexit
 import json
+import os
 import shutil
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -61,10 +64,16 @@ def browser(compositing: str = "gpu"):
                 *COMPOSITING[compositing]):
         options.add_argument(arg)
     options.binary_location = shutil.which("chromium") or "/usr/bin/chromium"
+    # chromium keeps unix sockets in its profile and TMPDIR, whose paths must stay under ~108
+    # bytes: a long TMPDIR (the suite gives each bench its own) made it exit at start-up
+    profile = tempfile.mkdtemp(prefix="povsky-chrome-", dir="/tmp")
+    atexit.register(shutil.rmtree, profile, True)
+    options.add_argument(f"--user-data-dir={profile}")
     for attempt in range(3):  # a loaded machine sometimes loses a chromium start-up
         try:
             driver = webdriver.Chrome(
-                options=options, service=Service(shutil.which("chromedriver") or "chromedriver"))
+                options=options, service=Service(shutil.which("chromedriver") or "chromedriver",
+                                                 env={**os.environ, "TMPDIR": "/tmp"}))
             break
         except Exception:
             if attempt == 2:

@@ -3,6 +3,7 @@ draft, a frame an hour, partly cloudy so it has its overcast image) and a headle
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import time
@@ -63,7 +64,9 @@ def browser_or_skip():
     options.binary_location = paths[0]
     for attempt in range(3):  # a loaded machine sometimes loses a chromium start-up
         try:
-            driver = webdriver.Chrome(options=options, service=Service(paths[1]))
+            # TMPDIR short: chromium's unix sockets must have paths under ~108 bytes
+            driver = webdriver.Chrome(options=options, service=Service(
+                paths[1], env={**os.environ, "TMPDIR": "/tmp"}))
             break
         except Exception as exc:  # the browser cannot start: say so, do not hide it as a pass
             if attempt == 2:
