@@ -50,8 +50,8 @@ from povsky.pov.quality import get_quality
 REPO = Path(__file__).resolve().parent.parent
 PLACE = {"lat": 39.95, "lon": -75.19, "tz": "America/New_York"}
 #: --quick: a smoke run of every step (tiny renders)
-QUICK = {"size": "32x24", "quality": "draft", "day_tolerances": "0.5", "tolerances": "0.5",
-         "max_order": 3, "eval_frames": 2, "step": 120, "full_order": 3}
+QUICK = {"size": "32x24", "quality": "draft", "day_tolerances": "0.8", "tolerances": "0.8",
+         "max_order": 2, "eval_frames": 1, "step": 180, "full_order": 2}
 
 
 def machine() -> str:
