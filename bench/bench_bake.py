@@ -14,6 +14,8 @@ import platform
 import tempfile
 from pathlib import Path
 
+import quick  # noqa: E402  (bench/quick.py: the shared --quick option)
+
 from povsky.bake.context import BakeOptions
 from povsky.bake.execute import bake
 from povsky.pov.quality import get_quality
@@ -40,12 +42,7 @@ def main() -> None:
     parser.add_argument("--size", default="320x240")
     parser.add_argument("--quality", default="draft")
     parser.add_argument("--order", type=int, default=2)
-    parser.add_argument("--quick", action="store_true",
-                        help=f"a smoke run ({QUICK}); given options still win")
-    args = parser.parse_args()
-    if args.quick:
-        parser.set_defaults(**QUICK)
-        args = parser.parse_args()
+    args = quick.parse_args(parser, QUICK)
     size = tuple(int(v) for v in args.size.split("x"))
     with tempfile.TemporaryDirectory() as tmp:
         one = run(args.scene, size, args.quality, 1, Path(tmp) / "j1", args.order)

@@ -27,6 +27,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import quick  # noqa: E402  (bench/quick.py: the shared --quick option)
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
@@ -103,12 +104,7 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=3, help="best of this many timed runs")
     ap.add_argument("--presets", default="ultrafast,veryfast", help="x264 presets of the MP4s")
     ap.add_argument("--json", type=Path, default=None)
-    ap.add_argument("--quick", action="store_true",
-                    help=f"a smoke run in seconds ({QUICK}); given options still win")
-    args = ap.parse_args()
-    if args.quick:
-        ap.set_defaults(**QUICK)
-        args = ap.parse_args()
+    args = quick.parse_args(ap, QUICK, "a smoke run in seconds")
     F = args.frames
     W, H = (int(v) for v in args.size.lower().split("x"))
     R = max(1, args.repeat)

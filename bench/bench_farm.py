@@ -23,6 +23,8 @@ from dataclasses import replace
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
+import quick  # noqa: E402  (bench/quick.py: the shared --quick option)
+
 sys.path.insert(0, str(REPO))
 
 from povsky.bake.context import BakeOptions, parse_size  # noqa: E402
@@ -49,12 +51,7 @@ def main() -> None:
     parser.add_argument("--order", type=int, default=2)
     parser.add_argument("--repeat", type=int, default=2)
     parser.add_argument("--out", default=None)
-    parser.add_argument("--quick", action="store_true",
-                        help=f"a smoke run ({QUICK}); given options still win")
-    args = parser.parse_args()
-    if args.quick:
-        parser.set_defaults(**QUICK)
-        args = parser.parse_args()
+    args = quick.parse_args(parser, QUICK)
     scene = Path(args.scene)
     options = BakeOptions(size=parse_size(args.size), quality=get_quality(args.quality),
                           order=args.order, jobs=2, quiet=True)

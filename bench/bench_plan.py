@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import quick  # noqa: E402  (bench/quick.py: the shared --quick option)
 
 from povsky.bake.bakedir import load_bake
 from povsky.bake.baker import render_light
@@ -183,12 +184,7 @@ def main() -> None:
                         help="order of the second complete basis the plan is compared with")
     parser.add_argument("--keep", type=Path, default=None,
                         help="Keep the bake directories here (default: a temporary one).")
-    parser.add_argument("--quick", action="store_true",
-                        help=f"a smoke run ({QUICK}); given options still win")
-    args = parser.parse_args()
-    if args.quick:
-        parser.set_defaults(**QUICK)
-        args = parser.parse_args()
+    args = quick.parse_args(parser, QUICK)
     size = tuple(int(v) for v in args.size.split("x"))
     q = args.quality
     interior, outdoor = REPO / "scenes" / "interior.pov", REPO / "scenes" / "outdoor.pov"

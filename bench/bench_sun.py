@@ -27,6 +27,8 @@ from pathlib import Path
 import numpy as np
 
 REPO = Path(__file__).resolve().parents[1]
+import quick  # noqa: E402  (bench/quick.py: the shared --quick option)
+
 sys.path.insert(0, str(REPO))
 
 from povsky.bake.baker import ensure_images  # noqa: E402
@@ -58,12 +60,7 @@ def main() -> None:
     ap.add_argument("--step", type=int, default=30, help="minutes between frames")
     ap.add_argument("--out", default=None, help="keep the renders here (default: a temporary "
                     "directory, removed at the end)")
-    ap.add_argument("--quick", action="store_true",
-                    help=f"a smoke run ({QUICK}); given options still win")
-    args = ap.parse_args()
-    if args.quick:
-        ap.set_defaults(**QUICK)
-        args = ap.parse_args()
+    args = quick.parse_args(ap, QUICK)
     if args.out is None:
         with tempfile.TemporaryDirectory(prefix="povsky-bench-sun-") as tmp:
             run(args, Path(tmp))

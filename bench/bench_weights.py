@@ -14,6 +14,7 @@ import json
 import time
 
 import numpy as np
+import quick  # noqa: E402  (bench/quick.py: the shared --quick option)
 
 from povsky.sky.weights import basis_spec, image_weights
 
@@ -25,12 +26,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--suns", type=int, default=100_000)
     ap.add_argument("--repeat", type=int, default=5)
-    ap.add_argument("--quick", action="store_true",
-                    help=f"a smoke run ({QUICK}); given options still win")
-    args = ap.parse_args()
-    if args.quick:
-        ap.set_defaults(**QUICK)
-        args = ap.parse_args()
+    args = quick.parse_args(ap, QUICK)
     rng = np.random.default_rng(0)
     suns = rng.normal(size=(args.suns, 3))
     suns /= np.linalg.norm(suns, axis=1, keepdims=True)

@@ -138,7 +138,7 @@ class _Job:
 
 def _job(given: dict, *, own: tuple[str, ...] = (), need_day: bool = True,
          start_option: str = "--start", end_option: str = "--end") -> tuple[_Job, dict]:
-    day, bake_s, plan_s, rest = (*_s.split(given, _s.DAY, _s.BAKE, _s.PLAN, own=own), {})
+    day, bake_s, plan_s = _s.split(given, _s.DAY, _s.BAKE, _s.PLAN, own=own)
     rest = {k: v for k, v in given.items() if k in own}
     timeline = (_s.day_timeline(start_option=start_option, end_option=end_option, **day)
                 if need_day or day else None)
