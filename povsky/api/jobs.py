@@ -540,18 +540,35 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
 #: The report's own parameters and their defaults (``povsky report --help``).
 REPORT: dict[str, Any] = {"orders": "1,2,3,4", "qualities": "draft,medium,final", "suns": None,
                           "partly_cloudy": 0.5, "frames": 48, "out": None,
-                          "sun": True, "sun_key_spacing": None}
+                          "sun": True, "sun_key_spacing": None, "check_frames": 12,
+                          "date": "2026-06-21", "lat": None, "lon": None, "tz": None,
+                          "place": None}
 #: The bake settings a report takes (it bakes every order and quality itself).
 REPORT_BAKE = ("size", "fit", "sky_model", "jobs", "lights", "scene_sun", "north", "up",
                "library_paths", "scheduler", "shared_fs")
 
 
+def _report_planner(fit_given: bool):
+    """The report's planner: a day planned exactly as :func:`animate` plans it (its default
+    plan settings, the order and quality the report gives)."""
+
+    def planner(scene: Path, options, timeline):
+        job = _Job(options, timeline, {**_s.PLAN}, fit_given, True)
+        return _plan(scene, job, bake_it=False)[0]
+
+    return planner
+
+
 def _report_options(given: dict):
     import re
+
+    from povsky.daylight.place import resolve_place
+    from povsky.daylight.sun import parse_date
 
     from povsky.bake.sun import DEFAULT_KEY_SPACING
     from povsky.report.options import (
         DEFAULT_SUNS,
+        ReportDay,
         ReportOptions,
         parse_orders,
         parse_qualities,
@@ -564,6 +581,16 @@ def _report_options(given: dict):
     check("suns", not re.search("(?i)nan|inf", suns or ""), "finite degrees AZ,EL;...", suns)
     base = _s.bake_options(**bake_s)
     spacing = r["sun_key_spacing"]
+    lat = None if r["lat"] is None else _s.finite("lat", r["lat"])
+    lon = None if r["lon"] is None else _s.finite("lon", r["lon"])
+    where = resolve_place(lat, lon, r["tz"], r["place"])
+    if where.note:
+        _say(f"povsky: note: {where.note}")
+    parse_date(str(r["date"]))  # a clear error for a bad date, before any render
+    check("check_frames", isinstance(r["check_frames"], int) and r["check_frames"] >= 1,
+          "a whole number >= 1", r["check_frames"])
+    check("frames", isinstance(r["frames"], int) and r["frames"] >= 1, "a whole number >= 1",
+          r["frames"])
     return ReportOptions(orders=parse_orders(str(r["orders"])),
                          qualities=parse_qualities(str(r["qualities"])),
                          suns=parse_suns(suns) if suns else DEFAULT_SUNS,
@@ -572,7 +599,12 @@ def _report_options(given: dict):
                          out=Path(r["out"]) if r["out"] is not None else None, base=base,
                          sun=bool(r["sun"]),
                          sun_key_spacing=(DEFAULT_KEY_SPACING if spacing is None
-                                          else _s.finite("sun_key_spacing", spacing, 1e-9, 180)))
+                                          else _s.finite("sun_key_spacing", spacing, 1e-9, 180)),
+                         day=ReportDay(str(r["date"]), where.lat, where.lon, where.tz,
+                                       where.name),
+                         check_frames=r["check_frames"],
+                         planner=_report_planner("fit" in bake_s),
+                         default_variant=(int(_s.BAKE["order"]), str(_s.BAKE["quality"])))
 
 
 def report(scene: PathLike | None = None, *, progress: Callback | None = None,
@@ -580,8 +612,9 @@ def report(scene: PathLike | None = None, *, progress: Callback | None = None,
     """Errors (linearity, sky fit, render noise, total; with the sun also its bounced light's
     interpolation) and run times of composites against direct renders, per order and quality,
     written as ``report.md``/``report.json`` and figures into ``out`` (default SCENE.report).
-    ``settings``: orders, qualities, suns, partly_cloudy, frames, out, sun, sun_key_spacing
-    and the bake settings size, fit, sky_model, jobs, lights, scene_sun, north, up,
+    ``settings``: orders, qualities, suns, partly_cloudy, frames, out, sun, sun_key_spacing,
+    the planned day's date, lat, lon, tz, place and check_frames (the day ``animate`` would
+    run, planned, baked and timed as it does, :mod:`povsky.report.day`), and the bake settings size, fit, sky_model, jobs, lights, scene_sun, north, up,
     library_paths, scheduler, shared_fs.  Returns the report's data."""
     from povsky.report.run import run_report
 

@@ -279,6 +279,17 @@ def view(bake_or_scene, **kwargs):
 @click.option("--sun-key-spacing", "sun_key_spacing", type=FINITE, default=None,
               help="Degrees of sun path between the key suns of the sun's bounced light; "
                    "each report sun sits half-way between two keys (default 15).")
+@click.option("--date", default="2026-06-21", show_default=True,
+              help="Day of the planned day (the day animate would run, measured).")
+@click.option("--lat", type=FINITE, default=None,
+              help="Latitude of the planned day, with --lon (default: Philadelphia).")
+@click.option("--lon", type=FINITE, default=None, help="Longitude of the planned day.")
+@click.option("--tz", default=None, help="Time zone of the planned day, with --lat/--lon.")
+@click.option("--place", default=None, help="Place name of the planned day.")
+@click.option("--check-frames", "check_frames", type=click.IntRange(1), default=12,
+              show_default=True,
+              help="Frames of the planned day compared with direct renders (each one "
+                   "direct render per quality).")
 @click.option("--quiet", is_flag=True, help="No progress bars or step lines.")
 @farm_options
 @_fail_cleanly

@@ -127,13 +127,16 @@ def _order_key(order: object) -> tuple:
 
 
 def error_vs_time_plot(rows: list[dict], out_png: Path, title: str, *,
-                       error_label: str = "relative RMS error") -> None:
+                       error_label: str = "relative RMS error",
+                       default_label: str = "default") -> None:
     """Log-log plot of error (y) against run time in seconds (x), written to ``out_png``.
 
     Each row needs ``label``, ``order``, ``quality``, ``seconds``, ``error`` and may have
     ``kind`` (``"composite"``, the default, or ``"direct"``). Composites of the same quality
     are joined by a line in order of ``order`` and each point is annotated ``N=<order>``; direct
     renders are black stars annotated with their ``label``. ``error_label`` names the y axis.
+    Rows with a true ``default`` (what the product does by default) get a red ring, named
+    ``default_label`` in the legend.
 
     Log axes cannot show 0: an error (or a time) of 0 is drawn at a floor a decade below the
     smallest positive value (``1e-6`` for errors, ``1e-3`` s for times, if none is positive),
@@ -179,6 +182,12 @@ def error_vs_time_plot(rows: list[dict], out_png: Path, title: str, *,
             ax.annotate(str(r["label"]), (r["x"], r["y"]), textcoords="offset points",
                         xytext=(8, -12), fontsize=8, color="black", path_effects=_HALO,
                         zorder=6)
+
+    marked = [r for r in data if r.get("default")]
+    if marked:
+        ax.plot([r["x"] for r in marked], [r["y"] for r in marked], linestyle="none",
+                marker="o", ms=17, mfc="none", mec="red", mew=2.0, zorder=5,
+                label=default_label)
 
     clipped_y = [r for r in data if r["error"] <= 0]
     clipped_x = [r for r in data if r["seconds"] <= 0]

@@ -85,12 +85,12 @@ def sun_section(report: dict) -> list[str]:
     """report.md's rows with the sun (:mod:`povsky.report.sun`): errors, by sun, time."""
     sun = report["sun"]
     best = report["best_quality"]
-    frames = report["day_frames"]
     rows = [r for r in report["rows"] if r.get("sun_cases")]
     skies = ", ".join(f"{s['sky']} (b = {s['b']:g})" for s in sun["skies"])
     lines = ["", "## With the sun (mean over the lit cases; relative RMS)", ""]
     if not rows:
-        return lines + ["No report sun is above the horizon: no beam, no sun rows.", ""]
+        return lines + ["No report sun is above the horizon: no beam, no sun rows.", ""] \
+            + day_section(report)
     spacing = sun["key_spacing_deg"]
     lines += [
         f"A frame's composite with the sun: sky + C D(s) + C sum_j w_j (T_j - B_j) (direct "
@@ -131,35 +131,87 @@ def sun_section(report: dict) -> list[str]:
     ]
     lines += by_sun_table(report, report["sun_cases"], sun["lit_suns"], best,
                           "sun_total", "sun_interp")
+    return lines + day_section(report)
+
+
+def day_section(report: dict) -> list[str]:
+    """report.md's planned day (:mod:`povsky.report.day`): what ``animate`` runs, measured."""
+    day = report.get("day")
+    lines = ["", "### Time with the sun: the planned day, as `povsky animate` runs it", ""]
+    if not day or not day["variants"]:
+        return lines + ["No planned day was measured.", ""]
+    req = day["request"]
+    best = report["best_quality"]
+    F = day["frames"]
+    d = day["default_variant"]
+    extra = sorted({int(f) for v in day["variants"] for f in v["extrapolated"]})
+    where = req["place"] or f"{req['lat']:g}, {req['lon']:g}"
     lines += [
+        f"A clear day (b = 1) at {where} ({req['lat']:g}, {req['lon']:g}, {req['tz']}) on "
+        f"{req['date']}: {F} frames {day['first'][11:16]}-{day['last'][11:16]} every "
+        f"{req['step']:.4g} min, planned, baked and composed for each order x quality "
+        f"exactly as `povsky animate --order N --quality Q` does (the default is order "
+        f"{d['order']}, {d['quality']}: **bold**): the plan's own sky images and bounced-light "
+        "keys (pilot included), its batching, the sun pass, and the composite with the exact "
+        f"sky seen, in colour ({day['sky_colour']}). {len(day['checked'])} frames of the day "
+        "(the sun up, first and last included) are compared with direct renders of the exact "
+        "sky + sun at the same size, quality and cores.",
         "",
-        "### Time with the sun",
-        "",
-        f"| order | quality | sun renders | sun render s | direct sun s/frame | day keys "
-        f"| keys s | ms/frame | {frames}-frame povsky s | direct s (sky + sun) "
-        f"| {frames} direct s | {frames}-frame speed-up |",
-        "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+        "| order | quality | sky images | bounced-light keys | direct-sun frames "
+        "| radiosity renders | plan s | bake s | compose s | povsky s | direct s/frame "
+        f"| {F} direct s | {F}-frame speed-up "
+        + "".join(f"| {f}-frame speed-up " for f in extra)
+        + "| error mean | error max |",
+        "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        + "---:|" * len(extra) + "---:|---:|",
     ]
-    for r in rows:
+    for v in day["variants"]:
+        b = "**" if v["default"] else ""
+        ex = "".join(f"| {_s(v['extrapolated'][str(f)]['speedup'])}x* "
+                     if str(f) in v["extrapolated"] else f"| {_s(v['speedup'])}x "
+                     for f in extra)
         lines.append(
-            f"| {r['order']} | {r['quality']} | {r['sun_renders']} "
-            f"| {_s(r['sun_render_seconds'])} | {fmt_e(r['sun_direct_seconds_per_frame'], '.3f')} "
-            f"| {r['sun_day_keys']} | {_s(r['sun_day_key_seconds'])} "
-            f"| {fmt_e(r['sun_compose_seconds_per_frame'] * 1e3, '.2f')} "
-            f"| {_s(r['sun_day_povsky_seconds'])} | {_s(r['sun_exact_direct_seconds'])} "
-            f"| {_s(r['sun_day_direct_seconds'])} | {_s(r['sun_day_speedup'])}x |")
+            f"| {b}{v['order']}{b} | {b}{v['quality']}{b} | {v['sky_images']} "
+            f"| {v['sun_keys']} | {v['sun_direct_frames']} | {v['radiosity_renders']} "
+            f"| {_s(v['plan_seconds'])} | {_s(v['bake_seconds'])} "
+            f"| {_s(v['compose_seconds'])} | {_s(v['povsky_seconds'])} "
+            f"| {_s(v['direct_seconds_per_frame'])} | {_s(v['direct_seconds'])}* "
+            f"| {b}{_s(v['speedup'])}x{b} {ex}| {b}{fmt_e(v['rel_rms'])}{b} "
+            f"| {fmt_e(v['rel_rms_max'])} |")
+    reused = [v for v in day["variants"] if v["timings_reused"]]
     lines += [
         "",
-        "* **sun renders**: the report's own sun images of the quality (direct sun, bounced "
-        "light at the keys and at the sun) and their summed render seconds. **direct sun "
-        "s/frame**: one direct-sun render's record seconds (radiosity off, several per povray "
-        f"process), paid once per frame. **day keys**: the bounced-light keys a bake spaces "
-        f"{spacing:g} deg apart along the {frames}-frame day, each one sun-total and one "
-        "sun-bare render (**keys s**). **ms/frame**: weights @ [basis; keys] plus the "
-        f"frame's direct-sun image. **{frames}-frame povsky s**: sky bake + day keys + basis "
-        f"load + {frames} x (direct sun + composing). **direct s**: one direct render of the "
-        "exact sky + sun.",
+        "* **Measured** in wall seconds on this machine "
+        f"({report['machine']['jobs']} povray jobs): **plan s** (probe, sky pilot, sun "
+        "pilot), **bake s** (every planned image, the escape pass, the constant layer, the "
+        "sun pass: direct-sun frames and bounced-light keys), **compose s** (animate's "
+        "weights, day exposure, composing and tone mapping of all frames; the clock label and "
+        "the video encoder are not included), **direct s/frame** (the checked frames rendered "
+        f"directly, {day['direct_frames_per_process']} per povray process at most, spread "
+        "over the cores, wall seconds / frames). **povsky s** = plan + bake + compose.",
+        f"* **Extrapolated** (*): {F} direct s = {F} x direct s/frame; a day of another frame "
+        "count = the measured fixed part (plan + bake - direct-sun frames) + frames x "
+        "(direct-sun s/frame + compose s/frame); the direct-sun frames' share of the sun "
+        "pass is their share of its render seconds (an overestimate: conservative).",
+        "* **error**: relative RMS of the composite vs the direct render of the same frame "
+        "at the same quality (mean and worst of the checked frames; per frame in `day.csv`).",
     ]
+    if reused:
+        lines.append(f"* {len(reused)} of {len(day['variants'])} days were measured in an "
+                     "earlier run of this report (the same images, reused; `timings.json` "
+                     "in each day's bake directory).")
+    lines += ["", "Per extra frame (the sun pass + composing) against a direct frame:", "",
+              "| order | quality | s per extra frame | direct s/frame | fixed s |",
+              "|---:|---|---:|---:|---:|"]
+    for v in day["variants"]:
+        lines.append(f"| {v['order']} | {v['quality']} "
+                     f"| {fmt_e(v['seconds_per_extra_frame'], '.3f')} "
+                     f"| {fmt_e(v['direct_seconds_per_frame'], '.3f')} "
+                     f"| {_s(v['fixed_seconds'])} |")
+    lines += ["", f"`error_vs_time.png`: each planned day's error against the direct renders "
+              f"at {best} (the ground truth) vs its povsky seconds, the default ringed in red; "
+              f"the direct renders' {F}-frame seconds as stars. The sky-only sweep's figure is "
+              "`error_vs_time_sky.png`.", ""]
     return lines
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import datetime as dt
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -34,6 +35,18 @@ Log = Callable[[str], None]
 
 
 @dataclass(frozen=True)
+class ReportDay:
+    """Where and when the report's planned day is (:mod:`povsky.report.day`): by default
+    Philadelphia on 21 June 2026, the benchmark's day (``bench/bench_sun_composite.py``)."""
+
+    date: str = "2026-06-21"
+    lat: float = 39.95
+    lon: float = -75.19
+    tz: str | dt.tzinfo = "America/New_York"
+    place: str | None = "Philadelphia"
+
+
+@dataclass(frozen=True)
 class ReportOptions:
     """What ``povsky report`` measures.
 
@@ -44,7 +57,12 @@ class ReportOptions:
 
     ``sun`` adds the sun as an error source (:mod:`povsky.report.sun`); off, the report is the
     paper's sky-only one.  ``sun_key_spacing``: degrees of sun path between the key suns of
-    the sun's bounced light, as a bake spaces them (:mod:`povsky.bake.sun`).
+    the sun's bounced light, as a bake spaces them (:mod:`povsky.bake.sun`), for the error
+    sources with the sun at the report's suns.
+
+    With the sun the report also measures the **planned day** (:mod:`povsky.report.day`):
+    ``frames`` frames of ``day`` planned, baked and composed as ``animate`` does (``planner``),
+    ``check_frames`` of them compared with direct renders.
     """
 
     orders: tuple[int, ...] = (1, 2, 3, 4)
@@ -56,6 +74,13 @@ class ReportOptions:
     base: BakeOptions = field(default_factory=BakeOptions)
     sun: bool = True
     sun_key_spacing: float = DEFAULT_KEY_SPACING
+    day: ReportDay = field(default_factory=ReportDay)
+    check_frames: int = 12
+    #: plans a day as ``animate`` does: ``planner(scene, bake_options, timeline) -> Plan``
+    #: (``povsky.api`` passes its own; None: :func:`povsky.report.day.default_planner`)
+    planner: Callable | None = None
+    #: ``animate``'s default (order, quality): marked in the table and the figure
+    default_variant: tuple[int, str] = (2, "draft")
 
     def __post_init__(self) -> None:
         if not self.orders:
@@ -71,6 +96,8 @@ class ReportOptions:
                               f"{self.partly_cloudy}")
         if self.frames < 1:
             raise ParameterError("frames", "expected a whole number >= 1")
+        if self.check_frames < 1:
+            raise ParameterError("check_frames", "expected a whole number >= 1")
         if not (math.isfinite(self.sun_key_spacing) and 0.0 < self.sun_key_spacing <= 180.0):
             raise ParameterError("sun_key_spacing", f"expected degrees in (0, 180], got "
                               f"{self.sun_key_spacing}")

@@ -32,6 +32,13 @@ the horizon under every sky with a beam (b > 0), against direct renders of the s
 sky fit of the same cases), ``sun_noise``, ``sun_total`` (:mod:`povsky.report.sun`).  Without
 it (``--no-sun``) the report is the sky-only one, key for key.
 
+With the sun the report's time and its figure ``error_vs_time.png`` are the **planned day**
+(:mod:`povsky.report.day`): for every order x quality a clear day planned, baked and composed
+as ``povsky animate`` does by default (its sky images, bounced-light keys, batching, sun pass,
+exact seen sky, colour), measured in seconds and against direct renders of the exact sky + sun
+of a sample of its frames (``report["day"]``, ``day.csv``).  The sky-only sweep's error vs time
+is then ``error_vs_time_sky.png``.
+
 Every comparison gives the metrics of :func:`povsky.metrics.compare` (``rel_rms``,
 ``psnr_db``, ``max_abs``, ``share_over_1pct``, ``share_over_5pct``); JSON keys are
 ``<source>_<metric>``.  Infinite values (PSNR of identical images) are written as ``null``.
@@ -53,7 +60,8 @@ over the exact-sky renders at that quality, rendered under the same parallelism 
 images).  Composing is timed here: image weights plus ``weights @ basis`` for a day of
 ``frames`` suns from the loaded basis (best of three).  The end-to-end day ratio is
 ``(bake + basis load + frames x compose) / (frames x direct render)``: below 1 the bake wins;
-``day_speedup`` is its inverse.
+``day_speedup`` is its inverse.  These are the sky-only composites' times; the planned day's
+are measured wall seconds (:mod:`povsky.report.day`).
 """
 
 from __future__ import annotations
@@ -91,6 +99,7 @@ from povsky.report.common import (
     step_log,
     write_csv,
 )
+from povsky.report.day import day_plot_rows, measure_day
 from povsky.report.figures import error_vs_time_plot, side_by_side
 from povsky.report.markdown import format_report_md
 from povsky.report.options import (
@@ -234,21 +243,6 @@ def _side_by_side(options: ReportOptions, out: Path, bake_: Bake, order: int, su
     return path
 
 
-def _sun_plot_rows(options: ReportOptions, rows: list[dict]) -> list[dict]:
-    """The error-vs-time points of the composites and direct renders with the sun."""
-    out = [{"label": f"N={r['order']} {r['quality']} + sun", "order": r["order"],
-            "quality": f"{r['quality']} + sun", "seconds": r["sun_day_povsky_seconds"],
-            "error": r["sun_total_rel_rms"], "kind": "composite"}
-           for r in rows if r.get("sun_cases")]
-    for quality in options.qualities:
-        r = next((x for x in rows if x["quality"] == quality and x.get("sun_cases")), None)
-        if r is not None:
-            out.append({"label": f"direct {quality} + sun", "order": None,
-                        "quality": f"{quality} + sun", "seconds": r["sun_day_direct_seconds"],
-                        "error": r["sun_noise_rel_rms"] or 0.0, "kind": "direct"})
-    return out
-
-
 # --------------------------------------------------------------------------------------------
 # the report
 # --------------------------------------------------------------------------------------------
@@ -363,8 +357,7 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
                                  c)
                 sun_cases += sc
                 row |= sun_row(options, sc, [x for x in sun_noise if x["quality"] == quality],
-                               suns[quality], bake_, bake_.load_basis(), bake_seconds,
-                               load_seconds)
+                               suns[quality])
             rows.append(row)
             stab = scene_stability(bake_)
             stability_rows.append({"quality": quality, "order": order} | stab)
@@ -382,8 +375,8 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
                     f"{row['sun_linearity_rel_rms']:.2e}, bounced-light interpolation "
                     f"{row['sun_interp_rel_rms']:.2e}, sky fit {row['sun_sky_fit_rel_rms']:.2e} "
                     f"(sky only {row['sun_sky_fit_sky_only_rel_rms']:.2e}), total "
-                    f"{row['sun_total_rel_rms']:.2e}; day speed-up "
-                    f"{row['sun_day_speedup']:.3g}x")
+                    f"{row['sun_total_rel_rms']:.2e}, with the exact sky seen "
+                    f"{row['sun_total_exact_sky_rel_rms']:.2e}")
             if quality == best:
                 path = _side_by_side(options, out, bake_, order, extra["worst_clear_sun"],
                                      directs[best], scene)
@@ -398,12 +391,22 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
         plot_rows.append({"label": f"direct {quality}", "order": None, "quality": quality,
                           "seconds": r["day_direct_seconds"], "error": r["noise_rel_rms"] or 0.0,
                           "kind": "direct"})
+    day = None
+    sky_png = "error_vs_time_sky.png" if options.sun else "error_vs_time.png"
+    error_vs_time_plot(plot_rows, out / sky_png,
+                       f"{scene.name} {size[0]}x{size[1]}: sky only, a {options.frames}-frame "
+                       "day", error_label=f"total relative RMS error (vs direct {best})")
+    figures["error_vs_time_sky" if options.sun else "error_vs_time"] = sky_png
     if options.sun:
-        plot_rows += _sun_plot_rows(options, rows)
-    error_vs_time_plot(plot_rows, out / "error_vs_time.png",
-                       f"{scene.name} {size[0]}x{size[1]}: a {options.frames}-frame day",
-                       error_label=f"total relative RMS error (vs direct {best})")
-    figures["error_vs_time"] = "error_vs_time.png"
+        day = measure_day(scene, options, out, runner, log)
+        day["plot"] = day_plot_rows(day, best)
+        place = day["request"]["place"] or f"{day['request']['lat']:g}, {day['request']['lon']:g}"
+        error_vs_time_plot(day["plot"], out / "error_vs_time.png",
+                           f"{scene.name} {size[0]}x{size[1]}: the planned day, "
+                           f"{day['frames']} frames, {place} {day['request']['date']}",
+                           error_label=f"relative RMS error vs direct {best} (exact sky + sun)",
+                           default_label="default (animate)")
+        figures["error_vs_time"] = "error_vs_time.png"
 
     renders = {q: directs[q].steps for q in options.qualities}
     rendered_total = (sum(s["rendered"] for q in renders for s in renders[q])
@@ -443,12 +446,15 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
         report["sun_cases"] = sun_cases
         report["sun_noise_cases"] = sun_noise
         report["renders"]["sun"] = sun_renders
+        report["day"] = day
     report = json_ready(report)
     atomic.write_json(out / "report.json", report)
     write_csv(out / "report.csv", report["rows"])
     write_csv(out / "cases.csv", report["cases"] + report["noise_cases"]
                + report["overcast_fit_cases"] + report.get("sun_cases", [])
                + report.get("sun_noise_cases", []))
+    if day is not None:
+        write_csv(out / "day.csv", report["day"]["cases"])
     atomic.write_text(out / "report.md", format_report_md(report))
     log(f"wrote {out / 'report.md'} ({rendered_total} images rendered, "
         f"{report['wall_seconds']:.1f} s)")

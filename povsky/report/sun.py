@@ -43,20 +43,15 @@ plus the beam and its disc, radiosity on: :func:`povsky.bake.direct.direct_sky_l
 ``sun_same_quality``
     the same composite vs the direct exact sky + sun at the same quality.
 
-**Time.**  The day of ``frames`` suns that times the compositor
-(:func:`povsky.report.options.day_suns`) needs ``sun_day_keys`` bounced-light keys at the
-key spacing (:func:`povsky.daylight.sunpath.path_keys`, as :func:`povsky.bake.sun.plan_sun`
-spaces them), each costing the mean render seconds of this
-quality's ``T`` plus ``B`` records, and one direct-sun render per frame (the mean record
-seconds of ``D``).  Composing a frame with the sun is timed: ``weights @ [basis; T; B]`` with
-the day's keys plus reading and adding its direct-sun image.
+**Time.**  These renders are the report's own (keys either side of each report sun, to
+measure the interpolation); what a day with the sun costs is measured on the planned day,
+baked as ``animate`` bakes it (:mod:`povsky.report.day`).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -66,17 +61,15 @@ from povsky.bake.baker import ensure_images
 from povsky.bake.context import locked, prepare
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.sun import FRAMES_PER_PROCESS, SUN_MODEL
-from povsky.compose.compositor import compose_chunks
 from povsky.compose.exactsky import ExactSkyLayer
-from povsky.daylight.frames import compass_to_math, math_to_compass
+from povsky.daylight.frames import compass_to_math
 from povsky.daylight.photometry import beam_colour
-from povsky.daylight.sunpath import interpolation_weights, path_keys
-from povsky.images import read_exr
+from povsky.daylight.sunpath import interpolation_weights
 from povsky.metrics import compare
 from povsky.pov.lights import Light, sun_light
 from povsky.pov.runner import JobRunner
 from povsky.report.common import RenderSet, aggregate, composite, metrics_of, quality_options
-from povsky.report.options import Log, ReportOptions, day_suns
+from povsky.report.options import Log, ReportOptions
 
 __all__ = ["SUN_SOURCES", "analyse_sun", "key_suns", "lit_suns", "noise_cases",
            "render_sun", "sun_info", "sun_row", "sun_skies"]
@@ -228,80 +221,27 @@ def analyse_sun(options: ReportOptions, quality: str, order: int, bake_: Bake,
     return cases
 
 
-def time_compose_sun(bake_: Bake, basis: np.ndarray, renders: RenderSet, frames: int,
-                     spacing: float, repeats: int = 3) -> tuple[float, int]:
-    """Seconds per frame of composing a day of ``frames`` suns with the sun, and the day's
-    bounced-light keys: image weights, the sun's weights, ``weights @ [basis; T; B]`` and
-    each frame's direct-sun image read and added (best of ``repeats`` after a warm-up).
-
-    The day's ``2 K`` key rows are this quality's rendered ``T`` and ``B`` images repeated
-    (the values do not change the time)."""
-    suns = day_suns(frames)
-    day_keys = suns[path_keys(suns, spacing)]
-    k = len(day_keys)
-    t_rows = [renders.image(key).reshape(-1) for key in renders.paths if key[0] == "T"]
-    b_rows = [renders.image(key).reshape(-1) for key in renders.paths if key[0] == "B"]
-    d_path = next(p for key, p in renders.paths.items() if key[0] == "D")
-    full = np.ascontiguousarray(np.vstack([basis] + [t_rows[j % len(t_rows)] for j in range(k)]
-                                          + [b_rows[j % len(b_rows)] for j in range(k)]),
-                                dtype=np.float32)
-    _, el = math_to_compass(suns)
-    colours = np.asarray(beam_colour(el, 1.0), dtype=float)
-
-    def once(m: int) -> None:
-        w = bake_.weights(suns[:m], 1.0, lamps_gain=0.0)
-        wk, _ = interpolation_weights(day_keys, suns[:m])
-        ck = colours[:m, None] * wk
-        weights = np.hstack([w, ck, -ck])
-        for first, block in compose_chunks(full, weights):
-            for f in range(block.shape[0]):
-                block[f] += colours[first + f] * read_exr(d_path, what="direct sun").reshape(-1)
-
-    once(1)
-    best = math.inf
-    for _ in range(repeats):
-        start = time.perf_counter()
-        once(frames)
-        best = min(best, time.perf_counter() - start)
-    return best / frames, k
-
-
 def sun_row(options: ReportOptions, cases: list[dict], noise: list[dict],
-            renders: RenderSet, bake_: Bake, basis: np.ndarray, bake_seconds: float,
-            load_seconds: float) -> dict:
-    """The sun's part of one order x quality row: mean errors and the day's cost."""
+            renders: RenderSet) -> dict:
+    """The sun's part of one order x quality row: mean errors and the report's own sun
+    renders' seconds (the day's cost is the planned day's, :mod:`povsky.report.day`)."""
     row = aggregate(cases, SUN_SOURCES) | aggregate(noise, ("sun_noise",))
     for sky_name, _b in sun_skies(options):
         sub = aggregate([x for x in cases if x["sky"] == sky_name],
                         ("sun_total", "sun_sky_fit", "sun_linearity", "sun_interp"))
         row |= {f"{sky_name}_{k}": v for k, v in sub.items()
                 if k.endswith(("_rel_rms", "_rel_rms_max", "_psnr_db"))}
-    frames = options.frames
     if not cases:
         return row | {"sun_cases": 0}
-    per_frame, day_keys = time_compose_sun(bake_, basis, renders, frames,
-                                           options.sun_key_spacing)
-    direct_sun = renders.seconds("D")
-    key_seconds = renders.seconds("T") + renders.seconds("B")
-    day_povsky = (bake_seconds + day_keys * key_seconds + load_seconds
-                  + frames * (per_frame + direct_sun))
-    exact_seconds = renders.seconds("exact")
-    day_direct = frames * exact_seconds
     records = renders.unique_records(exclude=("exact",) + tuple(
         f"poly:{n}" for n in options.orders))
     return row | {
         "sun_cases": len(cases),
         "sun_renders": len(records),
         "sun_render_seconds": float(sum(r["seconds"] for r in records)),
-        "sun_direct_seconds_per_frame": direct_sun,
-        "sun_key_seconds": key_seconds,
-        "sun_day_keys": day_keys,
-        "sun_day_key_seconds": day_keys * key_seconds,
-        "sun_compose_seconds_per_frame": per_frame,
-        "sun_exact_direct_seconds": exact_seconds,
-        "sun_day_povsky_seconds": day_povsky,
-        "sun_day_direct_seconds": day_direct,
-        "sun_day_speedup": day_direct / day_povsky if day_povsky > 0 else None,
+        "sun_direct_seconds_per_frame": renders.seconds("D"),
+        "sun_key_seconds": renders.seconds("T") + renders.seconds("B"),
+        "sun_exact_direct_seconds": renders.seconds("exact"),
     }
 
 
@@ -312,8 +252,7 @@ def sun_info(options: ReportOptions) -> dict:
         before, after = key_suns(options.suns[i], options.sun_key_spacing)
         keys.append({"sun": i, "azimuth": options.suns[i][0], "elevation": options.suns[i][1],
                      "keys": [{"azimuth": a, "elevation": e} for a, e in (before, after)]})
-    day = day_suns(options.frames)
     return {"model": SUN_MODEL, "key_spacing_deg": options.sun_key_spacing,
             "lit_suns": lit_suns(options),
             "skies": [{"sky": n, "b": b} for n, b in sun_skies(options)],
-            "keys": keys, "day_keys": len(path_keys(day, options.sun_key_spacing))}
+            "keys": keys}

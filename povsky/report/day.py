@@ -1,0 +1,413 @@
+"""The planned day of ``povsky report``: what ``povsky animate`` runs by default, measured.
+
+For every order x quality the report measures (``animate --order N --quality Q``) it plans and
+bakes one clear day exactly as ``animate`` does (the planner the API's jobs call,
+:attr:`~povsky.report.options.ReportOptions.planner`; the library's
+:func:`povsky.bake.plan.make_plan` with its defaults when the report is run without the API),
+then :func:`povsky.bake.execute.execute_plan`: the probe and the pilots, the sky images and
+bounced-light keys *as planned* (read from the plan, never assumed), their batching, the escape
+pass, the sun pass.  It composes the day as ``animate`` does (weights, the constant layer, the
+sun's layer, the **exact seen sky**, in colour; :mod:`povsky.compose.outputs`) and compares
+``check_frames`` frames spread over the day with direct renders of the exact sky + sun at the
+same size, quality and cores.
+
+**The day** (:func:`report_timeline`): ``frames`` frames (b = 1) spread evenly between sunrise
+and sunset of ``day_date`` at the report's place, each in the middle of its share of the day
+(no frame at the horizon), i.e. ``--start`` = sunrise + step / 2, ``--step`` = day / frames.
+
+**Seconds, measured** (wall clock, this machine, its ``jobs``): ``plan`` (probe, sky pilot,
+sun pilot), ``bake`` (:func:`~povsky.bake.execute.execute_plan`: every planned image, the
+escape pass, the constant layer, the sun pass), ``compose`` (``animate``'s weights, exposure
+and composing + tone mapping of every frame, without the video encoder), and the direct
+renders of the checked frames (as POV-Ray animations, :data:`DIRECT_FRAMES_PER_PROCESS` per
+process, spread over the cores as a user's batch would be).  A day is always measured from
+scratch: its bake directory is the report's own (``days/<quality>/o<N>``), emptied first unless
+``timings.json`` in it holds the measurement of the same images (a re-run reuses that
+measurement and renders nothing).
+
+**Seconds, extrapolated** (said as such): ``F`` direct renders = ``F`` x the checked frames'
+wall seconds per frame; a day of another frame count ``F'`` (:data:`EXTRA_FRAMES`) for povsky =
+its measured fixed part (plan + bake - the direct-sun frames) + ``F'`` x (direct-sun seconds
+per frame + compose seconds per frame).  The direct-sun frames' share of the sun pass's wall
+time is their share of its record seconds (radiosity-off frames run more processes per core,
+so the share, and with it the per-frame cost, is an overestimate: the extrapolation is
+conservative).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as dt
+import json
+import shutil
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from povsky import atomic
+from povsky.bake.bakedir import Bake, load_bake
+from povsky.bake.baker import ensure_images
+from povsky.bake.context import BakeOptions, locked, prepare
+from povsky.bake.direct import direct_sky_light
+from povsky.bake.execute import execute_plan
+from povsky.bake.plan import Plan, make_plan
+from povsky.bake.request import Request
+from povsky.compose.compositor import channel_matmul, exposure_scales, render_uint8
+from povsky.compose.constant import join_constant
+from povsky.compose.exactsky import ExactSkyLayer
+from povsky.compose.outputs import SunLayer, _Extras, _samples, frame_weights
+from povsky.daylight.timeline import Timeline, build_timeline
+from povsky.images import read_exr
+from povsky.metrics import compare
+from povsky.pov.runner import JobRunner
+from povsky.report.common import mean_finite, metrics_of, quality_options
+from povsky.report.options import Log, ReportOptions
+
+__all__ = ["DIRECT_FRAMES_PER_PROCESS", "EXTRA_FRAMES", "check_frames",
+           "compose_frames_like_animate", "day_plot_rows", "day_request", "default_planner",
+           "measure_day", "report_timeline"]
+
+#: Direct renders per povray process, as the benchmark renders its baseline (a user's batch).
+DIRECT_FRAMES_PER_PROCESS = 24
+#: Frame counts the day's time is extrapolated to besides the measured one.
+EXTRA_FRAMES = (48, 180)
+#: ``animate``'s composing defaults (``povsky.api.animate``): colour, lamps at gain 1.
+SKY_COLOUR = "preetham"
+LAMPS_GAIN = 1.0
+_TIMINGS = "timings.json"
+_FORMAT = 1
+
+Planner = Callable[[Path, BakeOptions, Timeline], Plan]
+
+
+def default_planner(scene: Path, options: BakeOptions, timeline: Timeline) -> Plan:
+    """``make_plan`` with the sun and the library's defaults (the API passes its own planner,
+    the one ``animate`` calls, :attr:`ReportOptions.planner`)."""
+    return make_plan(scene, options, Request.from_timeline(timeline), sun=True)
+
+
+def day_request(options: ReportOptions) -> dict:
+    """The day's request as ``povsky.api`` day settings (date, lat, lon, tz, start, end, step,
+    place): ``api.plan(scene, **day_request(options), ...)`` plans the same day."""
+    d = options.day
+    probe = build_timeline(d.date, d.lat, d.lon, d.tz, step_minutes=60.0, place=d.place)
+    st = probe.sun_times
+    first, last = st.day_start, st.day_end
+    span = (last - first).total_seconds() / 60.0
+    step = span / options.frames
+    start = first + dt.timedelta(minutes=step / 2.0)
+    end = last - dt.timedelta(minutes=step / 4.0)
+    return {"date": d.date, "lat": d.lat, "lon": d.lon, "tz": d.tz, "place": d.place,
+            "start": start.replace(microsecond=0), "end": end.replace(microsecond=0),
+            "step": step, "cloudiness": 1.0}
+
+
+def report_timeline(options: ReportOptions) -> Timeline:
+    """The report's day (:func:`day_request`) as a timeline of ``options.frames`` frames."""
+    r = day_request(options)
+    return build_timeline(r["date"], r["lat"], r["lon"], r["tz"], r["start"], r["end"],
+                          r["step"], r["cloudiness"], place=r["place"])
+
+
+def check_frames(timeline: Timeline, n: int) -> list[int]:
+    """``n`` frames with the sun up spread evenly over the day, first and last included."""
+    lit = [i for i in range(len(timeline)) if timeline.elevation[i] > 0]
+    if not lit:
+        return []
+    picks = np.unique(np.linspace(0, len(lit) - 1, max(1, n)).round().astype(int))
+    return [lit[int(k)] for k in picks]
+
+
+# --------------------------------------------------------------------------------------------
+# composing as animate does
+
+
+def _layers(bake: Bake, suns: np.ndarray, b: np.ndarray):
+    """``animate``'s basis, weights and per-frame extras (constant, sun, exact seen sky)."""
+    w, residual = frame_weights(bake, suns, b, LAMPS_GAIN, SKY_COLOUR)
+    image_w = w
+    basis, w = join_constant(bake, bake.load_basis(), w)
+    layer = SunLayer.make(bake, suns, b, True, SKY_COLOUR)
+    if layer is not None:
+        basis, w = layer.join(basis, w)
+    sky_layer = ExactSkyLayer.make(bake, suns, b, True,
+                                   image_w if residual is not None else None)
+    return basis, w, _Extras(layer, sky_layer)
+
+
+def compose_frames_like_animate(bake: Bake, timeline: Timeline, frames: list[int]
+                                ) -> list[np.ndarray]:
+    """The linear ``(H, W, 3)`` frames ``frames`` of the day as ``animate`` composes them
+    (before exposure and tone mapping): with the sun, the exact seen sky, in colour."""
+    suns, b = timeline.suns[frames], timeline.b[frames]
+    basis, w, extras = _layers(bake, suns, b)
+    out = []
+    for i in range(len(frames)):
+        img = channel_matmul(w[i:i + 1].astype(np.float32), basis,
+                             np.empty((1, basis.shape[1]), np.float32))[0]
+        if (more := extras.frame(i)) is not None:
+            img = img + more
+        out.append(img.reshape(bake.height, bake.width, 3))
+    return out
+
+
+def time_animate_compose(bake: Bake, timeline: Timeline) -> float:
+    """Wall seconds of ``animate``'s composing of the whole day: weights, the day's exposure,
+    composing and tone mapping every frame (ACES), without the clock label and the encoder."""
+    t0 = time.perf_counter()
+    basis, w, extras = _layers(bake, timeline.suns, timeline.b)
+    samples = _samples(basis, w)
+    scales = exposure_scales(w, samples, "day", "aces", 0.0, "logavg", extras.samples())
+    gen = render_uint8(basis, w, bake.height, bake.width, scales, "aces",
+                       extra=extras.extra if extras else None)
+    try:
+        for _frame in gen:
+            pass
+    finally:
+        gen.close()
+    return time.perf_counter() - t0
+
+
+# --------------------------------------------------------------------------------------------
+# measured once, reused while the images are the same
+
+
+def _read_timings(directory: Path) -> dict | None:
+    try:
+        data = json.loads((directory / _TIMINGS).read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) and data.get("format") == _FORMAT else None
+
+
+def _write_timings(directory: Path, data: dict) -> None:
+    atomic.write_json(directory / _TIMINGS, {"format": _FORMAT, "measured": _now()} | data)
+
+
+def _now() -> str:
+    return dt.datetime.now().astimezone().isoformat(timespec="seconds")
+
+
+def _wipe(directory: Path, root: Path) -> None:
+    """Empty one of the report's own day directories (never anything outside ``root``)."""
+    directory, root = directory.resolve(), root.resolve()
+    if root not in directory.parents:  # pragma: no cover - a programming error
+        raise RuntimeError(f"refusing to remove {directory}: not under {root}")
+    shutil.rmtree(directory, ignore_errors=True)
+
+
+def _image_keys(manifest: dict) -> list[str]:
+    """Every image the bake's manifest composes (basis, escape, constant, sun)."""
+    keys = [im["key"] for im in manifest.get("images", [])]
+    sun = manifest.get("sun") or {}
+    keys += [e["key"] for e in sun.get("direct", [])]
+    keys += [e[k]["key"] for e in sun.get("indirect", []) for k in ("total", "bare") if k in e]
+    return sorted(keys)
+
+
+def _plan_counts(plan: Plan) -> dict:
+    """What the plan renders, read from the plan itself."""
+    data = plan.to_json()
+    kinds = [im["kind"] for im in data["images"]]
+    sun = data.get("sun") or {}
+    keys = len(sun.get("key_suns") or [])
+    radiosity = sum(bool(im.light.radiosity) for im in plan.images)
+    if plan.sun is not None:
+        radiosity += sum(bool(light.radiosity) for light in plan.sun.lights()[1])
+    return {"mode": data["mode"], "order": plan.order, "fit": plan.fit,
+            "images": len(kinds), "sky_images": kinds.count("sky"),
+            "overcast_images": kinds.count("overcast"), "lamps_images": kinds.count("lamps"),
+            "sun_keys": keys, "sun_direct_frames": int(sun.get("direct_frames") or 0),
+            "key_choice": sun.get("key_choice"), "radiosity_renders": int(radiosity),
+            "summary": plan.summary()}
+
+
+def _bake_day(scene: Path, options: BakeOptions, timeline: Timeline, planner: Planner,
+              runner: JobRunner | None, root: Path, log: Log) -> tuple[Plan, dict]:
+    """Plan and bake the day in ``options.out``; the measured seconds (fresh or stored)."""
+    directory = Path(options.out)
+    stored = _read_timings(directory)
+    for attempt in range(2):
+        fresh = stored is None or attempt == 1
+        if fresh:
+            _wipe(directory, root)
+        t0 = time.perf_counter()
+        plan = planner(scene, options, timeline)
+        t1 = time.perf_counter()
+        result = execute_plan(plan, runner)
+        t2 = time.perf_counter()
+        keys = _image_keys(result.manifest)
+        if not fresh and stored.get("keys") == keys and not result.timings["rendered"]:
+            return plan, stored | {"reused": True}
+        if fresh:
+            sun_t = result.timings.get("sun") or {}
+            direct = [float(s) for s in sun_t.get("direct_seconds", [])]
+            sun_records = [float(s) for s in sun_t.get("render_seconds", [])]
+            sun_wall = float(sun_t.get("wall_seconds", 0.0))
+            share = sum(direct) / sum(sun_records) if sum(sun_records) > 0 else 0.0
+            measured = {"keys": keys, "plan_seconds": t1 - t0, "bake_seconds": t2 - t1,
+                        "rendered": int(result.timings["rendered"]),
+                        "sun_pass_seconds": sun_wall,
+                        "sun_direct_frames_rendered": len(direct),
+                        "sun_direct_seconds": sun_wall * share}
+            _write_timings(directory, measured)
+            return plan, measured | {"reused": False}
+        log(f"{directory}: its images changed since they were timed; baking the day afresh")
+        stored = None
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+def _direct_renders(scene: Path, options: BakeOptions, timeline: Timeline, frames: list[int],
+                    runner: JobRunner | None, root: Path) -> tuple[list[np.ndarray], dict]:
+    """The checked frames rendered directly (exact sky + sun, colour, lamps as ``animate``),
+    and the measured wall seconds of rendering them (stored beside them)."""
+    directory = Path(options.out)
+    lights = [direct_sky_light(options, "clear", (float(timeline.azimuth[i]),
+                                                  float(timeline.elevation[i])),
+                               float(timeline.b[i]), lamps=LAMPS_GAIN > 0, with_sun=True,
+                               sky_colour=SKY_COLOUR) for i in frames]
+    stored = _read_timings(directory)
+    for attempt in range(2):
+        fresh = stored is None or attempt == 1
+        if fresh:
+            _wipe(directory, root)
+        ctx = prepare(scene, options)
+        with locked(ctx.directory):
+            keys = sorted(ctx.key(light) for light in lights)
+            t0 = time.perf_counter()
+            records, timings = ensure_images(ctx, lights, runner,
+                                             what="direct renders of the day",
+                                             frames_per_process=DIRECT_FRAMES_PER_PROCESS)
+            wall = time.perf_counter() - t0
+        images = [read_exr(ctx.directory / r["file"], what="direct render") for r in records]
+        if not fresh and stored.get("keys") == keys and not timings["rendered"]:
+            return images, stored | {"reused": True}
+        if fresh:
+            measured = {"keys": keys, "frames": len(frames), "wall_seconds": wall,
+                        "record_seconds": float(sum(r["seconds"] for r in records))}
+            _write_timings(directory, measured)
+            return images, measured | {"reused": False}
+        stored = None
+    raise AssertionError("unreachable")  # pragma: no cover
+
+
+# --------------------------------------------------------------------------------------------
+# the measurement
+
+
+def measure_day(scene: Path, options: ReportOptions, out: Path, runner: JobRunner | None,
+                log: Log) -> dict:
+    """The planned day of every order x quality, its errors and times (``report["day"]``)."""
+    timeline = report_timeline(options)
+    request = day_request(options)
+    frames = check_frames(timeline, options.check_frames)
+    planner = options.planner or default_planner
+    root = out / "days"
+    best = options.best_quality
+    directs: dict[str, list[np.ndarray]] = {}
+    direct_t: dict[str, dict] = {}
+    for quality in dict.fromkeys((best, *options.qualities)):
+        o = dataclasses.replace(quality_options(options, out, quality, 2),
+                                out=root / quality / "direct")
+        log(f"the day at {quality}: {len(frames)} checked frames rendered directly "
+            "(exact sky + sun)")
+        directs[quality], direct_t[quality] = _direct_renders(scene, o, timeline, frames,
+                                                              runner, root)
+    F = len(timeline)
+    variants = []
+    cases = []
+    for quality in options.qualities:
+        per_direct = direct_t[quality]["wall_seconds"] / max(1, len(frames))
+        for order in options.orders:
+            o = dataclasses.replace(quality_options(options, out, quality, order),
+                                    out=root / quality / f"o{order}")
+            log(f"the day at {quality}, order {order}: plan and bake as animate does")
+            plan, measured = _bake_day(scene, o, timeline, planner, runner, root, log)
+            counts = _plan_counts(plan)
+            bake = load_bake(plan.ctx.directory)
+            compose = time_animate_compose(bake, timeline)
+            comps = compose_frames_like_animate(bake, timeline, frames)
+            vcases = []
+            for n, i in enumerate(frames):
+                case = {"quality": quality, "order": order, "frame": i,
+                        "time": timeline.times[i].isoformat(timespec="seconds"),
+                        "azimuth": float(timeline.azimuth[i]),
+                        "elevation": float(timeline.elevation[i])}
+                case |= metrics_of("day", compare(comps[n], directs[quality][n]))
+                case |= metrics_of("day_vs_best", compare(comps[n], directs[best][n]))
+                case |= metrics_of("day_direct_noise", compare(directs[quality][n],
+                                                               directs[best][n]))
+                vcases.append(case)
+            cases += vcases
+            fixed = (measured["plan_seconds"] + measured["bake_seconds"]
+                     - measured["sun_direct_seconds"])
+            n_direct = max(1, measured["sun_direct_frames_rendered"])
+            sun_per_frame = measured["sun_direct_seconds"] / n_direct
+            compose_per_frame = compose / F
+            povsky_seconds = measured["plan_seconds"] + measured["bake_seconds"] + compose
+            rel = [c["day_rel_rms"] for c in vcases]
+            variant = {
+                "order": order, "quality": quality,
+                "default": (order, quality) == tuple(options.default_variant),
+                "bake_dir": str(plan.ctx.directory), **counts,
+                "frames": F, "checked_frames": len(frames),
+                "measured_at": measured.get("measured"), "timings_reused": measured["reused"],
+                "plan_seconds": measured["plan_seconds"],
+                "bake_seconds": measured["bake_seconds"],
+                "sun_pass_seconds": measured["sun_pass_seconds"],
+                "sun_direct_seconds_per_frame": sun_per_frame,
+                "compose_seconds": compose, "compose_seconds_per_frame": compose_per_frame,
+                "povsky_seconds": povsky_seconds,
+                "direct_seconds_per_frame": per_direct,
+                "direct_seconds": F * per_direct, "speedup": (F * per_direct / povsky_seconds
+                                                              if povsky_seconds > 0 else None),
+                "fixed_seconds": fixed,
+                "seconds_per_extra_frame": sun_per_frame + compose_per_frame,
+                "rel_rms": mean_finite(rel), "rel_rms_max": max(rel) if rel else None,
+                "vs_best_rel_rms": mean_finite([c["day_vs_best_rel_rms"] for c in vcases]),
+                "direct_noise_rel_rms": mean_finite([c["day_direct_noise_rel_rms"]
+                                                     for c in vcases]),
+                "extrapolated": {}}
+            for f in dict.fromkeys((*EXTRA_FRAMES, F)):
+                if f == F:
+                    continue
+                p = fixed + f * (sun_per_frame + compose_per_frame)
+                variant["extrapolated"][str(f)] = {
+                    "povsky_seconds": p, "direct_seconds": f * per_direct,
+                    "speedup": f * per_direct / p if p > 0 else None}
+            variants.append(variant)
+            log(f"the day at {quality}, order {order}: {counts['summary']}; "
+                f"{variant['povsky_seconds']:.1f} s vs {variant['direct_seconds']:.1f} s of "
+                f"direct renders ({variant['speedup']:.3g}x); error {variant['rel_rms']:.3g} "
+                f"(max {variant['rel_rms_max']:.3g})")
+            del bake
+    return {"request": {k: (v.isoformat() if isinstance(v, dt.datetime) else
+                            str(v) if isinstance(v, dt.tzinfo) else v)
+                        for k, v in request.items()},
+            "frames": F, "first": timeline.times[0].isoformat(timespec="seconds"),
+            "last": timeline.times[-1].isoformat(timespec="seconds"),
+            "checked": frames, "sky_colour": SKY_COLOUR, "lamps_gain": LAMPS_GAIN,
+            "default_variant": {"order": options.default_variant[0],
+                                "quality": options.default_variant[1]},
+            "direct": {q: {k: v for k, v in t.items() if k != "keys"}
+                       for q, t in direct_t.items()},
+            "direct_frames_per_process": DIRECT_FRAMES_PER_PROCESS,
+            "variants": variants, "cases": cases}
+
+
+def day_plot_rows(day: dict, best: str) -> list[dict]:
+    """The figure's points: each planned day (error vs the best quality's direct renders
+    against its measured seconds), the default marked, and the direct renders per quality."""
+    rows = [{"label": f"N={v['order']} {v['quality']}", "order": v["order"],
+             "quality": v["quality"], "seconds": v["povsky_seconds"],
+             "error": v["vs_best_rel_rms"], "kind": "composite", "default": v["default"]}
+            for v in day["variants"]]
+    for quality in dict.fromkeys(v["quality"] for v in day["variants"]):
+        v = next(x for x in day["variants"] if x["quality"] == quality)
+        rows.append({"label": f"direct {quality}" + (" (ref)" if quality == best else ""),
+                     "order": None, "quality": quality, "seconds": v["direct_seconds"],
+                     "error": v["direct_noise_rel_rms"] or 0.0, "kind": "direct",
+                     "default": False})
+    return rows
