@@ -562,10 +562,9 @@ def _report_planner(fit_given: bool):
 def _report_options(given: dict):
     import re
 
+    from povsky.bake.sun import DEFAULT_KEY_SPACING
     from povsky.daylight.place import resolve_place
     from povsky.daylight.sun import parse_date
-
-    from povsky.bake.sun import DEFAULT_KEY_SPACING
     from povsky.report.options import (
         DEFAULT_SUNS,
         ReportDay,
@@ -614,7 +613,8 @@ def report(scene: PathLike | None = None, *, progress: Callback | None = None,
     written as ``report.md``/``report.json`` and figures into ``out`` (default SCENE.report).
     ``settings``: orders, qualities, suns, partly_cloudy, frames, out, sun, sun_key_spacing,
     the planned day's date, lat, lon, tz, place and check_frames (the day ``animate`` would
-    run, planned, baked and timed as it does, :mod:`povsky.report.day`), and the bake settings size, fit, sky_model, jobs, lights, scene_sun, north, up,
+    run, planned, baked and timed as it does, :mod:`povsky.report.day`), and the bake settings
+    size, fit, sky_model, jobs, lights, scene_sun, north, up,
     library_paths, scheduler, shared_fs.  Returns the report's data."""
     from povsky.report.run import run_report
 

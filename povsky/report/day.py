@@ -240,7 +240,7 @@ def _bake_day(scene: Path, options: BakeOptions, timeline: Timeline, planner: Pl
         t2 = time.perf_counter()
         keys = _image_keys(result.manifest)
         if not fresh and stored.get("keys") == keys and not result.timings["rendered"]:
-            return plan, stored | {"reused": True}
+            return plan, stored | {"reused": True, "rendered_now": 0}
         if fresh:
             sun_t = result.timings.get("sun") or {}
             direct = [float(s) for s in sun_t.get("direct_seconds", [])]
@@ -253,7 +253,8 @@ def _bake_day(scene: Path, options: BakeOptions, timeline: Timeline, planner: Pl
                         "sun_direct_frames_rendered": len(direct),
                         "sun_direct_seconds": sun_wall * share}
             _write_timings(directory, measured)
-            return plan, measured | {"reused": False}
+            return plan, measured | {"reused": False,
+                                     "rendered_now": int(result.timings["rendered"])}
         log(f"{directory}: its images changed since they were timed; baking the day afresh")
         stored = None
     raise AssertionError("unreachable")  # pragma: no cover
@@ -283,12 +284,13 @@ def _direct_renders(scene: Path, options: BakeOptions, timeline: Timeline, frame
             wall = time.perf_counter() - t0
         images = [read_exr(ctx.directory / r["file"], what="direct render") for r in records]
         if not fresh and stored.get("keys") == keys and not timings["rendered"]:
-            return images, stored | {"reused": True}
+            return images, stored | {"reused": True, "rendered_now": 0}
         if fresh:
             measured = {"keys": keys, "frames": len(frames), "wall_seconds": wall,
                         "record_seconds": float(sum(r["seconds"] for r in records))}
             _write_timings(directory, measured)
-            return images, measured | {"reused": False}
+            return images, measured | {"reused": False,
+                                       "rendered_now": int(timings["rendered"])}
         stored = None
     raise AssertionError("unreachable")  # pragma: no cover
 
@@ -354,6 +356,7 @@ def measure_day(scene: Path, options: ReportOptions, out: Path, runner: JobRunne
                 "bake_dir": str(plan.ctx.directory), **counts,
                 "frames": F, "checked_frames": len(frames),
                 "measured_at": measured.get("measured"), "timings_reused": measured["reused"],
+                "rendered_now": measured["rendered_now"],
                 "plan_seconds": measured["plan_seconds"],
                 "bake_seconds": measured["bake_seconds"],
                 "sun_pass_seconds": measured["sun_pass_seconds"],
@@ -394,7 +397,9 @@ def measure_day(scene: Path, options: ReportOptions, out: Path, runner: JobRunne
             "direct": {q: {k: v for k, v in t.items() if k != "keys"}
                        for q, t in direct_t.items()},
             "direct_frames_per_process": DIRECT_FRAMES_PER_PROCESS,
-            "variants": variants, "cases": cases}
+            "variants": variants, "cases": cases,
+            "rendered_now": (sum(v["rendered_now"] for v in variants)
+                             + sum(t["rendered_now"] for t in direct_t.values()))}
 
 
 def day_plot_rows(day: dict, best: str) -> list[dict]:

@@ -447,6 +447,9 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
         report["sun_noise_cases"] = sun_noise
         report["renders"]["sun"] = sun_renders
         report["day"] = day
+        report["renders"]["day"] = day["rendered_now"]
+        rendered_total += day["rendered_now"]
+        report["renders"]["rendered_total"] = rendered_total
     report = json_ready(report)
     atomic.write_json(out / "report.json", report)
     write_csv(out / "report.csv", report["rows"])

@@ -80,7 +80,8 @@ def tiny_report(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("report")
     scene = tmp / "open.pov"
     scene.write_text(OPEN_SCENE)
-    options = ReportOptions(orders=(1, 2), qualities=("draft",), suns=SUNS,
+    options = ReportOptions(orders=(1, 2), qualities=("draft",), suns=SUNS, frames=6,
+                            check_frames=2,
                             base=BakeOptions(size=TINY, quality=get_quality("draft"), quiet=True))
     first = run_report(scene, options)
     return scene, options, first
@@ -127,7 +128,7 @@ def test_report_writes_every_file_and_field(tiny_report):
     assert float(rows[0]["linearity_rel_rms"]) == pytest.approx(o1["linearity_rel_rms"])
     text = (out / "report.md").read_text()
     assert text == format_report_md(report)
-    assert "linearity" in text and "48-frame speed-up" in text and "v0" in text
+    assert "linearity" in text and "6-frame speed-up" in text and "v0" in text
     assert "2 CPUs" in text or f"{report['machine']['cpu_count']} CPUs" in text
 
 
@@ -231,7 +232,8 @@ def test_cli_report_and_stability(tiny_report, tmp_path):
     scene, _, report = tiny_report
     runner = CliRunner()
     result = runner.invoke(main, ["report", str(scene), "--size", "32x24", "--orders", "1,2",
-                                  "--qualities", "draft", "--suns", "135,4;250,65", "--quiet"])
+                                  "--qualities", "draft", "--suns", "135,4;250,65", "--frames",
+                                  "6", "--check-frames", "2", "--quiet"])
     assert result.exit_code == 0, result.output
     again = json.loads((Path(report["out"]) / "report.json").read_text())
     assert again["renders"]["rendered_total"] == 0

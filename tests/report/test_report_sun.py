@@ -33,7 +33,7 @@ SUN = (200.0, 35.0)  # south-south-west: the beam falls through the south window
 def _options(out: Path, **kw) -> ReportOptions:
     return ReportOptions(orders=(1,), qualities=("draft",), suns=(SUN,), out=out,
                          base=BakeOptions(size=SIZE, quality=get_quality("draft"), quiet=True),
-                         **kw)
+                         frames=6, check_frames=2, **kw)
 
 
 def _sun_keys(report: dict) -> list[str]:
@@ -97,8 +97,8 @@ def test_sun_rows_exist_with_plausible_values(sun_report):
     assert row["sun_total_rel_rms"] == pytest.approx(row["sun_same_quality_rel_rms"])
     # D at the sun, T and B at two keys and at the sun
     assert row["sun_renders"] == 7 and row["sun_render_seconds"] > 0
-    assert row["sun_direct_seconds_per_frame"] > 0 and row["sun_day_keys"] >= 2
-    assert row["sun_day_povsky_seconds"] > row["day_povsky_seconds"]
+    assert row["sun_direct_seconds_per_frame"] > 0
+    assert not any(k.startswith("sun_day") for k in row)  # the day is the planned day's
     assert report["sun"]["key_spacing_deg"] == 15.0
     # one case per sky with a beam; the overcast sky (b = 0) has none
     assert sorted(c["b"] for c in report["sun_cases"]) == [0.5, 1.0]
@@ -169,6 +169,11 @@ def test_second_run_renders_nothing(sun_report):
     for key in ("sun_interp_rel_rms", "sun_linearity_rel_rms", "sun_total_rel_rms",
                 "sun_render_seconds", "sun_direct_seconds_per_frame"):
         assert again["rows"][0][key] == first["rows"][0][key], key
+    # the planned day's measured seconds are reused with its images
+    for v, w in zip(again["day"]["variants"], first["day"]["variants"], strict=True):
+        assert v["timings_reused"] and not w["timings_reused"]
+        for key in ("plan_seconds", "bake_seconds", "direct_seconds", "rel_rms"):
+            assert v[key] == w[key], key
 
 
 @pytest.mark.povray
@@ -197,7 +202,7 @@ def test_cli_sun_key_spacing(sun_report):
     result = CliRunner().invoke(main, [
         "report", str(INTERIOR), "--size", "48x36", "--orders", "1", "--qualities", "draft",
         "--suns", f"{SUN[0]:g},{SUN[1]:g}", "--sun-key-spacing", "90", "--out", str(out),
-        "--quiet"])
+        "--frames", "6", "--check-frames", "2", "--quiet"])
     assert result.exit_code == 0, result.output
     report = json.loads((out / "report.json").read_text())
     assert report["sun"]["key_spacing_deg"] == 90.0
