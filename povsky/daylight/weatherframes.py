@@ -1,0 +1,173 @@
+"""Per-frame weather: each frame's sun, DNI, DHI and Perez sky from a weather file.
+
+:func:`weather_frames` maps a request's :class:`~povsky.daylight.timeline.Timeline` (its
+frame times and sun positions) onto a :class:`~povsky.daylight.weather.Weather` file's
+records by the file's hour labelling (:mod:`povsky.daylight.weather`: hour ending, local
+standard time, linear between the hours' centres) and gives per frame the sun vector, the
+interpolated DNI/DHI/GHI (W/m^2), the Perez all-weather sky
+(:class:`~povsky.sky.perez.PerezSky`: coefficients, the CIE form, the absolute scale in
+kcd/m^2), the beam's direct normal illuminance (klux) and the file lines it came from.
+:func:`weather_timeline` builds the timeline from the file's site (latitude, longitude,
+elevation, its standard-time zone unless ``tz`` is given) first.
+
+Night: a frame whose sun is at or below the horizon (apparent elevation <= 0) has no sun and
+no sky, whatever the file says (the Perez model is defined for a sun above the horizon;
+gendaylit prints a black sky there too); such frames exist only with ``keep_night``.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import os
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from povsky.daylight.timeline import Timeline, build_timeline
+from povsky.daylight.weather import Weather, read_weather
+from povsky.errors import PovskyError
+from povsky.sky.perez import PerezSky, perez_sky
+
+__all__ = ["WeatherFrame", "WeatherFrames", "weather_frames", "weather_timeline"]
+
+
+@dataclass(frozen=True)
+class WeatherFrame:
+    """One frame's weather: time (as the timeline shows it), its standard time in the file,
+    the math-frame sun vector and elevation (deg), irradiances (W/m^2), dew point (deg C or
+    NaN), the Perez sky, and the file lines of the records used."""
+
+    index: int
+    time: dt.datetime
+    standard_time: dt.datetime
+    sun: np.ndarray
+    elevation: float
+    dni: float
+    dhi: float
+    ghi: float
+    dew_point: float
+    sky: PerezSky
+    lines: tuple[int, ...]
+
+    @property
+    def has_sun(self) -> bool:
+        """False: no sun pass for this frame (DNI = 0 or the sun down)."""
+        return self.sky.sun
+
+    @property
+    def beam_illuminance(self) -> float:
+        """Direct normal illuminance of the beam, klux (0 without sun)."""
+        return self.sky.beam_illuminance
+
+    def source(self, path: os.PathLike | str) -> str:
+        """``FILE:LINE`` or ``FILE:LINE,LINE`` of the records this frame used."""
+        return f"{path}:" + ",".join(str(n) for n in self.lines)
+
+
+@dataclass
+class WeatherFrames:
+    """The per-frame weather of a timeline (``frames[i]`` is the timeline's frame i)."""
+
+    weather: Weather
+    timeline: Timeline
+    frames: list[WeatherFrame]
+    notes: list[str] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def __iter__(self) -> Iterator[WeatherFrame]:
+        return iter(self.frames)
+
+    def __getitem__(self, i: int) -> WeatherFrame:
+        return self.frames[i]
+
+    @property
+    def dni(self) -> np.ndarray:
+        return np.array([f.dni for f in self.frames])
+
+    @property
+    def dhi(self) -> np.ndarray:
+        return np.array([f.dhi for f in self.frames])
+
+    @property
+    def coefficients(self) -> np.ndarray:
+        """(F, 5) Perez a, b, c, d, e (clamped) per frame."""
+        return np.array([f.sky.coefficients for f in self.frames]).reshape(-1, 5)
+
+    @property
+    def zenith_luminance(self) -> np.ndarray:
+        """(F,) the sky's zenith luminance, kcd/m^2 (0: no sky)."""
+        return np.array([f.sky.zenith_luminance for f in self.frames])
+
+    @property
+    def beam_illuminance(self) -> np.ndarray:
+        """(F,) the beam's direct normal illuminance, klux (0: no sun)."""
+        return np.array([f.sky.beam_illuminance for f in self.frames])
+
+    @property
+    def has_sun(self) -> np.ndarray:
+        return np.array([f.sky.sun for f in self.frames], dtype=bool)
+
+
+def weather_frames(timeline: Timeline, weather: Weather) -> WeatherFrames:
+    """The per-frame weather of ``timeline`` from ``weather`` (see the module docstring).
+
+    A frame that needs a missing or invalid record, or lies outside the file, is a
+    :class:`PovskyError` naming the file and line.
+    """
+    sample = weather.at(timeline.times)
+    frames = []
+    notes = list(weather.notes)
+    for i, t in enumerate(timeline.times):
+        el = float(timeline.elevation[i])
+        std = sample.standard_times[i]
+        dew = float(sample.dew_point[i])
+        dni, dhi = float(sample.dni[i]), float(sample.dhi[i])
+        if el <= 0.0:
+            dni_use, dhi_use = 0.0, 0.0  # night: no sun and no sky (module docstring)
+        else:
+            dni_use, dhi_use = dni, dhi
+        sky = perez_sky(dni_use, dhi_use, 90.0 - el, std.timetuple().tm_yday,
+                        None if not np.isfinite(dew) else dew)
+        frames.append(WeatherFrame(
+            index=i, time=t, standard_time=std, sun=timeline.suns[i].copy(), elevation=el,
+            dni=dni, dhi=dhi, ghi=float(sample.ghi[i]), dew_point=dew, sky=sky,
+            lines=sample.lines[i]))
+    clamped = [f for f in frames if f.sky.clamps]
+    if clamped:
+        kinds = sorted({c for f in clamped for c in f.sky.clamps})
+        notes.append(f"Perez sky clamps at {len(clamped)} of {len(frames)} frames: "
+                     + "; ".join(kinds) + " (docs/weather.md)")
+    return WeatherFrames(weather=weather, timeline=timeline, frames=frames, notes=notes)
+
+
+def weather_timeline(
+    weather: Weather | str | os.PathLike,
+    date: str | dt.date,
+    start=None,
+    end=None,
+    step_minutes: float = 60.0,
+    keep_night: bool = False,
+    *,
+    tz: str | dt.tzinfo | None = None,
+    lat: float | None = None,
+    lon: float | None = None,
+    place: str | None = None,
+) -> WeatherFrames:
+    """The timeline of ``date`` at the weather file's site, and its per-frame weather.
+
+    The place is the file's (latitude, longitude, elevation; the clock its standard time)
+    unless ``lat``/``lon``/``tz`` are given; ``start``/``end``/``step_minutes``/
+    ``keep_night`` as in :func:`~povsky.daylight.timeline.build_timeline`.
+    """
+    w = weather if isinstance(weather, Weather) else read_weather(weather)
+    if (lat is None) != (lon is None):
+        raise PovskyError("weather: give both lat and lon (or neither, for the file's site)")
+    site = w.site
+    timeline = build_timeline(
+        date, site.latitude if lat is None else lat, site.longitude if lon is None else lon,
+        site.tz if tz is None else tz, start, end, step_minutes, 1.0, keep_night,
+        place=place or site.name, altitude=site.elevation)
+    return weather_frames(timeline, w)
