@@ -161,8 +161,8 @@ def air_mass(zenith_deg) -> np.ndarray:
     """Relative optical air mass, Kasten & Young (1989) eq. (3), dimensionless.
 
     ``m = 1 / (cos Z + 0.50572 (96.07995 - Z)^-1.6364)``, ``Z`` the apparent zenith angle in
-    degrees.  Defined up to Z = 96.07995 deg (m ~ 2.5e2 at 90 deg... 0 < m); zenith angles are
-    clipped into [0, 90] (povsky uses the model only for a sun above the horizon).
+    degrees (m = 37.9 at 90 deg).  Zenith angles are clipped into [0, 90] (povsky uses the
+    model only for a sun above the horizon).
     """
     z = np.clip(_arr(zenith_deg), 0.0, 90.0)
     return 1.0 / (np.cos(np.radians(z)) + 0.50572 * (96.07995 - z) ** -1.6364)
@@ -326,32 +326,39 @@ def _rule(n: int, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
 def horizontal_integral(coeffs, zenith_rad, n: int = 48) -> np.ndarray:
     """``I = integral over the upper hemisphere of lv(u) u_z d omega`` (sr), per frame (...).
 
-    Product Gauss-Legendre rule in ``u_z`` (two panels split at the sun's ``cos Z``) and in
-    the azimuth from the sun over [0, pi] (the sky is symmetric about the sun's vertical;
-    two panels split at pi/8), so the kink of ``exp(d gamma)`` at the sun lies on panel
-    corners: ``n`` = 48 points per panel side agree with 4x finer rules to ~1e-9 (tests).
+    In coordinates centred on the sun: ``gamma`` (angle from the sun) and ``psi`` (azimuth
+    about the sun, from the sun's vertical), where ``lv`` is smooth (the kink of
+    ``exp(d gamma)`` at the sun is no kink in ``gamma``).  The horizon is the exact limit
+    ``|psi| < arccos(-cot Z cot gamma)``; Gauss-Legendre rules of ``n`` points in ``psi``
+    and in ``gamma`` on the panels split where the horizon starts and stops cutting the
+    circles (``gamma = 90 deg -+ Z``).  ``n`` = 48 agrees with an adaptive quadrature to
+    ~1e-8 (tests) for any sun from the zenith to the horizon.
     """
     co = _arr(coeffs)
     z = np.broadcast_to(_arr(zenith_rad), co.shape[:-1])
     flat_co = co.reshape(-1, 5)
     flat_z = z.reshape(-1)
     out = np.empty(flat_z.shape[0])
-    phi_a, wphi_a = _rule(n, 0.0, np.pi / 8)
-    phi_b, wphi_b = _rule(n, np.pi / 8, np.pi)
-    phi = np.concatenate([phi_a, phi_b])
-    wphi = 2.0 * np.concatenate([wphi_a, wphi_b])  # both halves of the azimuth
-    cos_phi = np.cos(phi)
+    x, w = np.polynomial.legendre.leggauss(n)
+    t, wt = 0.5 * (x + 1.0), 0.5 * w
     for i, (cf, zs) in enumerate(zip(flat_co, flat_z, strict=True)):
-        mu_s = float(np.clip(np.cos(zs), 0.0, 1.0))
-        parts = [_rule(n, 0.0, mu_s), _rule(n, mu_s, 1.0)] if 0 < mu_s < 1 else [
-            _rule(2 * n, 0.0, 1.0)]
-        mu = np.concatenate([p[0] for p in parts])
-        wmu = np.concatenate([p[1] for p in parts])
-        s_s = np.sqrt(max(0.0, 1.0 - mu_s * mu_s))
-        r = np.sqrt(np.clip(1.0 - mu * mu, 0.0, 1.0))
-        cos_g = np.clip(mu[:, None] * mu_s + r[:, None] * s_s * cos_phi[None, :], -1.0, 1.0)
-        lv = relative_luminance(mu[:, None], np.arccos(cos_g), cf)
-        out[i] = float(np.sum(lv * (mu * wmu)[:, None] * wphi[None, :]))
+        zs = float(np.clip(zs, 0.0, np.pi / 2))
+        cz, sz = np.cos(zs), np.sin(zs)
+        edges = sorted({0.0, np.pi / 2 - zs, np.pi / 2 + zs, np.pi})
+        panels = [_rule(n, a, b) for a, b in zip(edges[:-1], edges[1:], strict=False)
+                  if b - a > 1e-12]
+        g = np.concatenate([p[0] for p in panels])
+        wg = np.concatenate([p[1] for p in panels])
+        sg, cg = np.sin(g), np.cos(g)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lim = np.where(sz * sg > 1e-15, -cz * cg / (sz * sg),
+                           np.where(cz * cg > 0, -2.0, 2.0))
+        psi_max = np.arccos(np.clip(lim, -1.0, 1.0))  # pi: the whole circle is above
+        psi = psi_max[:, None] * t[None, :]
+        mu = cz * cg[:, None] + sz * sg[:, None] * np.cos(psi)
+        lv = relative_luminance(mu, g[:, None], cf)
+        weights = (wg * sg * psi_max)[:, None] * wt[None, :]
+        out[i] = 2.0 * float(np.sum(lv * np.maximum(mu, 0.0) * weights))
     return out.reshape(z.shape)
 
 
