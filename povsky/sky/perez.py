@@ -52,7 +52,8 @@ Clamps (documented in docs/weather.md; each is reported by :attr:`PerezSky.clamp
   clipped values too (``ln Delta`` diverges as Delta -> 0).
 * ``b >= 0`` makes the gradation blow up at the horizon (negative or infinite luminance);
   gendaylit then prints a black "error sky".  povsky keeps the frame and clips
-  ``b <= B_MAX`` (-0.01): a flat gradation that still tends to 1 at the horizon.
+  ``b <= B_MAX`` (-0.05; the largest b over the daylight hours of pvlib's two TMY3 years
+  is -0.046): a steep gradation that still tends to 1 at the horizon.
 * A gradation that goes negative at the zenith (``1 + a exp(b) < 0``) has ``a`` raised to
   ``-exp(-b)`` (gradation 0 at the zenith, positive below).
 * An indicatrix ``1 + c exp(d gamma) + e cos^2 gamma`` that goes negative somewhere on
@@ -103,7 +104,7 @@ EPSILON_BINS = (1.065, 1.230, 1.500, 1.950, 2.800, 4.500, 6.200)
 EPSILON_MAX = 12.0
 DELTA_RANGE = (0.01, 0.6)
 #: Largest gradation coefficient b kept (see the module's clamps).
-B_MAX = -0.01
+B_MAX = -0.05
 #: Smallest e of the indicatrix kept (see the module's clamps).
 E_MIN = -0.9
 #: Solar constant W/m^2 (the value gendaylit uses with Spencer's correction).
@@ -323,7 +324,7 @@ def _rule(n: int, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
     return lo + (hi - lo) * 0.5 * (x + 1.0), (hi - lo) * 0.5 * w
 
 
-def horizontal_integral(coeffs, zenith_rad, n: int = 48) -> np.ndarray:
+def horizontal_integral(coeffs, zenith_rad, n: int = 64) -> np.ndarray:
     """``I = integral over the upper hemisphere of lv(u) u_z d omega`` (sr), per frame (...).
 
     In coordinates centred on the sun: ``gamma`` (angle from the sun) and ``psi`` (azimuth
@@ -331,8 +332,9 @@ def horizontal_integral(coeffs, zenith_rad, n: int = 48) -> np.ndarray:
     ``exp(d gamma)`` at the sun is no kink in ``gamma``).  The horizon is the exact limit
     ``|psi| < arccos(-cot Z cot gamma)``; Gauss-Legendre rules of ``n`` points in ``psi``
     and in ``gamma`` on the panels split where the horizon starts and stops cutting the
-    circles (``gamma = 90 deg -+ Z``).  ``n`` = 48 agrees with an adaptive quadrature to
-    ~1e-8 (tests) for any sun from the zenith to the horizon.
+    circles (``gamma = 90 deg -+ Z``).  ``n`` = 64 agrees with an adaptive quadrature to
+    ~1e-8 relative (tests) for any sun from the zenith to the horizon, also with the
+    horizon layer of a clipped ``b`` (``B_MAX``).
     """
     co = _arr(coeffs)
     z = np.broadcast_to(_arr(zenith_rad), co.shape[:-1])
@@ -350,7 +352,7 @@ def horizontal_integral(coeffs, zenith_rad, n: int = 48) -> np.ndarray:
         g = np.concatenate([p[0] for p in panels])
         wg = np.concatenate([p[1] for p in panels])
         sg, cg = np.sin(g), np.cos(g)
-        with np.errstate(divide="ignore", invalid="ignore"):
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             lim = np.where(sz * sg > 1e-15, -cz * cg / (sz * sg),
                            np.where(cz * cg > 0, -2.0, 2.0))
         psi_max = np.arccos(np.clip(lim, -1.0, 1.0))  # pi: the whole circle is above
