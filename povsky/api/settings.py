@@ -10,6 +10,7 @@ and :class:`~povsky.daylight.timeline.Timeline`.
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import os
 from collections.abc import Iterable, Mapping
@@ -22,7 +23,7 @@ from povsky.errors import ParameterError, PovskyError, check
 #: When and where: the request's day (defaults: today, Philadelphia, sunrise to sunset).
 DAY: dict[str, Any] = {"date": None, "lat": None, "lon": None, "tz": None, "start": None,
                        "end": None, "step": 15.0, "cloudiness": 1.0, "keep_night": False,
-                       "place": None}
+                       "place": None, "weather": None}
 #: How the basis images are rendered (``povsky bake --help``).
 BAKE: dict[str, Any] = {"size": "320x240", "quality": "draft", "radiosity": None,
                         "supersample": None, "order": 2, "directions": None,
@@ -183,10 +184,68 @@ def day_timeline(*, start_option: str = "--start", end_option: str = "--end", **
     lon = None if d["lon"] is None else finite("lon", d["lon"])
     step = finite("step", d["step"])
     b = cloudiness_value(d["cloudiness"])
-    return request_timeline(d["date"], lat, lon, d["tz"], d["start"], d["end"], step, b,
-                            bool(d["keep_night"]), d["place"],
-                            say=lambda note: _progress.message(f"povsky: note: {note}"),
-                            start_option=start_option, end_option=end_option)
+    tz, place, weather = d["tz"], d["place"], None
+    if d["weather"] is not None:  # the file's site and standard time fill what is not given
+        weather = read_weather_file(d["weather"])
+        site = weather.site
+        if lat is None and lon is None:
+            lat, lon = site.latitude, site.longitude
+            place = place if place is not None else site.name
+        if tz is None:
+            tz = site.tz
+        _progress.message(f"povsky: note: --weather: {weather.describe()}; the place and "
+                          "clock are the file's unless --lat/--lon/--tz are given")
+    timeline = request_timeline(d["date"], lat, lon, tz, d["start"], d["end"], step, b,
+                                bool(d["keep_night"]), place,
+                                say=lambda note: _progress.message(f"povsky: note: {note}"),
+                                start_option=start_option, end_option=end_option)
+    if weather is not None:
+        try:
+            weather.at(timeline.times)  # every record a frame needs exists and is valid
+        except PovskyError as exc:
+            raise ParameterError("weather", str(exc).removeprefix("weather: ")) from None
+    return timeline
+
+
+def read_weather_file(path: str | os.PathLike):
+    """The :class:`~povsky.daylight.weather.Weather` of ``weather`` (an EPW, TMY3 or TMY2
+    file), read once per file version; any problem is a ParameterError naming ``weather``."""
+    check("weather", bool(str(path).strip()), "an EPW, TMY3 or TMY2 file")
+    p = Path(path)
+    try:
+        st = p.stat()
+    except OSError as exc:
+        raise ParameterError("weather", f"cannot read {p}: {exc.strerror or exc}; give an "
+                             "EPW, TMY3 or TMY2 weather file") from None
+    check("weather", not p.is_dir(), "an EPW, TMY3 or TMY2 file, not a folder", str(p))
+    try:
+        return _read_weather(str(p.resolve()), st.st_mtime_ns, st.st_size)
+    except PovskyError as exc:
+        raise ParameterError("weather", str(exc).removeprefix("weather: ")) from None
+
+
+@functools.lru_cache(maxsize=4)
+def _read_weather(path: str, _mtime_ns: int, _size: int):
+    from povsky.daylight.weather import read_weather
+
+    return read_weather(path)
+
+
+def day_weather(timeline, weather: str | os.PathLike | None):
+    """The per-frame weather (:class:`~povsky.daylight.weatherframes.WeatherFrames`: sun,
+    DNI, DHI, Perez sky, beam illuminance, file lines) of a :func:`day_timeline` built with
+    ``weather``; ``None`` without a weather file."""
+    if weather is None:
+        return None
+    from povsky.daylight.weatherframes import weather_frames
+    from povsky.sky.perez import perez_sky
+
+    try:
+        return weather_frames(timeline, read_weather_file(weather), perez_sky)
+    except ParameterError:
+        raise
+    except PovskyError as exc:
+        raise ParameterError("weather", str(exc).removeprefix("weather: ")) from None
 
 
 def parse_sun(value: str | tuple[float, float]) -> tuple[float, float]:

@@ -213,6 +213,11 @@ def day_options(func):
         click.option("--keep-night", is_flag=True,
                      help="Keep frames with the sun below the horizon (dark)."),
         click.option("--place", default=None, help="Place name for the clock label."),
+        click.option("--weather", default=None, metavar="FILE",
+                     help="EnergyPlus EPW or TMY3/TMY2 weather file: hourly DNI/DHI for the "
+                          "Perez all-weather sky of each frame; its site and standard time "
+                          "are the place and clock unless --lat/--lon/--tz are given "
+                          "(docs/weather.md)."),
     ]
     return functools.reduce(lambda f, option: option(f), reversed(options), func)
 

@@ -10,6 +10,10 @@ kcd/m^2), the beam's direct normal illuminance (klux) and the file lines it came
 :func:`weather_timeline` builds the timeline from the file's site (latitude, longitude,
 elevation, its standard-time zone unless ``tz`` is given) first.
 
+The sky model is passed in (``sky_model``, :func:`povsky.sky.perez.perez_sky` from the
+library, :func:`povsky.api.settings.day_weather`): the daylight stage does not import the sky
+stage (``tests/test_layout.py``).  Without one, frames carry the weather only (``sky`` None).
+
 Night: a frame whose sun is at or below the horizon (apparent elevation <= 0) has no sun and
 no sky, whatever the file says (the Perez model is defined for a sun above the horizon;
 gendaylit prints a black sky there too); such frames exist only with ``keep_night``.
@@ -19,15 +23,20 @@ from __future__ import annotations
 
 import datetime as dt
 import os
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 from povsky.daylight.timeline import Timeline, build_timeline
 from povsky.daylight.weather import Weather, read_weather
 from povsky.errors import PovskyError
-from povsky.sky.perez import PerezSky, perez_sky
+
+#: ``sky_model(dni, dhi, zenith_deg, day_of_year, dew_point_c_or_None)`` -> a sky object with
+#: ``sun``, ``sky``, ``beam_illuminance``, ``zenith_luminance``, ``coefficients`` and
+#: ``clamps`` (:class:`povsky.sky.perez.PerezSky`).
+SkyModel = Callable[[float, float, float, int, float | None], Any]
 
 __all__ = ["WeatherFrame", "WeatherFrames", "weather_frames", "weather_timeline"]
 
@@ -35,8 +44,10 @@ __all__ = ["WeatherFrame", "WeatherFrames", "weather_frames", "weather_timeline"
 @dataclass(frozen=True)
 class WeatherFrame:
     """One frame's weather: time (as the timeline shows it), its standard time in the file,
-    the math-frame sun vector and elevation (deg), irradiances (W/m^2), dew point (deg C or
-    NaN), the Perez sky, and the file lines of the records used."""
+    the math-frame sun vector and elevation (deg), irradiances (W/m^2; as interpolated from
+    the file, also at night), dew point (deg C or NaN), the sky (a
+    :class:`~povsky.sky.perez.PerezSky`, or None without a sky model), and the file lines of
+    the records used.  ``night``: the sun at or below the horizon (no sun, no sky)."""
 
     index: int
     time: dt.datetime
@@ -47,18 +58,20 @@ class WeatherFrame:
     dhi: float
     ghi: float
     dew_point: float
-    sky: PerezSky
+    day_of_year: int
+    night: bool
     lines: tuple[int, ...]
+    sky: Any = None
 
     @property
     def has_sun(self) -> bool:
         """False: no sun pass for this frame (DNI = 0 or the sun down)."""
-        return self.sky.sun
+        return self.sky.sun if self.sky is not None else (not self.night and self.dni > 0)
 
     @property
     def beam_illuminance(self) -> float:
-        """Direct normal illuminance of the beam, klux (0 without sun)."""
-        return self.sky.beam_illuminance
+        """Direct normal illuminance of the beam, klux (0 without sun; needs the sky)."""
+        return float(self.sky.beam_illuminance) if self.sky is not None else 0.0
 
     def source(self, path: os.PathLike | str) -> str:
         """``FILE:LINE`` or ``FILE:LINE,LINE`` of the records this frame used."""
@@ -93,26 +106,28 @@ class WeatherFrames:
 
     @property
     def coefficients(self) -> np.ndarray:
-        """(F, 5) Perez a, b, c, d, e (clamped) per frame."""
+        """(F, 5) Perez a, b, c, d, e (clamped) per frame (needs the sky model)."""
         return np.array([f.sky.coefficients for f in self.frames]).reshape(-1, 5)
 
     @property
     def zenith_luminance(self) -> np.ndarray:
-        """(F,) the sky's zenith luminance, kcd/m^2 (0: no sky)."""
+        """(F,) the sky's zenith luminance, kcd/m^2 (0: no sky; needs the sky model)."""
         return np.array([f.sky.zenith_luminance for f in self.frames])
 
     @property
     def beam_illuminance(self) -> np.ndarray:
         """(F,) the beam's direct normal illuminance, klux (0: no sun)."""
-        return np.array([f.sky.beam_illuminance for f in self.frames])
+        return np.array([f.beam_illuminance for f in self.frames])
 
     @property
     def has_sun(self) -> np.ndarray:
-        return np.array([f.sky.sun for f in self.frames], dtype=bool)
+        return np.array([f.has_sun for f in self.frames], dtype=bool)
 
 
-def weather_frames(timeline: Timeline, weather: Weather) -> WeatherFrames:
-    """The per-frame weather of ``timeline`` from ``weather`` (see the module docstring).
+def weather_frames(timeline: Timeline, weather: Weather,
+                   sky_model: SkyModel | None = None) -> WeatherFrames:
+    """The per-frame weather of ``timeline`` from ``weather`` and, with ``sky_model``, each
+    frame's sky from its DNI, DHI (0 at night), sun zenith, day and dew point.
 
     A frame that needs a missing or invalid record, or lies outside the file, is a
     :class:`PovskyError` naming the file and line.
@@ -125,17 +140,17 @@ def weather_frames(timeline: Timeline, weather: Weather) -> WeatherFrames:
         std = sample.standard_times[i]
         dew = float(sample.dew_point[i])
         dni, dhi = float(sample.dni[i]), float(sample.dhi[i])
-        if el <= 0.0:
-            dni_use, dhi_use = 0.0, 0.0  # night: no sun and no sky (module docstring)
-        else:
-            dni_use, dhi_use = dni, dhi
-        sky = perez_sky(dni_use, dhi_use, 90.0 - el, std.timetuple().tm_yday,
-                        None if not np.isfinite(dew) else dew)
+        night = el <= 0.0  # no sun and no sky (module docstring)
+        doy = std.timetuple().tm_yday
+        sky = None
+        if sky_model is not None:
+            sky = sky_model(0.0 if night else dni, 0.0 if night else dhi, 90.0 - el, doy,
+                            None if not np.isfinite(dew) else dew)
         frames.append(WeatherFrame(
             index=i, time=t, standard_time=std, sun=timeline.suns[i].copy(), elevation=el,
-            dni=dni, dhi=dhi, ghi=float(sample.ghi[i]), dew_point=dew, sky=sky,
-            lines=sample.lines[i]))
-    clamped = [f for f in frames if f.sky.clamps]
+            dni=dni, dhi=dhi, ghi=float(sample.ghi[i]), dew_point=dew, day_of_year=doy,
+            night=night, lines=sample.lines[i], sky=sky))
+    clamped = [f for f in frames if f.sky is not None and f.sky.clamps]
     if clamped:
         kinds = sorted({c for f in clamped for c in f.sky.clamps})
         notes.append(f"Perez sky clamps at {len(clamped)} of {len(frames)} frames: "
@@ -155,6 +170,7 @@ def weather_timeline(
     lat: float | None = None,
     lon: float | None = None,
     place: str | None = None,
+    sky_model: SkyModel | None = None,
 ) -> WeatherFrames:
     """The timeline of ``date`` at the weather file's site, and its per-frame weather.
 
@@ -170,4 +186,4 @@ def weather_timeline(
         date, site.latitude if lat is None else lat, site.longitude if lon is None else lon,
         site.tz if tz is None else tz, start, end, step_minutes, 1.0, keep_night,
         place=place or site.name, altitude=site.elevation)
-    return weather_frames(timeline, w)
+    return weather_frames(timeline, w, sky_model)

@@ -15,6 +15,7 @@ from povsky.daylight.timeline import build_timeline
 from povsky.daylight.weather import read_weather
 from povsky.daylight.weatherframes import weather_frames, weather_timeline
 from povsky.errors import PovskyError
+from povsky.sky.perez import perez_sky
 
 TMY3 = Path(pvlib.__file__).parent / "data" / "723170TYA.CSV"
 
@@ -29,7 +30,7 @@ def _day(tmp_path: Path, dni_at=None, dhi_at=None) -> Path:
 
 def test_the_file_gives_the_place_and_the_clock(tmp_path):
     wf = weather_timeline(_day(tmp_path), "2026-06-21", start="08:00", end="16:00",
-                          step_minutes=60)
+                          step_minutes=60, sky_model=perez_sky)
     tl = wf.timeline
     assert (tl.latitude, tl.longitude) == (40.0, -75.0) and tl.place == "Testville"
     assert tl.times[0].utcoffset() == dt.timedelta(hours=-5)  # the file's standard time
@@ -43,7 +44,7 @@ def test_the_file_gives_the_place_and_the_clock(tmp_path):
 def test_dst_clock_uses_standard_time_records(tmp_path):
     path = _day(tmp_path, dni_at={13: 111.0, 14: 222.0})
     wf = weather_timeline(path, "2026-06-21", start="13:30", end="13:30",
-                          tz="America/New_York")
+                          tz="America/New_York", sky_model=perez_sky)
     f = wf[0]
     assert f.time.utcoffset() == dt.timedelta(hours=-4)  # EDT on the clock
     assert f.standard_time == dt.datetime(2026, 6, 21, 12, 30, tzinfo=EST)
@@ -52,7 +53,8 @@ def test_dst_clock_uses_standard_time_records(tmp_path):
 
 def test_dni_zero_means_no_sun(tmp_path):
     path = _day(tmp_path, dni_at={h: 0.0 for h in range(1, 25)})
-    wf = weather_timeline(path, "2026-06-21", start="10:00", end="14:00", step_minutes=60)
+    wf = weather_timeline(path, "2026-06-21", start="10:00", end="14:00", step_minutes=60,
+                          sky_model=perez_sky)
     assert not wf.has_sun.any() and np.all(wf.beam_illuminance == 0.0)
     assert all(f.sky.sky and f.sky.zenith_luminance > 0 for f in wf)  # the sky stays
     assert all(f.sky.bin == 1 for f in wf)  # epsilon = 1: overcast
@@ -61,10 +63,11 @@ def test_dni_zero_means_no_sun(tmp_path):
 def test_a_night_hour_has_no_sun_and_no_sky(tmp_path):
     # a (wrong) record with light at 02:00: the sun is down, so no sun and no sky
     path = _day(tmp_path, dni_at={2: 500.0}, dhi_at={2: 80.0})
-    wf = weather_timeline(path, "2026-06-21", start="01:30", end="01:30", keep_night=True)
+    wf = weather_timeline(path, "2026-06-21", start="01:30", end="01:30", keep_night=True,
+                          sky_model=perez_sky)
     f = wf[0]
     assert f.elevation < 0 and f.dni == 500.0  # the file's value is kept for the record
-    assert not f.has_sun and not f.sky.sky and f.sky.scale == 0.0
+    assert f.night and not f.has_sun and not f.sky.sky and f.sky.scale == 0.0
     assert f.sky.beam_illuminance == 0.0 and f.sky.zenith_luminance == 0.0
 
 
@@ -84,7 +87,7 @@ def test_a_week_of_tmy3_weather():
     for day in range(1, 8):
         tl = build_timeline(f"2026-07-{day:02d}", w.site.latitude, w.site.longitude,
                             w.site.tz, step_minutes=60, altitude=w.site.elevation)
-        frames.extend(weather_frames(tl, w).frames)
+        frames.extend(weather_frames(tl, w, perez_sky).frames)
     assert len(frames) > 90
     bins = {f.sky.bin for f in frames}
     assert len(bins) >= 4  # clear, intermediate and overcast hours
