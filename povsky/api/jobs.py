@@ -310,6 +310,7 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
     table = weights_table(timeline, bake_.weights(timeline.suns, timeline.b, lamps_gain),
                           images=bake_.images, root=bake_.path)
     _add_illuminances(table, bake_, timeline)
+    _add_weather(table, timeline, day.get("weather"))
     table["sky_colour"] = sky_colour
     if sky_colour != "none":
         from povsky.daylight.frames import math_to_compass
@@ -323,6 +324,26 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
             frame["sky_colour_residual"] = [round(float(v), 6) for v in rf]
             frame["sun_rgb"] = [round(float(v), 6) for v in sf]
     return table
+
+
+def _add_weather(table: dict, timeline, weather: PathLike | None) -> None:
+    """With a weather file: each frame's weather and Perez sky (docs/weather.md) as data."""
+    frames = _s.day_weather(timeline, weather)
+    if frames is None:
+        return
+    table["weather"] = {"file": str(frames.weather.path), "format": frames.weather.format,
+                        "notes": frames.notes}
+    for row, f in zip(table["frames"], frames, strict=True):
+        sky = f.sky
+        row["weather"] = {
+            "standard_time": f.standard_time.isoformat(), "lines": list(f.lines),
+            "dni": f.dni, "dhi": f.dhi, "ghi": f.ghi, "night": f.night,
+            "perez": {"epsilon": sky.epsilon, "delta": sky.delta, "bin": sky.bin,
+                      "coefficients": [float(v) for v in sky.coefficients],
+                      "zenith_luminance_kcd": sky.zenith_luminance,
+                      "diffuse_illuminance_klux": sky.diffuse_illuminance,
+                      "beam_illuminance_klux": sky.beam_illuminance,
+                      "sun": sky.sun, "sky": sky.sky, "clamps": list(sky.clamps)}}
 
 
 def weights_csv(table: dict) -> str:

@@ -64,6 +64,7 @@ Clamps (documented in docs/weather.md; each is reported by :attr:`PerezSky.clamp
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -319,8 +320,14 @@ def direct_efficacy(epsilon, delta, zenith_rad, water_cm) -> np.ndarray:
     return np.maximum(val, 0.0)
 
 
+@functools.lru_cache(maxsize=8)
+def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Gauss-Legendre nodes and weights on [-1, 1] (cached: numpy solves an eigenproblem)."""
+    return np.polynomial.legendre.leggauss(n)
+
+
 def _rule(n: int, lo: float, hi: float) -> tuple[np.ndarray, np.ndarray]:
-    x, w = np.polynomial.legendre.leggauss(n)
+    x, w = _gauss(n)
     return lo + (hi - lo) * 0.5 * (x + 1.0), (hi - lo) * 0.5 * w
 
 
@@ -341,7 +348,7 @@ def horizontal_integral(coeffs, zenith_rad, n: int = 64) -> np.ndarray:
     flat_co = co.reshape(-1, 5)
     flat_z = z.reshape(-1)
     out = np.empty(flat_z.shape[0])
-    x, w = np.polynomial.legendre.leggauss(n)
+    x, w = _gauss(n)
     t, wt = 0.5 * (x + 1.0), 0.5 * w
     for i, (cf, zs) in enumerate(zip(flat_co, flat_z, strict=True)):
         zs = float(np.clip(zs, 0.0, np.pi / 2))

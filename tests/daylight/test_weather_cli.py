@@ -40,6 +40,10 @@ def test_weights_with_a_weather_file_use_its_place_and_clock(bake_dir, tmp_path)
     assert "povsky: note: --weather: EnergyPlus EPW file" in result.stderr
     frames = json.loads(result.stdout)["frames"]
     assert len(frames) == 7 and frames[0]["time"].startswith("2026-06-21T09:00:00-05:00")
+    w = frames[3]["weather"]  # 12:00 EST: the records labelled 12:00 and 13:00 (lines 20, 21)
+    assert w["lines"] == [20, 21] and w["dni"] == 500.0 and w["dhi"] == 120.0
+    assert w["perez"]["sun"] and w["perez"]["zenith_luminance_kcd"] > 0
+    assert len(w["perez"]["coefficients"]) == 5
 
 
 @pytest.mark.parametrize(("make", "words"), [
