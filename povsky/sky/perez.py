@@ -56,9 +56,10 @@ Clamps (documented in docs/weather.md; each is reported by :attr:`PerezSky.clamp
   is -0.046): a steep gradation that still tends to 1 at the horizon.
 * A gradation that goes negative at the zenith (``1 + a exp(b) < 0``) has ``a`` raised to
   ``-exp(-b)`` (gradation 0 at the zenith, positive below).
-* An indicatrix ``1 + c exp(d gamma) + e cos^2 gamma`` that goes negative somewhere on
-  [0, pi] has ``e`` raised to ``E_MIN`` (-0.9) if it was below, then ``c`` raised to the
-  smallest value keeping it >= 0 (so the sky is never negative and stays of the CIE form).
+* An indicatrix ``1 + c exp(d gamma) + e cos^2 gamma`` that goes below ``INDICATRIX_FLOOR``
+  (1e-3) somewhere on [0, pi] has ``e`` raised to ``E_MIN`` (-0.9) if it was below, then
+  ``c`` raised to the smallest value keeping it >= the floor (so the sky is never negative
+  and stays of the CIE form).
 * ``DHI = 0`` (or a sun at or below the horizon): no sky (scale 0); ``DNI = 0``: no beam.
 """
 
@@ -78,6 +79,7 @@ __all__ = [
     "EPSILON_BINS",
     "EPSILON_MAX",
     "E_MIN",
+    "INDICATRIX_FLOOR",
     "KAPPA",
     "PEREZ_TABLE",
     "PerezSky",
@@ -108,6 +110,9 @@ DELTA_RANGE = (0.01, 0.6)
 B_MAX = -0.05
 #: Smallest e of the indicatrix kept (see the module's clamps).
 E_MIN = -0.9
+#: The indicatrix is kept at least this on a 0.25 deg grid of gamma (its true minimum between
+#: grid points is then still > 0: the grid misses it by < 1e-4 for the table's c and d).
+INDICATRIX_FLOOR = 1e-3
 #: Solar constant W/m^2 (the value gendaylit uses with Spencer's correction).
 SOLAR_CONSTANT = 1367.0
 
@@ -258,15 +263,15 @@ def coefficients(epsilon, delta, zenith_rad) -> tuple[np.ndarray, np.ndarray]:
     a, b, c, d, e = (co[..., i] for i in range(5))
     flags = flags | np.where(b > B_MAX, 4, 0)
     b = np.minimum(b, B_MAX)
-    amin = -np.exp(-b)
+    amin = -(1.0 - 1e-9) * np.exp(-b)  # gradation >= 1e-9 at the zenith (rounding)
     flags = flags | np.where(a < amin, 8, 0)
     a = np.maximum(a, amin)
-    low = _indicatrix_min(c, d, e) < 0
+    low = _indicatrix_min(c, d, e) < INDICATRIX_FLOOR
     if np.any(low):
         e2 = np.where(low, np.maximum(e, E_MIN), e)
         g = np.linspace(0.0, np.pi, 721)
-        # 1 + e cos^2 + c exp(d g) >= 0  <=>  c >= -(1 + e cos^2) / exp(d g) for all g
-        need = np.max(-(1.0 + e2[..., None] * np.cos(g) ** 2)
+        # 1 + e cos^2 + c exp(d g) >= floor  <=>  c >= (floor - 1 - e cos^2) / exp(d g)
+        need = np.max((INDICATRIX_FLOOR - 1.0 - e2[..., None] * np.cos(g) ** 2)
                       / np.exp(d[..., None] * g), axis=-1)
         c = np.where(low, np.maximum(c, need), c)
         e = e2
