@@ -28,6 +28,22 @@ def june_day(tmp_path: Path, name: str = "day.epw") -> Path:
     return write_epw(tmp_path / name, recs)
 
 
+@pytest.fixture(scope="module")
+def tmy3():
+    return read_weather(TMY3)
+
+
+@pytest.fixture(scope="module")
+def tmy2():
+    return read_weather(TMY2)  # pvlib's TMY2 reader parses field by field: a few seconds
+
+
+def head_of(path: Path, lines: int, out: Path) -> Path:
+    """The first ``lines`` lines of a weather file (a short file reads fast)."""
+    out.write_text("\n".join(path.read_text().split("\n")[:lines]) + "\n")
+    return out
+
+
 def raw_lines(path: Path) -> list[str]:
     return path.read_text(encoding="latin-1").split("\n")
 
@@ -36,8 +52,8 @@ def raw_lines(path: Path) -> list[str]:
 # pvlib's real files against their raw text
 
 
-def test_tmy3_first_records_match_the_raw_text():
-    w = read_weather(TMY3)
+def test_tmy3_first_records_match_the_raw_text(tmy3):
+    w = tmy3
     assert w.format == "tmy3" and len(w) == 8760 and w.whole_year
     s = w.site
     assert (s.latitude, s.longitude, s.utc_offset, s.elevation) == (36.1, -79.95, -5.0, 273.0)
@@ -60,8 +76,8 @@ def test_tmy3_alaska_offset():
     assert (w.dni[12], w.dhi[12]) == (float(cells[7]), float(cells[10]))
 
 
-def test_tmy2_first_records_match_the_raw_text():
-    w = read_weather(TMY2)
+def test_tmy2_first_records_match_the_raw_text(tmy2):
+    w = tmy2
     assert w.format == "tmy2" and len(w) == 8760
     assert w.site.utc_offset == -5 and w.site.name == "MIAMI"
     assert w.site.latitude == pytest.approx(25.8) and w.site.longitude == pytest.approx(-80.2667,
@@ -81,14 +97,16 @@ def test_tmy2_first_records_match_the_raw_text():
     assert w.line[8] == 10 and (w.hour[8], w.ghi[8], w.dni[8], w.dhi[8]) == (9, 49, 0, 64)
 
 
-def test_pvlib_timestamps_differ_and_povsky_ignores_them():
+def test_pvlib_timestamps_differ_and_povsky_ignores_them(tmp_path):
     """pvlib 0.16 indexes EPW and TMY2 records by the hour's start, TMY3 by its end: the
     reason povsky reads month/day/hour from the columns instead."""
-    d3, _ = pvlib.iotools.read_tmy3(TMY3, map_variables=True)
-    d2, _ = pvlib.iotools.read_tmy2(str(TMY2))
+    short3 = head_of(TMY3, 30, tmp_path / "short.csv")
+    short2 = head_of(TMY2, 30, tmp_path / "short.tm2")
+    d3, _ = pvlib.iotools.read_tmy3(short3, map_variables=True)
+    d2, _ = pvlib.iotools.read_tmy2(str(short2))
     assert d3.index[0].hour == 1  # "01:00" -> 01:00
     assert d2.index[0].hour == 0  # hour 1 -> 00:00
-    assert read_weather(TMY3).hour[0] == read_weather(TMY2).hour[0] == 1
+    assert read_weather(short3).hour[0] == read_weather(short2).hour[0] == 1
 
 
 def test_epw_reading_against_the_raw_text(tmp_path):
@@ -134,8 +152,8 @@ def test_half_hour_rule_on_epw(tmp_path):
     assert s.dni[2] == pytest.approx(137.5)
 
 
-def test_half_hour_rule_on_tmy3():
-    w = read_weather(TMY3)
+def test_half_hour_rule_on_tmy3(tmy3):
+    w = tmy3
     # 1 January: records 01:00.. at lines 3..; 12:30 EST is exactly the record "13:00"
     s = w.at([dt.datetime(2026, 1, 1, 12, 30, tzinfo=EST)])
     i = 12  # hour label 13
@@ -143,8 +161,8 @@ def test_half_hour_rule_on_tmy3():
     assert s.dni[0] == w.dni[i] and s.dhi[0] == w.dhi[i]
 
 
-def test_midnight_and_the_year_wrap():
-    w = read_weather(TMY3)
+def test_midnight_and_the_year_wrap(tmy3):
+    w = tmy3
     # 23:45 on 31 December: between 31 Dec "24:00" (23:30) and 1 Jan "01:00" (00:30, wrap)
     s = w.at([dt.datetime(2026, 12, 31, 23, 45, tzinfo=EST)])
     assert s.lines[0] == (int(w.line[-1]), int(w.line[0]))
@@ -235,7 +253,7 @@ def test_records_out_of_order(tmp_path):
 
 
 def test_tmy2_unparsable_line(tmp_path):
-    lines = TMY2.read_text().split("\n")
+    lines = TMY2.read_text().split("\n")[:40]
     lines[5] = lines[5][:17] + "00x9" + lines[5][21:]
     bad = tmp_path / "bad.tm2"
     bad.write_text("\n".join(lines))
@@ -244,7 +262,7 @@ def test_tmy2_unparsable_line(tmp_path):
 
 
 def test_tmy3_missing_dew_point_is_a_note_not_an_error(tmp_path):
-    lines = TMY3.read_text().split("\n")
+    lines = TMY3.read_text().split("\n")[:50]
     cells = lines[2].split(",")
     cells[34] = "-9900"
     lines[2] = ",".join(cells)
