@@ -348,6 +348,7 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
     from povsky.daylight.frames import compass_to_math
 
     (day,) = _s.split(day, _s.DAY)
+    _s.one_day(day, "a still")
     check("tonemap", tonemap in ("aces", "hable", "linear"), "aces, hable or linear", tonemap)
     lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
     sky_colour = _sky_colour(sky_colour)
@@ -484,6 +485,7 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
     sky_colour = _sky_colour(sky_colour)
     source = _scene_path(bake_or_scene)
     day, _bake_s, _plan_s = _s.split(request, _s.DAY, _s.BAKE, _s.PLAN)
+    _s.one_day(day, "the view")
     with _progress.reporting(progress):
         if source.suffix.lower() == ".pov":
             bake_dir = bake(source, **request).directory

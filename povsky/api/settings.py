@@ -22,7 +22,9 @@ from povsky.errors import ParameterError, PovskyError, check
 #: When and where: the request's day (defaults: today, Philadelphia, sunrise to sunset).
 DAY: dict[str, Any] = {"date": None, "lat": None, "lon": None, "tz": None, "start": None,
                        "end": None, "step": 15.0, "cloudiness": 1.0, "keep_night": False,
-                       "place": None}
+                       "place": None,
+                       # several days (povsky.daylight.days): --dates, --from/--to, --time
+                       "dates": None, "date_from": None, "date_to": None, "time": None}
 #: How the basis images are rendered (``povsky bake --help``).
 BAKE: dict[str, Any] = {"size": "320x240", "quality": "draft", "radiosity": None,
                         "supersample": None, "order": 2, "directions": None,
@@ -186,7 +188,18 @@ def day_timeline(*, start_option: str = "--start", end_option: str = "--end", **
     return request_timeline(d["date"], lat, lon, d["tz"], d["start"], d["end"], step, b,
                             bool(d["keep_night"]), d["place"],
                             say=lambda note: _progress.message(f"povsky: note: {note}"),
-                            start_option=start_option, end_option=end_option)
+                            start_option=start_option, end_option=end_option,
+                            dates=d["dates"], date_from=d["date_from"], date_to=d["date_to"],
+                            time=d["time"])
+
+
+def one_day(day: Mapping[str, Any], job: str) -> None:
+    """A :class:`ParameterError` when ``day`` has a multi-day parameter (``dates``,
+    ``date_from``, ``date_to``, ``time``) that ``job`` (one day's job) does not take."""
+    for name in ("dates", "date_from", "date_to", "time"):
+        if day.get(name) is not None:
+            raise ParameterError(name, f"{job} is for one day: give {{date}} (animate, weights "
+                                 "and plan take several days)", refs=("date",))
 
 
 def parse_sun(value: str | tuple[float, float]) -> tuple[float, float]:

@@ -49,11 +49,8 @@ class Request:
 
     @classmethod
     def from_timeline(cls, timeline) -> Request:
-        """The frames of a :class:`povsky.daylight.timeline.Timeline` (one day at one place)."""
-        where = timeline.place_label()
-        first, last = timeline.times[0], timeline.times[-1]
-        text = f"{timeline.date} at {where}, {len(timeline)} frames {first:%H:%M}-{last:%H:%M}"
-        return cls(timeline.suns, timeline.b, tuple(timeline.times), text)
+        """The frames of a :class:`povsky.daylight.timeline.Timeline` (days at one place)."""
+        return cls(timeline.suns, timeline.b, tuple(timeline.times), timeline.describe())
 
     def __len__(self) -> int:
         return int(self.suns.shape[0])

@@ -28,6 +28,7 @@ from povsky.cli.options import (
     given,
     keep_dome_option,
     plan_options,
+    range_options,
     sky_colour_option,
 )
 
@@ -110,6 +111,7 @@ def render(scene, **kwargs):
 @main.command()
 @click.argument("scene", type=click.Path(path_type=Path))
 @day_options
+@range_options
 @plan_options
 @bake_options
 @_fail_cleanly
@@ -127,6 +129,7 @@ def bake(scene, **kwargs):
 @main.command()
 @click.argument("scene", required=False, type=click.Path(path_type=Path))
 @day_options
+@range_options
 @plan_options
 @click.option("--json", "as_json", is_flag=True, help="Print the plan as JSON.")
 @bake_options
@@ -146,6 +149,7 @@ def plan(scene, as_json, **kwargs):
 @main.command()
 @click.argument("bake_dir", type=click.Path(path_type=Path))
 @day_options
+@range_options
 @click.option("--lamps", "lamps_gain", type=_Finite(0), default=1.0, show_default=True,
               help="Gain of the scene's own lamps layer.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
@@ -180,6 +184,12 @@ def weights(bake_dir, as_json, as_csv, **kwargs):
               help="Compose the sky only (the paper's composite), without the sun's beam.")
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
               help="out.png (tone mapped) or out.exr (linear, with metadata).")
+@click.option("--exr", type=click.Path(path_type=Path), default=None,
+              help="Also write the linear composite in absolute units (cd/m^2) as this EXR.")
+@click.option("--falsecolor", is_flag=True,
+              help="The PNG in log-scale falsecolour of luminance (cd/m^2) with a legend.")
+@click.option("--falsecolor-range", "falsecolor_range", default=None, metavar="LO,HI",
+              help="The legend's luminances in cd/m^2 (default: 3 decades below the top).")
 @_fail_cleanly
 def still(bake_dir, **kwargs):
     """One re-rendered image for a sun position or a date, time and place.
@@ -194,10 +204,21 @@ def still(bake_dir, **kwargs):
 @main.command()
 @click.argument("scene_or_bake", required=False, type=click.Path(path_type=Path))
 @day_options
+@range_options
 @compose_options
 @click.option("--fps", type=_Finite(0.1, 240), default=12.0, show_default=True)
 @click.option("--frames-dir", type=click.Path(path_type=Path), default=None,
-              help="Also write numbered PNG frames here.")
+              help="Also write numbered frames here (PNG; EXR with --frames-format exr).")
+@click.option("--frames-format", "frames_format", default="png", show_default=True,
+              type=click.Choice(["png", "exr"]),
+              help="exr: each frame's linear composite in absolute units (cd/m^2).")
+@click.option("--falsecolor", is_flag=True,
+              help="The video in log-scale falsecolour of luminance (cd/m^2) with a legend.")
+@click.option("--falsecolor-range", "falsecolor_range", default=None, metavar="LO,HI",
+              help="The legend's luminances in cd/m^2 (default: 3 decades below the request's "
+                   "top).")
+@click.option("--no-plot", "no_plot", is_flag=True,
+              help="Do not write the sun and sky illuminance plot (VIDEO-illuminance.png).")
 @click.option("--show-date", is_flag=True, help="Put the date in the clock label.")
 @click.option("-o", "--output", type=click.Path(path_type=Path), default=Path("out/day.mp4"),
               show_default=True, help="The MP4 to write.")

@@ -98,7 +98,7 @@ def _fail_cleanly(func):
 #: Library parameters whose flag is not ``--`` + the name with dashes.
 _FLAGS = {"output": "-o", "library_paths": "-L", "lamps_gain": "--lamps", "out": "--out",
           "exact_sky": "--no-exact-sky", "with_sun": "--no-sun", "lamps": "--lamps",
-          "sky": "--sky"}
+          "sky": "--sky", "date_from": "--from", "date_to": "--to", "plot": "--no-plot"}
 
 
 def flag_of(parameter: str) -> str:
@@ -110,7 +110,8 @@ def flag_of(parameter: str) -> str:
 _RENAMES = {"out_dir": ("out", None), "no_sun": ("sun", lambda v: not v),
             "no_exact_sky": ("exact_sky", lambda v: not v),
             "compose_no_sun": ("with_sun", lambda v: not v), "clock": ("time", None),
-            "kind": ("sky", None), "b": ("cloudiness", None), "lamps_on": ("lamps", None)}
+            "kind": ("sky", None), "b": ("cloudiness", None), "lamps_on": ("lamps", None),
+            "no_plot": ("plot", lambda v: not v)}
 
 
 def given(kwargs: dict, always: tuple[str, ...] = ()) -> dict:
@@ -213,6 +214,20 @@ def day_options(func):
         click.option("--keep-night", is_flag=True,
                      help="Keep frames with the sun below the horizon (dark)."),
         click.option("--place", default=None, help="Place name for the clock label."),
+    ]
+    return functools.reduce(lambda f, option: option(f), reversed(options), func)
+
+
+def range_options(func):
+    """Several days (``povsky.daylight.days``): --dates, --from/--to, --time."""
+    options = [
+        click.option("--dates", default=None,
+                     help="Several days YYYY-MM-DD,YYYY-MM-DD,... (instead of --date)."),
+        click.option("--from", "date_from", default=None,
+                     help="First day of a range YYYY-MM-DD (with --to; at most 366 days)."),
+        click.option("--to", "date_to", default=None, help="Last day of a range (included)."),
+        click.option("--time", "time", default=None,
+                     help="One frame a day at local time HH:MM (the same time every day)."),
     ]
     return functools.reduce(lambda f, option: option(f), reversed(options), func)
 

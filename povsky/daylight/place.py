@@ -89,21 +89,37 @@ def request_timeline(date: str | None, lat: float | None, lon: float | None, tz:
                      start: str | None, end: str | None, step: float, cloudiness: str,
                      keep_night: bool, place: str | None, *,
                      say: Callable[[str], None] | None = None, start_option: str = "--start",
-                     end_option: str = "--end") -> Timeline:
+                     end_option: str = "--end", dates=None, date_from=None, date_to=None,
+                     time=None) -> Timeline:
     """The timeline of a request as the command line gives it (``None``: not given; ``date``
-    defaults to today, the place by :func:`resolve_place`).  ``say`` is told what must be said
-    before anything runs: how the place was completed, what the step does to the day."""
+    defaults to today, the place by :func:`resolve_place`).  ``dates``, ``date_from``/
+    ``date_to`` and ``time`` make it a request over several days, or one frame a day
+    (:mod:`povsky.daylight.days`).  ``say`` is told what must be said before anything runs:
+    how the place was completed, what the step does to the day."""
+    from povsky.daylight.days import build_days_timeline, request_days
+
     if date is not None and not str(date).strip():
         raise ParameterError("date", "expected a value (or leave it out)")
+    days = request_days(date, dates, date_from, date_to)
     where = resolve_place(lat, lon, tz, place)
     try:
         b: float | str = float(cloudiness)
     except (TypeError, ValueError):  # a path of a time,b CSV
         b = cloudiness
     try:
-        timeline = build_timeline(date or dt.date.today().isoformat(), where.lat, where.lon,
-                                  where.tz, start, end, step, b, keep_night, place=where.name,
-                                  start_option=start_option, end_option=end_option)
+        if days is not None or time is not None:
+            if days is None:
+                from povsky.daylight.sun import parse_date
+
+                days = [parse_date(date) if date else dt.date.today()]
+            timeline = build_days_timeline(days, where.lat, where.lon, where.tz, start, end,
+                                           step, b, keep_night, time=time, place=where.name,
+                                           start_option=start_option, end_option=end_option)
+        else:
+            timeline = build_timeline(date or dt.date.today().isoformat(), where.lat,
+                                      where.lon, where.tz, start, end, step, b, keep_night,
+                                      place=where.name, start_option=start_option,
+                                      end_option=end_option)
     except UnicodeDecodeError as exc:  # only the CSV is read as text
         raise ParameterError("cloudiness", f"{cloudiness} is not UTF-8 text (byte {exc.start}); "
                           "give a CSV of time,b rows") from None

@@ -101,6 +101,24 @@ class Timeline:
     notes: list[str] = field(default_factory=list)
     #: what the step did to the day's first frame when no start was given (said at once)
     step_note: str | None = None
+    #: the request's days when it spans several (:mod:`povsky.daylight.days`), else ()
+    days: tuple[dt.date, ...] = ()
+
+    @property
+    def multi_day(self) -> bool:
+        """True for a request over several days (labels then show the date)."""
+        return len(self.days) > 1
+
+    def describe(self) -> str:
+        """``2026-06-21 at PLACE, 52 frames 05:45-20:30`` (a range: its first and last day)."""
+        where = self.place_label()
+        if not self.times:
+            return f"{self.date} at {where}, no frames"
+        first, last = self.times[0], self.times[-1]
+        if self.multi_day:
+            return (f"{len(self.days)} days {self.days[0]} to {self.days[-1]} at {where}, "
+                    f"{len(self)} frames {first:%Y-%m-%d %H:%M}-{last:%Y-%m-%d %H:%M}")
+        return f"{self.date} at {where}, {len(self)} frames {first:%H:%M}-{last:%H:%M}"
 
     @property
     def tz_name(self) -> str:
@@ -224,12 +242,13 @@ def _parse_csv_time(text: str, date: dt.date, tz: dt.tzinfo, where: str) -> dt.d
 CSV_MAX_BYTES = 16 << 20
 
 def read_cloudiness_csv(
-    path: str | os.PathLike, date: str | dt.date, tz: str | dt.tzinfo
+    path: str | os.PathLike, date: str | dt.date, tz: str | dt.tzinfo, *, dated: bool = False
 ) -> tuple[np.ndarray, np.ndarray]:
     """Read ``time,b`` rows (header optional, ``#`` comments) -> (epoch seconds, b).
 
     Times are ``HH:MM[:SS]`` on ``date`` in ``tz``, or ISO 8601 datetimes (naive ones in
-    ``tz``); they must increase.  Errors name the file and line.
+    ``tz``); they must increase.  With ``dated`` (a request over several days) every time
+    must be a date-time.  Errors name the file and line.
     """
     p = Path(path)
     day = parse_date(date)
@@ -252,6 +271,10 @@ def read_cloudiness_csv(
             first = False  # header such as "time,b"
             continue
         first = False
+        if dated and not ("T" in cells[0] or (len(cells[0]) > 8 and "-" in cells[0][:10])):
+            raise PovskyError(
+                f"{where}: {cells[0]!r} names no day; a request over several days needs ISO "
+                "8601 date-times in the cloudiness CSV (e.g. 2026-06-21T12:00)")
         try:
             t = _parse_csv_time(cells[0], day, zone, where)
         except ValueError:
@@ -284,9 +307,12 @@ def parse_cloudiness(
     times: Sequence[dt.datetime],
     date: str | dt.date,
     tz: str | dt.tzinfo,
+    *,
+    dated: bool = False,
 ) -> np.ndarray:
     """b for each frame time: a constant in [0, 1] or a ``time,b`` CSV, linearly interpolated
-    in time and held constant beyond the first and last rows."""
+    in time and held constant beyond the first and last rows (``dated``: see
+    :func:`read_cloudiness_csv`)."""
     value: float | None = None
     if isinstance(cloudiness, int | float):
         value = float(cloudiness)
@@ -301,7 +327,7 @@ def parse_cloudiness(
     if value is not None:
         _check_b(value, "--cloudiness")
         return np.full(len(times), value)
-    secs, vals = read_cloudiness_csv(cloudiness, date, tz)
+    secs, vals = read_cloudiness_csv(cloudiness, date, tz, dated=dated)
     frame_secs = np.array([t.timestamp() for t in times], dtype=float)
     return np.interp(frame_secs, secs, vals)
 
