@@ -69,6 +69,8 @@ MAX_CANDIDATES = 24
 DARK_SCALE = 4
 #: ... with the sun's disc drawn this wide (deg), so a visible sun is never missed.
 DARK_DISC_DEG = 4.0
+#: A step of the path this many times its median step is a jump (a night between days).
+BREAK_FACTOR = 4.0
 #: Pilot frames per povray process (radiosity off, on): a tiny render is nearly all start-up.
 _FRAMES_PER_PROCESS = 24
 _FRAMES_PER_PROCESS_RADIOSITY = 8
@@ -90,14 +92,32 @@ def dark_frames(images: np.ndarray) -> np.ndarray:
     return ~np.any(np.asarray(images) > 0, axis=1)
 
 
-def frames_between_dark(candidates: np.ndarray, dark: np.ndarray, n_frames: int) -> np.ndarray:
+def path_breaks(suns: np.ndarray) -> np.ndarray:
+    """(F,) bool: True at frame i when the path jumps between frames i - 1 and i (a night
+    between two days of a multi-day request): a step over :data:`BREAK_FACTOR` times the
+    median step and over :data:`CANDIDATE_SPACING_DEG`."""
+    s = np.asarray(suns, dtype=float).reshape(-1, 3)
+    out = np.zeros(s.shape[0], dtype=bool)
+    if s.shape[0] < 3:
+        return out
+    steps = np.degrees(angle_between(s[:-1], s[1:]))
+    limit = max(BREAK_FACTOR * float(np.median(steps)), CANDIDATE_SPACING_DEG)
+    out[1:] = steps > limit
+    return out
+
+
+def frames_between_dark(candidates: np.ndarray, dark: np.ndarray, n_frames: int,
+                        breaks: np.ndarray | None = None) -> np.ndarray:
     """(n_frames,) bool: frames at a dark candidate, or between two consecutive dark ones
-    (``candidates``: sorted frame indices, first and last frame included)."""
+    on one unbroken stretch of the path (``candidates``: sorted frame indices, first and last
+    frame included; ``breaks``: :func:`path_breaks`; a frame across a break is never
+    assumed dark, so it is rendered)."""
     out = np.zeros(n_frames, dtype=bool)
     cand = np.asarray(candidates, dtype=int)
     out[cand[dark]] = True
     for j in range(len(cand) - 1):
-        if dark[j] and dark[j + 1]:
+        if dark[j] and dark[j + 1] and (
+                breaks is None or not np.any(breaks[cand[j] + 1:cand[j + 1] + 1])):
             out[cand[j]:cand[j + 1] + 1] = True
     return out
 
@@ -168,7 +188,10 @@ def _candidates(suns: np.ndarray) -> tuple[np.ndarray, float]:
     if suns.shape[0] == 1:
         return np.array([0]), CANDIDATE_SPACING_DEG
     length = float(np.degrees(np.sum(angle_between(suns[:-1], suns[1:]))))
-    spacing = max(CANDIDATE_SPACING_DEG, length / (MAX_CANDIDATES - 1))
+    # a request over many days is a path thousands of degrees long: the spacing stays a
+    # spacing (at most 180 deg), the candidates then sample the days (path_breaks keeps the
+    # dark check from spanning the nights between them)
+    spacing = min(180.0, max(CANDIDATE_SPACING_DEG, length / (MAX_CANDIDATES - 1)))
     return path_keys(suns, spacing), spacing
 
 
@@ -200,7 +223,7 @@ def run_sun_pilot(ctx: BakeContext, suns: np.ndarray, b: np.ndarray, runner: Job
     dctx = _context(ctx, DARK_SCALE, PILOT_QUALITY)
     seen = render(dctx, [visibility_light(s) for s in cs], "sun pilot: is the beam seen",
                   _FRAMES_PER_PROCESS)
-    dark = frames_between_dark(cand, dark_frames(seen), suns.shape[0])
+    dark = frames_between_dark(cand, dark_frames(seen), suns.shape[0], path_breaks(suns))
     total = render(pctx, [sun_light(s, kind="sun-total") for s in cs],
                    "sun pilot: bounced light", _FRAMES_PER_PROCESS_RADIOSITY)
     bare = render(pctx, [sun_light(s, kind="sun-bare") for s in cs],
