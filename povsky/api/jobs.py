@@ -267,19 +267,16 @@ def _with_sun_for(bake, suns, b, what: str):
 
 def _add_illuminances(table: dict, bake, timeline) -> None:
     """Each frame's sun (direct normal, klux) and sky (horizontal, klux) illuminance."""
-    from povsky.daylight.frames import math_to_compass
-    from povsky.daylight.photometry import beam_normal_illuminance
-    from povsky.sky.illuminance import horizontal_illuminance
+    from povsky.compose.units import frame_illuminances
 
-    _, el = math_to_compass(timeline.suns)
-    beam = beam_normal_illuminance(el, timeline.b)
-    sky = horizontal_illuminance(bake.spec.sky, timeline.suns, timeline.b, bake.spec.turbidity)
+    # the sky's integral tabulated over elevation (povsky.compose.units): a year in ~1 s
+    lux = frame_illuminances(bake, timeline.suns, timeline.b)
     table["illuminance"] = {"model": "gensky clear sky (CIE sky, eq. 9; gensky sun)",
                             "units": "klux"}
-    for frame, e_n, e_s, h in zip(table["frames"], beam, sky, el, strict=True):
-        frame["sun_normal_klux"] = round(float(e_n), 4)
-        frame["sun_horizontal_klux"] = round(float(e_n * max(np.sin(np.radians(h)), 0.0)), 4)
-        frame["sky_horizontal_klux"] = round(float(e_s), 4)
+    for i, frame in enumerate(table["frames"]):
+        frame["sun_normal_klux"] = round(float(lux["sun_normal"][i]) / 1000.0, 4)
+        frame["sun_horizontal_klux"] = round(float(lux["sun_horizontal"][i]) / 1000.0, 4)
+        frame["sky_horizontal_klux"] = round(float(lux["sky_horizontal"][i]) / 1000.0, 4)
 
 
 def _sky_colour(value: str) -> str:
@@ -335,15 +332,19 @@ def weights_csv(table: dict) -> str:
 def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = None,
           exposure: str | float | None = None, tonemap: str = "aces", lamps_gain: float = 1.0,
           exact_sky: bool = True, with_sun: bool = True, label: bool = False,
-          sky_colour: str = "preetham", progress: Callback | None = None,
-          **day: Any) -> dict:
+          sky_colour: str = "preetham", exr: PathLike | None = None,
+          falsecolor: bool = False, falsecolor_range: str | None = None,
+          progress: Callback | None = None, **day: Any) -> dict:
     """One re-rendered image (``output``: ``.png`` tone mapped, ``.exr`` linear) for a sun
     position (``sun="AZ,EL"`` with a constant ``cloudiness``) or a local ``time`` ``"HH:MM"``
     of a day (date, lat, lon, tz, cloudiness ...).  With the sun (the default) a sun the bake
     has not rendered yet gets its direct-sun image (and, where the bake's keys do not reach it,
     its bounced light) rendered now, cached in the bake.  ``sky_colour``: ``preetham`` (blue
     sky, the sun's colour; per-channel weights of the same images) or ``none`` (grey sky,
-    white sun).  Returns the still's summary."""
+    white sun).  ``exr``: also the linear composite in absolute units (cd/m^2, units in its
+    header; :mod:`povsky.compose.units`); ``falsecolor``: the PNG in log-scale falsecolour
+    of luminance with a cd/m^2 legend (``falsecolor_range`` ``"LO,HI"``).  Returns the
+    still's summary."""
     from povsky.compose.outputs import still as compose_still
     from povsky.daylight.frames import compass_to_math
 
@@ -357,6 +358,8 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
         bake_ = _load(bake_dir)
         _say_if_scene_changed(bake_, "still")
         output = _s.output_dir_for(output)
+        if exr is not None:
+            exr = _s.output_dir_for(exr, "exr")
         if sun is not None:
             if time is not None:
                 raise ParameterError("sun", "give either {sun} or {time}, not both",
@@ -383,7 +386,9 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
             bake_, sun_timings = _with_sun_for(bake_, [vec], [bval], "this still")
         info = compose_still(bake_, target, b, out_path=output, exposure=mode, tonemap=tonemap,
                              lamps_gain=lamps_gain, time=when, place=place, label=label,
-                             with_sun=with_sun, exact_sky=exact_sky, sky_colour=sky_colour)
+                             with_sun=with_sun, exact_sky=exact_sky, sky_colour=sky_colour,
+                             exr_path=exr, falsecolor=bool(falsecolor),
+                             falsecolor_range=falsecolor_range)
     return info | {"sun_render": sun_timings}
 
 
@@ -391,18 +396,28 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
             fps: float = 12.0, exposure: str | float | None = None, tonemap: str = "aces",
             lamps_gain: float = 1.0, exact_sky: bool = True,
             frames_dir: PathLike | None = None, show_date: bool = False,
-            sky_colour: str = "preetham", progress: Callback | None = None,
-            **request: Any) -> dict:
+            sky_colour: str = "preetham", frames_format: str = "png",
+            falsecolor: bool = False, falsecolor_range: str | None = None, plot: bool = True,
+            progress: Callback | None = None, **request: Any) -> dict:
     """A timed MP4 of a day.  Given a ``.pov`` (default: the bundled interior) it first bakes
     what the day needs (:func:`plan`; ``full=True``: the complete basis), reusing every image
     already rendered; given a bake directory it renders only the sun's missing images.
     ``request``: the day, the bake's and the plan's settings as for :func:`plan`.  Returns the
     video's summary with ``total_seconds``, ``bake_seconds`` and the ``plan`` (None for a
-    bake directory).  ``sky_colour`` as for :func:`still`."""
+    bake directory).  ``sky_colour`` as for :func:`still`.  The request may span days
+    (``dates``, ``date_from``/``date_to``, ``time``: :mod:`povsky.daylight.days`; frames
+    stream, a year hourly fits in memory).  ``frames_format="exr"``: ``frames_dir`` gets
+    each frame's linear composite in cd/m^2; ``falsecolor``: the video in falsecolour of
+    luminance with a legend; ``plot``: the sun's and sky's illuminances over the request as
+    ``VIDEO-illuminance.png`` beside the video."""
     from povsky.compose.outputs import animate as compose_animate
 
     start = _time.perf_counter()
     check("tonemap", tonemap in ("aces", "hable", "linear"), "aces, hable or linear", tonemap)
+    check("frames_format", frames_format in ("png", "exr"), "png or exr", frames_format)
+    if frames_format != "png" and frames_dir is None:
+        raise ParameterError("frames_format", "writes frames into {frames_dir}: give it too",
+                             refs=("frames_dir",))
     fps = _s.finite("fps", fps, 0.1, 240)
     lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
     sky_colour = _sky_colour(sky_colour)
@@ -433,7 +448,9 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
         summary = compose_animate(bake_, job.timeline, output, fps=fps, exposure=mode,
                                   tonemap=tonemap, lamps_gain=lamps_gain, frames_dir=frames_dir,
                                   show_date=show_date, with_sun=with_sun, exact_sky=exact_sky,
-                                  sky_colour=sky_colour)
+                                  sky_colour=sky_colour, frames_format=frames_format,
+                                  falsecolor=bool(falsecolor),
+                                  falsecolor_range=falsecolor_range, plot=bool(plot))
     total = _time.perf_counter() - start
     return summary | {"total_seconds": round(total, 3), "bake_seconds": round(bake_seconds, 3),
                       "plan": the_plan,

@@ -57,6 +57,7 @@ __all__ = [
     "sample_pixels",
     "sample_luminance",
     "frame_statistic",
+    "luminance_statistic",
     "exposure_scales",
     "FrameStats",
     "render_uint8",
@@ -208,7 +209,12 @@ def frame_statistic(
         y = np.atleast_2d(w) @ np.asarray(samples, dtype=np.float32)
     if extra_samples is not None:
         y = y + np.asarray(extra_samples, dtype=np.float32)
-    y = np.maximum(y, 0.0)
+    return luminance_statistic(y, stat)
+
+
+def luminance_statistic(y: np.ndarray, stat: str = "logavg") -> np.ndarray:
+    """:func:`frame_statistic` of the frames' luminances ``y`` (F, S) at the sample pixels."""
+    y = np.maximum(np.atleast_2d(y), 0.0)
     if stat == "mean":
         return y.mean(axis=1).astype(float)
     if stat == "logavg":
@@ -233,8 +239,12 @@ def exposure_scales(
     ev: float = 0.0,
     stat: str = "logavg",
     extra_samples: np.ndarray | None = None,
+    statistic: np.ndarray | None = None,
 ) -> np.ndarray:
     """Exposure multiplier per frame (F,).
+
+    ``statistic``: the frames' statistic (F,) when the caller has computed it already (in
+    chunks of frames, :mod:`povsky.compose.streams`); ``samples`` are then not needed.
 
     ``exposure``: a number = fixed EV (multiplier ``2**EV``); ``"frame"`` = automatic per
     frame; ``"day"`` = one automatic exposure for all frames, set by the brightest frame (so
@@ -257,9 +267,12 @@ def exposure_scales(
             raise ParameterError(
                 "exposure", f"{exposure!r} is not 'day', 'frame' or a number of EV"
             ) from None
-    if samples is None:
+    if statistic is not None:
+        s = np.asarray(statistic, dtype=float)
+    elif samples is None:
         raise ValueError("automatic exposure needs luminance samples")
-    s = frame_statistic(weights, samples, stat, extra_samples)
+    else:
+        s = frame_statistic(weights, samples, stat, extra_samples)
     target = display_input(curve, 0.9) if stat.startswith("p") else 0.18
     top = float(np.max(s)) if len(s) else 0.0
     if top <= 0 or not np.isfinite(top):

@@ -140,7 +140,7 @@ class ClockLabel:
             return frame
         entry = self._cache.get(text)
         if entry is None:
-            if len(self._cache) > 4096:
+            if len(self._cache) > 256:  # a day or a year: every text differs
                 self._cache.clear()
             entry = self._cache[text] = self._render(text)
         y, x, mult, add = entry

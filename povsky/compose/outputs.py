@@ -30,8 +30,11 @@ from povsky.compose.compositor import (
 )
 from povsky.compose.constant import join_constant
 from povsky.compose.exactsky import ExactSkyLayer
+from povsky.compose.falsecolor import Legend, auto_range, map_luminance, parse_range
 from povsky.compose.label import ClockLabel, label_text
+from povsky.compose.streams import chunked_weights, frame_statistics, linear_frames
 from povsky.compose.tonemap import ToneMapper
+from povsky.compose.units import LUMINANCE_SCALE, absolute_metadata, luminance_cd
 from povsky.compose.video import DEFAULT_PRESET, VideoWriter
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.timeline import Timeline, TimelineFrame
@@ -157,7 +160,33 @@ def frame_weights(bake: Bake, suns, b, lamps_gain=1.0, sky_colour: str = "none"
 
     if check_sky_colour(sky_colour) == "none":
         return bake.weights(suns, b, lamps_gain=lamps_gain), None
-    return bake.colour_weights(suns, b, lamps_gain=lamps_gain)
+    suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+    if bake.planned:  # the coverage check once, on every frame
+        bake.check_coverage(suns, np.broadcast_to(np.asarray(b, dtype=float), suns.shape[:1]))
+    # in chunks of frames: the coloured sky's fit holds a quadrature grid per frame
+    return chunked_weights(lambda s, bb: bake.colour_weights(s, bb, lamps_gain=lamps_gain,
+                                                              check=False), suns, b)
+
+
+def _linear_video(basis, w, H, W, scales, tm: ToneMapper, extras, legend, fdir,
+                  frames_format: str, kinds):
+    """Frames through linear composites (:func:`povsky.compose.streams.linear_frames`):
+    each written as an absolute EXR when asked, then falsecoloured (``legend``) or tone
+    mapped; yields ``(uint8 frame, FrameStats)`` as :func:`render_uint8` does."""
+    from povsky.compose.compositor import FrameStats
+
+    meta = absolute_metadata() | {"kinds": kinds}
+    for i, img in linear_frames(basis, w, H, W, extras.extra if extras else None):
+        if fdir is not None and frames_format == "exr":
+            write_exr(fdir / f"frame_{i + 1:05d}.exr", img * np.float32(LUMINANCE_SCALE),
+                      meta | {"frame": i + 1}, half=False)
+        neg = int(np.count_nonzero(img * np.float32(scales[i]) < -NOISE_FLOOR))
+        if legend is not None:
+            frame = legend.attach(map_luminance(luminance_cd(img), legend.lo, legend.hi,
+                                                legend.lut))
+        else:
+            frame = tm(np.maximum(img, 0.0), float(scales[i]))
+        yield frame, FrameStats(index=i, exposure=float(scales[i]), negative=neg)
 
 
 def _samples(basis: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -181,6 +210,9 @@ def still(
     with_sun: bool = True,
     exact_sky: bool = True,
     sky_colour: str = "none",
+    exr_path: str | os.PathLike | None = None,
+    falsecolor: bool = False,
+    falsecolor_range=None,
 ) -> dict:
     """Re-render one image for a sun direction (math frame) or a :class:`TimelineFrame`.
 
@@ -190,8 +222,12 @@ def still(
     :mod:`povsky.sky.colour`, composed with per-channel weights from the same images).
 
     ``.exr``: linear (scene-referred, no exposure), half float, with metadata (time, place,
-    sun azimuth/elevation, b, weights).  ``.png``: exposed (``exposure``: ``"frame"``/
-    ``"day"`` = automatic, or EV), tone mapped, sRGB; with ``label`` the clock is drawn.
+    sun azimuth/elevation, b, weights) and its units (kcd/m^2, ``luminance_scale`` 1000:
+    :mod:`povsky.compose.units`).  ``.png``: exposed (``exposure``: ``"frame"``/
+    ``"day"`` = automatic, or EV), tone mapped, sRGB; with ``label`` the clock is drawn;
+    with ``falsecolor`` the PNG is the log-scale falsecolour of luminance in cd/m^2 with its
+    legend (:mod:`povsky.compose.falsecolor`; ``falsecolor_range`` ``"LO,HI"`` cd/m^2).
+    ``exr_path``: also the linear composite in cd/m^2 (float EXR, units in its header).
     Returns a summary dict.
     """
     out = Path(out_path)
@@ -199,6 +235,17 @@ def still(
     if ext not in (".png", ".exr"):
         raise PovskyError(f"{out}: a still must be .png or .exr")
     refuse_own_file(bake.path, out)
+    fc_range = parse_range(falsecolor_range)
+    if falsecolor and ext != ".png":
+        raise ParameterError("falsecolor", f"draws a PNG: give -o NAME.png, not {out.name} "
+                             "(the linear EXR is --exr)")
+    if fc_range is not None and not falsecolor:
+        raise ParameterError("falsecolor_range", "only with {falsecolor}", refs=("falsecolor",))
+    exr_out = Path(exr_path) if exr_path is not None else None
+    if exr_out is not None:
+        if exr_out.suffix.lower() != ".exr":
+            raise ParameterError("exr", f"expected a file name ending in .exr; got {exr_out}")
+        refuse_own_file(bake.path, exr_out, "--exr")
     s, bval, t = _sun_input(sun, b)
     if not (0.0 <= bval <= 1.0):
         raise PovskyError(f"cloudiness b = {bval} is outside [0, 1] (1 = clear, 0 = overcast)")
@@ -230,7 +277,8 @@ def still(
     if residual is not None:
         info["sky_colour"] = sky_colour
         info["sky_colour_residual"] = [float(v) for v in residual[0]]
-    if ext == ".exr":
+    img = None
+    if ext == ".exr" or exr_out is not None or falsecolor:
         img = (w.astype(np.float32) @ basis if w.ndim == 2 else channel_matmul(
             w.astype(np.float32), basis, np.empty((1, basis.shape[1]), np.float32))[0])
         if (more := extras.frame(0)) is not None:
@@ -240,8 +288,24 @@ def still(
             float(np.percentile(img[::7, ::7], 99)), 1e-30)))
         meta = {k: v for k, v in info.items() if k not in ("path", "width", "height")}
         meta["kinds"] = bake.kinds
-        write_exr(out, img, meta, half=False, clean_stale=True)
-    else:
+        if ext == ".exr":
+            write_exr(out, img, meta | absolute_metadata(LUMINANCE_SCALE), half=False,
+                      clean_stale=True)
+        if exr_out is not None:
+            write_exr(exr_out, img * np.float32(LUMINANCE_SCALE), meta | absolute_metadata(),
+                      half=False, clean_stale=True)
+            info["exr"] = str(exr_out)
+    if falsecolor:
+        lum = luminance_cd(img)
+        lo, hi = fc_range or auto_range(lum)
+        legend = Legend(bake.height, lo, hi)
+        frame = map_luminance(lum, lo, hi, legend.lut)
+        if label and t is not None:
+            ClockLabel(bake.height, bake.width).draw(
+                frame, label_text(t, show_date=True, place=place))
+        write_png(out, legend.attach(frame))
+        info.update(falsecolor=[lo, hi], units="cd/m^2")
+    elif ext == ".png":
         samples = _samples(basis, w)
         mode = "frame" if isinstance(exposure, str) and exposure.lower() in (
             "day", "auto", "auto-day") else exposure
@@ -278,16 +342,32 @@ def animate(
     with_sun: bool = True,
     exact_sky: bool = True,
     sky_colour: str = "none",
+    frames_format: str = "png",
+    falsecolor: bool = False,
+    falsecolor_range=None,
+    plot: bool = True,
 ) -> dict:
     """Render a day video (MP4) from a bake and a :class:`Timeline`, streamed frame by frame.
 
     ``exposure``: ``"day"`` (one automatic exposure for the whole day, so it brightens and
     dims), ``"frame"`` (automatic per frame) or a fixed EV.  ``frames_dir``: also write
-    numbered PNGs ``frame_00001.png``.  ``sky_colour`` as for :func:`still`.  Each composed
-    frame is a ``"frame"`` progress event (:mod:`povsky.progress`).  Returns frames,
-    seconds, frames/s and the time spent composing, labelling, encoding, and that as one
-    ``line``.
+    numbered PNGs ``frame_00001.png`` (``frames_format="exr"``: each frame's linear composite
+    in cd/m^2, ``frame_00001.exr``, :mod:`povsky.compose.units`).  ``falsecolor``: the video
+    in log-scale falsecolour of luminance with one legend for all frames
+    (:mod:`povsky.compose.falsecolor`).  ``plot``: ``VIDEO-illuminance.png`` beside the
+    video, the frames' sun and sky illuminances (:mod:`povsky.compose.plot`).  A request
+    over several days labels its frames with the date.  ``sky_colour`` as for
+    :func:`still`.  Memory is bounded whatever the number of frames
+    (:mod:`povsky.compose.streams`).  Each composed frame is a ``"frame"`` progress event
+    (:mod:`povsky.progress`).  Returns frames, seconds, frames/s and the time spent
+    composing, labelling, encoding, and that as one ``line``.
     """
+    if frames_format not in ("png", "exr"):
+        raise ParameterError("frames_format", f"expected png or exr; got {frames_format!r}")
+    fc_range = parse_range(falsecolor_range)
+    if fc_range is not None and not falsecolor:
+        raise ParameterError("falsecolor_range", "only with {falsecolor}", refs=("falsecolor",))
+    show_date = show_date or timeline.multi_day
     if len(timeline) == 0:
         raise PovskyError("the timeline has no frames")
     out = Path(out_mp4)
@@ -314,21 +394,34 @@ def animate(
     sky_layer = ExactSkyLayer.make(bake, timeline.suns, timeline.b, exact_sky,
                                    image_w if residual is not None else None)
     extras = _Extras(layer, sky_layer)
-    samples = _samples(basis, w) if isinstance(exposure, str) else None
-    extra = extras.samples() if samples is not None else None
-    scales = exposure_scales(w, samples, exposure, tonemap, ev, stat, extra)
+    H, W = bake.height, bake.width
+    auto = isinstance(exposure, str)
+    stats = tops = None
+    if auto or (falsecolor and fc_range is None):  # one chunked pass over the frames' samples
+        stats, tops = frame_statistics(w, _samples(basis, w), extras.extra if extras else None,
+                                       H * W, stat)
+    scales = exposure_scales(w, None, exposure, tonemap, ev, stat, statistic=stats)
+    legend = None
+    if falsecolor:
+        lo, hi = fc_range or auto_range(tops * LUMINANCE_SCALE)
+        legend = Legend(H, lo, hi)
     t_weights = _time.perf_counter() - t_start
 
-    H, W = bake.height, bake.width
     clock = ClockLabel(H, W) if label else None
     texts = [label_text(t, show_date=show_date, place=place) for t in timeline.times]
     n_frames = len(timeline)
     t_comp = t_label = t_enc = t_png = 0.0
     negative = 0
     neg_frames = 0
-    writer = VideoWriter(out, W, H, fps, preset=preset, crf=crf)
-    gen = render_uint8(basis, w, H, W, scales, tm, chunk=chunk,
-                       extra=extras.extra if extras else None)
+    writer = VideoWriter(out, W + (legend.width if legend is not None else 0), H, fps,
+                         preset=preset, crf=crf)
+    linear = falsecolor or (fdir is not None and frames_format == "exr")
+    if linear:
+        gen = _linear_video(basis, w, H, W, scales, tm, extras, legend, fdir, frames_format,
+                            bake.kinds)
+    else:
+        gen = render_uint8(basis, w, H, W, scales, tm, chunk=chunk,
+                           extra=extras.extra if extras else None)
     try:
         with writer:
             t = _time.perf_counter()
@@ -336,11 +429,12 @@ def animate(
                 t1 = _time.perf_counter()
                 t_comp += t1 - t
                 if clock is not None:
-                    clock.draw(frame, texts[st.index])
+                    clock.draw(frame[:, -W:] if legend is not None else frame,
+                               texts[st.index])
                 t2 = _time.perf_counter()
                 writer.write(frame)
                 t3 = _time.perf_counter()
-                if fdir is not None:
+                if fdir is not None and frames_format == "png":
                     write_png(fdir / f"frame_{st.index + 1:05d}.png", frame)
                 t = _time.perf_counter()
                 t_label += t2 - t1
@@ -354,6 +448,17 @@ def animate(
         t_enc += _time.perf_counter() - t4  # finishing the encode
     finally:
         gen.close()  # restores the BLAS thread count even when we stop early
+    plot_file = None
+    if plot:
+        from povsky.compose.plot import illuminance_plot, plot_path
+        from povsky.compose.units import frame_illuminances
+
+        plot_file = plot_path(out)
+        refuse_own_file(bake.path, plot_file)
+        illuminance_plot(plot_file, timeline.times,
+                         frame_illuminances(bake, timeline.suns, timeline.b),
+                         step_minutes=timeline.step_minutes, title=timeline.describe(),
+                         multi_day=timeline.multi_day)
     seconds = _time.perf_counter() - t_start
     n = len(timeline)
     summary = {
@@ -375,9 +480,16 @@ def animate(
         "notes": [*timeline.notes, *([writer.size_note] if writer.size_note else [])],
         "first": timeline.times[0].isoformat(timespec="minutes"),
         "last": timeline.times[-1].isoformat(timespec="minutes"),
+        "days": len(timeline.days) or 1,
+        "frames_format": frames_format if fdir is not None else None,
+        "falsecolor": [legend.lo, legend.hi] if legend is not None else None,
+        "plot": str(plot_file) if plot_file is not None else None,
     }
+    span = (f"{summary['first'][:16].replace('T', ' ')} to "
+            f"{summary['last'][:16].replace('T', ' ')}" if timeline.multi_day
+            else f"{summary['first'][11:16]}-{summary['last'][11:16]}")
     summary["line"] = (
-        f"{out}: {n} frames {W}x{H} ({summary['first'][11:16]}-{summary['last'][11:16]}) in "
+        f"{out}: {n} frames {W}x{H} ({span}) in "
         f"{seconds:.2f} s = {n / seconds:.1f} frames/s (compose+tonemap {t_comp:.2f} s, "
         f"label {t_label:.2f} s, encode {t_enc:.2f} s"
         + (f", png {t_png:.2f} s" if fdir is not None else "") + ")"
