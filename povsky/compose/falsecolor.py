@@ -32,9 +32,9 @@ __all__ = ["DECADES", "LEVELS", "Legend", "auto_range", "falsecolor_lut", "map_l
 DECADES = 3
 #: Entries of the colour table.
 LEVELS = 256
-#: The legend strip's width as a share of the image height (with a floor in pixels).
+#: The legend's bar is this share of the image height / 5 wide; the strip fits the labels.
 _LEGEND_SHARE = 0.42
-_LEGEND_MIN = 64
+_LEGEND_MIN = 32
 
 
 def falsecolor_lut(levels: int = LEVELS) -> np.ndarray:
@@ -107,14 +107,22 @@ class Legend:
 
     def __init__(self, height: int, lo: float, hi: float, width: int | None = None) -> None:
         self.height, self.lo, self.hi = int(height), float(lo), float(hi)
-        self.width = int(width) if width else max(_LEGEND_MIN, round(_LEGEND_SHARE * height))
         self.margin = max(4, self.height // 16)  # room for the top and bottom labels
+        self.font_size = max(8, min(self.margin * 2, self.height // 12))
+        try:
+            self.font = ImageFont.load_default(size=self.font_size)
+        except (TypeError, ValueError, OSError, ImportError):  # pragma: no cover
+            self.font = ImageFont.load_default()
+        bar = max(6, round(_LEGEND_SHARE * height) // 5)
+        ticks = self.ticks()
+        text = max(self.font.getlength(self._tick_text(v, ticks)) for v in ticks)
+        self.width = int(width) if width else max(_LEGEND_MIN, 3 + bar + 5 + int(text) + 4)
         if self.bar_rows < 4:
             raise ValueError(f"an image {height} rows high has no room for a legend")
         #: one colour per row of the bar: the image takes the same bands, so a pixel has
         #: exactly the colour of the bar's row at its luminance
         self.lut = falsecolor_lut(min(LEVELS, self.bar_rows))
-        self.bar_x0, self.bar_x1 = 3, 3 + max(6, self.width // 5)
+        self.bar_x0, self.bar_x1 = 3, 3 + bar
         self.strip = self._draw()
 
     @property
@@ -133,9 +141,14 @@ class Legend:
 
     def row_of(self, luminance: float) -> int:
         """The image row (from the top) of the bar where ``luminance`` is shown."""
-        n = self.lut.shape[0]
-        r = (self._band(luminance) * self.bar_rows + self.bar_rows // (2 * n)) // n
-        return self.height - self.margin - 1 - int(r)
+        n, rows, band = self.lut.shape[0], self.bar_rows, self._band(luminance)
+        first = -(-band * rows // n)  # the rows r with r * n // rows == band: the middle one
+        last = -(-(band + 1) * rows // n) - 1
+        return self.height - self.margin - 1 - (first + last) // 2
+
+    @staticmethod
+    def _tick_text(v: float, ticks: list[float]) -> str:
+        return _label(v) + (" cd/m2" if v == ticks[-1] else "")
 
     def ticks(self) -> list[float]:
         """The labelled luminances: each decade in range, with 2x and 5x for <= 2 decades."""
@@ -160,18 +173,15 @@ class Legend:
             strip[top - r, self.bar_x0:self.bar_x1] = colours[r]
         img = Image.fromarray(strip)
         draw = ImageDraw.Draw(img)
-        size = max(8, min(self.margin * 2, h // 12))
-        try:
-            font = ImageFont.load_default(size=size)
-        except (TypeError, ValueError, OSError, ImportError):  # pragma: no cover
-            font = ImageFont.load_default()
-        for v in self.ticks():
+        ticks = self.ticks()
+        for v in ticks:  # labels right of the bar, the unit with the top one
             y = self.row_of(v)
             draw.line([(self.bar_x1, y), (self.bar_x1 + 3, y)], fill=(255, 255, 255))
-            draw.text((self.bar_x1 + 5, y), _label(v), fill=(255, 255, 255), font=font,
-                      anchor="lm")
-        draw.text((self.bar_x0, 1), "cd/m2", fill=(255, 255, 255), font=font, anchor="la")
-        return np.asarray(img, dtype=np.uint8)
+            draw.text((self.bar_x1 + 5, y), self._tick_text(v, ticks), fill=(255, 255, 255),
+                      font=self.font, anchor="lm")
+        out = np.asarray(img, dtype=np.uint8).copy()
+        out[:, self.bar_x0:self.bar_x1] = strip[:, self.bar_x0:self.bar_x1]  # the bar intact
+        return out
 
     def attach(self, image: np.ndarray) -> np.ndarray:
         """``[legend | image]`` (H, legend width + W, 3) uint8."""
