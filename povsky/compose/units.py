@@ -68,6 +68,8 @@ def absolute_metadata(scale: float = 1.0) -> dict:
 
 #: The sky's horizontal illuminance depends on the sun's elevation alone (the sky turns with
 #: the sun's azimuth): it is tabulated on this grid (deg) and interpolated (cubic).
+#: Below it (frames at night with ``keep_night``; gensky's zenith luminance reaches 0 at about
+#: -14 deg) the quadrature itself is used.
 _ELEVATION_GRID = np.concatenate([np.arange(-1.0, 10.0, 0.25), np.arange(10.0, 90.01, 1.0)])
 
 
@@ -99,8 +101,11 @@ def frame_illuminances(bake, suns, b) -> dict[str, np.ndarray]:
     spline = CubicSpline(_ELEVATION_GRID[ok], unit[ok])
     clear, overcast = sky_scales(spec.sky, s, bb, turbidity=spec.turbidity)
     lo = float(_ELEVATION_GRID[ok][0])
-    integral = np.where(el >= lo, spline(np.clip(el, lo, 90.0)), 0.0)
+    integral = spline(np.clip(el, lo, 90.0))
     sky = (clear * integral + overcast * overcast_horizontal_factor()) * 1000.0
+    low = (el < lo) & (clear > 0)
+    if low.any():
+        sky[low] = horizontal_illuminance(spec.sky, s[low], bb[low], spec.turbidity) * 1000.0
     normal = beam_normal_illuminance(el, bb) * 1000.0
     horizontal = normal * np.maximum(np.sin(np.radians(el)), 0.0)
     return {"elevation": el, "sun_normal": normal, "sun_horizontal": horizontal,
