@@ -57,7 +57,7 @@ def illuminance_plot(path: str | os.PathLike, times: Sequence[dt.datetime],
     keys = ("global_horizontal", "sun_horizontal", "sky_horizontal", "sun_normal")
     t, v = _with_gaps(times, {k: lux[k] for k in keys}, step_minutes)
     # matplotlib plots aware datetimes in the axis' zone: the frames' own clock
-    fig = Figure(figsize=(8.0, 3.6), layout="constrained")
+    fig = Figure(figsize=(9.5, 3.6), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     styles = {"global_horizontal": ("global horizontal (sun + sky)", "k", "-"),
@@ -79,7 +79,7 @@ def illuminance_plot(path: str | os.PathLike, times: Sequence[dt.datetime],
     else:
         ax.xaxis.set_major_formatter(DateFormatter("%H:%M", tz=zone))
         ax.set_xlabel(f"local time ({times[0]:%Y-%m-%d}, {times[0].tzname()})")
-    ax.legend(loc="upper right", fontsize="small", framealpha=0.8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", frameon=False)
     if title:
         ax.set_title(title, fontsize="medium")
     out = Path(path)
