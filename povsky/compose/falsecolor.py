@@ -116,7 +116,9 @@ class Legend:
         bar = max(6, round(_LEGEND_SHARE * height) // 5)
         ticks = self.ticks()
         text = max(self.font.getlength(self._tick_text(v, ticks)) for v in ticks)
-        self.width = int(width) if width else max(_LEGEND_MIN, 3 + bar + 5 + int(text) + 4)
+        fit = max(_LEGEND_MIN, 3 + bar + 5 + int(text) + 4)
+        # even, so an even image stays even with it (H.264 yuv420p pads odd sizes)
+        self.width = int(width) if width else fit + (fit & 1)
         if self.bar_rows < 4:
             raise ValueError(f"an image {height} rows high has no room for a legend")
         #: one colour per row of the bar: the image takes the same bands, so a pixel has

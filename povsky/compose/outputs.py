@@ -345,7 +345,7 @@ def animate(
     frames_format: str = "png",
     falsecolor: bool = False,
     falsecolor_range=None,
-    plot: bool = True,
+    plot: bool = False,
 ) -> dict:
     """Render a day video (MP4) from a bake and a :class:`Timeline`, streamed frame by frame.
 
@@ -355,7 +355,8 @@ def animate(
     in cd/m^2, ``frame_00001.exr``, :mod:`povsky.compose.units`).  ``falsecolor``: the video
     in log-scale falsecolour of luminance with one legend for all frames
     (:mod:`povsky.compose.falsecolor`).  ``plot``: ``VIDEO-illuminance.png`` beside the
-    video, the frames' sun and sky illuminances (:mod:`povsky.compose.plot`).  A request
+    video, the frames' sun and sky illuminances (:mod:`povsky.compose.plot`; on by default
+    in :func:`povsky.api.animate` and the command line).  A request
     over several days labels its frames with the date.  ``sky_colour`` as for
     :func:`still`.  Memory is bounded whatever the number of frames
     (:mod:`povsky.compose.streams`).  Each composed frame is a ``"frame"`` progress event
