@@ -12,7 +12,7 @@ peak memory (``resource.getrusage(RUSAGE_SELF).ru_maxrss`` of that process, MB; 
 * ``animate``: the video from the complete-basis bake, sky only (``sun=False``; a year with
   the sun needs a direct-sun render per frame, ``povsky plan`` says how many).
 
-``--quick``: a week at 48x36, no sun pilot.  Prints the JSON result first.
+``--quick``: two days at 48x36, weights and video only (the suite runs it).  Prints the JSON result first.
 """
 
 from __future__ import annotations
@@ -65,8 +65,8 @@ def main() -> None:
     parser.add_argument("--sky-colour", dest="sky_colour", default="preetham")
     parser.add_argument("--sun", action="store_true", help="plan the sun too (its pilot)")
     parser.add_argument("--steps", default="plan,weights,animate")
-    args = parse_args(parser, {"date_from": "2026-06-01", "date_to": "2026-06-07",
-                               "steps": "plan,weights,animate"}, "a week")
+    args = parse_args(parser, {"date_from": "2026-06-01", "date_to": "2026-06-02",
+                               "steps": "weights,animate"}, "two days, no plan")
     from povsky import api
     from povsky.resources import bundled_scene
 

@@ -482,6 +482,7 @@ def animate(
         "first": timeline.times[0].isoformat(timespec="minutes"),
         "last": timeline.times[-1].isoformat(timespec="minutes"),
         "days": len(timeline.days) or 1,
+        "labels": [texts[0], texts[-1]] if clock is not None else None,
         "frames_format": frames_format if fdir is not None else None,
         "falsecolor": [legend.lo, legend.hi] if legend is not None else None,
         "plot": str(plot_file) if plot_file is not None else None,

@@ -105,6 +105,9 @@ def test_two_day_falsecolor_video_exr_frames_and_plot(outdoor, tmp_path):
                           frames_format="exr", **PLACE)
     assert summary["frames"] == 6 and summary["days"] == 2
     assert "2026-06-21 10:00 to 2026-12-21 14:00" in summary["line"]
+    # the clock label of a multi-day video shows the date and the time
+    assert summary["labels"][0].startswith("10:00 EDT   2026-06-21")
+    assert summary["labels"][1].startswith("14:00 EST   2026-12-21")
     frames = sorted((tmp_path / "f").glob("frame_*.exr"))
     assert len(frames) == 6
     assert read_exr_header(frames[0]).metadata["povsky:units"] == "cd/m^2"
