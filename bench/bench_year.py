@@ -12,7 +12,8 @@ peak memory (``resource.getrusage(RUSAGE_SELF).ru_maxrss`` of that process, MB; 
 * ``animate``: the video from the complete-basis bake, sky only (``sun=False``; a year with
   the sun needs a direct-sun render per frame, ``povsky plan`` says how many).
 
-``--quick``: two days at 48x36, weights and video only (the suite runs it).  Prints the JSON result first.
+``--quick``: two days at 48x36, weights and video only (the suite runs it).  Prints the
+JSON result first.
 """
 
 from __future__ import annotations

@@ -307,6 +307,8 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
     table = weights_table(timeline, bake_.weights(timeline.suns, timeline.b, lamps_gain),
                           images=bake_.images, root=bake_.path)
     _add_illuminances(table, bake_, timeline)
+    if timeline.multi_day:  # "date" and "sunrise"/"sunset" are the first day's
+        table["days"] = [d.isoformat() for d in timeline.days]
     table["sky_colour"] = sky_colour
     if sky_colour != "none":
         from povsky.daylight.frames import math_to_compass
