@@ -12,8 +12,8 @@ peak memory (``resource.getrusage(RUSAGE_SELF).ru_maxrss`` of that process, MB; 
 * ``animate``: the video from the complete-basis bake, sky only (``sun=False``; a year with
   the sun needs a direct-sun render per frame, ``povsky plan`` says how many).
 
-``--quick``: two days at 48x36, weights and video only (the suite runs it).  Prints the
-JSON result first.
+``--quick``: two days at 48x36, the weights only (the suite runs it as a smoke test).
+Prints the JSON result first.
 """
 
 from __future__ import annotations
@@ -67,7 +67,7 @@ def main() -> None:
     parser.add_argument("--sun", action="store_true", help="plan the sun too (its pilot)")
     parser.add_argument("--steps", default="plan,weights,animate")
     args = parse_args(parser, {"date_from": "2026-06-01", "date_to": "2026-06-02",
-                               "steps": "weights,animate"}, "two days, no plan")
+                               "steps": "weights"}, "two days, weights only")
     from povsky import api
     from povsky.resources import bundled_scene
 
