@@ -28,6 +28,14 @@ import tempfile
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
+
+# Hypothesis without its per-example deadline (200 ms) or its too-slow health check: they
+# measure wall time, and on a loaded machine (a worker per core beside povray processes) a
+# plain numpy example sometimes takes longer -- a failure of the machine, not of the code.
+settings.register_profile("povsky", deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("povsky")
 
 # One OpenBLAS thread in the tests and the povsky processes they start (set before numpy
 # loads): the suite runs a worker per core beside povray processes, where a second BLAS thread
