@@ -1,0 +1,176 @@
+"""A day with the sun from key times against direct renders, both scenes, both days, one run.
+
+For each bundled scene (``scenes/interior.pov``, ``scenes/outdoor.pov``), each day
+(Philadelphia 2026-06-21, Berlin 2026-03-20) and each frame count (``--frames``, default 48
+and 180 frames between sunrise and sunset) the bench
+
+* plans and bakes the key times from scratch in a directory of its own
+  (:mod:`povsky.bake.keytimes`: pilot, key renders, direct sun per frame, overcast image,
+  escape pass) and composes every frame (:mod:`povsky.compose.keytimes`), timing the whole
+  (wall seconds);
+* renders ``--check`` evenly spread frames directly (exact CIE sky + sun at b = 1, radiosity,
+  the same size, quality and cores; POV-Ray animations spread over one process per core, as a
+  user's direct renders would run) and compares each composite with its direct render
+  (relative RMS);
+* prices the direct renders of the whole day as the checked frames' wall seconds per frame
+  times the frame count (said so in the output: the sample is ``--check`` frames).
+
+Also: radiosity renders per request (keys + overcast + the pilot's, the pilot's small ones
+counted apart), and the seconds per extra frame (the direct sun pass per frame + composing)
+against a direct frame.  Prints JSON and a table.  ``--quick``: 48x36 draft, one scene, one
+day, 8 frames, 2 checked (seconds; ``make test`` runs it).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+REPO = Path(__file__).resolve().parents[1]
+import quick  # noqa: E402  (bench/quick.py: the shared --quick option)
+
+sys.path.insert(0, str(REPO))
+
+from povsky.bake.baker import ensure_images  # noqa: E402
+from povsky.bake.context import BakeOptions, parse_size, prepare  # noqa: E402
+from povsky.bake.direct import direct_sky_light  # noqa: E402
+from povsky.bake.keytimes import DEFAULT_KEY_TOLERANCE, bake_keytimes, plan_keytimes  # noqa: E402
+from povsky.compose.keytimes import KeyTimeComposer  # noqa: E402
+from povsky.daylight.frames import math_to_compass  # noqa: E402
+from povsky.daylight.timeline import build_timeline  # noqa: E402
+from povsky.images import read_exr  # noqa: E402
+from povsky.pov.quality import get_quality  # noqa: E402
+
+DAYS = {"philadelphia-06-21": ("2026-06-21", 39.95, -75.19, "America/New_York"),
+        "berlin-03-20": ("2026-03-20", 52.52, 13.405, "Europe/Berlin")}
+QUICK = {"size": "48x36", "quality": "draft", "frames": "8", "check": 2,
+         "scenes": "interior", "days": "philadelphia-06-21"}
+
+
+def day_suns(day: str, n: int) -> np.ndarray:
+    """About ``n`` lit frames' suns (path order) from sunrise to sunset."""
+    date, lat, lon, tz = DAYS[day]
+    span = build_timeline(date, lat, lon, tz, step_minutes=1.0)
+    minutes = len(span)
+    tl = build_timeline(date, lat, lon, tz, step_minutes=max(1.0, minutes / (n + 1)))
+    suns = np.array([tl.frame(i).sun for i in range(len(tl))])
+    suns = suns[suns[:, 2] > np.sin(np.radians(0.5))]
+    return suns[np.unique(np.linspace(0, len(suns) - 1, min(n, len(suns))).round().astype(int))]
+
+
+def _rel(a, b) -> float:
+    return float(np.linalg.norm(a - b) / np.linalg.norm(b))
+
+
+def direct_renders(ctx, suns, cpus: int):
+    """Direct renders of ``suns`` (exact sky + sun, b = 1): images, wall seconds."""
+    lights = [direct_sky_light(ctx.options, "clear",
+                               tuple(float(v) for v in math_to_compass(s)), 1.0, with_sun=True)
+              for s in suns]
+    t0 = time.perf_counter()
+    records, _ = ensure_images(ctx, lights, None, what="direct renders",
+                               frames_per_process=max(1, -(-len(lights) // cpus)))
+    wall = time.perf_counter() - t0
+    return [read_exr(ctx.directory / r["file"]).reshape(-1) for r in records], wall
+
+
+def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
+    suns = day_suns(day, n)
+    name = f"{scene.stem}-{day}-{n}"
+
+    def options(sub: str) -> BakeOptions:
+        return BakeOptions(size=parse_size(args.size), quality=get_quality(args.quality),
+                           out=out / name / sub, quiet=True)
+
+    ctx = prepare(scene, options("keytimes"))
+    t0 = time.perf_counter()
+    kt = plan_keytimes(ctx, suns, tolerance=args.tolerance)
+    t_pilot = time.perf_counter() - t0
+    timings = bake_keytimes(ctx, kt, key_radiosity=args.key_radiosity or None)
+    t_bake = time.perf_counter() - t0 - t_pilot
+    t1 = time.perf_counter()
+    comp = KeyTimeComposer(ctx.directory)
+    frames = list(comp.frames(suns))
+    t_compose = time.perf_counter() - t1
+    total = time.perf_counter() - t0
+    picks = np.unique(np.linspace(0, len(suns) - 1, args.check).round().astype(int))
+    gctx = prepare(scene, options("direct"))
+    truth, direct_wall = direct_renders(gctx, suns[picks], cpus)
+    per_direct = direct_wall / len(picks)
+    rows = []
+    for i, g in zip(picks, truth, strict=True):
+        az, el = (float(v) for v in math_to_compass(suns[i]))
+        rows.append({"frame": int(i), "azimuth": round(az, 1), "elevation": round(el, 1),
+                     "vs_direct": round(_rel(frames[i], g), 5)})
+    direct_cpu = sum(timings["direct_seconds"])
+    extra = direct_cpu / max(1, len(suns)) / cpus + t_compose / len(suns)
+    baseline = per_direct * len(suns)
+    return {"scene": scene.stem, "day": day, "frames": int(len(suns)),
+            "keys": int(len(kt.key_suns)), "candidates": int(len(kt.candidate_suns)),
+            "pilot_error_max": round(kt.report["error_max"], 5),
+            "radiosity_renders": int(len(kt.key_suns)) + 1,
+            "pilot_radiosity_renders": int(len(kt.candidate_suns)),
+            "pilot_seconds": round(t_pilot, 1), "bake_seconds": round(t_bake, 1),
+            "compose_seconds": round(t_compose, 2), "total_seconds": round(total, 1),
+            "direct_seconds_per_frame": round(per_direct, 2),
+            "direct_seconds_day": round(baseline, 1),
+            "direct_priced_from": f"{len(picks)} direct renders x {len(suns)} / {len(picks)}",
+            "speedup": round(baseline / total, 2),
+            "seconds_per_extra_frame": round(extra, 3),
+            "extra_frame_vs_direct": round(extra / per_direct, 3),
+            "worst_vs_direct": max(r["vs_direct"] for r in rows), "rows": rows}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--scenes", default="interior,outdoor")
+    ap.add_argument("--days", default=",".join(DAYS))
+    ap.add_argument("--frames", default="48,180")
+    ap.add_argument("--size", default="320x240")
+    ap.add_argument("--quality", default="medium")
+    ap.add_argument("--check", type=int, default=12)
+    ap.add_argument("--tolerance", type=float, default=DEFAULT_KEY_TOLERANCE)
+    ap.add_argument("--key-radiosity", default="",
+                    help="coarser radiosity for the keys, e.g. count=60,error_bound=1.2")
+    ap.add_argument("--json", default=None, help="also write the JSON here")
+    args = quick.parse_args(ap, QUICK)
+    cpus = os.cpu_count() or 1
+    cases = []
+    with tempfile.TemporaryDirectory(prefix="povsky-bench-day-") as tmp:
+        for s in args.scenes.split(","):
+            for day in args.days.split(","):
+                for n in (int(v) for v in args.frames.split(",")):
+                    cases.append(run_case(REPO / "scenes" / f"{s}.pov", day, n, args,
+                                          Path(tmp), cpus))
+                    print(f"# {cases[-1]['scene']} {day} {n}: {cases[-1]['speedup']}x, "
+                          f"worst {cases[-1]['worst_vs_direct']}", file=sys.stderr)
+    data = {"machine": {"platform": platform.platform(), "cpus": cpus,
+                        "processor": platform.processor() or platform.machine()},
+            "size": args.size, "quality": args.quality, "tolerance": args.tolerance,
+            "key_radiosity": args.key_radiosity, "check": args.check, "cases": cases}
+    print(json.dumps(data, indent=2))
+    if args.json:
+        Path(args.json).write_text(json.dumps(data, indent=2) + "\n")
+    print(f"\n{args.size} {args.quality}, {cpus} cores; direct renders priced as "
+          f"{args.check} direct renders' wall seconds per frame x frames")
+    print("| scene | day | frames | keys (+1 overcast) | pilot s | bake s | compose s | "
+          "povsky s | direct s | speed-up | worst vs direct | s per extra frame (vs direct) |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for c in cases:
+        print(f"| {c['scene']} | {c['day']} | {c['frames']} | {c['keys']} | "
+              f"{c['pilot_seconds']} | {c['bake_seconds']} | {c['compose_seconds']} | "
+              f"{c['total_seconds']} | {c['direct_seconds_day']} | {c['speedup']}x | "
+              f"{c['worst_vs_direct']:.4f} | {c['seconds_per_extra_frame']} "
+              f"({c['extra_frame_vs_direct']:.2f}) |")
+
+
+if __name__ == "__main__":
+    main()

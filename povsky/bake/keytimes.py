@@ -1,0 +1,281 @@
+"""Key times: a day with the sun in a handful of radiosity renders (issue 22).
+
+The default sun pass (:mod:`povsky.bake.sun`) renders the steerable sky basis (6 images at
+order 2) *and* bounced-light keys of the sun alone (about 10 a day); each is a radiosity render
+costing about one direct frame.  A key time instead is **one** radiosity render with the clear
+sky *and* the sun of that time (``G_j``, exactly what a direct render of that frame at b = 1
+is).  Its light minus the beam's direct part, ``R_j = G_j - C_j D_j`` (``D_j`` the frame's
+radiosity-off direct-sun render, which the sun pass renders anyway, ``C_j`` the beam colour
+at b = 1), is everything the clear sky and the sun bounce, plus the sky seen at that time.
+It changes smoothly over a day, so a frame's is a fitted mix of the keys'::
+
+    frame_f = b_f sum_j w_fj R_j + overcast_f O + C_f D_f + lamps + exact seen sky
+
+* ``w_fj``: the pilot's non-negative least-squares weights (as :mod:`povsky.bake.sunpilot`
+  fits them) at its candidate suns, interpolated along their path for each frame;
+* ``O``: the overcast sky's own image, so cloudiness ``b`` stays free (the clear sky and the
+  beam both scale with b; :func:`povsky.sky.scales.sky_scales`,
+  :func:`povsky.daylight.photometry.beam_colour`);
+* ``C_f D_f``: the beam, exact per frame (the cheap radiosity-off pass, many frames per
+  povray process);
+* the sky the camera sees: exact per frame from the escape pass
+  (:mod:`povsky.compose.keytimes`), the keys' own seen skies replaced.
+
+**The pilot measures only what interpolation loses.**  At candidate suns along the day's path
+(:func:`povsky.bake.sunpilot._candidates`) it renders, small (1/:data:`PILOT_SCALE` each way,
+draft), ``G_c`` and ``D_c``; the error of a key set at a candidate is
+``||m (sum_j w_cj R_j - R_c)|| / ||G_c||``, the relative RMS the interpolation adds to that
+frame (``m = 1 - t``, the pixels' share that is not sky seen: the composite puts the exact sky
+there).
+There is no polynomial sky any more, so no key pays for the sky's misfit: the budget splits
+into ``tolerance`` (default :data:`DEFAULT_KEY_TOLERANCE`, half of the issue's 0.02) for the
+interpolation and the rest for what the small draft pilot does not see (the full-size,
+full-quality keys' own radiosity noise against a direct render's).
+
+**Coverage and the fallback.**  The keys serve suns within :data:`reach <KeyTimes.reach_deg>`
+(the candidates' spacing) of the candidates' path.  A still at an unplanned time (a sun off
+that path) is not covered (:meth:`KeyTimes.covers`); it falls back to the steerable sky basis
+and the sun keys of :mod:`povsky.bake.sun` (``povsky plan`` / ``still`` plan it as today),
+which cover any sun.  ``--full`` bakes are the steerable basis as before.
+
+Everything is keyed into the bake directory like every image (a re-run renders nothing); the
+key times' own record is ``keytimes.json`` there (written atomically).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from povsky.atomic import write_json
+from povsky.bake.baker import RADIOSITY_FRAMES_PER_PROCESS, add_timings, ensure_images
+from povsky.bake.context import BakeContext, acquire_lock
+from povsky.bake.direct import direct_sky_light
+from povsky.bake.escape import bake_escape, escape_lights
+from povsky.bake.pilot import PILOT_QUALITY, PILOT_SCALE, load_images, pilot_size
+from povsky.bake.sunpilot import _candidates, _greedy_keys, fitted_weights
+from povsky.daylight.frames import math_to_compass
+from povsky.daylight.photometry import beam_colour
+from povsky.errors import ParameterError, PovskyError
+from povsky.images import read_exr
+from povsky.pov.lights import Light, lamps_light, overcast_light, sun_light
+from povsky.pov.quality import Quality, get_quality
+from povsky.pov.runner import JobRunner
+
+__all__ = ["DEFAULT_KEY_TOLERANCE", "KEYTIMES_FILE", "KeyTimes", "bake_keytimes",
+           "key_quality", "plan_keytimes", "read_keytimes"]
+
+#: Relative RMS the interpolation of the key times' light may add to a frame at the pilot.
+DEFAULT_KEY_TOLERANCE = 0.01
+#: The key times' record in the bake directory.
+KEYTIMES_FILE = "keytimes.json"
+#: Direct-sun frames per povray process (radiosity off: mostly start-up).
+DIRECT_FRAMES_PER_PROCESS = 24
+_RECORD_KEYS = ("key", "file", "sha256", "seconds")
+
+
+def key_quality(quality: Quality, overrides: str | None) -> Quality:
+    """``quality`` with the keys' radiosity ``key=value,...`` overrides (count, error_bound,
+    minimum_reuse, pretrace_end, ...; :func:`povsky.pov.quality.get_quality`'s syntax); the
+    supersampling stays the bake's, so ``D_j`` (radiosity off) is the same image."""
+    if not overrides:
+        return quality
+    base = quality.name.split("+")[0]
+    q = get_quality(base, overrides, quality.supersample)
+    merged = dict(quality.radiosity)
+    merged.update({k: v for k, v in q.radiosity.items()
+                   if k in {i.partition("=")[0].strip() for i in overrides.split(",")}})
+    return replace(quality, name=f"{base}+keys", radiosity=merged)
+
+
+def _frame_light(options, sun) -> Light:
+    """``G``: the clear sky (exact CIE) and the sun at b = 1, radiosity on."""
+    az, el = (float(v) for v in math_to_compass(np.asarray(sun, dtype=float)))
+    return direct_sky_light(options, "clear", (az, el), 1.0, with_sun=True)
+
+
+def _beams(suns: np.ndarray) -> np.ndarray:
+    _, el = math_to_compass(np.asarray(suns, dtype=float).reshape(-1, 3))
+    return np.atleast_1d(beam_colour(el, 1.0))
+
+
+@dataclass
+class KeyTimes:
+    """The key times of a request: what to render and how frames mix it."""
+
+    suns: np.ndarray  # (F, 3) the lit frames' suns, path order
+    candidate_suns: np.ndarray  # (C, 3)
+    key_suns: np.ndarray  # (K, 3) the keys' suns (among the candidates)
+    key_weights: np.ndarray  # (C, K) fitted weights at the candidates
+    reach_deg: float
+    tolerance: float
+    report: dict = field(default_factory=dict)
+
+    def covers(self, suns) -> np.ndarray:
+        """(F,) bool: suns within the keys' reach of the candidates' path."""
+        from povsky.daylight.sunpath import interpolation_weights
+
+        s = np.asarray(suns, dtype=float).reshape(-1, 3)
+        return interpolation_weights(self.candidate_suns, s)[1] <= self.reach_deg + 1e-9
+
+    def weights(self, suns) -> np.ndarray:
+        """(F, K) each sun's key weights (the candidates' fitted weights interpolated)."""
+        from povsky.daylight.sunpath import interpolation_weights
+
+        along, _ = interpolation_weights(self.candidate_suns,
+                                         np.asarray(suns, dtype=float).reshape(-1, 3))
+        return along @ self.key_weights
+
+
+def _pilot_context(ctx: BakeContext, scale: int) -> BakeContext:
+    return replace(ctx, options=replace(ctx.options, size=pilot_size(ctx.options.size, scale),
+                                        quality=get_quality(PILOT_QUALITY)))
+
+
+def _surface_mask(pctx: BakeContext, runner: JobRunner | None) -> np.ndarray:
+    """(P*3,) per value ``1 - t(p)``: how much of each pilot pixel is *not* sky seen (the
+    escape pass's throughput at the pilot's size).  The composite puts the exact sky there
+    (:mod:`povsky.compose.keytimes`), so the pilot's error leaves the seen sky out: the
+    aureole sweeping over a window's pixels is no interpolation error of the keys."""
+    (_, throughput), _ = ensure_images(pctx, escape_lights(), runner,
+                                       what="key-time pilot: sky seen", frames_per_process=2)
+    t = read_exr(pctx.directory / throughput["file"]).reshape(-1, 3)
+    return np.repeat(np.clip(1.0 - t.max(axis=1), 0.0, 1.0), 3)
+
+
+def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
+                  tolerance: float = DEFAULT_KEY_TOLERANCE, scale: int = PILOT_SCALE
+                  ) -> KeyTimes:
+    """The pilot: candidate suns along the lit frames ``suns`` (F, 3, path order), their
+    ``G_c`` and ``D_c`` rendered small, keys added greedily (ends first, then the worst
+    candidate) until every candidate's interpolation error is within ``tolerance``."""
+    if not (np.isfinite(tolerance) and 0 < tolerance < 1):
+        raise ParameterError("key_tolerance", f"expected a relative RMS error in (0, 1), e.g. "
+                             f"0.01, got {tolerance}")
+    start = time.perf_counter()
+    suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+    if suns.shape[0] == 0 or np.any(suns[:, 2] <= 0):
+        raise PovskyError("key times need frames with the sun above the horizon")
+    cand, spacing = _candidates(suns)
+    cs = suns[cand]
+    pctx = _pilot_context(ctx, scale)
+    cost = {"renders": 0, "rendered": 0, "render_seconds": 0.0}
+
+    def render(lights, what, per):
+        records, timings = ensure_images(pctx, lights, runner, what=what,
+                                         frames_per_process=per)
+        cost["renders"] += len(records)
+        cost["rendered"] += timings["rendered"]
+        cost["render_seconds"] += sum(timings["render_seconds"])
+        return load_images(pctx, records).reshape(len(records), -1)
+
+    g = render([_frame_light(pctx.options, s) for s in cs], "key-time pilot: sky and sun",
+               RADIOSITY_FRAMES_PER_PROCESS * 2)
+    d = render([sun_light(s, kind="sun") for s in cs], "key-time pilot: direct sun",
+               DIRECT_FRAMES_PER_PROCESS)
+    mask = _surface_mask(pctx, runner)
+    cost["renders"] += 2
+    r = (g - _beams(cs)[:, None] * d) * mask[None, :]
+    scale_c = 1.0 / np.maximum(np.linalg.norm(g, axis=1), 1e-30)
+    keys, err, w = _greedy_keys(r, scale_c, tolerance, lambda k: fitted_weights(r, k))
+    if not keys:  # nothing bounces (no sky, no radiosity): one key still carries the sky seen
+        keys = [int(np.argmax(np.linalg.norm(g, axis=1)))]
+        w = fitted_weights(r, keys)
+        err = np.linalg.norm(w @ r[keys] - r, axis=1) * scale_c
+    pw, ph = pctx.options.size
+    report = {
+        "tolerance": tolerance, "size": [pw, ph], "quality": pctx.options.quality.name,
+        "candidates": int(cs.shape[0]), "candidate_spacing_deg": round(spacing, 3),
+        "keys": [int(cand[k]) for k in keys], "error_max": float(err.max()),
+        "errors": [float(e) for e in err],
+        "renders": cost["renders"], "rendered": cost["rendered"],
+        "render_seconds": round(cost["render_seconds"], 2),
+        "wall_seconds": round(time.perf_counter() - start, 2),
+        "error": ("relative RMS that interpolating the key times' light (clear sky and sun "
+                  "bounced, sky seen) adds to a frame (exact sky + sun, radiosity) at the "
+                  "pilot's size and quality, the worst candidate"),
+        "budget": {"interpolation": tolerance, "rest": round(max(0.0, 0.02 - tolerance), 4),
+                   "note": "the issue's 0.02 per frame: the interpolation measured by the "
+                           "pilot; the rest for the full-size keys' radiosity noise"}}
+    return KeyTimes(suns, cs, cs[list(keys)], np.asarray(w, dtype=float), float(spacing),
+                    float(tolerance), report)
+
+
+def _entry(record: dict) -> dict:
+    return {k: record[k] for k in _RECORD_KEYS if k in record}
+
+
+def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = None, *,
+                  overcast: bool = True, key_radiosity: str | None = None) -> dict:
+    """Render the key times ``kt`` at full size into ``ctx``'s bake directory: each key's
+    ``G_j`` (radiosity, at ``key_radiosity``-coarsened settings if given), every lit frame's
+    direct sun ``D_f``, the overcast image (``overcast``), the lamps image (a scene with
+    lights), the escape pass; write ``keytimes.json``.  Returns timings."""
+    kctx = replace(ctx, options=replace(ctx.options,
+                                        quality=key_quality(ctx.options.quality,
+                                                            key_radiosity)))
+    lock = acquire_lock(ctx.directory)
+    try:
+        d_rec, d_t = ensure_images(ctx, [sun_light(s, kind="sun") for s in kt.suns], runner,
+                                   what="direct sun frames",
+                                   frames_per_process=DIRECT_FRAMES_PER_PROCESS)
+        g_rec, g_t = ensure_images(kctx, [_frame_light(kctx.options, s) for s in kt.key_suns],
+                                   runner, what="key times (sky and sun)",
+                                   frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
+        others = ([overcast_light()] if overcast else []) + (
+            [lamps_light()] if ctx.options.lights == "keep" and ctx.analysis.has_lamps else [])
+        o_rec, o_t = ensure_images(ctx, others, runner, what="overcast and lamps",
+                                   frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
+        escape, e_t = bake_escape(ctx, runner)
+        keyed = {tuple(np.round(s, 12)): i for i, s in enumerate(kt.suns)}
+        keys = []
+        for s, g in zip(kt.key_suns, g_rec, strict=True):
+            j = keyed[tuple(np.round(s, 12))]
+            keys.append({"direction": [float(v) for v in s], "beam": float(_beams(s)[0]),
+                         "total": _entry(g), "direct": _entry(d_rec[j])})
+        data = {
+            "version": 1, "size": list(ctx.options.size),
+            "quality": ctx.options.quality.as_dict(),
+            "key_quality": kctx.options.quality.as_dict(),
+            "sky": ctx.options.sky,
+            "tolerance": kt.tolerance, "reach_deg": kt.reach_deg,
+            "candidate_suns": [[float(v) for v in c] for c in kt.candidate_suns],
+            "key_weights": [[float(v) for v in row] for row in kt.key_weights],
+            "keys": keys,
+            "direct": [{"direction": [float(v) for v in s], **_entry(r)}
+                       for s, r in zip(kt.suns, d_rec, strict=True)],
+            "overcast": _entry(o_rec[0]) if overcast else None,
+            "lamps": _entry(o_rec[-1]) if len(others) > int(overcast) else None,
+            "escape": escape, "pilot": kt.report,
+        }
+        write_json(ctx.directory / KEYTIMES_FILE, data)
+    finally:
+        lock.release()
+    return add_timings(d_t, g_t, o_t, e_t) | {"direct_seconds": d_t["render_seconds"],
+                                              "key_seconds": g_t["render_seconds"]}
+
+
+def read_keytimes(directory: str | Path) -> tuple[dict, KeyTimes]:
+    """The bake directory's ``keytimes.json`` and its :class:`KeyTimes` (PovskyError if
+    absent or broken)."""
+    path = Path(directory) / KEYTIMES_FILE
+    try:
+        data = json.loads(path.read_text())
+        kt = KeyTimes(np.asarray([e["direction"] for e in data["direct"]], dtype=float),
+                      np.asarray(data["candidate_suns"], dtype=float),
+                      np.asarray([k["direction"] for k in data["keys"]],
+                                 dtype=float).reshape(-1, 3),
+                      np.asarray(data["key_weights"], dtype=float).reshape(
+                          len(data["candidate_suns"]), len(data["keys"])),
+                      float(data["reach_deg"]), float(data["tolerance"]), data.get("pilot", {}))
+    except FileNotFoundError:
+        raise PovskyError(f"{path}: no key times in this bake directory; bake them first "
+                          "(bake_keytimes), or compose with the steerable sky") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise PovskyError(f"{path}: unreadable key-time record ({exc}); bake again") from None
+    kt.candidate_suns = kt.candidate_suns.reshape(-1, 3)
+    return data, kt
