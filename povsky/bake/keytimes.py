@@ -22,8 +22,8 @@ It changes smoothly over a day, so a frame's is a fitted mix of the keys'::
   (:mod:`povsky.compose.keytimes`), the keys' own seen skies replaced.
 
 **The pilot measures only what interpolation loses.**  At candidate suns along the day's path
-(:func:`povsky.bake.sunpilot._candidates`) it renders, small (1/:data:`PILOT_SCALE` each way,
-draft), ``G_c`` and ``D_c``; the error of a key set at a candidate is
+(:func:`candidates`, at most :data:`MAX_CANDIDATES`) it renders, small (1/:data:`PILOT_SCALE`
+each way, draft), ``G_c`` and ``D_c``; the error of a key set at a candidate is
 ``||m (sum_j w_cj R_j - R_c)|| / ||G_c||``, the relative RMS the interpolation adds to that
 frame (``m = 1 - t``, the pixels' share that is not sky seen: the composite puts the exact sky
 there).
@@ -57,9 +57,11 @@ from povsky.bake.context import BakeContext, acquire_lock
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.escape import bake_escape, escape_lights
 from povsky.bake.pilot import PILOT_QUALITY, PILOT_SCALE, load_images, pilot_size
-from povsky.bake.sunpilot import _candidates, _greedy_keys, fitted_weights
+from povsky.bake.sunpilot import CANDIDATE_SPACING_DEG
+from povsky.bake.tileweights import greedy_tiles
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.photometry import beam_colour
+from povsky.daylight.sunpath import angle_between, path_keys
 from povsky.errors import ParameterError, PovskyError
 from povsky.images import read_exr
 from povsky.pov.lights import Light, lamps_light, overcast_light, sun_light
@@ -70,11 +72,15 @@ __all__ = ["DEFAULT_KEY_TOLERANCE", "KEYTIMES_FILE", "KeyTimes", "bake_keytimes"
            "key_quality", "plan_keytimes", "read_keytimes"]
 
 #: Relative RMS the interpolation of the key times' light may add to a frame at the pilot.
-DEFAULT_KEY_TOLERANCE = 0.01
+DEFAULT_KEY_TOLERANCE = 0.015
 #: The key times' record in the bake directory.
 KEYTIMES_FILE = "keytimes.json"
 #: Direct-sun frames per povray process (radiosity off: mostly start-up).
 DIRECT_FRAMES_PER_PROCESS = 24
+#: Candidate suns of the pilot along a day's path, at most (one tiny radiosity render each).
+MAX_CANDIDATES = 16
+#: Tiles (nx, ny) of the per-tile fitted weights (:mod:`povsky.bake.tileweights`).
+DEFAULT_TILES = (8, 6)
 _RECORD_KEYS = ("key", "file", "sha256", "seconds")
 
 
@@ -90,6 +96,18 @@ def key_quality(quality: Quality, overrides: str | None) -> Quality:
     merged.update({k: v for k, v in q.radiosity.items()
                    if k in {i.partition("=")[0].strip() for i in overrides.split(",")}})
     return replace(quality, name=f"{base}+keys", radiosity=merged)
+
+
+def candidates(suns: np.ndarray, max_candidates: int = MAX_CANDIDATES
+               ) -> tuple[np.ndarray, float]:
+    """Candidate indices into ``suns`` (F, 3, path order), at least
+    :data:`~povsky.bake.sunpilot.CANDIDATE_SPACING_DEG` of path apart and at most
+    ``max_candidates``, and their spacing (deg): how far a frame may lie from their path."""
+    if suns.shape[0] == 1:
+        return np.array([0]), CANDIDATE_SPACING_DEG
+    length = float(np.degrees(np.sum(angle_between(suns[:-1], suns[1:]))))
+    spacing = max(CANDIDATE_SPACING_DEG, length / (max(2, max_candidates) - 1))
+    return path_keys(suns, spacing), spacing
 
 
 def _frame_light(options, sun) -> Light:
@@ -110,7 +128,7 @@ class KeyTimes:
     suns: np.ndarray  # (F, 3) the lit frames' suns, path order
     candidate_suns: np.ndarray  # (C, 3)
     key_suns: np.ndarray  # (K, 3) the keys' suns (among the candidates)
-    key_weights: np.ndarray  # (C, K) fitted weights at the candidates
+    key_weights: np.ndarray  # (C, K, ny, nx) fitted weights at the candidates, per tile
     reach_deg: float
     tolerance: float
     report: dict = field(default_factory=dict)
@@ -122,13 +140,18 @@ class KeyTimes:
         s = np.asarray(suns, dtype=float).reshape(-1, 3)
         return interpolation_weights(self.candidate_suns, s)[1] <= self.reach_deg + 1e-9
 
+    @property
+    def tiles(self) -> tuple[int, int]:
+        return int(self.key_weights.shape[3]), int(self.key_weights.shape[2])
+
     def weights(self, suns) -> np.ndarray:
-        """(F, K) each sun's key weights (the candidates' fitted weights interpolated)."""
+        """(F, K, ny, nx) each sun's key weights per tile (the candidates' fitted weights
+        interpolated along their path)."""
         from povsky.daylight.sunpath import interpolation_weights
 
         along, _ = interpolation_weights(self.candidate_suns,
                                          np.asarray(suns, dtype=float).reshape(-1, 3))
-        return along @ self.key_weights
+        return np.einsum("fc,ckyx->fkyx", along, self.key_weights)
 
 
 def _pilot_context(ctx: BakeContext, scale: int) -> BakeContext:
@@ -148,8 +171,9 @@ def _surface_mask(pctx: BakeContext, runner: JobRunner | None) -> np.ndarray:
 
 
 def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
-                  tolerance: float = DEFAULT_KEY_TOLERANCE, scale: int = PILOT_SCALE
-                  ) -> KeyTimes:
+                  tolerance: float = DEFAULT_KEY_TOLERANCE, scale: int = PILOT_SCALE,
+                  tiles: tuple[int, int] = DEFAULT_TILES,
+                  max_candidates: int = MAX_CANDIDATES) -> KeyTimes:
     """The pilot: candidate suns along the lit frames ``suns`` (F, 3, path order), their
     ``G_c`` and ``D_c`` rendered small, keys added greedily (ends first, then the worst
     candidate) until every candidate's interpolation error is within ``tolerance``."""
@@ -160,7 +184,7 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     suns = np.asarray(suns, dtype=float).reshape(-1, 3)
     if suns.shape[0] == 0 or np.any(suns[:, 2] <= 0):
         raise PovskyError("key times need frames with the sun above the horizon")
-    cand, spacing = _candidates(suns)
+    cand, spacing = candidates(suns, max_candidates)
     cs = suns[cand]
     pctx = _pilot_context(ctx, scale)
     cost = {"renders": 0, "rendered": 0, "render_seconds": 0.0}
@@ -181,15 +205,12 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     cost["renders"] += 2
     r = (g - _beams(cs)[:, None] * d) * mask[None, :]
     scale_c = 1.0 / np.maximum(np.linalg.norm(g, axis=1), 1e-30)
-    keys, err, w = _greedy_keys(r, scale_c, tolerance, lambda k: fitted_weights(r, k))
-    if not keys:  # nothing bounces (no sky, no radiosity): one key still carries the sky seen
-        keys = [int(np.argmax(np.linalg.norm(g, axis=1)))]
-        w = fitted_weights(r, keys)
-        err = np.linalg.norm(w @ r[keys] - r, axis=1) * scale_c
     pw, ph = pctx.options.size
+    keys, err, w = greedy_tiles(r, scale_c, tolerance, pw, ph, tiles)
     report = {
         "tolerance": tolerance, "size": [pw, ph], "quality": pctx.options.quality.name,
-        "candidates": int(cs.shape[0]), "candidate_spacing_deg": round(spacing, 3),
+        "tiles": list(tiles), "candidates": int(cs.shape[0]),
+        "candidate_spacing_deg": round(spacing, 3),
         "keys": [int(cand[k]) for k in keys], "error_max": float(err.max()),
         "errors": [float(e) for e in err],
         "renders": cost["renders"], "rendered": cost["rendered"],
@@ -244,7 +265,8 @@ def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = Non
             "sky": ctx.options.sky,
             "tolerance": kt.tolerance, "reach_deg": kt.reach_deg,
             "candidate_suns": [[float(v) for v in c] for c in kt.candidate_suns],
-            "key_weights": [[float(v) for v in row] for row in kt.key_weights],
+            "tiles": list(kt.tiles),
+            "key_weights": np.asarray(kt.key_weights, dtype=float).round(12).tolist(),
             "keys": keys,
             "direct": [{"direction": [float(v) for v in s], **_entry(r)}
                        for s, r in zip(kt.suns, d_rec, strict=True)],
@@ -270,7 +292,8 @@ def read_keytimes(directory: str | Path) -> tuple[dict, KeyTimes]:
                       np.asarray([k["direction"] for k in data["keys"]],
                                  dtype=float).reshape(-1, 3),
                       np.asarray(data["key_weights"], dtype=float).reshape(
-                          len(data["candidate_suns"]), len(data["keys"])),
+                          len(data["candidate_suns"]), len(data["keys"]),
+                          int(data["tiles"][1]), int(data["tiles"][0])),
                       float(data["reach_deg"]), float(data["tolerance"]), data.get("pilot", {}))
     except FileNotFoundError:
         raise PovskyError(f"{path}: no key times in this bake directory; bake them first "

@@ -1,6 +1,7 @@
 """Composing a day from key times (:mod:`povsky.bake.keytimes`): weighted sums, no renders.
 
-Per frame f (sun ``s_f``, cloudiness ``b_f``, in the sky's units)::
+Per frame f (sun ``s_f``, cloudiness ``b_f``, in the sky's units; ``w_fj`` per pixel, the
+tiles' fitted weights blended, :mod:`povsky.bake.tileweights`)::
 
     frame_f = b_f sum_j w_fj (G_j - C_j D_j) + overcast_f O + C_f D_f + lamps
               + t(p) L2(d_p) (clear_f L3(d_p . s_f) - b_f sum_j w_fj clear_j L3(d_p . s_j))
@@ -18,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from povsky.bake.keytimes import read_keytimes
+from povsky.bake.tileweights import composite, tile_axes, weight_maps
 from povsky.compose.exactsky import decode_escape
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.photometry import beam_colour
@@ -91,12 +93,15 @@ class KeyTimeComposer:
                 f"frame {bad + 1} (sun az {float(az):.1f}, el {float(el):.1f}) lies off the key "
                 "times' path: plan it with the steerable sky and sun keys (povsky plan / "
                 "still without key times), which cover any sun")
-        w = self.kt.weights(suns)
+        w = self.kt.weights(suns)  # (F, K, ny, nx)
+        width, height = (int(v) for v in self.data["size"])
+        axes = tile_axes(width, height, self.kt.tiles)
         clear, over = sky_scales(self.sky, suns, bb)
         _, el = math_to_compass(suns)
         beams = np.atleast_1d(beam_colour(el, bb))
         for i in range(suns.shape[0]):
-            out = (bb[i] * w[i]) @ self.bounced
+            maps = weight_maps(w[i], axes)  # (K, H*W)
+            out = bb[i] * composite(self.bounced, maps)
             if self.overcast is not None:
                 out = out + over[i] * self.overcast
             elif over[i] > 0:
@@ -108,7 +113,7 @@ class KeyTimeComposer:
             if exact_sky and self.index.size:
                 cos = np.clip(self.d @ suns[i], -1.0, 1.0)
                 want = clear[i] * self.l2 * indicatrix(self.sky, cos)
-                have = bb[i] * (self.key_seen @ w[i])
+                have = bb[i] * np.einsum("mk,km->m", self.key_seen, maps[:, self.index])
                 img = out.reshape(-1, 3)
                 img[self.index] += self.t * (want - have)[:, None]
             yield out

@@ -1,0 +1,119 @@
+"""Weights that vary over the image: one fitted mix of the keys per tile, blended smoothly.
+
+A key time's light (:mod:`povsky.bake.keytimes`) holds the sky's and the sun's bounce over the
+whole image; where the sun patch moves, the nearby walls' light follows it while the far side
+of the room follows the sky.  One mix of the keys for the whole image serves both only with
+many keys.  Here the image is cut into ``nx`` x ``ny`` tiles; each tile gets its own
+non-negative least-squares mix of the keys' pilot pixels (``scipy.optimize.nnls``), and a
+pixel's weights are the tile centres' weights interpolated bilinearly (clamped at the image's
+edges), so no seam shows.  One tile is the whole-image fit of :func:`povsky.bake.sunpilot
+.fitted_weights`.
+
+Every composite is still a weighted sum of the same images (linear in them), per pixel.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Ridge weight pulling a tile's mix towards the whole image's (see :func:`fit_tiles`).
+DEFAULT_SHRINK = 0.3
+
+__all__ = ["composite", "fit_tiles", "greedy_tiles", "tile_axes", "weight_maps"]
+
+
+def _axis(n_pix: int, n_tiles: int) -> np.ndarray:
+    """(n_pix, n_tiles): the linear-interpolation weights of each pixel between the two
+    nearest tile centres along one axis (rows sum to 1, edges clamped)."""
+    c = np.clip((np.arange(n_pix) + 0.5) / n_pix * n_tiles - 0.5, 0.0, n_tiles - 1.0)
+    i0 = np.floor(c).astype(int)
+    i1 = np.minimum(i0 + 1, n_tiles - 1)
+    f = c - i0
+    out = np.zeros((n_pix, n_tiles))
+    rows = np.arange(n_pix)
+    np.add.at(out, (rows, i0), 1.0 - f)
+    np.add.at(out, (rows, i1), f)
+    return out
+
+
+def tile_axes(width: int, height: int, tiles: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """(rows (H, ny), columns (W, nx)) interpolation matrices for ``tiles = (nx, ny)``."""
+    nx, ny = tiles
+    return _axis(height, ny), _axis(width, nx)
+
+
+def tile_index(width: int, height: int, tiles: tuple[int, int]) -> np.ndarray:
+    """(H*W,) the tile of each pixel (row-major pixels, tile ``x + nx * y``)."""
+    nx, ny = tiles
+    p = np.arange(width * height)
+    return (p % width) * nx // width + nx * ((p // width) * ny // height)
+
+
+def weight_maps(w: np.ndarray, axes: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+    """Per-pixel weights (..., K, H*W) from tile weights ``w`` (..., K, ny, nx)."""
+    my, mx = axes
+    maps = np.einsum("hy,...yx,wx->...hw", my, np.asarray(w, dtype=float), mx)
+    return maps.reshape(*maps.shape[:-2], -1)
+
+
+def composite(images: np.ndarray, maps: np.ndarray) -> np.ndarray:
+    """sum_k maps[k, p] images[k, p, c]: ``images`` (K, H*W*3), ``maps`` (K, H*W) -> (H*W*3,)."""
+    k = images.shape[0]
+    return np.einsum("kp,kpc->pc", maps, images.reshape(k, maps.shape[1], -1)).reshape(-1)
+
+
+def fit_tiles(images: np.ndarray, keys: list[int], width: int, height: int,
+              tiles: tuple[int, int], shrink: float = DEFAULT_SHRINK) -> np.ndarray:
+    """(C, K, ny, nx): each candidate's non-negative mix of the keys' images per tile
+    (``images`` (C, H*W*3)); a key's own weights are 1 on itself everywhere.
+
+    A tile's mix is pulled towards the whole image's (``shrink``: ridge weight relative to
+    the tile's own RMS signal per key), so a dim tile, or one the mask leaves empty, takes
+    the whole image's weights instead of whatever fits its few values."""
+    from scipy.optimize import nnls
+
+    nx, ny = tiles
+    c_n, k_n = images.shape[0], len(keys)
+    tid = np.repeat(tile_index(width, height, tiles), images.shape[1] // (width * height))
+    out = np.zeros((c_n, k_n, ny * nx))
+    whole = np.zeros((c_n, k_n))
+    full = images[keys].T
+    for c in range(c_n):
+        if c in keys:
+            whole[c, keys.index(c)] = 1.0
+        else:
+            whole[c], _ = nnls(full, images[c])
+    for t in range(nx * ny):
+        sel = tid == t
+        basis = images[keys][:, sel].T  # (n, K)
+        lam = shrink * float(np.sqrt(np.mean(basis ** 2) * max(1, basis.shape[0]))) \
+            if basis.size else 0.0
+        for c in range(c_n):
+            if c in keys or lam == 0.0:
+                out[c, :, t] = whole[c]
+                continue
+            a = np.vstack([basis, lam * np.eye(k_n)])
+            b = np.concatenate([images[c, sel], lam * whole[c]])
+            out[c, :, t], _ = nnls(a, b)
+    return out.reshape(c_n, k_n, ny, nx)
+
+
+def greedy_tiles(images: np.ndarray, scale: np.ndarray, tolerance: float, width: int,
+                 height: int, tiles: tuple[int, int], shrink: float = DEFAULT_SHRINK
+                 ) -> tuple[list[int], np.ndarray, np.ndarray]:
+    """Keys added greedily (first and last candidate, then the worst) until every
+    candidate's error ``||composite - image_c|| * scale_c`` (the smooth per-pixel weights of
+    :func:`weight_maps`) is within ``tolerance``.  Returns keys, errors (C,), weights
+    (C, K, ny, nx)."""
+    n = images.shape[0]
+    axes = tile_axes(width, height, tiles)
+    keys = sorted({0, n - 1})
+    while True:
+        w = fit_tiles(images, keys, width, height, tiles, shrink)
+        maps = weight_maps(w, axes)  # (C, K, P)
+        err = np.array([np.linalg.norm(composite(images[keys], maps[c]) - images[c])
+                        for c in range(n)]) * scale
+        worst = int(np.argmax(err))
+        if err[worst] <= tolerance or worst in keys:
+            return keys, err, w
+        keys = sorted(set(keys) | {worst})

@@ -1,0 +1,144 @@
+"""Key times (povsky.bake.keytimes, povsky.compose.keytimes, povsky.bake.tileweights): a day
+with the sun from one radiosity render per key time, against direct renders."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from povsky.bake.baker import ensure_images
+from povsky.bake.context import BakeOptions, parse_size, prepare
+from povsky.bake.direct import direct_sky_light
+from povsky.bake.keytimes import KEYTIMES_FILE, bake_keytimes, plan_keytimes
+from povsky.bake.tileweights import composite, fit_tiles, tile_axes, weight_maps
+from povsky.compose.keytimes import KeyTimeComposer
+from povsky.daylight.frames import compass_to_math, math_to_compass
+from povsky.daylight.timeline import build_timeline
+from povsky.errors import PovskyError
+from povsky.images import read_exr
+from povsky.pov.quality import get_quality
+
+REPO = Path(__file__).resolve().parents[2]
+SCENE = REPO / "scenes" / "interior.pov"
+
+
+def _rel(a, b) -> float:
+    return float(np.linalg.norm(a - b) / np.linalg.norm(b))
+
+
+@pytest.fixture(scope="module")
+def day(tmp_path_factory):
+    """A tiny key-time bake of the interior's June day (48x36 draft, a frame every 40 min),
+    and direct renders (exact sky + sun) of three frames that are no key."""
+    out = tmp_path_factory.mktemp("keytimes")
+    tl = build_timeline("2026-06-21", 39.95, -75.19, "America/New_York", step_minutes=40)
+    suns = np.array([tl.frame(i).sun for i in range(len(tl))])
+    suns = suns[suns[:, 2] > 0.01]
+    ctx = prepare(SCENE, BakeOptions(size=parse_size("48x36"), quality=get_quality("draft"),
+                                     out=out, quiet=True))
+    kt = plan_keytimes(ctx, suns, tolerance=0.015)
+    timings = bake_keytimes(ctx, kt)
+    keyed = {tuple(np.round(s, 9)) for s in kt.key_suns}
+    others = [i for i in range(len(suns)) if tuple(np.round(suns[i], 9)) not in keyed]
+    picks = [others[0], others[len(others) // 2], others[-1]]
+    lights = [direct_sky_light(ctx.options, "clear",
+                               tuple(float(v) for v in math_to_compass(suns[i])), 1.0,
+                               with_sun=True) for i in picks]
+    records, _ = ensure_images(ctx, lights, None, frames_per_process=3)
+    truth = [read_exr(out / r["file"]).reshape(-1) for r in records]
+    return {"out": out, "ctx": ctx, "kt": kt, "suns": suns, "picks": picks, "truth": truth,
+            "timings": timings}
+
+
+@pytest.mark.povray
+def test_frames_within_tolerance_of_direct_renders(day):
+    comp = KeyTimeComposer(day["out"])
+    frames = list(comp.frames(day["suns"][day["picks"]]))
+    errors = [_rel(f, g) for f, g in zip(frames, day["truth"], strict=True)]
+    assert max(errors) <= 0.02, errors  # 48x36 draft (a 16x12 pilot); 320x240: bench_day
+
+
+@pytest.mark.povray
+def test_a_key_time_composes_to_its_own_render(day):
+    """At a key's own sun the weights pick that key alone: the composite is its render."""
+    comp = KeyTimeComposer(day["out"])
+    data = json.loads((day["out"] / KEYTIMES_FILE).read_text())
+    key = data["keys"][len(data["keys"]) // 2]
+    (frame,) = comp.frames(np.array([key["direction"]]))
+    g = read_exr(day["out"] / key["total"]["file"]).reshape(-1)
+    assert _rel(frame, g) < 1e-3
+
+
+@pytest.mark.povray
+def test_image_count_of_the_plan(day):
+    """Keys (radiosity, sky + sun) are few and among the candidates; one direct-sun render
+    per lit frame; the overcast image and the escape pass; nothing else."""
+    kt, data = day["kt"], json.loads((day["out"] / KEYTIMES_FILE).read_text())
+    n_keys = len(kt.key_suns)
+    assert 2 <= n_keys < len(kt.candidate_suns)
+    assert len(data["keys"]) == n_keys and len(data["direct"]) == len(day["suns"])
+    assert data["overcast"] is not None and data["lamps"] is None  # the interior has no lamps
+    assert data["pilot"]["error_max"] <= 0.015
+    assert data["pilot"]["budget"]["interpolation"] == 0.015
+    assert day["timings"]["rendered"] == n_keys + len(day["suns"]) + 1 + 2  # + overcast, escape
+    # a second bake of the same plan renders nothing
+    assert bake_keytimes(day["ctx"], kt)["rendered"] == 0
+
+
+@pytest.mark.povray
+def test_unplanned_time_falls_back(day):
+    """A sun off the day's path (a December noon) is not covered: composing it says to plan
+    it with the steerable sky and sun keys."""
+    comp = KeyTimeComposer(day["out"])
+    december = compass_to_math(180.0, 26.0)
+    assert comp.covers(day["suns"]).all()
+    assert not comp.covers(np.array([december]))[0]
+    with pytest.raises(PovskyError, match="steerable sky"):
+        list(comp.frames(np.array([december])))
+
+
+def test_bad_tolerance_is_a_parameter_error(tmp_path):
+    from povsky.errors import ParameterError
+
+    ctx = prepare(SCENE, BakeOptions(size=(48, 36), quality=get_quality("draft"),
+                                     out=tmp_path, quiet=True))
+    with pytest.raises(ParameterError, match="key_tolerance"):
+        plan_keytimes(ctx, np.array([[0.0, 0.0, 1.0]]), tolerance=2.0)
+
+
+# --- the per-tile weights' math -------------------------------------------------------------
+
+@settings(max_examples=40, deadline=None)
+@given(w=st.integers(1, 40), h=st.integers(1, 30), nx=st.integers(1, 8), ny=st.integers(1, 8))
+def test_tile_axes_are_a_partition_of_unity(w, h, nx, ny):
+    my, mx = tile_axes(w, h, (nx, ny))
+    for m in (my, mx):
+        assert np.all(m >= 0) and np.allclose(m.sum(axis=1), 1.0)
+    # equal weights in every tile give those weights at every pixel
+    k = 3
+    tiles = np.broadcast_to(np.array([0.2, 1.5, 0.0])[:, None, None], (k, ny, nx))
+    maps = weight_maps(tiles, (my, mx))
+    assert np.allclose(maps, np.array([0.2, 1.5, 0.0])[:, None])
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), scale=st.sampled_from([1e-12, 1.0, 1e6]))
+def test_fit_tiles_reproduces_a_mix_of_the_keys(seed, scale):
+    """A candidate that is a non-negative mix of the keys is fitted exactly in every tile,
+    at any brightness (tiny, unit, huge): the composite is the candidate."""
+    rng = np.random.default_rng(seed)
+    w_, h_ = 12, 8
+    keys_img = rng.random((3, w_ * h_ * 3)) * scale
+    mix = np.array([0.3, 0.0, 1.7])
+    images = np.vstack([keys_img, mix @ keys_img])
+    weights = fit_tiles(images, [0, 1, 2], w_, h_, (3, 2))
+    maps = weight_maps(weights[3], tile_axes(w_, h_, (3, 2)))
+    assert np.all(np.isfinite(weights))
+    assert _rel(composite(images[:3], maps), images[3]) < 1e-6
+    # a key is itself
+    assert np.allclose(weights[1], np.array([0, 1, 0])[:, None, None])
