@@ -18,7 +18,7 @@ and 180 frames between sunrise and sunset) the bench
 Also: radiosity renders per request (keys + overcast + the pilot's, the pilot's small ones
 counted apart), and the seconds per extra frame (the direct sun pass per frame + composing)
 against a direct frame.  Prints JSON and a table.  ``--quick``: 48x36 draft, one scene, one
-day, 8 frames, 2 checked (seconds; ``make test`` runs it).
+day, 8 frames, 3 checked (seconds; ``make test`` runs it).
 """
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ from povsky.pov.quality import get_quality  # noqa: E402
 
 DAYS = {"philadelphia-06-21": ("2026-06-21", 39.95, -75.19, "America/New_York"),
         "berlin-03-20": ("2026-03-20", 52.52, 13.405, "Europe/Berlin")}
-QUICK = {"size": "48x36", "quality": "draft", "frames": "8", "check": 2,
+QUICK = {"size": "48x36", "quality": "draft", "frames": "8", "check": 3,
          "scenes": "interior", "days": "philadelphia-06-21"}
 
 
@@ -110,11 +110,13 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
         az, el = (float(v) for v in math_to_compass(suns[i]))
         rows.append({"frame": int(i), "azimuth": round(az, 1), "elevation": round(el, 1),
                      "vs_direct": round(_rel(frames[i], g), 5)})
-    direct_cpu = sum(timings["direct_seconds"])
-    extra = direct_cpu / max(1, len(suns)) / cpus + t_compose / len(suns)
+    # an extra frame costs its direct-sun render (the sun pass's wall seconds per frame, its
+    # renders spread over the cores) and its share of composing
+    extra = (timings["direct_wall_seconds"] + t_compose) / len(suns)
     baseline = per_direct * len(suns)
     return {"scene": scene.stem, "day": day, "frames": int(len(suns)),
-            "keys": int(len(kt.key_suns)), "candidates": int(len(kt.candidate_suns)),
+            "plan": kt.format(), "keys": int(len(kt.key_suns)),
+            "candidates": int(len(kt.candidate_suns)),
             "pilot_error_max": round(kt.report["error_max"], 5),
             "radiosity_renders": int(len(kt.key_suns)) + 1,
             "pilot_radiosity_renders": int(len(kt.candidate_suns)),

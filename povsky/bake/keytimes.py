@@ -27,10 +27,16 @@ each way, draft), ``G_c`` and ``D_c``; the error of a key set at a candidate is
 ``||m (sum_j w_cj R_j - R_c)|| / ||G_c||``, the relative RMS the interpolation adds to that
 frame (``m = 1 - t``, the pixels' share that is not sky seen: the composite puts the exact sky
 there).
-There is no polynomial sky any more, so no key pays for the sky's misfit: the budget splits
-into ``tolerance`` (default :data:`DEFAULT_KEY_TOLERANCE`, half of the issue's 0.02) for the
-interpolation and the rest for what the small draft pilot does not see (the full-size,
-full-quality keys' own radiosity noise against a direct render's).
+There is no polynomial sky any more, so no key pays for the sky's misfit (the sky's share of
+the budget is 0: its light on surfaces is in the keys exactly, the seen sky exact per frame);
+the issue's 0.02 per frame splits into ``tolerance`` (default :data:`DEFAULT_KEY_TOLERANCE`)
+for the interpolation the pilot measures and the rest (0.005) for what the small draft pilot
+does not see (the full-size image's sharper detail; measured in ``bench/bench_day.py``: the
+full-size error stayed within 0.02 on both scenes and days at 0.015).  Coarser radiosity for
+the keys does not fit in that rest: ``count 60`` alone moved a key 0.019 from its ``medium``
+render, ``error_bound 1.2`` 0.020, ``pretrace_end 0.04`` 0.019, ``minimum_reuse 0.03`` 0.011
+(for 25-40 %, 11 % of its CPU; the interior at 320x240, ``docs/keytimes.md``), so the keys
+render at the bake's quality (``key_radiosity`` can coarsen them).
 
 **Coverage and the fallback.**  The keys serve suns within :data:`reach <KeyTimes.reach_deg>`
 (the candidates' spacing) of the candidates' path.  A still at an unplanned time (a sun off
@@ -133,6 +139,21 @@ class KeyTimes:
     tolerance: float
     report: dict = field(default_factory=dict)
 
+    def format(self) -> str:
+        """What the key times render and why, the error budget's split, and the fallback."""
+        r = self.report
+        b = r.get("budget", {})
+        return (f"key times: {len(self.key_suns)} radiosity renders of the clear sky and the "
+                f"sun (the pilot's {r.get('candidates')} candidate suns, "
+                f"{r.get('candidate_spacing_deg')} deg apart, at {r.get('size')} "
+                f"{r.get('quality')}; weights fitted per tile {r.get('tiles')}), + the overcast "
+                f"image, + {len(self.suns)} direct-sun frames (radiosity off); error budget "
+                f"{b.get('total')} per frame: sky {b.get('sky')} (exact in the keys, the seen "
+                f"sky exact per frame), key interpolation {b.get('interpolation')} (measured: "
+                f"at most {r.get('error_max', 0):.3g} at the candidates), the rest "
+                f"{b.get('rest')}; suns farther than {self.reach_deg:.3g} deg from the day's "
+                "path fall back to the steerable sky basis and sun keys (povsky plan)")
+
     def covers(self, suns) -> np.ndarray:
         """(F,) bool: suns within the keys' reach of the candidates' path."""
         from povsky.daylight.sunpath import interpolation_weights
@@ -219,9 +240,12 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
         "error": ("relative RMS that interpolating the key times' light (clear sky and sun "
                   "bounced, sky seen) adds to a frame (exact sky + sun, radiosity) at the "
                   "pilot's size and quality, the worst candidate"),
-        "budget": {"interpolation": tolerance, "rest": round(max(0.0, 0.02 - tolerance), 4),
-                   "note": "the issue's 0.02 per frame: the interpolation measured by the "
-                           "pilot; the rest for the full-size keys' radiosity noise"}}
+        "budget": {"total": 0.02, "sky": 0.0, "interpolation": tolerance,
+                   "rest": round(max(0.0, 0.02 - tolerance), 4),
+                   "note": "0.02 per frame against a direct render: the sky takes none (its "
+                           "light is in the keys exactly, the seen sky is exact per frame), "
+                           "the key times' interpolation what the pilot measured, the rest "
+                           "what the small draft pilot cannot see"}}
     return KeyTimes(suns, cs, cs[list(keys)], np.asarray(w, dtype=float), float(spacing),
                     float(tolerance), report)
 
@@ -278,6 +302,7 @@ def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = Non
     finally:
         lock.release()
     return add_timings(d_t, g_t, o_t, e_t) | {"direct_seconds": d_t["render_seconds"],
+                                              "direct_wall_seconds": d_t["wall_seconds"],
                                               "key_seconds": g_t["render_seconds"]}
 
 

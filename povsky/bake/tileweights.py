@@ -52,14 +52,18 @@ def tile_index(width: int, height: int, tiles: tuple[int, int]) -> np.ndarray:
 def weight_maps(w: np.ndarray, axes: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
     """Per-pixel weights (..., K, H*W) from tile weights ``w`` (..., K, ny, nx)."""
     my, mx = axes
-    maps = np.einsum("hy,...yx,wx->...hw", my, np.asarray(w, dtype=float), mx)
+    maps = my @ np.asarray(w, dtype=float) @ mx.T  # (..., K, H, W)
     return maps.reshape(*maps.shape[:-2], -1)
 
 
 def composite(images: np.ndarray, maps: np.ndarray) -> np.ndarray:
     """sum_k maps[k, p] images[k, p, c]: ``images`` (K, H*W*3), ``maps`` (K, H*W) -> (H*W*3,)."""
     k = images.shape[0]
-    return np.einsum("kp,kpc->pc", maps, images.reshape(k, maps.shape[1], -1)).reshape(-1)
+    imgs = images.reshape(k, maps.shape[1], -1)
+    out = np.zeros(imgs.shape[1:], dtype=np.result_type(images, maps))
+    for j in range(k):
+        out += maps[j][:, None] * imgs[j]
+    return out.reshape(-1)
 
 
 def fit_tiles(images: np.ndarray, keys: list[int], width: int, height: int,

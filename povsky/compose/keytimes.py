@@ -44,7 +44,8 @@ class KeyTimeComposer:
         self.key_suns = self.kt.key_suns
         # R_j = G_j - C_j D_j, (K, P*3)
         self.bounced = np.stack([self._read(k["total"]) - b * self._read(k["direct"])
-                                 for k, b in zip(keys, self.key_beams, strict=True)])
+                                 for k, b in zip(keys, self.key_beams, strict=True)]
+                                ).astype(np.float32)
         self.n_values = self.bounced.shape[1]
         self.overcast = self._read(self.data["overcast"]) if self.data.get("overcast") else None
         self.lamps = self._read(self.data["lamps"]) if self.data.get("lamps") else None
@@ -100,7 +101,7 @@ class KeyTimeComposer:
         _, el = math_to_compass(suns)
         beams = np.atleast_1d(beam_colour(el, bb))
         for i in range(suns.shape[0]):
-            maps = weight_maps(w[i], axes)  # (K, H*W)
+            maps = weight_maps(w[i], axes).astype(np.float32)  # (K, H*W)
             out = bb[i] * composite(self.bounced, maps)
             if self.overcast is not None:
                 out = out + over[i] * self.overcast
