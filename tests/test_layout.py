@@ -38,7 +38,9 @@ ALLOWED: dict[str, tuple[str, ...]] = {
     "povsky.daylight": BASE,
     "povsky.pov": (*BASE, "povsky.sky", "povsky.daylight"),
     "povsky.bake": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.pov"),
-    "povsky.compose": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.bake.bakedir"),
+    "povsky.compose": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.bake.bakedir",
+                       # the key times' record and weights: read side, numpy only
+                       "povsky.bake.keyrecord", "povsky.bake.tileweights"),
     "povsky.report": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.pov",
                       "povsky.bake", "povsky.compose"),
     "povsky.view": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.bake.bakedir",

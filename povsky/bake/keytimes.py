@@ -50,10 +50,8 @@ key times' own record is ``keytimes.json`` there (written atomically).
 
 from __future__ import annotations
 
-import json
 import time
-from dataclasses import dataclass, field, replace
-from pathlib import Path
+from dataclasses import replace
 
 import numpy as np
 
@@ -62,6 +60,7 @@ from povsky.bake.baker import RADIOSITY_FRAMES_PER_PROCESS, add_timings, ensure_
 from povsky.bake.context import BakeContext, acquire_lock
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.escape import bake_escape, escape_lights
+from povsky.bake.keyrecord import KEYTIMES_FILE, KeyTimes, read_keytimes
 from povsky.bake.pilot import PILOT_QUALITY, PILOT_SCALE, load_images, pilot_size
 from povsky.bake.sunpilot import CANDIDATE_SPACING_DEG
 from povsky.bake.tileweights import greedy_tiles
@@ -79,8 +78,6 @@ __all__ = ["DEFAULT_KEY_TOLERANCE", "KEYTIMES_FILE", "KeyTimes", "bake_keytimes"
 
 #: Relative RMS the interpolation of the key times' light may add to a frame at the pilot.
 DEFAULT_KEY_TOLERANCE = 0.015
-#: The key times' record in the bake directory.
-KEYTIMES_FILE = "keytimes.json"
 #: Direct-sun frames per povray process (radiosity off: mostly start-up).
 DIRECT_FRAMES_PER_PROCESS = 24
 #: Candidate suns of the pilot along a day's path, at most (one tiny radiosity render each).
@@ -125,54 +122,6 @@ def _frame_light(options, sun) -> Light:
 def _beams(suns: np.ndarray) -> np.ndarray:
     _, el = math_to_compass(np.asarray(suns, dtype=float).reshape(-1, 3))
     return np.atleast_1d(beam_colour(el, 1.0))
-
-
-@dataclass
-class KeyTimes:
-    """The key times of a request: what to render and how frames mix it."""
-
-    suns: np.ndarray  # (F, 3) the lit frames' suns, path order
-    candidate_suns: np.ndarray  # (C, 3)
-    key_suns: np.ndarray  # (K, 3) the keys' suns (among the candidates)
-    key_weights: np.ndarray  # (C, K, ny, nx) fitted weights at the candidates, per tile
-    reach_deg: float
-    tolerance: float
-    report: dict = field(default_factory=dict)
-
-    def format(self) -> str:
-        """What the key times render and why, the error budget's split, and the fallback."""
-        r = self.report
-        b = r.get("budget", {})
-        return (f"key times: {len(self.key_suns)} radiosity renders of the clear sky and the "
-                f"sun (the pilot's {r.get('candidates')} candidate suns, "
-                f"{r.get('candidate_spacing_deg')} deg apart, at {r.get('size')} "
-                f"{r.get('quality')}; weights fitted per tile {r.get('tiles')}), + the overcast "
-                f"image, + {len(self.suns)} direct-sun frames (radiosity off); error budget "
-                f"{b.get('total')} per frame: sky {b.get('sky')} (exact in the keys, the seen "
-                f"sky exact per frame), key interpolation {b.get('interpolation')} (measured: "
-                f"at most {r.get('error_max', 0):.3g} at the candidates), the rest "
-                f"{b.get('rest')}; suns farther than {self.reach_deg:.3g} deg from the day's "
-                "path fall back to the steerable sky basis and sun keys (povsky plan)")
-
-    def covers(self, suns) -> np.ndarray:
-        """(F,) bool: suns within the keys' reach of the candidates' path."""
-        from povsky.daylight.sunpath import interpolation_weights
-
-        s = np.asarray(suns, dtype=float).reshape(-1, 3)
-        return interpolation_weights(self.candidate_suns, s)[1] <= self.reach_deg + 1e-9
-
-    @property
-    def tiles(self) -> tuple[int, int]:
-        return int(self.key_weights.shape[3]), int(self.key_weights.shape[2])
-
-    def weights(self, suns) -> np.ndarray:
-        """(F, K, ny, nx) each sun's key weights per tile (the candidates' fitted weights
-        interpolated along their path)."""
-        from povsky.daylight.sunpath import interpolation_weights
-
-        along, _ = interpolation_weights(self.candidate_suns,
-                                         np.asarray(suns, dtype=float).reshape(-1, 3))
-        return np.einsum("fc,ckyx->fkyx", along, self.key_weights)
 
 
 def _pilot_context(ctx: BakeContext, scale: int) -> BakeContext:
@@ -304,26 +253,3 @@ def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = Non
     return add_timings(d_t, g_t, o_t, e_t) | {"direct_seconds": d_t["render_seconds"],
                                               "direct_wall_seconds": d_t["wall_seconds"],
                                               "key_seconds": g_t["render_seconds"]}
-
-
-def read_keytimes(directory: str | Path) -> tuple[dict, KeyTimes]:
-    """The bake directory's ``keytimes.json`` and its :class:`KeyTimes` (PovskyError if
-    absent or broken)."""
-    path = Path(directory) / KEYTIMES_FILE
-    try:
-        data = json.loads(path.read_text())
-        kt = KeyTimes(np.asarray([e["direction"] for e in data["direct"]], dtype=float),
-                      np.asarray(data["candidate_suns"], dtype=float),
-                      np.asarray([k["direction"] for k in data["keys"]],
-                                 dtype=float).reshape(-1, 3),
-                      np.asarray(data["key_weights"], dtype=float).reshape(
-                          len(data["candidate_suns"]), len(data["keys"]),
-                          int(data["tiles"][1]), int(data["tiles"][0])),
-                      float(data["reach_deg"]), float(data["tolerance"]), data.get("pilot", {}))
-    except FileNotFoundError:
-        raise PovskyError(f"{path}: no key times in this bake directory; bake them first "
-                          "(bake_keytimes), or compose with the steerable sky") from None
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise PovskyError(f"{path}: unreadable key-time record ({exc}); bake again") from None
-    kt.candidate_suns = kt.candidate_suns.reshape(-1, 3)
-    return data, kt

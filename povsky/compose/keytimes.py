@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from povsky.bake.keytimes import read_keytimes
+from povsky.bake.keyrecord import read_keytimes
 from povsky.bake.tileweights import composite, tile_axes, weight_maps
 from povsky.compose.exactsky import decode_escape
 from povsky.daylight.frames import math_to_compass

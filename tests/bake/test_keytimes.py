@@ -14,7 +14,8 @@ from hypothesis import strategies as st
 from povsky.bake.baker import ensure_images
 from povsky.bake.context import BakeOptions, parse_size, prepare
 from povsky.bake.direct import direct_sky_light
-from povsky.bake.keytimes import KEYTIMES_FILE, bake_keytimes, plan_keytimes
+from povsky.bake.keyrecord import KEYTIMES_FILE
+from povsky.bake.keytimes import bake_keytimes, plan_keytimes
 from povsky.bake.tileweights import composite, fit_tiles, tile_axes, weight_maps
 from povsky.compose.keytimes import KeyTimeComposer
 from povsky.daylight.frames import compass_to_math, math_to_compass
