@@ -150,6 +150,10 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     if not (np.isfinite(tolerance) and 0 < tolerance < 1):
         raise ParameterError("key_tolerance", f"expected a relative RMS error in (0, 1), e.g. "
                              f"0.01, got {tolerance}")
+    if ctx.has_constant:
+        raise PovskyError(f"{ctx.scene}: the scene's fog or media glows on its own (a constant "
+                          "layer); key times would scale that glow with the keys' weights, so "
+                          "plan this scene with the steerable sky and sun keys (povsky plan)")
     start = time.perf_counter()
     suns = np.asarray(suns, dtype=float).reshape(-1, 3)
     if suns.shape[0] == 0 or np.any(suns[:, 2] <= 0):
