@@ -13,7 +13,9 @@ and 180 frames between sunrise and sunset) the bench
   user's direct renders would run) and compares each composite with its direct render
   (relative RMS);
 * prices the direct renders of the whole day as the checked frames' wall seconds per frame
-  times the frame count (said so in the output: the sample is ``--check`` frames).
+  times the frame count (said so in the output: the sample is ``--check`` frames), and the
+  same in CPU seconds (``getrusage`` of this process and its povray processes), which a
+  machine loaded by other jobs disturbs less than wall seconds.
 
 Also: radiosity renders per request (keys + overcast + the pilot's, the pilot's small ones
 counted apart), and the seconds per extra frame (the direct sun pass per frame + composing)
@@ -27,6 +29,7 @@ import argparse
 import json
 import os
 import platform
+import resource
 import sys
 import tempfile
 import time
@@ -66,6 +69,13 @@ def day_suns(day: str, n: int) -> np.ndarray:
     return suns[np.unique(np.linspace(0, len(suns) - 1, min(n, len(suns))).round().astype(int))]
 
 
+def _cpu() -> float:
+    """CPU seconds so far of this process and its finished children (the povray processes)."""
+    own = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+
+
 def _rel(a, b) -> float:
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
@@ -91,6 +101,7 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
                            out=out / name / sub, quiet=True)
 
     ctx = prepare(scene, options("keytimes"))
+    c0 = _cpu()
     t0 = time.perf_counter()
     kt = plan_keytimes(ctx, suns, tolerance=args.tolerance)
     t_pilot = time.perf_counter() - t0
@@ -101,9 +112,12 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
     frames = list(comp.frames(suns))
     t_compose = time.perf_counter() - t1
     total = time.perf_counter() - t0
+    cpu_total = _cpu() - c0
     picks = np.unique(np.linspace(0, len(suns) - 1, args.check).round().astype(int))
     gctx = prepare(scene, options("direct"))
+    c1 = _cpu()
     truth, direct_wall = direct_renders(gctx, suns[picks], cpus)
+    per_direct_cpu = (_cpu() - c1) / len(picks)
     per_direct = direct_wall / len(picks)
     rows = []
     for i, g in zip(picks, truth, strict=True):
@@ -126,6 +140,9 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
             "direct_seconds_day": round(baseline, 1),
             "direct_priced_from": f"{len(picks)} direct renders x {len(suns)} / {len(picks)}",
             "speedup": round(baseline / total, 2),
+            "cpu_seconds": round(cpu_total, 1),
+            "direct_cpu_seconds_per_frame": round(per_direct_cpu, 2),
+            "speedup_cpu": round(per_direct_cpu * len(suns) / cpu_total, 2),
             "seconds_per_extra_frame": round(extra, 3),
             "extra_frame_vs_direct": round(extra / per_direct, 3),
             "worst_vs_direct": max(r["vs_direct"] for r in rows), "rows": rows}
@@ -152,8 +169,12 @@ def main() -> None:
                 for n in (int(v) for v in args.frames.split(",")):
                     cases.append(run_case(REPO / "scenes" / f"{s}.pov", day, n, args,
                                           Path(tmp), cpus))
-                    print(f"# {cases[-1]['scene']} {day} {n}: {cases[-1]['speedup']}x, "
-                          f"worst {cases[-1]['worst_vs_direct']}", file=sys.stderr)
+                    c = cases[-1]
+                    print(f"# {c['scene']} {day} {n}: {c['keys']} keys, pilot "
+                          f"{c['pilot_seconds']} s, bake {c['bake_seconds']} s, compose "
+                          f"{c['compose_seconds']} s, direct {c['direct_seconds_per_frame']} s a "
+                          f"frame: {c['speedup']}x wall, {c['speedup_cpu']}x CPU, worst "
+                          f"{c['worst_vs_direct']}", file=sys.stderr, flush=True)
     data = {"machine": {"platform": platform.platform(), "cpus": cpus,
                         "processor": platform.processor() or platform.machine()},
             "size": args.size, "quality": args.quality, "tolerance": args.tolerance,
@@ -164,12 +185,14 @@ def main() -> None:
     print(f"\n{args.size} {args.quality}, {cpus} cores; direct renders priced as "
           f"{args.check} direct renders' wall seconds per frame x frames")
     print("| scene | day | frames | keys (+1 overcast) | pilot s | bake s | compose s | "
-          "povsky s | direct s | speed-up | worst vs direct | s per extra frame (vs direct) |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+          "povsky s | direct s | speed-up (wall) | speed-up (CPU) | worst vs direct | "
+          "s per extra frame (vs direct) |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for c in cases:
         print(f"| {c['scene']} | {c['day']} | {c['frames']} | {c['keys']} | "
               f"{c['pilot_seconds']} | {c['bake_seconds']} | {c['compose_seconds']} | "
               f"{c['total_seconds']} | {c['direct_seconds_day']} | {c['speedup']}x | "
+              f"{c['speedup_cpu']}x | "
               f"{c['worst_vs_direct']:.4f} | {c['seconds_per_extra_frame']} "
               f"({c['extra_frame_vs_direct']:.2f}) |")
 
