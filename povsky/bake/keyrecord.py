@@ -31,16 +31,20 @@ class KeyTimes:
     reach_deg: float
     tolerance: float
     report: dict = field(default_factory=dict)
+    #: (F,) bool: frames whose beam lights nothing the camera sees (no direct-sun render)
+    dark: np.ndarray | None = None
 
     def format(self) -> str:
         """What the key times render and why, the error budget's split, and the fallback."""
         r = self.report
         b = r.get("budget", {})
+        n_dark = int(np.count_nonzero(self.dark)) if self.dark is not None else 0
         return (f"key times: {len(self.key_suns)} radiosity renders of the clear sky and the "
                 f"sun (the pilot's {r.get('candidates')} candidate suns, "
                 f"{r.get('candidate_spacing_deg')} deg apart, at {r.get('size')} "
                 f"{r.get('quality')}; weights fitted per tile {r.get('tiles')}), + the overcast "
-                f"image, + {len(self.suns)} direct-sun frames (radiosity off); error budget "
+                f"image, + {len(self.suns) - n_dark} direct-sun frames (radiosity off; {n_dark} "
+                f"frames' beam lights nothing seen); error budget "
                 f"{b.get('total')} per frame: sky {b.get('sky')} (exact in the keys, the seen "
                 f"sky exact per frame), key interpolation {b.get('interpolation')} (measured: "
                 f"at most {r.get('error_max', 0):.3g} at the candidates), the rest "
@@ -74,7 +78,8 @@ def read_keytimes(directory: str | Path) -> tuple[dict, KeyTimes]:
     path = Path(directory) / KEYTIMES_FILE
     try:
         data = json.loads(path.read_text())
-        kt = KeyTimes(np.asarray([e["direction"] for e in data["direct"]], dtype=float),
+        kt = KeyTimes(np.asarray([e["direction"] for e in data["direct"]]
+                                 + list(data.get("dark", [])), dtype=float).reshape(-1, 3),
                       np.asarray(data["candidate_suns"], dtype=float),
                       np.asarray([k["direction"] for k in data["keys"]],
                                  dtype=float).reshape(-1, 3),

@@ -17,7 +17,8 @@ It changes smoothly over a day, so a frame's is a fitted mix of the keys'::
   beam both scale with b; :func:`povsky.sky.scales.sky_scales`,
   :func:`povsky.daylight.photometry.beam_colour`);
 * ``C_f D_f``: the beam, exact per frame (the cheap radiosity-off pass, many frames per
-  povray process);
+  povray process), left out for frames whose beam lights nothing the camera sees (the sun
+  pilot's dark-frame check, :func:`povsky.bake.sunpilot.dark_frames`, on the candidates);
 * the sky the camera sees: exact per frame from the escape pass
   (:mod:`povsky.compose.keytimes`), the keys' own seen skies replaced.
 
@@ -62,7 +63,13 @@ from povsky.bake.direct import direct_sky_light
 from povsky.bake.escape import bake_escape, escape_lights
 from povsky.bake.keyrecord import KEYTIMES_FILE, KeyTimes, read_keytimes
 from povsky.bake.pilot import PILOT_QUALITY, PILOT_SCALE, load_images, pilot_size
-from povsky.bake.sunpilot import CANDIDATE_SPACING_DEG
+from povsky.bake.sunpilot import (
+    CANDIDATE_SPACING_DEG,
+    DARK_SCALE,
+    dark_frames,
+    frames_between_dark,
+    visibility_light,
+)
 from povsky.bake.tileweights import greedy_tiles
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.photometry import beam_colour
@@ -177,6 +184,14 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
                DIRECT_FRAMES_PER_PROCESS)
     mask = _surface_mask(pctx, runner)
     cost["renders"] += 2
+    # beams nobody sees (the sun pilot's check: the disc drawn wide, at 1/DARK_SCALE size)
+    dctx = _pilot_context(ctx, DARK_SCALE)
+    seen, _ = ensure_images(dctx, [visibility_light(s) for s in cs], runner,
+                            what="key-time pilot: is the beam seen",
+                            frames_per_process=DIRECT_FRAMES_PER_PROCESS)
+    cost["renders"] += len(seen)
+    dark = frames_between_dark(cand, dark_frames(load_images(dctx, seen).reshape(len(seen), -1)),
+                               suns.shape[0])
     r = (g - _beams(cs)[:, None] * d) * mask[None, :]
     scale_c = 1.0 / np.maximum(np.linalg.norm(g, axis=1), 1e-30)
     pw, ph = pctx.options.size
@@ -184,6 +199,7 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     report = {
         "tolerance": tolerance, "size": [pw, ph], "quality": pctx.options.quality.name,
         "tiles": list(tiles), "candidates": int(cs.shape[0]),
+        "dark_frames": int(np.count_nonzero(dark)), "dark_check_size": list(dctx.options.size),
         "candidate_spacing_deg": round(spacing, 3),
         "keys": [int(cand[k]) for k in keys], "error_max": float(err.max()),
         "errors": [float(e) for e in err],
@@ -200,7 +216,7 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
                            "the key times' interpolation what the pilot measured, the rest "
                            "what the small draft pilot cannot see"}}
     return KeyTimes(suns, cs, cs[list(keys)], np.asarray(w, dtype=float), float(spacing),
-                    float(tolerance), report)
+                    float(tolerance), report, dark=dark)
 
 
 def _entry(record: dict) -> dict:
@@ -218,7 +234,13 @@ def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = Non
                                                             key_radiosity)))
     lock = acquire_lock(ctx.directory)
     try:
-        d_rec, d_t = ensure_images(ctx, [sun_light(s, kind="sun") for s in kt.suns], runner,
+        # every frame's direct sun but the dark ones' (a key's own is always rendered: its
+        # beam is subtracted from its render)
+        is_key = np.zeros(len(kt.suns), dtype=bool)
+        is_key[[int(np.argmax(kt.suns @ k)) for k in kt.key_suns]] = True
+        dark = kt.dark if kt.dark is not None else np.zeros(len(kt.suns), dtype=bool)
+        lit = is_key | ~dark
+        d_rec, d_t = ensure_images(ctx, [sun_light(s, kind="sun") for s in kt.suns[lit]], runner,
                                    what="direct sun frames",
                                    frames_per_process=DIRECT_FRAMES_PER_PROCESS)
         g_rec, g_t = ensure_images(kctx, [_frame_light(kctx.options, s) for s in kt.key_suns],
@@ -229,7 +251,7 @@ def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = Non
         o_rec, o_t = ensure_images(ctx, others, runner, what="overcast and lamps",
                                    frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
         escape, e_t = bake_escape(ctx, runner)
-        keyed = {tuple(np.round(s, 12)): i for i, s in enumerate(kt.suns)}
+        keyed = {tuple(np.round(s, 12)): i for i, s in enumerate(kt.suns[lit])}
         keys = []
         for s, g in zip(kt.key_suns, g_rec, strict=True):
             j = keyed[tuple(np.round(s, 12))]
@@ -246,7 +268,8 @@ def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = Non
             "key_weights": np.asarray(kt.key_weights, dtype=float).round(12).tolist(),
             "keys": keys,
             "direct": [{"direction": [float(v) for v in s], **_entry(r)}
-                       for s, r in zip(kt.suns, d_rec, strict=True)],
+                       for s, r in zip(kt.suns[lit], d_rec, strict=True)],
+            "dark": [[float(v) for v in s] for s in kt.suns[~lit]],
             "overcast": _entry(o_rec[0]) if overcast else None,
             "lamps": _entry(o_rec[-1]) if len(others) > int(overcast) else None,
             "escape": escape, "pilot": kt.report,

@@ -73,10 +73,14 @@ class KeyTimeComposer:
         sky basis and the sun keys of a normal plan)."""
         return self.kt.covers(suns)
 
-    def direct(self, sun) -> np.ndarray:
-        """The frame's radiosity-off direct-sun image (unit beam)."""
+    def direct(self, sun) -> np.ndarray | None:
+        """The frame's radiosity-off direct-sun image (unit beam); None for a dark frame
+        (its beam lights nothing the camera sees)."""
         known = [e["direction"] for e in self._direct]
-        j = int(find_directions(known, np.asarray(sun, dtype=float).reshape(1, 3))[0])
+        s = np.asarray(sun, dtype=float).reshape(1, 3)
+        j = int(find_directions(known, s)[0])
+        if j < 0 and self.data.get("dark") and find_directions(self.data["dark"], s)[0] >= 0:
+            return None
         if j < 0:
             raise PovskyError("this sun has no direct-sun render in the key-time bake: bake "
                               "the key times for this request")
@@ -109,8 +113,8 @@ class KeyTimeComposer:
                 raise PovskyError("this key-time bake has no overcast image: compose at b = 1")
             if self.lamps is not None and lamps_gain:
                 out = out + lamps_gain * self.lamps
-            if beams[i] > 0:
-                out = out + beams[i] * self.direct(suns[i])
+            if beams[i] > 0 and (d := self.direct(suns[i])) is not None:
+                out = out + beams[i] * d
             if exact_sky and self.index.size:
                 cos = np.clip(self.d @ suns[i], -1.0, 1.0)
                 want = clear[i] * self.l2 * indicatrix(self.sky, cos)

@@ -78,15 +78,18 @@ def test_a_key_time_composes_to_its_own_render(day):
 @pytest.mark.povray
 def test_image_count_of_the_plan(day):
     """Keys (radiosity, sky + sun) are few and among the candidates; one direct-sun render
-    per lit frame; the overcast image and the escape pass; nothing else."""
+    per frame whose beam the camera sees (and per key); the overcast image and the escape
+    pass; nothing else."""
     kt, data = day["kt"], json.loads((day["out"] / KEYTIMES_FILE).read_text())
     n_keys = len(kt.key_suns)
     assert 2 <= n_keys < len(kt.candidate_suns)
-    assert len(data["keys"]) == n_keys and len(data["direct"]) == len(day["suns"])
+    n_direct = len(data["direct"])
+    assert len(data["keys"]) == n_keys and n_direct + len(data["dark"]) == len(day["suns"])
+    assert n_direct >= n_keys
     assert data["overcast"] is not None and data["lamps"] is None  # the interior has no lamps
     assert data["pilot"]["error_max"] <= 0.015
     assert data["pilot"]["budget"]["interpolation"] == 0.015
-    assert day["timings"]["rendered"] == n_keys + len(day["suns"]) + 1 + 2  # + overcast, escape
+    assert day["timings"]["rendered"] == n_keys + n_direct + 1 + 2  # + overcast, escape
     # a second bake of the same plan renders nothing
     assert bake_keytimes(day["ctx"], kt)["rendered"] == 0
 
