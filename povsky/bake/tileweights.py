@@ -49,10 +49,25 @@ def tile_index(width: int, height: int, tiles: tuple[int, int]) -> np.ndarray:
     return (p % width) * nx // width + nx * ((p // width) * ny // height)
 
 
+def _parts(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(first tile, second tile, weight of the second) per pixel of an axis matrix."""
+    nz = m > 0
+    i0 = np.argmax(nz, axis=1)
+    i1 = m.shape[1] - 1 - np.argmax(nz[:, ::-1], axis=1)
+    f = np.where(i1 > i0, m[np.arange(m.shape[0]), i1], 0.0)
+    return i0, i1, f
+
+
 def weight_maps(w: np.ndarray, axes: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-    """Per-pixel weights (..., K, H*W) from tile weights ``w`` (..., K, ny, nx)."""
-    my, mx = axes
-    maps = my @ np.asarray(w, dtype=float) @ mx.T  # (..., K, H, W)
+    """Per-pixel weights (..., K, H*W) from tile weights ``w`` (..., K, ny, nx).
+
+    Each pixel blends at most 2 x 2 tile centres, gathered directly (no matrix product: a
+    BLAS call's threads stall on a loaded machine)."""
+    y0, y1, fy = _parts(axes[0])
+    x0, x1, fx = _parts(axes[1])
+    w = np.asarray(w, dtype=float)
+    rows = w[..., y0, :] * (1.0 - fy)[:, None] + w[..., y1, :] * fy[:, None]  # (..., H, nx)
+    maps = rows[..., x0] * (1.0 - fx) + rows[..., x1] * fx  # (..., H, W)
     return maps.reshape(*maps.shape[:-2], -1)
 
 

@@ -47,8 +47,9 @@ class KeyTimeComposer:
                                  for k, b in zip(keys, self.key_beams, strict=True)]
                                 ).astype(np.float32)
         self.n_values = self.bounced.shape[1]
-        self.overcast = self._read(self.data["overcast"]) if self.data.get("overcast") else None
-        self.lamps = self._read(self.data["lamps"]) if self.data.get("lamps") else None
+        self.overcast = (self._read(self.data["overcast"], np.float32)
+                         if self.data.get("overcast") else None)
+        self.lamps = self._read(self.data["lamps"], np.float32) if self.data.get("lamps") else None
         self._direct = self.data["direct"]
         esc = self.data.get("escape") or {}
         self.index = np.zeros(0, dtype=int)
@@ -62,11 +63,11 @@ class KeyTimeComposer:
             self.key_seen = (self.l2[:, None] * key_clear[None, :]
                              * indicatrix(self.sky, np.clip(self.d @ self.key_suns.T, -1, 1)))
 
-    def _read(self, entry: dict) -> np.ndarray:
+    def _read(self, entry: dict, dtype=np.float64) -> np.ndarray:
         path = self.directory / entry["file"]
         if not path.is_file():
             raise PovskyError(f"{path}: a key-time image is missing; bake the key times again")
-        return read_exr(path).reshape(-1).astype(np.float64)
+        return read_exr(path).reshape(-1).astype(dtype, copy=False)
 
     def covers(self, suns) -> np.ndarray:
         """(F,) bool: frames the key times serve (the others fall back to the steerable
@@ -84,11 +85,11 @@ class KeyTimeComposer:
         if j < 0:
             raise PovskyError("this sun has no direct-sun render in the key-time bake: bake "
                               "the key times for this request")
-        return self._read(self._direct[j])
+        return self._read(self._direct[j], np.float32)
 
     def frames(self, suns, b=1.0, lamps_gain: float = 1.0, exact_sky: bool = True,
                check: bool = True):
-        """Yield each frame (P*3,) float64 for ``suns`` (F, 3) and cloudiness ``b``."""
+        """Yield each frame (P*3,) float32 for ``suns`` (F, 3) and cloudiness ``b``."""
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
         bb = np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],))
         if check and not np.all(self.covers(suns)):
@@ -106,15 +107,16 @@ class KeyTimeComposer:
         beams = np.atleast_1d(beam_colour(el, bb))
         for i in range(suns.shape[0]):
             maps = weight_maps(w[i], axes).astype(np.float32)  # (K, H*W)
-            out = bb[i] * composite(self.bounced, maps)
+            out = composite(self.bounced, maps)
+            out *= np.float32(bb[i])
             if self.overcast is not None:
-                out = out + over[i] * self.overcast
+                out += np.float32(over[i]) * self.overcast
             elif over[i] > 0:
                 raise PovskyError("this key-time bake has no overcast image: compose at b = 1")
             if self.lamps is not None and lamps_gain:
-                out = out + lamps_gain * self.lamps
+                out += np.float32(lamps_gain) * self.lamps
             if beams[i] > 0 and (d := self.direct(suns[i])) is not None:
-                out = out + beams[i] * d
+                out += np.float32(beams[i]) * d
             if exact_sky and self.index.size:
                 cos = np.clip(self.d @ suns[i], -1.0, 1.0)
                 want = clear[i] * self.l2 * indicatrix(self.sky, cos)
