@@ -150,7 +150,7 @@ def _surface_mask(pctx: BakeContext, runner: JobRunner | None) -> np.ndarray:
 def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
                   tolerance: float = DEFAULT_KEY_TOLERANCE, scale: int = PILOT_SCALE,
                   tiles: tuple[int, int] = DEFAULT_TILES,
-                  max_candidates: int = MAX_CANDIDATES) -> KeyTimes:
+                  max_candidates: int = MAX_CANDIDATES, b=1.0) -> KeyTimes:
     """The pilot: candidate suns along the lit frames ``suns`` (F, 3, path order), their
     ``G_c`` and ``D_c`` rendered small, keys added greedily (ends first, then the worst
     candidate) until every candidate's interpolation error is within ``tolerance``."""
@@ -199,6 +199,8 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     report = {
         "tolerance": tolerance, "size": [pw, ph], "quality": pctx.options.quality.name,
         "tiles": list(tiles), "candidates": int(cs.shape[0]),
+        "cloudy_frames": int(np.count_nonzero(
+            np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],)) < 1.0)),
         "dark_frames": int(np.count_nonzero(dark)), "dark_check_size": list(dctx.options.size),
         "candidate_spacing_deg": round(spacing, 3),
         "keys": [int(cand[k]) for k in keys], "error_max": float(err.max()),
@@ -224,11 +226,14 @@ def _entry(record: dict) -> dict:
 
 
 def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = None, *,
-                  overcast: bool = True, key_radiosity: str | None = None) -> dict:
+                  overcast: bool | None = None, key_radiosity: str | None = None) -> dict:
     """Render the key times ``kt`` at full size into ``ctx``'s bake directory: each key's
     ``G_j`` (radiosity, at ``key_radiosity``-coarsened settings if given), every lit frame's
-    direct sun ``D_f``, the overcast image (``overcast``), the lamps image (a scene with
-    lights), the escape pass; write ``keytimes.json``.  Returns timings."""
+    direct sun ``D_f``, the overcast image (``overcast``; None: when a frame of the request
+    has b < 1, else it is left out), the lamps image (a scene with lights), the escape pass;
+    write ``keytimes.json``.  Returns timings."""
+    if overcast is None:
+        overcast = bool(kt.report.get("cloudy_frames", 1))
     kctx = replace(ctx, options=replace(ctx.options,
                                         quality=key_quality(ctx.options.quality,
                                                             key_radiosity)))

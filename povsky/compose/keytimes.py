@@ -112,7 +112,10 @@ class KeyTimeComposer:
             if self.overcast is not None:
                 out += np.float32(over[i]) * self.overcast
             elif over[i] > 0:
-                raise PovskyError("this key-time bake has no overcast image: compose at b = 1")
+                raise PovskyError(
+                    f"frame {i + 1} has b = {bb[i]:g} < 1, but this key-time bake has no "
+                    "overcast image (its request was clear): bake the key times with the "
+                    "overcast image (bake_keytimes(..., overcast=True)) or compose at b = 1")
             if self.lamps is not None and lamps_gain:
                 out += np.float32(lamps_gain) * self.lamps
             if beams[i] > 0 and (d := self.direct(suns[i])) is not None:

@@ -78,18 +78,18 @@ def test_a_key_time_composes_to_its_own_render(day):
 @pytest.mark.povray
 def test_image_count_of_the_plan(day):
     """Keys (radiosity, sky + sun) are few and among the candidates; one direct-sun render
-    per frame whose beam the camera sees (and per key); the overcast image and the escape
-    pass; nothing else."""
+    per frame whose beam the camera sees (and per key); the escape pass; no overcast image
+    for a clear request; nothing else."""
     kt, data = day["kt"], json.loads((day["out"] / KEYTIMES_FILE).read_text())
     n_keys = len(kt.key_suns)
     assert 2 <= n_keys < len(kt.candidate_suns)
     n_direct = len(data["direct"])
     assert len(data["keys"]) == n_keys and n_direct + len(data["dark"]) == len(day["suns"])
     assert n_direct >= n_keys
-    assert data["overcast"] is not None and data["lamps"] is None  # the interior has no lamps
+    assert data["overcast"] is None and data["lamps"] is None  # clear; the interior: no lamps
     assert data["pilot"]["error_max"] <= 0.015
     assert data["pilot"]["budget"]["interpolation"] == 0.015
-    assert day["timings"]["rendered"] == n_keys + n_direct + 1 + 2  # + overcast, escape
+    assert day["timings"]["rendered"] == n_keys + n_direct + 2  # + the escape pass
     # a second bake of the same plan renders nothing
     assert bake_keytimes(day["ctx"], kt)["rendered"] == 0
 
@@ -104,6 +104,38 @@ def test_unplanned_time_falls_back(day):
     assert not comp.covers(np.array([december]))[0]
     with pytest.raises(PovskyError, match="steerable sky"):
         list(comp.frames(np.array([december])))
+
+
+@pytest.mark.povray
+def test_cloudiness_needs_the_overcast_image(day, tmp_path):
+    """A clear request's bake has no overcast image: a frame at b < 1 is refused, naming it;
+    baking the overcast image then composes it as clear part + overcast part."""
+    comp = KeyTimeComposer(day["out"])
+    s = day["suns"][day["picks"][1]]
+    with pytest.raises(PovskyError, match="overcast image"):
+        list(comp.frames(np.array([s]), b=0.5))
+    import shutil
+
+    out = tmp_path / "cloudy"  # a copy: the module's bake stays the clear request's
+    shutil.copytree(day["out"], out)
+    ctx = prepare(SCENE, BakeOptions(size=parse_size("48x36"), quality=get_quality("draft"),
+                                     out=out, quiet=True))
+    assert bake_keytimes(ctx, day["kt"], overcast=True)["rendered"] == 1
+    comp = KeyTimeComposer(out)
+    (half,) = comp.frames(np.array([s]), b=0.5)
+    (clear,) = comp.frames(np.array([s]), b=1.0)
+    (dull,) = comp.frames(np.array([s]), b=0.0)
+    over = read_exr(out / json.loads((out / KEYTIMES_FILE).read_text())[
+        "overcast"]["file"]).reshape(-1)
+    assert np.linalg.norm(dull) > 0 and _rel(dull, over * (dull @ over) / (over @ over)) < 1e-5
+    # b = 0.5: half the clear part plus the overcast part at b = 0.5
+    from povsky.sky.models import parse_sky_model
+    from povsky.sky.scales import sky_scales
+
+    _, o_half = sky_scales(parse_sky_model("cie:12"), s[None], 0.5)
+    _, o_zero = sky_scales(parse_sky_model("cie:12"), s[None], 0.0)
+    want = 0.5 * clear + (dull * float(o_half[0] / o_zero[0]))
+    assert _rel(half, want) < 1e-5
 
 
 def test_bad_tolerance_is_a_parameter_error(tmp_path):
