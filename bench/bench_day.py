@@ -132,7 +132,7 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
             "plan": kt.format(), "keys": int(len(kt.key_suns)),
             "candidates": int(len(kt.candidate_suns)),
             "pilot_error_max": round(kt.report["error_max"], 5),
-            "radiosity_renders": int(len(kt.key_suns)) + 1,
+            "radiosity_renders": int(len(kt.key_suns)) + int(comp.overcast is not None),
             "pilot_radiosity_renders": int(len(kt.candidate_suns)),
             "pilot_seconds": round(t_pilot, 1), "bake_seconds": round(t_bake, 1),
             "compose_seconds": round(t_compose, 2), "total_seconds": round(total, 1),
@@ -184,12 +184,12 @@ def main() -> None:
         Path(args.json).write_text(json.dumps(data, indent=2) + "\n")
     print(f"\n{args.size} {args.quality}, {cpus} cores; direct renders priced as "
           f"{args.check} direct renders' wall seconds per frame x frames")
-    print("| scene | day | frames | keys (+1 overcast) | pilot s | bake s | compose s | "
+    print("| scene | day | frames | radiosity renders | pilot s | bake s | compose s | "
           "povsky s | direct s | speed-up (wall) | speed-up (CPU) | worst vs direct | "
           "s per extra frame (vs direct) |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for c in cases:
-        print(f"| {c['scene']} | {c['day']} | {c['frames']} | {c['keys']} | "
+        print(f"| {c['scene']} | {c['day']} | {c['frames']} | {c['radiosity_renders']} | "
               f"{c['pilot_seconds']} | {c['bake_seconds']} | {c['compose_seconds']} | "
               f"{c['total_seconds']} | {c['direct_seconds_day']} | {c['speedup']}x | "
               f"{c['speedup_cpu']}x | "

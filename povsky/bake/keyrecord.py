@@ -42,8 +42,10 @@ class KeyTimes:
         return (f"key times: {len(self.key_suns)} radiosity renders of the clear sky and the "
                 f"sun (the pilot's {r.get('candidates')} candidate suns, "
                 f"{r.get('candidate_spacing_deg')} deg apart, at {r.get('size')} "
-                f"{r.get('quality')}; weights fitted per tile {r.get('tiles')}), + the overcast "
-                f"image, + {len(self.suns) - n_dark} direct-sun frames (radiosity off; {n_dark} "
+                f"{r.get('quality')}; weights fitted per tile {r.get('tiles')}), "
+                + ("+ the overcast image (frames with b < 1), " if r.get("cloudy_frames")
+                   else "no overcast image (every frame clear), ")
+                + f"+ {len(self.suns) - n_dark} direct-sun frames (radiosity off; {n_dark} "
                 f"frames' beam lights nothing seen); error budget "
                 f"{b.get('total')} per frame: sky {b.get('sky')} (exact in the keys, the seen "
                 f"sky exact per frame), key interpolation {b.get('interpolation')} (measured: "

@@ -32,8 +32,9 @@ There is no polynomial sky any more, so no key pays for the sky's misfit (the sk
 the budget is 0: its light on surfaces is in the keys exactly, the seen sky exact per frame);
 the issue's 0.02 per frame splits into ``tolerance`` (default :data:`DEFAULT_KEY_TOLERANCE`)
 for the interpolation the pilot measures and the rest (0.005) for what the small draft pilot
-does not see (the full-size image's sharper detail; measured in ``bench/bench_day.py``: the
-full-size error stayed within 0.02 on both scenes and days at 0.015).  Coarser radiosity for
+does not see (the full-size image's detail, and frames between candidates, whose weights are
+interpolated; ``bench/bench_day.py``: the worst of 12 checked frames 0.012-0.0215 on both
+scenes and days at 0.015, three of eight requests just above 0.02).  Coarser radiosity for
 the keys does not fit in that rest: ``count 60`` alone moved a key 0.019 from its ``medium``
 render, ``error_bound 1.2`` 0.020, ``pretrace_end 0.04`` 0.019, ``minimum_reuse 0.03`` 0.011
 (for 25-40 %, 11 % of its CPU; the interior at 320x240, ``docs/keytimes.md``), so the keys
