@@ -111,6 +111,7 @@ bench: setup
 	$(BIN)/python bench/bench_plan.py
 	$(BIN)/python bench/bench_farm.py
 	$(BIN)/python bench/bench_view.py
+	$(BIN)/python bench/bench_day.py
 
 clean:
 	rm -rf $(OUT) scenes/*.povsky .pytest_cache .ruff_cache .hypothesis
