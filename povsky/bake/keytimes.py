@@ -1,0 +1,288 @@
+"""Key times: a day with the sun in a handful of radiosity renders (issue 22).
+
+The default sun pass (:mod:`povsky.bake.sun`) renders the steerable sky basis (6 images at
+order 2) *and* bounced-light keys of the sun alone (about 10 a day); each is a radiosity render
+costing about one direct frame.  A key time instead is **one** radiosity render with the clear
+sky *and* the sun of that time (``G_j``, exactly what a direct render of that frame at b = 1
+is).  Its light minus the beam's direct part, ``R_j = G_j - C_j D_j`` (``D_j`` the frame's
+radiosity-off direct-sun render, which the sun pass renders anyway, ``C_j`` the beam colour
+at b = 1), is everything the clear sky and the sun bounce, plus the sky seen at that time.
+It changes smoothly over a day, so a frame's is a fitted mix of the keys'::
+
+    frame_f = b_f sum_j w_fj R_j + overcast_f O + C_f D_f + lamps + exact seen sky
+
+* ``w_fj``: the pilot's non-negative least-squares weights (as :mod:`povsky.bake.sunpilot`
+  fits them) at its candidate suns, interpolated along their path for each frame;
+* ``O``: the overcast sky's own image, so cloudiness ``b`` stays free (the clear sky and the
+  beam both scale with b; :func:`povsky.sky.scales.sky_scales`,
+  :func:`povsky.daylight.photometry.beam_colour`);
+* ``C_f D_f``: the beam, exact per frame (the cheap radiosity-off pass, many frames per
+  povray process), left out for frames whose beam lights nothing the camera sees (the sun
+  pilot's dark-frame check, :func:`povsky.bake.sunpilot.dark_frames`, on the candidates);
+* the sky the camera sees: exact per frame from the escape pass
+  (:mod:`povsky.compose.keytimes`), the keys' own seen skies replaced.
+
+**The pilot measures only what interpolation loses.**  At candidate suns along the day's path
+(:func:`candidates`, at most :data:`MAX_CANDIDATES`) it renders, small (1/:data:`PILOT_SCALE`
+each way, draft), ``G_c`` and ``D_c``; the error of a key set at a candidate is
+``||m (sum_j w_cj R_j - R_c)|| / ||G_c||``, the relative RMS the interpolation adds to that
+frame (``m = 1 - t``, the pixels' share that is not sky seen: the composite puts the exact sky
+there).
+There is no polynomial sky any more, so no key pays for the sky's misfit (the sky's share of
+the budget is 0: its light on surfaces is in the keys exactly, the seen sky exact per frame);
+the issue's 0.02 per frame splits into ``tolerance`` (default :data:`DEFAULT_KEY_TOLERANCE`)
+for the interpolation the pilot measures and the rest (0.005) for what the small draft pilot
+does not see (the full-size image's detail, and frames between candidates, whose weights are
+interpolated; ``bench/bench_day.py``: the worst of 12 checked frames 0.012-0.0215 on both
+scenes and days at 0.015, three of eight requests just above 0.02).  Coarser radiosity for
+the keys does not fit in that rest: ``count 60`` alone moved a key 0.019 from its ``medium``
+render, ``error_bound 1.2`` 0.020, ``pretrace_end 0.04`` 0.019, ``minimum_reuse 0.03`` 0.011
+(for 25-40 %, 11 % of its CPU; the interior at 320x240, ``docs/keytimes.md``), so the keys
+render at the bake's quality (``key_radiosity`` can coarsen them).
+
+**Coverage and the fallback.**  The keys serve suns within :data:`reach <KeyTimes.reach_deg>`
+(the candidates' spacing) of the candidates' path.  A still at an unplanned time (a sun off
+that path) is not covered (:meth:`KeyTimes.covers`); it falls back to the steerable sky basis
+and the sun keys of :mod:`povsky.bake.sun` (``povsky plan`` / ``still`` plan it as today),
+which cover any sun.  ``--full`` bakes are the steerable basis as before.
+
+Everything is keyed into the bake directory like every image (a re-run renders nothing); the
+key times' own record is ``keytimes.json`` there (written atomically).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from povsky.atomic import write_json
+from povsky.bake.baker import RADIOSITY_FRAMES_PER_PROCESS, add_timings, ensure_images
+from povsky.bake.context import BakeContext, acquire_lock
+from povsky.bake.direct import direct_sky_light
+from povsky.bake.escape import bake_escape, escape_lights
+from povsky.bake.keyrecord import KEYTIMES_FILE, KeyTimes, read_keytimes
+from povsky.bake.pilot import PILOT_QUALITY, PILOT_SCALE, load_images, pilot_size
+from povsky.bake.sunpilot import (
+    CANDIDATE_SPACING_DEG,
+    DARK_SCALE,
+    dark_frames,
+    frames_between_dark,
+    visibility_light,
+)
+from povsky.bake.tileweights import greedy_tiles
+from povsky.daylight.frames import math_to_compass
+from povsky.daylight.photometry import beam_colour
+from povsky.daylight.sunpath import angle_between, path_keys
+from povsky.errors import ParameterError, PovskyError
+from povsky.images import read_exr
+from povsky.pov.lights import Light, lamps_light, overcast_light, sun_light
+from povsky.pov.quality import Quality, get_quality
+from povsky.pov.runner import JobRunner
+
+__all__ = ["DEFAULT_KEY_TOLERANCE", "KEYTIMES_FILE", "KeyTimes", "bake_keytimes",
+           "key_quality", "plan_keytimes", "read_keytimes"]
+
+#: Relative RMS the interpolation of the key times' light may add to a frame at the pilot.
+DEFAULT_KEY_TOLERANCE = 0.015
+#: Direct-sun frames per povray process (radiosity off: mostly start-up).
+DIRECT_FRAMES_PER_PROCESS = 24
+#: Candidate suns of the pilot along a day's path, at most (one tiny radiosity render each).
+MAX_CANDIDATES = 16
+#: Tiles (nx, ny) of the per-tile fitted weights (:mod:`povsky.bake.tileweights`).
+DEFAULT_TILES = (8, 6)
+_RECORD_KEYS = ("key", "file", "sha256", "seconds")
+
+
+def key_quality(quality: Quality, overrides: str | None) -> Quality:
+    """``quality`` with the keys' radiosity ``key=value,...`` overrides (count, error_bound,
+    minimum_reuse, pretrace_end, ...; :func:`povsky.pov.quality.get_quality`'s syntax); the
+    supersampling stays the bake's, so ``D_j`` (radiosity off) is the same image."""
+    if not overrides:
+        return quality
+    base = quality.name.split("+")[0]
+    q = get_quality(base, overrides, quality.supersample)
+    merged = dict(quality.radiosity)
+    merged.update({k: v for k, v in q.radiosity.items()
+                   if k in {i.partition("=")[0].strip() for i in overrides.split(",")}})
+    return replace(quality, name=f"{base}+keys", radiosity=merged)
+
+
+def candidates(suns: np.ndarray, max_candidates: int = MAX_CANDIDATES
+               ) -> tuple[np.ndarray, float]:
+    """Candidate indices into ``suns`` (F, 3, path order), at least
+    :data:`~povsky.bake.sunpilot.CANDIDATE_SPACING_DEG` of path apart and at most
+    ``max_candidates``, and their spacing (deg): how far a frame may lie from their path."""
+    if suns.shape[0] == 1:
+        return np.array([0]), CANDIDATE_SPACING_DEG
+    length = float(np.degrees(np.sum(angle_between(suns[:-1], suns[1:]))))
+    spacing = max(CANDIDATE_SPACING_DEG, length / (max(2, max_candidates) - 1))
+    return path_keys(suns, spacing), spacing
+
+
+def _frame_light(options, sun) -> Light:
+    """``G``: the clear sky (exact CIE) and the sun at b = 1, radiosity on."""
+    az, el = (float(v) for v in math_to_compass(np.asarray(sun, dtype=float)))
+    return direct_sky_light(options, "clear", (az, el), 1.0, with_sun=True)
+
+
+def _beams(suns: np.ndarray) -> np.ndarray:
+    _, el = math_to_compass(np.asarray(suns, dtype=float).reshape(-1, 3))
+    return np.atleast_1d(beam_colour(el, 1.0))
+
+
+def _pilot_context(ctx: BakeContext, scale: int) -> BakeContext:
+    return replace(ctx, options=replace(ctx.options, size=pilot_size(ctx.options.size, scale),
+                                        quality=get_quality(PILOT_QUALITY)))
+
+
+def _surface_mask(pctx: BakeContext, runner: JobRunner | None) -> np.ndarray:
+    """(P*3,) per value ``1 - t(p)``: how much of each pilot pixel is *not* sky seen (the
+    escape pass's throughput at the pilot's size).  The composite puts the exact sky there
+    (:mod:`povsky.compose.keytimes`), so the pilot's error leaves the seen sky out: the
+    aureole sweeping over a window's pixels is no interpolation error of the keys."""
+    (_, throughput), _ = ensure_images(pctx, escape_lights(), runner,
+                                       what="key-time pilot: sky seen", frames_per_process=2)
+    t = read_exr(pctx.directory / throughput["file"]).reshape(-1, 3)
+    return np.repeat(np.clip(1.0 - t.max(axis=1), 0.0, 1.0), 3)
+
+
+def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
+                  tolerance: float = DEFAULT_KEY_TOLERANCE, scale: int = PILOT_SCALE,
+                  tiles: tuple[int, int] = DEFAULT_TILES,
+                  max_candidates: int = MAX_CANDIDATES, b=1.0) -> KeyTimes:
+    """The pilot: candidate suns along the lit frames ``suns`` (F, 3, path order), their
+    ``G_c`` and ``D_c`` rendered small, keys added greedily (ends first, then the worst
+    candidate) until every candidate's interpolation error is within ``tolerance``."""
+    if not (np.isfinite(tolerance) and 0 < tolerance < 1):
+        raise ParameterError("key_tolerance", f"expected a relative RMS error in (0, 1), e.g. "
+                             f"0.01, got {tolerance}")
+    if ctx.has_constant:
+        raise PovskyError(f"{ctx.scene}: the scene's fog or media glows on its own (a constant "
+                          "layer); key times would scale that glow with the keys' weights, so "
+                          "plan this scene with the steerable sky and sun keys (povsky plan)")
+    start = time.perf_counter()
+    suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+    if suns.shape[0] == 0 or np.any(suns[:, 2] <= 0):
+        raise PovskyError("key times need frames with the sun above the horizon")
+    cand, spacing = candidates(suns, max_candidates)
+    cs = suns[cand]
+    pctx = _pilot_context(ctx, scale)
+    cost = {"renders": 0, "rendered": 0, "render_seconds": 0.0}
+
+    def render(lights, what, per):
+        records, timings = ensure_images(pctx, lights, runner, what=what,
+                                         frames_per_process=per)
+        cost["renders"] += len(records)
+        cost["rendered"] += timings["rendered"]
+        cost["render_seconds"] += sum(timings["render_seconds"])
+        return load_images(pctx, records).reshape(len(records), -1)
+
+    g = render([_frame_light(pctx.options, s) for s in cs], "key-time pilot: sky and sun",
+               RADIOSITY_FRAMES_PER_PROCESS * 2)
+    d = render([sun_light(s, kind="sun") for s in cs], "key-time pilot: direct sun",
+               DIRECT_FRAMES_PER_PROCESS)
+    mask = _surface_mask(pctx, runner)
+    cost["renders"] += 2
+    # beams nobody sees (the sun pilot's check: the disc drawn wide, at 1/DARK_SCALE size)
+    dctx = _pilot_context(ctx, DARK_SCALE)
+    seen, _ = ensure_images(dctx, [visibility_light(s) for s in cs], runner,
+                            what="key-time pilot: is the beam seen",
+                            frames_per_process=DIRECT_FRAMES_PER_PROCESS)
+    cost["renders"] += len(seen)
+    dark = frames_between_dark(cand, dark_frames(load_images(dctx, seen).reshape(len(seen), -1)),
+                               suns.shape[0])
+    r = (g - _beams(cs)[:, None] * d) * mask[None, :]
+    scale_c = 1.0 / np.maximum(np.linalg.norm(g, axis=1), 1e-30)
+    pw, ph = pctx.options.size
+    keys, err, w = greedy_tiles(r, scale_c, tolerance, pw, ph, tiles)
+    report = {
+        "tolerance": tolerance, "size": [pw, ph], "quality": pctx.options.quality.name,
+        "tiles": list(tiles), "candidates": int(cs.shape[0]),
+        "cloudy_frames": int(np.count_nonzero(
+            np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],)) < 1.0)),
+        "dark_frames": int(np.count_nonzero(dark)), "dark_check_size": list(dctx.options.size),
+        "candidate_spacing_deg": round(spacing, 3),
+        "keys": [int(cand[k]) for k in keys], "error_max": float(err.max()),
+        "errors": [float(e) for e in err],
+        "renders": cost["renders"], "rendered": cost["rendered"],
+        "render_seconds": round(cost["render_seconds"], 2),
+        "wall_seconds": round(time.perf_counter() - start, 2),
+        "error": ("relative RMS that interpolating the key times' light (clear sky and sun "
+                  "bounced, sky seen) adds to a frame (exact sky + sun, radiosity) at the "
+                  "pilot's size and quality, the worst candidate"),
+        "budget": {"total": 0.02, "sky": 0.0, "interpolation": tolerance,
+                   "rest": round(max(0.0, 0.02 - tolerance), 4),
+                   "note": "0.02 per frame against a direct render: the sky takes none (its "
+                           "light is in the keys exactly, the seen sky is exact per frame), "
+                           "the key times' interpolation what the pilot measured, the rest "
+                           "what the small draft pilot cannot see"}}
+    return KeyTimes(suns, cs, cs[list(keys)], np.asarray(w, dtype=float), float(spacing),
+                    float(tolerance), report, dark=dark)
+
+
+def _entry(record: dict) -> dict:
+    return {k: record[k] for k in _RECORD_KEYS if k in record}
+
+
+def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = None, *,
+                  overcast: bool | None = None, key_radiosity: str | None = None) -> dict:
+    """Render the key times ``kt`` at full size into ``ctx``'s bake directory: each key's
+    ``G_j`` (radiosity, at ``key_radiosity``-coarsened settings if given), every lit frame's
+    direct sun ``D_f``, the overcast image (``overcast``; None: when a frame of the request
+    has b < 1, else it is left out), the lamps image (a scene with lights), the escape pass;
+    write ``keytimes.json``.  Returns timings."""
+    if overcast is None:
+        overcast = bool(kt.report.get("cloudy_frames", 1))
+    kctx = replace(ctx, options=replace(ctx.options,
+                                        quality=key_quality(ctx.options.quality,
+                                                            key_radiosity)))
+    lock = acquire_lock(ctx.directory)
+    try:
+        # every frame's direct sun but the dark ones' (a key's own is always rendered: its
+        # beam is subtracted from its render)
+        is_key = np.zeros(len(kt.suns), dtype=bool)
+        is_key[[int(np.argmax(kt.suns @ k)) for k in kt.key_suns]] = True
+        dark = kt.dark if kt.dark is not None else np.zeros(len(kt.suns), dtype=bool)
+        lit = is_key | ~dark
+        d_rec, d_t = ensure_images(ctx, [sun_light(s, kind="sun") for s in kt.suns[lit]], runner,
+                                   what="direct sun frames",
+                                   frames_per_process=DIRECT_FRAMES_PER_PROCESS)
+        g_rec, g_t = ensure_images(kctx, [_frame_light(kctx.options, s) for s in kt.key_suns],
+                                   runner, what="key times (sky and sun)",
+                                   frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
+        others = ([overcast_light()] if overcast else []) + (
+            [lamps_light()] if ctx.options.lights == "keep" and ctx.analysis.has_lamps else [])
+        o_rec, o_t = ensure_images(ctx, others, runner, what="overcast and lamps",
+                                   frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
+        escape, e_t = bake_escape(ctx, runner)
+        keyed = {tuple(np.round(s, 12)): i for i, s in enumerate(kt.suns[lit])}
+        keys = []
+        for s, g in zip(kt.key_suns, g_rec, strict=True):
+            j = keyed[tuple(np.round(s, 12))]
+            keys.append({"direction": [float(v) for v in s], "beam": float(_beams(s)[0]),
+                         "total": _entry(g), "direct": _entry(d_rec[j])})
+        data = {
+            "version": 1, "size": list(ctx.options.size),
+            "quality": ctx.options.quality.as_dict(),
+            "key_quality": kctx.options.quality.as_dict(),
+            "sky": ctx.options.sky,
+            "tolerance": kt.tolerance, "reach_deg": kt.reach_deg,
+            "candidate_suns": [[float(v) for v in c] for c in kt.candidate_suns],
+            "tiles": list(kt.tiles),
+            "key_weights": np.asarray(kt.key_weights, dtype=float).round(12).tolist(),
+            "keys": keys,
+            "direct": [{"direction": [float(v) for v in s], **_entry(r)}
+                       for s, r in zip(kt.suns[lit], d_rec, strict=True)],
+            "dark": [[float(v) for v in s] for s in kt.suns[~lit]],
+            "overcast": _entry(o_rec[0]) if overcast else None,
+            "lamps": _entry(o_rec[-1]) if len(others) > int(overcast) else None,
+            "escape": escape, "pilot": kt.report,
+        }
+        write_json(ctx.directory / KEYTIMES_FILE, data)
+    finally:
+        lock.release()
+    return add_timings(d_t, g_t, o_t, e_t) | {"direct_seconds": d_t["render_seconds"],
+                                              "direct_wall_seconds": d_t["wall_seconds"],
+                                              "key_seconds": g_t["render_seconds"]}
