@@ -10,18 +10,57 @@
 // tl2 (clear L3(d.s) g(d, s) - sum_j W_j P(d.s_j)) + t ovc(d) (overcast - W_ovc) with g
 // Preetham's sky chromaticity as linear sRGB (povsky/sky/colour.py: sky_rgb), then exposure,
 // the tone curve (ACES / Hable / linear, povsky/compose/tonemap.py) and sRGB.
+//
+// While the time moves the page does not run that sum per frame: the day table's key rows
+// (every few of its rows) are each composed once by the same shader into a linear RGBA16F
+// texture (render-to-texture, EXT_color_buffer_float; everything but the direct sun, scaled
+// by the row's exposure so half floats neither overflow nor lose precision), kept in an LRU
+// cache, and a moving frame is the blend of the two key rows around its time plus the
+// (blended) direct-sun image: three texel fetches a pixel instead of 6-11 layers and the sky.
+// When the time rests the page draws the exact sum again (main.js).
 
 const MAX_LAYERS = 128;
 const MAX_MONOMIAL = 16;
 const MAX_SKY = 64;
+const KEY_BUDGET = 256 * 2 ** 20; // bytes of precomposed key rows kept (RGBA16F: 8 a pixel)
 
 const VERTEX = `#version 300 es
 in vec2 a_pos;
 void main() { gl_Position = vec4(a_pos, 0.0, 1.0); }`;
 
-const FRAGMENT = (n, nsky) => `#version 300 es
+// exposure applied: the tone curve (povsky/compose/tonemap.py), then sRGB
+const TONE = `uniform int u_curve;
+float hable_raw(float x) {
+  const float a = 0.15, b = 0.50, c = 0.10, d = 0.20, e = 0.02, f = 0.30;
+  return ((x * (a * x + c * b) + d * e) / (x * (a * x + b) + d * f)) - e / f;
+}
+
+vec3 curve(vec3 x) {
+  if (u_curve == 1) {  // Narkowicz 2015 ACES fit
+    return (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14);
+  }
+  if (u_curve == 2) {  // Hable, exposure bias 2, white 11.2
+    float w = hable_raw(11.2);
+    return vec3(hable_raw(2.0 * x.r), hable_raw(2.0 * x.g), hable_raw(2.0 * x.b)) / w;
+  }
+  return x;
+}
+
+vec3 srgb(vec3 x) {
+  x = clamp(x, 0.0, 1.0);
+  vec3 lo = 12.92 * x;
+  vec3 hi = 1.055 * pow(x, vec3(1.0 / 2.4)) - 0.055;
+  return mix(hi, lo, vec3(lessThanEqual(x, vec3(0.0031308))));
+}
+
+vec3 tone(vec3 x) {
+  return srgb(clamp(curve(max(x, vec3(0.0))), 0.0, 1.0));
+}`;
+
+const FRAGMENT = (n, nsky, linear) => `#version 300 es
 #define N ${n}
 #define NSKY ${nsky}
+#define LINEAR ${linear ? 1 : 0}
 precision highp float;
 precision highp int;
 precision highp sampler2D;
@@ -52,28 +91,12 @@ uniform vec3 u_sdir[NSKY];
 uniform vec3 u_skyw[NSKY];
 uniform vec3 u_ovcw;
 uniform float u_exposure;
-uniform int u_curve;
 uniform int u_height;
 out vec4 o_colour;
 
 const float PI = 3.14159265358979323846;
 
-float hable_raw(float x) {
-  const float a = 0.15, b = 0.50, c = 0.10, d = 0.20, e = 0.02, f = 0.30;
-  return ((x * (a * x + c * b) + d * e) / (x * (a * x + b) + d * f)) - e / f;
-}
-
-vec3 curve(vec3 x) {
-  if (u_curve == 1) {  // Narkowicz 2015 ACES fit
-    return (x * (2.51 * x + 0.03)) / (x * (2.43 * x + 0.59) + 0.14);
-  }
-  if (u_curve == 2) {  // Hable, exposure bias 2, white 11.2
-    float w = hable_raw(11.2);
-    return vec3(hable_raw(2.0 * x.r), hable_raw(2.0 * x.g), hable_raw(2.0 * x.b)) / w;
-  }
-  return x;
-}
-
+${TONE}
 float perez(float ct, float gamma, float cg, float k[5]) {
   return (1.0 + k[0] * exp(k[1] / ct)) * (1.0 + k[2] * exp(k[3] * gamma) + k[4] * cg * cg);
 }
@@ -97,13 +120,6 @@ vec3 sky_rgb(vec3 d, vec3 s, float cs) {
   vec3 c = max(rgb, vec3(0.0));
   float cl = dot(c, LUM);
   return cl > 0.0 ? c * (dot(rgb, LUM) / cl) : vec3(0.0);
-}
-
-vec3 srgb(vec3 x) {
-  x = clamp(x, 0.0, 1.0);
-  vec3 lo = 12.92 * x;
-  vec3 hi = 1.055 * pow(x, vec3(1.0 / 2.4)) - 0.055;
-  return mix(hi, lo, vec3(lessThanEqual(x, vec3(0.0031308))));
 }
 
 void main() {
@@ -140,8 +156,47 @@ void main() {
       }
     }
   }
-  vec3 x = max(c * u_exposure, vec3(0.0));
-  o_colour = vec4(srgb(clamp(curve(x), 0.0, 1.0)), 1.0);
+#if LINEAR
+  o_colour = vec4(c * u_exposure, 1.0);  // a key row: linear, times its own exposure
+#else
+  o_colour = vec4(tone(c * u_exposure), 1.0);
+#endif
+}`;
+
+// a moving frame: the blend of two key rows (linear, each times its exposure: u_inv undoes
+// it) plus the beam's colour times the direct-sun image (two blended while one arrives)
+const BLEND = `#version 300 es
+precision highp float;
+precision highp int;
+precision highp sampler2D;
+precision highp sampler2DArray;
+uniform sampler2D u_ka;
+uniform sampler2D u_kb;
+uniform vec2 u_inv;
+uniform float u_t;
+uniform sampler2DArray u_direct;
+uniform int u_da;
+uniform int u_db;
+uniform float u_blend;
+uniform vec3 u_colour;
+uniform float u_exposure;
+uniform int u_height;
+out vec4 o_colour;
+${TONE}
+
+void main() {
+  ivec2 q = ivec2(gl_FragCoord.xy);  // the key rows are stored as the canvas shows them
+  vec3 c = texelFetch(u_ka, q, 0).rgb * u_inv.x;
+  if (u_t > 0.0) c = mix(c, texelFetch(u_kb, q, 0).rgb * u_inv.y, u_t);
+  if (u_da >= 0) {
+    ivec2 p = ivec2(q.x, u_height - 1 - q.y);
+    vec3 d = texelFetch(u_direct, ivec3(p, u_da), 0).rgb;
+    if (u_db >= 0 && u_blend > 0.0) {
+      d = mix(d, texelFetch(u_direct, ivec3(p, u_db), 0).rgb, u_blend);
+    }
+    c += u_colour * d;
+  }
+  o_colour = vec4(tone(c * u_exposure), 1.0);
 }`;
 
 function compile(gl, type, source) {
@@ -206,21 +261,28 @@ export class Compositor {
     this.directTex = arrayTexture(gl, 1, gl.RGB16F, gl.HALF_FLOAT, 1, 1, 1, one);
     this.dirTex = planeTexture(gl, 2, 1, 1, new Float32Array(3));
     this.tl2Tex = planeTexture(gl, 3, 1, 1, new Float32Array(3));
+    // the key rows (precomposed): id -> {tex, inv}, least recently used first
+    this.canPrecompose = !!gl.getExtension("EXT_color_buffer_float");
+    this.keys = new Map();
+    this.spare = []; // evicted keys' textures, reused
+    this.keyCapacity = Math.max(4, Math.floor(KEY_BUDGET / (8 * width * height)));
+    this.fbo = this.canPrecompose ? gl.createFramebuffer() : null;
+    this.blendProgram = null;
   }
 
   /** The shader summing n layers (the loop's length a constant, so it is unrolled), built
    * once per n: a frame sums only its layers of non-zero weight (on the bundled interior
    * 6-11 of 14: the sun's bounced light needs only the keys near the sun). */
-  program(n) {
+  program(n, linear = false) {
     n = Math.max(1, n);
     const nsky = Math.max(1, this.nSky);
-    const key = `${n}|${nsky}`;
+    const key = `${n}|${nsky}|${linear}`;
     const known = this.programs.get(key);
     if (known) return known;
     const gl = this.gl;
     const prog = gl.createProgram();
     gl.attachShader(prog, compile(gl, gl.VERTEX_SHADER, VERTEX));
-    gl.attachShader(prog, compile(gl, gl.FRAGMENT_SHADER, FRAGMENT(n, nsky)));
+    gl.attachShader(prog, compile(gl, gl.FRAGMENT_SHADER, FRAGMENT(n, nsky, linear)));
     gl.linkProgram(prog);
     if (!gl.getProgramParameter(prog, gl.LINK_STATUS)) {
       throw new Error("shader link: " + gl.getProgramInfoLog(prog));
@@ -314,6 +376,12 @@ export class Compositor {
    * constants from setSky.  Coloured when the weights are per channel.
    */
   draw(f) {
+    this._compose(f, false);
+  }
+
+  /** The frame f's exact sum: tone mapped to the canvas, or (linear) its linear radiance
+   * times f.exposure, without the direct sun, to the framebuffer bound (a key row). */
+  _compose(f, linear) {
     const gl = this.gl;
     const sky = this.sky;
     const rgb = Array.isArray(f.weights[0]);
@@ -327,7 +395,7 @@ export class Compositor {
       }
     }
     if (idx.length === 0) { idx.push(0); wts.push(0, 0, 0); }
-    const { prog, u, loc } = this.program(idx.length);
+    const { prog, u, loc } = this.program(idx.length, linear);
     gl.useProgram(prog);
     gl.enableVertexAttribArray(loc);
     gl.vertexAttribPointer(loc, 2, gl.FLOAT, false, 0, 0);
@@ -342,8 +410,8 @@ export class Compositor {
     gl.uniform3fv(u.u_w, new Float32Array(wts));
     gl.uniform1iv(u.u_idx, new Int32Array(idx));
     const slot = (id) => (id != null && this.directSlots.has(id) ? this.directSlots.get(id) : -1);
-    gl.uniform1i(u.u_da, slot(f.directA));
-    gl.uniform1i(u.u_db, slot(f.directB));
+    gl.uniform1i(u.u_da, linear ? -1 : slot(f.directA));
+    gl.uniform1i(u.u_db, linear ? -1 : slot(f.directB));
     gl.uniform1f(u.u_blend, f.blend || 0);
     const colour = Array.isArray(f.colour) ? f.colour : [f.colour || 0, f.colour || 0,
       f.colour || 0];
@@ -375,6 +443,103 @@ export class Compositor {
       gl.uniform1fv(u.u_perez_y, new Float32Array(sky.perez_y));
       gl.uniformMatrix3fv(u.u_xyz2rgb, false, this.xyz2rgb);
     }
+    gl.uniform1f(u.u_exposure, f.exposure);
+    gl.uniform1i(u.u_curve, CURVES[f.curve] ?? 1);
+    gl.drawArrays(gl.TRIANGLES, 0, 3);
+  }
+
+  // -- the key rows ------------------------------------------------------------------------
+
+  hasKey(id) { return this.keys.has(id); }
+
+  /** Forget every key row (the day's table changed). */
+  clearKeys() {
+    for (const k of this.keys.values()) this.spare.push(k.tex);
+    this.keys.clear();
+  }
+
+  /** Compose the table row f (its exact weights and sky, no direct sun) once into a linear
+   * RGBA16F texture under id, evicting the least recently used key beyond the capacity. */
+  precompose(id, f) {
+    if (this.keys.has(id)) return;
+    const gl = this.gl;
+    while (this.keys.size >= this.keyCapacity) {
+      const [old, k] = this.keys.entries().next().value;
+      this.keys.delete(old);
+      this.spare.push(k.tex);
+    }
+    let tex = this.spare.pop();
+    if (!tex) {
+      tex = gl.createTexture();
+      gl.activeTexture(gl.TEXTURE4);
+      gl.bindTexture(gl.TEXTURE_2D, tex);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+      gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+      gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGBA16F, this.width, this.height);
+      gl.bindTexture(gl.TEXTURE_2D, null);
+    }
+    gl.bindFramebuffer(gl.FRAMEBUFFER, this.fbo);
+    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
+    // the row's own exposure keeps its values near 0.18: in half float's range and precision
+    const scale = f.exposure > 0 && Number.isFinite(f.exposure) ? f.exposure : 1;
+    this._compose({ ...f, exposure: scale, directA: null, directB: null }, true);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    this.keys.set(id, { tex, inv: 1 / scale });
+  }
+
+  _blendProgram() {
+    if (this.blendProgram) return this.blendProgram;
+    const gl = this.gl;
+    const prog = gl.createProgram();
+    gl.attachShader(prog, compile(gl, gl.VERTEX_SHADER, VERTEX));
+    gl.attachShader(prog, compile(gl, gl.FRAGMENT_SHADER, BLEND));
+    gl.linkProgram(prog);
+    if (!gl.getProgramParameter(prog, gl.LINK_STATUS)) {
+      throw new Error("shader link: " + gl.getProgramInfoLog(prog));
+    }
+    gl.useProgram(prog);
+    const u = {};
+    for (const name of ["u_ka", "u_kb", "u_inv", "u_t", "u_direct", "u_da", "u_db", "u_blend",
+      "u_colour", "u_exposure", "u_curve", "u_height"]) {
+      u[name] = gl.getUniformLocation(prog, name);
+    }
+    gl.uniform1i(u.u_ka, 4);
+    gl.uniform1i(u.u_kb, 5);
+    gl.uniform1i(u.u_direct, 1);
+    gl.uniform1i(u.u_height, this.height);
+    this.blendProgram = { prog, u, loc: gl.getAttribLocation(prog, "a_pos") };
+    return this.blendProgram;
+  }
+
+  /** A moving frame: key rows a and b (precomposed) blended by t, plus colour times the
+   * direct-sun image (f.directA, blended with f.directB by f.blend), exposure, tone curve. */
+  drawBlend(a, b, t, f) {
+    const gl = this.gl;
+    const ka = this.keys.get(a);
+    const kb = this.keys.get(b) || ka;
+    // most recently used last
+    this.keys.delete(a); this.keys.set(a, ka);
+    if (b !== a && this.keys.has(b)) { this.keys.delete(b); this.keys.set(b, kb); }
+    const { prog, u, loc } = this._blendProgram();
+    gl.useProgram(prog);
+    gl.enableVertexAttribArray(loc);
+    gl.vertexAttribPointer(loc, 2, gl.FLOAT, false, 0, 0);
+    gl.activeTexture(gl.TEXTURE4);
+    gl.bindTexture(gl.TEXTURE_2D, ka.tex);
+    gl.activeTexture(gl.TEXTURE5);
+    gl.bindTexture(gl.TEXTURE_2D, kb.tex);
+    gl.activeTexture(gl.TEXTURE1);
+    gl.bindTexture(gl.TEXTURE_2D_ARRAY, this.directTex);
+    gl.uniform2f(u.u_inv, ka.inv, kb.inv);
+    gl.uniform1f(u.u_t, b === a ? 0 : t);
+    const colour = Array.isArray(f.colour) ? f.colour : [f.colour || 0, f.colour || 0,
+      f.colour || 0];
+    const slot = (id) => (id != null && this.directSlots.has(id) ? this.directSlots.get(id) : -1);
+    const on = colour.some((v) => v !== 0);
+    gl.uniform1i(u.u_da, on ? slot(f.directA) : -1);
+    gl.uniform1i(u.u_db, on ? slot(f.directB) : -1);
+    gl.uniform1f(u.u_blend, f.blend || 0);
+    gl.uniform3fv(u.u_colour, new Float32Array(colour));
     gl.uniform1f(u.u_exposure, f.exposure);
     gl.uniform1i(u.u_curve, CURVES[f.curve] ?? 1);
     gl.drawArrays(gl.TRIANGLES, 0, 3);

@@ -3,13 +3,19 @@
 // time slider moves (the table interpolated), and when the slider rests fetches that exact
 // frame and, if the bake has no direct-sun image for it, asks the server to render one
 // (showing the nearest meanwhile) and blends it in when it arrives.
+//
+// A moving frame (the time between the table's rows) is by default the blend of two
+// precomposed key rows (gl.js: every KEY_STEP minutes of the table, each composed exactly
+// once, kept in an LRU cache, the missing ones composed while the page idles) plus the
+// direct-sun image; ?moving=full sums every layer per frame instead (the exact
+// interpolation of the table), ?keystep=N sets the key rows' spacing in minutes.
 
 import { Compositor } from "./gl.js";
 import { array, json, query, ServerError } from "./data.js";
 import { SunPath } from "./sunpath.js";
 
 const $ = (id) => document.getElementById(id);
-const SETTLE_MS = 180; // the slider rests this long: fetch the exact frame
+const SETTLE_MS = 100; // the slider rests this long: fetch the exact frame
 const BLEND_MS = 400; // the sharp sun image fades in over this long
 const POLL_MS = 300;
 const READOUT_MS = 150; // the readout's refresh while the time moves
@@ -34,6 +40,15 @@ let frameCount = 0;
 let lastMove = -Infinity; // when the time last changed
 let benchRunning = false;
 let ready = false; // main() finished: the page answers to its controls
+const search = new URLSearchParams(location.search);
+// how a moving frame is composed: "blend" (precomposed key rows) or "full" (every layer)
+const motion = {
+  mode: search.get("moving") === "full" ? "full" : "blend",
+  keyStep: Math.max(1, Number(search.get("keystep")) || 60), // most minutes between key rows
+  tolerance: Number(search.get("keytol")) || 0.01, // a blend's weight error, of the largest
+  idle: true, // compose the missing key rows while the page idles
+};
+const counts = { full: 0, blend: 0, precomposed: 0 }; // frames drawn each way, key rows made
 
 function clock(minute) {
   const m = Math.round(minute);
@@ -96,6 +111,7 @@ async function loadDay() {
   if (table.version !== info.version) await reloadInfo();
   day = table;
   dayKey = key;
+  if (comp) comp.clearKeys();
   if (!state.date) state.date = table.date;
   $("date").value = table.date;
   const slider = $("time");
@@ -189,9 +205,18 @@ function draw(now) {
   } else if (f.direct != null && !comp.hasDirect(f.direct)) {
     directA = shown; // not loaded yet: keep what was shown
   }
-  comp.draw({ weights: f.weights, colour: state.sun ? f.colour : 0, directA, directB,
+  const frame = { weights: f.weights, colour: state.sun ? f.colour : 0, directA, directB,
     blend: mix, sun: f.sun, clear: f.clear, overcast: f.overcast, chroma: f.chroma,
-    sky_fix: f.sky_fix, exposure: exposureOf(f), curve: state.curve, sky: state.sky });
+    sky_fix: f.sky_fix, exposure: exposureOf(f), curve: state.curve, sky: state.sky };
+  const keys = f.interpolated && blending() ? keyRows(f.minute) : null;
+  if (keys) {
+    const [a, b] = [keys.a, keys.b].map((i) => ensureKey(i));
+    comp.drawBlend(a, b, keys.t, frame);
+    counts.blend++;
+  } else {
+    comp.draw(frame);
+    counts.full++;
+  }
   shown = directB == null ? directA : shown;
   frameCount++;
   // the text and the sun-path diagram at most every READOUT_MS while the time moves: in
@@ -203,6 +228,95 @@ function draw(now) {
     clearTimeout(draw.late);
     draw.late = setTimeout(() => readout(current()), READOUT_MS);
   }
+}
+
+// -- the key rows (precomposed) -------------------------------------------------------------
+
+function blending() {
+  return motion.mode === "blend" && comp && comp.canPrecompose && day && dayKey === paramsKey();
+}
+
+/** The key rows: the fewest rows of the table such that every row between two of them is
+ * their linear blend within motion.tolerance (the largest weight's error over the row's
+ * largest weight: the blend then misses a row by about that share of its light), at most
+ * motion.keyStep minutes apart, the first and last rows included (greedy, cached per table).
+ * Where a weight turns (the sun's bounced-light keys peak at their own times) a key row
+ * falls on the turn; where the weights change fast (sunrise, sunset) they come closer. */
+function keyList() {
+  const tag = `${motion.keyStep}|${motion.tolerance}`;
+  if (day.keys && day.keys.tag === tag) return day.keys.list;
+  const rows = day.frames;
+  const last = rows.length - 1;
+  const flat = rows.map((r) => (Array.isArray(r.weights[0]) ? r.weights.flat() : r.weights));
+  const size = flat.map((w) => Math.max(...w.map(Math.abs)));
+  const fits = (a, b) => {
+    for (let i = a + 1; i < b; i++) {
+      const t = (rows[i].minute - rows[a].minute) / (rows[b].minute - rows[a].minute);
+      const tol = motion.tolerance * size[i];
+      for (let k = 0; k < flat[i].length; k++) {
+        if (Math.abs(flat[a][k] + t * (flat[b][k] - flat[a][k]) - flat[i][k]) > tol) return false;
+      }
+    }
+    return true;
+  };
+  const list = [0];
+  let a = 0;
+  while (a < last) {
+    let b = a + 1;
+    while (b < last && rows[b + 1].minute - rows[a].minute <= motion.keyStep + 1e-6
+           && fits(a, b + 1)) b++;
+    list.push(b);
+    a = b;
+  }
+  day.keys = { tag, list };
+  return list;
+}
+
+/** The key rows around minute: their indices in the table and the blend between them. */
+function keyRows(minute) {
+  const rows = day.frames;
+  const keys = keyList();
+  let j = 0;
+  while (j + 1 < keys.length && rows[keys[j + 1]].minute <= minute) j++;
+  const a = keys[j];
+  const b = keys[Math.min(j + 1, keys.length - 1)];
+  const span = rows[b].minute - rows[a].minute;
+  const t = span > 0 ? Math.min(1, Math.max(0, (minute - rows[a].minute) / span)) : 0;
+  return { a, b, t };
+}
+
+function keyId(i) {
+  return `${dayKey}|${info.version}|${i}`;
+}
+
+/** The key row i, composed now if it is not in the cache. */
+function ensureKey(i) {
+  const id = keyId(i);
+  if (!comp.hasKey(id)) {
+    const r = day.frames[i];
+    comp.precompose(id, { weights: r.weights, sun: r.sun, clear: r.clear,
+      overcast: r.overcast, chroma: r.chroma, sky_fix: r.sky_fix, exposure: r.exposure,
+      sky: state.sky, curve: state.curve });
+    counts.precomposed++;
+  }
+  return id;
+}
+
+/** Every key row of the day, nearest the current time first (up to the cache's size). */
+function keyOrder() {
+  const all = [...keyList()];
+  const at = keyRows(state.minute).a;
+  all.sort((x, y) => Math.abs(x - at) - Math.abs(y - at));
+  return all.slice(0, comp.keyCapacity);
+}
+
+/** While the page idles: compose one missing key row. */
+function idleKey() {
+  if (!motion.idle || !blending() || moving()) return false;
+  const missing = keyOrder().find((i) => !comp.hasKey(keyId(i)));
+  if (missing == null) return false;
+  ensureKey(missing);
+  return true;
 }
 
 function moving() {
@@ -252,6 +366,8 @@ function tick(now) {
   if ((dirty || blend) && !tick.paused) {
     dirty = false;
     draw(now);
+  } else if (!tick.paused) {
+    idleKey();
   }
   requestAnimationFrame(tick);
 }
@@ -419,7 +535,74 @@ const sunpath = new SunPath($("sunpath"), (minute) => { if (state.playing) play(
 
 window.povskyView = {
   state: () => ({ ...state, sharp: isSharp(), failure, frames: frameCount, width: comp && comp.width,
-    height: comp && comp.height, render, loaded: ready && !!day }),
+    height: comp && comp.height, render, loaded: ready && !!day, motion: { ...motion },
+    counts: { ...counts }, keys: comp ? comp.keys.size : 0,
+    canPrecompose: !!(comp && comp.canPrecompose) }),
+  /** How moving frames are composed: {mode: "blend" | "full", keyStep: minutes, idle}. */
+  configure(changes) {
+    const tag = `${motion.keyStep}|${motion.tolerance}`;
+    Object.assign(motion, changes);
+    if (comp && `${motion.keyStep}|${motion.tolerance}` !== tag) comp.clearKeys();
+    if (changes.clear && comp) comp.clearKeys();
+    dirty = true;
+    return { ...motion };
+  },
+  /** Compose every key row of the day now; milliseconds taken (GPU work included). */
+  precomposeAll() {
+    const t = performance.now();
+    if (blending()) for (const i of keyOrder()) ensureKey(i);
+    comp.sync();
+    return Promise.resolve(performance.now() - t);
+  },
+  /**
+   * The moving frames' error against the exact sum: at every stride-th row of the day's
+   * table that is not a key row, the blend of the key rows around it (what the page shows
+   * while the time moves there) against that row's exact sum (what it shows when the time
+   * rests), the same direct-sun image and exposure in both, after tone mapping: the largest
+   * per-channel difference over the day (of 255), its mean, the share of channels off by
+   * more than 2/255 and the minute of the worst.
+   */
+  interpolationError(stride = 1) {
+    if (!blending()) return Promise.reject(new Error("moving frames are not blended here"));
+    const keys = new Set(keyList());
+    let max = 0; let sum = 0; let over = 0; let count = 0; let worst = null; let rows = 0;
+    let where = null; // the worst row's channels off by more than 2/255: their bounding box
+    for (let i = 0; i < day.frames.length; i += stride) {
+      if (keys.has(i)) continue;
+      const r = day.frames[i];
+      const f = { weights: r.weights, colour: state.sun ? r.colour : 0, directA: r.direct,
+        directB: null, blend: 0, sun: r.sun, clear: r.clear, overcast: r.overcast,
+        chroma: r.chroma, sky_fix: r.sky_fix, exposure: exposureOf(r), curve: state.curve,
+        sky: state.sky };
+      comp.draw(f);
+      const exactPx = comp.pixels();
+      const k = keyRows(r.minute);
+      comp.drawBlend(ensureKey(k.a), ensureKey(k.b), k.t, f);
+      const movingPx = comp.pixels();
+      let rowMax = 0;
+      const box = { x0: Infinity, y0: Infinity, x1: -1, y1: -1, n: 0 };
+      for (let j = 0; j < exactPx.length; j++) {
+        const d = Math.abs(exactPx[j] - movingPx[j]);
+        sum += d;
+        if (d > 2) {
+          over++;
+          const px = Math.floor(j / 3);
+          const x = px % comp.width;
+          const y = Math.floor(px / comp.width);
+          box.x0 = Math.min(box.x0, x); box.x1 = Math.max(box.x1, x);
+          box.y0 = Math.min(box.y0, y); box.y1 = Math.max(box.y1, y); box.n++;
+        }
+        if (d > rowMax) rowMax = d;
+      }
+      count += exactPx.length;
+      rows++;
+      if (rowMax > max) { max = rowMax; worst = r.clock; where = box; }
+    }
+    dirty = true;
+    return Promise.resolve({ max, mean: count ? sum / count : 0, over2: count ? over / count : 0,
+      worst, where, rows, keys: keys.size, keyStep: motion.keyStep,
+      tolerance: motion.tolerance, tableStep: day.step });
+  },
   setTime(hhmm) { const [h, m] = hhmm.split(":").map(Number); setMinute(h * 60 + m); },
   set: setParams,
   waitSharp: (timeoutMs = 60000) => waitFor(isSharp, timeoutMs),
