@@ -5,13 +5,25 @@ For each size the bundled interior is baked for a day (draft, a frame an hour; k
 ``--cache`` so a second run renders nothing), served by :func:`povsky.api.view`, and opened in
 Debian's chromium (``--headless=new --use-angle=swiftshader``, Selenium + chromium-driver):
 
-* ``fps``: the page's ``povskyView.bench(ms)``: for ``ms`` milliseconds, at every
-  ``requestAnimationFrame`` the time moves on (sunrise to sunset over the run, as a slider
-  drag: the day's table interpolated, the nearest direct-sun image), one frame is composed and
-  one pixel read back (so the frame was really composed, not only queued); frames / seconds.
-  Best and median of ``--runs`` runs.
-* ``compose_ms``: the page's ``composeMs(20)``: frames drawn back to back, each read back (one
-  pixel), median milliseconds: the shader's cost without the page's own compositing.
+* ``modes``: for each way the page composes a moving frame (``povskyView.configure``):
+  ``full``, every layer of non-zero weight and the exact sky summed per frame (the table's
+  rows interpolated); ``blend-cold``, the blend of the two precomposed key rows around the
+  time plus the direct-sun image, with no key row composed yet (each composed when the time
+  first reaches it); ``blend-warm``, with every key row composed (``precompose_ms``: all of
+  them at once, as the page does while it idles after loading):
+
+  * ``fps``: the page's ``povskyView.bench(ms)``: for ``ms`` milliseconds, at every
+    ``requestAnimationFrame`` the time moves on (sunrise to sunset over the run, as a slider
+    drag: the nearest direct-sun image), one frame is composed and one pixel read back (so
+    the frame was really composed, not only queued); frames / seconds. Best and median of
+    ``--runs`` runs.
+  * ``compose_ms``: the page's ``composeMs(20)``: frames drawn back to back, each read back
+    (one pixel), median milliseconds: the shader's cost without the page's own compositing.
+* ``interpolation_error``: the page's ``interpolationError(stride)``: at every (``--quick``:
+  every third) 5-minute row of the day's table that is not a key row, the moving frame there
+  (the key rows' blend) against that row's exact sum (what the page shows at rest), the same
+  direct-sun image and exposure, after tone mapping: the largest per-channel difference over
+  the day (of 255), the mean, the share of channels off by more than 2/255.
 * ``compositing``: chromium composites the page through SwiftShader by default; with
   ``--disable-gpu-compositing`` on the CPU (WebGL itself stays on SwiftShader), which on this
   machine gave about 3x the frame rate (each visible change of the page cost ~60-90 ms of
@@ -19,8 +31,9 @@ Debian's chromium (``--headless=new --use-angle=swiftshader``, Selenium + chromi
 * ``latency``: ``setTime`` to a time the bake has no direct-sun image of, until the page shows
   that time's own image (``waitSharp``: the slider's rest delay, the exact frame fetched, the
   render queued, POV-Ray's render, the bake re-read, the image uploaded and blended in);
-  ``render_seconds``: the render's part, as the server measured it.  Also ``latency_baked``: to
-  a time the bake has (the exact frame and no render).
+  ``latency_parts`` splits it on the page's clock, ``render_seconds`` is the render's part
+  as the server measured it.  Also ``latency_baked``: to a time the bake has (the exact
+  frame and no render).
 
 The machine is shared (2 cores, several agents): numbers are noisy; compare within one run.
 Run: ``.venv/bin/python bench/bench_view.py [--quick] [--sky-colour none] [--json out.json]``.
@@ -108,20 +121,39 @@ def unbaked_time(server, start_minute: int) -> str:
     raise SystemExit("bench_view: no unbaked time left in the afternoon; clear --cache")
 
 
+#: how the page composes a moving frame (``povskyView.configure``): every layer per frame
+#: (``full``), or the blend of two precomposed key rows, first with none composed yet (``cold``:
+#: each composed as the time reaches it) and then with all of them (``warm``, the page's state
+#: once it has idled after loading or a change)
+MODES = {"full": {"mode": "full"}, "blend-cold": {"mode": "blend", "idle": False, "clear": True},
+         "blend-warm": {"mode": "blend", "idle": False}}
+
+
 def measure(size: str, cache: Path, ms: int, runs: int, driver,
-            sky_colour: str = "preetham") -> dict:
+            sky_colour: str = "preetham", stride: int = 1) -> dict:
     bake_dir, bake_seconds = baked(cache, size)
     server = api.view(bake_dir, wait=False, date=PLACE["date"], sky_colour=sky_colour)
+    rows = {}
     try:
         t = time.perf_counter()
         driver.get(server.url)
         assert call(driver, "window.povskyView.waitLoaded(300000)") == "ok"
         load = time.perf_counter() - t
-        fps = []
-        for _ in range(runs):
-            got = call(driver, f"window.povskyView.bench({ms})")
-            fps.append(got["fps"])
-        compose_ms = call(driver, "window.povskyView.composeMs(20)")
+        for mode, config in MODES.items():
+            driver.execute_script("window.povskyView.configure(arguments[0])", config)
+            row = {}
+            if mode == "blend-warm":
+                row["precompose_ms"] = round(call(driver, "window.povskyView.precomposeAll()"), 1)
+            fps = [call(driver, f"window.povskyView.bench({ms})")["fps"] for _ in range(runs)]
+            row |= {"fps_runs": [round(v, 1) for v in fps], "fps_best": round(max(fps), 1),
+                    "fps_median": round(statistics.median(fps), 1),
+                    "compose_ms_median": round(call(driver, "window.povskyView.composeMs(20)"),
+                                               1)}
+            rows[mode] = row
+        st = driver.execute_script("return window.povskyView.state()")
+        rows["blend-warm"] |= {"keys": st["keys"]}
+        error = call(driver, f"window.povskyView.interpolationError({stride})")
+        driver.execute_script("window.povskyView.configure({mode: 'blend', idle: true})")
         # latency to a time the bake has (no render), then to one it lacks
         driver.execute_script("window.povskyView.setTime('15:00')")
         t = time.perf_counter()
@@ -137,20 +169,32 @@ def measure(size: str, cache: Path, ms: int, runs: int, driver,
         state = driver.execute_script("return window.povskyView.state()")
     finally:
         server.close()
+    tm = state["timing"]
+
+    def part(a: str, b: str) -> float | None:
+        return round((tm[b] - tm[a]) / 1000, 3) if a in tm and b in tm else None
+
     return {"size": size, "width": state["width"], "height": state["height"],
             "layers": len(server.scene.layer_names), "bake_seconds": round(bake_seconds, 2),
-            "page_load_seconds": round(load, 2), "fps_runs": [round(v, 1) for v in fps],
-            "fps_best": round(max(fps), 1), "fps_median": round(statistics.median(fps), 1),
-            "compose_ms_median": round(compose_ms, 1),
+            "page_load_seconds": round(load, 2), "modes": rows,
+            "interpolation_error": error,
             "latency_baked_seconds": round(latency_baked, 3), "unbaked_time": when,
             "latency_seconds": round(latency, 3),
+            # the page's own clock: slider rest + exact frame, the render (queued, POV-Ray,
+            # the bake re-read, seen by the page's poll), the image fetched and uploaded, the
+            # blend in
+            "latency_parts": {"to_render_request": part("set", "asked"),
+                              "render_seen_done": part("asked", "rendered"),
+                              "fetch_upload": part("rendered", "uploaded"),
+                              "blend_in": part("uploaded", "blended")},
             "render_seconds": render.get("seconds"), "render_state": render.get("state")}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true",
-                        help="one 2-second run per size (else 3 runs of 5 s)")
+                        help="one 2-second run per size and mode, the error at every third row "
+                             "(else 3 runs of 5 s, every row)")
     parser.add_argument("--sizes", default="320x240,640x480")
     parser.add_argument("--cache", type=Path, default=Path("out/bench_view"),
                         help="where the bakes are kept between runs")
@@ -170,7 +214,8 @@ def main() -> None:
         try:
             version = driver.capabilities.get("browserVersion")
             for size in args.sizes.split(","):
-                rows.append(measure(size, args.cache, ms, runs, driver, args.sky_colour)
+                rows.append(measure(size, args.cache, ms, runs, driver, args.sky_colour,
+                                    3 if args.quick else 1)
                             | {"compositing": compositing, "sky_colour": args.sky_colour})
         finally:
             driver.quit()
@@ -180,11 +225,19 @@ def main() -> None:
     print(json.dumps(result, indent=2))
     if args.json:
         args.json.write_text(json.dumps(result, indent=2) + "\n")
-    print(f"\n{'compositing':>11} {'size':>8} {'layers':>6} {'fps best':>9} {'fps median':>11}"
-          f" {'compose ms':>11} {'sharp sun s':>12} {'(render s)':>10} {'baked time s':>13}")
+    print(f"\n{'compositing':>11} {'size':>8} {'moving frame':>12} {'fps best':>9} "
+          f"{'fps median':>11} {'compose ms':>11}")
     for r in rows:
-        print(f"{r['compositing']:>11} {r['size']:>8} {r['layers']:>6} {r['fps_best']:>9} "
-              f"{r['fps_median']:>11} {r['compose_ms_median']:>11} {r['latency_seconds']:>12} "
+        for mode, m in r["modes"].items():
+            print(f"{r['compositing']:>11} {r['size']:>8} {mode:>12} {m['fps_best']:>9} "
+                  f"{m['fps_median']:>11} {m['compose_ms_median']:>11}")
+    print(f"\n{'compositing':>11} {'size':>8} {'keys':>5} {'blend err max/255':>17} "
+          f"{'mean':>6} {'>2/255':>8} {'sharp sun s':>12} {'(render s)':>10} "
+          f"{'baked time s':>13}")
+    for r in rows:
+        e = r["interpolation_error"]
+        print(f"{r['compositing']:>11} {r['size']:>8} {e['keys']:>5} {e['max']:>17} "
+              f"{e['mean']:>6.3f} {e['over2']:>8.1e} {r['latency_seconds']:>12} "
               f"{r['render_seconds'] or '-':>10} {r['latency_baked_seconds']:>13}")
 
 

@@ -149,3 +149,53 @@ def test_a_bake_broken_under_the_page_is_a_clear_message(day_bake, browser, tmp_
         assert "povsky bake" in text  # says what to do
     finally:
         server.close()
+
+
+_DRAG = """const done = arguments[arguments.length - 1];
+const times = arguments[0];
+const before = window.povskyView.state().counts;
+let i = 0;
+const step = () => {
+  if (i < times.length) {
+    window.povskyView.setTime(times[i++]);
+    requestAnimationFrame(step);
+    return;
+  }
+  const moving = window.povskyView.pixels();  // the frame shown as the drag ends
+  done({before, after: window.povskyView.state().counts, moving,
+        state: window.povskyView.state()});
+};
+requestAnimationFrame(step);"""
+
+
+def test_a_moving_slider_blends_key_rows_and_rests_on_the_exact_still(served, browser,
+                                                                      tmp_path):
+    """While the time moves the page blends two precomposed key rows (not the full sum);
+    once it rests it shows the exact frame, what ``povsky still`` writes, within 2/255; and
+    the blends miss the exact sums of the day's table by a few 255ths at most."""
+    _open(browser, served.url)
+    browser.execute_script("window.povskyView.set({b: 0.5})")
+    assert _call(browser, "waitLoaded") == "ok"
+    # a drag over the late morning, ending at a time the bake has no direct-sun image of
+    got = browser.execute_async_script(_DRAG, ["10:05", "10:40", "11:15", "11:50", "12:25",
+                                               "12:55", "13:20", "13:22"])
+    state = got["state"]
+    assert state["canPrecompose"] and state["motion"]["mode"] == "blend"
+    assert got["after"]["blend"] - got["before"]["blend"] >= 6  # the moving frames blended
+    assert got["after"]["full"] == got["before"]["full"]  # and not summed in full
+    assert not state["sharp"]
+    moving = np.frombuffer(base64.b64decode(got["moving"]), np.uint8).reshape(48, 64, 3)
+    assert _call(browser, "waitSharp") == "ok", _why(browser, "waitSharp")
+    rested = _pixels(browser)
+    expected = _still(served.scene.path, tmp_path, "13:22", cloudiness=0.5)
+    diff = np.abs(rested.astype(int) - expected.astype(int))
+    assert diff.max() <= 2, f"max {diff.max()}/255"
+    # the moving frame had the nearest baked sun (13:00): not yet the exact still
+    assert np.abs(moving.astype(int) - expected.astype(int)).max() > 2
+    # the blends against the exact sums at every 5-minute row of the day
+    error = browser.execute_async_script(
+        "const done = arguments[arguments.length - 1];"
+        "window.povskyView.interpolationError(1).then(done, (e) => done(String(e)));")
+    assert isinstance(error, dict), error
+    assert error["rows"] > 50 and error["keys"] < error["rows"]
+    assert error["max"] <= 6 and error["over2"] < 1e-3, error

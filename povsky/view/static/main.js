@@ -49,6 +49,9 @@ const motion = {
   idle: true, // compose the missing key rows while the page idles
 };
 const counts = { full: 0, blend: 0, precomposed: 0 }; // frames drawn each way, key rows made
+// the last new time's way to its sharp sun (performance.now() ms): the time set, the render
+// asked, seen done, the exact frame and its image fetched and uploaded, the blend finished
+let timing = {};
 
 function clock(minute) {
   const m = Math.round(minute);
@@ -201,7 +204,10 @@ function draw(now) {
     mix = Math.min(1, (now - blend.start) / BLEND_MS);
     directA = blend.from;
     directB = blend.to;
-    if (mix >= 1) { directA = blend.to; directB = null; mix = 0; blend = null; }
+    if (mix >= 1) {
+      directA = blend.to; directB = null; mix = 0; blend = null;
+      if (timing.minute === state.minute) timing.blended = now;
+    }
   } else if (f.direct != null && !comp.hasDirect(f.direct)) {
     directA = shown; // not loaded yet: keep what was shown
   }
@@ -395,6 +401,7 @@ async function settle() {
   f.key = key;
   f.minute = minute;
   f.nearest = f.direct_exact ? null : nearestClock(minute);
+  if (timing.minute === minute) timing[f.direct_exact ? "uploaded" : "exact"] = performance.now();
   const old = shown;
   exact = f;
   if (f.direct != null && old != null && f.direct !== old && f.direct_exact) {
@@ -412,6 +419,7 @@ function nearestClock(minute) {
 async function requestRender(minute, time) {
   if (!info.renders) { render = { minute, state: "off" }; dirty = true; return; }
   const q = `${query({ date: state.date })}&time=${time}`;
+  if (timing.minute === minute) timing.asked = performance.now();
   let st = await json(`/api/render?${q}`, { method: "POST" });
   render = { minute, ...st };
   dirty = true;
@@ -422,6 +430,7 @@ async function requestRender(minute, time) {
     render = { minute, ...st };
   }
   dirty = true;
+  if (timing.minute === minute) timing.rendered = performance.now();
   if (st.state === "done" && state.minute === minute) {
     exact = null;
     await settle();
@@ -434,6 +443,7 @@ function setMinute(m) {
   if (!day) return;
   lastMove = performance.now();
   state.minute = Math.min(Math.max(Math.round(m), day.sunrise_minute), day.sunset_minute);
+  timing = { minute: state.minute, set: lastMove };
   $("time").value = String(state.minute);
   dirty = true;
   scheduleSettle();
@@ -536,7 +546,7 @@ const sunpath = new SunPath($("sunpath"), (minute) => { if (state.playing) play(
 window.povskyView = {
   state: () => ({ ...state, sharp: isSharp(), failure, frames: frameCount, width: comp && comp.width,
     height: comp && comp.height, render, loaded: ready && !!day, motion: { ...motion },
-    counts: { ...counts }, keys: comp ? comp.keys.size : 0,
+    counts: { ...counts }, keys: comp ? comp.keys.size : 0, timing: { ...timing },
     canPrecompose: !!(comp && comp.canPrecompose) }),
   /** How moving frames are composed: {mode: "blend" | "full", keyStep: minutes, idle}. */
   configure(changes) {
