@@ -209,13 +209,24 @@ function compile(gl, type, source) {
   return s;
 }
 
+/** RGB data as RGBA (alpha 0): four-channel textures, which SwiftShader fetches several
+ * times faster than three-channel ones (an RGB16F direct-sun array cost a moving frame at
+ * 640x480 more than its two RGBA16F key rows together). */
+function rgba(data) {
+  const out = new data.constructor((data.length / 3) * 4);
+  for (let i = 0, j = 0; i < data.length; i += 3, j += 4) {
+    out[j] = data[i]; out[j + 1] = data[i + 1]; out[j + 2] = data[i + 2];
+  }
+  return out;
+}
+
 function arrayTexture(gl, unit, internal, type, width, height, depth, data) {
   const tex = gl.createTexture();
   gl.activeTexture(gl.TEXTURE0 + unit);
   gl.bindTexture(gl.TEXTURE_2D_ARRAY, tex);
   gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
   gl.texParameteri(gl.TEXTURE_2D_ARRAY, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
-  gl.texImage3D(gl.TEXTURE_2D_ARRAY, 0, internal, width, height, depth, 0, gl.RGB, type, data);
+  gl.texImage3D(gl.TEXTURE_2D_ARRAY, 0, internal, width, height, depth, 0, gl.RGBA, type, data);
   return tex;
 }
 
@@ -225,7 +236,7 @@ function planeTexture(gl, unit, width, height, data) {
   gl.bindTexture(gl.TEXTURE_2D, tex);
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
-  gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGB32F, width, height, 0, gl.RGB, gl.FLOAT, data);
+  gl.texImage2D(gl.TEXTURE_2D, 0, gl.RGBA32F, width, height, 0, gl.RGBA, gl.FLOAT, rgba(data));
   return tex;
 }
 
@@ -256,9 +267,9 @@ export class Compositor {
     this.hasSky = false;
     this.nSky = 0; // the bake's sky images (the coloured exact sky's fitted part)
     // empty placeholders so every sampler is complete
-    const one = new Uint16Array(3);
-    this.layerTex = arrayTexture(gl, 0, gl.RGB16F, gl.HALF_FLOAT, 1, 1, 1, one);
-    this.directTex = arrayTexture(gl, 1, gl.RGB16F, gl.HALF_FLOAT, 1, 1, 1, one);
+    const one = new Uint16Array(4);
+    this.layerTex = arrayTexture(gl, 0, gl.RGBA16F, gl.HALF_FLOAT, 1, 1, 1, one);
+    this.directTex = arrayTexture(gl, 1, gl.RGBA16F, gl.HALF_FLOAT, 1, 1, 1, one);
     this.dirTex = planeTexture(gl, 2, 1, 1, new Float32Array(3));
     this.tl2Tex = planeTexture(gl, 3, 1, 1, new Float32Array(3));
     // the key rows (precomposed): id -> {tex, inv}, least recently used first
@@ -310,10 +321,11 @@ export class Compositor {
     const gl = this.gl;
     if (layers.length > MAX_LAYERS) throw new Error(`more than ${MAX_LAYERS} layers`);
     const n = this.width * this.height * 3;
-    const all = new Uint16Array(n * Math.max(1, layers.length));
-    layers.forEach((a, k) => all.set(a, k * n));
+    const n4 = this.width * this.height * 4;
+    const all = new Uint16Array(n4 * Math.max(1, layers.length));
+    layers.forEach((a, k) => all.set(rgba(a), k * n4));
     gl.deleteTexture(this.layerTex);
-    this.layerTex = arrayTexture(gl, 0, gl.RGB16F, gl.HALF_FLOAT, this.width, this.height,
+    this.layerTex = arrayTexture(gl, 0, gl.RGBA16F, gl.HALF_FLOAT, this.width, this.height,
       Math.max(1, layers.length), all);
     this.nLayers = layers.length;
   }
@@ -330,26 +342,27 @@ export class Compositor {
 
   hasDirect(id) { return this.directSlots.has(id); }
 
-  /** Add a direct-sun image (Uint16Array); the texture array grows by doubling. */
+  /** Add a direct-sun image (Uint16Array, RGB); the texture array grows by doubling. */
   addDirect(id, data) {
     if (this.directSlots.has(id)) return this.directSlots.get(id);
     const gl = this.gl;
     const slot = this.directData.length;
+    data = rgba(data);
     this.directData.push(data);
     this.directSlots.set(id, slot);
-    const n = this.width * this.height * 3;
+    const n = this.width * this.height * 4;
     if (slot >= this.directCapacity) {
       this.directCapacity = Math.max(8, 2 * this.directCapacity, slot + 1);
       const all = new Uint16Array(n * this.directCapacity);
       this.directData.forEach((a, k) => all.set(a, k * n));
       gl.deleteTexture(this.directTex);
-      this.directTex = arrayTexture(gl, 1, gl.RGB16F, gl.HALF_FLOAT, this.width, this.height,
+      this.directTex = arrayTexture(gl, 1, gl.RGBA16F, gl.HALF_FLOAT, this.width, this.height,
         this.directCapacity, all);
     } else {
       gl.activeTexture(gl.TEXTURE1);
       gl.bindTexture(gl.TEXTURE_2D_ARRAY, this.directTex);
       gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, 0, 0, 0, slot, this.width, this.height, 1,
-        gl.RGB, gl.HALF_FLOAT, data);
+        gl.RGBA, gl.HALF_FLOAT, data);
     }
     return slot;
   }

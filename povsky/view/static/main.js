@@ -356,7 +356,9 @@ function readout(f) {
   warn.hidden = f.covered !== false;
   warn.textContent = f.covered === false ? "this frame lies outside the bake's planned basis " +
     "(`povsky still` refuses it): bake for this request, or with --full" : "";
-  $("status").textContent = failure ? "error" : isSharp() ? "ready" : "composing...";
+  $("status").textContent = failure ? "error" : isSharp() ? "ready"
+    : f.interpolated && blending() ? "moving: blended from precomposed frames (exact when " +
+      "the time rests)" : "composing...";
 }
 
 function tick(now) {
@@ -618,8 +620,9 @@ window.povskyView = {
   waitSharp: (timeoutMs = 60000) => waitFor(isSharp, timeoutMs),
   waitLoaded: (timeoutMs = 60000) => waitFor(() => ready && !!day && dayKey === paramsKey(), timeoutMs),
   pixels() { draw(performance.now()); return toBase64(comp.pixels()); },
-  /** Milliseconds per composed frame drawn back to back (no animation frames), median of n. */
-  composeMs(n = 20) {
+  /** Milliseconds per composed frame drawn back to back (no animation frames): the median
+   * of n (stat "min": the least, the steadiest on a shared machine). */
+  composeMs(n = 20, stat = "median") {
     const times = [];
     for (let i = 0; i < n; i++) {
       const t = performance.now();
@@ -630,7 +633,7 @@ window.povskyView = {
       times.push(performance.now() - t);
     }
     times.sort((a, b) => a - b);
-    return Promise.resolve(times[Math.floor(n / 2)]);
+    return Promise.resolve(times[stat === "min" ? 0 : Math.floor(n / 2)]);
   },
   /** Frames composed per second while the time moves across the day (one per animation frame). */
   bench(ms = 3000) {
