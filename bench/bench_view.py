@@ -19,8 +19,8 @@ Debian's chromium (``--headless=new --use-angle=swiftshader``, Selenium + chromi
     ``--runs`` runs.
   * ``compose_ms``: the page's ``composeMs(20)``: frames drawn back to back, each read back
     (one pixel), median milliseconds: the shader's cost without the page's own compositing.
-* ``interpolation_error``: the page's ``interpolationError(stride)``: at every (``--quick``:
-  every third) 5-minute row of the day's table that is not a key row, the moving frame there
+* ``interpolation_error``: the page's ``interpolationError(stride)``: at every (``--stride``)
+  5-minute row of the day's table that is not a key row, the moving frame there
   (the key rows' blend) against that row's exact sum (what the page shows at rest), the same
   direct-sun image and exposure, after tone mapping: the largest per-channel difference over
   the day (of 255), the mean, the share of channels off by more than 2/255.
@@ -36,7 +36,9 @@ Debian's chromium (``--headless=new --use-angle=swiftshader``, Selenium + chromi
   frame and no render).
 
 The machine is shared (2 cores, several agents): numbers are noisy; compare within one run.
-Run: ``.venv/bin/python bench/bench_view.py [--quick] [--sky-colour none] [--json out.json]``.
+Run: ``.venv/bin/python bench/bench_view.py [--quick] [--sky-colour none] [--json out.json]``;
+``--quick`` (the suite's smoke run): 96x72, software compositing, one 1-second run per mode,
+the error at every fourth row.
 """
 
 from __future__ import annotations
@@ -54,9 +56,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+import quick  # noqa: E402  (bench/quick.py: the shared --quick option)
+
 from povsky import api  # noqa: E402
 from povsky.resources import bundled_scene  # noqa: E402
 
+#: --quick: a smoke run (a tiny bake, kept in --cache; one short run per mode)
+QUICK = {"sizes": "96x72", "compositing": "software", "ms": 1000, "runs": 1, "stride": 4}
 PLACE = {"date": "2026-06-21", "lat": 39.95, "lon": -75.19, "tz": "America/New_York"}
 _ASYNC = """const done = arguments[arguments.length - 1];
 {call}.then((r) => done(r === true ? "ok" : r), (e) => done("error: " + e.message));"""
@@ -192,9 +198,6 @@ def measure(size: str, cache: Path, ms: int, runs: int, driver,
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--quick", action="store_true",
-                        help="one 2-second run per size and mode, the error at every third row "
-                             "(else 3 runs of 5 s, every row)")
     parser.add_argument("--sizes", default="320x240,640x480")
     parser.add_argument("--cache", type=Path, default=Path("out/bench_view"),
                         help="where the bakes are kept between runs")
@@ -204,9 +207,13 @@ def main() -> None:
     parser.add_argument("--compositing", default="software,gpu",
                         help="chromium's page compositing: software (--disable-gpu-compositing)"
                              ", gpu (SwiftShader, chromium's default) or both")
+    parser.add_argument("--ms", type=int, default=5000, help="milliseconds of a frame-rate run")
+    parser.add_argument("--runs", type=int, default=3, help="frame-rate runs per size and mode")
+    parser.add_argument("--stride", type=int, default=1,
+                        help="the blends' error at every stride-th row of the day's table")
     parser.add_argument("--json", type=Path, default=None, help="also write the JSON here")
-    args = parser.parse_args()
-    ms, runs = (2000, 1) if args.quick else (5000, 3)
+    args = quick.parse_args(parser, QUICK)
+    ms, runs = args.ms, args.runs
     rows = []
     version = None
     for compositing in args.compositing.split(","):
@@ -215,7 +222,7 @@ def main() -> None:
             version = driver.capabilities.get("browserVersion")
             for size in args.sizes.split(","):
                 rows.append(measure(size, args.cache, ms, runs, driver, args.sky_colour,
-                                    3 if args.quick else 1)
+                                    args.stride)
                             | {"compositing": compositing, "sky_colour": args.sky_colour})
         finally:
             driver.quit()
