@@ -135,6 +135,27 @@ MODES = {"full": {"mode": "full"}, "blend-cold": {"mode": "blend", "idle": False
          "blend-warm": {"mode": "blend", "idle": False}}
 
 
+def interpolation_error(driver, stride: int, chunk: int = 12) -> dict:
+    """The page's ``interpolationError`` over the day's table, ``chunk`` rows a call (a call
+    must answer within the driver's two minutes on a loaded machine), merged."""
+    parts = []
+    first = 0
+    while True:
+        got = call(driver, f"window.povskyView.interpolationError({stride}, {first}, "
+                           f"{first + chunk * stride})")
+        parts.append(got)
+        first += chunk * stride
+        if first >= got["tableRows"]:
+            break
+    rows = sum(p["rows"] for p in parts)
+    worst = max(parts, key=lambda p: p["max"])
+    return {"max": worst["max"], "worst": worst["worst"], "where": worst["where"],
+            "mean": sum(p["mean"] * p["rows"] for p in parts) / max(rows, 1),
+            "over2": sum(p["over2"] * p["rows"] for p in parts) / max(rows, 1), "rows": rows,
+            "keys": parts[0]["keys"], "table_rows": parts[0]["tableRows"],
+            "key_step_max": parts[0]["keyStep"], "tolerance": parts[0]["tolerance"]}
+
+
 def measure(size: str, cache: Path, ms: int, runs: int, driver,
             sky_colour: str = "preetham", stride: int = 1) -> dict:
     bake_dir, bake_seconds = baked(cache, size)
@@ -158,7 +179,7 @@ def measure(size: str, cache: Path, ms: int, runs: int, driver,
             rows[mode] = row
         st = driver.execute_script("return window.povskyView.state()")
         rows["blend-warm"] |= {"keys": st["keys"]}
-        error = call(driver, f"window.povskyView.interpolationError({stride})")
+        error = interpolation_error(driver, stride)
         driver.execute_script("window.povskyView.configure({mode: 'blend', idle: true})")
         # latency to a time the bake has (no render), then to one it lacks
         driver.execute_script("window.povskyView.setTime('15:00')")

@@ -558,12 +558,18 @@ export class Compositor {
     gl.drawArrays(gl.TRIANGLES, 0, 3);
   }
 
+  /** The canvas as RGBA bytes, bottom row first (as GL reads it). */
+  rawPixels() {
+    const gl = this.gl;
+    const rgba = new Uint8Array(this.width * this.height * 4);
+    gl.readPixels(0, 0, this.width, this.height, gl.RGBA, gl.UNSIGNED_BYTE, rgba);
+    return rgba;
+  }
+
   /** The canvas as RGB bytes, top row first (for tests). */
   pixels() {
-    const gl = this.gl;
     const { width, height } = this;
-    const rgba = new Uint8Array(width * height * 4);
-    gl.readPixels(0, 0, width, height, gl.RGBA, gl.UNSIGNED_BYTE, rgba);
+    const rgba = this.rawPixels();
     const rgb = new Uint8Array(width * height * 3);
     for (let y = 0; y < height; y++) {
       const src = (height - 1 - y) * width * 4;

@@ -574,12 +574,13 @@ window.povskyView = {
    * per-channel difference over the day (of 255), its mean, the share of channels off by
    * more than 2/255 and the minute of the worst.
    */
-  interpolationError(stride = 1) {
+  interpolationError(stride = 1, first = 0, end = Infinity) {
     if (!blending()) return Promise.reject(new Error("moving frames are not blended here"));
     const keys = new Set(keyList());
+    const stop = Math.min(end, day.frames.length);
     let max = 0; let sum = 0; let over = 0; let count = 0; let worst = null; let rows = 0;
     let where = null; // the worst row's channels off by more than 2/255: their bounding box
-    for (let i = 0; i < day.frames.length; i += stride) {
+    for (let i = first; i < stop; i += stride) {
       if (keys.has(i)) continue;
       const r = day.frames[i];
       const f = { weights: r.weights, colour: state.sun ? r.colour : 0, directA: r.direct,
@@ -587,32 +588,33 @@ window.povskyView = {
         chroma: r.chroma, sky_fix: r.sky_fix, exposure: exposureOf(r), curve: state.curve,
         sky: state.sky };
       comp.draw(f);
-      const exactPx = comp.pixels();
+      const exactPx = comp.rawPixels();
       const k = keyRows(r.minute);
       comp.drawBlend(ensureKey(k.a), ensureKey(k.b), k.t, f);
-      const movingPx = comp.pixels();
+      const movingPx = comp.rawPixels();
       let rowMax = 0;
       const box = { x0: Infinity, y0: Infinity, x1: -1, y1: -1, n: 0 };
       for (let j = 0; j < exactPx.length; j++) {
+        if ((j & 3) === 3) continue; // alpha
         const d = Math.abs(exactPx[j] - movingPx[j]);
         sum += d;
         if (d > 2) {
           over++;
-          const px = Math.floor(j / 3);
+          const px = j >> 2;
           const x = px % comp.width;
-          const y = Math.floor(px / comp.width);
+          const y = comp.height - 1 - Math.floor(px / comp.width);
           box.x0 = Math.min(box.x0, x); box.x1 = Math.max(box.x1, x);
           box.y0 = Math.min(box.y0, y); box.y1 = Math.max(box.y1, y); box.n++;
         }
         if (d > rowMax) rowMax = d;
       }
-      count += exactPx.length;
+      count += (exactPx.length / 4) * 3;
       rows++;
       if (rowMax > max) { max = rowMax; worst = r.clock; where = box; }
     }
     dirty = true;
     return Promise.resolve({ max, mean: count ? sum / count : 0, over2: count ? over / count : 0,
-      worst, where, rows, keys: keys.size, keyStep: motion.keyStep,
+      worst, where, rows, keys: keys.size, keyStep: motion.keyStep, tableRows: day.frames.length,
       tolerance: motion.tolerance, tableStep: day.step });
   },
   setTime(hhmm) { const [h, m] = hhmm.split(":").map(Number); setMinute(h * 60 + m); },
