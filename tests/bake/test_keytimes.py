@@ -138,6 +138,7 @@ def test_cloudiness_needs_the_overcast_image(day, tmp_path):
     assert _rel(half, want) < 1e-5
 
 
+@pytest.mark.povray  # prepare() reads POV-Ray's version
 def test_bad_tolerance_is_a_parameter_error(tmp_path):
     from povsky.errors import ParameterError
 
