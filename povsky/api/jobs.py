@@ -282,6 +282,18 @@ def _add_illuminances(table: dict, bake, timeline) -> None:
         frame["sky_horizontal_klux"] = round(float(e_s), 4)
 
 
+def _frame_sky(value) -> None:
+    """A per-frame ``sky_model`` ("cie:N" or None), with its error naming the parameter."""
+    if value is None:
+        return
+    from povsky.sky.models import parse_sky_model
+
+    try:
+        parse_sky_model(value)
+    except PovskyError as exc:
+        raise ParameterError("sky_model", str(exc)) from None
+
+
 def _sky_colour(value: str) -> str:
     from povsky.sky.colour import SKY_COLOURS
 
@@ -291,24 +303,33 @@ def _sky_colour(value: str) -> str:
 
 
 def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "preetham",
-            progress: Callback | None = None,
+            sky_model: str | None = None, progress: Callback | None = None,
             **day: Any) -> dict:
     """Per frame of the day: time, sun azimuth/elevation, b, every image's weight (columns
     labelled by kind, key, file and direction) and the sun's and sky's illuminance.  With
     ``sky_colour="preetham"`` each frame also has ``weights_rgb`` (per channel: the coloured
     sky's weights, :mod:`povsky.sky.colourfit`), ``sky_colour_residual`` (the fit's relative
-    error per channel) and ``sun_rgb`` (the beam's colour of luminance 1)."""
-    from povsky.compose.outputs import frame_weights
+    error per channel) and ``sun_rgb`` (the beam's colour of luminance 1).  ``sky_model``
+    ``"cie:N"``: each frame's sky is that CIE general sky (default: the bake's own), fitted on
+    the bake's images (:mod:`povsky.sky.anysky`); each frame then has ``sky_fit_error``."""
+    from povsky.compose.outputs import _frame_skies, frame_weights
     from povsky.compose.weights_table import weights_table
 
     (day,) = _s.split(day, _s.DAY)
     lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
     sky_colour = _sky_colour(sky_colour)
+    _frame_sky(sky_model)
     bake_ = _load(bake_dir)
     with _progress.reporting(progress):
         timeline = _s.day_timeline(**day)
-    table = weights_table(timeline, bake_.weights(timeline.suns, timeline.b, lamps_gain),
-                          images=bake_.images, root=bake_.path)
+    skies = _frame_skies(sky_model, len(timeline))
+    grey, fit = (bake_.weights(timeline.suns, timeline.b, lamps_gain), None) if skies is None \
+        else bake_.frame_sky_weights(timeline.suns, timeline.b, skies, lamps_gain)
+    table = weights_table(timeline, grey, images=bake_.images, root=bake_.path)
+    if fit is not None:
+        table["sky_model"] = sky_model
+        for i, frame in enumerate(table["frames"]):
+            frame["sky_fit_error"] = {k: round(float(v[i]), 6) for k, v in fit.items()}
     _add_illuminances(table, bake_, timeline)
     table["sky_colour"] = sky_colour
     if sky_colour != "none":
@@ -316,6 +337,9 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
         from povsky.sky.colour import sun_rgb
 
         w, res = frame_weights(bake_, timeline.suns, timeline.b, lamps_gain, sky_colour)
+        if skies is not None:
+            w, _ = frame_weights(bake_, timeline.suns, timeline.b, lamps_gain, sky_colour,
+                                 skies)
         _, el = math_to_compass(timeline.suns)
         rgb = sun_rgb(90.0 - np.atleast_1d(el), bake_.spec.turbidity)
         for frame, wf, rf, sf in zip(table["frames"], w, res, rgb, strict=True):
@@ -335,15 +359,17 @@ def weights_csv(table: dict) -> str:
 def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = None,
           exposure: str | float | None = None, tonemap: str = "aces", lamps_gain: float = 1.0,
           exact_sky: bool = True, with_sun: bool = True, label: bool = False,
-          sky_colour: str = "preetham", progress: Callback | None = None,
-          **day: Any) -> dict:
+          sky_colour: str = "preetham", sky_model: str | None = None,
+          progress: Callback | None = None, **day: Any) -> dict:
     """One re-rendered image (``output``: ``.png`` tone mapped, ``.exr`` linear) for a sun
     position (``sun="AZ,EL"`` with a constant ``cloudiness``) or a local ``time`` ``"HH:MM"``
     of a day (date, lat, lon, tz, cloudiness ...).  With the sun (the default) a sun the bake
     has not rendered yet gets its direct-sun image (and, where the bake's keys do not reach it,
     its bounced light) rendered now, cached in the bake.  ``sky_colour``: ``preetham`` (blue
     sky, the sun's colour; per-channel weights of the same images) or ``none`` (grey sky,
-    white sun).  Returns the still's summary."""
+    white sun).  ``sky_model`` ``"cie:N"``: the frame's sky is that CIE general sky (default:
+    the bake's own), composed from the same images (:mod:`povsky.sky.anysky`; the summary's
+    ``sky_fit_error``).  Returns the still's summary."""
     from povsky.compose.outputs import still as compose_still
     from povsky.daylight.frames import compass_to_math
 
@@ -351,6 +377,7 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
     check("tonemap", tonemap in ("aces", "hable", "linear"), "aces, hable or linear", tonemap)
     lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
     sky_colour = _sky_colour(sky_colour)
+    _frame_sky(sky_model)
     with _progress.reporting(progress):
         mode = _s.exposure_mode(exposure, "frame")
         bake_ = _load(bake_dir)
@@ -382,7 +409,8 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
             bake_, sun_timings = _with_sun_for(bake_, [vec], [bval], "this still")
         info = compose_still(bake_, target, b, out_path=output, exposure=mode, tonemap=tonemap,
                              lamps_gain=lamps_gain, time=when, place=place, label=label,
-                             with_sun=with_sun, exact_sky=exact_sky, sky_colour=sky_colour)
+                             with_sun=with_sun, exact_sky=exact_sky, sky_colour=sky_colour,
+                             sky_model=sky_model)
     return info | {"sun_render": sun_timings}
 
 
@@ -397,7 +425,9 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
     already rendered; given a bake directory it renders only the sun's missing images.
     ``request``: the day, the bake's and the plan's settings as for :func:`plan`.  Returns the
     video's summary with ``total_seconds``, ``bake_seconds`` and the ``plan`` (None for a
-    bake directory).  ``sky_colour`` as for :func:`still`."""
+    bake directory).  ``sky_colour`` as for :func:`still`.  Given a bake directory,
+    ``sky_model`` ``"cie:N"`` is each frame's sky, composed from the bake's images as for
+    :func:`still` (given a scene it is the sky the bake is planned in, exact)."""
     from povsky.compose.outputs import animate as compose_animate
 
     start = _time.perf_counter()
@@ -412,7 +442,7 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
         output = _s.output_dir_for(output)
         if frames_dir is not None:
             frames_dir = _s.output_dir_for(frames_dir, "frames_dir", folder=True)
-        bake_seconds, the_plan = 0.0, None
+        bake_seconds, the_plan, frame_sky = 0.0, None, None
         with_sun = bool(job.plan["sun"])
         if source.suffix.lower() == ".pov":
             _content_warnings(source, job.options)
@@ -426,13 +456,14 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
                 raise ParameterError("tolerance" if job.plan["tolerance"] is not None else "full",
                                      "plans a bake: give the scene (.pov), not a bake directory")
             bake_ = _load(source)
+            frame_sky = request.get("sky_model")
             _say_if_scene_changed(bake_, "video")
             if with_sun:
                 bake_, _ = _with_sun_for(bake_, job.timeline.suns, job.timeline.b, "this day")
         summary = compose_animate(bake_, job.timeline, output, fps=fps, exposure=mode,
                                   tonemap=tonemap, lamps_gain=lamps_gain, frames_dir=frames_dir,
                                   show_date=show_date, with_sun=with_sun, exact_sky=exact_sky,
-                                  sky_colour=sky_colour)
+                                  sky_colour=sky_colour, sky_model=frame_sky)
     total = _time.perf_counter() - start
     return summary | {"total_seconds": round(total, 3), "bake_seconds": round(bake_seconds, 3),
                       "plan": the_plan,

@@ -273,6 +273,42 @@ class Bake:
             )
         return w, res
 
+    def frame_sky_weights(self, suns, b, skies, lamps_gain: float = 1.0, *,
+                          colour: bool = False, check: bool = True
+                          ) -> tuple[np.ndarray, dict]:
+        """Weights (F, K) (or (F, 3, K) with ``colour``) of frames whose sky is each frame's
+        own CIE-form sky (:class:`povsky.sky.anysky.FrameSkies`), and the per-frame fit errors
+        (:func:`povsky.sky.anysky.fit_errors`).  Frames whose sky is the bake's own model keep
+        :meth:`weights` / :meth:`colour_weights` (errors 0); the others are the least-squares
+        fit of :func:`povsky.sky.anysky.frame_sky_weights` on the bake's sky and overcast
+        images.  Coverage of the suns is checked as in :meth:`weights`."""
+        from povsky.sky.anysky import frame_sky_weights
+        from povsky.sky.colourfit import basis_functions
+
+        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+        n = suns.shape[0]
+        b = np.broadcast_to(np.asarray(b, dtype=float), (n,))
+        if colour:
+            w, _ = self.colour_weights(suns, b, lamps_gain, check=check)
+        else:
+            w = self.weights(suns, b, lamps_gain, check=check)
+        w = np.array(w, dtype=float)
+        errs = {k: np.zeros(n) for k in ("illuminance", "window", "luminance", "horizontal")}
+        own = self.spec.sky
+        other = np.array([skies.sky(i) != own for i in range(n)], dtype=bool)
+        if not np.any(other):
+            return w, errs
+        rows = np.nonzero(other)[0]
+        spec = self.spec
+        sub = type(skies)(skies.skies, skies.index[rows])
+        fw, e = frame_sky_weights(lambda u: basis_functions(spec, u), sub, suns[rows],
+                                  b[rows], spec.turbidity, colour)
+        n_j = fw.shape[-1]
+        w[rows, ..., :n_j] = fw
+        for k in errs:
+            errs[k][rows] = e[k]
+        return w, errs
+
     # -- the escape pass (povsky.bake.escape) ----------------------------------------------
     @property
     def escape(self) -> dict | None:

@@ -151,6 +151,9 @@ def plan(scene, as_json, **kwargs):
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @click.option("--csv", "as_csv", is_flag=True, help="Print CSV.")
 @sky_colour_option()
+@click.option("--sky-model", "sky_model", default=None,
+              help="Each frame's sky: cie:1 .. cie:15 (default: the bake's own model), "
+                   "composed from the same images.")
 @_fail_cleanly
 def weights(bake_dir, as_json, as_csv, **kwargs):
     """Per frame: time, sun azimuth/elevation, b and every basis image's weight.
@@ -180,6 +183,9 @@ def weights(bake_dir, as_json, as_csv, **kwargs):
               help="Compose the sky only (the paper's composite), without the sun's beam.")
 @click.option("-o", "--output", type=click.Path(path_type=Path), required=True,
               help="out.png (tone mapped) or out.exr (linear, with metadata).")
+@click.option("--sky-model", "sky_model", default=None,
+              help="Each frame's sky: cie:1 .. cie:15 (default: the bake's own model), "
+                   "composed from the same images.")
 @_fail_cleanly
 def still(bake_dir, **kwargs):
     """One re-rendered image for a sun position or a date, time and place.

@@ -61,10 +61,17 @@ class ExactSkyLayer:
         correction_fc(p) = t_c(p) (sky_c(d_p) - sum_j W[f, c, j] B_j(d_p))
 
     the exact coloured sky ``clear L2 L3 g_c + overcast (1 + 2 u_z) / 3`` minus what the
-    frame's basis weights put there (:func:`povsky.sky.colourfit.basis_functions`)."""
+    frame's basis weights put there (:func:`povsky.sky.colourfit.basis_functions`).
+
+    With ``skies`` (:class:`povsky.sky.anysky.FrameSkies`, each frame's own CIE-form sky) and
+    the frame's ``weights`` (F, K) or (F, 3, K) from
+    :meth:`povsky.bake.bakedir.Bake.frame_sky_weights`, a frame whose sky is not the bake's
+    gets the same correction with its own sky as the exact one
+    (:func:`povsky.sky.anysky.frame_targets`, coloured when the weights are per channel)."""
 
     def __init__(self, bake: Bake, suns, b, escape: tuple[np.ndarray, np.ndarray],
-                 colour_weights: np.ndarray | None = None) -> None:
+                 colour_weights: np.ndarray | None = None, skies=None,
+                 weights: np.ndarray | None = None) -> None:
         direction, throughput = escape
         self.n_pixels = bake.width * bake.height
         self.index, self.d, self.t = decode_escape(direction, throughput)
@@ -80,15 +87,23 @@ class ExactSkyLayer:
             self.colour_weights = np.asarray(colour_weights, dtype=float)
             self.basis_at = basis_functions(spec, self.d)  # (M, J)
             self.overcast_at = np.where(self.d[:, 2] > 0, (1.0 + 2.0 * self.d[:, 2]) / 3.0, 0.0)
+        self.b = np.broadcast_to(np.asarray(b, dtype=float), (self.suns.shape[0],))
+        self.skies = skies
+        self.frame_weights = None
+        if skies is not None and weights is not None:
+            self.frame_weights = np.asarray(weights, dtype=float)
+            if not hasattr(self, "basis_at"):
+                self.basis_at = basis_functions(spec, self.d)
 
     @classmethod
     def make(cls, bake: Bake, suns, b, enabled: bool,
-             colour_weights: np.ndarray | None = None) -> ExactSkyLayer | None:
+             colour_weights: np.ndarray | None = None, skies=None,
+             weights: np.ndarray | None = None) -> ExactSkyLayer | None:
         """The layer, or None when off, without an escape pass, or when no pixel sees sky."""
         escape = bake.load_escape() if enabled else None
         if escape is None:
             return None
-        layer = cls(bake, suns, b, escape, colour_weights)
+        layer = cls(bake, suns, b, escape, colour_weights, skies, weights)
         return layer if layer.index.size else None
 
     @property
@@ -98,6 +113,8 @@ class ExactSkyLayer:
 
     def delta(self, i: int) -> np.ndarray | None:
         """Frame i's correction at the sky pixels, (M, 3), or None for no clear sky."""
+        if self.frame_weights is not None and self.skies.sky(i) != self.sky:
+            return self._own_sky_delta(i)
         if self.colour_weights is not None:
             return self._colour_delta(i)
         c = float(self.clear[i])
@@ -120,6 +137,24 @@ class ExactSkyLayer:
         n_j = self.basis_at.shape[1]
         fitted = self.basis_at @ self.colour_weights[i, :, :n_j].T  # (M, 3)
         return self.t * (exact - fitted)
+
+    def _own_sky_delta(self, i: int) -> np.ndarray | None:
+        """Frame i's own sky (not the bake's) exact at the sky pixels minus its fit."""
+        from povsky.sky.anysky import FrameSkies, frame_targets
+
+        one = FrameSkies((self.skies.sky(i),), np.zeros(1, dtype=int))
+        w = self.frame_weights[i]
+        colour = w.ndim == 2
+        exact, clear, over = frame_targets(one, self.suns[i:i + 1], self.b[i:i + 1], self.d,
+                                           self.spec.turbidity, colour)
+        if float(clear[0]) == 0.0 and (self.spec.overcast_image or float(over[0]) == 0.0):
+            return None
+        n_j = self.basis_at.shape[1]
+        if colour:
+            fitted = self.basis_at @ w[:, :n_j].T  # (M, 3)
+            return self.t * (exact[0] - fitted)
+        fitted = self.basis_at @ w[:n_j]
+        return self.t * (exact[0] - fitted)[:, None]
 
     def image(self, i: int) -> np.ndarray | None:
         """Frame i's correction as a whole image (P*3,) float32, or None."""

@@ -148,16 +148,33 @@ def _sun_input(sun, b: float | None) -> tuple[np.ndarray, float, dt.datetime | N
     return v / np.linalg.norm(v), 1.0 if b is None else float(b), None
 
 
-def frame_weights(bake: Bake, suns, b, lamps_gain=1.0, sky_colour: str = "none"
-                  ) -> tuple[np.ndarray, np.ndarray | None]:
+def frame_weights(bake: Bake, suns, b, lamps_gain=1.0, sky_colour: str = "none",
+                  skies=None) -> tuple[np.ndarray, np.ndarray | None]:
     """The frames' image weights and, for a coloured sky, each channel's fit residual:
     ``sky_colour="none"``: (F, K) luminance weights (:meth:`Bake.weights`), residual None;
-    ``"preetham"``: (F, 3, K) per channel (:meth:`Bake.colour_weights`) and (F, 3)."""
+    ``"preetham"``: (F, 3, K) per channel (:meth:`Bake.colour_weights`) and (F, 3).
+    ``skies`` (:class:`povsky.sky.anysky.FrameSkies`): each frame's own sky
+    (:meth:`Bake.frame_sky_weights`); the residual is then the fit's errors (a dict)."""
     from povsky.sky.colour import check_sky_colour
 
+    if skies is not None:
+        return bake.frame_sky_weights(suns, b, skies, lamps_gain,
+                                      colour=check_sky_colour(sky_colour) != "none")
     if check_sky_colour(sky_colour) == "none":
         return bake.weights(suns, b, lamps_gain=lamps_gain), None
     return bake.colour_weights(suns, b, lamps_gain=lamps_gain)
+
+
+def _frame_skies(sky_model, n: int):
+    """Each frame's own sky (:func:`povsky.sky.anysky.parse_frame_skies`) or None."""
+    if sky_model is None:
+        return None
+    from povsky.sky.anysky import parse_frame_skies
+
+    try:
+        return parse_frame_skies(sky_model, n)
+    except PovskyError as exc:
+        raise ParameterError("sky_model", str(exc)) from None
 
 
 def _samples(basis: np.ndarray, weights: np.ndarray) -> np.ndarray:
@@ -181,6 +198,7 @@ def still(
     with_sun: bool = True,
     exact_sky: bool = True,
     sky_colour: str = "none",
+    sky_model=None,
 ) -> dict:
     """Re-render one image for a sun direction (math frame) or a :class:`TimelineFrame`.
 
@@ -205,14 +223,18 @@ def still(
     t = time if time is not None else t
     az, el = math_to_compass(s)
     t0 = _time.perf_counter()
-    w, residual = frame_weights(bake, s[None, :], np.array([bval]), lamps_gain, sky_colour)
-    image_w = w
+    skies = _frame_skies(sky_model, 1)
+    w, residual = frame_weights(bake, s[None, :], np.array([bval]), lamps_gain, sky_colour,
+                                skies)
+    image_w, sky_fit = w, None
+    if skies is not None:
+        sky_fit, residual = residual, None
     basis, w = join_constant(bake, bake.load_basis(), w)
     layer = SunLayer.make(bake, s[None, :], np.array([bval]), with_sun, sky_colour)
     if layer is not None:
         basis, w = layer.join(basis, w)
     sky_layer = ExactSkyLayer.make(bake, s[None, :], np.array([bval]), exact_sky,
-                                   image_w if residual is not None else None)
+                                   image_w if np.ndim(image_w) == 3 else None, skies, image_w)
     extras = _Extras(layer, sky_layer)
     info = {
         "path": str(out), "time": t.isoformat(timespec="seconds") if t else None,
@@ -227,6 +249,9 @@ def still(
         "exact_sky": sky_layer is not None,
         "exact_sky_pixels": round(sky_layer.share, 4) if sky_layer is not None else 0.0,
     }
+    if sky_fit is not None:
+        info["sky_model"] = skies.sky(0).name
+        info["sky_fit_error"] = {k: float(v[0]) for k, v in sky_fit.items()}
     if residual is not None:
         info["sky_colour"] = sky_colour
         info["sky_colour_residual"] = [float(v) for v in residual[0]]
@@ -278,6 +303,7 @@ def animate(
     with_sun: bool = True,
     exact_sky: bool = True,
     sky_colour: str = "none",
+    sky_model=None,
 ) -> dict:
     """Render a day video (MP4) from a bake and a :class:`Timeline`, streamed frame by frame.
 
@@ -305,14 +331,17 @@ def animate(
     place = place if place is not None else timeline.place
 
     t_start = _time.perf_counter()
-    w, residual = frame_weights(bake, timeline.suns, timeline.b, lamps_gain, sky_colour)
-    image_w = w
+    skies = _frame_skies(sky_model, len(timeline))
+    w, residual = frame_weights(bake, timeline.suns, timeline.b, lamps_gain, sky_colour, skies)
+    image_w, sky_fit = w, None
+    if skies is not None:
+        sky_fit, residual = residual, None
     basis, w = join_constant(bake, bake.load_basis(), w)
     layer = SunLayer.make(bake, timeline.suns, timeline.b, with_sun, sky_colour)
     if layer is not None:
         basis, w = layer.join(basis, w)
     sky_layer = ExactSkyLayer.make(bake, timeline.suns, timeline.b, exact_sky,
-                                   image_w if residual is not None else None)
+                                   image_w if np.ndim(image_w) == 3 else None, skies, image_w)
     extras = _Extras(layer, sky_layer)
     samples = _samples(basis, w) if isinstance(exposure, str) else None
     extra = extras.samples() if samples is not None else None
@@ -372,6 +401,8 @@ def animate(
         "sky_colour": sky_colour,
         "sky_colour_residual_max": ([float(v) for v in residual.max(axis=0)]
                                     if residual is not None else None),
+        "sky_fit_error_max": ({k: float(v.max()) for k, v in sky_fit.items()}
+                              if sky_fit is not None else None),
         "notes": [*timeline.notes, *([writer.size_note] if writer.size_note else [])],
         "first": timeline.times[0].isoformat(timespec="minutes"),
         "last": timeline.times[-1].isoformat(timespec="minutes"),
