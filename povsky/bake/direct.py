@@ -7,7 +7,7 @@ import numpy as np
 from povsky.bake.context import BakeOptions
 from povsky.daylight.frames import compass_to_math
 from povsky.daylight.photometry import beam_colour
-from povsky.errors import ParameterError
+from povsky.errors import ParameterError, PovskyError
 from povsky.pov.lights import Light, direct_light
 from povsky.sky.fit import fit_indicatrix
 from povsky.sky.models import indicatrix, parse_sky_model
@@ -17,7 +17,10 @@ from povsky.sky.scales import sky_scales
 def direct_sky_light(options: BakeOptions, kind: str, sun: tuple[float, float], b: float,
                      lamps: bool = False, with_sun: bool = False,
                      sky_colour: str = "none") -> Light:
-    """The light of a direct render: ``kind`` is clear, overcast, poly or poly:N.
+    """The light of a direct render: ``kind`` is clear, overcast, poly, poly:N or cie:N.
+
+    ``cie:N``: the exact CIE general sky N (1..15) whatever the bake's model (the ground truth
+    of a frame composed with ``sky_model="cie:N"``, :mod:`povsky.sky.anysky`).
 
     It is scaled exactly as the compositor scales the basis (``weights.sky_scales``), so a
     composite and a direct render of the same sky are comparable pixel for pixel.
@@ -34,8 +37,15 @@ def direct_sky_light(options: BakeOptions, kind: str, sun: tuple[float, float], 
     sky = parse_sky_model(options.sky)
     sun_vector = compass_to_math(*sun)
     name, _, order_text = kind.partition(":")
+    if name == "cie":
+        try:
+            sky = parse_sky_model(kind)
+        except PovskyError as exc:
+            raise ParameterError("sky", str(exc)) from None
+        name, order_text = "clear", ""
     if name not in ("clear", "overcast", "poly") or (order_text and name != "poly"):
-        raise ParameterError("sky", f"expected clear, overcast, poly or poly:N; got {kind!r}")
+        raise ParameterError("sky", "expected clear, overcast, poly, poly:N or cie:N; got "
+                             f"{kind!r}")
     if name == "overcast":
         b = 0.0
     polynomial = None
