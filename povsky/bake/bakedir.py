@@ -295,12 +295,12 @@ class Bake:
         w = np.array(w, dtype=float)
         errs = {k: np.zeros(n) for k in ("illuminance", "window", "luminance", "horizontal")}
         own = self.spec.sky
-        other = np.array([skies.sky(i) != own for i in range(n)], dtype=bool)
+        other = ~skies.is_own(own)
         if not np.any(other):
             return w, errs
         rows = np.nonzero(other)[0]
         spec = self.spec
-        sub = type(skies)(skies.skies, skies.index[rows])
+        sub = skies.subset(rows)
         fw, e = frame_sky_weights(lambda u: basis_functions(spec, u), sub, suns[rows],
                                   b[rows], spec.turbidity, colour)
         n_j = fw.shape[-1]

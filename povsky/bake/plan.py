@@ -69,6 +69,7 @@ from povsky.bake.pilot import (
 from povsky.bake.plantext import format_plan
 from povsky.bake.request import Request
 from povsky.bake.runners import default_runner
+from povsky.bake.skyplan import plan_frame_skies
 from povsky.bake.sun import DEFAULT_KEY_SPACING, SunPlan, plan_sun
 from povsky.bake.sunpilot import DEFAULT_SUN_TOLERANCE, run_sun_pilot
 from povsky.daylight.frames import math_to_compass
@@ -159,6 +160,7 @@ class Plan:
     notes: list[str] = field(default_factory=list)
     seconds: float = 0.0
     sun: SunPlan | None = None  # the sun pass (None: a sky-only bake)
+    frame_skies: dict | None = None  # per-frame skies' fit (povsky.bake.skyplan)
 
     @property
     def to_render(self) -> list[PlannedImage]:
@@ -201,6 +203,7 @@ class Plan:
             "visibility": self.visibility,
             "notes": self.notes,
             "plan_seconds": round(self.seconds, 3),
+            "frame_skies": self.frame_skies,
             "sun": None if self.sun is None else {
                 "direct_frames": self.sun.n_direct,
                 "key_suns": [[float(v) for v in s] for s in self.sun.key_suns],
@@ -215,7 +218,7 @@ class Plan:
                      "tolerance": self.tolerance,
                      "request": self.request.summary() if self.request is not None else None,
                      "residual_max": (self.residual or {}).get("max"),
-                     "left_out": self.left_out}
+                     "left_out": self.left_out, "frame_skies": self.frame_skies}
         if self.pilot is not None:
             out["pilot"] = {k: self.pilot[k] for k in ("size", "quality", "chosen", "orders")
                             if k in self.pilot}
@@ -367,6 +370,7 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
         raise PovskyError("the sun pass renders the sun of requested frames: give a date and "
                           "a place (--date, --lat, ...) or leave the sun out (--no-sun)")
     plan = _make_sky_plan(scene, options, request, **sky_options)
+    plan_frame_skies(plan, request, sky_options.get("tolerance"), _planned)  # frames' skies
     # the sky's images alone may not fit: say so before the sun pilot renders
     check_memory(plan.ctx.options.size, len(plan.images) + int(plan.ctx.has_constant))
     if sun:

@@ -17,13 +17,17 @@ __all__ = ["Request"]
 class Request:
     """What a bake is for: each frame's sun (F, 3, math frame) and cloudiness b (F,).
 
-    ``times`` (optional, one per frame) and ``description`` only label the plan.
+    ``times`` (optional, one per frame) and ``description`` only label the plan.  ``skies``
+    (optional, a :class:`povsky.sky.anysky.FrameSkies`): each frame's own sky when it is not
+    the bake's (another CIE type, a weather file's Perez skies); the plan then adds what they
+    need (:mod:`povsky.bake.skyplan`).  None: every frame's sky is the bake's own.
     """
 
     suns: np.ndarray
     b: np.ndarray
     times: tuple[dt.datetime, ...] | None = None
     description: str = ""
+    skies: object | None = None
 
     def __post_init__(self) -> None:
         s = np.asarray(self.suns, dtype=float)
@@ -40,6 +44,8 @@ class Request:
             raise PovskyError("cloudiness b must be in [0, 1] (1 = clear, 0 = overcast)")
         if self.times is not None and len(self.times) != s.shape[0]:
             raise PovskyError(f"{len(self.times)} times for {s.shape[0]} frames")
+        if self.skies is not None and len(self.skies) != s.shape[0]:
+            raise PovskyError(f"{len(self.skies)} frame skies for {s.shape[0]} frames")
         for a in (s, b):
             a.setflags(write=False)
         object.__setattr__(self, "suns", s)

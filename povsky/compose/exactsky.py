@@ -90,6 +90,7 @@ class ExactSkyLayer:
         self.b = np.broadcast_to(np.asarray(b, dtype=float), (self.suns.shape[0],))
         self.skies = skies
         self.frame_weights = None
+        self._own = None if skies is None else skies.is_own(self.sky)
         if skies is not None and weights is not None:
             self.frame_weights = np.asarray(weights, dtype=float)
             if not hasattr(self, "basis_at"):
@@ -113,7 +114,7 @@ class ExactSkyLayer:
 
     def delta(self, i: int) -> np.ndarray | None:
         """Frame i's correction at the sky pixels, (M, 3), or None for no clear sky."""
-        if self.frame_weights is not None and self.skies.sky(i) != self.sky:
+        if self.frame_weights is not None and not self._own[i]:
             return self._own_sky_delta(i)
         if self.colour_weights is not None:
             return self._colour_delta(i)
@@ -140,9 +141,9 @@ class ExactSkyLayer:
 
     def _own_sky_delta(self, i: int) -> np.ndarray | None:
         """Frame i's own sky (not the bake's) exact at the sky pixels minus its fit."""
-        from povsky.sky.anysky import FrameSkies, frame_targets
+        from povsky.sky.anysky import frame_targets
 
-        one = FrameSkies((self.skies.sky(i),), np.zeros(1, dtype=int))
+        one = self.skies.subset(slice(i, i + 1))
         w = self.frame_weights[i]
         colour = w.ndim == 2
         exact, clear, over = frame_targets(one, self.suns[i:i + 1], self.b[i:i + 1], self.d,

@@ -140,13 +140,32 @@ def fit_errors(basis: np.ndarray, weights: np.ndarray, targets: np.ndarray) -> d
 
 @dataclass(frozen=True)
 class FrameSkies:
-    """Each frame's own sky: ``skies`` (distinct CieSky) and ``index`` (F,) into them."""
+    """Each frame's own sky: ``skies`` (distinct CieSky) and ``index`` (F,) into them.
+
+    ``scales`` (F, 2), optional: each frame's absolute ``(clear, overcast)`` scales in kcd/m^2
+    (a Perez sky of a weather file: ``clear = Lz L1(s)`` with ``Lz`` its zenith luminance from
+    DHI x diffuse efficacy, overcast 0), replacing :func:`povsky.sky.scales.sky_scales` of the
+    type and the frame's b (which such frames then ignore)."""
 
     skies: tuple[CieSky, ...]
     index: np.ndarray
+    scales: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.index.shape[0])
+
+    def subset(self, rows) -> FrameSkies:
+        """The frames ``rows`` (an index array or slice) only."""
+        return FrameSkies(self.skies, self.index[rows],
+                          None if self.scales is None else self.scales[rows])
+
+    def is_own(self, own: CieSky) -> np.ndarray:
+        """(F,) bool: frames whose sky is ``own`` in gensky's scaling (the bake's own sky:
+        today's weights hold for them)."""
+        if self.scales is not None:
+            return np.zeros(len(self), dtype=bool)
+        return np.array([s == own for s in self.skies], dtype=bool)[self.index] \
+            if len(self) else np.zeros(0, dtype=bool)
 
     def sky(self, i: int) -> CieSky:
         return self.skies[int(self.index[i])]
@@ -196,7 +215,10 @@ def frame_targets(skies: FrameSkies, suns, b, u, turbidity: float = 2.45,
         rows = np.nonzero(skies.index == k)[0]
         if rows.size == 0:
             continue
-        c, o = sky_scales(sky, s[rows], bb[rows], turbidity=turbidity)
+        if skies.scales is None:
+            c, o = sky_scales(sky, s[rows], bb[rows], turbidity=turbidity)
+        else:
+            c, o = skies.scales[rows, 0], skies.scales[rows, 1]
         clear[rows], overcast[rows] = c, o
         phi = gradation(sky, u[:, 2])
         shape = phi[None, :] * indicatrix(sky, s[rows] @ u.T)  # (r, Q)
@@ -226,7 +248,7 @@ def frame_sky_weights(basis_fn, skies: FrameSkies, suns, b, turbidity: float = 2
     errs = {k: np.zeros(n) for k in ("illuminance", "window", "luminance", "horizontal")}
     for i in range(0, n, FRAME_CHUNK):
         part = slice(i, min(n, i + FRAME_CHUNK))
-        sub = FrameSkies(skies.skies, skies.index[part])
+        sub = skies.subset(part)
         t, _, _ = frame_targets(sub, s[part], bb[part], u, turbidity, colour)
         tq = np.moveaxis(t, 1, 0)  # (Q, r[, 3])
         wq = fit.weights(tq)  # (J, r[, 3])
