@@ -272,10 +272,18 @@ def _add_illuminances(table: dict, bake, timeline) -> None:
     from povsky.sky.illuminance import horizontal_illuminance
 
     _, el = math_to_compass(timeline.suns)
-    beam = beam_normal_illuminance(el, timeline.b)
-    sky = horizontal_illuminance(bake.spec.sky, timeline.suns, timeline.b, bake.spec.turbidity)
-    table["illuminance"] = {"model": "gensky clear sky (CIE sky, eq. 9; gensky sun)",
-                            "units": "klux"}
+    if getattr(timeline, "weather", None) is not None:  # a weather file's day
+        beam = np.asarray(timeline.beam, dtype=float)
+        sky = np.array([f.sky.diffuse_illuminance for f in timeline.weather])
+        table["illuminance"] = {"model": "Perez all-weather sky and beam of "
+                                f"{timeline.source} (DHI, DNI x Perez 1990 efficacies)",
+                                "units": "klux"}
+    else:
+        beam = beam_normal_illuminance(el, timeline.b)
+        sky = horizontal_illuminance(bake.spec.sky, timeline.suns, timeline.b,
+                                     bake.spec.turbidity)
+        table["illuminance"] = {"model": "gensky clear sky (CIE sky, eq. 9; gensky sun)",
+                                "units": "klux"}
     for frame, e_n, e_s, h in zip(table["frames"], beam, sky, el, strict=True):
         frame["sun_normal_klux"] = round(float(e_n), 4)
         frame["sun_horizontal_klux"] = round(float(e_n * max(np.sin(np.radians(h)), 0.0)), 4)
@@ -323,11 +331,13 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
     with _progress.reporting(progress):
         timeline = _s.day_timeline(**day)
     skies = _frame_skies(sky_model, len(timeline))
+    if skies is None:  # a weather file's day: its Perez skies
+        skies = getattr(timeline, "skies", None)
     grey, fit = (bake_.weights(timeline.suns, timeline.b, lamps_gain), None) if skies is None \
         else bake_.frame_sky_weights(timeline.suns, timeline.b, skies, lamps_gain)
     table = weights_table(timeline, grey, images=bake_.images, root=bake_.path)
     if fit is not None:
-        table["sky_model"] = sky_model
+        table["sky_model"] = sky_model if sky_model is not None else "perez"
         for i, frame in enumerate(table["frames"]):
             frame["sky_fit_error"] = {k: round(float(v[i]), 6) for k, v in fit.items()}
     _add_illuminances(table, bake_, timeline)
@@ -383,7 +393,11 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
         bake_ = _load(bake_dir)
         _say_if_scene_changed(bake_, "still")
         output = _s.output_dir_for(output)
+        beam = None
         if sun is not None:
+            if day.get("weather") is not None:
+                raise ParameterError("sun", "a weather file's sky is for a {time} of its day, "
+                                     "not for a sun position", refs=("time",))
             if time is not None:
                 raise ParameterError("sun", "give either {sun} or {time}, not both",
                                      refs=("sun", "time"))
@@ -404,13 +418,20 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
                                        start_option="--time", end_option="--time")
             target, b, when, place = timeline.frame(0), None, timeline.times[0], timeline.place
             vec, bval = target.sun, target.b
+            if getattr(timeline, "skies", None) is not None:  # a weather file's hour
+                if sky_model is not None:
+                    raise ParameterError("sky_model", "the weather file gives the frame's sky: "
+                                         "leave {sky_model} out with {weather}",
+                                         refs=("sky_model", "weather"))
+                sky_model, beam = timeline.skies, float(timeline.beam[0])
         sun_timings = None
         if with_sun:
             bake_, sun_timings = _with_sun_for(bake_, [vec], [bval], "this still")
+        extra = {} if beam is None else {"beam": beam}
         info = compose_still(bake_, target, b, out_path=output, exposure=mode, tonemap=tonemap,
                              lamps_gain=lamps_gain, time=when, place=place, label=label,
                              with_sun=with_sun, exact_sky=exact_sky, sky_colour=sky_colour,
-                             sky_model=sky_model)
+                             sky_model=sky_model, **extra)
     return info | {"sun_render": sun_timings}
 
 

@@ -22,7 +22,7 @@ from povsky.errors import ParameterError, PovskyError, check
 #: When and where: the request's day (defaults: today, Philadelphia, sunrise to sunset).
 DAY: dict[str, Any] = {"date": None, "lat": None, "lon": None, "tz": None, "start": None,
                        "end": None, "step": 15.0, "cloudiness": 1.0, "keep_night": False,
-                       "place": None}
+                       "place": None, "weather": None}
 #: How the basis images are rendered (``povsky bake --help``).
 BAKE: dict[str, Any] = {"size": "320x240", "quality": "draft", "radiosity": None,
                         "supersample": None, "order": 2, "directions": None,
@@ -182,11 +182,33 @@ def day_timeline(*, start_option: str = "--start", end_option: str = "--end", **
     lat = None if d["lat"] is None else finite("lat", d["lat"])
     lon = None if d["lon"] is None else finite("lon", d["lon"])
     step = finite("step", d["step"])
+    if d["weather"] is not None:
+        return weather_timeline(d, lat, lon, step)
     b = cloudiness_value(d["cloudiness"])
     return request_timeline(d["date"], lat, lon, d["tz"], d["start"], d["end"], step, b,
                             bool(d["keep_night"]), d["place"],
                             say=lambda note: _progress.message(f"povsky: note: {note}"),
                             start_option=start_option, end_option=end_option)
+
+
+def weather_timeline(d: dict, lat: float | None, lon: float | None, step: float):
+    """The day of a ``weather`` file (:func:`povsky.daylight.weathersky.weather_day`): its
+    Perez skies and beams per frame, at the file's site unless lat/lon/tz are given."""
+    from povsky.daylight.weathersky import weather_day
+
+    if str(d["cloudiness"]).strip() not in ("1", "1.0"):
+        raise ParameterError("cloudiness", "the weather file gives each frame's sky and sun: "
+                             "leave {cloudiness} out with {weather}",
+                             refs=("cloudiness", "weather"))
+    path = Path(d["weather"])
+    if not path.is_file():
+        raise ParameterError("weather", f"{path}: no such file (an EPW, TMY3 or TMY2 "
+                             "weather file)")
+    date = d["date"]
+    if date is not None and not str(date).strip():
+        raise ParameterError("date", "expected a value (or leave it out)")
+    return weather_day(path, date, d["start"], d["end"], step, bool(d["keep_night"]),
+                       tz=d["tz"], lat=lat, lon=lon, place=d["place"])
 
 
 def parse_sun(value: str | tuple[float, float]) -> tuple[float, float]:

@@ -389,16 +389,22 @@ class Bake:
             self._sun_basis = rows
         return self._sun_basis
 
-    def beam_colours(self, suns, b, sky_colour: str = "none") -> np.ndarray:
+    def beam_colours(self, suns, b, sky_colour: str = "none", beam=None) -> np.ndarray:
         """Each frame's beam colour ``b E_n / pi`` (F,) (:mod:`povsky.daylight.photometry`);
         with ``sky_colour="preetham"`` per channel (F, 3), times the sun's colour of luminance
-        1 at its zenith angle (:func:`povsky.sky.colour.sun_rgb`, the bake's turbidity)."""
+        1 at its zenith angle (:func:`povsky.sky.colour.sun_rgb`, the bake's turbidity).
+        ``beam`` (F,): each frame's own direct normal illuminance in klux instead of gensky's
+        ``b E_n`` (a weather file's DNI x efficacy, :mod:`povsky.daylight.weathersky`)."""
         from povsky.daylight.frames import math_to_compass
         from povsky.daylight.photometry import beam_colour
 
         _, el = math_to_compass(np.asarray(suns, dtype=float).reshape(-1, 3))
         el = np.atleast_1d(el)
-        colours = beam_colour(el, np.broadcast_to(np.asarray(b, dtype=float), el.shape))
+        if beam is not None:
+            colours = np.broadcast_to(np.asarray(beam, dtype=float), el.shape) / np.pi
+            colours = np.where(el > 0, colours, 0.0)
+        else:
+            colours = beam_colour(el, np.broadcast_to(np.asarray(b, dtype=float), el.shape))
         if sky_colour == "none":
             return colours
         from povsky.sky.colour import check_sky_colour, sun_rgb
@@ -406,15 +412,15 @@ class Bake:
         check_sky_colour(sky_colour)
         return colours[:, None] * sun_rgb(90.0 - el, self.spec.turbidity)
 
-    def sun_weights(self, suns, b, sky_colour: str = "none") -> np.ndarray:
+    def sun_weights(self, suns, b, sky_colour: str = "none", beam=None) -> np.ndarray:
         """Weights (F, 2K) of :meth:`load_sun_basis`: ``C_f w_fj`` on the totals, minus that
         on the bare renders (the interpolated bounced light, scaled by the beam).  ``w``: of
         the key group (:func:`sun_groups`) whose path the sun lies nearest: its sun pilot's
         fitted weights (``pilot.key_weights``, per candidate sun) interpolated along the
         candidates' path when it has them, else linear along its keys.  With
         ``sky_colour="preetham"`` (F, 3, 2K): the beam's colour per channel
-        (:meth:`beam_colours`)."""
-        colours = self.beam_colours(suns, b, sky_colour)
+        (:meth:`beam_colours`; ``beam`` as there)."""
+        colours = self.beam_colours(suns, b, sky_colour, beam)
         keys = self.sun_keys
         if keys.shape[0] == 0:
             return np.zeros((*colours.shape, 0)) if colours.ndim == 2 else np.zeros(
@@ -438,7 +444,7 @@ class Bake:
         cw = colours[:, None] * w
         return np.hstack([cw, -cw])
 
-    def direct_sun_files(self, suns, b) -> list[Path | None]:
+    def direct_sun_files(self, suns, b, beam=None) -> list[Path | None]:
         """Per frame the direct-sun image of its own sun (None: no beam in that frame).
 
         PovskyError, with what to do, when a lit frame has no direct-sun image in this bake
@@ -449,7 +455,7 @@ class Bake:
 
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
         suns = suns / np.linalg.norm(suns, axis=1, keepdims=True)
-        colours = self.beam_colours(suns, b)
+        colours = self.beam_colours(suns, b, beam=beam)
         section = self.sun or {}
         entries = section.get("direct", [])
         found = find_directions([e["direction"] for e in entries], suns)

@@ -59,7 +59,10 @@ class Request:
         where = timeline.place_label()
         first, last = timeline.times[0], timeline.times[-1]
         text = f"{timeline.date} at {where}, {len(timeline)} frames {first:%H:%M}-{last:%H:%M}"
-        return cls(timeline.suns, timeline.b, tuple(timeline.times), text)
+        skies = getattr(timeline, "skies", None)  # a weather file's Perez skies
+        if skies is not None:
+            text += f", skies of {getattr(timeline, 'source', 'a weather file')}"
+        return cls(timeline.suns, timeline.b, tuple(timeline.times), text, skies)
 
     def __len__(self) -> int:
         return int(self.suns.shape[0])

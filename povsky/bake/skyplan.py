@@ -24,12 +24,13 @@ where 3 directions reach 0.021; for CIE 3 the zenith lobe does what they do
 (``docs/anysky.md``).
 
 **Tolerance.** A frame passes when its relative RMS illuminance error (anysky's
-``illuminance`` measure) is at most ``max(tolerance, own)``: ``tolerance`` is the plan's
-``--tolerance`` when given, else :data:`SKY_FIT_TOLERANCE` (the issue's goal, 0.02), and
-``own`` the error the bake's own sky (the same sun and b) has on the planned basis: the
-indicatrix's order is the pilot's choice (``--tolerance``), not the frame sky's.  Frames of
-the bake's own sky are not looked at (they keep today's weights), so a request of the bake's
-own sky plans exactly what it planned before.
+``illuminance`` measure) is at most ``max(tolerance, 1.05 x complete)``: ``tolerance`` is the
+plan's ``--tolerance`` when given, else :data:`SKY_FIT_TOLERANCE` (the issue's goal, 0.02),
+and ``complete`` the error of the same frame on every candidate (the complete order-N basis
+with the overcast image): what no image of this order can improve (the indicatrix's order is
+the pilot's choice, ``--tolerance``).  Frames of the bake's own sky are not looked at (they
+keep today's weights), so a request of the bake's own sky plans exactly what it planned
+before.
 
 **Cost.** At most :data:`MAX_EVAL_FRAMES` frames (evenly spaced) take part in the greedy
 choice; every frame is checked afterwards (in chunks) and the frames still outside join a
@@ -58,6 +59,9 @@ SKY_FIT_TOLERANCE = 0.02
 MAX_EVAL_FRAMES = 384
 #: An addition must remove at least this share of the worst excess to be worth an image.
 MIN_GAIN = 1e-3
+#: A frame the complete order-N basis cannot bring within tolerance passes within this factor
+#: of what that basis reaches (the indicatrix's order is the pilot's choice, --tolerance).
+FLOOR_SLACK = 1.05
 
 
 class _Columns:
@@ -148,17 +152,17 @@ def plan_frame_skies(plan, request, tolerance: float | None, planned) -> None:
     dirs = np.array([im.light.direction for im in plan.images if im.kind == "sky"],
                     dtype=float).reshape(-1, 3)
     overcast = any(im.kind == "overcast" for im in plan.images)
-    start_dirs, start_ov = dirs.copy(), overcast
+    start_dirs = dirs.copy()
+
+    pool = _candidate_directions(ctx)
+    complete = np.vstack([start_dirs, pool])
 
     def evaluate(rows: np.ndarray) -> tuple[tuple, np.ndarray]:
         """(targets in the metric, limits (r,)) of frames ``rows``."""
         t = cols.targets(_targets(skies.subset(rows), suns[rows], b[rows], u, turb))
-        # the bake's own sky at the same suns (b = 1 for frames of an absolute sky)
-        own_b = b[rows] if skies.scales is None else np.ones(rows.size)
-        own = cols.targets(_targets(FrameSkies.uniform(ctx.sky, rows.size), suns[rows],
-                                    own_b, u, turb))
-        floor = cols.errors(start_dirs, start_ov, own)
-        return t, np.maximum(tol, floor * (1 + 1e-6))
+        # what the complete basis of this order (every candidate) reaches: the order's limit
+        floor = cols.errors(complete, True, t)
+        return t, np.maximum(tol, floor * FLOOR_SLACK)
 
     def check_all(d: np.ndarray, ov: bool) -> tuple[np.ndarray, np.ndarray]:
         errs = np.zeros(other.size)
@@ -172,7 +176,6 @@ def plan_frame_skies(plan, request, tolerance: float | None, planned) -> None:
 
     before, limits = check_all(dirs, overcast)
     added: list[tuple[str, np.ndarray | None, float]] = []
-    pool = _candidate_directions(ctx)
     eval_rows = other[np.unique(np.linspace(0, other.size - 1,
                                             min(other.size, MAX_EVAL_FRAMES)).astype(int))]
     for _round in range(2):

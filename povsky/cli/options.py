@@ -213,6 +213,11 @@ def day_options(func):
         click.option("--keep-night", is_flag=True,
                      help="Keep frames with the sun below the horizon (dark)."),
         click.option("--place", default=None, help="Place name for the clock label."),
+        click.option("--weather", default=None,
+                     help="EPW, TMY3 or TMY2 weather file: each frame's sky is the Perez "
+                          "all-weather sky of its DNI and DHI and its sun the beam of its DNI "
+                          "(DNI 0: no sun); the place and clock are the file's unless "
+                          "--lat/--lon/--tz are given (docs/anysky.md)."),
     ]
     return functools.reduce(lambda f, option: option(f), reversed(options), func)
 

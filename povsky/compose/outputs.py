@@ -48,13 +48,14 @@ class SunLayer:
     #: Direct-sun images up to this many bytes in all are read once and kept.
     MEMORY_BUDGET = 512 * 2**20
 
-    def __init__(self, bake: Bake, suns, b, sky_colour: str = "none") -> None:
+    def __init__(self, bake: Bake, suns, b, sky_colour: str = "none", beam=None) -> None:
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
         self.bake = bake
-        #: (F,) beam colours, or (F, 3) per channel for a coloured sun
-        self.colours = bake.beam_colours(suns, b, sky_colour)
-        self.files = bake.direct_sun_files(suns, b)
-        self.weights = bake.sun_weights(suns, b, sky_colour)
+        #: (F,) beam colours, or (F, 3) per channel for a coloured sun (``beam``: each frame's
+        #: direct normal illuminance, klux, e.g. a weather file's; None: gensky's b E_n)
+        self.colours = bake.beam_colours(suns, b, sky_colour, beam)
+        self.files = bake.direct_sun_files(suns, b, beam)
+        self.weights = bake.sun_weights(suns, b, sky_colour, beam)
         self.basis = bake.load_sun_basis()
         frame_bytes = bake.width * bake.height * 3 * 4
         lit = sum(f is not None for f in self.files)
@@ -64,10 +65,11 @@ class SunLayer:
         self._cache: dict[int, np.ndarray] = {}
 
     @classmethod
-    def make(cls, bake: Bake, suns, b, enabled: bool, sky_colour: str = "none"
+    def make(cls, bake: Bake, suns, b, enabled: bool, sky_colour: str = "none", beam=None
              ) -> SunLayer | None:
         """The layer, or None when ``enabled`` is off or the bake has no sun pass."""
-        return cls(bake, suns, b, sky_colour) if enabled and bake.sun is not None else None
+        return cls(bake, suns, b, sky_colour, beam) if enabled and bake.sun is not None \
+            else None
 
     def join(self, basis: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Basis and weights (F, K) or (F, 3, K) with the bounced-light rows and columns
@@ -199,8 +201,13 @@ def still(
     exact_sky: bool = True,
     sky_colour: str = "none",
     sky_model=None,
+    beam: float | None = None,
 ) -> dict:
     """Re-render one image for a sun direction (math frame) or a :class:`TimelineFrame`.
+
+    ``sky_model``: the frame's own sky ("cie:N" or a one-frame FrameSkies, e.g. a weather
+    file's Perez sky); ``beam``: the sun's direct normal illuminance in klux (a weather
+    file's; None: gensky's b E_n).
 
     ``with_sun``: add the bake's sun pass; ``exact_sky``: the exact sky where the camera sees
     it (:mod:`povsky.compose.exactsky`), when the bake has an escape pass.  ``sky_colour``:
@@ -230,7 +237,8 @@ def still(
     if skies is not None:
         sky_fit, residual = residual, None
     basis, w = join_constant(bake, bake.load_basis(), w)
-    layer = SunLayer.make(bake, s[None, :], np.array([bval]), with_sun, sky_colour)
+    beams = None if beam is None else np.array([float(beam)])
+    layer = SunLayer.make(bake, s[None, :], np.array([bval]), with_sun, sky_colour, beams)
     if layer is not None:
         basis, w = layer.join(basis, w)
     sky_layer = ExactSkyLayer.make(bake, s[None, :], np.array([bval]), exact_sky,
@@ -244,13 +252,14 @@ def still(
         "sun": layer is not None,
         "beam_colour": (np.asarray(layer.colours[0], dtype=float).tolist()
                         if layer is not None else 0.0),
-        "sun_normal_klux": (float(bake.beam_colours(s[None, :], np.array([bval]))[0] * np.pi)
+        "sun_normal_klux": (float(bake.beam_colours(s[None, :], np.array([bval]),
+                                                    beam=beams)[0] * np.pi)
                             if layer is not None else 0.0),
         "exact_sky": sky_layer is not None,
         "exact_sky_pixels": round(sky_layer.share, 4) if sky_layer is not None else 0.0,
     }
     if sky_fit is not None:
-        info["sky_model"] = skies.sky(0).name
+        info["sky_model"] = skies.sky(0).name if skies.scales is None else "perez"
         info["sky_fit_error"] = {k: float(v[0]) for k, v in sky_fit.items()}
     if residual is not None:
         info["sky_colour"] = sky_colour
@@ -332,12 +341,15 @@ def animate(
 
     t_start = _time.perf_counter()
     skies = _frame_skies(sky_model, len(timeline))
+    if skies is None:  # a weather file's day: its Perez skies (povsky.daylight.weathersky)
+        skies = getattr(timeline, "skies", None)
     w, residual = frame_weights(bake, timeline.suns, timeline.b, lamps_gain, sky_colour, skies)
     image_w, sky_fit = w, None
     if skies is not None:
         sky_fit, residual = residual, None
     basis, w = join_constant(bake, bake.load_basis(), w)
-    layer = SunLayer.make(bake, timeline.suns, timeline.b, with_sun, sky_colour)
+    layer = SunLayer.make(bake, timeline.suns, timeline.b, with_sun, sky_colour,
+                          getattr(timeline, "beam", None))
     if layer is not None:
         basis, w = layer.join(basis, w)
     sky_layer = ExactSkyLayer.make(bake, timeline.suns, timeline.b, exact_sky,

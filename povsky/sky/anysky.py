@@ -145,11 +145,13 @@ class FrameSkies:
     ``scales`` (F, 2), optional: each frame's absolute ``(clear, overcast)`` scales in kcd/m^2
     (a Perez sky of a weather file: ``clear = Lz L1(s)`` with ``Lz`` its zenith luminance from
     DHI x diffuse efficacy, overcast 0), replacing :func:`povsky.sky.scales.sky_scales` of the
-    type and the frame's b (which such frames then ignore)."""
+    type and the frame's b (which such frames then ignore).  ``colour`` (F,), optional: the
+    share of Preetham's colour in each frame's clear part (``1 + share (g - 1)``; None: 1)."""
 
     skies: tuple[CieSky, ...]
     index: np.ndarray
     scales: np.ndarray | None = None
+    colour: np.ndarray | None = None
 
     def __len__(self) -> int:
         return int(self.index.shape[0])
@@ -157,7 +159,8 @@ class FrameSkies:
     def subset(self, rows) -> FrameSkies:
         """The frames ``rows`` (an index array or slice) only."""
         return FrameSkies(self.skies, self.index[rows],
-                          None if self.scales is None else self.scales[rows])
+                          None if self.scales is None else self.scales[rows],
+                          None if self.colour is None else self.colour[rows])
 
     def is_own(self, own: CieSky) -> np.ndarray:
         """(F,) bool: frames whose sky is ``own`` in gensky's scaling (the bake's own sky:
@@ -177,7 +180,11 @@ class FrameSkies:
 
 def parse_frame_skies(value, n: int) -> FrameSkies:
     """A per-frame sky: ``"cie:N"`` (every frame), a CieSky, or a sequence of them (one per
-    frame).  PovskyError naming the valid models otherwise."""
+    frame), or a FrameSkies of ``n`` frames.  PovskyError naming the valid models otherwise."""
+    if isinstance(value, FrameSkies):
+        if len(value) != n:
+            raise PovskyError(f"{len(value)} frame skies for {n} frames")
+        return value
     if isinstance(value, (str, CieSky)):
         value = [value]
     try:
@@ -226,6 +233,8 @@ def frame_targets(skies: FrameSkies, suns, b, u, turbidity: float = 2.45,
             from povsky.sky.colour import sky_rgb
 
             g = sky_rgb(u[None, :, :], s[rows][:, None, :], turbidity)  # (r, Q, 3)
+            if skies.colour is not None:  # a share of the colour (weather: the clearness)
+                g = 1.0 + skies.colour[rows][:, None, None] * (g - 1.0)
             out[rows] = (c[:, None, None] * shape[:, :, None] * g
                          + (o[:, None] * ov[None, :])[:, :, None])
         else:
