@@ -10,6 +10,7 @@ and :class:`~povsky.daylight.timeline.Timeline`.
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import os
 from collections.abc import Iterable, Mapping
@@ -182,33 +183,78 @@ def day_timeline(*, start_option: str = "--start", end_option: str = "--end", **
     lat = None if d["lat"] is None else finite("lat", d["lat"])
     lon = None if d["lon"] is None else finite("lon", d["lon"])
     step = finite("step", d["step"])
-    if d["weather"] is not None:
-        return weather_timeline(d, lat, lon, step)
-    b = cloudiness_value(d["cloudiness"])
-    return request_timeline(d["date"], lat, lon, d["tz"], d["start"], d["end"], step, b,
-                            bool(d["keep_night"]), d["place"],
-                            say=lambda note: _progress.message(f"povsky: note: {note}"),
-                            start_option=start_option, end_option=end_option)
-
-
-def weather_timeline(d: dict, lat: float | None, lon: float | None, step: float):
-    """The day of a ``weather`` file (:func:`povsky.daylight.weathersky.weather_day`): its
-    Perez skies and beams per frame, at the file's site unless lat/lon/tz are given."""
-    from povsky.daylight.weathersky import weather_day
-
-    if str(d["cloudiness"]).strip() not in ("1", "1.0"):
+    if d["weather"] is not None and str(d["cloudiness"]).strip() not in ("1", "1.0"):
         raise ParameterError("cloudiness", "the weather file gives each frame's sky and sun: "
                              "leave {cloudiness} out with {weather}",
                              refs=("cloudiness", "weather"))
-    path = Path(d["weather"])
-    if not path.is_file():
-        raise ParameterError("weather", f"{path}: no such file (an EPW, TMY3 or TMY2 "
-                             "weather file)")
-    date = d["date"]
-    if date is not None and not str(date).strip():
-        raise ParameterError("date", "expected a value (or leave it out)")
-    return weather_day(path, date, d["start"], d["end"], step, bool(d["keep_night"]),
-                       tz=d["tz"], lat=lat, lon=lon, place=d["place"])
+    b = cloudiness_value(d["cloudiness"])
+    tz, place, weather = d["tz"], d["place"], None
+    if d["weather"] is not None:  # the file's site and standard time fill what is not given
+        weather = read_weather_file(d["weather"])
+        site = weather.site
+        if lat is None and lon is None:
+            lat, lon = site.latitude, site.longitude
+            place = place if place is not None else site.name
+        if tz is None:
+            tz = site.tz
+        _progress.message(f"povsky: note: --weather: {weather.describe()}; the place and "
+                          "clock are the file's unless --lat/--lon/--tz are given")
+    timeline = request_timeline(d["date"], lat, lon, tz, d["start"], d["end"], step, b,
+                                bool(d["keep_night"]), place,
+                                say=lambda note: _progress.message(f"povsky: note: {note}"),
+                                start_option=start_option, end_option=end_option)
+    if weather is not None:
+        try:
+            weather.at(timeline.times)  # every record a frame needs exists and is valid
+        except PovskyError as exc:
+            raise ParameterError("weather", str(exc).removeprefix("weather: ")) from None
+        # each frame's Perez sky and beam, for the plan and the compositor
+        from povsky.compose.weathersky import weather_sky_timeline
+
+        timeline = weather_sky_timeline(timeline, day_weather(timeline, d["weather"]),
+                                        str(d["weather"]))
+    return timeline
+
+
+def read_weather_file(path: str | os.PathLike):
+    """The :class:`~povsky.daylight.weather.Weather` of ``weather`` (an EPW, TMY3 or TMY2
+    file), read once per file version; any problem is a ParameterError naming ``weather``."""
+    check("weather", bool(str(path).strip()), "an EPW, TMY3 or TMY2 file")
+    p = Path(path)
+    try:
+        st = p.stat()
+    except OSError as exc:
+        raise ParameterError("weather", f"cannot read {p}: {exc.strerror or exc}; give an "
+                             "EPW, TMY3 or TMY2 weather file") from None
+    check("weather", not p.is_dir(), "an EPW, TMY3 or TMY2 file, not a folder", str(p))
+    try:
+        return _read_weather(str(p.resolve()), st.st_mtime_ns, st.st_size)
+    except PovskyError as exc:
+        raise ParameterError("weather", str(exc).removeprefix("weather: ")) from None
+
+
+@functools.lru_cache(maxsize=4)
+def _read_weather(path: str, _mtime_ns: int, _size: int):
+    from povsky.daylight.weather import read_weather
+
+    return read_weather(path)
+
+
+def day_weather(timeline, weather: str | os.PathLike | None):
+    """The per-frame weather (:class:`~povsky.daylight.weatherframes.WeatherFrames`: sun,
+    DNI, DHI, Perez sky, beam illuminance, file lines) of a :func:`day_timeline` built with
+    ``weather``; ``None`` without a weather file."""
+    if weather is None:
+        return None
+    from povsky.daylight.weatherframes import weather_frames
+    from povsky.sky.perez import perez_sky
+
+    try:
+        return weather_frames(timeline, read_weather_file(weather), perez_sky)
+    except ParameterError:
+        raise
+    except PovskyError as exc:
+        raise ParameterError("weather", str(exc).removeprefix("weather: ")) from None
 
 
 def parse_sun(value: str | tuple[float, float]) -> tuple[float, float]:

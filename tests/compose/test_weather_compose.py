@@ -16,7 +16,7 @@ from povsky.bake.execute import execute_plan
 from povsky.bake.plan import make_plan
 from povsky.bake.request import Request
 from povsky.compose.outputs import SunLayer
-from povsky.daylight.weathersky import colour_share, weather_day
+from povsky.compose.weathersky import colour_share, weather_day
 from povsky.errors import ParameterError
 from povsky.images import read_exr
 from povsky.pov.lights import direct_light

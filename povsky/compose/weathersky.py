@@ -1,9 +1,11 @@
 """A day of a weather file as per-frame skies and sun beams (issue 20: Perez frames).
 
-:func:`weather_day` reads an EPW / TMY3 / TMY2 file (:mod:`povsky.daylight.weather`), builds
-the day's timeline at the file's site (:func:`povsky.daylight.weatherframes.weather_timeline`)
-and turns every frame's Perez all-weather sky (:mod:`povsky.sky.perez`) into what the
-compositor needs:
+:func:`weather_sky_timeline` turns a day's timeline and its per-frame weather
+(:class:`povsky.daylight.weatherframes.WeatherFrames`, each frame's Perez all-weather sky,
+:mod:`povsky.sky.perez`) into what the plan and the compositor need (``weather`` of the day:
+:func:`povsky.api.settings.day_timeline`); :func:`weather_day` does it from a file's path
+(EPW / TMY3 / TMY2, :mod:`povsky.daylight.weather`).  It lives in the compose stage because
+it joins the daylight stage's weather to the sky stage's :class:`FrameSkies`:
 
 * **the sky**: a :class:`povsky.sky.anysky.FrameSkies` of each frame's Perez sky in CIE form
   (:attr:`povsky.sky.perez.PerezSky.cie`, relative to the zenith) with the absolute scales
@@ -41,8 +43,10 @@ from povsky.daylight.timeline import Timeline
 from povsky.daylight.weatherframes import WeatherFrames, weather_timeline
 from povsky.sky.anysky import FrameSkies
 from povsky.sky.models import l1
+from povsky.sky.perez import perez_sky
 
-__all__ = ["CLEAR_EPSILON", "WeatherTimeline", "colour_share", "frame_skies", "weather_day"]
+__all__ = ["CLEAR_EPSILON", "WeatherTimeline", "colour_share", "frame_skies", "weather_day",
+           "weather_sky_timeline"]
 
 #: Perez's clearness at the lower edge of the clearest bin (8): full Preetham colour above.
 CLEAR_EPSILON = 6.2
@@ -92,6 +96,18 @@ class WeatherTimeline(Timeline):
         return [f.source(self.source) for f in self.weather]
 
 
+def weather_sky_timeline(timeline: Timeline, frames: WeatherFrames,
+                         source: str = "") -> WeatherTimeline:
+    """``timeline`` with its frames' Perez skies and beams (module docstring): ``b`` is 1
+    for a frame with a beam, 0 without."""
+    beam = np.asarray(frames.beam_illuminance, dtype=float).reshape(-1)
+    has_sun = (beam > 0) & np.asarray(frames.has_sun, dtype=bool).reshape(-1)
+    base = {k: getattr(timeline, k) for k in Timeline.__dataclass_fields__}
+    base.update(b=has_sun.astype(float), notes=[*timeline.notes, *frames.notes])
+    return WeatherTimeline(**base, skies=frame_skies(frames), beam=np.where(has_sun, beam, 0.0),
+                           weather=frames, source=str(source))
+
+
 def weather_day(path: str | os.PathLike, date: str | dt.date | None, start=None, end=None,
                 step_minutes: float = 60.0, keep_night: bool = False, *,
                 tz=None, lat: float | None = None, lon: float | None = None,
@@ -102,13 +118,5 @@ def weather_day(path: str | os.PathLike, date: str | dt.date | None, start=None,
     if date is None:
         date = dt.date.today()
     wf = weather_timeline(path, date, start, end, step_minutes, keep_night, tz=tz, lat=lat,
-                          lon=lon, place=place)
-    tl = wf.timeline
-    beam = np.asarray(wf.beam_illuminance, dtype=float).reshape(-1)
-    has_sun = (beam > 0) & np.asarray(wf.has_sun, dtype=bool).reshape(-1)
-    b = has_sun.astype(float)
-    notes = [*tl.notes, *wf.notes]
-    base = {k: getattr(tl, k) for k in Timeline.__dataclass_fields__}
-    base.update(b=b, notes=notes)
-    return WeatherTimeline(**base, skies=frame_skies(wf), beam=np.where(has_sun, beam, 0.0),
-                           weather=wf, source=str(path))
+                          lon=lon, place=place, sky_model=perez_sky)
+    return weather_sky_timeline(wf.timeline, wf, str(path))
