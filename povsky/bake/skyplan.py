@@ -86,26 +86,39 @@ class _Columns:
             self._cache[k] = (self.rows @ b, self.diag * b)
         return self._cache[k]
 
-    def targets(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Targets (Q, F) in the metric: (rows @ t, diag * t)."""
-        return self.rows @ t, self.diag[:, None] * t
+    def targets(self, t: np.ndarray) -> dict:
+        """Targets (Q, F) in the metric: rows @ t, diag * t, and a cache of the columns'
+        products with them."""
+        return {"rt": self.rows @ t, "dt": self.diag[:, None] * t, "dots": {}}
 
-    def errors(self, directions: np.ndarray, overcast: bool, target) -> np.ndarray:
+    def _dot(self, a, b) -> float:
+        key = (a, b) if str(a) <= str(b) else (b, a)
+        if key not in self._cache:
+            ca, cb = self.column(a), self.column(b)
+            self._cache[key] = float(ca[0] @ cb[0] + ca[1] @ cb[1])
+        return self._cache[key]
+
+    def errors(self, directions: np.ndarray, overcast: bool, target: dict) -> np.ndarray:
         """Relative RMS illuminance error (F,) of the fit of ``target`` (:meth:`targets`) on
-        the sky images at ``directions`` and the overcast image (same ridge as SkyMetric)."""
-        rt, dt = target
+        the sky images at ``directions`` and the overcast image: the normal equations of
+        :class:`povsky.sky.anysky.SkyMetric`'s least squares with its ridge (1e-4 of the
+        largest singular value), from cached column products."""
+        rt, dt, dots = target["rt"], target["dt"], target["dots"]
         den = np.linalg.norm(rt, axis=0)
-        keys = [tuple(d) for d in np.asarray(directions).reshape(-1, 3)] + (
+        keys = [tuple(float(v) for v in d) for d in np.asarray(directions).reshape(-1, 3)] + (
             [None] if overcast else [])
         if not keys:
             return np.where(den > 0, 1.0, 0.0)
-        cols = [self.column(k) for k in keys]
-        a_r = np.stack([c[0] for c in cols], axis=1)
-        a = np.vstack([a_r, np.stack([c[1] for c in cols], axis=1)])
-        uu, sv, vt = np.linalg.svd(a, full_matrices=False)
-        lam = 1e-4 * sv[0] if sv[0] > 0 else 0.0
-        inv = np.where(sv > 0, sv / (sv * sv + lam * lam), 0.0)
-        w = (vt.T * inv) @ (uu.T @ np.vstack([rt, dt]))
+        for k in keys:
+            if k not in dots:
+                c = self.column(k)
+                dots[k] = c[0] @ rt + c[1] @ dt
+        gram = np.array([[self._dot(a, b) for b in keys] for a in keys])
+        atb = np.stack([dots[k] for k in keys])  # (J, F)
+        top = float(np.linalg.eigvalsh(gram)[-1])
+        lam2 = (1e-4) ** 2 * max(top, 0.0)
+        w = np.linalg.solve(gram + lam2 * np.eye(len(keys)), atb)
+        a_r = np.stack([self.column(k)[0] for k in keys], axis=1)
         num = np.linalg.norm(a_r @ w - rt, axis=0)
         return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
 

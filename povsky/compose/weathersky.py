@@ -34,7 +34,6 @@ Units: luminance kcd/m^2, illuminance klux, irradiance W/m^2 (the file's).
 from __future__ import annotations
 
 import datetime as dt
-import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -45,8 +44,8 @@ from povsky.sky.anysky import FrameSkies
 from povsky.sky.models import l1
 from povsky.sky.perez import perez_sky
 
-__all__ = ["CLEAR_EPSILON", "WeatherTimeline", "colour_share", "frame_skies", "weather_day",
-           "weather_sky_timeline"]
+__all__ = ["CLEAR_EPSILON", "WeatherTimeline", "colour_share", "frame_skies", "join_days",
+           "join_frame_skies", "weather_day", "weather_sky_timeline"]
 
 #: Perez's clearness at the lower edge of the clearest bin (8): full Preetham colour above.
 CLEAR_EPSILON = 6.2
@@ -92,8 +91,8 @@ class WeatherTimeline(Timeline):
     source: str = ""
 
     def frame_sources(self) -> list[str]:
-        """``FILE:LINE`` of every frame's records."""
-        return [f.source(self.source) for f in self.weather]
+        """``FILE:LINE`` of every frame's records (empty for joined days)."""
+        return [] if self.weather is None else [f.source(self.source) for f in self.weather]
 
 
 def weather_sky_timeline(timeline: Timeline, frames: WeatherFrames,
@@ -108,15 +107,54 @@ def weather_sky_timeline(timeline: Timeline, frames: WeatherFrames,
                            weather=frames, source=str(source))
 
 
-def weather_day(path: str | os.PathLike, date: str | dt.date | None, start=None, end=None,
+def weather_day(path, date: str | dt.date | None, start=None, end=None,
                 step_minutes: float = 60.0, keep_night: bool = False, *,
                 tz=None, lat: float | None = None, lon: float | None = None,
                 place: str | None = None) -> WeatherTimeline:
     """The day ``date`` of the weather file ``path`` as a :class:`WeatherTimeline` (module
-    docstring).  The place is the file's unless ``lat``/``lon``/``tz`` are given.  A frame
+    docstring); ``path`` may also be a :class:`~povsky.daylight.weather.Weather` read
+    once.  The place is the file's unless ``lat``/``lon``/``tz`` are given.  A frame
     that needs a missing or invalid record is a PovskyError naming the file and line."""
     if date is None:
         date = dt.date.today()
     wf = weather_timeline(path, date, start, end, step_minutes, keep_night, tz=tz, lat=lat,
                           lon=lon, place=place, sky_model=perez_sky)
-    return weather_sky_timeline(wf.timeline, wf, str(path))
+    return weather_sky_timeline(wf.timeline, wf, str(getattr(path, "path", path)))
+
+
+def join_frame_skies(parts: list[FrameSkies]) -> FrameSkies:
+    """One :class:`FrameSkies` of several, frames in order (every part with absolute scales,
+    or none)."""
+    skies: list = []
+    index, scales, colour = [], [], []
+    absolute = parts[0].scales is not None
+    for p in parts:
+        if (p.scales is not None) != absolute:
+            raise ValueError("join_frame_skies: mixed absolute and gensky-scaled skies")
+        where = []
+        for s in p.skies:
+            if s not in skies:
+                skies.append(s)
+            where.append(skies.index(s))
+        index.append(np.asarray(where, dtype=int)[p.index])
+        if absolute:
+            scales.append(p.scales)
+        colour.append(np.ones(len(p)) if p.colour is None else p.colour)
+    return FrameSkies(tuple(skies), np.concatenate(index),
+                      np.vstack(scales) if absolute else None, np.concatenate(colour))
+
+
+def join_days(days: list[WeatherTimeline]) -> WeatherTimeline:
+    """Several days of a weather file as one request (a week's video, one plan and one bake):
+    frames in order; the first day's date, place, zone and sun times label it."""
+    first = days[0]
+    base = {k: getattr(first, k) for k in Timeline.__dataclass_fields__}
+    base.update(times=[t for d in days for t in d.times],
+                azimuth=np.concatenate([d.azimuth for d in days]),
+                elevation=np.concatenate([d.elevation for d in days]),
+                suns=np.vstack([d.suns for d in days]), b=np.concatenate([d.b for d in days]),
+                daylight=np.concatenate([d.daylight for d in days]),
+                notes=list(dict.fromkeys(n for d in days for n in d.notes)))
+    return WeatherTimeline(**base, skies=join_frame_skies([d.skies for d in days]),
+                           beam=np.concatenate([d.beam for d in days]), weather=None,
+                           source=first.source)
