@@ -98,7 +98,7 @@ def _scene(name: str, args, weather) -> dict:
     scene = REPO / "scenes" / f"{name}.pov"
     out = Path(tempfile.mkdtemp(prefix=f"anysky-{name}-"))
     options = BakeOptions(size=parse_size(args.size), quality=get_quality(args.quality),
-                          out=out / "bake", quiet=True, jobs=args.jobs)
+                          out=out / "bake", quiet=True, jobs=args.jobs, order=args.order)
     cie = [int(v) for v in args.cie.split(",") if v.strip()]
     week, req, cie_rows, cie_names, beam = _request(weather, args.date, args.days, args.step,
                                                     cie)
@@ -192,6 +192,9 @@ def main() -> None:
     parser.add_argument("--spacing", type=float, default=15.0,
                         help="bounced-light key spacing (deg of sun path)")
     parser.add_argument("--jobs", type=int, default=None)
+    parser.add_argument("--order", type=int, default=2,
+                        help="the bake's order (an interior sees the sky through a window: "
+                             "the circumsolar detail needs a higher order, docs/anysky.md)")
     parser.add_argument("--fps", type=float, default=12.0)
     parser.add_argument("--video", action=argparse.BooleanOptionalAction, default=True)
     parser.add_argument("--json", type=Path, default=None, help="also write the JSON here")
