@@ -122,3 +122,28 @@ def test_a_clear_an_overcast_and_a_night_hour_compose_like_direct_renders(bake):
         exact = read_exr(path).reshape(-1)
         rel = np.linalg.norm(img - exact) / np.linalg.norm(exact)
         assert rel < 0.03, (i, rel)
+
+
+@pytest.mark.povray
+def test_still_and_weights_of_a_weather_hour(bake, epw, tmp_path):
+    """``still --weather --time`` and ``weights --weather`` use the file's sky and beam."""
+    scene, options, day, plan, bake_ = bake
+    where = dict(weather=str(epw), date="2026-06-21")
+    info = api.still(bake_.path, output=tmp_path / "clear.exr", time="10:00",
+                     sky_colour="none", **where)
+    assert info["sky_model"] == "perez" and info["sun"]
+    assert info["sun_normal_klux"] == pytest.approx(float(day.beam[0]), rel=1e-6)
+    assert info["sky_fit_error"]["illuminance"] <= 0.02
+    dark = api.still(bake_.path, output=tmp_path / "grey.exr", time="16:00", **where)
+    assert dark["sky_model"] == "perez" and dark["sun_normal_klux"] == 0.0
+    table = api.weights(bake_.path, start="10:00", end="16:00", step=360, sky_colour="none",
+                        **where)
+    assert table["sky_model"] == "perez" and "Perez" in table["illuminance"]["model"]
+    first, second = table["frames"]
+    assert first["sun_normal_klux"] == pytest.approx(float(day.beam[0]), rel=1e-4)
+    assert second["sun_normal_klux"] == 0.0 and second["sky_horizontal_klux"] > 0
+    assert first["sky_fit_error"]["illuminance"] <= 0.02
+    with pytest.raises(ParameterError) as err:
+        api.still(bake_.path, output=tmp_path / "x.exr", time="10:00", sky_model="cie:3",
+                  **where)
+    assert err.value.parameter == "sky_model"
