@@ -62,7 +62,7 @@ from povsky.sky.scales import sky_scales  # noqa: E402
 
 TMY3 = Path(pvlib.__file__).parent / "data" / "723170TYA.CSV"
 QUICK = {"scenes": "outdoor", "size": "32x24", "quality": "draft", "days": 1, "cie": "3,15",
-         "check": 2, "video": False, "spacing": 45.0, "step": 90.0}
+         "check": 2, "video": False, "spacing": 45.0, "step": 120.0}
 
 
 def _rel(a, b) -> float:

@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from povsky import api
 from povsky.bake.bakedir import load_bake
@@ -124,3 +126,46 @@ def test_sky_model_on_a_scene_is_the_bakes_sky_and_costs_nothing_more(tmp_path):
     assert p3.ctx.sky.name.startswith("CIE 3") and p3.frame_skies is None
     # CIE 3 has a uniform indicatrix: one lobe spans every sun, cheaper than a CIE 12 day
     assert len(p3.images) <= len(p12.images)
+
+
+# --------------------------------------------------------------------------------------------
+# the plan's fast fit (normal equations of cached columns) is anysky's least squares
+
+
+def _ctx_like():
+    from types import SimpleNamespace
+
+    from povsky.sky.fit import fit_indicatrix
+    from povsky.sky.models import parse_sky_model
+
+    sky = parse_sky_model("cie:12")
+    options = SimpleNamespace(order=2, direction_set="paper")
+    return SimpleNamespace(sky=sky, polynomial=fit_indicatrix(sky, 2, "solid-angle"),
+                           options=options)
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.integers(1, 15), st.floats(0.0, 89.9), st.floats(0, 360), st.integers(1, 9),
+       st.booleans())
+def test_the_plans_fit_errors_are_anyskys(cie, el, az, n_dirs, overcast):
+    """Any CIE type, any sun from the horizon (el 0: stiff, the gradation's steep end) to the
+    zenith, any subset of the table's directions with or without the overcast image: the
+    plan's errors equal :func:`povsky.sky.anysky.fit_errors` of SkyMetric's weights."""
+    from types import SimpleNamespace
+
+    from povsky.bake.skyplan import _candidate_directions, _Columns, _targets
+    from povsky.sky.anysky import SkyMetric, fit_errors
+    from povsky.sky.colourfit import basis_functions
+
+    ctx = _ctx_like()
+    cols = _Columns(ctx)
+    dirs = _candidate_directions(ctx)[:n_dirs]
+    sun = compass_to_math(az, el)[None, :]
+    t = _targets(parse_frame_skies(f"cie:{cie}", 1), sun, 1.0, cols.u, 2.45)
+    fast = cols.errors(dirs, overcast, cols.targets(t))
+    spec = SimpleNamespace(sky=ctx.sky, polynomial=ctx.polynomial, directions=dirs,
+                           overcast_image=overcast)
+    basis = basis_functions(spec, cols.u)
+    slow = fit_errors(basis, SkyMetric(basis).weights(t), t)["illuminance"]
+    assert np.all(np.isfinite(fast))
+    np.testing.assert_allclose(fast, slow, rtol=1e-5, atol=1e-8)
