@@ -13,7 +13,7 @@ is within the sky tolerance, cheapest first by the error they remove per image:
   zenith direction is itself a gradation: ``L2(u_z) P(u_z)`` depends on ``u_z`` alone.
 
 Measured on a 21 June day at 40 deg N (27 frames, 06:00-19:00), 5 key suns of order 2 in
-CIE 12: a CIE 3 day's worst error 0.116 -> 0.0014 with one image (the zenith lobe; the
+CIE 12, grey: a CIE 3 day's worst error 0.116 -> 0.0014 with one image (the zenith lobe; the
 overcast image would give 0.0025), CIE 15 0.059 -> 0.021 with 3 directions (the bake's own
 CIE 12 sky has 0.024 on the 5 key suns), CIE 8 0.143 -> 0.019.
 
@@ -24,13 +24,14 @@ where 3 directions reach 0.021; for CIE 3 the zenith lobe does what they do
 (``docs/anysky.md``).
 
 **Tolerance.** A frame passes when its relative RMS illuminance error (anysky's
-``illuminance`` measure) is at most ``max(tolerance, 1.05 x complete)``: ``tolerance`` is the
-plan's ``--tolerance`` when given, else :data:`SKY_FIT_TOLERANCE` (the issue's goal, 0.02),
-and ``complete`` the error of the same frame on every candidate (the complete order-N basis
-with the overcast image): what no image of this order can improve (the indicatrix's order is
-the pilot's choice, ``--tolerance``).  Frames of the bake's own sky are not looked at (they
-keep today's weights), so a request of the bake's own sky plans exactly what it planned
-before.
+``illuminance`` measure), of its grey sky and of each colour channel of its coloured sky
+(:data:`CHANNELS`: composites are coloured by default), is at most ``max(tolerance, 1.05 x
+complete)``: ``tolerance`` is the plan's ``--tolerance`` when given, else
+:data:`SKY_FIT_TOLERANCE` (the issue's goal, 0.02), and ``complete`` the error of the same
+frame on every candidate (the complete order-N basis with the overcast image): what no image
+of this order can improve (the indicatrix's order is the pilot's choice, ``--tolerance``).
+Frames of the bake's own sky are not looked at (they keep today's weights), so a request of
+the bake's own sky plans exactly what it planned before.
 
 **Cost.** At most :data:`MAX_EVAL_FRAMES` frames (evenly spaced) take part in the greedy
 choice; every frame is checked afterwards (in chunks) and the frames still outside join a
@@ -123,9 +124,22 @@ class _Columns:
         return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
 
 
+#: Columns per frame in the plan's fit: the grey sky and the coloured sky's three channels
+#: (composites are coloured by default, ``--sky-colour preetham``).
+CHANNELS = 4
+
+
 def _targets(skies: FrameSkies, suns, b, u, turbidity: float) -> np.ndarray:
-    t, _, _ = frame_targets(skies, suns, b, u, turbidity)
-    return np.ascontiguousarray(t.T)  # (Q, F)
+    """(Q, CHANNELS F): each frame's grey sky and its three colour channels, frame-major."""
+    grey, _, _ = frame_targets(skies, suns, b, u, turbidity)
+    rgb, _, _ = frame_targets(skies, suns, b, u, turbidity, colour=True)
+    t = np.concatenate([grey[:, :, None], rgb], axis=2)  # (F, Q, 4)
+    return np.ascontiguousarray(np.transpose(t, (1, 0, 2)).reshape(t.shape[1], -1))
+
+
+def _per_frame(values: np.ndarray) -> np.ndarray:
+    """The worst of each frame's :data:`CHANNELS` columns."""
+    return values.reshape(-1, CHANNELS).max(axis=1)
 
 
 def _candidate_directions(ctx) -> np.ndarray:
@@ -178,16 +192,19 @@ def plan_frame_skies(plan, request, tolerance: float | None, planned) -> None:
         return t, np.maximum(tol, floor * FLOOR_SLACK)
 
     def check_all(d: np.ndarray, ov: bool) -> tuple[np.ndarray, np.ndarray]:
+        """(each frame's worst error over its channels, whether it is outside its limit)."""
         errs = np.zeros(other.size)
-        lims = np.zeros(other.size)
+        out = np.zeros(other.size, dtype=bool)
         for i in range(0, other.size, MAX_EVAL_FRAMES):
             rows = other[i:i + MAX_EVAL_FRAMES]
             t, lim = evaluate(rows)
-            errs[i:i + rows.size] = cols.errors(d, ov, t)
-            lims[i:i + rows.size] = lim
-        return errs, lims
+            e = cols.errors(d, ov, t)
+            errs[i:i + rows.size] = _per_frame(e)
+            out[i:i + rows.size] = _per_frame(e - lim) > 0
+        return errs, out
 
-    before, limits = check_all(dirs, overcast)
+    before, outside_mask = check_all(dirs, overcast)
+    after = before
     added: list[tuple[str, np.ndarray | None, float]] = []
     eval_rows = other[np.unique(np.linspace(0, other.size - 1,
                                             min(other.size, MAX_EVAL_FRAMES)).astype(int))]
@@ -219,17 +236,15 @@ def plan_frame_skies(plan, request, tolerance: float | None, planned) -> None:
             else:
                 dirs = np.vstack([dirs, d[None, :]])
             added.append((what, d, float(err.max())))
-        after, _ = check_all(dirs, overcast)
-        outside = other[after > limits]
+        after, outside_mask = check_all(dirs, overcast)
+        outside = other[outside_mask]
         if outside.size == 0 or _round == 1:
             break
         eval_rows = np.union1d(eval_rows, outside[:MAX_EVAL_FRAMES])
-    else:  # pragma: no cover - the loop always breaks
-        after = before
-    _apply(plan, ctx, added, other, before, after, limits, tol, planned)
+    _apply(plan, ctx, added, other, before, after, outside_mask, tol, planned)
 
 
-def _apply(plan, ctx, added, other, before, after, limits, tol, _planned) -> None:
+def _apply(plan, ctx, added, other, before, after, outside, tol, _planned) -> None:
     types = sorted({plan.request.skies.sky(int(i)).name for i in other})
     shown = ", ".join(types[:4]) + (f" and {len(types) - 4} more" if len(types) > 4 else "")
     n_dir = sum(1 for a in added if a[0] == "direction")
@@ -255,7 +270,7 @@ def _apply(plan, ctx, added, other, before, after, limits, tol, _planned) -> Non
             plan.key_basis = KeySunBasis.from_directions(
                 ctx.polynomial, [im.light.direction for im in sky_images], sky=ctx.sky,
                 tolerance=plan.key_tolerance)
-    bad = int(np.count_nonzero(after > limits))
+    bad = int(np.count_nonzero(outside))
     plan.frame_skies = {
         "frames": int(other.size), "skies": types[:20], "tolerance": tol,
         "metric": "relative RMS illuminance over 400 normals (povsky.sky.anysky)",
