@@ -269,6 +269,21 @@ def _add_illuminances(table: dict, bake, timeline) -> None:
     """Each frame's sun (direct normal, klux) and sky (horizontal, klux) illuminance."""
     from povsky.compose.units import frame_illuminances
 
+    if getattr(timeline, "weather", None) is not None:  # a weather file's day
+        from povsky.daylight.frames import math_to_compass
+
+        _, el = math_to_compass(timeline.suns)
+        beam = np.asarray(timeline.beam, dtype=float)
+        sky = np.array([f.sky.diffuse_illuminance for f in timeline.weather])
+        table["illuminance"] = {"model": "Perez all-weather sky and beam of "
+                                f"{timeline.source} (DHI, DNI x Perez 1990 efficacies)",
+                                "units": "klux"}
+        for frame, e_n, e_s, h in zip(table["frames"], beam, sky, el, strict=True):
+            frame["sun_normal_klux"] = round(float(e_n), 4)
+            frame["sun_horizontal_klux"] = round(float(e_n * max(np.sin(np.radians(h)), 0.0)),
+                                                 4)
+            frame["sky_horizontal_klux"] = round(float(e_s), 4)
+        return
     # the sky's integral tabulated over elevation (povsky.compose.units): a year in ~1 s
     lux = frame_illuminances(bake, timeline.suns, timeline.b)
     table["illuminance"] = {"model": "gensky clear sky (CIE sky, eq. 9; gensky sun)",
@@ -277,6 +292,18 @@ def _add_illuminances(table: dict, bake, timeline) -> None:
         frame["sun_normal_klux"] = round(float(lux["sun_normal"][i]) / 1000.0, 4)
         frame["sun_horizontal_klux"] = round(float(lux["sun_horizontal"][i]) / 1000.0, 4)
         frame["sky_horizontal_klux"] = round(float(lux["sky_horizontal"][i]) / 1000.0, 4)
+
+
+def _frame_sky(value) -> None:
+    """A per-frame ``sky_model`` ("cie:N" or None), with its error naming the parameter."""
+    if value is None:
+        return
+    from povsky.sky.models import parse_sky_model
+
+    try:
+        parse_sky_model(value)
+    except PovskyError as exc:
+        raise ParameterError("sky_model", str(exc)) from None
 
 
 def _sky_colour(value: str) -> str:
@@ -288,24 +315,35 @@ def _sky_colour(value: str) -> str:
 
 
 def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "preetham",
-            progress: Callback | None = None,
+            sky_model: str | None = None, progress: Callback | None = None,
             **day: Any) -> dict:
     """Per frame of the day: time, sun azimuth/elevation, b, every image's weight (columns
     labelled by kind, key, file and direction) and the sun's and sky's illuminance.  With
     ``sky_colour="preetham"`` each frame also has ``weights_rgb`` (per channel: the coloured
     sky's weights, :mod:`povsky.sky.colourfit`), ``sky_colour_residual`` (the fit's relative
-    error per channel) and ``sun_rgb`` (the beam's colour of luminance 1)."""
-    from povsky.compose.outputs import frame_weights
+    error per channel) and ``sun_rgb`` (the beam's colour of luminance 1).  ``sky_model``
+    ``"cie:N"``: each frame's sky is that CIE general sky (default: the bake's own), fitted on
+    the bake's images (:mod:`povsky.sky.anysky`); each frame then has ``sky_fit_error``."""
+    from povsky.compose.outputs import _frame_skies, frame_weights
     from povsky.compose.weights_table import weights_table
 
     (day,) = _s.split(day, _s.DAY)
     lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
     sky_colour = _sky_colour(sky_colour)
+    _frame_sky(sky_model)
     bake_ = _load(bake_dir)
     with _progress.reporting(progress):
         timeline = _s.day_timeline(**day)
-    table = weights_table(timeline, bake_.weights(timeline.suns, timeline.b, lamps_gain),
-                          images=bake_.images, root=bake_.path)
+    skies = _frame_skies(sky_model, len(timeline))
+    if skies is None:  # a weather file's day: its Perez skies
+        skies = getattr(timeline, "skies", None)
+    grey, fit = (bake_.weights(timeline.suns, timeline.b, lamps_gain), None) if skies is None \
+        else bake_.frame_sky_weights(timeline.suns, timeline.b, skies, lamps_gain)
+    table = weights_table(timeline, grey, images=bake_.images, root=bake_.path)
+    if fit is not None:
+        table["sky_model"] = sky_model if sky_model is not None else "perez"
+        for i, frame in enumerate(table["frames"]):
+            frame["sky_fit_error"] = {k: round(float(v[i]), 6) for k, v in fit.items()}
     _add_illuminances(table, bake_, timeline)
     _add_weather(table, timeline, day.get("weather"))
     if timeline.multi_day:  # "date" and "sunrise"/"sunset" are the first day's
@@ -316,6 +354,9 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
         from povsky.sky.colour import sun_rgb
 
         w, res = frame_weights(bake_, timeline.suns, timeline.b, lamps_gain, sky_colour)
+        if skies is not None:
+            w, _ = frame_weights(bake_, timeline.suns, timeline.b, lamps_gain, sky_colour,
+                                 skies)
         _, el = math_to_compass(timeline.suns)
         rgb = sun_rgb(90.0 - np.atleast_1d(el), bake_.spec.turbidity)
         for frame, wf, rf, sf in zip(table["frames"], w, res, rgb, strict=True):
@@ -355,8 +396,9 @@ def weights_csv(table: dict) -> str:
 def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = None,
           exposure: str | float | None = None, tonemap: str = "aces", lamps_gain: float = 1.0,
           exact_sky: bool = True, with_sun: bool = True, label: bool = False,
-          sky_colour: str = "preetham", exr: PathLike | None = None,
-          falsecolor: bool = False, falsecolor_range: str | None = None,
+          sky_colour: str = "preetham", sky_model: str | None = None,
+          exr: PathLike | None = None, falsecolor: bool = False,
+          falsecolor_range: str | None = None,
           progress: Callback | None = None, **day: Any) -> dict:
     """One re-rendered image (``output``: ``.png`` tone mapped, ``.exr`` linear) for a sun
     position (``sun="AZ,EL"`` with a constant ``cloudiness``) or a local ``time`` ``"HH:MM"``
@@ -364,10 +406,12 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
     has not rendered yet gets its direct-sun image (and, where the bake's keys do not reach it,
     its bounced light) rendered now, cached in the bake.  ``sky_colour``: ``preetham`` (blue
     sky, the sun's colour; per-channel weights of the same images) or ``none`` (grey sky,
-    white sun).  ``exr``: also the linear composite in absolute units (cd/m^2, units in its
-    header; :mod:`povsky.compose.units`); ``falsecolor``: the PNG in log-scale falsecolour
-    of luminance with a cd/m^2 legend (``falsecolor_range`` ``"LO,HI"``).  Returns the
-    still's summary."""
+    white sun).  ``sky_model`` ``"cie:N"``: the frame's sky is that CIE general sky (default:
+    the bake's own), composed from the same images (:mod:`povsky.sky.anysky`; the summary's
+    ``sky_fit_error``).  ``exr``: also the linear composite in absolute units (cd/m^2, units
+    in its header; :mod:`povsky.compose.units`); ``falsecolor``: the PNG in log-scale
+    falsecolour of luminance with a cd/m^2 legend (``falsecolor_range`` ``"LO,HI"``).
+    Returns the still's summary."""
     from povsky.compose.outputs import still as compose_still
     from povsky.daylight.frames import compass_to_math
 
@@ -376,6 +420,7 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
     check("tonemap", tonemap in ("aces", "hable", "linear"), "aces, hable or linear", tonemap)
     lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
     sky_colour = _sky_colour(sky_colour)
+    _frame_sky(sky_model)
     with _progress.reporting(progress):
         mode = _s.exposure_mode(exposure, "frame")
         bake_ = _load(bake_dir)
@@ -383,7 +428,11 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
         output = _s.output_dir_for(output)
         if exr is not None:
             exr = _s.output_dir_for(exr, "exr")
+        beam = None
         if sun is not None:
+            if day.get("weather") is not None:
+                raise ParameterError("sun", "a weather file's sky is for a {time} of its day, "
+                                     "not for a sun position", refs=("time",))
             if time is not None:
                 raise ParameterError("sun", "give either {sun} or {time}, not both",
                                      refs=("sun", "time"))
@@ -404,14 +453,21 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
                                        start_option="--time", end_option="--time")
             target, b, when, place = timeline.frame(0), None, timeline.times[0], timeline.place
             vec, bval = target.sun, target.b
+            if getattr(timeline, "skies", None) is not None:  # a weather file's hour
+                if sky_model is not None:
+                    raise ParameterError("sky_model", "the weather file gives the frame's sky: "
+                                         "leave {sky_model} out with {weather}",
+                                         refs=("sky_model", "weather"))
+                sky_model, beam = timeline.skies, float(timeline.beam[0])
         sun_timings = None
         if with_sun:
             bake_, sun_timings = _with_sun_for(bake_, [vec], [bval], "this still")
+        extra = {} if beam is None else {"beam": beam}
         info = compose_still(bake_, target, b, out_path=output, exposure=mode, tonemap=tonemap,
                              lamps_gain=lamps_gain, time=when, place=place, label=label,
                              with_sun=with_sun, exact_sky=exact_sky, sky_colour=sky_colour,
                              exr_path=exr, falsecolor=bool(falsecolor),
-                             falsecolor_range=falsecolor_range)
+                             falsecolor_range=falsecolor_range, sky_model=sky_model, **extra)
     return info | {"sun_render": sun_timings}
 
 
@@ -432,7 +488,9 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
     stream, a year hourly fits in memory).  ``frames_format="exr"``: ``frames_dir`` gets
     each frame's linear composite in cd/m^2; ``falsecolor``: the video in falsecolour of
     luminance with a legend; ``plot``: the sun's and sky's illuminances over the request as
-    ``VIDEO-illuminance.png`` beside the video."""
+    ``VIDEO-illuminance.png`` beside the video.  Given a bake
+    directory, ``sky_model`` ``"cie:N"`` is each frame's sky, composed from the bake's images
+    as for :func:`still` (given a scene it is the sky the bake is planned in, exact)."""
     from povsky.compose.outputs import animate as compose_animate
 
     start = _time.perf_counter()
@@ -451,7 +509,7 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
         output = _s.output_dir_for(output)
         if frames_dir is not None:
             frames_dir = _s.output_dir_for(frames_dir, "frames_dir", folder=True)
-        bake_seconds, the_plan = 0.0, None
+        bake_seconds, the_plan, frame_sky = 0.0, None, None
         with_sun = bool(job.plan["sun"])
         if source.suffix.lower() == ".pov":
             _content_warnings(source, job.options)
@@ -465,6 +523,7 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
                 raise ParameterError("tolerance" if job.plan["tolerance"] is not None else "full",
                                      "plans a bake: give the scene (.pov), not a bake directory")
             bake_ = _load(source)
+            frame_sky = request.get("sky_model")
             _say_if_scene_changed(bake_, "video")
             if with_sun:
                 bake_, _ = _with_sun_for(bake_, job.timeline.suns, job.timeline.b, "this day")
@@ -473,7 +532,8 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
                                   show_date=show_date, with_sun=with_sun, exact_sky=exact_sky,
                                   sky_colour=sky_colour, frames_format=frames_format,
                                   falsecolor=bool(falsecolor),
-                                  falsecolor_range=falsecolor_range, plot=bool(plot))
+                                  falsecolor_range=falsecolor_range, plot=bool(plot),
+                                  sky_model=frame_sky)
     total = _time.perf_counter() - start
     return summary | {"total_seconds": round(total, 3), "bake_seconds": round(bake_seconds, 3),
                       "plan": the_plan,

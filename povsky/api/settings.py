@@ -185,6 +185,10 @@ def day_timeline(*, start_option: str = "--start", end_option: str = "--end", **
     lat = None if d["lat"] is None else finite("lat", d["lat"])
     lon = None if d["lon"] is None else finite("lon", d["lon"])
     step = finite("step", d["step"])
+    if d["weather"] is not None and str(d["cloudiness"]).strip() not in ("1", "1.0"):
+        raise ParameterError("cloudiness", "the weather file gives each frame's sky and sun: "
+                             "leave {cloudiness} out with {weather}",
+                             refs=("cloudiness", "weather"))
     b = cloudiness_value(d["cloudiness"])
     tz, place, weather = d["tz"], d["place"], None
     if d["weather"] is not None:  # the file's site and standard time fill what is not given
@@ -208,6 +212,11 @@ def day_timeline(*, start_option: str = "--start", end_option: str = "--end", **
             weather.at(timeline.times)  # every record a frame needs exists and is valid
         except PovskyError as exc:
             raise ParameterError("weather", str(exc).removeprefix("weather: ")) from None
+        # each frame's Perez sky and beam, for the plan and the compositor
+        from povsky.compose.weathersky import weather_sky_timeline
+
+        timeline = weather_sky_timeline(timeline, day_weather(timeline, d["weather"]),
+                                        str(d["weather"]))
     return timeline
 
 

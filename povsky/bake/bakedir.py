@@ -273,6 +273,42 @@ class Bake:
             )
         return w, res
 
+    def frame_sky_weights(self, suns, b, skies, lamps_gain: float = 1.0, *,
+                          colour: bool = False, check: bool = True
+                          ) -> tuple[np.ndarray, dict]:
+        """Weights (F, K) (or (F, 3, K) with ``colour``) of frames whose sky is each frame's
+        own CIE-form sky (:class:`povsky.sky.anysky.FrameSkies`), and the per-frame fit errors
+        (:func:`povsky.sky.anysky.fit_errors`).  Frames whose sky is the bake's own model keep
+        :meth:`weights` / :meth:`colour_weights` (errors 0); the others are the least-squares
+        fit of :func:`povsky.sky.anysky.frame_sky_weights` on the bake's sky and overcast
+        images.  Coverage of the suns is checked as in :meth:`weights`."""
+        from povsky.sky.anysky import frame_sky_weights
+        from povsky.sky.colourfit import basis_functions
+
+        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+        n = suns.shape[0]
+        b = np.broadcast_to(np.asarray(b, dtype=float), (n,))
+        if colour:
+            w, _ = self.colour_weights(suns, b, lamps_gain, check=check)
+        else:
+            w = self.weights(suns, b, lamps_gain, check=check)
+        w = np.array(w, dtype=float)
+        errs = {k: np.zeros(n) for k in ("illuminance", "window", "luminance", "horizontal")}
+        own = self.spec.sky
+        other = ~skies.is_own(own)
+        if not np.any(other):
+            return w, errs
+        rows = np.nonzero(other)[0]
+        spec = self.spec
+        sub = skies.subset(rows)
+        fw, e = frame_sky_weights(lambda u: basis_functions(spec, u), sub, suns[rows],
+                                  b[rows], spec.turbidity, colour)
+        n_j = fw.shape[-1]
+        w[rows, ..., :n_j] = fw
+        for k in errs:
+            errs[k][rows] = e[k]
+        return w, errs
+
     # -- the escape pass (povsky.bake.escape) ----------------------------------------------
     @property
     def escape(self) -> dict | None:
@@ -353,16 +389,22 @@ class Bake:
             self._sun_basis = rows
         return self._sun_basis
 
-    def beam_colours(self, suns, b, sky_colour: str = "none") -> np.ndarray:
+    def beam_colours(self, suns, b, sky_colour: str = "none", beam=None) -> np.ndarray:
         """Each frame's beam colour ``b E_n / pi`` (F,) (:mod:`povsky.daylight.photometry`);
         with ``sky_colour="preetham"`` per channel (F, 3), times the sun's colour of luminance
-        1 at its zenith angle (:func:`povsky.sky.colour.sun_rgb`, the bake's turbidity)."""
+        1 at its zenith angle (:func:`povsky.sky.colour.sun_rgb`, the bake's turbidity).
+        ``beam`` (F,): each frame's own direct normal illuminance in klux instead of gensky's
+        ``b E_n`` (a weather file's DNI x efficacy, :mod:`povsky.daylight.weathersky`)."""
         from povsky.daylight.frames import math_to_compass
         from povsky.daylight.photometry import beam_colour
 
         _, el = math_to_compass(np.asarray(suns, dtype=float).reshape(-1, 3))
         el = np.atleast_1d(el)
-        colours = beam_colour(el, np.broadcast_to(np.asarray(b, dtype=float), el.shape))
+        if beam is not None:
+            colours = np.broadcast_to(np.asarray(beam, dtype=float), el.shape) / np.pi
+            colours = np.where(el > 0, colours, 0.0)
+        else:
+            colours = beam_colour(el, np.broadcast_to(np.asarray(b, dtype=float), el.shape))
         if sky_colour == "none":
             return colours
         from povsky.sky.colour import check_sky_colour, sun_rgb
@@ -370,15 +412,15 @@ class Bake:
         check_sky_colour(sky_colour)
         return colours[:, None] * sun_rgb(90.0 - el, self.spec.turbidity)
 
-    def sun_weights(self, suns, b, sky_colour: str = "none") -> np.ndarray:
+    def sun_weights(self, suns, b, sky_colour: str = "none", beam=None) -> np.ndarray:
         """Weights (F, 2K) of :meth:`load_sun_basis`: ``C_f w_fj`` on the totals, minus that
         on the bare renders (the interpolated bounced light, scaled by the beam).  ``w``: of
         the key group (:func:`sun_groups`) whose path the sun lies nearest: its sun pilot's
         fitted weights (``pilot.key_weights``, per candidate sun) interpolated along the
         candidates' path when it has them, else linear along its keys.  With
         ``sky_colour="preetham"`` (F, 3, 2K): the beam's colour per channel
-        (:meth:`beam_colours`)."""
-        colours = self.beam_colours(suns, b, sky_colour)
+        (:meth:`beam_colours`; ``beam`` as there)."""
+        colours = self.beam_colours(suns, b, sky_colour, beam)
         keys = self.sun_keys
         if keys.shape[0] == 0:
             return np.zeros((*colours.shape, 0)) if colours.ndim == 2 else np.zeros(
@@ -402,7 +444,7 @@ class Bake:
         cw = colours[:, None] * w
         return np.hstack([cw, -cw])
 
-    def direct_sun_files(self, suns, b) -> list[Path | None]:
+    def direct_sun_files(self, suns, b, beam=None) -> list[Path | None]:
         """Per frame the direct-sun image of its own sun (None: no beam in that frame).
 
         PovskyError, with what to do, when a lit frame has no direct-sun image in this bake
@@ -413,7 +455,7 @@ class Bake:
 
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
         suns = suns / np.linalg.norm(suns, axis=1, keepdims=True)
-        colours = self.beam_colours(suns, b)
+        colours = self.beam_colours(suns, b, beam=beam)
         section = self.sun or {}
         entries = section.get("direct", [])
         found = find_directions([e["direction"] for e in entries], suns)

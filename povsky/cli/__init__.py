@@ -155,6 +155,9 @@ def plan(scene, as_json, **kwargs):
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
 @click.option("--csv", "as_csv", is_flag=True, help="Print CSV.")
 @sky_colour_option()
+@click.option("--sky-model", "sky_model", default=None,
+              help="Each frame's sky: cie:1 .. cie:15 (default: the bake's own model), "
+                   "composed from the same images.")
 @_fail_cleanly
 def weights(bake_dir, as_json, as_csv, **kwargs):
     """Per frame: time, sun azimuth/elevation, b and every basis image's weight.
@@ -190,6 +193,9 @@ def weights(bake_dir, as_json, as_csv, **kwargs):
               help="The PNG in log-scale falsecolour of luminance (cd/m^2) with a legend.")
 @click.option("--falsecolor-range", "falsecolor_range", default=None, metavar="LO,HI",
               help="The legend's luminances in cd/m^2 (default: 3 decades below the top).")
+@click.option("--sky-model", "sky_model", default=None,
+              help="Each frame's sky: cie:1 .. cie:15 (default: the bake's own model), "
+                   "composed from the same images.")
 @_fail_cleanly
 def still(bake_dir, **kwargs):
     """One re-rendered image for a sun position or a date, time and place.

@@ -51,13 +51,14 @@ class SunLayer:
     #: Direct-sun images up to this many bytes in all are read once and kept.
     MEMORY_BUDGET = 512 * 2**20
 
-    def __init__(self, bake: Bake, suns, b, sky_colour: str = "none") -> None:
+    def __init__(self, bake: Bake, suns, b, sky_colour: str = "none", beam=None) -> None:
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
         self.bake = bake
-        #: (F,) beam colours, or (F, 3) per channel for a coloured sun
-        self.colours = bake.beam_colours(suns, b, sky_colour)
-        self.files = bake.direct_sun_files(suns, b)
-        self.weights = bake.sun_weights(suns, b, sky_colour)
+        #: (F,) beam colours, or (F, 3) per channel for a coloured sun (``beam``: each frame's
+        #: direct normal illuminance, klux, e.g. a weather file's; None: gensky's b E_n)
+        self.colours = bake.beam_colours(suns, b, sky_colour, beam)
+        self.files = bake.direct_sun_files(suns, b, beam)
+        self.weights = bake.sun_weights(suns, b, sky_colour, beam)
         self.basis = bake.load_sun_basis()
         frame_bytes = bake.width * bake.height * 3 * 4
         lit = sum(f is not None for f in self.files)
@@ -67,10 +68,11 @@ class SunLayer:
         self._cache: dict[int, np.ndarray] = {}
 
     @classmethod
-    def make(cls, bake: Bake, suns, b, enabled: bool, sky_colour: str = "none"
+    def make(cls, bake: Bake, suns, b, enabled: bool, sky_colour: str = "none", beam=None
              ) -> SunLayer | None:
         """The layer, or None when ``enabled`` is off or the bake has no sun pass."""
-        return cls(bake, suns, b, sky_colour) if enabled and bake.sun is not None else None
+        return cls(bake, suns, b, sky_colour, beam) if enabled and bake.sun is not None \
+            else None
 
     def join(self, basis: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Basis and weights (F, K) or (F, 3, K) with the bounced-light rows and columns
@@ -151,13 +153,18 @@ def _sun_input(sun, b: float | None) -> tuple[np.ndarray, float, dt.datetime | N
     return v / np.linalg.norm(v), 1.0 if b is None else float(b), None
 
 
-def frame_weights(bake: Bake, suns, b, lamps_gain=1.0, sky_colour: str = "none"
-                  ) -> tuple[np.ndarray, np.ndarray | None]:
+def frame_weights(bake: Bake, suns, b, lamps_gain=1.0, sky_colour: str = "none",
+                  skies=None) -> tuple[np.ndarray, np.ndarray | None]:
     """The frames' image weights and, for a coloured sky, each channel's fit residual:
     ``sky_colour="none"``: (F, K) luminance weights (:meth:`Bake.weights`), residual None;
-    ``"preetham"``: (F, 3, K) per channel (:meth:`Bake.colour_weights`) and (F, 3)."""
+    ``"preetham"``: (F, 3, K) per channel (:meth:`Bake.colour_weights`) and (F, 3).
+    ``skies`` (:class:`povsky.sky.anysky.FrameSkies`): each frame's own sky
+    (:meth:`Bake.frame_sky_weights`); the residual is then the fit's errors (a dict)."""
     from povsky.sky.colour import check_sky_colour
 
+    if skies is not None:
+        return bake.frame_sky_weights(suns, b, skies, lamps_gain,
+                                      colour=check_sky_colour(sky_colour) != "none")
     if check_sky_colour(sky_colour) == "none":
         return bake.weights(suns, b, lamps_gain=lamps_gain), None
     suns = np.asarray(suns, dtype=float).reshape(-1, 3)
@@ -189,6 +196,18 @@ def _linear_video(basis, w, H, W, scales, tm: ToneMapper, extras, legend, fdir,
         yield frame, FrameStats(index=i, exposure=float(scales[i]), negative=neg)
 
 
+def _frame_skies(sky_model, n: int):
+    """Each frame's own sky (:func:`povsky.sky.anysky.parse_frame_skies`) or None."""
+    if sky_model is None:
+        return None
+    from povsky.sky.anysky import parse_frame_skies
+
+    try:
+        return parse_frame_skies(sky_model, n)
+    except PovskyError as exc:
+        raise ParameterError("sky_model", str(exc)) from None
+
+
 def _samples(basis: np.ndarray, weights: np.ndarray) -> np.ndarray:
     return channel_samples(basis) if np.ndim(weights) == 3 else luminance_samples(basis)
 
@@ -213,8 +232,14 @@ def still(
     exr_path: str | os.PathLike | None = None,
     falsecolor: bool = False,
     falsecolor_range=None,
+    sky_model=None,
+    beam: float | None = None,
 ) -> dict:
     """Re-render one image for a sun direction (math frame) or a :class:`TimelineFrame`.
+
+    ``sky_model``: the frame's own sky ("cie:N" or a one-frame FrameSkies, e.g. a weather
+    file's Perez sky); ``beam``: the sun's direct normal illuminance in klux (a weather
+    file's; None: gensky's b E_n).
 
     ``with_sun``: add the bake's sun pass; ``exact_sky``: the exact sky where the camera sees
     it (:mod:`povsky.compose.exactsky`), when the bake has an escape pass.  ``sky_colour``:
@@ -252,14 +277,19 @@ def still(
     t = time if time is not None else t
     az, el = math_to_compass(s)
     t0 = _time.perf_counter()
-    w, residual = frame_weights(bake, s[None, :], np.array([bval]), lamps_gain, sky_colour)
-    image_w = w
+    skies = _frame_skies(sky_model, 1)
+    w, residual = frame_weights(bake, s[None, :], np.array([bval]), lamps_gain, sky_colour,
+                                skies)
+    image_w, sky_fit = w, None
+    if skies is not None:
+        sky_fit, residual = residual, None
     basis, w = join_constant(bake, bake.load_basis(), w)
-    layer = SunLayer.make(bake, s[None, :], np.array([bval]), with_sun, sky_colour)
+    beams = None if beam is None else np.array([float(beam)])
+    layer = SunLayer.make(bake, s[None, :], np.array([bval]), with_sun, sky_colour, beams)
     if layer is not None:
         basis, w = layer.join(basis, w)
     sky_layer = ExactSkyLayer.make(bake, s[None, :], np.array([bval]), exact_sky,
-                                   image_w if residual is not None else None)
+                                   image_w if np.ndim(image_w) == 3 else None, skies, image_w)
     extras = _Extras(layer, sky_layer)
     info = {
         "path": str(out), "time": t.isoformat(timespec="seconds") if t else None,
@@ -269,11 +299,15 @@ def still(
         "sun": layer is not None,
         "beam_colour": (np.asarray(layer.colours[0], dtype=float).tolist()
                         if layer is not None else 0.0),
-        "sun_normal_klux": (float(bake.beam_colours(s[None, :], np.array([bval]))[0] * np.pi)
+        "sun_normal_klux": (float(bake.beam_colours(s[None, :], np.array([bval]),
+                                                    beam=beams)[0] * np.pi)
                             if layer is not None else 0.0),
         "exact_sky": sky_layer is not None,
         "exact_sky_pixels": round(sky_layer.share, 4) if sky_layer is not None else 0.0,
     }
+    if sky_fit is not None:
+        info["sky_model"] = skies.sky(0).name if skies.scales is None else "perez"
+        info["sky_fit_error"] = {k: float(v[0]) for k, v in sky_fit.items()}
     if residual is not None:
         info["sky_colour"] = sky_colour
         info["sky_colour_residual"] = [float(v) for v in residual[0]]
@@ -346,6 +380,7 @@ def animate(
     falsecolor: bool = False,
     falsecolor_range=None,
     plot: bool = False,
+    sky_model=None,
 ) -> dict:
     """Render a day video (MP4) from a bake and a :class:`Timeline`, streamed frame by frame.
 
@@ -386,14 +421,20 @@ def animate(
     place = place if place is not None else timeline.place
 
     t_start = _time.perf_counter()
-    w, residual = frame_weights(bake, timeline.suns, timeline.b, lamps_gain, sky_colour)
-    image_w = w
+    skies = _frame_skies(sky_model, len(timeline))
+    if skies is None:  # a weather file's day: its Perez skies (povsky.daylight.weathersky)
+        skies = getattr(timeline, "skies", None)
+    w, residual = frame_weights(bake, timeline.suns, timeline.b, lamps_gain, sky_colour, skies)
+    image_w, sky_fit = w, None
+    if skies is not None:
+        sky_fit, residual = residual, None
     basis, w = join_constant(bake, bake.load_basis(), w)
-    layer = SunLayer.make(bake, timeline.suns, timeline.b, with_sun, sky_colour)
+    layer = SunLayer.make(bake, timeline.suns, timeline.b, with_sun, sky_colour,
+                          getattr(timeline, "beam", None))
     if layer is not None:
         basis, w = layer.join(basis, w)
     sky_layer = ExactSkyLayer.make(bake, timeline.suns, timeline.b, exact_sky,
-                                   image_w if residual is not None else None)
+                                   image_w if np.ndim(image_w) == 3 else None, skies, image_w)
     extras = _Extras(layer, sky_layer)
     H, W = bake.height, bake.width
     auto = isinstance(exposure, str)
@@ -452,12 +493,13 @@ def animate(
     plot_file = None
     if plot:
         from povsky.compose.plot import illuminance_plot, plot_path
-        from povsky.compose.units import frame_illuminances
+        from povsky.compose.units import frame_illuminances, weather_illuminances
 
         plot_file = plot_path(out)
         refuse_own_file(bake.path, plot_file)
-        illuminance_plot(plot_file, timeline.times,
-                         frame_illuminances(bake, timeline.suns, timeline.b),
+        lux = (weather_illuminances(timeline) if getattr(timeline, "weather", None) is not None
+               else frame_illuminances(bake, timeline.suns, timeline.b))
+        illuminance_plot(plot_file, timeline.times, lux,
                          step_minutes=timeline.step_minutes, title=timeline.describe(),
                          multi_day=timeline.multi_day)
     seconds = _time.perf_counter() - t_start
@@ -478,6 +520,8 @@ def animate(
         "sky_colour": sky_colour,
         "sky_colour_residual_max": ([float(v) for v in residual.max(axis=0)]
                                     if residual is not None else None),
+        "sky_fit_error_max": ({k: float(v.max()) for k, v in sky_fit.items()}
+                              if sky_fit is not None else None),
         "notes": [*timeline.notes, *([writer.size_note] if writer.size_note else [])],
         "first": timeline.times[0].isoformat(timespec="minutes"),
         "last": timeline.times[-1].isoformat(timespec="minutes"),

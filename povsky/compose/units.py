@@ -41,6 +41,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["LUMINANCE_SCALE", "LUMA_TEXT", "UNITS", "absolute_metadata", "frame_illuminances",
+           "weather_illuminances",
            "luminance_cd"]
 
 #: cd/m^2 per composite unit (the composite is in kcd/m^2).
@@ -71,6 +72,22 @@ def absolute_metadata(scale: float = 1.0) -> dict:
 #: Below it (frames at night with ``keep_night``; gensky's zenith luminance reaches 0 at about
 #: -14 deg) the quadrature itself is used.
 _ELEVATION_GRID = np.concatenate([np.arange(-1.0, 10.0, 0.25), np.arange(10.0, 90.01, 1.0)])
+
+
+def weather_illuminances(timeline) -> dict[str, np.ndarray]:
+    """:func:`frame_illuminances` of a weather file's day (a
+    :class:`povsky.compose.weathersky.WeatherTimeline`): the file's beam (DNI x the Perez
+    direct efficacy) and each frame's Perez sky (DHI x the diffuse efficacy), in lux."""
+    from povsky.daylight.frames import math_to_compass
+
+    _, el = math_to_compass(np.asarray(timeline.suns, dtype=float).reshape(-1, 3))
+    el = np.atleast_1d(np.asarray(el, dtype=float))
+    normal = np.asarray(timeline.beam, dtype=float).reshape(-1) * 1000.0
+    sky = np.array([f.sky.diffuse_illuminance if f.sky is not None else 0.0
+                    for f in timeline.weather], dtype=float) * 1000.0
+    horizontal = normal * np.maximum(np.sin(np.radians(el)), 0.0)
+    return {"sun_normal": normal, "sun_horizontal": horizontal, "sky_horizontal": sky,
+            "global_horizontal": horizontal + sky, "elevation": el}
 
 
 def frame_illuminances(bake, suns, b) -> dict[str, np.ndarray]:
