@@ -431,8 +431,8 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
         beam = None
         if sun is not None:
             if day.get("weather") is not None:
-                raise ParameterError("sun", "a weather file's sky is for a {time} of its day, "
-                                     "not for a sun position", refs=("time",))
+                raise ParameterError("sun", "a {weather} file's sky is for a {time} of its "
+                                     "day, not for a sun position", refs=("weather", "time"))
             if time is not None:
                 raise ParameterError("sun", "give either {sun} or {time}, not both",
                                      refs=("sun", "time"))
