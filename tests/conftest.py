@@ -31,14 +31,14 @@ import pytest
 from hypothesis import HealthCheck, settings
 
 # Hypothesis without its per-example deadline (200 ms) or its too-slow health check: they
-# measure wall time, and on a loaded machine (a worker per core beside povray processes) a
-# plain numpy example sometimes takes longer -- a failure of the machine, not of the code.
+# measure wall time, and on a loaded machine (workers beside povray processes) a plain numpy
+# example sometimes takes longer -- a failure of the machine, not of the code.
 settings.register_profile("povsky", deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile("povsky")
 
 # One OpenBLAS thread in the tests and the povsky processes they start (set before numpy
-# loads): the suite runs a worker per core beside povray processes, where a second BLAS thread
+# loads): the suite runs two workers per core beside povray processes, where a second BLAS thread
 # only spins -- measured on the 2-core machine: numpy's leggauss(256) (an eigvalsh) took 0.37 s
 # with two threads and 0.03 s with one.  An explicit setting in the environment wins.
 if "numpy" not in sys.modules:
