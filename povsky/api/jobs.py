@@ -267,27 +267,16 @@ def _with_sun_for(bake, suns, b, what: str):
 
 def _add_illuminances(table: dict, bake, timeline) -> None:
     """Each frame's sun (direct normal, klux) and sky (horizontal, klux) illuminance."""
-    from povsky.compose.units import frame_illuminances
+    from povsky.compose.units import frame_illuminances, weather_illuminances
 
     if getattr(timeline, "weather", None) is not None:  # a weather file's day
-        from povsky.daylight.frames import math_to_compass
-
-        _, el = math_to_compass(timeline.suns)
-        beam = np.asarray(timeline.beam, dtype=float)
-        sky = np.array([f.sky.diffuse_illuminance for f in timeline.weather])
-        table["illuminance"] = {"model": "Perez all-weather sky and beam of "
-                                f"{timeline.source} (DHI, DNI x Perez 1990 efficacies)",
-                                "units": "klux"}
-        for frame, e_n, e_s, h in zip(table["frames"], beam, sky, el, strict=True):
-            frame["sun_normal_klux"] = round(float(e_n), 4)
-            frame["sun_horizontal_klux"] = round(float(e_n * max(np.sin(np.radians(h)), 0.0)),
-                                                 4)
-            frame["sky_horizontal_klux"] = round(float(e_s), 4)
-        return
-    # the sky's integral tabulated over elevation (povsky.compose.units): a year in ~1 s
-    lux = frame_illuminances(bake, timeline.suns, timeline.b)
-    table["illuminance"] = {"model": "gensky clear sky (CIE sky, eq. 9; gensky sun)",
-                            "units": "klux"}
+        lux = weather_illuminances(timeline)
+        model = (f"Perez all-weather sky and beam of {timeline.source} (DHI, DNI x Perez 1990 "
+                 "efficacies)")
+    else:  # the sky's integral tabulated over elevation (povsky.compose.units): a year in ~1 s
+        lux = frame_illuminances(bake, timeline.suns, timeline.b)
+        model = "gensky clear sky (CIE sky, eq. 9; gensky sun)"
+    table["illuminance"] = {"model": model, "units": "klux"}
     for i, frame in enumerate(table["frames"]):
         frame["sun_normal_klux"] = round(float(lux["sun_normal"][i]) / 1000.0, 4)
         frame["sun_horizontal_klux"] = round(float(lux["sun_horizontal"][i]) / 1000.0, 4)

@@ -63,7 +63,13 @@ from povsky.bake.context import BakeContext, acquire_lock
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.escape import bake_escape, escape_lights
 from povsky.bake.keyrecord import KEYTIMES_FILE, KeyTimes, read_keytimes
-from povsky.bake.pilot import PILOT_QUALITY, PILOT_SCALE, load_images, pilot_size
+from povsky.bake.pilot import (
+    PILOT_QUALITY,
+    PILOT_SCALE,
+    CountedRenders,
+    load_images,
+    pilot_size,
+)
 from povsky.bake.sunpilot import (
     CANDIDATE_SPACING_DEG,
     DARK_SCALE,
@@ -169,15 +175,11 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     cand, spacing = candidates(suns, max_candidates)
     cs = suns[cand]
     pctx = _pilot_context(ctx, scale)
-    cost = {"renders": 0, "rendered": 0, "render_seconds": 0.0}
+    counted = CountedRenders(runner)
+    cost = counted.cost
 
     def render(lights, what, per):
-        records, timings = ensure_images(pctx, lights, runner, what=what,
-                                         frames_per_process=per)
-        cost["renders"] += len(records)
-        cost["rendered"] += timings["rendered"]
-        cost["render_seconds"] += sum(timings["render_seconds"])
-        return load_images(pctx, records).reshape(len(records), -1)
+        return counted(pctx, lights, what, per)
 
     g = render([_frame_light(pctx.options, s) for s in cs], "key-time pilot: sky and sun",
                RADIOSITY_FRAMES_PER_PROCESS * 2)

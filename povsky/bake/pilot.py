@@ -32,8 +32,8 @@ from povsky.sky.scales import sky_scales
 from povsky.sky.visibility import VISIBILITY_WARN, sky_visibility
 
 __all__ = ["DEFAULT_MAX_ORDER", "FITS", "INVISIBLE", "PILOT_JOBS_FACTOR", "PILOT_QUALITY",
-           "PILOT_SCALE", "PILOT_SUNS", "Pilot", "load_images", "pilot_context", "pilot_size",
-           "probe_visibility"]
+           "PILOT_SCALE", "PILOT_SUNS", "CountedRenders", "Pilot", "load_images",
+           "pilot_context", "pilot_size", "probe_visibility"]
 
 #: The pilot renders at 1/PILOT_SCALE of the bake's size each way ...
 PILOT_SCALE = 8
@@ -88,6 +88,25 @@ def pilot_context(ctx: BakeContext, scale: int) -> BakeContext:
 
 def load_images(ctx: BakeContext, records: Sequence[dict]) -> np.ndarray:
     return np.stack([read_exr(ctx.directory / r["file"]) for r in records]).astype(np.float64)
+
+
+class CountedRenders:
+    """A pilot's renders: :func:`~povsky.bake.baker.ensure_images` of some lights, loaded as
+    flat rows (one a light), with what they cost summed in :attr:`cost` (``renders``,
+    ``rendered``, ``render_seconds``)."""
+
+    def __init__(self, runner: JobRunner | None) -> None:
+        self.runner = runner
+        self.cost: dict = {"renders": 0, "rendered": 0, "render_seconds": 0.0}
+
+    def __call__(self, ctx: BakeContext, lights: Sequence[Light], what: str,
+                 per_process: int = 1) -> np.ndarray:
+        records, timings = ensure_images(ctx, lights, self.runner, what=what,
+                                         frames_per_process=per_process)
+        self.cost["renders"] += len(records)
+        self.cost["rendered"] += timings["rendered"]
+        self.cost["render_seconds"] += sum(timings["render_seconds"])
+        return load_images(ctx, records).reshape(len(records), -1)
 
 
 def probe_visibility(pctx: BakeContext, runner: JobRunner | None) -> dict:

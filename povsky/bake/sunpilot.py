@@ -43,10 +43,14 @@ from dataclasses import replace
 
 import numpy as np
 
-from povsky.bake.baker import ensure_images
 from povsky.bake.context import BakeContext
 from povsky.bake.direct import direct_sky_light
-from povsky.bake.pilot import PILOT_QUALITY, PILOT_SCALE, load_images, pilot_size
+from povsky.bake.pilot import (
+    PILOT_QUALITY,
+    PILOT_SCALE,
+    CountedRenders,
+    pilot_size,
+)
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.photometry import beam_colour
 from povsky.daylight.sunpath import angle_between, interpolation_weights, path_keys
@@ -207,15 +211,8 @@ def run_sun_pilot(ctx: BakeContext, suns: np.ndarray, b: np.ndarray, runner: Job
     start = time.perf_counter()
     suns = np.asarray(suns, dtype=float).reshape(-1, 3)
     b = np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],))
-    cost = {"renders": 0, "rendered": 0, "render_seconds": 0.0}
-
-    def render(c: BakeContext, lights: list[Light], what: str, per_process: int = 1):
-        records, timings = ensure_images(c, lights, runner, what=what,
-                                         frames_per_process=per_process)
-        cost["renders"] += len(records)
-        cost["rendered"] += timings["rendered"]
-        cost["render_seconds"] += sum(timings["render_seconds"])
-        return load_images(c, records).reshape(len(records), -1)
+    render = CountedRenders(runner)
+    cost = render.cost
 
     pctx = _context(ctx, scale, PILOT_QUALITY)
     cand, spacing = _candidates(suns)
