@@ -12,12 +12,38 @@ from pathlib import Path
 
 import numpy as np
 
+from povsky.daylight.frames import math_to_compass
+from povsky.daylight.photometry import beam_colour
 from povsky.errors import PovskyError
+from povsky.sky.colour import check_sky_colour, sun_rgb
+from povsky.sky.scales import DEFAULT_TURBIDITY
 
-__all__ = ["KEYTIMES_FILE", "KeyTimes", "read_keytimes"]
+__all__ = ["KEYTIMES_FILE", "KeyTimes", "beam_colours", "read_keytimes", "times_beam"]
 
 #: The key times' record in the bake directory.
 KEYTIMES_FILE = "keytimes.json"
+
+
+def beam_colours(suns, b=1.0, sky_colour: str = "none") -> np.ndarray:
+    """The beam's colour ``C`` of each sun (F,) grey, or (F, 3) per channel in colour: the
+    gensky beam ``b E_n / pi`` times the sun's own colour of luminance 1 at its zenith angle
+    (:func:`povsky.sky.colour.sun_rgb` at the turbidity of the coloured direct renders,
+    :func:`povsky.bake.direct.direct_sky_light`)."""
+    _, el = math_to_compass(np.asarray(suns, dtype=float).reshape(-1, 3))
+    el = np.atleast_1d(el)
+    c = np.atleast_1d(beam_colour(el, np.broadcast_to(np.asarray(b, dtype=float), el.shape)))
+    if check_sky_colour(sky_colour) == "none":
+        return c
+    return c[:, None] * sun_rgb(90.0 - el, DEFAULT_TURBIDITY)
+
+
+def times_beam(direct: np.ndarray, beams: np.ndarray) -> np.ndarray:
+    """``C D``: direct-sun images (N, P*3) times their beams (N,) grey or (N, 3) per
+    channel."""
+    if beams.ndim == 1:
+        return beams[:, None] * direct
+    n = direct.shape[0]
+    return (direct.reshape(n, -1, 3) * beams[:, None, :]).reshape(n, -1)
 
 
 @dataclass
@@ -27,12 +53,17 @@ class KeyTimes:
     suns: np.ndarray  # (F, 3) the lit frames' suns, path order
     candidate_suns: np.ndarray  # (C, 3)
     key_suns: np.ndarray  # (K, 3) the keys' suns (among the candidates)
-    key_weights: np.ndarray  # (C, K, ny, nx) fitted weights at the candidates, per tile
+    #: fitted weights at the candidates per tile: (C, K, ny, nx) grey, (C, 3, K, ny, nx) per
+    #: channel (R, G, B) for a coloured sky
+    key_weights: np.ndarray
     reach_deg: float
     tolerance: float
     report: dict = field(default_factory=dict)
     #: (F,) bool: frames whose beam lights nothing the camera sees (no direct-sun render)
     dark: np.ndarray | None = None
+    #: the colour model the keys and the pilot were rendered in (``"none"``: grey;
+    #: ``"preetham"``: Preetham's sky and the sun's own colour, :mod:`povsky.sky.colour`)
+    sky_colour: str = "none"
 
     def format(self) -> str:
         """What the key times render and why, the error budget's split, and the fallback."""
@@ -40,9 +71,11 @@ class KeyTimes:
         b = r.get("budget", {})
         n_dark = int(np.count_nonzero(self.dark)) if self.dark is not None else 0
         return (f"key times: {len(self.key_suns)} radiosity renders of the clear sky and the "
-                f"sun (the pilot's {r.get('candidates')} candidate suns, "
+                f"sun{' in colour (Preetham sky, the sun its own colour)' if self.coloured else ''}"
+                f" (the pilot's {r.get('candidates')} candidate suns, "
                 f"{r.get('candidate_spacing_deg')} deg apart, at {r.get('size')} "
-                f"{r.get('quality')}; weights fitted per tile {r.get('tiles')}), "
+                f"{r.get('quality')}; weights fitted per tile {r.get('tiles')}"
+                + (", per channel" if self.coloured else "") + "), "
                 + ("+ the overcast image (frames with b < 1), " if r.get("cloudy_frames")
                    else "no overcast image (every frame clear), ")
                 + f"+ {len(self.suns) - n_dark} direct-sun frames (radiosity off; {n_dark} "
@@ -62,16 +95,21 @@ class KeyTimes:
 
     @property
     def tiles(self) -> tuple[int, int]:
-        return int(self.key_weights.shape[3]), int(self.key_weights.shape[2])
+        return int(self.key_weights.shape[-1]), int(self.key_weights.shape[-2])
+
+    @property
+    def coloured(self) -> bool:
+        """Whether the weights are per channel (a coloured sky)."""
+        return self.key_weights.ndim == 5
 
     def weights(self, suns) -> np.ndarray:
-        """(F, K, ny, nx) each sun's key weights per tile (the candidates' fitted weights
-        interpolated along their path)."""
+        """Each sun's key weights per tile, (F, K, ny, nx) grey or (F, 3, K, ny, nx) per
+        channel (the candidates' fitted weights interpolated along their path)."""
         from povsky.daylight.sunpath import interpolation_weights
 
         along, _ = interpolation_weights(self.candidate_suns,
                                          np.asarray(suns, dtype=float).reshape(-1, 3))
-        return np.einsum("fc,ckyx->fkyx", along, self.key_weights)
+        return np.einsum("fc,c...->f...", along, self.key_weights)
 
 
 def read_keytimes(directory: str | Path) -> tuple[dict, KeyTimes]:
@@ -80,15 +118,18 @@ def read_keytimes(directory: str | Path) -> tuple[dict, KeyTimes]:
     path = Path(directory) / KEYTIMES_FILE
     try:
         data = json.loads(path.read_text())
+        colour = str(data.get("sky_colour", "none"))
+        channels = (3,) if colour != "none" else ()
         kt = KeyTimes(np.asarray([e["direction"] for e in data["direct"]]
                                  + list(data.get("dark", [])), dtype=float).reshape(-1, 3),
                       np.asarray(data["candidate_suns"], dtype=float),
                       np.asarray([k["direction"] for k in data["keys"]],
                                  dtype=float).reshape(-1, 3),
                       np.asarray(data["key_weights"], dtype=float).reshape(
-                          len(data["candidate_suns"]), len(data["keys"]),
+                          len(data["candidate_suns"]), *channels, len(data["keys"]),
                           int(data["tiles"][1]), int(data["tiles"][0])),
-                      float(data["reach_deg"]), float(data["tolerance"]), data.get("pilot", {}))
+                      float(data["reach_deg"]), float(data["tolerance"]), data.get("pilot", {}),
+                      sky_colour=colour)
     except FileNotFoundError:
         raise PovskyError(f"{path}: no key times in this bake directory; bake them first "
                           "(bake_keytimes), or compose with the steerable sky") from None

@@ -62,7 +62,13 @@ from povsky.bake.baker import RADIOSITY_FRAMES_PER_PROCESS, add_timings, ensure_
 from povsky.bake.context import BakeContext, acquire_lock
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.escape import bake_escape, escape_lights
-from povsky.bake.keyrecord import KEYTIMES_FILE, KeyTimes, read_keytimes
+from povsky.bake.keyrecord import (
+    KEYTIMES_FILE,
+    KeyTimes,
+    beam_colours,
+    read_keytimes,
+    times_beam,
+)
 from povsky.bake.pilot import (
     PILOT_QUALITY,
     PILOT_SCALE,
@@ -79,13 +85,14 @@ from povsky.bake.sunpilot import (
 )
 from povsky.bake.tileweights import greedy_tiles
 from povsky.daylight.frames import math_to_compass
-from povsky.daylight.photometry import beam_colour
 from povsky.daylight.sunpath import angle_between, path_keys
 from povsky.errors import ParameterError, PovskyError
 from povsky.images import read_exr
 from povsky.pov.lights import Light, lamps_light, overcast_light, sun_light
 from povsky.pov.quality import Quality, get_quality
 from povsky.pov.runner import JobRunner
+from povsky.sky.colour import check_sky_colour
+from povsky.sky.scales import DEFAULT_TURBIDITY
 
 __all__ = ["DEFAULT_KEY_TOLERANCE", "KEYTIMES_FILE", "KeyTimes", "bake_keytimes",
            "key_quality", "plan_keytimes", "read_keytimes"]
@@ -127,15 +134,16 @@ def candidates(suns: np.ndarray, max_candidates: int = MAX_CANDIDATES
     return path_keys(suns, spacing), spacing
 
 
-def _frame_light(options, sun) -> Light:
-    """``G``: the clear sky (exact CIE) and the sun at b = 1, radiosity on."""
+def _frame_light(options, sun, sky_colour: str = "none") -> Light:
+    """``G``: the clear sky (exact CIE) and the sun at b = 1, radiosity on; in colour
+    (``sky_colour="preetham"``) exactly the direct render of that frame in colour."""
     az, el = (float(v) for v in math_to_compass(np.asarray(sun, dtype=float)))
-    return direct_sky_light(options, "clear", (az, el), 1.0, with_sun=True)
+    return direct_sky_light(options, "clear", (az, el), 1.0, with_sun=True,
+                            sky_colour=sky_colour)
 
 
-def _beams(suns: np.ndarray) -> np.ndarray:
-    _, el = math_to_compass(np.asarray(suns, dtype=float).reshape(-1, 3))
-    return np.atleast_1d(beam_colour(el, 1.0))
+def _beams(suns: np.ndarray, sky_colour: str = "none") -> np.ndarray:
+    return beam_colours(suns, 1.0, sky_colour)
 
 
 def _pilot_context(ctx: BakeContext, scale: int) -> BakeContext:
@@ -157,10 +165,17 @@ def _surface_mask(pctx: BakeContext, runner: JobRunner | None) -> np.ndarray:
 def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
                   tolerance: float = DEFAULT_KEY_TOLERANCE, scale: int = PILOT_SCALE,
                   tiles: tuple[int, int] = DEFAULT_TILES,
-                  max_candidates: int = MAX_CANDIDATES, b=1.0) -> KeyTimes:
+                  max_candidates: int = MAX_CANDIDATES, b=1.0,
+                  sky_colour: str = "none") -> KeyTimes:
     """The pilot: candidate suns along the lit frames ``suns`` (F, 3, path order), their
     ``G_c`` and ``D_c`` rendered small, keys added greedily (ends first, then the worst
-    candidate) until every candidate's interpolation error is within ``tolerance``."""
+    candidate) until every candidate's interpolation error is within ``tolerance``.
+
+    ``sky_colour="preetham"``: the candidates (and later the keys) are rendered in the
+    frames' colours (Preetham's sky, the sun in its own colour, b = 1), ``R = G - C D`` with
+    the beam's colour ``C`` per channel, and the tiles' weights fitted per channel (R, G, B
+    apart, the same keys); ``"none"``: grey, as before."""
+    colour = check_sky_colour(sky_colour)
     if not (np.isfinite(tolerance) and 0 < tolerance < 1):
         raise ParameterError("key_tolerance", f"expected a relative RMS error in (0, 1), e.g. "
                              f"0.01, got {tolerance}")
@@ -181,7 +196,8 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     def render(lights, what, per):
         return counted(pctx, lights, what, per)
 
-    g = render([_frame_light(pctx.options, s) for s in cs], "key-time pilot: sky and sun",
+    g = render([_frame_light(pctx.options, s, colour) for s in cs],
+               "key-time pilot: sky and sun",
                RADIOSITY_FRAMES_PER_PROCESS * 2)
     d = render([sun_light(s, kind="sun") for s in cs], "key-time pilot: direct sun",
                DIRECT_FRAMES_PER_PROCESS)
@@ -195,12 +211,14 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     cost["renders"] += len(seen)
     dark = frames_between_dark(cand, dark_frames(load_images(dctx, seen).reshape(len(seen), -1)),
                                suns.shape[0])
-    r = (g - _beams(cs)[:, None] * d) * mask[None, :]
+    r = (g - times_beam(d, _beams(cs, colour))) * mask[None, :]
     scale_c = 1.0 / np.maximum(np.linalg.norm(g, axis=1), 1e-30)
     pw, ph = pctx.options.size
-    keys, err, w = greedy_tiles(r, scale_c, tolerance, pw, ph, tiles)
+    keys, err, w = greedy_tiles(r, scale_c, tolerance, pw, ph, tiles,
+                                per_channel=colour != "none")
     report = {
-        "tolerance": tolerance, "size": [pw, ph], "quality": pctx.options.quality.name,
+        "tolerance": tolerance, "sky_colour": colour, "size": [pw, ph],
+        "quality": pctx.options.quality.name,
         "tiles": list(tiles), "candidates": int(cs.shape[0]),
         "cloudy_frames": int(np.count_nonzero(
             np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],)) < 1.0)),
@@ -221,7 +239,7 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
                            "the key times' interpolation what the pilot measured, the rest "
                            "what the small draft pilot cannot see"}}
     return KeyTimes(suns, cs, cs[list(keys)], np.asarray(w, dtype=float), float(spacing),
-                    float(tolerance), report, dark=dark)
+                    float(tolerance), report, dark=dark, sky_colour=colour)
 
 
 def _entry(record: dict) -> dict:
@@ -229,12 +247,20 @@ def _entry(record: dict) -> dict:
 
 
 def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = None, *,
-                  overcast: bool | None = None, key_radiosity: str | None = None) -> dict:
+                  overcast: bool | None = None, key_radiosity: str | None = None,
+                  sky_colour: str | None = None) -> dict:
     """Render the key times ``kt`` at full size into ``ctx``'s bake directory: each key's
-    ``G_j`` (radiosity, at ``key_radiosity``-coarsened settings if given), every lit frame's
-    direct sun ``D_f``, the overcast image (``overcast``; None: when a frame of the request
-    has b < 1, else it is left out), the lamps image (a scene with lights), the escape pass;
-    write ``keytimes.json``.  Returns timings."""
+    ``G_j`` (radiosity, at ``key_radiosity``-coarsened settings if given; in the plan's
+    colour), every lit frame's direct sun ``D_f`` (white: its colour is the frame's beam's,
+    applied when composing), the overcast image (``overcast``; None: when a frame of the
+    request has b < 1, else it is left out; grey), the lamps image (a scene with lights),
+    the escape pass; write ``keytimes.json``.  ``sky_colour``: None for the plan's (a
+    different one is refused: the weights were fitted in the plan's).  Returns timings."""
+    colour = kt.sky_colour if sky_colour is None else check_sky_colour(sky_colour)
+    if colour != kt.sky_colour:
+        raise ParameterError("sky_colour", f"the key times were planned with sky colour "
+                             f"{kt.sky_colour!r}, not {colour!r}: plan them again with "
+                             f"sky_colour={colour!r}")
     if overcast is None:
         overcast = bool(kt.report.get("cloudy_frames", 1))
     kctx = replace(ctx, options=replace(ctx.options,
@@ -251,7 +277,8 @@ def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = Non
         d_rec, d_t = ensure_images(ctx, [sun_light(s, kind="sun") for s in kt.suns[lit]], runner,
                                    what="direct sun frames",
                                    frames_per_process=DIRECT_FRAMES_PER_PROCESS)
-        g_rec, g_t = ensure_images(kctx, [_frame_light(kctx.options, s) for s in kt.key_suns],
+        g_rec, g_t = ensure_images(kctx, [_frame_light(kctx.options, s, colour)
+                                          for s in kt.key_suns],
                                    runner, what="key times (sky and sun)",
                                    frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
         others = ([overcast_light()] if overcast else []) + (
@@ -263,13 +290,17 @@ def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = Non
         keys = []
         for s, g in zip(kt.key_suns, g_rec, strict=True):
             j = keyed[tuple(np.round(s, 12))]
-            keys.append({"direction": [float(v) for v in s], "beam": float(_beams(s)[0]),
+            beam = _beams(s, colour)[0]
+            keys.append({"direction": [float(v) for v in s],
+                         "beam": beam.tolist() if beam.ndim else float(beam),
                          "total": _entry(g), "direct": _entry(d_rec[j])})
         data = {
             "version": 1, "size": list(ctx.options.size),
             "quality": ctx.options.quality.as_dict(),
             "key_quality": kctx.options.quality.as_dict(),
             "sky": ctx.options.sky,
+            **({"sky_colour": colour, "turbidity": DEFAULT_TURBIDITY} if colour != "none"
+               else {}),
             "tolerance": kt.tolerance, "reach_deg": kt.reach_deg,
             "candidate_suns": [[float(v) for v in c] for c in kt.candidate_suns],
             "tiles": list(kt.tiles),

@@ -19,7 +19,8 @@ import numpy as np
 #: Ridge weight pulling a tile's mix towards the whole image's (see :func:`fit_tiles`).
 DEFAULT_SHRINK = 0.3
 
-__all__ = ["composite", "fit_tiles", "greedy_tiles", "tile_axes", "weight_maps"]
+__all__ = ["composite", "composite_rgb", "fit_tiles", "fit_tiles_rgb", "greedy_tiles",
+           "tile_axes", "weight_maps"]
 
 
 def _axis(n_pix: int, n_tiles: int) -> np.ndarray:
@@ -81,6 +82,34 @@ def composite(images: np.ndarray, maps: np.ndarray) -> np.ndarray:
     return out.reshape(-1)
 
 
+def composite_rgb(planes: np.ndarray, maps: np.ndarray) -> np.ndarray:
+    """Per channel: ``sum_k maps[c, k, p] planes[c, k, p]`` with ``planes`` (3, K, H*W) (the
+    images' channels apart, contiguous) and ``maps`` (3, K, H*W) -> (H*W*3,) interleaved."""
+    out = np.empty((planes.shape[2], 3), dtype=np.result_type(planes, maps))
+    for c in range(3):
+        acc = out[:, c]
+        acc[:] = 0
+        for j in range(planes.shape[1]):
+            acc += maps[c, j] * planes[c, j]
+    return out.reshape(-1)
+
+
+def channel_planes(images: np.ndarray) -> np.ndarray:
+    """(3, N, H*W): the images (N, H*W*3) split into contiguous channel planes."""
+    n = images.shape[0]
+    return np.ascontiguousarray(np.moveaxis(images.reshape(n, -1, 3), 2, 0))
+
+
+def fit_tiles_rgb(images: np.ndarray, keys: list[int], width: int, height: int,
+                  tiles: tuple[int, int], shrink: float = DEFAULT_SHRINK) -> np.ndarray:
+    """(C, 3, K, ny, nx): :func:`fit_tiles` per channel (R, G, B apart, the same keys, the
+    same pull): a coloured sky's red and blue light bounce differently, so each channel gets
+    its own mix."""
+    planes = channel_planes(images)
+    return np.stack([fit_tiles(planes[c], keys, width, height, tiles, shrink)
+                     for c in range(3)], axis=1)
+
+
 def fit_tiles(images: np.ndarray, keys: list[int], width: int, height: int,
               tiles: tuple[int, int], shrink: float = DEFAULT_SHRINK) -> np.ndarray:
     """(C, K, ny, nx): each candidate's non-negative mix of the keys' images per tile
@@ -118,20 +147,28 @@ def fit_tiles(images: np.ndarray, keys: list[int], width: int, height: int,
 
 
 def greedy_tiles(images: np.ndarray, scale: np.ndarray, tolerance: float, width: int,
-                 height: int, tiles: tuple[int, int], shrink: float = DEFAULT_SHRINK
-                 ) -> tuple[list[int], np.ndarray, np.ndarray]:
+                 height: int, tiles: tuple[int, int], shrink: float = DEFAULT_SHRINK,
+                 per_channel: bool = False) -> tuple[list[int], np.ndarray, np.ndarray]:
     """Keys added greedily (first and last candidate, then the worst) until every
     candidate's error ``||composite - image_c|| * scale_c`` (the smooth per-pixel weights of
-    :func:`weight_maps`) is within ``tolerance``.  Returns keys, errors (C,), weights
-    (C, K, ny, nx)."""
+    :func:`weight_maps`; over all three channels) is within ``tolerance``.  Returns keys,
+    errors (C,), weights (C, K, ny, nx), or (C, 3, K, ny, nx) with ``per_channel`` (one
+    mix per channel, :func:`fit_tiles_rgb`; the keys shared)."""
     n = images.shape[0]
     axes = tile_axes(width, height, tiles)
     keys = sorted({0, n - 1})
+    planes = channel_planes(images) if per_channel else None
     while True:
-        w = fit_tiles(images, keys, width, height, tiles, shrink)
-        maps = weight_maps(w, axes)  # (C, K, P)
-        err = np.array([np.linalg.norm(composite(images[keys], maps[c]) - images[c])
-                        for c in range(n)]) * scale
+        if per_channel:
+            w = fit_tiles_rgb(images, keys, width, height, tiles, shrink)
+            maps = weight_maps(w, axes)  # (C, 3, K, P)
+            err = np.array([np.linalg.norm(composite_rgb(planes[:, keys], maps[c])
+                                           - images[c]) for c in range(n)]) * scale
+        else:
+            w = fit_tiles(images, keys, width, height, tiles, shrink)
+            maps = weight_maps(w, axes)  # (C, K, P)
+            err = np.array([np.linalg.norm(composite(images[keys], maps[c]) - images[c])
+                            for c in range(n)]) * scale
         worst = int(np.argmax(err))
         if err[worst] <= tolerance or worst in keys:
             return keys, err, w

@@ -25,7 +25,7 @@ from povsky.sky.colourfit import basis_functions
 from povsky.sky.models import gradation, indicatrix
 from povsky.sky.scales import sky_scales
 
-__all__ = ["MIN_THROUGHPUT", "ExactSkyLayer", "decode_escape"]
+__all__ = ["MIN_THROUGHPUT", "ExactSkyLayer", "clear_sky_seen", "decode_escape"]
 
 #: Pixels whose escaping throughput is below this in any channel are left to the polynomial
 #: (a direction cannot be decoded from a channel that carries no light).
@@ -49,6 +49,19 @@ def decode_escape(direction: np.ndarray, throughput: np.ndarray, mid: float = 0.
     ok = norm > 1e-6
     index, d, t = index[ok], d[ok] / norm[ok, None], t[ok]
     return index, d, t
+
+
+def clear_sky_seen(sky, d: np.ndarray, l2: np.ndarray, sun, clear: float,
+                   turbidity: float | None = None) -> np.ndarray:
+    """The exact clear sky seen in the escape directions ``d`` (M, 3) for ``sun`` (3,):
+    ``clear L2(d) L3(d . s)`` (M,) grey, or per channel (M, 3) times Preetham's colour factor
+    (:func:`povsky.sky.colour.sky_rgb`) at ``turbidity`` (eq. 9; ``l2`` is
+    ``gradation(sky, d_z)``, passed in because it does not change with the sun)."""
+    s = np.asarray(sun, dtype=float)
+    grey = clear * l2 * indicatrix(sky, np.clip(d @ s, -1.0, 1.0))
+    if turbidity is None:
+        return grey
+    return grey[:, None] * sky_rgb(d, s[None, :], turbidity)
 
 
 class ExactSkyLayer:
@@ -130,10 +143,8 @@ class ExactSkyLayer:
         c = float(self.clear[i])
         if c == 0.0 and (self.spec.overcast_image or float(self.overcast[i]) == 0.0):
             return None  # overcast (neutral) and exact in its own image, or no sky at all
-        s = self.suns[i]
-        cosine = np.clip(self.d @ s, -1.0, 1.0)
-        exact = (c * self.l2 * indicatrix(self.sky, cosine))[:, None] * sky_rgb(
-            self.d, s[None, :], self.spec.turbidity) + (
+        exact = clear_sky_seen(self.sky, self.d, self.l2, self.suns[i], c,
+                               self.spec.turbidity) + (
             float(self.overcast[i]) * self.overcast_at)[:, None]
         n_j = self.basis_at.shape[1]
         fitted = self.basis_at @ self.colour_weights[i, :, :n_j].T  # (M, 3)

@@ -10,6 +10,16 @@ the last line at the pixels that see the sky (the escape pass, :mod:`povsky.comp
 each key's own seen sky (the exact CIE sky of its time, b = 1) replaced by the frame's.  The
 sun's disc of a key cancels in ``G_j - C_j D_j``; the frame's own is in ``D_f``.  Grey (the
 ``--sky-colour none`` model): the key images are rendered with the white sky and sun.
+
+In colour (``sky_colour="preetham"``, the plan's choice, read from ``keytimes.json``) the
+keys are the coloured direct renders (Preetham's sky, the sun in its own colour), every
+product above is per channel: ``w_fjc`` fitted per channel, ``C_j`` and ``C_f`` the beam's
+RGB (:func:`povsky.bake.keytimes.beam_colours`), the seen skies ``clear L2 L3 g_c`` in
+Preetham's colour of each one's own sun (:func:`povsky.compose.exactsky.clear_sky_seen`, the
+colour compose's formula); the overcast image stays neutral (grey).
+
+Streaming: the keys' images are read once (:class:`KeyTimeComposer`); :meth:`frames` on any
+chunk of suns reads only those frames' direct-sun images.
 """
 
 from __future__ import annotations
@@ -18,39 +28,57 @@ from pathlib import Path
 
 import numpy as np
 
-from povsky.bake.keyrecord import read_keytimes
-from povsky.bake.tileweights import composite, tile_axes, weight_maps
-from povsky.compose.exactsky import decode_escape
+from povsky.bake.keyrecord import beam_colours, read_keytimes, times_beam
+from povsky.bake.tileweights import (
+    channel_planes,
+    composite,
+    composite_rgb,
+    tile_axes,
+    weight_maps,
+)
+from povsky.compose.exactsky import clear_sky_seen, decode_escape
 from povsky.daylight.frames import math_to_compass
-from povsky.daylight.photometry import beam_colour
 from povsky.daylight.sunpath import find_directions
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError, PovskyError
 from povsky.images import read_exr
+from povsky.sky.colour import check_sky_colour
 from povsky.sky.models import gradation, indicatrix, parse_sky_model
-from povsky.sky.scales import sky_scales
+from povsky.sky.scales import DEFAULT_TURBIDITY, sky_scales
 
 __all__ = ["KeyTimeComposer"]
 
 
 class KeyTimeComposer:
-    """A bake directory's key times, ready to compose frames."""
+    """A bake directory's key times, ready to compose frames (grey or in the colour they
+    were planned in)."""
 
     def __init__(self, directory: str | Path) -> None:
         self.directory = Path(directory)
         self.data, self.kt = read_keytimes(self.directory)
         self.sky = parse_sky_model(str(self.data["sky"]))
+        self.sky_colour = self.kt.sky_colour
+        self.coloured = self.sky_colour != "none"
+        self.turbidity = (float(self.data.get("turbidity", DEFAULT_TURBIDITY))
+                          if self.coloured else None)
         keys = self.data["keys"]
-        self.key_beams = np.array([k["beam"] for k in keys], dtype=float)
+        self.key_beams = np.array([k["beam"] for k in keys], dtype=float)  # (K,) or (K, 3)
         self.key_suns = self.kt.key_suns
         # R_j = G_j - C_j D_j, (K, P*3)
-        self.bounced = np.stack([self._read(k["total"]) - b * self._read(k["direct"])
-                                 for k, b in zip(keys, self.key_beams, strict=True)]
-                                ).astype(np.float32)
-        self.n_values = self.bounced.shape[1]
+        total = np.stack([self._read(k["total"]) for k in keys])
+        direct = np.stack([self._read(k["direct"]) for k in keys])
+        bounced = (total - times_beam(direct, self.key_beams)).astype(np.float32)
+        self.n_values = bounced.shape[1]
+        # grey: (K, P*3); colour: contiguous channel planes (3, K, P)
+        self.bounced = channel_planes(bounced) if self.coloured else bounced
         self.overcast = (self._read(self.data["overcast"], np.float32)
                          if self.data.get("overcast") else None)
         self.lamps = self._read(self.data["lamps"], np.float32) if self.data.get("lamps") else None
         self._direct = self.data["direct"]
+        self._direct_suns = np.asarray([e["direction"] for e in self._direct],
+                                       dtype=float).reshape(-1, 3)
+        self._dark_suns = np.asarray(self.data.get("dark") or [], dtype=float).reshape(-1, 3)
+        width, height = (int(v) for v in self.data["size"])
+        self.axes = tile_axes(width, height, self.kt.tiles)
         esc = self.data.get("escape") or {}
         self.index = np.zeros(0, dtype=int)
         if esc.get("sees_sky"):
@@ -59,9 +87,15 @@ class KeyTimeComposer:
             self.index, self.d, self.t = decode_escape(direction, throughput)
             self.l2 = gradation(self.sky, self.d[:, 2])
             key_clear, _ = sky_scales(self.sky, self.key_suns, 1.0)
-            # (M, K): each key's own seen sky at the sky pixels, per unit throughput
-            self.key_seen = (self.l2[:, None] * key_clear[None, :]
-                             * indicatrix(self.sky, np.clip(self.d @ self.key_suns.T, -1, 1)))
+            # each key's own seen sky at the sky pixels, per unit throughput: (M, K) grey,
+            # (M, K, 3) in its own Preetham colour
+            if self.coloured:
+                self.key_seen = np.stack(
+                    [clear_sky_seen(self.sky, self.d, self.l2, s, float(c), self.turbidity)
+                     for s, c in zip(self.key_suns, key_clear, strict=True)], axis=1)
+            else:
+                self.key_seen = (self.l2[:, None] * key_clear[None, :] * indicatrix(
+                    self.sky, np.clip(self.d @ self.key_suns.T, -1, 1)))
 
     def _read(self, entry: dict, dtype=np.float64) -> np.ndarray:
         path = self.directory / entry["file"]
@@ -75,12 +109,11 @@ class KeyTimeComposer:
         return self.kt.covers(suns)
 
     def direct(self, sun) -> np.ndarray | None:
-        """The frame's radiosity-off direct-sun image (unit beam); None for a dark frame
-        (its beam lights nothing the camera sees)."""
-        known = [e["direction"] for e in self._direct]
+        """The frame's radiosity-off direct-sun image (unit white beam); None for a dark
+        frame (its beam lights nothing the camera sees)."""
         s = np.asarray(sun, dtype=float).reshape(1, 3)
-        j = int(find_directions(known, s)[0])
-        if j < 0 and self.data.get("dark") and find_directions(self.data["dark"], s)[0] >= 0:
+        j = int(find_directions(self._direct_suns, s)[0])
+        if j < 0 and self._dark_suns.size and find_directions(self._dark_suns, s)[0] >= 0:
             return None
         if j < 0:
             raise PovskyError("this sun has no direct-sun render in the key-time bake: bake "
@@ -88,26 +121,34 @@ class KeyTimeComposer:
         return self._read(self._direct[j], np.float32)
 
     def frames(self, suns, b=1.0, lamps_gain: float = 1.0, exact_sky: bool = True,
-               check: bool = True):
-        """Yield each frame (P*3,) float32 for ``suns`` (F, 3) and cloudiness ``b``."""
+               sky_colour: str | None = None, check: bool = True):
+        """Yield each frame (P*3,) float32, linear RGB, for ``suns`` (F, 3) and cloudiness
+        ``b`` (a number or (F,)); any chunk of a day's suns, in any order.
+
+        ``sky_colour``: None for the bake's (``keytimes.json``); another is refused (the
+        keys and weights are the plan's colour)."""
+        if sky_colour is not None and check_sky_colour(sky_colour) != self.sky_colour:
+            raise ParameterError("sky_colour", f"these key times were baked with sky colour "
+                                 f"{self.sky_colour!r}, not {sky_colour!r}: plan and bake them "
+                                 f"with sky_colour={sky_colour!r}")
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
         bb = np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],))
-        if check and not np.all(self.covers(suns)):
-            bad = int(np.nonzero(~self.covers(suns))[0][0])
+        if check and not np.all(covered := self.covers(suns)):
+            bad = int(np.nonzero(~covered)[0][0])
             az, el = math_to_compass(suns[bad])
             raise PovskyError(
                 f"frame {bad + 1} (sun az {float(az):.1f}, el {float(el):.1f}) lies off the key "
                 "times' path: plan it with the steerable sky and sun keys (povsky plan / "
                 "still without key times), which cover any sun")
-        w = self.kt.weights(suns)  # (F, K, ny, nx)
-        width, height = (int(v) for v in self.data["size"])
-        axes = tile_axes(width, height, self.kt.tiles)
+        w = self.kt.weights(suns)  # (F, K, ny, nx) or (F, 3, K, ny, nx)
         clear, over = sky_scales(self.sky, suns, bb)
-        _, el = math_to_compass(suns)
-        beams = np.atleast_1d(beam_colour(el, bb))
+        beams = beam_colours(suns, bb, self.sky_colour)  # (F,) or (F, 3)
         for i in range(suns.shape[0]):
-            maps = weight_maps(w[i], axes).astype(np.float32)  # (K, H*W)
-            out = composite(self.bounced, maps)
+            maps = weight_maps(w[i], self.axes).astype(np.float32)  # ([3,] K, H*W)
+            if self.coloured:
+                out = composite_rgb(self.bounced, maps)
+            else:
+                out = composite(self.bounced, maps)
             out *= np.float32(bb[i])
             if self.overcast is not None:
                 out += np.float32(over[i]) * self.overcast
@@ -118,12 +159,20 @@ class KeyTimeComposer:
                     "overcast image (bake_keytimes(..., overcast=True)) or compose at b = 1")
             if self.lamps is not None and lamps_gain:
                 out += np.float32(lamps_gain) * self.lamps
-            if beams[i] > 0 and (d := self.direct(suns[i])) is not None:
-                out += np.float32(beams[i]) * d
+            if np.any(beams[i] > 0) and (d := self.direct(suns[i])) is not None:
+                if self.coloured:
+                    out.reshape(-1, 3)[:] += beams[i].astype(np.float32) * d.reshape(-1, 3)
+                else:
+                    out += np.float32(beams[i]) * d
             if exact_sky and self.index.size:
-                cos = np.clip(self.d @ suns[i], -1.0, 1.0)
-                want = clear[i] * self.l2 * indicatrix(self.sky, cos)
-                have = bb[i] * np.einsum("mk,km->m", self.key_seen, maps[:, self.index])
+                want = clear_sky_seen(self.sky, self.d, self.l2, suns[i], clear[i],
+                                      self.turbidity)
                 img = out.reshape(-1, 3)
-                img[self.index] += self.t * (want - have)[:, None]
+                if self.coloured:
+                    have = bb[i] * np.einsum("mkc,ckm->mc", self.key_seen,
+                                             maps[:, :, self.index])
+                    img[self.index] += self.t * (want - have)
+                else:
+                    have = bb[i] * np.einsum("mk,km->m", self.key_seen, maps[:, self.index])
+                    img[self.index] += self.t * (want - have)[:, None]
             yield out
