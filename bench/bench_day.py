@@ -80,10 +80,12 @@ def _rel(a, b) -> float:
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
 
-def direct_renders(ctx, suns, cpus: int):
-    """Direct renders of ``suns`` (exact sky + sun, b = 1): images, wall seconds."""
+def direct_renders(ctx, suns, cpus: int, sky_colour: str = "preetham"):
+    """Direct renders of ``suns`` (exact sky + sun, b = 1, in ``sky_colour``): images, wall
+    seconds."""
     lights = [direct_sky_light(ctx.options, "clear",
-                               tuple(float(v) for v in math_to_compass(s)), 1.0, with_sun=True)
+                               tuple(float(v) for v in math_to_compass(s)), 1.0, with_sun=True,
+                               sky_colour=sky_colour)
               for s in suns]
     t0 = time.perf_counter()
     records, _ = ensure_images(ctx, lights, None, what="direct renders",
@@ -103,12 +105,15 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
     ctx = prepare(scene, options("keytimes"))
     c0 = _cpu()
     t0 = time.perf_counter()
-    kt = plan_keytimes(ctx, suns, tolerance=args.tolerance)
+    kt = plan_keytimes(ctx, suns, tolerance=args.tolerance, sky_colour=args.sky_colour)
     t_pilot = time.perf_counter() - t0
+    cpu_pilot = _cpu() - c0
     timings = bake_keytimes(ctx, kt, key_radiosity=args.key_radiosity or None)
     t_bake = time.perf_counter() - t0 - t_pilot
+    cpu_bake = _cpu() - c0 - cpu_pilot
     t1 = time.perf_counter()
     comp = KeyTimeComposer(ctx.directory)
+    t_load = time.perf_counter() - t1
     frames = list(comp.frames(suns))
     t_compose = time.perf_counter() - t1
     total = time.perf_counter() - t0
@@ -116,7 +121,7 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
     picks = np.unique(np.linspace(0, len(suns) - 1, args.check).round().astype(int))
     gctx = prepare(scene, options("direct"))
     c1 = _cpu()
-    truth, direct_wall = direct_renders(gctx, suns[picks], cpus)
+    truth, direct_wall = direct_renders(gctx, suns[picks], cpus, args.sky_colour)
     per_direct_cpu = (_cpu() - c1) / len(picks)
     per_direct = direct_wall / len(picks)
     rows = []
@@ -129,12 +134,19 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
     extra = (timings["direct_wall_seconds"] + t_compose) / len(suns)
     baseline = per_direct * len(suns)
     return {"scene": scene.stem, "day": day, "frames": int(len(suns)),
+            "sky_colour": args.sky_colour,
             "plan": kt.format(), "keys": int(len(kt.key_suns)),
             "candidates": int(len(kt.candidate_suns)),
             "pilot_error_max": round(kt.report["error_max"], 5),
             "radiosity_renders": int(len(kt.key_suns)) + int(comp.overcast is not None),
             "pilot_radiosity_renders": int(len(kt.candidate_suns)),
             "pilot_seconds": round(t_pilot, 1), "bake_seconds": round(t_bake, 1),
+            "pilot_cpu_seconds": round(cpu_pilot, 1), "bake_cpu_seconds": round(cpu_bake, 1),
+            "key_seconds_wall": round(timings["wall_seconds"] - timings["direct_wall_seconds"],
+                                      1),
+            "direct_sun_seconds_wall": round(timings["direct_wall_seconds"], 1),
+            "direct_sun_cpu_seconds": round(timings["direct_seconds"], 1),
+            "compose_load_seconds": round(t_load, 2),
             "compose_seconds": round(t_compose, 2), "total_seconds": round(total, 1),
             "direct_seconds_per_frame": round(per_direct, 2),
             "direct_seconds_day": round(baseline, 1),
@@ -159,6 +171,9 @@ def main() -> None:
     ap.add_argument("--tolerance", type=float, default=DEFAULT_KEY_TOLERANCE)
     ap.add_argument("--key-radiosity", default="",
                     help="coarser radiosity for the keys, e.g. count=60,error_bound=1.2")
+    ap.add_argument("--sky-colour", default="preetham", choices=("preetham", "none"),
+                    help="the colour model of the keys, the composites and the direct renders "
+                         "(default preetham, the product's; none: grey)")
     ap.add_argument("--json", default=None, help="also write the JSON here")
     args = quick.parse_args(ap, QUICK)
     cpus = os.cpu_count() or 1
@@ -170,19 +185,23 @@ def main() -> None:
                     cases.append(run_case(REPO / "scenes" / f"{s}.pov", day, n, args,
                                           Path(tmp), cpus))
                     c = cases[-1]
-                    print(f"# {c['scene']} {day} {n}: {c['keys']} keys, pilot "
-                          f"{c['pilot_seconds']} s, bake {c['bake_seconds']} s, compose "
+                    print(f"# {c['scene']} {day} {n} ({args.sky_colour}): {c['keys']} keys, "
+                          f"pilot {c['pilot_seconds']} s ({c['pilot_cpu_seconds']} CPU), bake "
+                          f"{c['bake_seconds']} s ({c['bake_cpu_seconds']} CPU; direct sun "
+                          f"{c['direct_sun_seconds_wall']} s), compose "
                           f"{c['compose_seconds']} s, direct {c['direct_seconds_per_frame']} s a "
                           f"frame: {c['speedup']}x wall, {c['speedup_cpu']}x CPU, worst "
                           f"{c['worst_vs_direct']}", file=sys.stderr, flush=True)
     data = {"machine": {"platform": platform.platform(), "cpus": cpus,
                         "processor": platform.processor() or platform.machine()},
             "size": args.size, "quality": args.quality, "tolerance": args.tolerance,
+            "sky_colour": args.sky_colour, "load_average": list(os.getloadavg()),
             "key_radiosity": args.key_radiosity, "check": args.check, "cases": cases}
     print(json.dumps(data, indent=2))
     if args.json:
         Path(args.json).write_text(json.dumps(data, indent=2) + "\n")
-    print(f"\n{args.size} {args.quality}, {cpus} cores; direct renders priced as "
+    print(f"\n{args.size} {args.quality}, sky colour {args.sky_colour}, {cpus} cores, load "
+          f"average {os.getloadavg()[0]:.1f} at the end; direct renders priced as "
           f"{args.check} direct renders' wall seconds per frame x frames")
     print("| scene | day | frames | radiosity renders | pilot s | bake s | compose s | "
           "povsky s | direct s | speed-up (wall) | speed-up (CPU) | worst vs direct | "

@@ -16,7 +16,15 @@ from povsky.bake.context import BakeOptions, parse_size, prepare
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.keyrecord import KEYTIMES_FILE
 from povsky.bake.keytimes import bake_keytimes, plan_keytimes
-from povsky.bake.tileweights import composite, fit_tiles, tile_axes, weight_maps
+from povsky.bake.tileweights import (
+    channel_planes,
+    composite,
+    composite_rgb,
+    fit_tiles,
+    fit_tiles_rgb,
+    tile_axes,
+    weight_maps,
+)
 from povsky.compose.keytimes import KeyTimeComposer
 from povsky.daylight.frames import compass_to_math, math_to_compass
 from povsky.daylight.timeline import build_timeline
@@ -53,6 +61,33 @@ def day(tmp_path_factory):
     records, _ = ensure_images(ctx, lights, None, frames_per_process=3)
     truth = [read_exr(out / r["file"]).reshape(-1) for r in records]
     return {"out": out, "ctx": ctx, "kt": kt, "suns": suns, "picks": picks, "truth": truth,
+            "timings": timings}
+
+
+@pytest.fixture(scope="module")
+def colour_day(day, tmp_path_factory):
+    """The same day planned and baked in colour (Preetham's sky, the sun in its own colour)
+    in a copy of the grey bake's directory (its direct-sun frames, escape pass and the pilot's
+    white renders are reused: only the coloured pilot renders and keys are new), and coloured
+    direct renders of the grey test's three frames."""
+    import shutil
+
+    out = tmp_path_factory.mktemp("keytimes-colour") / "bake"
+    shutil.copytree(day["out"], out)
+    ctx = prepare(SCENE, BakeOptions(size=parse_size("48x36"), quality=get_quality("draft"),
+                                     out=out, quiet=True))
+    suns = day["suns"]
+    kt = plan_keytimes(ctx, suns, tolerance=0.015, sky_colour="preetham")
+    timings = bake_keytimes(ctx, kt)
+    keyed = {tuple(np.round(s, 9)) for s in kt.key_suns}
+    others = [i for i in range(len(suns)) if tuple(np.round(suns[i], 9)) not in keyed]
+    picks = [others[0], others[len(others) // 2], others[-1]]
+    lights = [direct_sky_light(ctx.options, "clear",
+                               tuple(float(v) for v in math_to_compass(suns[i])), 1.0,
+                               with_sun=True, sky_colour="preetham") for i in picks]
+    records, _ = ensure_images(ctx, lights, None, frames_per_process=3)
+    truth = [read_exr(out / r["file"]).reshape(-1) for r in records]
+    return {"out": out, "ctx": ctx, "kt": kt, "picks": picks, "truth": truth,
             "timings": timings}
 
 
@@ -148,6 +183,71 @@ def test_bad_tolerance_is_a_parameter_error(tmp_path):
         plan_keytimes(ctx, np.array([[0.0, 0.0, 1.0]]), tolerance=2.0)
 
 
+@pytest.mark.povray
+def test_grey_key_times_stay_grey(day):
+    """``sky_colour="none"`` (the default) is the grey model as before: one mix per tile for
+    all three channels, no colour in the record, and asking for it explicitly composes the
+    same frames bit for bit; a grey bake refuses to compose in colour."""
+    from povsky.errors import ParameterError
+
+    kt, data = day["kt"], json.loads((day["out"] / KEYTIMES_FILE).read_text())
+    assert kt.sky_colour == "none" and not kt.coloured and kt.key_weights.ndim == 4
+    assert "sky_colour" not in data and all(isinstance(k["beam"], float) for k in data["keys"])
+    comp = KeyTimeComposer(day["out"])
+    suns = day["suns"][day["picks"]]
+    for a, b in zip(comp.frames(suns), comp.frames(suns, sky_colour="none"), strict=True):
+        assert np.array_equal(a, b)
+    with pytest.raises(ParameterError, match="sky_colour"):
+        list(comp.frames(suns, sky_colour="preetham"))
+
+
+@pytest.mark.povray
+def test_colour_frames_within_tolerance_of_coloured_direct_renders(colour_day, day):
+    """In colour, frames that are no key are within 0.02 (relative RMS over R, G, B) of their
+    coloured direct renders (Preetham's sky, the sun's colour), as the grey ones of theirs;
+    a key's own frame is its coloured render; the colour is no extra render (as many keys at
+    the same tolerance, give or take one, and nothing but the coloured pilot and keys new)."""
+    comp = KeyTimeComposer(colour_day["out"])
+    assert comp.sky_colour == "preetham"
+    suns = day["suns"][colour_day["picks"]]
+    errors = [_rel(f, g) for f, g in zip(comp.frames(suns), colour_day["truth"], strict=True)]
+    assert max(errors) <= 0.02, errors
+    # the grey composite is far from the coloured truth: the colour is what matches
+    grey = list(KeyTimeComposer(day["out"]).frames(suns))
+    assert min(_rel(f, g) for f, g in zip(grey, colour_day["truth"], strict=True)) > 0.03
+    data = json.loads((colour_day["out"] / KEYTIMES_FILE).read_text())
+    key = data["keys"][len(data["keys"]) // 2]
+    (frame,) = comp.frames(np.array([key["direction"]]))
+    assert _rel(frame, read_exr(colour_day["out"] / key["total"]["file"]).reshape(-1)) < 1e-3
+    n_keys = len(colour_day["kt"].key_suns)
+    assert abs(n_keys - len(day["kt"].key_suns)) <= 1
+    assert colour_day["timings"]["rendered"] == n_keys  # D_f, escape: the grey bake's
+
+
+@pytest.mark.povray
+def test_colour_weights_are_per_channel(colour_day):
+    """Coloured key times fit one mix per channel: at the lowest sun that is no key (reddest
+    beam, bluest sky against it) the red weights differ from the blue; at a key they are 1 on
+    itself in every channel.  Asking the coloured bake for grey is refused, naming the
+    parameter."""
+    from povsky.errors import ParameterError
+
+    kt = colour_day["kt"]
+    assert kt.coloured and kt.key_weights.shape[1] == 3
+    keys = kt.report["keys"]
+    cand = [c for c in range(len(kt.candidate_suns)) if c not in keys]
+    low = min(cand, key=lambda c: kt.candidate_suns[c, 2])
+    w = kt.key_weights[low]  # (3, K, ny, nx)
+    assert np.abs(w[0] - w[2]).max() > 0.05
+    first = kt.key_weights[keys[0]]
+    assert np.allclose(first[0], first[2])
+    comp = KeyTimeComposer(colour_day["out"])
+    with pytest.raises(ParameterError, match="sky_colour"):
+        list(comp.frames(kt.key_suns[:1], sky_colour="none"))
+    with pytest.raises(ParameterError, match="sky_colour"):
+        bake_keytimes(colour_day["ctx"], kt, sky_colour="none")
+
+
 # --- the per-tile weights' math -------------------------------------------------------------
 
 @settings(max_examples=40, deadline=None)
@@ -179,3 +279,25 @@ def test_fit_tiles_reproduces_a_mix_of_the_keys(seed, scale):
     assert _rel(composite(images[:3], maps), images[3]) < 1e-6
     # a key is itself
     assert np.allclose(weights[1], np.array([0, 1, 0])[:, None, None])
+
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), scale=st.sampled_from([1e-12, 1.0, 1e6]))
+def test_fit_tiles_rgb_reproduces_a_mix_per_channel(seed, scale):
+    """A candidate whose red, green and blue are different non-negative mixes of the keys'
+    channels is fitted exactly per channel at any brightness; one mix for all channels (the
+    grey fit) cannot reproduce it."""
+    rng = np.random.default_rng(seed)
+    w_, h_ = 12, 8
+    keys_img = rng.random((3, w_ * h_ * 3)) * scale
+    mixes = np.array([[1.2, 0.1, 0.0], [0.3, 0.5, 0.4], [0.0, 0.2, 1.6]])  # (channel, key)
+    cand = np.stack([mixes[c] @ keys_img.reshape(3, -1, 3)[:, :, c] for c in range(3)], axis=1)
+    images = np.vstack([keys_img, cand.reshape(1, -1)])
+    weights = fit_tiles_rgb(images, [0, 1, 2], w_, h_, (3, 2))
+    assert weights.shape == (4, 3, 3, 2, 3) and np.all(np.isfinite(weights))
+    axes = tile_axes(w_, h_, (3, 2))
+    maps = weight_maps(weights[3], axes)  # (3, K, P)
+    got = composite_rgb(channel_planes(images[:3]), maps)
+    assert _rel(got, images[3]) < 1e-6
+    grey = weight_maps(fit_tiles(images, [0, 1, 2], w_, h_, (3, 2))[3], axes)
+    assert _rel(composite(images[:3], grey), images[3]) > 1e-3
