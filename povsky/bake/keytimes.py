@@ -99,6 +99,8 @@ __all__ = ["DEFAULT_KEY_TOLERANCE", "KEYTIMES_FILE", "KeyTimes", "bake_keytimes"
 
 #: Relative RMS the interpolation of the key times' light may add to a frame at the pilot.
 DEFAULT_KEY_TOLERANCE = 0.015
+#: Whether the pilot also measures the frames midway between its candidates (``between``).
+DEFAULT_BETWEEN = False
 #: Direct-sun frames per povray process (radiosity off: mostly start-up).
 DIRECT_FRAMES_PER_PROCESS = 24
 #: Candidate suns of the pilot along a day's path, at most (one tiny radiosity render each).
@@ -166,7 +168,7 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
                   tolerance: float = DEFAULT_KEY_TOLERANCE, scale: int = PILOT_SCALE,
                   tiles: tuple[int, int] = DEFAULT_TILES,
                   max_candidates: int = MAX_CANDIDATES, b=1.0,
-                  sky_colour: str = "none") -> KeyTimes:
+                  sky_colour: str = "none", between: bool | None = None) -> KeyTimes:
     """The pilot: candidate suns along the lit frames ``suns`` (F, 3, path order), their
     ``G_c`` and ``D_c`` rendered small, keys added greedily (ends first, then the worst
     candidate) until every candidate's interpolation error is within ``tolerance``.
@@ -174,7 +176,13 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     ``sky_colour="preetham"``: the candidates (and later the keys) are rendered in the
     frames' colours (Preetham's sky, the sun in its own colour, b = 1), ``R = G - C D`` with
     the beam's colour ``C`` per channel, and the tiles' weights fitted per channel (R, G, B
-    apart, the same keys); ``"none"``: grey, as before."""
+    apart, the same keys); ``"none"``: grey, as before.
+
+    ``between`` (None: :data:`DEFAULT_BETWEEN`): the pilot also renders the frame midway
+    between each two neighbouring candidates and measures it with the candidates' weights
+    interpolated, as a composite's frame between them gets them (the error the candidates
+    alone do not see); such a check over ``tolerance`` adds a neighbouring candidate."""
+    between = DEFAULT_BETWEEN if between is None else bool(between)
     colour = check_sky_colour(sky_colour)
     if not (np.isfinite(tolerance) and 0 < tolerance < 1):
         raise ParameterError("key_tolerance", f"expected a relative RMS error in (0, 1), e.g. "
@@ -189,6 +197,11 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
         raise PovskyError("key times need frames with the sun above the horizon")
     cand, spacing = candidates(suns, max_candidates)
     cs = suns[cand]
+    mids = (cand[:-1] + cand[1:]) // 2
+    keep = (mids > cand[:-1]) if between else np.zeros(len(mids), dtype=bool)
+    mids, near = mids[keep], np.stack([np.arange(len(cand) - 1),
+                                       np.arange(1, len(cand))], axis=1)[keep]
+    ms = suns[mids]
     pctx = _pilot_context(ctx, scale)
     counted = CountedRenders(runner)
     cost = counted.cost
@@ -196,10 +209,11 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     def render(lights, what, per):
         return counted(pctx, lights, what, per)
 
-    g = render([_frame_light(pctx.options, s, colour) for s in cs],
+    both = np.concatenate([cs, ms])
+    g = render([_frame_light(pctx.options, s, colour) for s in both],
                "key-time pilot: sky and sun",
                RADIOSITY_FRAMES_PER_PROCESS * 2)
-    d = render([sun_light(s, kind="sun") for s in cs], "key-time pilot: direct sun",
+    d = render([sun_light(s, kind="sun") for s in both], "key-time pilot: direct sun",
                DIRECT_FRAMES_PER_PROCESS)
     mask = _surface_mask(pctx, runner)
     cost["renders"] += 2
@@ -211,11 +225,18 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     cost["renders"] += len(seen)
     dark = frames_between_dark(cand, dark_frames(load_images(dctx, seen).reshape(len(seen), -1)),
                                suns.shape[0])
-    r = (g - times_beam(d, _beams(cs, colour))) * mask[None, :]
+    r = (g - times_beam(d, _beams(both, colour))) * mask[None, :]
     scale_c = 1.0 / np.maximum(np.linalg.norm(g, axis=1), 1e-30)
     pw, ph = pctx.options.size
-    keys, err, w = greedy_tiles(r, scale_c, tolerance, pw, ph, tiles,
-                                per_channel=colour != "none")
+    n_c = len(cand)
+    checks = None
+    if len(mids):
+        from povsky.daylight.sunpath import interpolation_weights
+
+        checks = (r[n_c:], scale_c[n_c:], interpolation_weights(cs, ms)[0], near)
+    keys, err, w = greedy_tiles(r[:n_c], scale_c[:n_c], tolerance, pw, ph, tiles,
+                                per_channel=colour != "none", checks=checks)
+    err, check_err = err[:n_c], err[n_c:]
     report = {
         "tolerance": tolerance, "sky_colour": colour, "size": [pw, ph],
         "quality": pctx.options.quality.name,
@@ -226,6 +247,9 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
         "candidate_spacing_deg": round(spacing, 3),
         "keys": [int(cand[k]) for k in keys], "error_max": float(err.max()),
         "errors": [float(e) for e in err],
+        **({"between": [int(m) for m in mids],
+            "between_errors": [float(e) for e in check_err],
+            "between_error_max": float(check_err.max())} if len(mids) else {}),
         "renders": cost["renders"], "rendered": cost["rendered"],
         "render_seconds": round(cost["render_seconds"], 2),
         "wall_seconds": round(time.perf_counter() - start, 2),

@@ -148,28 +148,53 @@ def fit_tiles(images: np.ndarray, keys: list[int], width: int, height: int,
 
 def greedy_tiles(images: np.ndarray, scale: np.ndarray, tolerance: float, width: int,
                  height: int, tiles: tuple[int, int], shrink: float = DEFAULT_SHRINK,
-                 per_channel: bool = False) -> tuple[list[int], np.ndarray, np.ndarray]:
+                 per_channel: bool = False, checks: tuple | None = None
+                 ) -> tuple[list[int], np.ndarray, np.ndarray]:
     """Keys added greedily (first and last candidate, then the worst) until every
     candidate's error ``||composite - image_c|| * scale_c`` (the smooth per-pixel weights of
     :func:`weight_maps`; over all three channels) is within ``tolerance``.  Returns keys,
-    errors (C,), weights (C, K, ny, nx), or (C, 3, K, ny, nx) with ``per_channel`` (one
-    mix per channel, :func:`fit_tiles_rgb`; the keys shared)."""
+    errors (C,) (and the checks' after them), weights (C, K, ny, nx), or (C, 3, K, ny, nx)
+    with ``per_channel`` (one mix per channel, :func:`fit_tiles_rgb`; the keys shared).
+
+    ``checks``: ``(images (Q, P*3), scale (Q,), along (Q, C), neighbours (Q, 2))``, frames
+    between the candidates whose weights are the candidates' interpolated (``along``, as a
+    composite's frame gets them): they are measured too, and a check over ``tolerance``
+    (worse than every candidate) adds the worse of its two neighbouring candidates that is
+    no key yet."""
     n = images.shape[0]
     axes = tile_axes(width, height, tiles)
     keys = sorted({0, n - 1})
     planes = channel_planes(images) if per_channel else None
+
+    def errors(w: np.ndarray, targets: np.ndarray, sc: np.ndarray) -> np.ndarray:
+        maps = weight_maps(w, axes)  # (R, [3,] K, P)
+        if per_channel:
+            got = [composite_rgb(planes[:, keys], m) for m in maps]
+        else:
+            got = [composite(images[keys], m) for m in maps]
+        return np.array([np.linalg.norm(g - t) for g, t in zip(got, targets, strict=True)]
+                        ) * sc
+
     while True:
         if per_channel:
             w = fit_tiles_rgb(images, keys, width, height, tiles, shrink)
-            maps = weight_maps(w, axes)  # (C, 3, K, P)
-            err = np.array([np.linalg.norm(composite_rgb(planes[:, keys], maps[c])
-                                           - images[c]) for c in range(n)]) * scale
         else:
             w = fit_tiles(images, keys, width, height, tiles, shrink)
-            maps = weight_maps(w, axes)  # (C, K, P)
-            err = np.array([np.linalg.norm(composite(images[keys], maps[c]) - images[c])
-                            for c in range(n)]) * scale
+        err = errors(w, images, scale)
         worst = int(np.argmax(err))
-        if err[worst] <= tolerance or worst in keys:
-            return keys, err, w
-        keys = sorted(set(keys) | {worst})
+        if checks is None:
+            if err[worst] <= tolerance or worst in keys:
+                return keys, err, w
+            keys = sorted(set(keys) | {worst})
+            continue
+        c_img, c_scale, along, near = checks
+        c_err = errors(np.einsum("qc,c...->q...", along, w), c_img, c_scale)
+        q = int(np.argmax(c_err))
+        free = [int(c) for c in near[q] if int(c) not in keys]
+        if c_err[q] > tolerance and free and not (err[worst] > c_err[q] and worst not in keys):
+            add = max(free, key=lambda c: err[c])
+        elif err[worst] > tolerance and worst not in keys:
+            add = worst
+        else:
+            return keys, np.concatenate([err, c_err]), w
+        keys = sorted(set(keys) | {add})

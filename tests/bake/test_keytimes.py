@@ -301,3 +301,23 @@ def test_fit_tiles_rgb_reproduces_a_mix_per_channel(seed, scale):
     assert _rel(got, images[3]) < 1e-6
     grey = weight_maps(fit_tiles(images, [0, 1, 2], w_, h_, (3, 2))[3], axes)
     assert _rel(composite(images[:3], grey), images[3]) > 1e-3
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), factor=st.integers(1, 5),
+       exponent=st.integers(-30, 30))
+def test_downsample_is_the_box_mean_bit_for_bit(seed, factor, exponent):
+    """The direct-sun pass's box filter (:func:`povsky.bake.baker.downsample`, a quarter of
+    a radiosity-off frame's CPU as a strided mean) gives the mean's float32 values exactly,
+    at any brightness, with ragged edges cropped."""
+    from povsky.bake.baker import downsample
+
+    rng = np.random.default_rng(seed)
+    h, w = 7 * factor + int(rng.integers(0, factor)), 5 * factor + 1
+    raw = (rng.random((h, w, 3)) * 2.0 ** exponent).astype(np.float32)
+    raw[rng.random((h, w)) < 0.2] = 0.0
+    hh, ww = h // factor, w // factor
+    want = raw[: hh * factor, : ww * factor].reshape(hh, factor, ww, factor, 3).mean(axis=(1, 3))
+    got = downsample(raw, factor)
+    assert got.dtype == np.float32 and got.shape == want.shape
+    assert np.array_equal(got, want)
