@@ -145,7 +145,7 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
             "key_seconds_wall": round(timings["wall_seconds"] - timings["direct_wall_seconds"],
                                       1),
             "direct_sun_seconds_wall": round(timings["direct_wall_seconds"], 1),
-            "direct_sun_cpu_seconds": round(timings["direct_seconds"], 1),
+            "direct_sun_cpu_seconds": round(sum(timings["direct_seconds"]), 1),
             "compose_load_seconds": round(t_load, 2),
             "compose_seconds": round(t_compose, 2), "total_seconds": round(total, 1),
             "direct_seconds_per_frame": round(per_direct, 2),

@@ -134,29 +134,37 @@ def _colour_sdl(light: Light, frame: SceneFrame) -> str:
     sx, sy, sz = frame.to_scene(tuple(sun))
     gamma = (f"acos(min(max(povsky_dot(x, y, z, {_num(sx)}, {_num(sy)}, {_num(sz)}), -1), 1))")
 
+    # Each quantity is computed once per sky lookup and passed on as an argument (POV-Ray's
+    # functions do not share subexpressions): written as nested calls of the functions of
+    # (x, y, z) alone, one channel cost ~20 Perez evaluations and a coloured radiosity
+    # render 22x the CPU of a grey one (outdoor scene, 80x60 medium); now 2 per channel.
     def perez_sdl(c) -> str:
         a, b, cc, d, e = (float(v) for v in c)
-        return (f"(1 + {_num(a)}*exp({_num(b)} / max(povsky_up(x, y, z), 1e-9)))"
-                f" * (1 + {_num(cc)}*exp({_num(d)}*povsky_gam(x, y, z))"
-                f" + {_num(e)}*pow(cos(povsky_gam(x, y, z)), 2))")
+        return (f"(1 + {_num(a)}*exp({_num(b)} / max(PvU, 1e-9)))"
+                f" * (1 + {_num(cc)}*exp({_num(d)}*PvG)"
+                f" + {_num(e)}*pow(cos(PvG), 2))")
 
     lines = [f"#declare povsky_gam = function(x, y, z) {{ {gamma} }}",
-             f"#declare povsky_cx = function(x, y, z) {{ {_num(kx)} * {perez_sdl(cx)} }}",
-             f"#declare povsky_cy = function(x, y, z) {{ {_num(ky)} * {perez_sdl(cy)} }}",
-             # X/Y and Z/Y of the chromaticity
-             "#declare povsky_xr = function(x, y, z) { povsky_cx(x, y, z) / povsky_cy(x, y, z) }",
-             "#declare povsky_zr = function(x, y, z) "
-             "{ (1 - povsky_cx(x, y, z) - povsky_cy(x, y, z)) / povsky_cy(x, y, z) }"]
+             f"#declare povsky_cx = function(PvU, PvG) {{ {_num(kx)} * {perez_sdl(cx)} }}",
+             f"#declare povsky_cy = function(PvU, PvG) {{ {_num(ky)} * {perez_sdl(cy)} }}"]
+    # channel c of X/Y = PvX, Y/Y = 1, Z/Y = PvZ in linear sRGB, clipped at 0
     for c in range(3):
         m0, m1, m2 = (float(v) for v in XYZ_TO_RGB[c])
-        lines.append(f"#declare povsky_lin{c} = function(x, y, z) {{ max({_num(m0)}*"
-                     f"povsky_xr(x, y, z) + {_num(m1)} + {_num(m2)}*povsky_zr(x, y, z), 0) }}")
-    luma = " + ".join(f"{_num(float(RGB_TO_XYZ[1, c]))}*povsky_lin{c}(x, y, z)"
+        lines.append(f"#declare povsky_lin{c} = function(PvX, PvZ) {{ max({_num(m0)}*PvX + "
+                     f"{_num(m1)} + {_num(m2)}*PvZ, 0) }}")
+    luma = " + ".join(f"{_num(float(RGB_TO_XYZ[1, c]))}*povsky_lin{c}(PvX, PvZ)"
                       for c in range(3))
-    lines.append(f"#declare povsky_luma = function(x, y, z) {{ max({luma}, 1e-12) }}")
+    lines.append(f"#declare povsky_luma = function(PvX, PvZ) {{ max({luma}, 1e-12) }}")
     for c in range(3):
-        lines.append(f"#declare povsky_g{c} = function(x, y, z) "
-                     f"{{ povsky_lin{c}(x, y, z) / povsky_luma(x, y, z) }}")
+        lines += [f"#declare povsky_gxz{c} = function(PvX, PvZ) "
+                  f"{{ povsky_lin{c}(PvX, PvZ) / povsky_luma(PvX, PvZ) }}",
+                  # (x, y) chromaticity -> X/Y, Z/Y
+                  f"#declare povsky_gxy{c} = function(PvA, PvB) "
+                  f"{{ povsky_gxz{c}(PvA / PvB, (1 - PvA - PvB) / PvB) }}",
+                  f"#declare povsky_gug{c} = function(PvU, PvG) "
+                  f"{{ povsky_gxy{c}(povsky_cx(PvU, PvG), povsky_cy(PvU, PvG)) }}",
+                  f"#declare povsky_g{c} = function(x, y, z) "
+                  f"{{ povsky_gug{c}(povsky_up(x, y, z), povsky_gam(x, y, z)) }}"]
     return "\n".join(lines)
 
 
