@@ -105,7 +105,8 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
     ctx = prepare(scene, options("keytimes"))
     c0 = _cpu()
     t0 = time.perf_counter()
-    kt = plan_keytimes(ctx, suns, tolerance=args.tolerance, sky_colour=args.sky_colour)
+    kt = plan_keytimes(ctx, suns, tolerance=args.tolerance, sky_colour=args.sky_colour,
+                       between=args.between)
     t_pilot = time.perf_counter() - t0
     cpu_pilot = _cpu() - c0
     timings = bake_keytimes(ctx, kt, key_radiosity=args.key_radiosity or None)
@@ -124,6 +125,22 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
     truth, direct_wall = direct_renders(gctx, suns[picks], cpus, args.sky_colour)
     per_direct_cpu = (_cpu() - c1) / len(picks)
     per_direct = direct_wall / len(picks)
+    variants = []
+    for v in filter(None, args.variants.split(",")):
+        # the same request at another tolerance / with the checks between candidates, in the
+        # same directory after the timed run (the pilot's renders, D_f, the escape pass and
+        # the direct renders shared; only keys it lacks rendered): keys and accuracy only
+        tol, _, mode = v.partition(":")
+        vkt = plan_keytimes(ctx, suns, tolerance=float(tol), sky_colour=args.sky_colour,
+                            between=mode == "between")
+        bake_keytimes(ctx, vkt, key_radiosity=args.key_radiosity or None)
+        vcomp = KeyTimeComposer(ctx.directory)
+        errs = [_rel(f, g) for f, g in zip(vcomp.frames(suns[picks]), truth, strict=True)]
+        variants.append({"tolerance": float(tol), "between": mode == "between",
+                         "keys": int(len(vkt.key_suns)),
+                         "pilot_renders": int(vkt.report["renders"]),
+                         "pilot_error_max": round(vkt.report["error_max"], 5),
+                         "worst_vs_direct": round(max(errs), 5)})
     rows = []
     for i, g in zip(picks, truth, strict=True):
         az, el = (float(v) for v in math_to_compass(suns[i]))
@@ -157,7 +174,8 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
             "speedup_cpu": round(per_direct_cpu * len(suns) / cpu_total, 2),
             "seconds_per_extra_frame": round(extra, 3),
             "extra_frame_vs_direct": round(extra / per_direct, 3),
-            "worst_vs_direct": max(r["vs_direct"] for r in rows), "rows": rows}
+            "worst_vs_direct": max(r["vs_direct"] for r in rows), "rows": rows,
+            "variants": variants}
 
 
 def main() -> None:
@@ -174,6 +192,11 @@ def main() -> None:
     ap.add_argument("--sky-colour", default="preetham", choices=("preetham", "none"),
                     help="the colour model of the keys, the composites and the direct renders "
                          "(default preetham, the product's; none: grey)")
+    ap.add_argument("--between", action="store_true",
+                    help="the pilot also checks the frames midway between its candidates")
+    ap.add_argument("--variants", default="",
+                    help="also measure these plans' keys and accuracy in the same run, e.g. "
+                         "0.015,0.015:between (tolerance[:between]), sharing the renders")
     ap.add_argument("--json", default=None, help="also write the JSON here")
     args = quick.parse_args(ap, QUICK)
     cpus = os.cpu_count() or 1
@@ -195,7 +218,8 @@ def main() -> None:
     data = {"machine": {"platform": platform.platform(), "cpus": cpus,
                         "processor": platform.processor() or platform.machine()},
             "size": args.size, "quality": args.quality, "tolerance": args.tolerance,
-            "sky_colour": args.sky_colour, "load_average": list(os.getloadavg()),
+            "sky_colour": args.sky_colour, "between": args.between,
+            "load_average": list(os.getloadavg()),
             "key_radiosity": args.key_radiosity, "check": args.check, "cases": cases}
     print(json.dumps(data, indent=2))
     if args.json:
@@ -214,6 +238,17 @@ def main() -> None:
               f"{c['speedup_cpu']}x | "
               f"{c['worst_vs_direct']:.4f} | {c['seconds_per_extra_frame']} "
               f"({c['extra_frame_vs_direct']:.2f}) |")
+    if any(c["variants"] for c in cases):
+        print("\nvariants (same run, renders shared; keys and the worst checked frame):")
+        print("| scene | day | frames | tolerance | between | keys | worst vs direct |")
+        print("|---|---|---:|---:|---|---:|---:|")
+        for c in cases:
+            rows = [{"tolerance": args.tolerance, "between": args.between, "keys": c["keys"],
+                     "worst_vs_direct": c["worst_vs_direct"]}, *c["variants"]]
+            for v in rows:
+                print(f"| {c['scene']} | {c['day']} | {c['frames']} | {v['tolerance']} | "
+                      f"{'yes' if v['between'] else 'no'} | {v['keys']} | "
+                      f"{v['worst_vs_direct']:.4f} |")
 
 
 if __name__ == "__main__":

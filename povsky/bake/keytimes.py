@@ -98,7 +98,7 @@ __all__ = ["DEFAULT_KEY_TOLERANCE", "KEYTIMES_FILE", "KeyTimes", "bake_keytimes"
            "key_quality", "plan_keytimes", "read_keytimes"]
 
 #: Relative RMS the interpolation of the key times' light may add to a frame at the pilot.
-DEFAULT_KEY_TOLERANCE = 0.015
+DEFAULT_KEY_TOLERANCE = 0.0125
 #: Whether the pilot also measures the frames midway between its candidates (``between``).
 DEFAULT_BETWEEN = False
 #: Direct-sun frames per povray process (radiosity off: mostly start-up).

@@ -59,16 +59,27 @@ def _parts(m: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return i0, i1, f
 
 
-def weight_maps(w: np.ndarray, axes: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-    """Per-pixel weights (..., K, H*W) from tile weights ``w`` (..., K, ny, nx).
+def weight_maps(w: np.ndarray, axes: tuple[np.ndarray, np.ndarray],
+                dtype=np.float64) -> np.ndarray:
+    """Per-pixel weights (..., K, H*W) from tile weights ``w`` (..., K, ny, nx), as ``dtype``
+    (computed in float64, rounded once on storing).
 
     Each pixel blends at most 2 x 2 tile centres, gathered directly (no matrix product: a
-    BLAS call's threads stall on a loaded machine)."""
+    BLAS call's threads stall on a loaded machine); along x, each run of columns between
+    the same two tile centres is one broadcast product (the same arithmetic per pixel as a
+    per-column gather, half the time: this ran once per composed frame)."""
     y0, y1, fy = _parts(axes[0])
     x0, x1, fx = _parts(axes[1])
     w = np.asarray(w, dtype=float)
     rows = w[..., y0, :] * (1.0 - fy)[:, None] + w[..., y1, :] * fy[:, None]  # (..., H, nx)
-    maps = rows[..., x0] * (1.0 - fx) + rows[..., x1] * fx  # (..., H, W)
+    width = x0.shape[0]
+    maps = np.empty((*rows.shape[:-1], width), dtype=dtype)  # (..., H, W)
+    gx = 1.0 - fx
+    change = np.flatnonzero((np.diff(x0) != 0) | (np.diff(x1) != 0)) + 1
+    for a, b in zip(np.concatenate([[0], change]), np.concatenate([change, [width]]),
+                    strict=True):
+        i0, i1 = int(x0[a]), int(x1[a])
+        maps[..., a:b] = rows[..., i0:i0 + 1] * gx[a:b] + rows[..., i1:i1 + 1] * fx[a:b]
     return maps.reshape(*maps.shape[:-2], -1)
 
 

@@ -144,7 +144,7 @@ class KeyTimeComposer:
         clear, over = sky_scales(self.sky, suns, bb)
         beams = beam_colours(suns, bb, self.sky_colour)  # (F,) or (F, 3)
         for i in range(suns.shape[0]):
-            maps = weight_maps(w[i], self.axes).astype(np.float32)  # ([3,] K, H*W)
+            maps = weight_maps(w[i], self.axes, np.float32)  # ([3,] K, H*W)
             if self.coloured:
                 out = composite_rgb(self.bounced, maps)
             else:
