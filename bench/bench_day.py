@@ -17,6 +17,13 @@ and 180 frames between sunrise and sunset) the bench
   same in CPU seconds (``getrusage`` of this process and its povray processes), which a
   machine loaded by other jobs disturbs less than wall seconds.
 
+Everything is in colour by default (``--sky-colour preetham``, the product's default: the
+keys, the composites and the direct renders in Preetham's sky and the sun's own colour;
+``--sky-colour none``: grey).  ``--variants 0.015,0.015:between`` also plans the same request
+at those tolerances (``:between``: the pilot also checks the frames midway between its
+candidates) in the same directory after the timed run, sharing every render, and reports
+their keys and worst checked frame (not their time).
+
 Also: radiosity renders per request (keys + overcast + the pilot's, the pilot's small ones
 counted apart), and the seconds per extra frame (the direct sun pass per frame + composing)
 against a direct frame.  Prints JSON and a table.  ``--quick``: 48x36 draft, one scene, one

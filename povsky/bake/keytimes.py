@@ -32,9 +32,12 @@ There is no polynomial sky any more, so no key pays for the sky's misfit (the sk
 the budget is 0: its light on surfaces is in the keys exactly, the seen sky exact per frame);
 the issue's 0.02 per frame splits into ``tolerance`` (default :data:`DEFAULT_KEY_TOLERANCE`)
 for the interpolation the pilot measures and the rest (0.005) for what the small draft pilot
-does not see (the full-size image's detail, and frames between candidates, whose weights are
-interpolated; ``bench/bench_day.py``: the worst of 12 checked frames 0.012-0.0215 on both
-scenes and days at 0.015, three of eight requests just above 0.02).  Coarser radiosity for
+does not see (the full-size image's detail and two renders' radiosity noise).  The frames
+between candidates, whose weights are interpolated, the pilot measures too (``between``,
+default on: one more tiny render per candidate, in the same povray processes).  At 0.015
+without them three of eight requests of ``bench/bench_day.py`` had a checked frame at
+0.0202-0.0215, at 0.0125 one (0.0202); at 0.015 with them none (at most 0.0196), for as many
+keys in all as 0.0125 alone (``docs/keytimes.md``, the margin).  Coarser radiosity for
 the keys does not fit in that rest: ``count 60`` alone moved a key 0.019 from its ``medium``
 render, ``error_bound 1.2`` 0.020, ``pretrace_end 0.04`` 0.019, ``minimum_reuse 0.03`` 0.011
 (for 25-40 %, 11 % of its CPU; the interior at 320x240, ``docs/keytimes.md``), so the keys
@@ -97,10 +100,14 @@ from povsky.sky.scales import DEFAULT_TURBIDITY
 __all__ = ["DEFAULT_KEY_TOLERANCE", "KEYTIMES_FILE", "KeyTimes", "bake_keytimes",
            "key_quality", "plan_keytimes", "read_keytimes"]
 
-#: Relative RMS the interpolation of the key times' light may add to a frame at the pilot.
-DEFAULT_KEY_TOLERANCE = 0.0125
-#: Whether the pilot also measures the frames midway between its candidates (``between``).
-DEFAULT_BETWEEN = False
+#: Relative RMS the interpolation of the key times' light may add to a frame at the pilot
+#: (with :data:`DEFAULT_BETWEEN`; ``docs/keytimes.md``, the margin).
+DEFAULT_KEY_TOLERANCE = 0.015
+#: Whether the pilot also measures the frames midway between its candidates (``between``):
+#: at 0.015 with them every checked frame of bench_day's eight requests was within 0.02
+#: (at most 0.0196, 58 keys in all); at 0.015 without them three were not (0.0202-0.0215),
+#: at 0.0125 without them one (0.0202, 58 keys too).
+DEFAULT_BETWEEN = True
 #: Direct-sun frames per povray process (radiosity off: mostly start-up).
 DIRECT_FRAMES_PER_PROCESS = 24
 #: Candidate suns of the pilot along a day's path, at most (one tiny radiosity render each).
