@@ -150,10 +150,11 @@ def _job(given: dict, *, own: tuple[str, ...] = (), need_day: bool = True,
                 "order" in bake_s), rest
 
 
-def _plan(scene: Path, job: _Job, *, bake_it: bool):
-    """Plan (and with ``bake_it`` bake) ``scene`` for the job's request."""
-    from povsky.bake.execute import plan_and_bake
-    from povsky.bake.plan import make_plan
+def _plan(scene: Path, job: _Job, *, bake_it: bool, sky_colour: str | None = None):
+    """Plan (and with ``bake_it`` bake) ``scene`` for the job's request, in the basis
+    :func:`povsky.bake.keyplan.choose_basis` picks (``basis``: auto, keytimes, steerable;
+    ``sky_colour``: what it will be composed in, default the plan settings')."""
+    from povsky.bake.keyplan import plan_request
     from povsky.bake.request import Request
 
     p = job.plan
@@ -172,9 +173,9 @@ def _plan(scene: Path, job: _Job, *, bake_it: bool):
     check("max_order", isinstance(kw["max_order"], int) and 1 <= kw["max_order"] <= _s.MAX_ORDER,
           f"a whole number from 1 to {_s.MAX_ORDER}", kw["max_order"])
     request = Request.from_timeline(job.timeline) if job.timeline is not None else None
-    if bake_it:
-        return plan_and_bake(scene, job.options, request, **kw)
-    return make_plan(scene, job.options, request, **kw), None
+    colour = _sky_colour(sky_colour if sky_colour is not None else p["sky_colour"])
+    return plan_request(scene, job.options, request, basis=p["basis"], sky_colour=colour,
+                        bake_it=bake_it, **kw)
 
 
 def plan(scene: PathLike | None = None, *, progress: Callback | None = None,
@@ -239,9 +240,12 @@ def bake(scene: PathLike, *, progress: Callback | None = None, **request: Any) -
 
 
 def _load(bake_dir: PathLike):
+    """The bake directory: a steerable :class:`~povsky.bake.bakedir.Bake`, or the
+    :class:`~povsky.compose.keybake.KeyTimeBake` its manifest says it holds."""
     from povsky.bake.bakedir import load_bake
+    from povsky.compose.keybake import load_keytime_bake
 
-    return load_bake(bake_dir)
+    return load_keytime_bake(bake_dir) or load_bake(bake_dir)
 
 
 def _say_if_scene_changed(bake, output: str) -> None:
@@ -254,8 +258,14 @@ def _say_if_scene_changed(bake, output: str) -> None:
 
 
 def _with_sun_for(bake, suns, b, what: str):
-    """``bake``, after rendering what ``suns``/``b`` need of the sun into it (cached)."""
+    """``bake``, after rendering what ``suns``/``b`` need of the sun into it (cached).  A
+    key-time bake renders nothing: a sun it cannot compose is said in one line."""
     from povsky.bake.sun import extend_sun
+
+    if getattr(bake, "basis", None) == "keytimes":
+        if (text := bake.uncovered(suns)) is not None:
+            raise PovskyError(text)
+        return bake, None
 
     timings = extend_sun(bake.path, suns, b)
     if timings is None:
@@ -321,6 +331,10 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
     sky_colour = _sky_colour(sky_colour)
     _frame_sky(sky_model)
     bake_ = _load(bake_dir)
+    if getattr(bake_, "basis", None) == "keytimes":
+        raise PovskyError(f"{bake_.path} holds key times, whose frames mix the keys per pixel "
+                          "(weights per tile, in its keytimes.json), not one weight per image: "
+                          "for a weights table bake the scene with --basis steerable")
     with _progress.reporting(progress):
         timeline = _s.day_timeline(**day)
     skies = _frame_skies(sky_model, len(timeline))
@@ -502,7 +516,7 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
         with_sun = bool(job.plan["sun"])
         if source.suffix.lower() == ".pov":
             _content_warnings(source, job.options)
-            the_plan, result = _plan(source, job, bake_it=True)
+            the_plan, result = _plan(source, job, bake_it=True, sky_colour=sky_colour)
             _say(the_plan.summary())
             _say(result.summary())
             bake_seconds = float(result.timings["wall_seconds"])
@@ -575,9 +589,12 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
     source = _scene_path(bake_or_scene)
     day, _bake_s, _plan_s = _s.split(request, _s.DAY, _s.BAKE, _s.PLAN)
     _s.one_day(day, "the view")
+    if request.get("basis", "steerable") != "steerable":
+        raise ParameterError("basis", "the view needs the steerable sky basis (its date "
+                             "control serves any day): leave {basis} out")
     with _progress.reporting(progress):
         if source.suffix.lower() == ".pov":
-            bake_dir = bake(source, **request).directory
+            bake_dir = bake(source, **{**request, "basis": "steerable"}).directory
         else:
             if set(request) - set(day):
                 extra = sorted(set(request) - set(day))[0]

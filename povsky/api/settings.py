@@ -36,7 +36,8 @@ BAKE: dict[str, Any] = {"size": "320x240", "quality": "draft", "radiosity": None
 #: How a bake is planned for a request (``povsky plan --help``).
 PLAN: dict[str, Any] = {"tolerance": None, "full": False, "key_tolerance": 1e-3,
                         "max_order": 8, "sun": True, "sun_key_spacing": None,
-                        "sun_tolerance": 0.01, "sun_fit": "nnls"}
+                        "sun_tolerance": 0.01, "sun_fit": "nnls", "basis": "auto",
+                        "sky_colour": "preetham"}
 
 #: The default place: Philadelphia (the bundled scenes' demo day; povsky.daylight.place).
 DEFAULT_PLACE = {"lat": 39.95, "lon": -75.19, "tz": "America/New_York", "name": "Philadelphia"}

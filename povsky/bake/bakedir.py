@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from povsky.bake import manifest as _manifest
+from povsky.bake.keyrecord import KEYTIMES_FILE
 from povsky.errors import PovskyError
 from povsky.images import read_exr, read_exr_header
 
@@ -28,6 +29,9 @@ __all__ = ["Bake", "load_bake", "KIND_ORDER"]
 
 #: Basis image kinds, in the order of the weight columns.
 KIND_ORDER = ("sky", "overcast", "lamps")
+#: The manifest's ``basis`` of a bake of key times (:mod:`povsky.bake.keyplan`); a bake of
+#: the steerable sky basis has none (or ``"steerable"``).
+KEYTIMES_BASIS = "keytimes"
 _RERUN = _manifest.RERUN
 
 
@@ -596,6 +600,12 @@ def _check_entry(entry, i: int, mpath: Path) -> dict:
     return entry
 
 
+def bake_basis(path: str | os.PathLike) -> str:
+    """``"keytimes"`` or ``"steerable"``: what the bake directory (or its manifest) holds."""
+    _, manifest = _manifest.read(path)
+    return KEYTIMES_BASIS if manifest.get("basis") == KEYTIMES_BASIS else "steerable"
+
+
 def load_bake(path: str | os.PathLike, *, verify_pixels: bool = True) -> Bake:
     """Read and check a bake directory (or its ``manifest.json``).
 
@@ -605,6 +615,12 @@ def load_bake(path: str | os.PathLike, *, verify_pixels: bool = True) -> Bake:
     """
     bdir, manifest = _manifest.read(path)
     mpath = bdir / _manifest.MANIFEST
+    if manifest.get("basis") == KEYTIMES_BASIS:
+        raise PovskyError(f"{bdir} holds key times (a day's clear sky and sun, "
+                          f"{KEYTIMES_FILE}), not the steerable sky basis this needs: "
+                          "bake the scene with --basis steerable (povsky bake SCENE.pov "
+                          "--basis steerable --date ...), or compose the key-time day with "
+                          "povsky animate / still")
     if manifest.get("complete") is False:
         raise PovskyError(f"{mpath}: the bake is incomplete; {_RERUN}")
     entries = manifest.get("images")

@@ -161,6 +161,7 @@ class Plan:
     seconds: float = 0.0
     sun: SunPlan | None = None  # the sun pass (None: a sky-only bake)
     frame_skies: dict | None = None  # per-frame skies' fit (povsky.bake.skyplan)
+    basis: str = "steerable"  # the other basis is key times (povsky.bake.keyplan)
 
     @property
     def to_render(self) -> list[PlannedImage]:
@@ -191,6 +192,9 @@ class Plan:
             "size": list(self.ctx.options.size),
             "quality": self.ctx.options.quality.name,
             "mode": self.mode,
+            "basis": {"chosen": "steerable", "why": next(
+                (n.partition(", because ")[2] for n in self.notes if n.startswith("basis:")),
+                None)},
             "request": self.request.summary() if self.request is not None else None,
             "sky": self.sky_description(),
             "images": [im.to_dict(self.request) for im in self.images],

@@ -113,6 +113,7 @@ def render(scene, **kwargs):
 @day_options
 @range_options
 @plan_options
+@sky_colour_option()
 @bake_options
 @_fail_cleanly
 def bake(scene, **kwargs):
@@ -132,6 +133,7 @@ def bake(scene, **kwargs):
 @range_options
 @plan_options
 @click.option("--json", "as_json", is_flag=True, help="Print the plan as JSON.")
+@sky_colour_option()
 @bake_options
 @_fail_cleanly
 def plan(scene, as_json, **kwargs):

@@ -266,6 +266,12 @@ def plan_options(func):
                      show_default=True,
                      help="Bounced-light weights: fitted to the sun pilot's images (nnls) or "
                           "linear between the keys either side."),
+        click.option("--basis", type=click.Choice(["auto", "keytimes", "steerable"]),
+                     default="auto", show_default=True,
+                     help="keytimes: one radiosity render per key time of the clear sky and "
+                          "sun (one day with the sun); steerable: the sky basis and sun keys "
+                          "(any day, --full, --weather, the view); auto: key times where "
+                          "they serve the request (the plan says which and why)."),
     ]
     return functools.reduce(lambda f, option: option(f), reversed(options), func)
 

@@ -31,6 +31,7 @@ from povsky.compose.compositor import (
 from povsky.compose.constant import join_constant
 from povsky.compose.exactsky import ExactSkyLayer
 from povsky.compose.falsecolor import Legend, auto_range, map_luminance, parse_range
+from povsky.compose.keybake import KeyTimeBake, KeyTimeLayer
 from povsky.compose.label import ClockLabel, label_text
 from povsky.compose.streams import chunked_weights, frame_statistics, linear_frames
 from povsky.compose.tonemap import ToneMapper
@@ -175,6 +176,24 @@ def frame_weights(bake: Bake, suns, b, lamps_gain=1.0, sky_colour: str = "none",
                                                               check=False), suns, b)
 
 
+def _keytime_parts(bake: KeyTimeBake, suns, b, lamps_gain, sky_colour: str, skies,
+                   with_sun: bool, exact_sky: bool, beam):
+    """A key-time bake's (basis, weights, layer, None, None, None) for the outputs: one zero
+    row, and every frame whole as :class:`KeyTimeLayer`'s per-frame image."""
+    if not with_sun:
+        raise ParameterError("with_sun", f"{bake.path} holds key times, whose keys hold the "
+                             "sun's bounced light: they cannot compose the sky alone; bake "
+                             "the scene with --basis steerable for that")
+    if skies is not None or beam is not None:
+        raise ParameterError("sky_model", f"{bake.path} holds key times of the bake's own "
+                             "sky: a frame's own sky (--sky-model, a weather file) needs the "
+                             "steerable basis; bake the scene with --basis steerable")
+    suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+    layer = KeyTimeLayer(bake, suns, b, lamps_gain, exact_sky, sky_colour)
+    return (bake.load_basis(), np.zeros((suns.shape[0], 1), dtype=np.float32), layer, None,
+            None, None)
+
+
 def _linear_video(basis, w, H, W, scales, tm: ToneMapper, extras, legend, fdir,
                   frames_format: str, kinds):
     """Frames through linear composites (:func:`povsky.compose.streams.linear_frames`):
@@ -278,18 +297,24 @@ def still(
     az, el = math_to_compass(s)
     t0 = _time.perf_counter()
     skies = _frame_skies(sky_model, 1)
-    w, residual = frame_weights(bake, s[None, :], np.array([bval]), lamps_gain, sky_colour,
-                                skies)
-    image_w, sky_fit = w, None
-    if skies is not None:
-        sky_fit, residual = residual, None
-    basis, w = join_constant(bake, bake.load_basis(), w)
     beams = None if beam is None else np.array([float(beam)])
-    layer = SunLayer.make(bake, s[None, :], np.array([bval]), with_sun, sky_colour, beams)
-    if layer is not None:
-        basis, w = layer.join(basis, w)
-    sky_layer = ExactSkyLayer.make(bake, s[None, :], np.array([bval]), exact_sky,
-                                   image_w if np.ndim(image_w) == 3 else None, skies, image_w)
+    if isinstance(bake, KeyTimeBake):
+        basis, w, layer, sky_layer, residual, sky_fit = _keytime_parts(
+            bake, s[None, :], np.array([bval]), lamps_gain, sky_colour, skies, with_sun,
+            exact_sky, beams)
+    else:
+        w, residual = frame_weights(bake, s[None, :], np.array([bval]), lamps_gain,
+                                    sky_colour, skies)
+        image_w, sky_fit = w, None
+        if skies is not None:
+            sky_fit, residual = residual, None
+        basis, w = join_constant(bake, bake.load_basis(), w)
+        layer = SunLayer.make(bake, s[None, :], np.array([bval]), with_sun, sky_colour, beams)
+        if layer is not None:
+            basis, w = layer.join(basis, w)
+        sky_layer = ExactSkyLayer.make(bake, s[None, :], np.array([bval]), exact_sky,
+                                       image_w if np.ndim(image_w) == 3 else None, skies,
+                                       image_w)
     extras = _Extras(layer, sky_layer)
     info = {
         "path": str(out), "time": t.isoformat(timespec="seconds") if t else None,
@@ -305,6 +330,9 @@ def still(
         "exact_sky": sky_layer is not None,
         "exact_sky_pixels": round(sky_layer.share, 4) if sky_layer is not None else 0.0,
     }
+    if isinstance(layer, KeyTimeLayer):  # the key times put the exact seen sky in themselves
+        info.update(exact_sky=layer.share > 0, exact_sky_pixels=round(layer.share, 4),
+                    basis="keytimes")
     if sky_fit is not None:
         info["sky_model"] = skies.sky(0).name if skies.scales is None else "perez"
         info["sky_fit_error"] = {k: float(v[0]) for k, v in sky_fit.items()}
@@ -424,17 +452,24 @@ def animate(
     skies = _frame_skies(sky_model, len(timeline))
     if skies is None:  # a weather file's day: its Perez skies (povsky.daylight.weathersky)
         skies = getattr(timeline, "skies", None)
-    w, residual = frame_weights(bake, timeline.suns, timeline.b, lamps_gain, sky_colour, skies)
-    image_w, sky_fit = w, None
-    if skies is not None:
-        sky_fit, residual = residual, None
-    basis, w = join_constant(bake, bake.load_basis(), w)
-    layer = SunLayer.make(bake, timeline.suns, timeline.b, with_sun, sky_colour,
-                          getattr(timeline, "beam", None))
-    if layer is not None:
-        basis, w = layer.join(basis, w)
-    sky_layer = ExactSkyLayer.make(bake, timeline.suns, timeline.b, exact_sky,
-                                   image_w if np.ndim(image_w) == 3 else None, skies, image_w)
+    if isinstance(bake, KeyTimeBake):
+        basis, w, layer, sky_layer, residual, sky_fit = _keytime_parts(
+            bake, timeline.suns, timeline.b, lamps_gain, sky_colour, skies, with_sun,
+            exact_sky, getattr(timeline, "beam", None))
+    else:
+        w, residual = frame_weights(bake, timeline.suns, timeline.b, lamps_gain, sky_colour,
+                                    skies)
+        image_w, sky_fit = w, None
+        if skies is not None:
+            sky_fit, residual = residual, None
+        basis, w = join_constant(bake, bake.load_basis(), w)
+        layer = SunLayer.make(bake, timeline.suns, timeline.b, with_sun, sky_colour,
+                              getattr(timeline, "beam", None))
+        if layer is not None:
+            basis, w = layer.join(basis, w)
+        sky_layer = ExactSkyLayer.make(bake, timeline.suns, timeline.b, exact_sky,
+                                       image_w if np.ndim(image_w) == 3 else None, skies,
+                                       image_w)
     extras = _Extras(layer, sky_layer)
     H, W = bake.height, bake.width
     auto = isinstance(exposure, str)
@@ -516,7 +551,9 @@ def animate(
                     "png": round(t_png, 4)},
         "frames_dir": str(fdir) if fdir is not None else None,
         "sun": layer is not None,
-        "exact_sky": sky_layer is not None,
+        "exact_sky": sky_layer is not None or (isinstance(layer, KeyTimeLayer)
+                                               and layer.share > 0),
+        "basis": getattr(bake, "basis", "steerable"),
         "sky_colour": sky_colour,
         "sky_colour_residual_max": ([float(v) for v in residual.max(axis=0)]
                                     if residual is not None else None),

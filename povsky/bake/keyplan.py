@@ -1,0 +1,321 @@
+"""Which basis a request's bake uses, and the key-time plan and bake (issue 22).
+
+A day with the sun is baked by default as **key times** (:mod:`povsky.bake.keytimes`: one
+radiosity render per key time with the clear sky and that time's sun, weights fitted by a
+pilot, the beam exact per frame, the seen sky exact): 5-9 radiosity renders a day instead of
+the steerable sky images and the sun's bounced-light keys (~16; ``docs/keytimes.md``).
+:func:`choose_basis` decides, for ``basis="auto"``, whether key times serve the request and
+says why; everything they do not serve stays the steerable basis of :mod:`povsky.bake.plan`:
+
+* ``--full`` (the paper's complete basis), ``--tolerance`` or ``--sun-key-spacing`` (settings
+  of the steerable basis and its sun keys), no sun (``--no-sun``, or no request);
+* frames on more than one day (the key times interpolate along one day's sun path);
+* frames with their own skies (a weather file's Perez skies, per-frame CIE types);
+* a bake sky that is not clear or intermediate (CIE types 1-5 have no clear part to key);
+* no frame with the sun up, or every frame overcast (b = 0: no sun to key);
+* a scene with a constant layer (fog or media glowing on their own: key times would scale
+  the glow with their weights; :func:`povsky.bake.keytimes.plan_keytimes` refuses it);
+* a coloured composite (``sky_colour`` other than ``none``) while the key times of this
+  povsky are grey renders (:func:`keytimes_colour`).
+
+The key-time bake's directory says what it holds: its ``manifest.json`` has ``"basis":
+"keytimes"`` and points at ``keytimes.json`` (:func:`execute_keytime_plan`); the steerable
+loader (:func:`povsky.bake.bakedir.load_bake`) refuses it with a line naming the fix.
+"""
+
+from __future__ import annotations
+
+import inspect
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from povsky.bake import manifest
+from povsky.bake.bakedir import KEYTIMES_BASIS
+from povsky.bake.baker import BakeResult, manifest_data
+from povsky.bake.context import BakeContext, BakeOptions, acquire_lock, prepare
+from povsky.bake.estimate import estimate, sun_estimate
+from povsky.bake.keyrecord import KEYTIMES_FILE, KeyTimes
+from povsky.bake.keytimes import DEFAULT_KEY_TOLERANCE, bake_keytimes, plan_keytimes
+from povsky.bake.pilot import PILOT_SCALE, pilot_context, probe_visibility
+from povsky.bake.request import Request
+from povsky.errors import ParameterError
+from povsky.pov.runner import JobRunner
+from povsky.sky.models import CIE_SKIES, parse_sky_model
+
+__all__ = ["BASES", "KeyTimeBakeResult", "KeyTimePlan", "choose_basis",
+           "execute_keytime_plan", "keytimes_colour", "make_keytime_plan"]
+
+#: ``basis`` values: ``auto`` (key times where they serve the request), or one forced.
+BASES = ("auto", "keytimes", "steerable")
+#: CIE general sky types with a clear part the key times can key (intermediate and clear).
+_CLEAR_TYPES = range(6, 16)
+
+
+def keytimes_colour() -> bool:
+    """True when this povsky's key times render and compose colour (``sky_colour``)."""
+    return "sky_colour" in inspect.signature(plan_keytimes).parameters
+
+
+def _days(request: Request) -> int:
+    if request.times is None:
+        return 1
+    return len({t.date() for t in request.times})
+
+
+def _sky_type(model: str) -> int | None:
+    sky = parse_sky_model(model)
+    return next((k for k, v in CIE_SKIES.items() if v == sky), None)
+
+
+def choose_basis(basis: str, request: Request | None, options: BakeOptions, *, sun: bool,
+                 full: bool, tolerance, sun_key_spacing, has_constant: bool | None = None,
+                 sky_colour: str = "none") -> tuple[str, str]:
+    """``("keytimes" | "steerable", why)`` for ``basis`` (auto, keytimes or steerable).
+
+    ``basis="keytimes"`` for a request the key times cannot serve is a ParameterError naming
+    ``basis`` and why; ``has_constant`` (None: not known yet) is the scene's constant layer."""
+    if basis not in BASES:
+        raise ParameterError("basis", f"expected auto, keytimes or steerable, got {basis!r}")
+    if basis == "steerable":
+        return "steerable", "asked for (--basis steerable)"
+    why = _not_keytimes(request, options, sun=sun, full=full, tolerance=tolerance,
+                        sun_key_spacing=sun_key_spacing, has_constant=has_constant,
+                        sky_colour=sky_colour)
+    if why is None:
+        return "keytimes", ("one day with the sun in a clear-sky model: key times (one "
+                            "radiosity render per key time of the clear sky and its sun) cost "
+                            "fewer radiosity renders than the steerable sky images and sun keys"
+                            + (" (asked for: --basis keytimes)" if basis == "keytimes" else ""))
+    if basis == "keytimes":
+        raise ParameterError("basis", f"key times cannot serve this request: {why}; leave "
+                             "{basis} out (auto) or give steerable")
+    return "steerable", why
+
+
+def _not_keytimes(request, options, *, sun, full, tolerance, sun_key_spacing, has_constant,
+                  sky_colour) -> str | None:
+    """Why key times do not serve the request (None: they do)."""
+    if full:
+        return "--full bakes the paper's complete steerable basis"
+    if request is None:
+        return "no request (no day): the complete steerable basis serves any sun"
+    if not sun:
+        return "no sun (--no-sun): the sky alone is the steerable basis's job"
+    if tolerance is not None:
+        return "--tolerance picks the steerable basis's order"
+    if sun_key_spacing is not None:
+        return "--sun-key-spacing spaces the steerable basis's sun keys"
+    if _days(request) > 1:
+        return (f"the frames span {_days(request)} days; key times follow one day's sun path "
+                "(the steerable basis serves any day)")
+    if request.skies is not None:
+        return ("the frames have their own skies (a weather file's, or per-frame CIE types); "
+                "the steerable basis composes any sky")
+    kind = _sky_type(options.sky)
+    if kind is not None and kind not in _CLEAR_TYPES:
+        return (f"the bake's sky {options.sky} is an overcast CIE type (no clear sky and sun "
+                "to key; key times need types 6-15)")
+    if not np.any(request.suns[:, 2] > 0):
+        return "no frame has the sun above the horizon"
+    if not np.any(request.b > 0):
+        return "every frame is overcast (b = 0): no sun to key"
+    if has_constant:
+        return ("the scene's fog or media glows on its own (a constant layer), which key "
+                "times would scale with their weights")
+    if sky_colour != "none" and not keytimes_colour():
+        return (f"--sky-colour {sky_colour}: this povsky's key times are grey renders (give "
+                "--sky-colour none for key times)")
+    return None
+
+
+@dataclass
+class KeyTimePlan:
+    """What a key-time bake of ``scene`` for ``request`` renders (``format()`` for people,
+    ``to_json()``), as :class:`povsky.bake.plan.Plan` for the steerable basis."""
+
+    scene: Path
+    ctx: BakeContext
+    request: Request
+    keytimes: KeyTimes
+    why: str
+    lit: np.ndarray  # (F,) bool: frames with the sun up (the key times' frames)
+    sky_colour: str = "none"
+    visibility: dict | None = None
+    estimate: dict = field(default_factory=dict)
+    seconds: float = 0.0
+    mode: str = "keytimes"
+    basis: str = "keytimes"
+    sun = None  # no steerable sun pass
+
+    @property
+    def n_keys(self) -> int:
+        return int(len(self.keytimes.key_suns))
+
+    @property
+    def overcast(self) -> bool:
+        return bool(np.any(self.request.b < 1.0))
+
+    def format(self) -> str:
+        kt = self.keytimes
+        lines = [f"povsky plan: {self.scene}",
+                 f"  bake directory: {self.ctx.directory}",
+                 f"  request: {self.request.description} ({len(self.request)} frames, "
+                 f"{int(np.count_nonzero(self.lit))} with the sun up)",
+                 f"  size {self.ctx.options.size[0]}x{self.ctx.options.size[1]}, quality "
+                 f"{self.ctx.options.quality.name}",
+                 f"  basis: key times, because {self.why}",
+                 f"  {kt.format()}",
+                 "  keys (the pilot's choice):"]
+        from povsky.daylight.frames import math_to_compass
+
+        for i, s in enumerate(kt.key_suns):
+            az, el = math_to_compass(s)
+            j = int(np.argmax(self.request.suns @ s))
+            when = (f"{self.request.times[j]:%H:%M}, " if self.request.times is not None
+                    else "")
+            lines.append(f"    key {i + 1}: {when}sun az {float(az):.1f} el {float(el):.1f}")
+        est = self.estimate
+        lines.append(f"  estimate: {est.get('radiosity_renders')} radiosity renders + "
+                     f"{est.get('direct_frames')} direct-sun frames, about "
+                     f"{est.get('wall_seconds', 0):.0f} s wall on {est.get('jobs')} jobs")
+        lines.append("  the steerable sky basis and sun keys (--basis steerable) cover any sun "
+                     "and day; `povsky view` uses them")
+        return "\n".join(lines)
+
+    def summary(self) -> str:
+        n_dark = int(np.count_nonzero(self.keytimes.dark)) if self.keytimes.dark is not None \
+            else 0
+        return (f"plan (key times): {self.n_keys} radiosity renders of the clear sky and sun"
+                + (" + the overcast image" if self.overcast else "")
+                + f" + {int(np.count_nonzero(self.lit)) - n_dark} direct-sun frames "
+                f"(pilot error {self.keytimes.report.get('error_max', 0):.3g} <= "
+                f"{self.keytimes.tolerance:g}); why: {self.why}")
+
+    def to_json(self) -> dict:
+        kt = self.keytimes
+        return {"scene": str(self.scene), "bake_dir": str(self.ctx.directory),
+                "size": list(self.ctx.options.size), "quality": self.ctx.options.quality.name,
+                "mode": self.mode, "basis": {"chosen": "keytimes", "why": self.why},
+                "request": self.request.summary(),
+                "keytimes": {"keys": [[float(v) for v in s] for s in kt.key_suns],
+                             "candidates": int(len(kt.candidate_suns)),
+                             "reach_deg": kt.reach_deg, "tolerance": kt.tolerance,
+                             "text": kt.format(), "pilot": kt.report},
+                "sky_colour": self.sky_colour, "estimate": self.estimate,
+                "visibility": self.visibility, "plan_seconds": round(self.seconds, 3)}
+
+    def manifest_section(self) -> dict:
+        return {"mode": self.mode, "basis": "keytimes", "why": self.why,
+                "request": self.request.summary(), "sky_colour": self.sky_colour,
+                "error_max": self.keytimes.report.get("error_max"),
+                "budget": self.keytimes.report.get("budget")}
+
+
+def _pilot_runner(options: BakeOptions) -> JobRunner:
+    from povsky.bake.plan import pilot_runner
+
+    return pilot_runner(options)
+
+
+def make_keytime_plan(scene: Path, options: BakeOptions, request: Request, why: str, *,
+                      runner: JobRunner | None = None, sky_colour: str = "none",
+                      tolerance: float = DEFAULT_KEY_TOLERANCE) -> KeyTimePlan:
+    """The key times' pilot for ``request``'s lit frames (after the sky-visibility probe),
+    into the bake directory (locked meanwhile); nothing full size."""
+    start = time.perf_counter()
+    ctx = prepare(scene, options)
+    lit = np.asarray(request.suns[:, 2] > 0)
+    if runner is None:
+        runner = _pilot_runner(options)
+    colour = {"sky_colour": sky_colour} if keytimes_colour() else {}
+    lock = acquire_lock(ctx.directory)
+    try:
+        visibility = probe_visibility(pilot_context(ctx, PILOT_SCALE), runner)
+        kt = plan_keytimes(ctx, request.suns[lit], runner, tolerance=tolerance,
+                           b=request.b[lit], **colour)
+    finally:
+        lock.release()
+    plan = KeyTimePlan(Path(scene), ctx, request, kt, why, lit,
+                       sky_colour if colour else "none", visibility)
+    n_dark = int(np.count_nonzero(kt.dark)) if kt.dark is not None else 0
+    n_rad = plan.n_keys + int(plan.overcast) + int(
+        ctx.options.lights == "keep" and ctx.analysis.has_lamps)
+    n_direct = int(np.count_nonzero(lit)) - n_dark
+    rad = estimate(ctx, n_rad, n_rad)
+    sun = sun_estimate(ctx, 0, n_direct)
+    plan.estimate = {"radiosity_renders": n_rad, "direct_frames": n_direct,
+                     "jobs": rad["jobs"], "seconds_per_image": rad["seconds_per_image"],
+                     "wall_seconds": round(rad["wall_seconds"]
+                                           + float(sun.get("wall_seconds", 0.0)), 2),
+                     "source": rad["source"]}
+    plan.seconds = time.perf_counter() - start
+    return plan
+
+
+class KeyTimeBakeResult(BakeResult):
+    """A finished key-time bake (its manifest points at ``keytimes.json``)."""
+
+    def summary(self) -> str:
+        t = self.timings
+        kt = self.manifest.get("keytimes") or {}
+        return (f"baked key times into {self.directory}: {kt.get('keys')} radiosity renders "
+                "of the clear sky and sun"
+                + (" + the overcast image" if kt.get("overcast") else "")
+                + f" + {kt.get('direct_frames')} direct-sun frames ({t['rendered']} rendered, "
+                f"{t['reused']} reused) in {t['wall_seconds']:.1f} s")
+
+
+def execute_keytime_plan(plan: KeyTimePlan, runner: JobRunner | None = None
+                         ) -> KeyTimeBakeResult:
+    """Render the key times (:func:`povsky.bake.keytimes.bake_keytimes`) and write the
+    manifest that says the directory holds them (atomically, after ``keytimes.json``)."""
+    ctx = plan.ctx
+    colour = {"sky_colour": plan.sky_colour} if keytimes_colour() else {}
+    timings = bake_keytimes(ctx, plan.keytimes, runner, overcast=plan.overcast, **colour)
+    data = manifest_data(ctx, [], extra={"plan": plan.manifest_section()})
+    lit = int(np.count_nonzero(plan.lit))
+    n_dark = int(np.count_nonzero(plan.keytimes.dark)) if plan.keytimes.dark is not None \
+        else 0
+    data["basis"] = KEYTIMES_BASIS
+    data["keytimes"] = {"file": KEYTIMES_FILE, "keys": plan.n_keys, "overcast": plan.overcast,
+                        "direct_frames": lit - n_dark, "sky_colour": plan.sky_colour}
+    lock = acquire_lock(ctx.directory)
+    try:
+        manifest.write(ctx.directory, data)
+    finally:
+        lock.release()
+    return KeyTimeBakeResult(ctx.directory, data, timings)
+
+
+def plan_request(scene: Path, options: BakeOptions, request: Request | None, *,
+                 basis: str = "auto", sky_colour: str = "none", bake_it: bool = False,
+                 runner: JobRunner | None = None, **plan_options):
+    """Plan (and with ``bake_it`` bake) ``scene`` for ``request`` in the basis
+    :func:`choose_basis` picks: ``(plan, result)`` (``result`` None without ``bake_it``).
+    ``plan_options`` as for :func:`povsky.bake.plan.make_plan`."""
+    from povsky.bake.execute import execute_plan
+    from povsky.bake.plan import make_plan
+
+    chosen, why = choose_basis(
+        basis, request, options, sun=bool(plan_options.get("sun")),
+        full=bool(plan_options.get("full")), tolerance=plan_options.get("tolerance"),
+        sun_key_spacing=plan_options.get("sun_key_spacing"), sky_colour=sky_colour)
+    if chosen == "keytimes" and prepare(scene, options).has_constant:
+        why = _not_keytimes(request, options, sun=True, full=False, tolerance=None,
+                            sun_key_spacing=None, has_constant=True, sky_colour="none")
+        if basis == "keytimes":
+            raise ParameterError("basis", f"key times cannot serve this request: {why}; leave "
+                                 "{basis} out (auto) or give steerable")
+        chosen = "steerable"
+    if chosen == "keytimes":
+        plan = make_keytime_plan(scene, options, request, why, runner=runner,
+                                 sky_colour=sky_colour)
+        return plan, (execute_keytime_plan(plan, runner) if bake_it else None)
+    plan = make_plan(scene, options, request, runner=runner, **plan_options)
+    plan.basis = "steerable"
+    plan.notes.insert(0, f"basis: the steerable sky basis{' and sun keys' if plan.sun else ''}"
+                         f", because {why}")
+    return plan, (execute_plan(plan, runner) if bake_it else None)
