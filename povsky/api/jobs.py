@@ -262,10 +262,16 @@ def _with_sun_for(bake, suns, b, what: str):
     key-time bake renders nothing: a sun it cannot compose is said in one line."""
     from povsky.bake.sun import extend_sun
 
-    if getattr(bake, "basis", None) == "keytimes":
+    if getattr(bake, "basis", None) == "keytimes":  # covered suns' direct sun only
+        from povsky.bake.keyplan import extend_keytime_direct
+
         if (text := bake.uncovered(suns)) is not None:
             raise PovskyError(text)
-        return bake, None
+        if (timings := extend_keytime_direct(bake.path, suns)) is None:
+            return bake, None
+        _say(f"rendered the direct sun for {what}: {timings['rendered']} images in "
+             f"{timings['wall_seconds']:.1f} s (the key times cover it)")
+        return _load(bake.path), timings
 
     timings = extend_sun(bake.path, suns, b)
     if timings is None:

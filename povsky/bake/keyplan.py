@@ -319,3 +319,62 @@ def plan_request(scene: Path, options: BakeOptions, request: Request | None, *,
     plan.notes.insert(0, f"basis: the steerable sky basis{' and sun keys' if plan.sun else ''}"
                          f", because {why}")
     return plan, (execute_plan(plan, runner) if bake_it else None)
+
+
+def extend_keytime_direct(bake_dir: str | Path, suns, runner: JobRunner | None = None,
+                          quiet: bool = False) -> dict | None:
+    """Render the direct sun (radiosity off, cheap) of ``suns`` (F, 3) the key-time bake
+    covers but has not rendered (a still between the day's frames) and add them to its
+    ``keytimes.json``.  Returns the timings, or None when nothing was missing.  Suns off the
+    key times' path are not rendered (the compositor refuses them with the fix)."""
+    from povsky import progress as _progress
+    from povsky.atomic import write_json
+    from povsky.bake.baker import ensure_images
+    from povsky.bake.context import options_from_record
+    from povsky.bake.keyrecord import read_keytimes
+    from povsky.bake.provenance import scene_changes, scene_run_note
+    from povsky.daylight.frames import math_to_compass
+    from povsky.daylight.photometry import beam_colour
+    from povsky.daylight.sunpath import find_directions
+    from povsky.errors import PovskyError
+    from povsky.pov.lights import sun_light
+
+    bake_dir = Path(bake_dir).resolve()
+
+    def missing() -> tuple[dict, list[np.ndarray]]:
+        data, kt = read_keytimes(bake_dir)
+        s = np.asarray(suns, dtype=float).reshape(-1, 3)
+        _, el = math_to_compass(s)
+        want = (s[:, 2] > 0) & (np.atleast_1d(beam_colour(el, 1.0)) > 0) & kt.covers(s)
+        known = [e["direction"] for e in data["direct"]] + list(data.get("dark", []))
+        todo = [x for x in s[want] if find_directions(known, x[None, :])[0] < 0]
+        return data, todo
+
+    if not missing()[1]:
+        return None
+    lock = acquire_lock(bake_dir, wait=True, quiet=quiet)
+    try:
+        data, todo = missing()
+        if not todo:
+            return None
+        _, record = manifest.read(bake_dir)
+        scene = Path(record["scene"]["path"])
+        changes = scene_changes(record)
+        if not scene.is_file() or changes:
+            what = f"changed ({changes[0]})" if changes else "is missing"
+            raise PovskyError(f"{scene}: the scene {what} since {bake_dir} was baked, so a sun "
+                              "render now would not match the key times; bake it again "
+                              "(povsky bake / animate SCENE.pov)")
+        options = options_from_record(record.get("options") or {}, bake_dir, quiet=quiet)
+        _progress.message(scene_run_note(scene, bake_dir / manifest.MANIFEST, bake_dir))
+        ctx = prepare(scene, options)
+        records, timings = ensure_images(ctx, [sun_light(s, kind="sun") for s in todo], runner,
+                                         what="direct sun", frames_per_process=24)
+        data["direct"] = list(data["direct"]) + [
+            {"direction": [float(v) for v in s],
+             **{k: r[k] for k in ("key", "file", "sha256", "seconds") if k in r}}
+            for s, r in zip(todo, records, strict=True)]
+        write_json(bake_dir / KEYTIMES_FILE, data)
+    finally:
+        lock.release()
+    return timings

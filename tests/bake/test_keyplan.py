@@ -133,7 +133,11 @@ def test_commands_on_a_key_time_bake_say_what_it_serves(day, tmp_path):
     bake = root / "BAKE"
     info = api.still(bake, output=tmp_path / "noon.png", time="12:00", sky_colour="none",
                      **DAY)
-    assert info["basis"] == "keytimes" and info["sun"]
+    assert info["basis"] == "keytimes" and info["sun"] and info["sun_render"] is None
+    # a covered time between the frames: only its direct sun is rendered (radiosity off)
+    between = api.still(bake, output=tmp_path / "b.png", time="13:10", sky_colour="none",
+                        **DAY)
+    assert between["sun_render"]["rendered"] == 1
     with pytest.raises(PovskyError, match="off the key times' path.*--basis steerable"):
         api.still(bake, output=tmp_path / "dec.png", time="12:00", sky_colour="none",
                   **{**DAY, "date": "2026-12-21"})
