@@ -17,18 +17,17 @@ refused with one line naming the fix (plan it with ``--basis steerable``).
 
 from __future__ import annotations
 
-import inspect
 from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 
 from povsky.bake.bakedir import _manifest
+from povsky.bake.keyrecord import beam_colours
 from povsky.compose.compositor import LUMA, sample_pixels
 from povsky.compose.keytimes import KeyTimeComposer
 from povsky.daylight.frames import math_to_compass
-from povsky.daylight.photometry import beam_colour
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError, PovskyError
 from povsky.sky.weights import BasisSpec
 
 __all__ = ["KeyTimeBake", "KeyTimeLayer", "load_keytime_bake"]
@@ -71,9 +70,10 @@ class KeyTimeBake:
         return None  # key times refuse scenes with a constant layer
 
     def beam_colours(self, suns, b, sky_colour: str = "none", beam=None) -> np.ndarray:
-        _, el = math_to_compass(np.asarray(suns, dtype=float).reshape(-1, 3))
-        bb = np.broadcast_to(np.asarray(b, dtype=float), np.shape(np.atleast_1d(el)))
-        return np.atleast_1d(beam_colour(el, bb))
+        """(F,) beam colours, or (F, 3) for a coloured key-time bake (its own colour)."""
+        s = np.asarray(suns, dtype=float).reshape(-1, 3)
+        bb = np.broadcast_to(np.asarray(b, dtype=float), s.shape[:1])
+        return beam_colours(s, bb, self.composer.sky_colour)
 
     def uncovered(self, suns) -> str | None:
         """One line about the first sun (F, 3) the key times cannot compose, or None."""
@@ -96,13 +96,14 @@ def load_keytime_bake(path: str | Path) -> KeyTimeBake | None:
 
 
 def _colour_kw(composer: KeyTimeComposer, sky_colour: str) -> dict:
-    if "sky_colour" in inspect.signature(composer.frames).parameters:
-        return {"sky_colour": sky_colour}
-    if sky_colour != "none":
-        raise PovskyError(f"{composer.directory}: this key-time bake composes grey only (its "
-                          "keys are grey renders): give --sky-colour none, or "
-                          + _FIX.replace("plan it", "bake the scene") + " for colour")
-    return {}
+    """The compositor's ``sky_colour``: the bake's own colour, or a clear refusal."""
+    if sky_colour != composer.sky_colour:
+        raise ParameterError("sky_colour", f"{composer.directory} holds key times baked with "
+                             f"sky colour {composer.sky_colour!r}, not {sky_colour!r}: compose "
+                             f"them with {{sky_colour}} {composer.sky_colour}, or bake the "
+                             f"scene again with {{sky_colour}} {sky_colour}",
+                             refs=("sky_colour",))
+    return {"sky_colour": sky_colour}
 
 
 class KeyTimeLayer:
@@ -125,7 +126,8 @@ class KeyTimeLayer:
         self.exact_sky = bool(exact_sky)
         self._colour = _colour_kw(self.composer, sky_colour)
         self.colours = bake.beam_colours(self.suns, self.b)
-        for i in np.nonzero(self.up & (self.colours > 0))[0]:  # every direct sun is there
+        lit = np.reshape(self.colours, (self.suns.shape[0], -1)).max(axis=1) > 0
+        for i in np.nonzero(self.up & lit)[0]:  # every direct sun is there
             try:
                 self.composer.direct(self.suns[i])
             except PovskyError:
