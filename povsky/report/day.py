@@ -52,12 +52,15 @@ from povsky.bake.baker import ensure_images
 from povsky.bake.context import BakeOptions, locked, prepare
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.execute import execute_plan
-from povsky.bake.plan import Plan, make_plan
+from povsky.bake.keyplan import KeyTimePlan, execute_keytime_plan, plan_request
+from povsky.bake.keyrecord import KEYTIMES_FILE
+from povsky.bake.plan import Plan
 from povsky.bake.request import Request
 from povsky.compose.compositor import channel_matmul, exposure_scales, render_uint8
 from povsky.compose.constant import join_constant
 from povsky.compose.exactsky import ExactSkyLayer
-from povsky.compose.outputs import SunLayer, _Extras, _samples, frame_weights
+from povsky.compose.keybake import KeyTimeBake, load_keytime_bake
+from povsky.compose.outputs import SunLayer, _Extras, _keytime_parts, _samples, frame_weights
 from povsky.daylight.timeline import Timeline, build_timeline
 from povsky.images import read_exr
 from povsky.metrics import compare
@@ -82,10 +85,24 @@ _FORMAT = 1
 Planner = Callable[[Path, BakeOptions, Timeline], Plan]
 
 
-def default_planner(scene: Path, options: BakeOptions, timeline: Timeline) -> Plan:
-    """``make_plan`` with the sun and the library's defaults (the API passes its own planner,
-    the one ``animate`` calls, :attr:`ReportOptions.planner`)."""
-    return make_plan(scene, options, Request.from_timeline(timeline), sun=True)
+def default_planner(scene: Path, options: BakeOptions, timeline: Timeline
+                    ) -> Plan | KeyTimePlan:
+    """The library's default plan with the sun (:func:`povsky.bake.keyplan.plan_request`,
+    basis auto: key times for the report's clear day; the API passes its own planner, the
+    one ``animate`` calls, :attr:`ReportOptions.planner`)."""
+    return plan_request(scene, options, Request.from_timeline(timeline), sun=True,
+                        sky_colour=SKY_COLOUR)[0]
+
+
+def _execute(plan, runner):
+    """Bake ``plan`` as ``animate`` does, whichever basis it is."""
+    if isinstance(plan, KeyTimePlan):
+        return execute_keytime_plan(plan, runner)
+    return execute_plan(plan, runner)
+
+
+def _load(directory: Path):
+    return load_keytime_bake(directory) or load_bake(directory)
 
 
 def day_request(options: ReportOptions) -> dict:
@@ -124,8 +141,13 @@ def check_frames(timeline: Timeline, n: int) -> list[int]:
 # composing as animate does
 
 
-def _layers(bake: Bake, suns: np.ndarray, b: np.ndarray):
-    """``animate``'s basis, weights and per-frame extras (constant, sun, exact seen sky)."""
+def _layers(bake: Bake | KeyTimeBake, suns: np.ndarray, b: np.ndarray):
+    """``animate``'s basis, weights and per-frame extras (constant, sun, exact seen sky;
+    a key-time bake's frames whole, :class:`povsky.compose.keybake.KeyTimeLayer`)."""
+    if isinstance(bake, KeyTimeBake):
+        basis, w, layer, *_ = _keytime_parts(bake, suns, b, LAMPS_GAIN, SKY_COLOUR, None,
+                                             True, True, None)
+        return basis, w, _Extras(layer)
     w, residual = frame_weights(bake, suns, b, LAMPS_GAIN, SKY_COLOUR)
     image_w = w
     basis, w = join_constant(bake, bake.load_basis(), w)
@@ -145,6 +167,9 @@ def compose_frames_like_animate(bake: Bake, timeline: Timeline, frames: list[int
     basis, w, extras = _layers(bake, suns, b)
     out = []
     for i in range(len(frames)):
+        if isinstance(bake, KeyTimeBake):  # the whole frame is the layer's
+            out.append(extras.frame(i).reshape(bake.height, bake.width, 3))
+            continue
         img = channel_matmul(w[i:i + 1].astype(np.float32), basis,
                              np.empty((1, basis.shape[1]), np.float32))[0]
         if (more := extras.frame(i)) is not None:
@@ -198,8 +223,18 @@ def _wipe(directory: Path, root: Path) -> None:
     shutil.rmtree(directory, ignore_errors=True)
 
 
-def _image_keys(manifest: dict) -> list[str]:
-    """Every image the bake's manifest composes (basis, escape, constant, sun)."""
+def _image_keys(manifest: dict, directory: Path | None = None) -> list[str]:
+    """Every image the bake's manifest composes (basis, escape, constant, sun; a key-time
+    bake's keys, direct-sun frames, overcast and lamps from its ``keytimes.json``)."""
+    if manifest.get("basis") == "keytimes" and directory is not None:
+        try:
+            kt = json.loads((Path(directory) / KEYTIMES_FILE).read_text())
+        except (OSError, ValueError):
+            return []
+        keys = [e[k]["key"] for e in kt.get("keys", []) for k in ("total", "direct")]
+        keys += [e["key"] for e in kt.get("direct", [])]
+        keys += [kt[k]["key"] for k in ("overcast", "lamps") if kt.get(k)]
+        return sorted(set(keys))
     keys = [im["key"] for im in manifest.get("images", [])]
     sun = manifest.get("sun") or {}
     keys += [e["key"] for e in sun.get("direct", [])]
@@ -207,8 +242,18 @@ def _image_keys(manifest: dict) -> list[str]:
     return sorted(keys)
 
 
-def _plan_counts(plan: Plan) -> dict:
+def _plan_counts(plan: Plan | KeyTimePlan) -> dict:
     """What the plan renders, read from the plan itself."""
+    if isinstance(plan, KeyTimePlan):
+        est = plan.estimate
+        return {"mode": "keytimes", "basis": "keytimes", "order": None, "fit": None,
+                "images": int(est["radiosity_renders"]), "sky_images": 0,
+                "overcast_images": int(plan.overcast),
+                "lamps_images": int(est["radiosity_renders"]) - plan.n_keys
+                - int(plan.overcast), "sun_keys": plan.n_keys,
+                "sun_direct_frames": int(est["direct_frames"]), "key_choice": "key-time pilot",
+                "radiosity_renders": int(est["radiosity_renders"]),
+                "summary": plan.summary()}
     data = plan.to_json()
     kinds = [im["kind"] for im in data["images"]]
     sun = data.get("sun") or {}
@@ -221,7 +266,7 @@ def _plan_counts(plan: Plan) -> dict:
             "overcast_images": kinds.count("overcast"), "lamps_images": kinds.count("lamps"),
             "sun_keys": keys, "sun_direct_frames": int(sun.get("direct_frames") or 0),
             "key_choice": sun.get("key_choice"), "radiosity_renders": int(radiosity),
-            "summary": plan.summary()}
+            "basis": "steerable", "summary": plan.summary()}
 
 
 def _bake_day(scene: Path, options: BakeOptions, timeline: Timeline, planner: Planner,
@@ -236,9 +281,9 @@ def _bake_day(scene: Path, options: BakeOptions, timeline: Timeline, planner: Pl
         t0 = time.perf_counter()
         plan = planner(scene, options, timeline)
         t1 = time.perf_counter()
-        result = execute_plan(plan, runner)
+        result = _execute(plan, runner)
         t2 = time.perf_counter()
-        keys = _image_keys(result.manifest)
+        keys = _image_keys(result.manifest, directory)
         if not fresh and stored.get("keys") == keys and not result.timings["rendered"]:
             return plan, stored | {"reused": True, "rendered_now": 0}
         if fresh:
@@ -247,6 +292,11 @@ def _bake_day(scene: Path, options: BakeOptions, timeline: Timeline, planner: Pl
             sun_records = [float(s) for s in sun_t.get("render_seconds", [])]
             sun_wall = float(sun_t.get("wall_seconds", 0.0))
             share = sum(direct) / sum(sun_records) if sum(sun_records) > 0 else 0.0
+            if isinstance(plan, KeyTimePlan):  # the direct-sun frames are timed on their own
+                direct = [float(s) for s in result.timings.get("direct_seconds", [])]
+                sun_wall = float(result.timings["wall_seconds"])
+                share = (float(result.timings.get("direct_wall_seconds", 0.0)) / sun_wall
+                         if sun_wall > 0 else 0.0)
             measured = {"keys": keys, "plan_seconds": t1 - t0, "bake_seconds": t2 - t1,
                         "rendered": int(result.timings["rendered"]),
                         "sun_pass_seconds": sun_wall,
@@ -322,13 +372,19 @@ def measure_day(scene: Path, options: ReportOptions, out: Path, runner: JobRunne
     cases = []
     for quality in options.qualities:
         per_direct = direct_t[quality]["wall_seconds"] / max(1, len(frames))
+        keyed = False  # key times have no order: one day per quality
         for order in options.orders:
+            if keyed:
+                continue
             o = dataclasses.replace(quality_options(options, out, quality, order),
                                     out=root / quality / f"o{order}")
             log(f"the day at {quality}, order {order}: plan and bake as animate does")
             plan, measured = _bake_day(scene, o, timeline, planner, runner, root, log)
             counts = _plan_counts(plan)
-            bake = load_bake(plan.ctx.directory)
+            keyed = counts["basis"] == "keytimes"
+            if keyed:
+                counts["order"] = order  # the row's order: what the request asked
+            bake = _load(plan.ctx.directory)
             compose = time_animate_compose(bake, timeline)
             comps = compose_frames_like_animate(bake, timeline, frames)
             vcases = []
@@ -352,7 +408,8 @@ def measure_day(scene: Path, options: ReportOptions, out: Path, runner: JobRunne
             rel = [c["day_rel_rms"] for c in vcases]
             variant = {
                 "order": order, "quality": quality,
-                "default": (order, quality) == tuple(options.default_variant),
+                "default": (order, quality) == tuple(options.default_variant) or (
+                    keyed and quality == options.default_variant[1]),
                 "bake_dir": str(plan.ctx.directory), **counts,
                 "frames": F, "checked_frames": len(frames),
                 "measured_at": measured.get("measured"), "timings_reused": measured["reused"],

@@ -153,16 +153,19 @@ def day_section(report: dict) -> list[str]:
         f"exactly as `povsky animate --order N --quality Q` does (the default is order "
         f"{d['order']}, {d['quality']}: **bold**): the plan's own sky images and bounced-light "
         "keys (pilot included), its batching, the sun pass, and the composite with the exact "
-        f"sky seen, in colour ({day['sky_colour']}). {len(day['checked'])} frames of the day "
+        f"sky seen, in colour ({day['sky_colour']}). A day key times serve (one day with "
+        "the sun, clear sky: `animate`'s default basis, `docs/keytimes.md`) is planned as key "
+        "times, which have no order: one row per quality, its key times counted as "
+        f"bounced-light keys. {len(day['checked'])} frames of the day "
         "(the sun up, first and last included) are compared with direct renders of the exact "
         "sky + sun at the same size, quality and cores.",
         "",
-        "| order | quality | sky images | bounced-light keys | direct-sun frames "
+        "| order | quality | basis | sky images | bounced-light keys | direct-sun frames "
         "| radiosity renders | plan s | bake s | compose s | povsky s | direct s/frame "
         f"| {F} direct s | {F}-frame speed-up "
         + "".join(f"| {f}-frame speed-up " for f in extra)
         + "| error mean | error max |",
-        "|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
         + "---:|" * len(extra) + "---:|---:|",
     ]
     for v in day["variants"]:
@@ -171,7 +174,8 @@ def day_section(report: dict) -> list[str]:
                      if str(f) in v["extrapolated"] else f"| {_s(v['speedup'])}x "
                      for f in extra)
         lines.append(
-            f"| {b}{v['order']}{b} | {b}{v['quality']}{b} | {v['sky_images']} "
+            f"| {b}{v['order']}{b} | {b}{v['quality']}{b} | {v.get('basis', 'steerable')} "
+            f"| {v['sky_images']} "
             f"| {v['sun_keys']} | {v['sun_direct_frames']} | {v['radiosity_renders']} "
             f"| {_s(v['plan_seconds'])} | {_s(v['bake_seconds'])} "
             f"| {_s(v['compose_seconds'])} | {_s(v['povsky_seconds'])} "

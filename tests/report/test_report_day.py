@@ -42,19 +42,17 @@ def test_time_table_lists_the_plans_images_and_keys(day_report, tmp_path):
     (v,) = day["variants"]
     assert (v["order"], v["quality"], v["frames"], v["checked_frames"]) == (2, "draft", 8, 3)
     # the same request planned by the API in a fresh directory: what animate would bake
+    # (animate's default for a clear day: key times, docs/keytimes.md)
     plan = api.plan(INTERIOR, size=SIZE, quality="draft", order=2, out=str(tmp_path / "p"),
                     **_request(report))
-    assert len(plan.request) == 8
-    kinds = [im.kind for im in plan.images]
-    assert v["sky_images"] == kinds.count("sky") > 0
-    assert v["images"] == len(plan.images)
-    assert v["sun_keys"] == len(plan.sun.key_suns)
-    assert v["sun_direct_frames"] == plan.sun.n_direct
+    assert len(plan.request) == 8 and plan.basis == "keytimes" == v["basis"]
+    assert v["sky_images"] == 0 and v["sun_keys"] == plan.n_keys > 0
+    assert v["radiosity_renders"] == plan.estimate["radiosity_renders"]
+    assert v["sun_direct_frames"] == plan.estimate["direct_frames"]
     row = next(line for line in (out / "report.md").read_text().splitlines()
                if line.startswith("| **2** | **draft** |"))
     cells = [c.strip() for c in row.strip("|").split("|")]
-    assert cells[2:5] == [str(kinds.count("sky")), str(len(plan.sun.key_suns)),
-                          str(plan.sun.n_direct)]
+    assert cells[2:6] == ["keytimes", "0", str(plan.n_keys), str(plan.estimate["direct_frames"])]
     # measured seconds, and the speed-up from them
     assert v["plan_seconds"] > 0 and v["bake_seconds"] > 0 and v["compose_seconds"] > 0
     assert v["povsky_seconds"] == pytest.approx(v["plan_seconds"] + v["bake_seconds"]
@@ -102,6 +100,7 @@ def test_figure_is_drawn_from_the_planned_days(day_report):
     composites = [r for r in plot if r["kind"] == "composite"]
     (marked,) = [r for r in plot if r["default"]]
     assert composites == [marked] and (marked["order"], marked["quality"]) == (2, "draft")
+    assert marked["label"] == "key times draft"  # the default plan's day
     assert marked["seconds"] == v["povsky_seconds"]
     assert marked["error"] == v["vs_best_rel_rms"] == v["rel_rms"]  # one quality: its own ref
     (direct,) = [r for r in plot if r["kind"] == "direct"]
