@@ -184,6 +184,13 @@ CASES: list[Case] = [
         ("plan cloudiness folder", "--cloudiness {folder} " + TINY, "--cloudiness"),
         ("plan sun tolerance inf", "--sun-tolerance inf " + TINY, "--sun-tolerance"),
         ("plan order and tolerance", "--order 2 --tolerance 0.1 " + TINY, "--order"),
+        ("plan key times over several days",
+         "--basis keytimes --dates 2026-06-21,2026-12-21 " + TINY, "--basis"),
+        ("plan key times with the complete basis", "--basis keytimes --full " + DAY + " "
+         + TINY, "--basis"),
+        ("plan key times without the sun", "--basis keytimes --no-sun " + DAY + " " + TINY,
+         "--basis"),
+        ("plan unknown basis", "--basis best " + TINY, "--basis"),
         ("plan full basis needs more memory than the machine",
          "--size 16384x16384 --full --quiet", "--size"),
     ]),

@@ -597,7 +597,7 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
     _s.one_day(day, "the view")
     if request.get("basis", "steerable") != "steerable":
         raise ParameterError("basis", "the view needs the steerable sky basis (its date "
-                             "control serves any day): leave {basis} out")
+                             "control serves any day): leave {basis} out", refs=("basis",))
     with _progress.reporting(progress):
         if source.suffix.lower() == ".pov":
             bake_dir = bake(source, **{**request, "basis": "steerable"}).directory

@@ -91,7 +91,7 @@ def choose_basis(basis: str, request: Request | None, options: BakeOptions, *, s
                             + (" (asked for: --basis keytimes)" if basis == "keytimes" else ""))
     if basis == "keytimes":
         raise ParameterError("basis", f"key times cannot serve this request: {why}; leave "
-                             "{basis} out (auto) or give steerable")
+                             "{basis} out (auto) or give steerable", refs=("basis",))
     return "steerable", why
 
 
@@ -308,7 +308,7 @@ def plan_request(scene: Path, options: BakeOptions, request: Request | None, *,
                             sun_key_spacing=None, has_constant=True, sky_colour="none")
         if basis == "keytimes":
             raise ParameterError("basis", f"key times cannot serve this request: {why}; leave "
-                                 "{basis} out (auto) or give steerable")
+                                 "{basis} out (auto) or give steerable", refs=("basis",))
         chosen = "steerable"
     if chosen == "keytimes":
         plan = make_keytime_plan(scene, options, request, why, runner=runner,

@@ -70,10 +70,11 @@ class KeyTimeBake:
         return None  # key times refuse scenes with a constant layer
 
     def beam_colours(self, suns, b, sky_colour: str = "none", beam=None) -> np.ndarray:
-        """(F,) beam colours, or (F, 3) for a coloured key-time bake (its own colour)."""
+        """(F,) beam colours, or (F, 3) per channel for ``sky_colour`` ``preetham``, as
+        :meth:`povsky.bake.bakedir.Bake.beam_colours` (gensky's b E_n; ``beam`` unused)."""
         s = np.asarray(suns, dtype=float).reshape(-1, 3)
         bb = np.broadcast_to(np.asarray(b, dtype=float), s.shape[:1])
-        return beam_colours(s, bb, self.composer.sky_colour)
+        return beam_colours(s, bb, sky_colour)
 
     def uncovered(self, suns) -> str | None:
         """One line about the first sun (F, 3) the key times cannot compose, or None."""
@@ -125,7 +126,7 @@ class KeyTimeLayer:
         self.lamps_gain = float(lamps_gain)
         self.exact_sky = bool(exact_sky)
         self._colour = _colour_kw(self.composer, sky_colour)
-        self.colours = bake.beam_colours(self.suns, self.b)
+        self.colours = bake.beam_colours(self.suns, self.b, sky_colour)
         lit = np.reshape(self.colours, (self.suns.shape[0], -1)).max(axis=1) > 0
         for i in np.nonzero(self.up & lit)[0]:  # every direct sun is there
             try:

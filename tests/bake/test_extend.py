@@ -37,7 +37,7 @@ def june(tmp_path_factory) -> tuple[Path, Path]:
     work.mkdir()
     shutil.copy(ROOM, work / "room.pov")
     result = _povsky("bake", str(work / "room.pov"), "--date", "2026-06-21", *PLACE, *TINY,
-                     "--out", str(work / "BAKE"))
+                     "--basis", "steerable", "--out", str(work / "BAKE"))
     assert result.returncode == 0, result.stderr
     assert json.loads((work / "BAKE" / "manifest.json").read_text())["sun"].get("pilot")
     shutil.copytree(work, root / "pristine", symlinks=True)
@@ -68,7 +68,7 @@ def test_a_december_bake_keeps_junes_keys_and_pilot(june, tmp_path):
     assert before.returncode == 0 and "rendered the sun" not in before.stderr, before.stderr
     june_sun = json.loads((bake / "manifest.json").read_text())["sun"]
     december = _povsky("bake", str(root / "room.pov"), "--date", "2026-12-21", *PLACE, *TINY,
-                       "--out", str(bake))
+                       "--basis", "steerable", "--out", str(bake))
     assert december.returncode == 0, december.stderr
     sun = json.loads((bake / "manifest.json").read_text())["sun"]
     keys = {e["total"]["key"] for e in sun["indirect"]}

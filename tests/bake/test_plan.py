@@ -379,8 +379,9 @@ def test_plan_json_lists_every_image_with_its_reason(open_scene, tmp_path):
     scene = tmp_path / "lamp.pov"
     scene.write_text(OPEN_SCENE + LAMP)
     out = tmp_path / "cli.povsky"
+    steerable = ("--basis", "steerable")  # key times are the default (tests/bake/test_keyplan)
     result = run("plan", str(scene), *DAY_ARGS, "--cloudiness", "0.5", "--size", "48x36",
-                 "--out", str(out), "--quiet", "--json")
+                 "--out", str(out), "--quiet", "--json", *steerable)
     assert result.exit_code == 0, result.output
     data = json.loads(result.output)
     kinds = [im["kind"] for im in data["images"]]
@@ -393,8 +394,10 @@ def test_plan_json_lists_every_image_with_its_reason(open_scene, tmp_path):
     assert data["estimate"]["to_render"] == len(kinds)
     assert data["estimate"]["seconds_per_image"] > 0 and data["estimate"]["source"]
     assert data["sky"]["directions"] == "key-suns" and data["residual"]["max"] <= 1e-3
+    assert data["basis"]["chosen"] == "steerable" and "asked for" in data["basis"]["why"]
     assert not (out / "manifest.json").exists()  # plan bakes nothing
-    text = run("plan", str(scene), *DAY_ARGS, "--size", "48x36", "--out", str(out), "--quiet")
+    text = run("plan", str(scene), *DAY_ARGS, "--size", "48x36", "--out", str(out), "--quiet",
+               *steerable)
     assert text.exit_code == 0 and "left out:" in text.output and "key sun 1 of" in text.output
     both = run("plan", str(scene), *DAY_ARGS, "--order", "3", "--tolerance", "0.1",
                "--out", str(out), "--quiet")
@@ -411,7 +414,7 @@ def test_bake_and_animate_use_the_plan(open_scene, tmp_path):
     video = tmp_path / "day.mp4"
     anim = run("animate", str(open_scene), *DAY_ARGS, "--start", "11:00", "--end", "13:00",
                "--step", "30", "--size", "48x36", "--out", str(out), "--quiet",
-               "-o", str(video))
+               "-o", str(video), "--basis", "steerable")
     assert anim.exit_code == 0, anim.output
     assert video.stat().st_size > 0 and "plan (key-suns" in anim.output
     assert len(load_bake(out).directions) <= 5  # 5 frames of one day: at most 5 key suns

@@ -25,7 +25,8 @@ def outdoor(tmp_path_factory):
     root = tmp_path_factory.mktemp("outdoor")
     scene = root / "outdoor.pov"
     shutil.copy(bundled_scene("outdoor.pov"), scene)
-    api.bake(scene, size=SIZE, start="07:00", end="19:30", step=30, **PLACE)
+    api.bake(scene, size=SIZE, start="07:00", end="19:30", step=30, basis="steerable",
+             **PLACE)
     return scene, root / "outdoor.povsky"
 
 

@@ -26,7 +26,7 @@ def day_bake(tmp_path_factory) -> Path:
     root = tmp_path_factory.mktemp("view")
     scene = root / "interior.pov"
     shutil.copy(bundled_scene(), scene)
-    job = api.bake(scene, size=SIZE, step=60, cloudiness=0.5, **PLACE)
+    job = api.bake(scene, size=SIZE, step=60, cloudiness=0.5, basis="steerable", **PLACE)
     return Path(job.directory)
 
 
