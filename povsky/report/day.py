@@ -462,7 +462,8 @@ def measure_day(scene: Path, options: ReportOptions, out: Path, runner: JobRunne
 def day_plot_rows(day: dict, best: str) -> list[dict]:
     """The figure's points: each planned day (error vs the best quality's direct renders
     against its measured seconds), the default marked, and the direct renders per quality."""
-    rows = [{"label": f"N={v['order']} {v['quality']}", "order": v["order"],
+    rows = [{"label": (f"key times {v['quality']}" if v.get("basis") == "keytimes"
+                       else f"N={v['order']} {v['quality']}"), "order": v["order"],
              "quality": v["quality"], "seconds": v["povsky_seconds"],
              "error": v["vs_best_rel_rms"], "kind": "composite", "default": v["default"]}
             for v in day["variants"]]

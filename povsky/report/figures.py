@@ -170,7 +170,9 @@ def error_vs_time_plot(rows: list[dict], out_png: Path, title: str, *,
         ax.plot([r["x"] for r in group], [r["y"] for r in group], "-o", color=colour, ms=6,
                 lw=1.5, label=f"composite, {quality}", zorder=3)
         for r in group:
-            text = f"N={r['order']}" if r["order"] is not None else str(r["label"])
+            label = str(r.get("label", ""))
+            text = ("key times" if label.startswith("key times")  # the default basis's day
+                    else f"N={r['order']}" if r["order"] is not None else label)
             ax.annotate(text, (r["x"], r["y"]), textcoords="offset points", xytext=(6, 5),
                         fontsize=8, color=colour, path_effects=_HALO, zorder=6)
 
