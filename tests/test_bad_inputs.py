@@ -172,6 +172,7 @@ def test_bake_warns_before_it_renders(tmp_path, monkeypatch, name, request_args)
 
     monkeypatch.setattr("povsky.bake.execute.bake", stop)
     monkeypatch.setattr("povsky.bake.execute.plan_and_bake", stop)
+    monkeypatch.setattr("povsky.bake.keyplan.plan_request", stop)  # what the API's jobs call
     with no_renders():
         result = CliRunner().invoke(main, ["bake", str(tmp_path / name), "--size", "8x6",
                                            "--quiet", *request_args])
