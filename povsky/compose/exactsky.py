@@ -20,7 +20,7 @@ import numpy as np
 
 from povsky.bake.bakedir import Bake
 from povsky.compose.compositor import LUMA, sample_pixels
-from povsky.sky.colour import sky_rgb
+from povsky.sky.colour import cie_colour_share, shared_colour, sky_rgb
 from povsky.sky.colourfit import basis_functions
 from povsky.sky.models import gradation, indicatrix
 from povsky.sky.scales import sky_scales
@@ -132,8 +132,8 @@ class ExactSkyLayer:
             return None  # overcast (neutral) and exact in its own image, or no sky at all
         s = self.suns[i]
         cosine = np.clip(self.d @ s, -1.0, 1.0)
-        exact = (c * self.l2 * indicatrix(self.sky, cosine))[:, None] * sky_rgb(
-            self.d, s[None, :], self.spec.turbidity) + (
+        exact = (c * self.l2 * indicatrix(self.sky, cosine))[:, None] * shared_colour(sky_rgb(
+            self.d, s[None, :], self.spec.turbidity), cie_colour_share(self.sky)) + (
             float(self.overcast[i]) * self.overcast_at)[:, None]
         n_j = self.basis_at.shape[1]
         fitted = self.basis_at @ self.colour_weights[i, :, :n_j].T  # (M, 3)

@@ -175,6 +175,9 @@ class Light:
     #: overcast terms stay grey (None: every term grey)
     sky_colour: float | None = None
     sky_colour_sun: tuple[float, float, float] | None = None
+    #: the share w of that colour: the clear terms times ``1 + w (g - 1)`` (1: the full
+    #: colour; a weather frame's clearness share, :func:`povsky.sky.colour.shared_colour`)
+    sky_colour_share: float = 1.0
 
     def to_dict(self) -> dict:
         out = {"kind": self.kind, "lamps": self.lamps,
@@ -184,6 +187,8 @@ class Light:
         if self.sky_colour is not None:  # grey skies keep the keys they always had
             out["sky_colour"] = {"model": "preetham", "turbidity": float(self.sky_colour),
                                  "sun": _floats(self.sky_colour_sun)}
+            if self.sky_colour_share != 1.0:  # the full colour keeps the keys it always had
+                out["sky_colour"]["share"] = float(self.sky_colour_share)
         if self.sun is not None:  # sky-only lights keep the keys they always had
             out["sun"] = self.sun.to_dict()
         if not self.radiosity:
@@ -249,7 +254,8 @@ _HALF_SAFE = 3.0e4
 def direct_light(sky: sky_models.CieSky, polynomial: SkyPolynomial | None, sun,
                  clear_scale: float, overcast_scale: float, lamps_gain: float = 0.0,
                  beam_colour: float = 0.0, style: SunStyle | None = None,
-                 sky_colour: float | None = None, sun_rgb=None) -> Light:
+                 sky_colour: float | None = None, sun_rgb=None,
+                 sky_colour_share: float = 1.0) -> Light:
     """The sky for one sun: ``clear_scale * L2 * (P or L3)(u . s) + overcast_scale * (1+2u_z)/3``.
 
     ``polynomial=None`` gives the exact CIE sky (eq. 9); otherwise its approximation (eq. 11).
@@ -259,6 +265,7 @@ def direct_light(sky: sky_models.CieSky, polynomial: SkyPolynomial | None, sun,
     composite with the sun; ``style`` gives that sun the scene's sun's design.
     ``sky_colour``: a turbidity colours the clear sky (Preetham, :class:`Light`);
     ``sun_rgb``: the sun's colour of luminance 1 on its beam and disc.
+    ``sky_colour_share``: the share w in [0, 1] of that colour (``1 + w (g - 1)``; 0: grey).
     """
     terms = []
     if clear_scale != 0:
@@ -273,8 +280,11 @@ def direct_light(sky: sky_models.CieSky, polynomial: SkyPolynomial | None, sun,
         terms.append(SkyTerm(overcast_scale, "overcast"))
     if lamps_gain not in (0, 1):
         raise ValueError("a direct render has the lamps on (1) or off (0)")
-    colour = {} if sky_colour is None or clear_scale == 0 else {  # overcast: grey anyway
-        "sky_colour": float(sky_colour), "sky_colour_sun": _unit(sun)}
+    if not 0.0 <= float(sky_colour_share) <= 1.0:
+        raise ValueError(f"a sky's colour share is in [0, 1], got {sky_colour_share}")
+    colour = {} if sky_colour is None or clear_scale == 0 or sky_colour_share == 0 else {
+        "sky_colour": float(sky_colour), "sky_colour_sun": _unit(sun),  # overcast: grey
+        "sky_colour_share": float(sky_colour_share)}
     if beam_colour <= 0:
         return Light("direct", tuple(terms), lamps=bool(lamps_gain), label="direct sky",
                      **colour)

@@ -154,9 +154,12 @@ def _colour_sdl(light: Light, frame: SceneFrame) -> str:
     luma = " + ".join(f"{_num(float(RGB_TO_XYZ[1, c]))}*povsky_lin{c}(x, y, z)"
                       for c in range(3))
     lines.append(f"#declare povsky_luma = function(x, y, z) {{ max({luma}, 1e-12) }}")
+    share = float(light.sky_colour_share)  # 1 + w (g - 1), w the colour's share
     for c in range(3):
-        lines.append(f"#declare povsky_g{c} = function(x, y, z) "
-                     f"{{ povsky_lin{c}(x, y, z) / povsky_luma(x, y, z) }}")
+        g = f"povsky_lin{c}(x, y, z) / povsky_luma(x, y, z)"
+        if share != 1.0:
+            g = f"1 + {_num(share)} * ({g} - 1)"
+        lines.append(f"#declare povsky_g{c} = function(x, y, z) {{ {g} }}")
     return "\n".join(lines)
 
 
@@ -167,7 +170,8 @@ def _coloured_sky_sdl(light: Light, frame: SceneFrame, terms) -> str:
     declarations: list[str] = []
     clear = [(i, t) for i, t in terms if t.shape in ("cie", "poly")]
     grey = [(i, t) for i, t in terms if t.shape not in ("cie", "poly")]
-    bounds = _colour_bounds(float(light.sky_colour), light.sky_colour_sun)
+    share = float(light.sky_colour_share)  # the factor 1 + w (g - 1): bound 1 + w (max g - 1)
+    bounds = 1.0 + share * (_colour_bounds(float(light.sky_colour), light.sky_colour_sun) - 1.0)
     clear_bound = sum(t.bound() for _, t in clear) / light.scale
     grey_bound = sum(t.bound() for _, t in grey) / light.scale
     ux, uy, uz = frame.up

@@ -7,12 +7,14 @@ is another CIE-form sky ``phi(u_z; a, b) f(gamma; c, d, e)`` (any of the 15 CIE 
 hour-by-hour Perez skies) is composed from the same images with the weights of the
 least-squares fit of its luminance (per channel for a coloured sky) on those functions::
 
-    T_f(u) = clear_f phi_f(u_z) f_f(u . s_f) [g_c(u, s_f)] + overcast_f (1 + 2 u_z) / 3
+    T_f(u) = clear_f phi_f(u_z) f_f(u . s_f) [1 + w_f (g_c(u, s_f) - 1)] + overcast_f (1 + 2 u_z) / 3
     W_f    = argmin_W  || M (sum_j W_j B_j - T_f) ||^2
 
 ``clear_f, overcast_f`` are :func:`povsky.sky.scales.sky_scales` of the frame's own sky (its
 L1 and the clear zenith luminance of gensky, as a direct render of that sky uses them), ``g_c``
-the Preetham colour factor of a coloured sky (:mod:`povsky.sky.colour`).
+the Preetham colour factor of a coloured sky (:mod:`povsky.sky.colour`) and ``w_f`` the frame's
+colour share (:meth:`FrameSkies.shares`: a weather frame's clearness; 0 for the overcast CIE
+types 1-5, which stay neutral, :func:`povsky.sky.colour.cie_colour_share`).
 
 **The metric M** is what a scene sees of the sky, not the sky's luminance pointwise: the rows
 of M are the illuminance ``E(n) = integral L(u) max(0, n . u) du`` of a surface of normal
@@ -170,6 +172,17 @@ class FrameSkies:
         return np.array([s == own for s in self.skies], dtype=bool)[self.index] \
             if len(self) else np.zeros(0, dtype=bool)
 
+    def shares(self) -> np.ndarray:
+        """(F,) each frame's share of Preetham's colour: ``colour`` when given (a weather
+        frame's, from its clearness), else its CIE type's
+        (:func:`povsky.sky.colour.cie_colour_share`: overcast types 1-5 neutral)."""
+        if self.colour is not None:
+            return np.asarray(self.colour, dtype=float)
+        from povsky.sky.colour import cie_colour_share
+
+        per_sky = np.array([cie_colour_share(s) for s in self.skies], dtype=float)
+        return per_sky[self.index] if len(self) else np.zeros(0)
+
     def sky(self, i: int) -> CieSky:
         return self.skies[int(self.index[i])]
 
@@ -218,6 +231,10 @@ def frame_targets(skies: FrameSkies, suns, b, u, turbidity: float = 2.45,
     overcast = np.zeros(n)
     out = np.zeros((n, u.shape[0], 3) if colour else (n, u.shape[0]))
     ov = np.where(u[:, 2] > 0, (1.0 + 2.0 * u[:, 2]) / 3.0, 0.0)
+    if colour:
+        from povsky.sky.colour import shared_colour, sky_rgb
+
+        shares = skies.shares()
     for k, sky in enumerate(skies.skies):
         rows = np.nonzero(skies.index == k)[0]
         if rows.size == 0:
@@ -232,9 +249,10 @@ def frame_targets(skies: FrameSkies, suns, b, u, turbidity: float = 2.45,
         if colour:
             from povsky.sky.colour import sky_rgb
 
-            g = sky_rgb(u[None, :, :], s[rows][:, None, :], turbidity)  # (r, Q, 3)
-            if skies.colour is not None:  # a share of the colour (weather: the clearness)
-                g = 1.0 + skies.colour[rows][:, None, None] * (g - 1.0)
+            # a share of the colour: a weather frame's clearness, or its CIE type's (overcast
+            # types neutral, :func:`povsky.sky.colour.cie_colour_share`)
+            g = shared_colour(sky_rgb(u[None, :, :], s[rows][:, None, :], turbidity),
+                              shares[rows][:, None])  # (r, Q, 3)
             out[rows] = (c[:, None, None] * shape[:, :, None] * g
                          + (o[:, None] * ov[None, :])[:, :, None])
         else:

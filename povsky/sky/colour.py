@@ -32,6 +32,18 @@ Data (``povsky/sky/data/``, each file names its source): ``cie1931_2deg_5nm.csv`
 of Bird & Riordan 1986, SPCTRAL2).  Gases and water vapour absorb little in 380-780 nm and
 are left out (as the brief for the model names: Rayleigh, aerosol, ozone).
 
+**Which skies take the colour** (:func:`cie_colour_share`): Preetham's model is a model of the
+*clear* sky (its chromaticity comes from the scattering of a cloudless atmosphere of turbidity
+T; Preetham et al. 1999, section 3), and the issue asks that overcast skies stay neutral.  The
+CIE general skies come in three groups of five (CIE S 011/E:2003, Table 1; Kittler, Darula &
+Perez 1998): types 1-5 overcast (the sky's luminance from a cloud layer, which scatters all
+wavelengths alike: grey), 6-10 partly cloudy, 11-15 cloudless.  A sky's colour factor is
+``1 + w (g - 1)`` with the *colour share* ``w``: 0 for types 1-5 (neutral), 1 for 11-15 (the
+full Preetham colour) and 0.5 for 6-10 (the blue between the clouds, mixed with the clouds'
+grey; the share a Perez sky of clearness ``epsilon = 3.6``, the middle of the partly cloudy
+bins 3-6, gets from :func:`povsky.compose.weathersky.colour_share`).  A custom sky not among
+the 15 takes the full colour.
+
 Directions are math-frame unit vectors (x east, y north, z up).  Below the horizon the sky is
 black in povsky, so its chromaticity there is irrelevant; it is evaluated with ``cos theta``
 clamped at 1e-9, which keeps it finite.
@@ -53,7 +65,10 @@ __all__ = [
     "SKY_COLOURS",
     "XYZ_TO_RGB",
     "air_mass",
+    "CIE_COLOUR_SHARE",
     "check_sky_colour",
+    "cie_colour_share",
+    "shared_colour",
     "chromaticity_to_rgb",
     "cmf_table",
     "perez",
@@ -98,6 +113,38 @@ _ZENITH_Y = np.array([[0.00275, -0.00610, 0.00317, 0.0],
 
 #: Turbidities where Preetham's fit is meant to hold (its figures use 2..10); outside, refused.
 TURBIDITY_RANGE = (1.7, 10.0)
+
+
+#: The colour share of the CIE general sky types (module docstring): overcast 1-5 neutral,
+#: partly cloudy 6-10 half, cloudless 11-15 the full Preetham colour.
+CIE_COLOUR_SHARE: dict[int, float] = {**{t: 0.0 for t in range(1, 6)},
+                                      **{t: 0.5 for t in range(6, 11)},
+                                      **{t: 1.0 for t in range(11, 16)}}
+
+
+def cie_colour_share(sky) -> float:
+    """The share ``w`` of Preetham's colour in the clear part of ``sky`` (a
+    :class:`povsky.sky.models.CieSky`): :data:`CIE_COLOUR_SHARE` of its CIE type when its
+    coefficients are one of the 15 general skies', else 1 (module docstring)."""
+    from povsky.sky.models import CIE_SKIES
+
+    key = (sky.a, sky.b, sky.c, sky.d, sky.e)
+    for t, cie in CIE_SKIES.items():
+        if key == (cie.a, cie.b, cie.c, cie.d, cie.e):
+            return CIE_COLOUR_SHARE[t]
+    return 1.0
+
+
+def shared_colour(g, share) -> np.ndarray:
+    """The colour factor ``1 + w (g - 1)`` of a sky with colour share ``w`` in [0, 1]
+    (broadcast against ``g`` (..., 3) without its last axis): between neutral (w = 0) and the
+    full factor ``g`` (w = 1); of luminance 1 when ``g`` is, never negative when ``g`` is
+    not (a convex combination of 1 and ``g``)."""
+    g = np.asarray(g, dtype=float)
+    w = np.asarray(share, dtype=float)
+    if w.ndim == 0:
+        return g if w == 1.0 else 1.0 + float(w) * (g - 1.0)
+    return 1.0 + w[..., None] * (g - 1.0)
 
 
 def check_sky_colour(name: str) -> str:

@@ -12,7 +12,9 @@ overcast part stays neutral::
     sky_c(u) = clear_scale(s) L2(u) P(u . s) g_c(u, s) + overcast_scale(s) (1 + 2 u_z) / 3
 
 ``g_c`` varies over the sky (bluer at the zenith, whiter at the horizon and around the sun),
-so the clear part of a channel is not one of the basis lights; it is again a gradation times
+(times the sky's colour share, ``1 + w (g_c - 1)``: the overcast CIE types 1-5 stay neutral,
+:func:`povsky.sky.colour.cie_colour_share`), so the clear part of a channel is not one of the
+basis lights; it is again a gradation times
 an indicatrix-like function of ``u`` and ``s``, and its best weights in the basis are the
 least-squares fit over the upper hemisphere in solid angle (the metric of the rendered sky,
 as the key-sun least squares of :mod:`povsky.sky.keysuns` uses for luminance)::
@@ -40,7 +42,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.polynomial import legendre as npleg
 
-from povsky.sky.colour import sky_rgb
+from povsky.sky.colour import cie_colour_share, shared_colour, sky_rgb
 from povsky.sky.models import gradation
 from povsky.sky.scales import as_sun_vectors, sky_scales
 
@@ -108,6 +110,8 @@ class _Fit:
         self.l2 = gradation(spec.sky, self.u[:, 2])
         self.monomial = np.asarray(spec.polynomial.monomial, dtype=float)
         self.turbidity = float(spec.turbidity)
+        #: the share of Preetham's colour in the bake's sky (0 for the overcast CIE types)
+        self.share = cie_colour_share(spec.sky)
 
 
 def clear_colour_weights(spec, suns, grey=None) -> tuple[np.ndarray, np.ndarray]:
@@ -130,7 +134,8 @@ def clear_colour_weights(spec, suns, grey=None) -> tuple[np.ndarray, np.ndarray]
         part = s[i:i + FRAME_CHUNK]
         t = np.clip(part @ fit.u.T, -1.0, 1.0)  # (n, Q)
         lum = fit.l2[None, :] * np.polynomial.polynomial.polyval(t, fit.monomial)
-        g = sky_rgb(fit.u[None, :, :], part[:, None, :], fit.turbidity)  # (n, Q, 3)
+        g = shared_colour(sky_rgb(fit.u[None, :, :], part[:, None, :], fit.turbidity),
+                          fit.share)  # (n, Q, 3)
         target = (lum[:, :, None] * g) * fit.sqrt_w[None, :, None]  # (n, Q, 3)
         g0 = grey[i:i + FRAME_CHUNK]  # (n, J)
         start = (fit.a @ g0.T).T  # (n, Q)
@@ -148,7 +153,8 @@ def colour_image_weights(spec, suns, b, lamps_gain=1.0) -> tuple[np.ndarray, np.
     """Weights (F, 3, n_images) of a coloured sky: :func:`povsky.sky.weights.image_weights`
     per channel with the clear block replaced by ``clear_scale G_c(s)``
     (:func:`clear_colour_weights`; the overcast and lamps columns are neutral), and the
-    per-channel residual (F, 3) of the clear sky's fit (0 for frames without a clear sky)."""
+    per-channel residual (F, 3) of the clear sky's fit (0 for frames without a clear sky).
+    A bake in an overcast CIE type (1-5) has a neutral sky: every channel its grey weights."""
     from povsky.sky.weights import image_weights
 
     s = as_sun_vectors(suns)
@@ -158,8 +164,8 @@ def colour_image_weights(spec, suns, b, lamps_gain=1.0) -> tuple[np.ndarray, np.
     out = np.repeat(w[:, None, :], 3, axis=1)
     res = np.zeros((s.shape[0], 3))
     lit = np.nonzero(clear != 0)[0]
-    if n_sky == 0 or lit.size == 0:
-        return out, res
+    if n_sky == 0 or lit.size == 0 or cie_colour_share(spec.sky) == 0.0:
+        return out, res  # no clear sky, or a neutral one (an overcast CIE type): grey
     steer = np.asarray(spec.steering.weights(s[lit]), dtype=float)  # (n, n_sky)
     grey = np.zeros((lit.size, n_sky + int(bool(spec.overcast_image))))
     grey[:, :n_sky] = steer

@@ -125,6 +125,46 @@ def test_a_clear_an_overcast_and_a_night_hour_compose_like_direct_renders(bake):
 
 
 @pytest.mark.povray
+def test_a_clear_and_an_overcast_hour_compose_in_colour_like_coloured_direct_renders(bake):
+    """The frames' colour (Preetham times the colour share, the coloured beam) drawn by a
+    direct render (``direct_frame_light``) as the compositor claims it: the clear hour's sky
+    at a partial share, the overcast hour's about neutral."""
+    from povsky.bake.direct import direct_frame_light
+    from povsky.compose.exactsky import ExactSkyLayer
+
+    from povsky.sky.anysky import FrameSkies
+
+    scene, options, day, plan, bake_ = bake
+    own = day.skies.shares()
+    assert own[0] == 1.0 and own[1] < 0.05  # clear: the full colour; overcast: about neutral
+    # the clear hour at a partial share (as a hazier hour's), to draw 1 + w (g - 1)
+    shares = np.array([0.6, own[1], own[2]])
+    skies = FrameSkies(day.skies.skies, day.skies.index, day.skies.scales, shares)
+    w, errors = bake_.frame_sky_weights(day.suns, day.b, skies, colour=True)
+    assert w.shape[1] == 3 and errors["illuminance"][:2].max() <= 0.02
+    layer = SunLayer(bake_, day.suns, day.b, "preetham", day.beam)
+    basis, wj = layer.join(bake_.load_basis(), w)
+    sky_layer = ExactSkyLayer.make(bake_, day.suns, day.b, True, skies=skies, weights=w)
+    for i in (0, 1):
+        img = np.stack([wj[i, c].astype(np.float32) @ basis.reshape(basis.shape[0], -1, 3)[
+            :, :, c] for c in range(3)], axis=-1).reshape(-1)
+        for part in (layer.direct(i), sky_layer.image(i) if sky_layer else None):
+            if part is not None:
+                img = img + part
+        light = direct_frame_light(skies, i, day.suns[i], beam=float(day.beam[i]),
+                                   sky_colour="preetham", turbidity=bake_.spec.turbidity)
+        if i == 0:
+            assert light.to_dict()["sky_colour"]["share"] == pytest.approx(0.6)
+        path, _ = render_light(scene, options, light)
+        exact = read_exr(path).reshape(-1)
+        rel = np.linalg.norm(img - exact) / np.linalg.norm(exact)
+        assert rel < 0.03, (i, rel)
+        # and in colour: the composite's blue/red balance is the direct render's
+        ratio = img.reshape(-1, 3).sum(0) / exact.reshape(-1, 3).sum(0)
+        np.testing.assert_allclose(ratio, ratio.mean(), rtol=0.02)
+
+
+@pytest.mark.povray
 def test_still_and_weights_of_a_weather_hour(bake, epw, tmp_path):
     """``still --weather --time`` and ``weights --weather`` use the file's sky and beam."""
     scene, options, day, plan, bake_ = bake
