@@ -10,10 +10,12 @@ directory, one request of
 * frames of the CIE general skies ``--cie`` at two of the week's suns (sky only),
 
 (the plan adds what the frames' skies need, :mod:`povsky.bake.skyplan`; the sun pass with
-bounced-light keys every ``--spacing`` degrees), composes every frame (grey; the sky weights by
+bounced-light keys every ``--spacing`` degrees), composes every frame (``--colour``, default in
+colour: Preetham times each frame's colour share, the sun's colour; the sky weights by
 :mod:`povsky.sky.anysky`, the exact sky where the camera sees it, the file's beam), and for
 ``--check`` evenly spread week frames and every CIE frame compares the composite with a direct
-render of the exact sky (Perez or CIE, in CIE form with its absolute scale) and the sun:
+render of the exact sky the compose claims (Perez or CIE, in CIE form with its absolute scale,
+in the same colour: :func:`povsky.bake.direct.direct_frame_light`) and the sun:
 relative RMS, with and without the exact seen sky, and the fit's illuminance error.  It
 reports the images the plan rendered, the bake's and the composite's seconds, the direct
 renders' seconds per frame (what rendering every frame would cost), prints JSON then a table.
@@ -54,7 +56,8 @@ from povsky.compose.outputs import animate as compose_animate  # noqa: E402
 from povsky.compose.weathersky import join_days, join_frame_skies, weather_day  # noqa: E402
 from povsky.daylight.weather import read_weather  # noqa: E402
 from povsky.images import read_exr  # noqa: E402
-from povsky.pov.lights import direct_light  # noqa: E402
+from povsky.bake.direct import direct_frame_light  # noqa: E402
+from povsky.compose.compositor import channel_matmul  # noqa: E402
 from povsky.pov.quality import get_quality  # noqa: E402
 from povsky.sky.anysky import FrameSkies  # noqa: E402
 from povsky.sky.models import parse_sky_model  # noqa: E402
@@ -111,10 +114,15 @@ def _scene(name: str, args, weather) -> dict:
 
     t1 = time.perf_counter()
     skies, suns, b = req.skies, req.suns, req.b
-    w, errors = bake.frame_sky_weights(suns, b, skies)
-    layer = SunLayer(bake, suns, b, "none", beam)
+    colour = args.colour
+    w, errors = bake.frame_sky_weights(suns, b, skies, colour=colour != "none")
+    layer = SunLayer(bake, suns, b, colour, beam)
     basis, wj = layer.join(bake.load_basis(), w)
-    frames = wj.astype(np.float32) @ basis
+    if colour == "none":
+        frames = wj.astype(np.float32) @ basis
+    else:  # each channel its own weights (exact by linearity, no extra renders)
+        frames = np.empty((len(req), basis.shape[1]), dtype=np.float32)
+        channel_matmul(wj.astype(np.float32), np.ascontiguousarray(basis, np.float32), frames)
     sky_layer = ExactSkyLayer.make(bake, suns, b, True, skies=skies, weights=w)
     for i in range(len(req)):
         if (d := layer.direct(i)) is not None:
@@ -124,12 +132,10 @@ def _scene(name: str, args, weather) -> dict:
     lit = np.nonzero(week.skies.scales[:, 0] > 0)[0]
     pick = lit[np.unique(np.linspace(0, len(lit) - 1, min(args.check, len(lit))).astype(int))]
     rows = [*pick.tolist(), *cie_rows.tolist()]
-    lights = []
-    for i in rows:
-        sky = skies.sky(i)
-        lights.append(direct_light(sky, None, suns[i], float(skies.scales[i, 0]),
-                                   float(skies.scales[i, 1]),
-                                   beam_colour=float(beam[i]) / np.pi))
+    # the exact sky and sun the compose claims for each frame (Perez or CIE, absolute scale;
+    # in colour: Preetham times the frame's colour share, the sun's colour)
+    lights = [direct_frame_light(skies, i, suns[i], beam=float(beam[i]), sky_colour=colour,
+                                 turbidity=bake.spec.turbidity) for i in rows]
     t2 = time.perf_counter()
     records, timings = ensure_images(prepare(scene, options), lights, what="direct render")
     t_direct = time.perf_counter() - t2
@@ -141,7 +147,11 @@ def _scene(name: str, args, weather) -> dict:
         is_cie = i >= len(week)
         label = cie_names[i - len(week)] if is_cie else (
             f"Perez {week.times[i]:%m-%d %H:%M} beam {beam[i]:.1f} klux")
+        share = float(skies.shares()[i]) if colour != "none" else 0.0
         checked.append({"frame": label, "kind": "cie" if is_cie else "perez",
+                        "colour_share": round(share, 3),
+                        "rgb_balance": [round(float(v), 4) for v in (
+                            with_exact.reshape(-1, 3).sum(0) / exact.reshape(-1, 3).sum(0))],
                         "rel_rms": round(_rel(with_exact, exact), 5),
                         "rel_rms_no_exact_sky": round(_rel(frames[i], exact), 5),
                         "fit_illuminance_error": round(float(errors["illuminance"][i]), 5),
@@ -195,6 +205,9 @@ def main() -> None:
     parser.add_argument("--order", type=int, default=2,
                         help="the bake's order (an interior sees the sky through a window: "
                              "the circumsolar detail needs a higher order, docs/anysky.md)")
+    parser.add_argument("--colour", default="preetham", choices=("preetham", "none"),
+                        help="composites and direct renders in colour (the frames' Preetham "
+                             "colour times their colour share, the sun's colour) or grey")
     parser.add_argument("--fps", type=float, default=12.0)
     parser.add_argument("--video", action=argparse.BooleanOptionalAction, default=True)
     parser.add_argument("--json", type=Path, default=None, help="also write the JSON here")

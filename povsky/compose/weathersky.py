@@ -124,7 +124,7 @@ def weather_day(path, date: str | dt.date | None, start=None, end=None,
 
 def join_frame_skies(parts: list[FrameSkies]) -> FrameSkies:
     """One :class:`FrameSkies` of several, frames in order (every part with absolute scales,
-    or none)."""
+    or none); each frame keeps its colour share (:meth:`FrameSkies.shares`)."""
     skies: list = []
     index, scales, colour = [], [], []
     absolute = parts[0].scales is not None
@@ -139,7 +139,7 @@ def join_frame_skies(parts: list[FrameSkies]) -> FrameSkies:
         index.append(np.asarray(where, dtype=int)[p.index])
         if absolute:
             scales.append(p.scales)
-        colour.append(np.ones(len(p)) if p.colour is None else p.colour)
+        colour.append(p.shares())  # a CIE part's own (overcast types neutral)
     return FrameSkies(tuple(skies), np.concatenate(index),
                       np.vstack(scales) if absolute else None, np.concatenate(colour))
 
