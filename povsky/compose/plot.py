@@ -20,7 +20,7 @@ import numpy as np
 
 from povsky.atomic import atomic_write
 
-__all__ = ["illuminance_plot", "plot_path"]
+__all__ = ["TITLE_WIDTH", "illuminance_figure", "illuminance_plot", "plot_path"]
 
 
 def plot_path(video: str | os.PathLike) -> Path:
@@ -44,11 +44,30 @@ def _with_gaps(times: Sequence[dt.datetime], values: dict[str, np.ndarray], step
     return t_out, out
 
 
+#: A title longer than this many characters is wrapped onto further lines.
+TITLE_WIDTH = 100
+
+
 def illuminance_plot(path: str | os.PathLike, times: Sequence[dt.datetime],
                      lux: dict[str, np.ndarray], *, step_minutes: float, title: str = "",
                      multi_day: bool = False) -> Path:
     """Write the illuminance plot of ``times`` (local, aware) and ``lux``
     (:func:`~povsky.compose.units.frame_illuminances`) to ``path`` (PNG); returns it."""
+    fig = illuminance_figure(times, lux, step_minutes=step_minutes, title=title,
+                             multi_day=multi_day)
+    out = Path(path)
+    atomic_write(out, lambda tmp: fig.savefig(tmp, format="png", dpi=110), suffix=".png")
+    return out
+
+
+def illuminance_figure(times: Sequence[dt.datetime], lux: dict[str, np.ndarray], *,
+                       step_minutes: float, title: str = "", multi_day: bool = False):
+    """The matplotlib Figure of :func:`illuminance_plot` (Agg canvas).  The title is the
+    figure's (``suptitle``, centred on the figure and inside it: the legend right of the axes
+    shifts them left, and a title centred on the axes was clipped at the figure's left
+    edge), wrapped at :data:`TITLE_WIDTH` characters."""
+    import textwrap
+
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.dates import AutoDateLocator, ConciseDateFormatter, DateFormatter
     from matplotlib.figure import Figure
@@ -81,7 +100,5 @@ def illuminance_plot(path: str | os.PathLike, times: Sequence[dt.datetime],
         ax.set_xlabel(f"local time ({times[0]:%Y-%m-%d}, {times[0].tzname()})")
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize="small", frameon=False)
     if title:
-        ax.set_title(title, fontsize="medium")
-    out = Path(path)
-    atomic_write(out, lambda tmp: fig.savefig(tmp, format="png", dpi=110), suffix=".png")
-    return out
+        fig.suptitle(textwrap.fill(title, TITLE_WIDTH), fontsize="medium")
+    return fig
