@@ -75,6 +75,7 @@ __all__ = [
     "perez_coefficients",
     "sky_chromaticity",
     "sky_rgb",
+    "sky_rgb_grid",
     "solar_table",
     "sun_chromaticity",
     "sun_rgb",
@@ -262,6 +263,54 @@ def sky_rgb(u, s, turbidity) -> np.ndarray:
     three channels sum to 1."""
     x, y = sky_chromaticity(u, s, turbidity)
     return to_gamut(chromaticity_to_rgb(x, y))
+
+
+def sky_rgb_grid(u, suns, turbidity) -> np.ndarray:
+    """:func:`sky_rgb` of every view direction ``u`` (Q, 3) for every sun ``suns`` (F, 3):
+    (F, Q, 3), the same function vectorised over frames (pvlib's style) for a fixed grid of
+    directions (a quadrature's nodes, a bake's sky pixels).  The parts that depend on ``u``
+    alone (the gradation ``1 + A exp(B / cos theta)`` of x and y, the turbidity being one
+    number) are computed once, not per frame; per frame and direction remain the angle to the
+    sun (atan2 form), two exponentials and the conversion to linear sRGB.  Agrees with
+    :func:`sky_rgb` to rounding (tested to 1e-12)."""
+    u = np.asarray(u, dtype=float).reshape(-1, 3)
+    s = np.asarray(suns, dtype=float).reshape(-1, 3)
+    u = u / np.linalg.norm(u, axis=-1, keepdims=True)
+    s = s / np.linalg.norm(s, axis=-1, keepdims=True)
+    t = float(_turbidity(turbidity))
+    cx, cy = perez_coefficients(t)
+    ct = np.maximum(u[:, 2], 1e-9)
+    with np.errstate(under="ignore"):
+        grad_x = 1.0 + cx[0] * np.exp(cx[1] / ct)  # (Q,)
+        grad_y = 1.0 + cy[0] * np.exp(cy[1] / ct)
+    cos_g = np.clip(s @ u.T, -1.0, 1.0)  # (F, Q)
+    ux, uy, uz = u[:, 0][None, :], u[:, 1][None, :], u[:, 2][None, :]
+    sx, sy, sz = s[:, 0][:, None], s[:, 1][:, None], s[:, 2][:, None]
+    sin_g = np.sqrt((uy * sz - uz * sy) ** 2 + (uz * sx - ux * sz) ** 2
+                    + (ux * sy - uy * sx) ** 2)
+    gamma = np.arctan2(sin_g, cos_g)
+    cos2 = np.cos(gamma) ** 2
+    sun_zenith = np.arccos(np.clip(s[:, 2], -1.0, 1.0))  # (F,)
+    xz, yz = zenith_chromaticity(t, sun_zenith)
+    kx = (xz / perez(1.0, sun_zenith, cx))[:, None]
+    ky = (yz / perez(1.0, sun_zenith, cy))[:, None]
+    with np.errstate(under="ignore"):
+        x = kx * grad_x[None, :] * (1.0 + cx[2] * np.exp(cx[3] * gamma) + cx[4] * cos2)
+        y = ky * grad_y[None, :] * (1.0 + cy[2] * np.exp(cy[3] * gamma) + cy[4] * cos2)
+    # chromaticity_to_rgb (Y = 1) and to_gamut, fused channel by channel (no (F, Q, 3) temps)
+    if np.any(y <= 0):
+        raise PovskyError("chromaticity y must be positive")
+    big_x = x / y
+    big_z = (1.0 - x - y) / y
+    out = np.empty((*x.shape, 3))
+    for c in range(3):
+        m0, m1, m2 = XYZ_TO_RGB[c]
+        out[..., c] = big_x * m0 + m1 + big_z * m2
+    # to_gamut where a channel is negative (elsewhere its factor is exactly 1)
+    bad = np.nonzero(np.any(out < 0.0, axis=(1, 2)))[0]
+    if bad.size:
+        out[bad] = to_gamut(out[bad])
+    return out
 
 
 # --------------------------------------------------------------------------------------------

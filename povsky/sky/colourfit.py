@@ -42,7 +42,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.polynomial import legendre as npleg
 
-from povsky.sky.colour import cie_colour_share, shared_colour, sky_rgb
+from povsky.sky.colour import cie_colour_share, shared_colour, sky_rgb_grid
 from povsky.sky.models import gradation
 from povsky.sky.scales import as_sun_vectors, sky_scales
 
@@ -130,20 +130,23 @@ def clear_colour_weights(spec, suns, grey=None) -> tuple[np.ndarray, np.ndarray]
     grey = np.asarray(grey, dtype=float)
     out = np.zeros((n_f, 3, n_j))
     res = np.zeros((n_f, 3))
+    pinv_t = np.ascontiguousarray(fit.pinv.T)  # (Q, J)
     for i in range(0, n_f, FRAME_CHUNK):
         part = s[i:i + FRAME_CHUNK]
+        n = part.shape[0]
         t = np.clip(part @ fit.u.T, -1.0, 1.0)  # (n, Q)
         lum = fit.l2[None, :] * np.polynomial.polynomial.polyval(t, fit.monomial)
-        g = shared_colour(sky_rgb(fit.u[None, :, :], part[:, None, :], fit.turbidity),
-                          fit.share)  # (n, Q, 3)
-        target = (lum[:, :, None] * g) * fit.sqrt_w[None, :, None]  # (n, Q, 3)
+        # every frame of the chunk at once: the colour on the fixed grid (sky_rgb_grid), the
+        # least squares as one matrix product per chunk (frames x channels, Q) @ (Q, J)
+        g = shared_colour(sky_rgb_grid(fit.u, part, fit.turbidity), fit.share)  # (n, Q, 3)
+        target = np.transpose(g, (0, 2, 1)) * (lum * fit.sqrt_w[None, :])[:, None, :]
         g0 = grey[i:i + FRAME_CHUNK]  # (n, J)
-        start = (fit.a @ g0.T).T  # (n, Q)
-        weights = g0[:, None, :] + np.einsum("jq,nqc->ncj", fit.pinv,
-                                             target - start[:, :, None])
-        approx = np.einsum("qj,ncj->nqc", fit.a, weights)
-        norm = np.linalg.norm(target, axis=1)
-        err = np.linalg.norm(approx - target, axis=1)
+        start = g0 @ fit.a.T  # (n, Q)
+        weights = g0[:, None, :] + ((target - start[:, None, :]).reshape(n * 3, -1)
+                                    @ pinv_t).reshape(n, 3, n_j)
+        approx = (weights.reshape(n * 3, n_j) @ fit.a.T).reshape(n, 3, -1)  # (n, 3, Q)
+        norm = np.linalg.norm(target, axis=2)
+        err = np.linalg.norm(approx - target, axis=2)
         out[i:i + FRAME_CHUNK] = weights
         res[i:i + FRAME_CHUNK] = np.where(norm > 0, err / np.where(norm > 0, norm, 1.0), 0.0)
     return out, res
