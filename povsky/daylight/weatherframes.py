@@ -35,7 +35,9 @@ from povsky.errors import PovskyError
 
 #: ``sky_model(dni, dhi, zenith_deg, day_of_year, dew_point_c_or_None)`` -> a sky object with
 #: ``sun``, ``sky``, ``beam_illuminance``, ``zenith_luminance``, ``coefficients`` and
-#: ``clamps`` (:class:`povsky.sky.perez.PerezSky`).
+#: ``clamps`` (:class:`povsky.sky.perez.PerezSky`).  A model with a ``many`` attribute
+#: (:func:`povsky.sky.perez.perez_skies`: the same arguments as arrays over the frames, the
+#: dew point NaN where unknown, a list of skies back) is called once for all frames.
 SkyModel = Callable[[float, float, float, int, float | None], Any]
 
 __all__ = ["WeatherFrame", "WeatherFrames", "weather_frames", "weather_timeline"]
@@ -135,15 +137,26 @@ def weather_frames(timeline: Timeline, weather: Weather,
     sample = weather.at(timeline.times)
     frames = []
     notes = list(weather.notes)
+    el_all = np.asarray(timeline.elevation, dtype=float).reshape(-1)
+    night_all = el_all <= 0.0  # no sun and no sky (module docstring)
+    doy_all = np.array([t.timetuple().tm_yday for t in sample.standard_times], dtype=int)
+    skies = None
+    many = getattr(sky_model, "many", None)
+    if many is not None and len(timeline.times):  # every frame at once (vectorised)
+        skies = many(np.where(night_all, 0.0, np.asarray(sample.dni, dtype=float)),
+                     np.where(night_all, 0.0, np.asarray(sample.dhi, dtype=float)),
+                     90.0 - el_all, doy_all, np.asarray(sample.dew_point, dtype=float))
     for i, t in enumerate(timeline.times):
-        el = float(timeline.elevation[i])
+        el = float(el_all[i])
         std = sample.standard_times[i]
         dew = float(sample.dew_point[i])
         dni, dhi = float(sample.dni[i]), float(sample.dhi[i])
-        night = el <= 0.0  # no sun and no sky (module docstring)
-        doy = std.timetuple().tm_yday
+        night = bool(night_all[i])
+        doy = int(doy_all[i])
         sky = None
-        if sky_model is not None:
+        if skies is not None:
+            sky = skies[i]
+        elif sky_model is not None:
             sky = sky_model(0.0 if night else dni, 0.0 if night else dhi, 90.0 - el, doy,
                             None if not np.isfinite(dew) else dew)
         frames.append(WeatherFrame(

@@ -7,7 +7,8 @@ is another CIE-form sky ``phi(u_z; a, b) f(gamma; c, d, e)`` (any of the 15 CIE 
 hour-by-hour Perez skies) is composed from the same images with the weights of the
 least-squares fit of its luminance (per channel for a coloured sky) on those functions::
 
-    T_f(u) = clear_f phi_f(u_z) f_f(u . s_f) [1 + w_f (g_c(u, s_f) - 1)] + overcast_f (1 + 2 u_z) / 3
+    T_f(u) = clear_f phi_f(u_z) f_f(u . s_f) [1 + w_f (g_c(u, s_f) - 1)]
+             + overcast_f (1 + 2 u_z) / 3
     W_f    = argmin_W  || M (sum_j W_j B_j - T_f) ||^2
 
 ``clear_f, overcast_f`` are :func:`povsky.sky.scales.sky_scales` of the frame's own sky (its

@@ -92,6 +92,7 @@ __all__ = [
     "extraterrestrial_irradiance",
     "horizontal_integral",
     "perez_sky",
+    "perez_skies",
     "precipitable_water",
     "raw_coefficients",
     "relative_luminance",
@@ -195,7 +196,7 @@ def sky_clearness(dhi, dni, zenith_rad) -> np.ndarray:
     """
     dhi, dni, z = _arr(dhi), _arr(dni), _arr(zenith_rad)
     k = KAPPA * z**3
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):  # tiny DHI: inf
         ratio = np.where(dhi > 0, (dhi + dni) / np.where(dhi > 0, dhi, 1.0), np.inf)
     return (ratio + k) / (1.0 + k)
 
@@ -325,6 +326,10 @@ def direct_efficacy(epsilon, delta, zenith_rad, water_cm) -> np.ndarray:
     return np.maximum(val, 0.0)
 
 
+#: Frames integrated at once by :func:`horizontal_integral` (memory: chunk x 3n x n floats).
+_INTEGRAL_CHUNK = 16
+
+
 @functools.lru_cache(maxsize=8)
 def _gauss(n: int) -> tuple[np.ndarray, np.ndarray]:
     """Gauss-Legendre nodes and weights on [-1, 1] (cached: numpy solves an eigenproblem)."""
@@ -351,28 +356,46 @@ def horizontal_integral(coeffs, zenith_rad, n: int = 64) -> np.ndarray:
     co = _arr(coeffs)
     z = np.broadcast_to(_arr(zenith_rad), co.shape[:-1])
     flat_co = co.reshape(-1, 5)
-    flat_z = z.reshape(-1)
+    flat_z = np.clip(z.reshape(-1), 0.0, np.pi / 2)
     out = np.empty(flat_z.shape[0])
     x, w = _gauss(n)
     t, wt = 0.5 * (x + 1.0), 0.5 * w
-    for i, (cf, zs) in enumerate(zip(flat_co, flat_z, strict=True)):
-        zs = float(np.clip(zs, 0.0, np.pi / 2))
-        cz, sz = np.cos(zs), np.sin(zs)
-        edges = sorted({0.0, np.pi / 2 - zs, np.pi / 2 + zs, np.pi})
-        panels = [_rule(n, a, b) for a, b in zip(edges[:-1], edges[1:], strict=False)
-                  if b - a > 1e-12]
-        g = np.concatenate([p[0] for p in panels])
-        wg = np.concatenate([p[1] for p in panels])
+    # every frame at once (in chunks): the three panels [0, pi/2 - Z], [pi/2 - Z, pi/2 + Z],
+    # [pi/2 + Z, pi] (one of zero width, weight 0, for a sun at the zenith or the horizon)
+    for i in range(0, flat_z.shape[0], _INTEGRAL_CHUNK):
+        zs = flat_z[i:i + _INTEGRAL_CHUNK]
+        cf = flat_co[i:i + _INTEGRAL_CHUNK]
+        edges = np.stack([np.zeros_like(zs), np.pi / 2 - zs, np.pi / 2 + zs,
+                          np.full_like(zs, np.pi)], axis=1)  # (m, 4)
+        lo, hi = edges[:, :-1, None], edges[:, 1:, None]  # (m, 3, 1)
+        g = (lo + (hi - lo) * 0.5 * (x + 1.0)).reshape(zs.shape[0], -1)  # (m, 3n)
+        wg = ((hi - lo) * 0.5 * w).reshape(zs.shape[0], -1)
+        cz, sz = np.cos(zs)[:, None], np.sin(zs)[:, None]
         sg, cg = np.sin(g), np.cos(g)
         with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
             lim = np.where(sz * sg > 1e-15, -cz * cg / (sz * sg),
                            np.where(cz * cg > 0, -2.0, 2.0))
         psi_max = np.arccos(np.clip(lim, -1.0, 1.0))  # pi: the whole circle is above
-        psi = psi_max[:, None] * t[None, :]
-        mu = cz * cg[:, None] + sz * sg[:, None] * np.cos(psi)
-        lv = relative_luminance(mu, g[:, None], cf)
-        weights = (wg * sg * psi_max)[:, None] * wt[None, :]
-        out[i] = 2.0 * float(np.sum(lv * np.maximum(mu, 0.0) * weights))
+        # relative_luminance: its indicatrix is a function of gamma alone (once per gamma);
+        # the gradation 1 + a exp(b / mu) at mu = cos(zeta) of every node, in place
+        a, b, c, d, e = (cf[:, k][:, None, None] for k in range(5))
+        ind = 1.0 + c[:, :, 0] * np.exp(d[:, :, 0] * g) + e[:, :, 0] * np.cos(g) ** 2
+        mu = psi_max[:, :, None] * t[None, None, :]  # psi (m, 3n, n), then cos zeta
+        np.cos(mu, out=mu)
+        mu *= (sz * sg)[:, :, None]
+        mu += (cz * cg)[:, :, None]
+        above = mu > 0
+        lv = np.where(above, mu, 1.0)
+        np.divide(b, lv, out=lv)
+        with np.errstate(over="ignore", under="ignore"):
+            np.exp(lv, out=lv)
+        lv *= a
+        lv += 1.0
+        lv *= ind[:, :, None]
+        lv *= np.where(above, mu, 0.0)  # lv(u) u_z, 0 below the horizon
+        weights = (wg * sg * psi_max)[:, :, None] * wt[None, None, :]
+        lv *= weights
+        out[i:i + zs.shape[0]] = 2.0 * np.sum(lv, axis=(1, 2))
     return out.reshape(z.shape)
 
 
@@ -443,39 +466,73 @@ def perez_sky(dni: float, dhi: float, zenith_deg: float, day_of_year: int,
     the day of the year and the dew point (deg C, or ``None``: W = 2 cm).
 
     A sun at or below the horizon (``zenith_deg >= 90``) has no sun and no sky (the caller
-    applies its twilight rule); ``DHI = 0`` no sky; ``DNI = 0`` no beam.
+    applies its twilight rule); ``DHI = 0`` no sky; ``DNI = 0`` no beam.  One frame of
+    :func:`perez_skies`.
     """
-    vals = (dni, dhi, zenith_deg)
-    if not all(np.isfinite(v) for v in vals) or dni < 0 or dhi < 0:
-        raise PovskyError(f"Perez sky: DNI and DHI must be finite and >= 0, got {vals[:2]}")
-    z_deg = float(zenith_deg)
-    z = np.radians(min(z_deg, 90.0))
-    water = 2.0 if dew_point_c is None else float(precipitable_water(dew_point_c))
+    return perez_skies([dni], [dhi], [zenith_deg], [day_of_year],
+                       None if dew_point_c is None else [dew_point_c])[0]
+
+
+def perez_skies(dni, dhi, zenith_deg, day_of_year, dew_point_c=None) -> list[PerezSky]:
+    """The Perez skies of many frames at once (pvlib's style: arrays (F,) in, every step
+    vectorised over the frames, the normalisation integral included), one
+    :class:`PerezSky` per frame, each exactly :func:`perez_sky`'s (see there).
+
+    ``dni``, ``dhi`` (W/m^2), ``zenith_deg`` (deg), ``day_of_year`` (1..366) and
+    ``dew_point_c`` (deg C; None, or NaN for a frame: W = 2 cm) broadcast against each
+    other.  A negative or non-finite DNI/DHI/zenith is a PovskyError naming the first.
+    """
+    dni_a, dhi_a, z_deg, doy = np.broadcast_arrays(_arr(dni), _arr(dhi), _arr(zenith_deg),
+                                                   _arr(day_of_year))
+    dni_a, dhi_a, z_deg, doy = (np.atleast_1d(v).reshape(-1) for v in (dni_a, dhi_a, z_deg,
+                                                                       doy))
+    bad = ~(np.isfinite(dni_a) & np.isfinite(dhi_a) & np.isfinite(z_deg)) | (dni_a < 0) | (
+        dhi_a < 0)
+    if np.any(bad):
+        j = int(np.argmax(bad))
+        raise PovskyError("Perez sky: DNI and DHI must be finite and >= 0, got "
+                          f"{(float(dni_a[j]), float(dhi_a[j]))}")
+    n = dni_a.shape[0]
+    dew = np.full(n, np.nan) if dew_point_c is None else np.broadcast_to(
+        _arr(dew_point_c), (n,)).astype(float)
+    with np.errstate(invalid="ignore"):
+        water = np.where(np.isfinite(dew), precipitable_water(np.nan_to_num(dew)), 2.0)
+    z = np.radians(np.minimum(z_deg, 90.0))
     up = z_deg < 90.0
-    m = float(air_mass(min(z_deg, 90.0)))
-    e0 = float(extraterrestrial_irradiance(day_of_year))
-    eps_raw = float(sky_clearness(dhi, dni, z)) if dhi > 0 else EPSILON_MAX
-    delta_raw = float(sky_brightness(dhi, m, e0))
-    eps = float(np.clip(eps_raw, 1.0, EPSILON_MAX))
+    m = air_mass(np.minimum(z_deg, 90.0))
+    e0 = extraterrestrial_irradiance(doy)
+    eps_raw = np.where(dhi_a > 0, sky_clearness(dhi_a, dni_a, z), EPSILON_MAX)
+    delta_raw = sky_brightness(dhi_a, m, e0)
+    eps = np.clip(eps_raw, 1.0, EPSILON_MAX)
     co, flags = coefficients(eps, delta_raw, z)
-    flags = int(flags)
-    a, b, c, d, e = (float(v) for v in co)
-    eff_d = float(diffuse_efficacy(eps, delta_raw, z, water))
-    eff_b = float(direct_efficacy(eps, delta_raw, z, water))
-    sky = up and dhi > 0
-    sun = up and dni > 0
-    diffuse = dhi * eff_d / 1000.0 if sky else 0.0  # klux
-    beam = dni * eff_b / 1000.0 if sun else 0.0
-    if sky:
-        integral = float(horizontal_integral(co, z))
-        scale = diffuse / integral
-    else:
-        scale = 0.0
-    lz = scale * float(relative_luminance(1.0, z, co))
-    clamps = tuple(text for bit, text in _CLAMP_TEXT.items() if flags & bit)
-    return PerezSky(a=a, b=b, c=c, d=d, e=e, epsilon=eps_raw, delta=delta_raw,
-                    bin=int(clearness_bin(eps)) + 1, zenith_deg=z_deg, water_cm=water,
-                    dhi=float(dhi), dni=float(dni), diffuse_efficacy=eff_d,
-                    direct_efficacy=eff_b, scale=scale, zenith_luminance=lz,
-                    diffuse_illuminance=diffuse, beam_illuminance=beam, sky=sky, sun=sun,
-                    clamps=clamps if sky else ())
+    eff_d = diffuse_efficacy(eps, delta_raw, z, water)
+    eff_b = direct_efficacy(eps, delta_raw, z, water)
+    sky = up & (dhi_a > 0)
+    sun = up & (dni_a > 0)
+    diffuse = np.where(sky, dhi_a * eff_d / 1000.0, 0.0)  # klux
+    beam = np.where(sun, dni_a * eff_b / 1000.0, 0.0)
+    scale = np.zeros(n)
+    lit = np.nonzero(sky)[0]
+    if lit.size:
+        scale[lit] = diffuse[lit] / horizontal_integral(co[lit], z[lit])
+    lz = scale * relative_luminance(1.0, z, co)
+    bins = clearness_bin(eps) + 1
+    out = []
+    for i in range(n):
+        fl = int(flags[i])
+        clamps = tuple(text for bit, text in _CLAMP_TEXT.items() if fl & bit)
+        a, b, c, d, e = (float(v) for v in co[i])
+        out.append(PerezSky(
+            a=a, b=b, c=c, d=d, e=e, epsilon=float(eps_raw[i]), delta=float(delta_raw[i]),
+            bin=int(bins[i]), zenith_deg=float(z_deg[i]), water_cm=float(water[i]),
+            dhi=float(dhi_a[i]), dni=float(dni_a[i]), diffuse_efficacy=float(eff_d[i]),
+            direct_efficacy=float(eff_b[i]), scale=float(scale[i]),
+            zenith_luminance=float(lz[i]), diffuse_illuminance=float(diffuse[i]),
+            beam_illuminance=float(beam[i]), sky=bool(sky[i]), sun=bool(sun[i]),
+            clamps=clamps if sky[i] else ()))
+    return out
+
+
+#: The vectorised form of :func:`perez_sky` (:func:`povsky.daylight.weatherframes
+#: .weather_frames` uses a sky model's ``many`` when it has one).
+perez_sky.many = perez_skies  # type: ignore[attr-defined]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import datetime as dt
 
 import numpy as np
+
 from povsky.compose.plot import illuminance_figure
 
 

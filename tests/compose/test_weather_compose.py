@@ -131,7 +131,6 @@ def test_a_clear_and_an_overcast_hour_compose_in_colour_like_coloured_direct_ren
     at a partial share, the overcast hour's about neutral."""
     from povsky.bake.direct import direct_frame_light
     from povsky.compose.exactsky import ExactSkyLayer
-
     from povsky.sky.anysky import FrameSkies
 
     scene, options, day, plan, bake_ = bake

@@ -1,13 +1,16 @@
 """The frame-vectorised paths (issue 20: a year's skies and colour weights) agree with the
-pointwise functions they replace: the colour on a fixed grid, the coloured least squares."""
+pointwise functions they replace: the colour on a fixed grid, the coloured least squares,
+the Perez skies of many frames and their normalisation integral."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from povsky.daylight.frames import compass_to_math
+from povsky.sky import perez as pz
 from povsky.sky.colour import sky_rgb, sky_rgb_grid
 from povsky.sky.colourfit import _Fit, clear_colour_weights, hemisphere_quadrature
 from povsky.sky.weights import basis_spec
@@ -42,3 +45,48 @@ def test_the_chunked_colour_weights_are_the_per_frame_least_squares():
         np.testing.assert_allclose(w[i], ref, rtol=0, atol=1e-9)
         err = np.linalg.norm(fit.a @ ref.T - target, axis=0) / np.linalg.norm(target, axis=0)
         np.testing.assert_allclose(res[i], err, rtol=1e-9)
+
+
+def _integral_one(cf, zs, n=64):
+    """The normalisation integral of one frame, written per frame (the loop the vectorised
+    :func:`povsky.sky.perez.horizontal_integral` replaced): the reference."""
+    x, w = np.polynomial.legendre.leggauss(n)
+    t, wt = 0.5 * (x + 1.0), 0.5 * w
+    zs = float(np.clip(zs, 0.0, np.pi / 2))
+    cz, sz = np.cos(zs), np.sin(zs)
+    edges = sorted({0.0, np.pi / 2 - zs, np.pi / 2 + zs, np.pi})
+    g, wg = [], []
+    for a, b in zip(edges[:-1], edges[1:], strict=False):
+        if b - a > 1e-12:
+            g.append(a + (b - a) * 0.5 * (x + 1.0))
+            wg.append((b - a) * 0.5 * w)
+    g, wg = np.concatenate(g), np.concatenate(wg)
+    sg, cg = np.sin(g), np.cos(g)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        lim = np.where(sz * sg > 1e-15, -cz * cg / (sz * sg), np.where(cz * cg > 0, -2.0, 2.0))
+    psi_max = np.arccos(np.clip(lim, -1.0, 1.0))
+    mu = cz * cg[:, None] + sz * sg[:, None] * np.cos(psi_max[:, None] * t[None, :])
+    lv = pz.relative_luminance(mu, g[:, None], cf)
+    return 2.0 * float(np.sum(lv * np.maximum(mu, 0.0) * (wg * sg * psi_max)[:, None]
+                              * wt[None, :]))
+
+
+FRAME = st.tuples(st.floats(0.0, 1000.0), st.floats(0.0, 500.0), st.floats(0.0, 95.0),
+                  st.integers(1, 366))
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.lists(FRAME, min_size=1, max_size=40))
+def test_the_skies_of_many_frames_are_each_frames_sky(frames):
+    dni, dhi, z, doy = (np.array(v, dtype=float) for v in zip(*frames, strict=True))
+    z[::7] = 0.0  # the sun at the zenith and on the horizon: panels of zero width
+    z[3::11] = 90.0
+    many = pz.perez_skies(dni, dhi, z, doy.astype(int))
+    for i, sky in enumerate(many):
+        assert sky == pz.perez_sky(dni[i], dhi[i], z[i], int(doy[i]))
+    # the normalisation integral of every frame at once, against the per-frame reference
+    co = np.array([sky.coefficients for sky in many])
+    zr = np.radians(np.minimum(z, 90.0))
+    got = pz.horizontal_integral(co, zr)
+    for i in range(len(many)):
+        assert got[i] == pytest.approx(_integral_one(co[i], zr[i]), rel=1e-12)
