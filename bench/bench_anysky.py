@@ -47,17 +47,17 @@ import pvlib  # noqa: E402
 from povsky.bake.bakedir import load_bake  # noqa: E402
 from povsky.bake.baker import ensure_images  # noqa: E402
 from povsky.bake.context import BakeOptions, parse_size, prepare  # noqa: E402
+from povsky.bake.direct import direct_frame_light  # noqa: E402
 from povsky.bake.execute import execute_plan  # noqa: E402
 from povsky.bake.plan import make_plan  # noqa: E402
 from povsky.bake.request import Request  # noqa: E402
+from povsky.compose.compositor import channel_matmul  # noqa: E402
 from povsky.compose.exactsky import ExactSkyLayer  # noqa: E402
 from povsky.compose.outputs import SunLayer  # noqa: E402
 from povsky.compose.outputs import animate as compose_animate  # noqa: E402
 from povsky.compose.weathersky import join_days, join_frame_skies, weather_day  # noqa: E402
 from povsky.daylight.weather import read_weather  # noqa: E402
 from povsky.images import read_exr  # noqa: E402
-from povsky.bake.direct import direct_frame_light  # noqa: E402
-from povsky.compose.compositor import channel_matmul  # noqa: E402
 from povsky.pov.quality import get_quality  # noqa: E402
 from povsky.sky.anysky import FrameSkies  # noqa: E402
 from povsky.sky.models import parse_sky_model  # noqa: E402

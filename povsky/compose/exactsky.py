@@ -12,6 +12,11 @@ with ``d_p`` and ``t(p)`` (per channel) decoded from the bake's escape pass
 (:func:`povsky.sky.scales.sky_scales`; 0 for an overcast frame, whose overcast image is exact
 already).  Light the sky sends onto surfaces stays the polynomial's (that is what the basis
 images hold); only the sky the camera sees becomes exact.  Pure numpy, no renders.
+
+Where a frame's weights are known (a coloured sky, a frame's own sky), a pixel that sees
+nothing but sky (throughput ~1, :data:`PURE_THROUGHPUT`) is corrected against the rendered
+sky images' values there rather than the basis functions', so that it becomes the exact sky
+whatever the weights (large weights would multiply the images' half-float rounding).
 """
 
 from __future__ import annotations
@@ -25,7 +30,11 @@ from povsky.sky.colourfit import basis_functions
 from povsky.sky.models import gradation, indicatrix
 from povsky.sky.scales import sky_scales
 
-__all__ = ["MIN_THROUGHPUT", "ExactSkyLayer", "decode_escape"]
+__all__ = ["MIN_THROUGHPUT", "PURE_THROUGHPUT", "ExactSkyLayer", "decode_escape"]
+
+#: A sky pixel whose throughput is at least this in every channel sees only sky: its
+#: correction is computed from the rendered sky images there (:meth:`ExactSkyLayer._minus_fit`).
+PURE_THROUGHPUT = 0.999
 
 #: Pixels whose escaping throughput is below this in any channel are left to the polynomial
 #: (a direction cannot be decoded from a channel that carries no light).
@@ -75,6 +84,10 @@ class ExactSkyLayer:
         direction, throughput = escape
         self.n_pixels = bake.width * bake.height
         self.index, self.d, self.t = decode_escape(direction, throughput)
+        #: the sky pixels that see nothing but sky (every channel's throughput ~1)
+        self.pure = np.all(self.t >= PURE_THROUGHPUT, axis=1)
+        self.bake = bake
+        self._rendered: np.ndarray | None = None
         spec = bake.spec
         self.spec = spec
         self.sky = spec.sky
@@ -136,8 +149,7 @@ class ExactSkyLayer:
             self.d, s[None, :], self.spec.turbidity), cie_colour_share(self.sky)) + (
             float(self.overcast[i]) * self.overcast_at)[:, None]
         n_j = self.basis_at.shape[1]
-        fitted = self.basis_at @ self.colour_weights[i, :, :n_j].T  # (M, 3)
-        return self.t * (exact - fitted)
+        return self._minus_fit(exact, self.colour_weights[i, :, :n_j])
 
     def _own_sky_delta(self, i: int) -> np.ndarray | None:
         """Frame i's own sky (not the bake's) exact at the sky pixels minus its fit."""
@@ -151,11 +163,34 @@ class ExactSkyLayer:
         if float(clear[0]) == 0.0 and (self.spec.overcast_image or float(over[0]) == 0.0):
             return None
         n_j = self.basis_at.shape[1]
-        if colour:
-            fitted = self.basis_at @ w[:, :n_j].T  # (M, 3)
-            return self.t * (exact[0] - fitted)
-        fitted = self.basis_at @ w[:n_j]
-        return self.t * (exact[0] - fitted)[:, None]
+        e = exact[0] if colour else np.repeat(exact[0][:, None], 3, axis=1)
+        return self._minus_fit(e, w[:, :n_j] if colour else np.repeat(w[None, :n_j], 3, axis=0))
+
+    def _minus_fit(self, exact: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """``t exact - (what the weights w (3, J) put at the sky pixels)``, (M, 3): the fit's
+        analytic value ``t sum_j w_j B_j(d)`` at pixels partly seen through (mirrors, glass,
+        edges), and at the pixels that see only sky (:data:`PURE_THROUGHPUT`) the rendered
+        sky images' own values ``sum_j w_j image_j(p)``, so that such a pixel becomes the
+        exact sky exactly: with weights of +-100 (a planned basis composing a sky far from
+        its own) the images' half-float rounding (2^-12 relative), multiplied by ``sum |w_j
+        B_j|`` (up to ~370 times the sky), was 87-92 % of the squared error of the outdoor
+        scene's CIE 8 and 15 frames under a 67.8 deg sun (docs/anysky.md)."""
+        fitted = self.t * (self.basis_at @ w.T)  # (M, 3)
+        rendered = self._rendered_sky(w.shape[1])
+        if rendered is not None:
+            fitted[self.pure] = np.einsum("mcj,cj->mc", rendered, w)
+        return self.t * exact - fitted
+
+    def _rendered_sky(self, n_j: int) -> np.ndarray | None:
+        """The first ``n_j`` basis images (the sky and overcast images) at the pure-sky
+        pixels, (Mp, 3, n_j) float64 (read once), or None when there is none."""
+        if not np.any(self.pure):
+            return None
+        if self._rendered is None or self._rendered.shape[2] != n_j:
+            basis = self.bake.load_basis()[:n_j].reshape(n_j, -1, 3)
+            self._rendered = np.ascontiguousarray(
+                np.transpose(basis[:, self.index[self.pure], :], (1, 2, 0)), dtype=np.float64)
+        return self._rendered
 
     def image(self, i: int) -> np.ndarray | None:
         """Frame i's correction as a whole image (P*3,) float32, or None."""

@@ -161,6 +161,11 @@ def test_a_clear_and_an_overcast_hour_compose_in_colour_like_coloured_direct_ren
         # and in colour: the composite's blue/red balance is the direct render's
         ratio = img.reshape(-1, 3).sum(0) / exact.reshape(-1, 3).sum(0)
         np.testing.assert_allclose(ratio, ratio.mean(), rtol=0.02)
+        # where the camera sees only sky the composite is the exact sky, whatever the weights
+        pure = sky_layer.index[sky_layer.pure]
+        a, e = img.reshape(-1, 3)[pure], exact.reshape(-1, 3)[pure]
+        sky_rel = np.linalg.norm(a - e) / np.linalg.norm(e)
+        assert pure.size > 100 and sky_rel < 1e-3, (i, sky_rel)
 
 
 @pytest.mark.povray
