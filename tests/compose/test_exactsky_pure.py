@@ -8,9 +8,9 @@ from types import SimpleNamespace
 
 import numpy as np
 
-from povsky.pov.lights import ESCAPE_HALF, ESCAPE_MID
 from povsky.compose.exactsky import ExactSkyLayer
 from povsky.daylight.frames import compass_to_math
+from povsky.pov.lights import ESCAPE_HALF, ESCAPE_MID
 from povsky.sky.anysky import frame_sky_weights, frame_targets, parse_frame_skies
 from povsky.sky.colourfit import basis_functions
 from povsky.sky.weights import basis_spec
@@ -42,7 +42,8 @@ def test_pure_sky_pixels_are_the_exact_sky_through_rounded_images_and_large_weig
         0).reshape(n, 3)
     exact, _, _ = frame_targets(skies, suns, 1.0, d)
     pure = np.all(t >= 0.999, axis=1)
-    np.testing.assert_allclose(composite[pure], exact[0][pure, None] * np.ones(3), rtol=1e-6)  # float32
+    np.testing.assert_allclose(composite[pure], exact[0][pure, None] * np.ones(3),
+                               rtol=1e-6)  # the image is float32
     # partly seen pixels keep the analytic correction: t exact plus the images' own rounding
     part = ~pure
     err = np.abs(composite[part] - t[part] * exact[0][part, None])
