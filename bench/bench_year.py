@@ -12,6 +12,10 @@ peak memory (``resource.getrusage(RUSAGE_SELF).ru_maxrss`` of that process, MB; 
 * ``animate``: the video from the complete-basis bake, sky only (``sun=False``; a year with
   the sun needs a direct-sun render per frame, ``povsky plan`` says how many).
 
+``--weather FILE`` (``tmy3``: pvlib's ``723170TYA.CSV``): the year's frames take the file's
+Perez skies (the place and clock the file's), so ``weights`` includes every frame's Perez
+sky (:func:`povsky.sky.perez.perez_skies`) and its fit on the bake (:mod:`povsky.sky.anysky`).
+
 ``--quick``: two days at 48x36, the weights only (the suite runs it as a smoke test).
 Prints the JSON result first.
 """
@@ -66,6 +70,9 @@ def main() -> None:
     parser.add_argument("--sky-colour", dest="sky_colour", default="preetham")
     parser.add_argument("--sun", action="store_true", help="plan the sun too (its pilot)")
     parser.add_argument("--steps", default="plan,weights,animate")
+    parser.add_argument("--weather", default=None,
+                        help="a weather file (EPW/TMY3/TMY2; 'tmy3': pvlib's 723170TYA.CSV): "
+                             "every frame's Perez sky and beam from it (docs/weather.md)")
     args = parse_args(parser, {"date_from": "2026-06-01", "date_to": "2026-06-02",
                                "steps": "weights"}, "two days, weights only")
     from povsky import api
@@ -78,6 +85,8 @@ def main() -> None:
     api.bake(scene, size=args.size, progress=lambda event: None)  # the complete basis
     request = {"date_from": args.date_from, "date_to": args.date_to, "step": args.step,
                "size": args.size, "sun": bool(args.sun), "sky_colour": args.sky_colour}
+    if args.weather:
+        request["weather"] = str(_weather_file(args.weather))
     result = {"request": {k: v for k, v in request.items()}, "machine": _machine()}
     for what in args.steps.split(","):
         proc = subprocess.run([sys.executable, "-c", _STEP, what, str(bake_dir), str(scene),
@@ -87,6 +96,14 @@ def main() -> None:
             sys.exit(f"bench_year {what} failed:\n{proc.stderr[-3000:]}")
         result[what] = json.loads(proc.stdout.strip().splitlines()[-1])
     print(json.dumps(result, indent=2))
+
+
+def _weather_file(name: str) -> Path:
+    if name == "tmy3":
+        import pvlib
+
+        return Path(pvlib.__file__).parent / "data" / "723170TYA.CSV"
+    return Path(name)
 
 
 def _machine() -> str:
