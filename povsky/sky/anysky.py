@@ -233,13 +233,14 @@ def frame_targets(skies: FrameSkies, suns, b, u, turbidity: float = 2.45,
     out = np.zeros((n, u.shape[0], 3) if colour else (n, u.shape[0]))
     ov = np.where(u[:, 2] > 0, (1.0 + 2.0 * u[:, 2]) / 3.0, 0.0)
     if colour:
-        from povsky.sky.colour import shared_colour, sky_rgb
+        from povsky.sky.colour import shared_colour, sky_rgb_grid
 
+        # a share of the colour: a weather frame's clearness, or its CIE type's (overcast
+        # types neutral, :func:`povsky.sky.colour.cie_colour_share`); every frame at once
         shares = skies.shares()
-    for k, sky in enumerate(skies.skies):
+    for k in np.unique(skies.index):  # per distinct sky (a weather file's: per frame)
+        sky = skies.skies[int(k)]
         rows = np.nonzero(skies.index == k)[0]
-        if rows.size == 0:
-            continue
         if skies.scales is None:
             c, o = sky_scales(sky, s[rows], bb[rows], turbidity=turbidity)
         else:
@@ -248,16 +249,12 @@ def frame_targets(skies: FrameSkies, suns, b, u, turbidity: float = 2.45,
         phi = gradation(sky, u[:, 2])
         shape = phi[None, :] * indicatrix(sky, s[rows] @ u.T)  # (r, Q)
         if colour:
-            from povsky.sky.colour import sky_rgb
-
-            # a share of the colour: a weather frame's clearness, or its CIE type's (overcast
-            # types neutral, :func:`povsky.sky.colour.cie_colour_share`)
-            g = shared_colour(sky_rgb(u[None, :, :], s[rows][:, None, :], turbidity),
-                              shares[rows][:, None])  # (r, Q, 3)
-            out[rows] = (c[:, None, None] * shape[:, :, None] * g
-                         + (o[:, None] * ov[None, :])[:, :, None])
+            out[rows] = c[:, None, None] * shape[:, :, None]
         else:
             out[rows] = c[:, None] * shape + o[:, None] * ov[None, :]
+    if colour and n:
+        out *= shared_colour(sky_rgb_grid(u, s, turbidity), shares[:, None])  # (F, Q, 3)
+        out += (overcast[:, None] * ov[None, :])[:, :, None]
     return out, clear, overcast
 
 

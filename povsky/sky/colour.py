@@ -265,6 +265,11 @@ def sky_rgb(u, s, turbidity) -> np.ndarray:
     return to_gamut(chromaticity_to_rgb(x, y))
 
 
+#: Frames :func:`sky_rgb_grid` evaluates at once (measured fastest of 8-256 for 4608
+#: directions: its (frames, directions) temporaries then stay in the cache).
+_GRID_CHUNK = 32
+
+
 def sky_rgb_grid(u, suns, turbidity) -> np.ndarray:
     """:func:`sky_rgb` of every view direction ``u`` (Q, 3) for every sun ``suns`` (F, 3):
     (F, Q, 3), the same function vectorised over frames (pvlib's style) for a fixed grid of
@@ -275,6 +280,9 @@ def sky_rgb_grid(u, suns, turbidity) -> np.ndarray:
     :func:`sky_rgb` to rounding (tested to 1e-12)."""
     u = np.asarray(u, dtype=float).reshape(-1, 3)
     s = np.asarray(suns, dtype=float).reshape(-1, 3)
+    if s.shape[0] > _GRID_CHUNK:  # in chunks of frames: the temporaries stay in cache
+        return np.concatenate([sky_rgb_grid(u, s[i:i + _GRID_CHUNK], turbidity)
+                               for i in range(0, s.shape[0], _GRID_CHUNK)])
     u = u / np.linalg.norm(u, axis=-1, keepdims=True)
     s = s / np.linalg.norm(s, axis=-1, keepdims=True)
     t = float(_turbidity(turbidity))

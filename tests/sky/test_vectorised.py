@@ -90,3 +90,40 @@ def test_the_skies_of_many_frames_are_each_frames_sky(frames):
     got = pz.horizontal_integral(co, zr)
     for i in range(len(many)):
         assert got[i] == pytest.approx(_integral_one(co[i], zr[i]), rel=1e-12)
+
+
+def test_the_targets_of_many_frame_skies_are_each_frames_own():
+    """anysky.frame_targets (all frames at once) against each frame's sky written out with
+    the pointwise models: CIE types at gensky scales, and absolute Perez-like skies."""
+    from povsky.sky.anysky import FrameSkies, frame_targets, parse_frame_skies
+    from povsky.sky.colour import cie_colour_share, shared_colour
+    from povsky.sky.models import CieSky, gradation, indicatrix
+    from povsky.sky.scales import sky_scales
+
+    u = hemisphere_quadrature(12, 24)[0]
+    suns = np.array([compass_to_math(az, el) for az, el in
+                     [(90, 5), (150, 40), (200, 70), (260, 20), (300, 1), (120, 55)]])
+    b = np.array([1.0, 0.5, 1.0, 0.0, 1.0, 0.8])
+    cie = parse_frame_skies(["cie:1", "cie:8", "cie:12", "cie:3", "cie:15", "cie:8"], 6)
+    perez = FrameSkies(tuple(CieSky(-1.0 + 0.3 * k, -0.3 - 0.1 * k, 5.0 + k, -2.5, 0.2)
+                             for k in range(6)), np.arange(6), np.abs(np.sin(np.arange(
+                                 6.0)))[:, None] * [4.0, 0.0], np.linspace(0, 1, 6))
+    for skies in (cie, perez):
+        for colour in (False, True):
+            got, clear, over = frame_targets(skies, suns, b, u, colour=colour)
+            for i in range(6):
+                sky = skies.sky(i)
+                if skies.scales is None:
+                    c, o = (float(v[0]) for v in sky_scales(sky, suns[i:i + 1], b[i:i + 1]))
+                    share = cie_colour_share(sky)
+                else:
+                    (c, o), share = skies.scales[i], skies.colour[i]
+                ref = c * gradation(sky, u[:, 2]) * indicatrix(sky, u @ suns[i])
+                ov = o * np.where(u[:, 2] > 0, (1 + 2 * u[:, 2]) / 3, 0.0)
+                if colour:
+                    g = shared_colour(sky_rgb(u, suns[i][None, :], 2.45), share)
+                    ref = ref[:, None] * g + ov[:, None]
+                else:
+                    ref = ref + ov
+                np.testing.assert_allclose(got[i], ref, rtol=1e-12, atol=1e-14)
+                assert (clear[i], over[i]) == (c, o)
