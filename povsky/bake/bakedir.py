@@ -288,14 +288,17 @@ class Bake:
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
         n = suns.shape[0]
         b = np.broadcast_to(np.asarray(b, dtype=float), (n,))
-        if colour:
-            w, _ = self.colour_weights(suns, b, lamps_gain, check=check)
-        else:
-            w = self.weights(suns, b, lamps_gain, check=check)
-        w = np.array(w, dtype=float)
-        errs = {k: np.zeros(n) for k in ("illuminance", "window", "luminance", "horizontal")}
         own = self.spec.sky
         other = ~skies.is_own(own)
+        # the grey weights of every frame (their lamps and other columns are neutral); the
+        # bake's own coloured sky only for the frames of the bake's own sky
+        w = np.array(self.weights(suns, b, lamps_gain, check=check), dtype=float)
+        if colour:
+            w = np.repeat(w[:, None, :], 3, axis=1)
+            mine = np.nonzero(~other)[0]
+            if mine.size:
+                w[mine] = self.colour_weights(suns[mine], b[mine], lamps_gain, check=False)[0]
+        errs = {k: np.zeros(n) for k in ("illuminance", "window", "luminance", "horizontal")}
         if not np.any(other):
             return w, errs
         rows = np.nonzero(other)[0]

@@ -128,15 +128,20 @@ def fit_errors(basis: np.ndarray, weights: np.ndarray, targets: np.ndarray) -> d
     a target is 0 everywhere."""
     u, w, k, win, _ = _operators()
     t = np.asarray(targets, dtype=float).reshape(u.shape[0], -1)
-    d = np.asarray(basis, dtype=float) @ np.asarray(weights, dtype=float).reshape(
-        basis.shape[1], -1) - t
+    basis = np.asarray(basis, dtype=float)
+    wt = np.asarray(weights, dtype=float).reshape(basis.shape[1], -1)
+    d = basis @ wt - t
 
     def rel(num: np.ndarray, den: np.ndarray) -> np.ndarray:
         return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
 
+    # the rows' products with the fit through the (few) basis columns: k (B W - T) as
+    # (k B) W - k T, one product with the targets per operator instead of two
+    kt, wint = k @ t, win @ t
+    kd, wind = (k @ basis) @ wt - kt, (win @ basis) @ wt - wint
     uz = u[:, 2]
-    return {"illuminance": rel(np.linalg.norm(k @ d, axis=0), np.linalg.norm(k @ t, axis=0)),
-            "window": rel(np.linalg.norm(win @ d, axis=0), np.linalg.norm(win @ t, axis=0)),
+    return {"illuminance": rel(np.linalg.norm(kd, axis=0), np.linalg.norm(kt, axis=0)),
+            "window": rel(np.linalg.norm(wind, axis=0), np.linalg.norm(wint, axis=0)),
             "luminance": rel(np.sqrt(w @ (d * d)), np.sqrt(w @ (t * t))),
             "horizontal": rel(np.abs((uz * w) @ d), np.abs((uz * w) @ t))}
 
