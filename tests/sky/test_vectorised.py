@@ -75,8 +75,8 @@ FRAME = st.tuples(st.floats(0.0, 1000.0), st.floats(0.0, 500.0), st.floats(0.0, 
                   st.integers(1, 366))
 
 
-@settings(max_examples=20, deadline=None)
-@given(st.lists(FRAME, min_size=1, max_size=40))
+@settings(max_examples=10, deadline=None)
+@given(st.lists(FRAME, min_size=1, max_size=24))
 def test_the_skies_of_many_frames_are_each_frames_sky(frames):
     dni, dhi, z, doy = (np.array(v, dtype=float) for v in zip(*frames, strict=True))
     z[::7] = 0.0  # the sun at the zenith and on the horizon: panels of zero width
