@@ -155,6 +155,12 @@ def _colour_sdl(light: Light, frame: SceneFrame) -> str:
     luma = " + ".join(f"{_num(float(RGB_TO_XYZ[1, c]))}*povsky_lin{c}(PvX, PvZ)"
                       for c in range(3))
     lines.append(f"#declare povsky_luma = function(PvX, PvZ) {{ max({luma}, 1e-12) }}")
+    share = float(light.sky_colour_share)  # 1 + w (g - 1), w the colour's share
+
+    def shared(c: int) -> str:
+        g = f"povsky_gug{c}(povsky_up(x, y, z), povsky_gam(x, y, z))"
+        return g if share == 1.0 else f"1 + {_num(share)} * ({g} - 1)"
+
     for c in range(3):
         lines += [f"#declare povsky_gxz{c} = function(PvX, PvZ) "
                   f"{{ povsky_lin{c}(PvX, PvZ) / povsky_luma(PvX, PvZ) }}",
@@ -163,8 +169,7 @@ def _colour_sdl(light: Light, frame: SceneFrame) -> str:
                   f"{{ povsky_gxz{c}(PvA / PvB, (1 - PvA - PvB) / PvB) }}",
                   f"#declare povsky_gug{c} = function(PvU, PvG) "
                   f"{{ povsky_gxy{c}(povsky_cx(PvU, PvG), povsky_cy(PvU, PvG)) }}",
-                  f"#declare povsky_g{c} = function(x, y, z) "
-                  f"{{ povsky_gug{c}(povsky_up(x, y, z), povsky_gam(x, y, z)) }}"]
+                  f"#declare povsky_g{c} = function(x, y, z) {{ {shared(c)} }}"]
     return "\n".join(lines)
 
 
@@ -175,7 +180,8 @@ def _coloured_sky_sdl(light: Light, frame: SceneFrame, terms) -> str:
     declarations: list[str] = []
     clear = [(i, t) for i, t in terms if t.shape in ("cie", "poly")]
     grey = [(i, t) for i, t in terms if t.shape not in ("cie", "poly")]
-    bounds = _colour_bounds(float(light.sky_colour), light.sky_colour_sun)
+    share = float(light.sky_colour_share)  # the factor 1 + w (g - 1): bound 1 + w (max g - 1)
+    bounds = 1.0 + share * (_colour_bounds(float(light.sky_colour), light.sky_colour_sun) - 1.0)
     clear_bound = sum(t.bound() for _, t in clear) / light.scale
     grey_bound = sum(t.bound() for _, t in grey) / light.scale
     ux, uy, uz = frame.up

@@ -7,12 +7,15 @@ is another CIE-form sky ``phi(u_z; a, b) f(gamma; c, d, e)`` (any of the 15 CIE 
 hour-by-hour Perez skies) is composed from the same images with the weights of the
 least-squares fit of its luminance (per channel for a coloured sky) on those functions::
 
-    T_f(u) = clear_f phi_f(u_z) f_f(u . s_f) [g_c(u, s_f)] + overcast_f (1 + 2 u_z) / 3
+    T_f(u) = clear_f phi_f(u_z) f_f(u . s_f) [1 + w_f (g_c(u, s_f) - 1)]
+             + overcast_f (1 + 2 u_z) / 3
     W_f    = argmin_W  || M (sum_j W_j B_j - T_f) ||^2
 
 ``clear_f, overcast_f`` are :func:`povsky.sky.scales.sky_scales` of the frame's own sky (its
 L1 and the clear zenith luminance of gensky, as a direct render of that sky uses them), ``g_c``
-the Preetham colour factor of a coloured sky (:mod:`povsky.sky.colour`).
+the Preetham colour factor of a coloured sky (:mod:`povsky.sky.colour`) and ``w_f`` the frame's
+colour share (:meth:`FrameSkies.shares`: a weather frame's clearness; 0 for the overcast CIE
+types 1-5, which stay neutral, :func:`povsky.sky.colour.cie_colour_share`).
 
 **The metric M** is what a scene sees of the sky, not the sky's luminance pointwise: the rows
 of M are the illuminance ``E(n) = integral L(u) max(0, n . u) du`` of a surface of normal
@@ -125,15 +128,20 @@ def fit_errors(basis: np.ndarray, weights: np.ndarray, targets: np.ndarray) -> d
     a target is 0 everywhere."""
     u, w, k, win, _ = _operators()
     t = np.asarray(targets, dtype=float).reshape(u.shape[0], -1)
-    d = np.asarray(basis, dtype=float) @ np.asarray(weights, dtype=float).reshape(
-        basis.shape[1], -1) - t
+    basis = np.asarray(basis, dtype=float)
+    wt = np.asarray(weights, dtype=float).reshape(basis.shape[1], -1)
+    d = basis @ wt - t
 
     def rel(num: np.ndarray, den: np.ndarray) -> np.ndarray:
         return np.where(den > 0, num / np.where(den > 0, den, 1.0), 0.0)
 
+    # the rows' products with the fit through the (few) basis columns: k (B W - T) as
+    # (k B) W - k T, one product with the targets per operator instead of two
+    kt, wint = k @ t, win @ t
+    kd, wind = (k @ basis) @ wt - kt, (win @ basis) @ wt - wint
     uz = u[:, 2]
-    return {"illuminance": rel(np.linalg.norm(k @ d, axis=0), np.linalg.norm(k @ t, axis=0)),
-            "window": rel(np.linalg.norm(win @ d, axis=0), np.linalg.norm(win @ t, axis=0)),
+    return {"illuminance": rel(np.linalg.norm(kd, axis=0), np.linalg.norm(kt, axis=0)),
+            "window": rel(np.linalg.norm(wind, axis=0), np.linalg.norm(wint, axis=0)),
             "luminance": rel(np.sqrt(w @ (d * d)), np.sqrt(w @ (t * t))),
             "horizontal": rel(np.abs((uz * w) @ d), np.abs((uz * w) @ t))}
 
@@ -169,6 +177,17 @@ class FrameSkies:
             return np.zeros(len(self), dtype=bool)
         return np.array([s == own for s in self.skies], dtype=bool)[self.index] \
             if len(self) else np.zeros(0, dtype=bool)
+
+    def shares(self) -> np.ndarray:
+        """(F,) each frame's share of Preetham's colour: ``colour`` when given (a weather
+        frame's, from its clearness), else its CIE type's
+        (:func:`povsky.sky.colour.cie_colour_share`: overcast types 1-5 neutral)."""
+        if self.colour is not None:
+            return np.asarray(self.colour, dtype=float)
+        from povsky.sky.colour import cie_colour_share
+
+        per_sky = np.array([cie_colour_share(s) for s in self.skies], dtype=float)
+        return per_sky[self.index] if len(self) else np.zeros(0)
 
     def sky(self, i: int) -> CieSky:
         return self.skies[int(self.index[i])]
@@ -218,10 +237,15 @@ def frame_targets(skies: FrameSkies, suns, b, u, turbidity: float = 2.45,
     overcast = np.zeros(n)
     out = np.zeros((n, u.shape[0], 3) if colour else (n, u.shape[0]))
     ov = np.where(u[:, 2] > 0, (1.0 + 2.0 * u[:, 2]) / 3.0, 0.0)
-    for k, sky in enumerate(skies.skies):
+    if colour:
+        from povsky.sky.colour import shared_colour, sky_rgb_grid
+
+        # a share of the colour: a weather frame's clearness, or its CIE type's (overcast
+        # types neutral, :func:`povsky.sky.colour.cie_colour_share`); every frame at once
+        shares = skies.shares()
+    for k in np.unique(skies.index):  # per distinct sky (a weather file's: per frame)
+        sky = skies.skies[int(k)]
         rows = np.nonzero(skies.index == k)[0]
-        if rows.size == 0:
-            continue
         if skies.scales is None:
             c, o = sky_scales(sky, s[rows], bb[rows], turbidity=turbidity)
         else:
@@ -230,15 +254,12 @@ def frame_targets(skies: FrameSkies, suns, b, u, turbidity: float = 2.45,
         phi = gradation(sky, u[:, 2])
         shape = phi[None, :] * indicatrix(sky, s[rows] @ u.T)  # (r, Q)
         if colour:
-            from povsky.sky.colour import sky_rgb
-
-            g = sky_rgb(u[None, :, :], s[rows][:, None, :], turbidity)  # (r, Q, 3)
-            if skies.colour is not None:  # a share of the colour (weather: the clearness)
-                g = 1.0 + skies.colour[rows][:, None, None] * (g - 1.0)
-            out[rows] = (c[:, None, None] * shape[:, :, None] * g
-                         + (o[:, None] * ov[None, :])[:, :, None])
+            out[rows] = c[:, None, None] * shape[:, :, None]
         else:
             out[rows] = c[:, None] * shape + o[:, None] * ov[None, :]
+    if colour and n:
+        out *= shared_colour(sky_rgb_grid(u, s, turbidity), shares[:, None])  # (F, Q, 3)
+        out += (overcast[:, None] * ov[None, :])[:, :, None]
     return out, clear, overcast
 
 

@@ -32,6 +32,18 @@ Data (``povsky/sky/data/``, each file names its source): ``cie1931_2deg_5nm.csv`
 of Bird & Riordan 1986, SPCTRAL2).  Gases and water vapour absorb little in 380-780 nm and
 are left out (as the brief for the model names: Rayleigh, aerosol, ozone).
 
+**Which skies take the colour** (:func:`cie_colour_share`): Preetham's model is a model of the
+*clear* sky (its chromaticity comes from the scattering of a cloudless atmosphere of turbidity
+T; Preetham et al. 1999, section 3), and the issue asks that overcast skies stay neutral.  The
+CIE general skies come in three groups of five (CIE S 011/E:2003, Table 1; Kittler, Darula &
+Perez 1998): types 1-5 overcast (the sky's luminance from a cloud layer, which scatters all
+wavelengths alike: grey), 6-10 partly cloudy, 11-15 cloudless.  A sky's colour factor is
+``1 + w (g - 1)`` with the *colour share* ``w``: 0 for types 1-5 (neutral), 1 for 11-15 (the
+full Preetham colour) and 0.5 for 6-10 (the blue between the clouds, mixed with the clouds'
+grey; the share a Perez sky of clearness ``epsilon = 3.6``, the middle of the partly cloudy
+bins 3-6, gets from :func:`povsky.compose.weathersky.colour_share`).  A custom sky not among
+the 15 takes the full colour.
+
 Directions are math-frame unit vectors (x east, y north, z up).  Below the horizon the sky is
 black in povsky, so its chromaticity there is irrelevant; it is evaluated with ``cos theta``
 clamped at 1e-9, which keeps it finite.
@@ -53,13 +65,17 @@ __all__ = [
     "SKY_COLOURS",
     "XYZ_TO_RGB",
     "air_mass",
+    "CIE_COLOUR_SHARE",
     "check_sky_colour",
+    "cie_colour_share",
+    "shared_colour",
     "chromaticity_to_rgb",
     "cmf_table",
     "perez",
     "perez_coefficients",
     "sky_chromaticity",
     "sky_rgb",
+    "sky_rgb_grid",
     "solar_table",
     "sun_chromaticity",
     "sun_rgb",
@@ -98,6 +114,38 @@ _ZENITH_Y = np.array([[0.00275, -0.00610, 0.00317, 0.0],
 
 #: Turbidities where Preetham's fit is meant to hold (its figures use 2..10); outside, refused.
 TURBIDITY_RANGE = (1.7, 10.0)
+
+
+#: The colour share of the CIE general sky types (module docstring): overcast 1-5 neutral,
+#: partly cloudy 6-10 half, cloudless 11-15 the full Preetham colour.
+CIE_COLOUR_SHARE: dict[int, float] = {**{t: 0.0 for t in range(1, 6)},
+                                      **{t: 0.5 for t in range(6, 11)},
+                                      **{t: 1.0 for t in range(11, 16)}}
+
+
+def cie_colour_share(sky) -> float:
+    """The share ``w`` of Preetham's colour in the clear part of ``sky`` (a
+    :class:`povsky.sky.models.CieSky`): :data:`CIE_COLOUR_SHARE` of its CIE type when its
+    coefficients are one of the 15 general skies', else 1 (module docstring)."""
+    from povsky.sky.models import CIE_SKIES
+
+    key = (sky.a, sky.b, sky.c, sky.d, sky.e)
+    for t, cie in CIE_SKIES.items():
+        if key == (cie.a, cie.b, cie.c, cie.d, cie.e):
+            return CIE_COLOUR_SHARE[t]
+    return 1.0
+
+
+def shared_colour(g, share) -> np.ndarray:
+    """The colour factor ``1 + w (g - 1)`` of a sky with colour share ``w`` in [0, 1]
+    (broadcast against ``g`` (..., 3) without its last axis): between neutral (w = 0) and the
+    full factor ``g`` (w = 1); of luminance 1 when ``g`` is, never negative when ``g`` is
+    not (a convex combination of 1 and ``g``)."""
+    g = np.asarray(g, dtype=float)
+    w = np.asarray(share, dtype=float)
+    if w.ndim == 0:
+        return g if w == 1.0 else 1.0 + float(w) * (g - 1.0)
+    return 1.0 + w[..., None] * (g - 1.0)
 
 
 def check_sky_colour(name: str) -> str:
@@ -215,6 +263,62 @@ def sky_rgb(u, s, turbidity) -> np.ndarray:
     three channels sum to 1."""
     x, y = sky_chromaticity(u, s, turbidity)
     return to_gamut(chromaticity_to_rgb(x, y))
+
+
+#: Frames :func:`sky_rgb_grid` evaluates at once (measured fastest of 8-256 for 4608
+#: directions: its (frames, directions) temporaries then stay in the cache).
+_GRID_CHUNK = 32
+
+
+def sky_rgb_grid(u, suns, turbidity) -> np.ndarray:
+    """:func:`sky_rgb` of every view direction ``u`` (Q, 3) for every sun ``suns`` (F, 3):
+    (F, Q, 3), the same function vectorised over frames (pvlib's style) for a fixed grid of
+    directions (a quadrature's nodes, a bake's sky pixels).  The parts that depend on ``u``
+    alone (the gradation ``1 + A exp(B / cos theta)`` of x and y, the turbidity being one
+    number) are computed once, not per frame; per frame and direction remain the angle to the
+    sun (atan2 form), two exponentials and the conversion to linear sRGB.  Agrees with
+    :func:`sky_rgb` to rounding (tested to 1e-12)."""
+    u = np.asarray(u, dtype=float).reshape(-1, 3)
+    s = np.asarray(suns, dtype=float).reshape(-1, 3)
+    if s.shape[0] > _GRID_CHUNK:  # in chunks of frames: the temporaries stay in cache
+        return np.concatenate([sky_rgb_grid(u, s[i:i + _GRID_CHUNK], turbidity)
+                               for i in range(0, s.shape[0], _GRID_CHUNK)])
+    u = u / np.linalg.norm(u, axis=-1, keepdims=True)
+    s = s / np.linalg.norm(s, axis=-1, keepdims=True)
+    t = float(_turbidity(turbidity))
+    cx, cy = perez_coefficients(t)
+    ct = np.maximum(u[:, 2], 1e-9)
+    with np.errstate(under="ignore"):
+        grad_x = 1.0 + cx[0] * np.exp(cx[1] / ct)  # (Q,)
+        grad_y = 1.0 + cy[0] * np.exp(cy[1] / ct)
+    cos_g = np.clip(s @ u.T, -1.0, 1.0)  # (F, Q)
+    ux, uy, uz = u[:, 0][None, :], u[:, 1][None, :], u[:, 2][None, :]
+    sx, sy, sz = s[:, 0][:, None], s[:, 1][:, None], s[:, 2][:, None]
+    sin_g = np.sqrt((uy * sz - uz * sy) ** 2 + (uz * sx - ux * sz) ** 2
+                    + (ux * sy - uy * sx) ** 2)
+    gamma = np.arctan2(sin_g, cos_g)
+    cos2 = np.cos(gamma) ** 2
+    sun_zenith = np.arccos(np.clip(s[:, 2], -1.0, 1.0))  # (F,)
+    xz, yz = zenith_chromaticity(t, sun_zenith)
+    kx = (xz / perez(1.0, sun_zenith, cx))[:, None]
+    ky = (yz / perez(1.0, sun_zenith, cy))[:, None]
+    with np.errstate(under="ignore"):
+        x = kx * grad_x[None, :] * (1.0 + cx[2] * np.exp(cx[3] * gamma) + cx[4] * cos2)
+        y = ky * grad_y[None, :] * (1.0 + cy[2] * np.exp(cy[3] * gamma) + cy[4] * cos2)
+    # chromaticity_to_rgb (Y = 1) and to_gamut, fused channel by channel (no (F, Q, 3) temps)
+    if np.any(y <= 0):
+        raise PovskyError("chromaticity y must be positive")
+    big_x = x / y
+    big_z = (1.0 - x - y) / y
+    out = np.empty((*x.shape, 3))
+    for c in range(3):
+        m0, m1, m2 = XYZ_TO_RGB[c]
+        out[..., c] = big_x * m0 + m1 + big_z * m2
+    # to_gamut where a channel is negative (elsewhere its factor is exactly 1)
+    bad = np.nonzero(np.any(out < 0.0, axis=(1, 2)))[0]
+    if bad.size:
+        out[bad] = to_gamut(out[bad])
+    return out
 
 
 # --------------------------------------------------------------------------------------------
