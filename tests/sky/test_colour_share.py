@@ -97,7 +97,7 @@ def test_a_frames_share_reaches_the_sdl_and_its_bound():
                        np.array([1.0, 0.25]))
     full = sky_sphere_sdl(direct_frame_light(skies, 0, SUN, sky_colour="preetham"), frame)
     part = sky_sphere_sdl(direct_frame_light(skies, 1, SUN, sky_colour="preetham"), frame)
-    assert "1 + 0.25 * (povsky_lin0" in part and "1 + " not in full.split("povsky_g0")[1][:40]
+    assert "1 + 0.25 * (povsky_gug0" in part and "1 + " not in full.split("povsky_g0 =")[1][:40]
     grey = direct_frame_light(skies, 1, SUN, sky_colour="none")
     assert grey.sky_colour is None
     with pytest.raises(ValueError):
