@@ -91,3 +91,19 @@ def test_the_readme_python_example_runs_from_the_wheel(installed, tmp_path):
     assert re.search(r"\d+/\d+: [\d.]+ s", result.stdout)  # the progress callback was called
     assert (tmp_path / "day.mp4").stat().st_size > 0 and (tmp_path / "still.png").is_file()
     assert result.stderr == ""  # the library prints nothing itself
+
+
+def test_the_wheel_data_is_the_tracked_files_one_by_one():
+    """force-include copies a folder verbatim (no .gitignore applies): a bundled scene's bake
+    directory (``scenes/interior.povsky`` after ``make demo``) would ship in the wheel.  So the
+    wheel's data is listed file by file, and the list is exactly the tracked files."""
+    import tomllib
+
+    if not (REPO / ".git").exists():
+        pytest.skip("needs the git checkout's list of tracked files (an sdist has none)")
+    config = tomllib.loads((REPO / "pyproject.toml").read_text())
+    mapped = config["tool"]["hatch"]["build"]["targets"]["wheel"]["force-include"]
+    tracked = subprocess.run(["git", "ls-files", "scenes", "templates"], cwd=REPO, check=True,
+                             capture_output=True, text=True).stdout.split()
+    assert sorted(mapped) == sorted(tracked)
+    assert all(target == f"povsky/{source}" for source, target in mapped.items())
