@@ -199,3 +199,55 @@ def test_a_moving_slider_blends_key_rows_and_rests_on_the_exact_still(served, br
     assert isinstance(error, dict), error
     assert error["rows"] > 50 and error["keys"] < error["rows"]
     assert error["max"] <= 6 and error["over2"] < 1e-3, error
+
+
+def _half_up(img: np.ndarray, shift: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """The image box-averaged over 2x2 pixels and scaled up again bilinearly (pixel centres
+    mapped, edges clamped), optionally shifted by ``shift`` low pixels (rows, columns)."""
+    h, w = img.shape[0] // 2, img.shape[1] // 2
+    low = img[:2 * h, :2 * w].astype(float).reshape(h, 2, w, 2, 3).mean((1, 3))
+
+    def axis(n, m, s):
+        x = (np.arange(n) + 0.5) / 2 - 0.5 + s
+        lo = np.clip(np.floor(x).astype(int), 0, m - 1)
+        return lo, np.clip(lo + 1, 0, m - 1), np.clip(x - np.floor(x), 0, 1)
+
+    y0, y1, fy = axis(img.shape[0], h, shift[0])
+    x0, x1, fx = axis(img.shape[1], w, shift[1])
+    fx = fx[None, :, None]
+    top = low[y0][:, x0] * (1 - fx) + low[y0][:, x1] * fx
+    bottom = low[y1][:, x0] * (1 - fx) + low[y1][:, x1] * fx
+    return top * (1 - fy)[:, None, None] + bottom * fy[:, None, None]
+
+
+def test_moving_frames_at_half_resolution_say_so_and_rest_on_the_exact_still(served, browser,
+                                                                             tmp_path):
+    """With moving frames at half resolution (``?movescale=0.5``, software GL's default from
+    640x480) the status line says so while the time moves and not once it rests; the rest
+    frame is the exact full-resolution one (``povsky still`` within 2/255); the moving frame
+    is that frame at half resolution scaled up, aligned (not shifted by a pixel)."""
+    _open(browser, served.url + "?movescale=0.5")
+    browser.execute_script("window.povskyView.set({b: 0.5})")
+    assert _call(browser, "waitLoaded") == "ok"
+    got = browser.execute_async_script(_DRAG, ["10:05", "11:30", "12:40", "13:55", "15:00"])
+    state = got["state"]
+    assert state["moving"]["factor"] == 2 and state["moving"]["size"] == [32, 24]
+    assert state["lastFrame"]["factor"] == 2 and state["lastFrame"]["how"] in ("blend", "sum")
+    assert "half resolution (32x24)" in state["status"], state["status"]
+    moving = np.frombuffer(base64.b64decode(got["moving"]), np.uint8).reshape(48, 64, 3)
+    assert _call(browser, "waitSharp") == "ok", _why(browser, "waitSharp")
+    shown = _pixels(browser)  # the frame drawn at rest
+    rested = browser.execute_script("return window.povskyView.state()")
+    assert rested["lastFrame"] == {"how": "full", "factor": 1}
+    assert "half resolution" not in rested["status"], rested["status"]
+    expected = _still(served.scene.path, tmp_path, "15:00", cloudiness=0.5)
+    diff = np.abs(shown.astype(int) - expected.astype(int))
+    assert diff.max() <= 2, f"max {diff.max()}/255"
+    # the moving frame (15:00's own sun: a baked time) is the exact one at half resolution:
+    # closer to it than the same shifted half a low pixel any way, and much closer than to
+    # the full-resolution frame
+    err = {s: np.abs(moving - _half_up(shown, s)).mean()
+           for s in [(0, 0), (0.5, 0), (-0.5, 0), (0, 0.5), (0, -0.5)]}
+    shifted = min(v for s, v in err.items() if s != (0, 0))
+    assert err[(0, 0)] < 0.7 * shifted and err[(0, 0)] < 8, err  # 64x48: 4.8 against 9.3
+    assert np.abs(moving.astype(int) - shown.astype(int)).mean() > err[(0, 0)]

@@ -17,7 +17,10 @@
 // by the row's exposure so half floats neither overflow nor lose precision), kept in an LRU
 // cache, and a moving frame is the blend of the two key rows around its time plus the
 // (blended) direct-sun image: three texel fetches a pixel instead of 6-11 layers and the sky.
-// When the time rests the page draws the exact sum again (main.js).
+// When the time rests the page draws the exact sum again (main.js).  In software GL a
+// moving frame is composed at a lower resolution and scaled up (moving.js: f = 2 at 640x480).
+
+import { LowRes, isSoftware, movingFactor } from "./moving.js";
 
 const MAX_LAYERS = 128;
 const MAX_MONOMIAL = 16;
@@ -243,7 +246,9 @@ function planeTexture(gl, unit, width, height, data) {
 export const CURVES = { linear: 0, aces: 1, hable: 2 };
 
 export class Compositor {
-  constructor(canvas, width, height) {
+  /** `scale`: the moving frames' resolution (moving.js, movingFactor): null for the default
+   * (in software GL at most 320x240 pixels, else the canvas's own). */
+  constructor(canvas, width, height, scale = null) {
     const gl = canvas.getContext("webgl2", {
       antialias: false, alpha: false, depth: false, stencil: false,
       premultipliedAlpha: false, preserveDrawingBuffer: false,
@@ -279,6 +284,69 @@ export class Compositor {
     this.keyCapacity = Math.max(4, Math.floor(KEY_BUDGET / (8 * width * height)));
     this.fbo = this.canPrecompose ? gl.createFramebuffer() : null;
     this.blendProgram = null;
+    this.software = isSoftware(gl);
+    this.low = null; // the moving frames' side at 1/f of the size (LowRes), or none
+    this.setMovingScale(scale);
+  }
+
+  /** The moving frames' factor f: composed at 1/f of the canvas's width and height. */
+  get movingFactor() { return this.low ? this.low.f : 1; }
+
+  /** The moving frames' size [width, height]. */
+  get movingSize() { return this.low ? [this.low.width, this.low.height] : [this.width, this.height]; }
+
+  /** Compose moving frames at 1/f of the size (`scale` as movingFactor takes it); the key
+   * rows are forgotten, the low-resolution copies of the textures made from the full ones. */
+  setMovingScale(scale = null) {
+    const f = this.canPrecompose ? movingFactor(this.width, this.height, this.software, scale) : 1;
+    if (f === this.movingFactor) return f;
+    this.clearKeys();
+    this.spare = [];
+    if (this.low) {
+      this.low.dispose(this.lowLayers, this.lowDirect, this.lowDir, this.lowTl2);
+      this.low = null;
+    }
+    if (f > 1) {
+      this.low = new LowRes(this.gl, this.width, this.height, f);
+      this._lowLayers();
+      this._lowEscape();
+      this._lowDirect(0, this.directData.length);
+    }
+    this.keyCapacity = Math.max(4, Math.floor(KEY_BUDGET / (8 * this.movingSize[0] * this.movingSize[1])));
+    return f;
+  }
+
+  _lowLayers() {
+    if (!this.low) return;
+    const gl = this.gl;
+    if (this.lowLayers) gl.deleteTexture(this.lowLayers);
+    this.lowLayers = this.low.downsampleArray(this.layerTex, Math.max(1, this.nLayers), gl.RGBA16F);
+  }
+
+  _lowEscape() {
+    if (!this.low) return;
+    const gl = this.gl;
+    if (this.lowDir) gl.deleteTexture(this.lowDir);
+    if (this.lowTl2) gl.deleteTexture(this.lowTl2);
+    this.lowTl2 = this.low.downsamplePlane(this.tl2Tex);
+    this.lowDir = this.hasSky ? this.low.downsamplePlane(this.dirTex, this.tl2Tex)
+      : this.low.downsamplePlane(this.dirTex);
+  }
+
+  /** The low-resolution direct-sun array: slots [first, end) box-averaged (all of it anew
+   * when the full array was reallocated). */
+  _lowDirect(first, end) {
+    if (!this.low) return;
+    const gl = this.gl;
+    const depth = Math.max(1, this.directCapacity);
+    if (!this.lowDirect || this.lowDirectDepth !== depth) {
+      if (this.lowDirect) gl.deleteTexture(this.lowDirect);
+      this.lowDirect = null;
+      this.lowDirectDepth = depth;
+      first = 0;
+    }
+    this.lowDirect = this.low.downsampleArray(this.directTex, depth, gl.RGBA16F,
+      this.lowDirect, first, Math.max(first, end));
   }
 
   /** The shader summing n layers (the loop's length a constant, so it is unrolled), built
@@ -328,6 +396,8 @@ export class Compositor {
     this.layerTex = arrayTexture(gl, 0, gl.RGBA16F, gl.HALF_FLOAT, this.width, this.height,
       Math.max(1, layers.length), all);
     this.nLayers = layers.length;
+    this.clearKeys();
+    this._lowLayers();
   }
 
   /** The decoded escape pass: directions and throughput x gradation (Float32Array each). */
@@ -338,6 +408,7 @@ export class Compositor {
     this.dirTex = planeTexture(gl, 2, this.width, this.height, direction);
     this.tl2Tex = planeTexture(gl, 3, this.width, this.height, tl2);
     this.hasSky = true;
+    this._lowEscape();
   }
 
   hasDirect(id) { return this.directSlots.has(id); }
@@ -364,6 +435,7 @@ export class Compositor {
       gl.texSubImage3D(gl.TEXTURE_2D_ARRAY, 0, 0, 0, slot, this.width, this.height, 1,
         gl.RGBA, gl.HALF_FLOAT, data);
     }
+    this._lowDirect(slot, slot + 1);
     return slot;
   }
 
@@ -392,9 +464,18 @@ export class Compositor {
     this._compose(f, false);
   }
 
+  /** A moving frame summed in full (no key rows yet) at the moving resolution, scaled up. */
+  drawMoving(f) {
+    if (!this.low) { this._compose(f, false); return; }
+    this.low.begin();
+    this._compose(f, false, true);
+    this.low.finish();
+  }
+
   /** The frame f's exact sum: tone mapped to the canvas, or (linear) its linear radiance
-   * times f.exposure, without the direct sun, to the framebuffer bound (a key row). */
-  _compose(f, linear) {
+   * times f.exposure, without the direct sun, to the framebuffer bound (a key row); `low`:
+   * from the low-resolution textures, into the bound framebuffer at the moving size. */
+  _compose(f, linear, low = false) {
     const gl = this.gl;
     const sky = this.sky;
     const rgb = Array.isArray(f.weights[0]);
@@ -412,14 +493,18 @@ export class Compositor {
     gl.useProgram(prog);
     gl.enableVertexAttribArray(loc);
     gl.vertexAttribPointer(loc, 2, gl.FLOAT, false, 0, 0);
+    low = low && !!this.low;
     gl.activeTexture(gl.TEXTURE0);
-    gl.bindTexture(gl.TEXTURE_2D_ARRAY, this.layerTex);
+    gl.bindTexture(gl.TEXTURE_2D_ARRAY, low ? this.lowLayers : this.layerTex);
     gl.activeTexture(gl.TEXTURE1);
-    gl.bindTexture(gl.TEXTURE_2D_ARRAY, this.directTex);
+    gl.bindTexture(gl.TEXTURE_2D_ARRAY, low ? this.lowDirect : this.directTex);
     gl.activeTexture(gl.TEXTURE2);
-    gl.bindTexture(gl.TEXTURE_2D, this.dirTex);
+    gl.bindTexture(gl.TEXTURE_2D, low ? this.lowDir : this.dirTex);
     gl.activeTexture(gl.TEXTURE3);
-    gl.bindTexture(gl.TEXTURE_2D, this.tl2Tex);
+    gl.bindTexture(gl.TEXTURE_2D, low ? this.lowTl2 : this.tl2Tex);
+    const [w, h] = low ? this.movingSize : [this.width, this.height];
+    gl.viewport(0, 0, w, h);
+    gl.uniform1i(u.u_height, h);
     gl.uniform3fv(u.u_w, new Float32Array(wts));
     gl.uniform1iv(u.u_idx, new Int32Array(idx));
     const slot = (id) => (id != null && this.directSlots.has(id) ? this.directSlots.get(id) : -1);
@@ -459,6 +544,7 @@ export class Compositor {
     gl.uniform1f(u.u_exposure, f.exposure);
     gl.uniform1i(u.u_curve, CURVES[f.curve] ?? 1);
     gl.drawArrays(gl.TRIANGLES, 0, 3);
+    if (low) gl.viewport(0, 0, this.width, this.height);
   }
 
   // -- the key rows ------------------------------------------------------------------------
@@ -472,7 +558,8 @@ export class Compositor {
   }
 
   /** Compose the table row f (its exact weights and sky, no direct sun) once into a linear
-   * RGBA16F texture under id, evicting the least recently used key beyond the capacity. */
+   * RGBA16F texture under id (at the moving resolution), evicting the least recently used
+   * key beyond the capacity. */
   precompose(id, f) {
     if (this.keys.has(id)) return;
     const gl = this.gl;
@@ -488,14 +575,14 @@ export class Compositor {
       gl.bindTexture(gl.TEXTURE_2D, tex);
       gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
       gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
-      gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGBA16F, this.width, this.height);
+      gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGBA16F, ...this.movingSize);
       gl.bindTexture(gl.TEXTURE_2D, null);
     }
     gl.bindFramebuffer(gl.FRAMEBUFFER, this.fbo);
     gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex, 0);
     // the row's own exposure keeps its values near 0.18: in half float's range and precision
     const scale = f.exposure > 0 && Number.isFinite(f.exposure) ? f.exposure : 1;
-    this._compose({ ...f, exposure: scale, directA: null, directB: null }, true);
+    this._compose({ ...f, exposure: scale, directA: null, directB: null }, true, !!this.low);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     this.keys.set(id, { tex, inv: 1 / scale });
   }
@@ -519,13 +606,13 @@ export class Compositor {
     gl.uniform1i(u.u_ka, 4);
     gl.uniform1i(u.u_kb, 5);
     gl.uniform1i(u.u_direct, 1);
-    gl.uniform1i(u.u_height, this.height);
     this.blendProgram = { prog, u, loc: gl.getAttribLocation(prog, "a_pos") };
     return this.blendProgram;
   }
 
   /** A moving frame: key rows a and b (precomposed) blended by t, plus colour times the
-   * direct-sun image (f.directA, blended with f.directB by f.blend), exposure, tone curve. */
+   * direct-sun image (f.directA, blended with f.directB by f.blend), exposure, tone curve;
+   * at the moving resolution, scaled up. */
   drawBlend(a, b, t, f) {
     const gl = this.gl;
     const ka = this.keys.get(a);
@@ -542,7 +629,9 @@ export class Compositor {
     gl.activeTexture(gl.TEXTURE5);
     gl.bindTexture(gl.TEXTURE_2D, kb.tex);
     gl.activeTexture(gl.TEXTURE1);
-    gl.bindTexture(gl.TEXTURE_2D_ARRAY, this.directTex);
+    gl.bindTexture(gl.TEXTURE_2D_ARRAY, this.low ? this.lowDirect : this.directTex);
+    if (this.low) this.low.begin();
+    gl.uniform1i(u.u_height, this.movingSize[1]);
     gl.uniform2f(u.u_inv, ka.inv, kb.inv);
     gl.uniform1f(u.u_t, b === a ? 0 : t);
     const colour = Array.isArray(f.colour) ? f.colour : [f.colour || 0, f.colour || 0,
@@ -556,6 +645,7 @@ export class Compositor {
     gl.uniform1f(u.u_exposure, f.exposure);
     gl.uniform1i(u.u_curve, CURVES[f.curve] ?? 1);
     gl.drawArrays(gl.TRIANGLES, 0, 3);
+    if (this.low) this.low.finish();
   }
 
   /** The canvas as RGBA bytes, bottom row first (as GL reads it). */

@@ -8,7 +8,12 @@
 // precomposed key rows (gl.js: every KEY_STEP minutes of the table, each composed exactly
 // once, kept in an LRU cache, the missing ones composed while the page idles) plus the
 // direct-sun image; ?moving=full sums every layer per frame instead (the exact
-// interpolation of the table), ?keystep=N sets the key rows' spacing in minutes.
+// interpolation of the table), ?keystep=N sets the key rows' spacing in minutes.  In
+// software GL moving frames are composed at a lower resolution and scaled up (moving.js; at
+// most 320x240 pixels: half of 640x480; ?movescale=1 keeps the canvas's own, 0.5 halves).
+// After a change the missing key rows are composed as the time reaches them, at most
+// motion.keyPixels pixels of them a frame (one 320x240 key row); a frame whose key rows are not there yet is summed in full at
+// the moving resolution.
 
 import { Compositor } from "./gl.js";
 import { array, json, query, ServerError } from "./data.js";
@@ -47,8 +52,14 @@ const motion = {
   keyStep: Math.max(1, Number(search.get("keystep")) || 60), // most minutes between key rows
   tolerance: Number(search.get("keytol")) || 0.01, // a blend's weight error, of the largest
   idle: true, // compose the missing key rows while the page idles
+  // key rows composed at most per moving frame, in pixels (one 320x240 row, as much as the
+  // frame's own full sum there; at least one row): the rest summed meanwhile
+  keyPixels: Number(search.get("keypixels")) || 320 * 240,
 };
-const counts = { full: 0, blend: 0, precomposed: 0 }; // frames drawn each way, key rows made
+// frames drawn each way (full: exact, at rest; sum: a moving frame summed in full at the
+// moving resolution; blend: of key rows), key rows made
+const counts = { full: 0, sum: 0, blend: 0, precomposed: 0 };
+let lastFrame = null; // how the frame shown was composed: {how, factor}
 // the last new time's way to its sharp sun (performance.now() ms): the time set, the render
 // asked, seen done, the exact frame and its image fetched and uploaded, the blend finished
 let timing = {};
@@ -216,12 +227,26 @@ function draw(now) {
     sky_fix: f.sky_fix, exposure: exposureOf(f), curve: state.curve, sky: state.sky };
   const keys = f.interpolated && blending() ? keyRows(f.minute) : null;
   if (keys) {
-    const [a, b] = [keys.a, keys.b].map((i) => ensureKey(i));
-    comp.drawBlend(a, b, keys.t, frame);
-    counts.blend++;
+    // the missing key rows, at most motion.keyPixels of them now (nearest the time first)
+    const [mw, mh] = comp.movingSize;
+    let budget = Math.max(1, Math.floor(motion.keyPixels / (mw * mh)));
+    const order = keys.t < 0.5 ? [keys.a, keys.b] : [keys.b, keys.a];
+    for (const i of order) {
+      if (!comp.hasKey(keyId(i)) && budget-- > 0) ensureKey(i);
+    }
+    if (comp.hasKey(keyId(keys.a)) && comp.hasKey(keyId(keys.b))) {
+      comp.drawBlend(keyId(keys.a), keyId(keys.b), keys.t, frame);
+      counts.blend++;
+      lastFrame = { how: "blend", factor: comp.movingFactor };
+    } else {
+      comp.drawMoving(frame);
+      counts.sum++;
+      lastFrame = { how: "sum", factor: comp.movingFactor };
+    }
   } else {
     comp.draw(frame);
     counts.full++;
+    lastFrame = { how: "full", factor: 1 };
   }
   shown = directB == null ? directA : shown;
   frameCount++;
@@ -356,9 +381,18 @@ function readout(f) {
   warn.hidden = f.covered !== false;
   warn.textContent = f.covered === false ? "this frame lies outside the bake's planned basis " +
     "(`povsky still` refuses it): bake for this request, or with --full" : "";
-  $("status").textContent = failure ? "error" : isSharp() ? "ready"
-    : f.interpolated && blending() ? "moving: blended from precomposed frames (exact when " +
-      "the time rests)" : "composing...";
+  $("status").textContent = failure ? "error" : isSharp() ? "ready" : movingNote(f);
+}
+
+/** What the status line says of the frame shown while it is not the sharp one. */
+function movingNote(f) {
+  if (!f.interpolated || !lastFrame || lastFrame.how === "full") return "composing...";
+  const [w, h] = comp.movingSize;
+  const res = lastFrame.factor === 2 ? `half resolution (${w}x${h})`
+    : lastFrame.factor > 1 ? `1/${lastFrame.factor} resolution (${w}x${h})` : "";
+  const how = lastFrame.how === "blend" ? "blended from precomposed frames"
+    : "summed while its precomposed frames are made";
+  return `moving: ${res ? `${res}, ` : ""}${how} (exact when the time rests)`;
 }
 
 function tick(now) {
@@ -549,11 +583,18 @@ window.povskyView = {
   state: () => ({ ...state, sharp: isSharp(), failure, frames: frameCount, width: comp && comp.width,
     height: comp && comp.height, render, loaded: ready && !!day, motion: { ...motion },
     counts: { ...counts }, keys: comp ? comp.keys.size : 0, timing: { ...timing },
-    canPrecompose: !!(comp && comp.canPrecompose) }),
-  /** How moving frames are composed: {mode: "blend" | "full", keyStep: minutes, idle}. */
+    canPrecompose: !!(comp && comp.canPrecompose), lastFrame: lastFrame && { ...lastFrame },
+    moving: comp ? { factor: comp.movingFactor, size: comp.movingSize, software: comp.software }
+      : null, status: $("status").textContent }),
+  /** The compositor and the page's internals (the benchmark's profile only). */
+  internals: () => ({ comp, day, keyRows, ensureKey, keyList, draw, current, interpolated }),
+  /** How moving frames are composed: {mode: "blend" | "full", keyStep: minutes, idle,
+   * keyPixels, scale (the moving resolution: 1, 0.5, ...; null the default)}. */
   configure(changes) {
     const tag = `${motion.keyStep}|${motion.tolerance}`;
-    Object.assign(motion, changes);
+    const { scale, ...rest } = changes;
+    if ("scale" in changes && comp) comp.setMovingScale(scale);
+    Object.assign(motion, rest);
     if (comp && `${motion.keyStep}|${motion.tolerance}` !== tag) comp.clearKeys();
     if (changes.clear && comp) comp.clearKeys();
     dirty = true;
@@ -680,7 +721,7 @@ async function main() {
   state.b = d.cloudiness ?? 1;
   state.colour = d.sky_colour || "preetham";
   try {
-    comp = new Compositor($("canvas"), info.width, info.height);
+    comp = new Compositor($("canvas"), info.width, info.height, search.get("movescale"));
     zoom(info.width >= 320 ? "1" : "fit");
     await loadLayers();
     syncControls();
