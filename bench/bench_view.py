@@ -131,8 +131,13 @@ def unbaked_time(server, start_minute: int) -> str:
 #: (``full``), or the blend of two precomposed key rows, first with none composed yet (``cold``:
 #: each composed as the time reaches it) and then with all of them (``warm``, the page's state
 #: once it has idled after loading or a change)
-MODES = {"full": {"mode": "full"}, "blend-cold": {"mode": "blend", "idle": False, "clear": True},
-         "blend-warm": {"mode": "blend", "idle": False}}
+MODES = {"full": {"mode": "full", "scale": 1},
+         "blend-cold": {"mode": "blend", "idle": False, "clear": True, "scale": 1},
+         "blend-warm": {"mode": "blend", "idle": False, "scale": 1}}
+#: the page's default moving frames where they are not the canvas's own size (software GL
+#: from 640x480: half resolution, scaled up): cold and warm as above
+LOW = {"low-cold": {"mode": "blend", "idle": False, "clear": True, "scale": None},
+       "low-warm": {"mode": "blend", "idle": False, "scale": None}}
 
 
 def interpolation_error(driver, stride: int, chunk: int = 12) -> dict:
@@ -166,21 +171,29 @@ def measure(size: str, cache: Path, ms: int, runs: int, driver,
         driver.get(server.url)
         assert call(driver, "window.povskyView.waitLoaded(300000)") == "ok"
         load = time.perf_counter() - t
-        for mode, config in MODES.items():
+        st = driver.execute_script("return window.povskyView.state()")
+        default_factor = st["moving"]["factor"]
+        modes = MODES | (LOW if default_factor > 1 else {})
+        errors = {}
+        for mode, config in modes.items():
             driver.execute_script("window.povskyView.configure(arguments[0])", config)
             row = {}
-            if mode == "blend-warm":
+            if mode.endswith("-warm"):
                 row["precompose_ms"] = round(call(driver, "window.povskyView.precomposeAll()"), 1)
             fps = [call(driver, f"window.povskyView.bench({ms})")["fps"] for _ in range(runs)]
             row |= {"fps_runs": [round(v, 1) for v in fps], "fps_best": round(max(fps), 1),
                     "fps_median": round(statistics.median(fps), 1),
                     "compose_ms_median": round(call(driver, "window.povskyView.composeMs(20)"),
                                                1)}
+            st = driver.execute_script("return window.povskyView.state()")
+            row |= {"factor": st["moving"]["factor"], "moving_size": st["moving"]["size"],
+                    "counts": st["counts"]}
+            if mode.endswith("-warm"):
+                row["keys"] = st["keys"]
+                errors[mode.split("-")[0]] = interpolation_error(driver, stride)
             rows[mode] = row
-        st = driver.execute_script("return window.povskyView.state()")
-        rows["blend-warm"] |= {"keys": st["keys"]}
-        error = interpolation_error(driver, stride)
-        driver.execute_script("window.povskyView.configure({mode: 'blend', idle: true})")
+        driver.execute_script("window.povskyView.configure({mode: 'blend', idle: true, "
+                              "scale: null})")
         # latency to a time the bake has (no render), then to one it lacks
         driver.execute_script("window.povskyView.setTime('15:00')")
         t = time.perf_counter()
@@ -203,8 +216,9 @@ def measure(size: str, cache: Path, ms: int, runs: int, driver,
 
     return {"size": size, "width": state["width"], "height": state["height"],
             "layers": len(server.scene.layer_names), "bake_seconds": round(bake_seconds, 2),
-            "page_load_seconds": round(load, 2), "modes": rows,
-            "interpolation_error": error,
+            "page_load_seconds": round(load, 2), "default_moving_factor": default_factor,
+            "modes": rows, "interpolation_error": errors["blend"],
+            "low_error": errors.get("low"),
             "latency_baked_seconds": round(latency_baked, 3), "unbaked_time": when,
             "latency_seconds": round(latency, 3),
             # the page's own clock: slider rest + exact frame, the render (queued, POV-Ray,
@@ -259,13 +273,20 @@ def main() -> None:
         for mode, m in r["modes"].items():
             print(f"{r['compositing']:>11} {r['size']:>8} {mode:>12} {m['fps_best']:>9} "
                   f"{m['fps_median']:>11} {m['compose_ms_median']:>11}")
-    print(f"\n{'compositing':>11} {'size':>8} {'keys':>5} {'blend err max/255':>17} "
-          f"{'mean':>6} {'>2/255':>8} {'sharp sun s':>12} {'(render s)':>10} "
+    print(f"\n{'compositing':>11} {'size':>8} {'moving':>7} {'keys':>5} "
+          f"{'err max/255':>11} {'mean':>6} {'>2/255':>8}")
+    for r in rows:
+        for name in ("interpolation_error", "low_error"):
+            e = r[name]
+            if e is None:
+                continue
+            how = "blend" if name == "interpolation_error" else f"1/{r['default_moving_factor']}"
+            print(f"{r['compositing']:>11} {r['size']:>8} {how:>7} {e['keys']:>5} "
+                  f"{e['max']:>11} {e['mean']:>6.3f} {e['over2']:>8.1e}")
+    print(f"\n{'compositing':>11} {'size':>8} {'sharp sun s':>12} {'(render s)':>10} "
           f"{'baked time s':>13}")
     for r in rows:
-        e = r["interpolation_error"]
-        print(f"{r['compositing']:>11} {r['size']:>8} {e['keys']:>5} {e['max']:>17} "
-              f"{e['mean']:>6.3f} {e['over2']:>8.1e} {r['latency_seconds']:>12} "
+        print(f"{r['compositing']:>11} {r['size']:>8} {r['latency_seconds']:>12} "
               f"{r['render_seconds'] or '-':>10} {r['latency_baked_seconds']:>13}")
 
 

@@ -305,6 +305,7 @@ export class Compositor {
     if (this.low) {
       this.low.dispose(this.lowLayers, this.lowDirect, this.lowDir, this.lowTl2);
       this.low = null;
+      this.lowLayers = this.lowDirect = this.lowDir = this.lowTl2 = null;
     }
     if (f > 1) {
       this.low = new LowRes(this.gl, this.width, this.height, f);
