@@ -161,9 +161,11 @@ const step = () => {
     requestAnimationFrame(step);
     return;
   }
+  const canvas = document.getElementById("canvas");
+  const buffer = [canvas.width, canvas.height, canvas.getBoundingClientRect().width];
+  const state = window.povskyView.state();
   const moving = window.povskyView.pixels();  // the frame shown as the drag ends
-  done({before, after: window.povskyView.state().counts, moving,
-        state: window.povskyView.state()});
+  done({before, after: window.povskyView.state().counts, moving, state, buffer});
 };
 requestAnimationFrame(step);"""
 
@@ -234,12 +236,17 @@ def test_moving_frames_at_half_resolution_say_so_and_rest_on_the_exact_still(ser
     assert state["moving"]["factor"] == 2 and state["moving"]["size"] == [32, 24]
     assert state["lastFrame"]["factor"] == 2 and state["lastFrame"]["how"] in ("blend", "sum")
     assert "half resolution (32x24)" in state["status"], state["status"]
+    # drawn into a 32x24 drawing buffer the page shows as large as the rest frame (CSS)
+    assert got["buffer"][:2] == [32, 24], got["buffer"]
     moving = np.frombuffer(base64.b64decode(got["moving"]), np.uint8).reshape(48, 64, 3)
     assert _call(browser, "waitSharp") == "ok", _why(browser, "waitSharp")
     shown = _pixels(browser)  # the frame drawn at rest
     rested = browser.execute_script("return window.povskyView.state()")
     assert rested["lastFrame"] == {"how": "full", "factor": 1}
     assert "half resolution" not in rested["status"], rested["status"]
+    assert browser.execute_script(
+        "const c = document.getElementById('canvas');"
+        "return [c.width, c.height, c.getBoundingClientRect().width]") == [64, 48, got["buffer"][2]]
     expected = _still(served.scene.path, tmp_path, "15:00", cloudiness=0.5)
     diff = np.abs(shown.astype(int) - expected.astype(int))
     assert diff.max() <= 2, f"max {diff.max()}/255"

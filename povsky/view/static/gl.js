@@ -256,6 +256,14 @@ export class Compositor {
     if (!gl) throw new Error("this browser has no WebGL2: the page cannot compose");
     canvas.width = width;
     canvas.height = height;
+    // shown at the frame's own proportions whatever size its drawing buffer has (moving
+    // frames at a lower resolution are drawn into a smaller buffer the page scales up)
+    canvas.style.aspectRatio = `${width} / ${height}`;
+    this.canvas = canvas;
+    this.canvasLow = false; // the drawing buffer at the moving size (scaled up by the page)
+    // moving frames at a lower resolution: scaled up by the page (CSS, bilinear: no
+    // full-resolution pass in software GL) or, false, by a GL pass (the measured error)
+    this.cssUpscale = true;
     this.gl = gl;
     this.width = width;
     this.height = height;
@@ -289,6 +297,35 @@ export class Compositor {
     this.setMovingScale(scale);
   }
 
+  /** The canvas's drawing buffer at the moving size (low) or its own; its CSS class
+   * "moving" scales it up smoothly. */
+  _canvasSize(low) {
+    if (low === this.canvasLow) return;
+    const [w, h] = low ? this.movingSize : [this.width, this.height];
+    this.canvas.width = w;
+    this.canvas.height = h;
+    this.canvas.classList.toggle("moving", low);
+    this.canvasLow = low;
+  }
+
+  /** Bind where a moving frame at the lower resolution is drawn: the canvas itself (made
+   * that small) or the low image a GL pass scales up (finishLow). */
+  _beginLow() {
+    if (this.cssUpscale) {
+      this._canvasSize(true);
+      this.gl.bindFramebuffer(this.gl.FRAMEBUFFER, null);
+      this.gl.viewport(0, 0, ...this.movingSize);
+    } else {
+      this._canvasSize(false);
+      this.low.begin();
+    }
+  }
+
+  _finishLow() {
+    if (this.cssUpscale) this.gl.viewport(0, 0, this.width, this.height);
+    else this.low.finish();
+  }
+
   /** The moving frames' factor f: composed at 1/f of the canvas's width and height. */
   get movingFactor() { return this.low ? this.low.f : 1; }
 
@@ -300,6 +337,7 @@ export class Compositor {
   setMovingScale(scale = null) {
     const f = this.canPrecompose ? movingFactor(this.width, this.height, this.software, scale) : 1;
     if (f === this.movingFactor) return f;
+    this._canvasSize(false);
     this.clearKeys();
     this.spare = [];
     if (this.low) {
@@ -462,15 +500,16 @@ export class Compositor {
    * constants from setSky.  Coloured when the weights are per channel.
    */
   draw(f) {
+    this._canvasSize(false);
     this._compose(f, false);
   }
 
   /** A moving frame summed in full (no key rows yet) at the moving resolution, scaled up. */
   drawMoving(f) {
     if (!this.low) { this._compose(f, false); return; }
-    this.low.begin();
+    this._beginLow();
     this._compose(f, false, true);
-    this.low.finish();
+    this._finishLow();
   }
 
   /** The frame f's exact sum: tone mapped to the canvas, or (linear) its linear radiance
@@ -631,7 +670,7 @@ export class Compositor {
     gl.bindTexture(gl.TEXTURE_2D, kb.tex);
     gl.activeTexture(gl.TEXTURE1);
     gl.bindTexture(gl.TEXTURE_2D_ARRAY, this.low ? this.lowDirect : this.directTex);
-    if (this.low) this.low.begin();
+    if (this.low) this._beginLow();
     gl.uniform1i(u.u_height, this.movingSize[1]);
     gl.uniform2f(u.u_inv, ka.inv, kb.inv);
     gl.uniform1f(u.u_t, b === a ? 0 : t);
@@ -646,12 +685,14 @@ export class Compositor {
     gl.uniform1f(u.u_exposure, f.exposure);
     gl.uniform1i(u.u_curve, CURVES[f.curve] ?? 1);
     gl.drawArrays(gl.TRIANGLES, 0, 3);
-    if (this.low) this.low.finish();
+    if (this.low) this._finishLow();
   }
 
-  /** The canvas as RGBA bytes, bottom row first (as GL reads it). */
+  /** The canvas as RGBA bytes, bottom row first (as GL reads it): a moving frame at the
+   * lower resolution must have been drawn with cssUpscale false (scaled up in GL). */
   rawPixels() {
     const gl = this.gl;
+    if (this.canvasLow) throw new Error("the canvas holds a low-resolution moving frame");
     const rgba = new Uint8Array(this.width * this.height * 4);
     gl.readPixels(0, 0, this.width, this.height, gl.RGBA, gl.UNSIGNED_BYTE, rgba);
     return rgba;

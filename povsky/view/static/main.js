@@ -571,6 +571,14 @@ function waitFor(test, timeoutMs) {
   });
 }
 
+/** fn() with moving frames scaled up by a GL pass into the full-size canvas (so that they
+ * can be read back and compared), not by the page. */
+function upscaledInGL(fn) {
+  const css = comp.cssUpscale;
+  comp.cssUpscale = false;
+  try { return fn(); } finally { comp.cssUpscale = css; }
+}
+
 function toBase64(bytes) {
   let s = "";
   for (let i = 0; i < bytes.length; i += 0x8000) s += String.fromCharCode(...bytes.subarray(i, i + 0x8000));
@@ -631,8 +639,10 @@ window.povskyView = {
       comp.draw(f);
       const exactPx = comp.rawPixels();
       const k = keyRows(r.minute);
-      comp.drawBlend(ensureKey(k.a), ensureKey(k.b), k.t, f);
-      const movingPx = comp.rawPixels();
+      const movingPx = upscaledInGL(() => {
+        comp.drawBlend(ensureKey(k.a), ensureKey(k.b), k.t, f);
+        return comp.rawPixels();
+      });
       let rowMax = 0;
       const box = { x0: Infinity, y0: Infinity, x1: -1, y1: -1, n: 0 };
       for (let j = 0; j < exactPx.length; j++) {
@@ -662,7 +672,9 @@ window.povskyView = {
   set: setParams,
   waitSharp: (timeoutMs = 60000) => waitFor(isSharp, timeoutMs),
   waitLoaded: (timeoutMs = 60000) => waitFor(() => ready && !!day && dayKey === paramsKey(), timeoutMs),
-  pixels() { draw(performance.now()); return toBase64(comp.pixels()); },
+  /** The frame shown now, RGB top row first: a moving frame at a lower resolution scaled up
+   * in GL (bilinear, as the page's CSS scales it on screen). */
+  pixels() { return toBase64(upscaledInGL(() => { draw(performance.now()); return comp.pixels(); })); },
   /** Milliseconds per composed frame drawn back to back (no animation frames): the median
    * of n (stat "min": the least, the steadiest on a shared machine). */
   composeMs(n = 20, stat = "median") {
