@@ -12,7 +12,8 @@ Debian's chromium (``--headless=new --use-angle=swiftshader``, Selenium + chromi
   first reaches it); ``blend-warm``, with every key row composed (``precompose_ms``: all of
   them at once, as the page does while it idles after loading):
 
-  * ``fps``: the page's ``povskyView.bench(ms)``: for ``ms`` milliseconds, at every
+  * ``fps``: the page's ``povskyView.bench(ms)`` (the modes interleaved, one run of each a
+    round, ``--runs`` rounds): for ``ms`` milliseconds, at every
     ``requestAnimationFrame`` the time moves on (sunrise to sunset over the run, as a slider
     drag: the nearest direct-sun image), one frame is composed and one pixel read back (so
     the frame was really composed, not only queued); frames / seconds. Best and median of
@@ -140,6 +141,98 @@ LOW = {"low-cold": {"mode": "blend", "idle": False, "clear": True, "scale": None
        "low-warm": {"mode": "blend", "idle": False, "scale": None}}
 
 
+#: ``--profile``: where a moving frame's time goes, in the page (its compositor and table
+#: through ``povskyView.internals()``): each GL step drawn back to back and read back (one
+#: pixel), the least of n milliseconds; then frames per second of requestAnimationFrame loops
+#: drawing one thing a frame (the time moving over the day, one pixel read back a frame)
+_PROFILE = """const done = arguments[arguments.length - 1];
+const V = window.povskyView;
+const I = V.internals();
+(async () => {
+  const comp = I.comp, day = I.day, gl = comp.gl;
+  V.configure({ idle: false, scale: 1 });
+  const out = { size: [comp.width, comp.height], renderer: comp.software ? "software" : "gpu" };
+  const px = new Uint8Array(4);
+  const sync = () => gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+  const frameAt = (m) => { const r = I.interpolated(m); return { weights: r.weights,
+    colour: r.colour, directA: r.direct, directB: null, blend: 0, sun: r.sun, clear: r.clear,
+    overcast: r.overcast, chroma: r.chroma, sky_fix: r.sky_fix, exposure: r.exposure,
+    curve: "aces", sky: true, minute: m }; };
+  const least = (fn, n = 9) => { const ts = []; for (let i = 0; i < n; i++) {
+    const t = performance.now(); fn(); sync(); ts.push(performance.now() - t); }
+    return +Math.min(...ts).toFixed(2); };
+  const mid = (day.sunrise_minute + day.sunset_minute) / 2 + 2.5;
+  const f = frameAt(mid);
+  const blend = (g, scaled = true) => { const k = I.keyRows(g.minute);
+    const [a, b] = [I.ensureKey(k.a), I.ensureKey(k.b)];
+    if (scaled) comp.drawBlend(a, b, k.t, g);
+    else { comp.low.finish = () => gl.viewport(0, 0, comp.width, comp.height);
+      comp.drawBlend(a, b, k.t, g); delete comp.low.finish; } };
+  const ms = {};
+  ms.readback_1px = least(() => {});
+  ms.clear = least(() => gl.clear(gl.COLOR_BUFFER_BIT));
+  ms.full_sum = least(() => comp.draw(f), 5);
+  ms.key_row = least(() => { comp.clearKeys(); I.ensureKey(I.keyRows(mid).a); }, 5);
+  ms.blend = least(() => blend(f));
+  ms.blend_no_sun = least(() => blend({ ...f, colour: 0 }));
+  ms.blend_one_key = least(() => comp.drawBlend(I.ensureKey(I.keyRows(mid).a),
+    I.ensureKey(I.keyRows(mid).a), 0, { ...f, colour: 0 }));
+  V.configure({ scale: 0.5 });
+  comp.cssUpscale = false;
+  ms.half_key_row = least(() => { comp.clearKeys(); I.ensureKey(I.keyRows(mid).a); }, 5);
+  ms.half_sum = least(() => comp.drawMoving(f), 5);
+  ms.half_blend_gl_upscaled = least(() => blend(f));
+  ms.half_blend_not_upscaled = least(() => blend(f, false));
+  ms.gl_upscale = least(() => comp.low.finish());
+  out.ms = ms;
+  const loop = (body, ms = 2500) => new Promise((res) => {
+    let n = 0; let start = null;
+    const step = (now) => {
+      if (start === null) start = now;
+      if (now - start >= ms) { res(+(n / ((now - start) / 1000)).toFixed(1)); return; }
+      body(frameAt(day.sunrise_minute + (day.sunset_minute - day.sunrise_minute)
+        * ((now - start) / ms)), n); sync(); n++;
+      requestAnimationFrame(step);
+    };
+    requestAnimationFrame(step);
+  });
+  await V.precomposeAll();
+  const fps = {};
+  for (let rep = 0; rep < 2; rep++) {
+    const r = (k, v) => { fps[k] = Math.max(fps[k] || 0, v); };
+    V.configure({ scale: 1 });
+    await V.precomposeAll();
+    r("clear", await loop((g, n) => { gl.clearColor(n % 2 ? 0.1 : 0.2, 0.2, 0.3, 1);
+      gl.clear(gl.COLOR_BUFFER_BIT); }));
+    r("blend", await loop((g) => blend(g)));
+    V.configure({ scale: 0.5 });
+    await V.precomposeAll();
+    comp.cssUpscale = false;
+    r("half_blend_gl_upscale", await loop((g) => blend(g)));
+    comp.cssUpscale = true;
+    r("half_blend_css_upscale", await loop((g) => blend(g)));
+  }
+  out.fps_best_of_2 = fps;
+  V.configure({ scale: null });
+  done(out);
+})().catch((e) => done("error: " + e.message));"""
+
+
+def profile(size: str, cache: Path, driver) -> dict:
+    """``--profile``: the page's GL steps (ms) and animation loops (frames/s) at ``size``."""
+    bake_dir, _ = baked(cache, size)
+    server = api.view(bake_dir, wait=False, date=PLACE["date"])
+    try:
+        driver.get(server.url)
+        assert call(driver, "window.povskyView.waitLoaded(300000)") == "ok"
+        got = driver.execute_async_script(_PROFILE)
+    finally:
+        server.close()
+    if isinstance(got, str):
+        raise SystemExit(f"bench_view --profile: {got}")
+    return got | {"load_average": os.getloadavg()[0]}
+
+
 def interpolation_error(driver, stride: int, chunk: int = 12) -> dict:
     """The page's ``interpolationError`` over the day's table, ``chunk`` rows a call (a call
     must answer within the driver's two minutes on a loaded machine), merged."""
@@ -175,23 +268,32 @@ def measure(size: str, cache: Path, ms: int, runs: int, driver,
         default_factor = st["moving"]["factor"]
         modes = MODES | (LOW if default_factor > 1 else {})
         errors = {}
-        for mode, config in modes.items():
-            driver.execute_script("window.povskyView.configure(arguments[0])", config)
-            row = {}
-            if mode.endswith("-warm"):
-                row["precompose_ms"] = round(call(driver, "window.povskyView.precomposeAll()"), 1)
-            fps = [call(driver, f"window.povskyView.bench({ms})")["fps"] for _ in range(runs)]
-            row |= {"fps_runs": [round(v, 1) for v in fps], "fps_best": round(max(fps), 1),
-                    "fps_median": round(statistics.median(fps), 1),
-                    "compose_ms_median": round(call(driver, "window.povskyView.composeMs(20)"),
-                                               1)}
+        # the modes interleaved, one run of each a round (the machine's load changes by the
+        # minute: each mode sees the same), best and median over the rounds
+        fps: dict[str, list[float]] = {mode: [] for mode in modes}
+        compose: dict[str, list[float]] = {mode: [] for mode in modes}
+        for _ in range(runs):
+            for mode, config in modes.items():
+                driver.execute_script("window.povskyView.configure(arguments[0])", config)
+                row = rows.setdefault(mode, {})
+                if mode.endswith("-warm"):
+                    row["precompose_ms"] = round(
+                        call(driver, "window.povskyView.precomposeAll()"), 1)
+                fps[mode].append(call(driver, f"window.povskyView.bench({ms})")["fps"])
+                compose[mode].append(call(driver, "window.povskyView.composeMs(20)"))
+        for mode in modes:
+            driver.execute_script("window.povskyView.configure(arguments[0])", modes[mode])
             st = driver.execute_script("return window.povskyView.state()")
-            row |= {"factor": st["moving"]["factor"], "moving_size": st["moving"]["size"],
-                    "counts": st["counts"]}
+            rows[mode] |= {"fps_runs": [round(v, 1) for v in fps[mode]],
+                           "fps_best": round(max(fps[mode]), 1),
+                           "fps_median": round(statistics.median(fps[mode]), 1),
+                           "compose_ms_median": round(statistics.median(compose[mode]), 1),
+                           "factor": st["moving"]["factor"], "moving_size": st["moving"]["size"]}
             if mode.endswith("-warm"):
-                row["keys"] = st["keys"]
+                call(driver, "window.povskyView.precomposeAll()")
+                rows[mode]["keys"] = driver.execute_script(
+                    "return window.povskyView.state()")["keys"]
                 errors[mode.split("-")[0]] = interpolation_error(driver, stride)
-            rows[mode] = row
         driver.execute_script("window.povskyView.configure({mode: 'blend', idle: true, "
                               "scale: null})")
         # latency to a time the bake has (no render), then to one it lacks
@@ -247,7 +349,25 @@ def main() -> None:
     parser.add_argument("--stride", type=int, default=1,
                         help="the blends' error at every stride-th row of the day's table")
     parser.add_argument("--json", type=Path, default=None, help="also write the JSON here")
+    parser.add_argument("--profile", action="store_true",
+                        help="only where a moving frame's time goes (GL steps in ms, animation "
+                             "loops in frames/s) at each size, software compositing")
     args = quick.parse_args(parser, QUICK)
+    if args.profile:
+        driver = browser("software")
+        try:
+            out = {size: profile(size, args.cache, driver) for size in args.sizes.split(",")}
+        finally:
+            driver.quit()
+        print(json.dumps(out, indent=1))
+        if args.json:
+            args.json.write_text(json.dumps(out, indent=1) + "\n")
+        sizes = list(out)
+        for part in ("ms", "fps_best_of_2"):
+            print(f"\n{part:>24} " + " ".join(f"{s:>9}" for s in sizes))
+            for k in out[sizes[0]][part]:
+                print(f"{k:>24} " + " ".join(f"{out[s][part][k]:>9}" for s in sizes))
+        return
     ms, runs = args.ms, args.runs
     rows = []
     version = None
