@@ -10,7 +10,10 @@ Debian's chromium (``--headless=new --use-angle=swiftshader``, Selenium + chromi
   rows interpolated); ``blend-cold``, the blend of the two precomposed key rows around the
   time plus the direct-sun image, with no key row composed yet (each composed when the time
   first reaches it); ``blend-warm``, with every key row composed (``precompose_ms``: all of
-  them at once, as the page does while it idles after loading):
+  them at once, as the page does while it idles after loading), each with key rows at the
+  canvas's resolution (``scale: 1``); where the page's default moving resolution is lower
+  (software GL from 640x480: half), ``low-cold`` and ``low-warm``: the same at that
+  resolution, as the page composes moving frames (``moving.js``), scaled up by the page:
 
   * ``fps``: the page's ``povskyView.bench(ms)`` (the modes interleaved, one run of each a
     round, ``--runs`` rounds): for ``ms`` milliseconds, at every
@@ -24,7 +27,9 @@ Debian's chromium (``--headless=new --use-angle=swiftshader``, Selenium + chromi
   5-minute row of the day's table that is not a key row, the moving frame there
   (the key rows' blend) against that row's exact sum (what the page shows at rest), the same
   direct-sun image and exposure, after tone mapping: the largest per-channel difference over
-  the day (of 255), the mean, the share of channels off by more than 2/255.
+  the day (of 255), the mean, the share of channels off by more than 2/255; ``low_error``:
+  the same for the page's lower moving resolution (scaled up bilinearly in GL).
+* ``--profile``: only where a moving frame's time goes, at each size (docs/view.md).
 * ``compositing``: chromium composites the page through SwiftShader by default; with
   ``--disable-gpu-compositing`` on the CPU (WebGL itself stays on SwiftShader), which on this
   machine gave about 3x the frame rate (each visible change of the page cost ~60-90 ms of

@@ -178,6 +178,9 @@ def test_a_moving_slider_blends_key_rows_and_rests_on_the_exact_still(served, br
     _open(browser, served.url)
     browser.execute_script("window.povskyView.set({b: 0.5})")
     assert _call(browser, "waitLoaded") == "ok"
+    # the day's key rows, as the page composes them while it idles (a drag that jumps from
+    # one pair of key rows to the next sums the frames whose rows are missing instead)
+    assert _call(browser, "precomposeAll") == "ok"
     # a drag over the late morning, ending at a time the bake has no direct-sun image of
     got = browser.execute_async_script(_DRAG, ["10:05", "10:40", "11:15", "11:50", "12:25",
                                                "12:55", "13:20", "13:22"])

@@ -75,7 +75,7 @@ def test_only_the_page_and_the_bake_images_are_served(served, path):
 def test_the_page_and_the_images_it_needs_are_served(served, day_bake):
     status, page = _get(served.url, "/")
     assert status == 200 and b'<script type="module" src="/static/main.js">' in page
-    for name in ("main.js", "gl.js", "data.js", "sunpath.js", "style.css"):
+    for name in ("main.js", "gl.js", "moving.js", "data.js", "sunpath.js", "style.css"):
         assert _get(served.url, f"/static/{name}")[0] == 200
     status, body = _get(served.url, "/api/info")
     info = json.loads(body)

@@ -12,7 +12,8 @@
 // software GL moving frames are composed at a lower resolution and scaled up (moving.js; at
 // most 320x240 pixels: half of 640x480; ?movescale=1 keeps the canvas's own, 0.5 halves).
 // After a change the missing key rows are composed as the time reaches them, at most
-// motion.keyPixels pixels of them a frame (one 320x240 key row); a frame whose key rows are not there yet is summed in full at
+// motion.keyPixels pixels of them a frame (one 320x240 key row) while the time stays
+// between the same two key rows; a frame whose key rows are not there yet is summed in full at
 // the moving resolution.
 
 import { Compositor } from "./gl.js";
@@ -227,9 +228,13 @@ function draw(now) {
     sky_fix: f.sky_fix, exposure: exposureOf(f), curve: state.curve, sky: state.sky };
   const keys = f.interpolated && blending() ? keyRows(f.minute) : null;
   if (keys) {
-    // the missing key rows, at most motion.keyPixels of them now (nearest the time first)
+    // the missing key rows, at most motion.keyPixels of them now (nearest the time first),
+    // and only while the time stays between the same two (a key row costs a full sum: one
+    // the time only passes through would cost more than summing this frame)
     const [mw, mh] = comp.movingSize;
-    let budget = Math.max(1, Math.floor(motion.keyPixels / (mw * mh)));
+    const stays = draw.between === keys.a;
+    draw.between = keys.a;
+    let budget = stays ? Math.max(1, Math.floor(motion.keyPixels / (mw * mh))) : 0;
     const order = keys.t < 0.5 ? [keys.a, keys.b] : [keys.b, keys.a];
     for (const i of order) {
       if (!comp.hasKey(keyId(i)) && budget-- > 0) ensureKey(i);
