@@ -181,6 +181,11 @@ def test_a_moving_slider_blends_key_rows_and_rests_on_the_exact_still(served, br
     # the day's key rows, as the page composes them while it idles (a drag that jumps from
     # one pair of key rows to the next sums the frames whose rows are missing instead)
     assert _call(browser, "precomposeAll") == "ok"
+    # the rest frame of the change drawn before the drag starts (its exact frame is fetched
+    # asynchronously: drawn during the drag it would count as a full sum there)
+    assert _call(browser, "waitSharp") == "ok", _why(browser, "waitSharp")
+    browser.execute_async_script("const done = arguments[arguments.length - 1];"
+                                 "requestAnimationFrame(() => requestAnimationFrame(done));")
     # a drag over the late morning, ending at a time the bake has no direct-sun image of
     got = browser.execute_async_script(_DRAG, ["10:05", "10:40", "11:15", "11:50", "12:25",
                                                "12:55", "13:20", "13:22"])
