@@ -209,6 +209,9 @@ def test_a_moving_slider_blends_key_rows_and_rests_on_the_exact_still(served, br
     assert isinstance(error, dict), error
     assert error["rows"] > 50 and error["keys"] < error["rows"]
     assert error["max"] <= 6 and error["over2"] < 1e-3, error
+    # the same drag with moving frames at half resolution (software GL's default from
+    # 640x480; ?movescale=0.5): said on the status line while moving, not at rest
+    _half_resolution_moves_and_rests_exact(browser)
 
 
 def _half_up(img: np.ndarray, shift: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
@@ -230,39 +233,32 @@ def _half_up(img: np.ndarray, shift: tuple[float, float] = (0.0, 0.0)) -> np.nda
     return top * (1 - fy)[:, None, None] + bottom * fy[:, None, None]
 
 
-def test_moving_frames_at_half_resolution_say_so_and_rest_on_the_exact_still(served, browser,
-                                                                             tmp_path):
-    """With moving frames at half resolution (``?movescale=0.5``, software GL's default from
-    640x480) the status line says so while the time moves and not once it rests; the rest
-    frame is the exact full-resolution one (``povsky still`` within 2/255); the moving frame
-    is that frame at half resolution scaled up, aligned (not shifted by a pixel)."""
-    _open(browser, served.url + "?movescale=0.5")
-    browser.execute_script("window.povskyView.set({b: 0.5})")
-    assert _call(browser, "waitLoaded") == "ok"
+def _half_resolution_moves_and_rests_exact(browser) -> None:
+    """Moving frames at half resolution say so while the time moves and not once it rests
+    (then drawn into the full-size buffer again); the moving frame is the rest frame at half
+    resolution scaled up, aligned (not shifted by a pixel)."""
+    browser.execute_script("window.povskyView.configure({scale: 0.5})")
+    assert _call(browser, "precomposeAll") == "ok"
     got = browser.execute_async_script(_DRAG, ["10:05", "11:30", "12:40", "13:55", "15:00"])
     state = got["state"]
     assert state["moving"]["factor"] == 2 and state["moving"]["size"] == [32, 24]
-    assert state["lastFrame"]["factor"] == 2 and state["lastFrame"]["how"] in ("blend", "sum")
+    assert state["lastFrame"] == {"how": "blend", "factor": 2}, state["lastFrame"]
     assert "half resolution (32x24)" in state["status"], state["status"]
     # drawn into a 32x24 drawing buffer the page shows as large as the rest frame (CSS)
     assert got["buffer"][:2] == [32, 24], got["buffer"]
     moving = np.frombuffer(base64.b64decode(got["moving"]), np.uint8).reshape(48, 64, 3)
     assert _call(browser, "waitSharp") == "ok", _why(browser, "waitSharp")
-    shown = _pixels(browser)  # the frame drawn at rest
+    shown = _pixels(browser)  # the frame drawn at rest (15:00: a baked time)
     rested = browser.execute_script("return window.povskyView.state()")
     assert rested["lastFrame"] == {"how": "full", "factor": 1}
     assert "half resolution" not in rested["status"], rested["status"]
     assert browser.execute_script(
         "const c = document.getElementById('canvas');"
         "return [c.width, c.height, c.getBoundingClientRect().width]") == [64, 48, got["buffer"][2]]
-    expected = _still(served.scene.path, tmp_path, "15:00", cloudiness=0.5)
-    diff = np.abs(shown.astype(int) - expected.astype(int))
-    assert diff.max() <= 2, f"max {diff.max()}/255"
-    # the moving frame (15:00's own sun: a baked time) is the exact one at half resolution:
-    # closer to it than the same shifted half a low pixel any way, and much closer than to
-    # the full-resolution frame
-    err = {s: np.abs(moving - _half_up(shown, s)).mean()
-           for s in [(0, 0), (0.5, 0), (-0.5, 0), (0, 0.5), (0, -0.5)]}
-    shifted = min(v for s, v in err.items() if s != (0, 0))
+    # the moving frame (15:00's own sun) is the rest frame at half resolution: closer to it
+    # than the same shifted half a low pixel any way, and closer than to the full frame
+    err = {sh: np.abs(moving - _half_up(shown, sh)).mean()
+           for sh in [(0, 0), (0.5, 0), (-0.5, 0), (0, 0.5), (0, -0.5)]}
+    shifted = min(v for sh, v in err.items() if sh != (0, 0))
     assert err[(0, 0)] < 0.7 * shifted and err[(0, 0)] < 8, err  # 64x48: 4.8 against 9.3
     assert np.abs(moving.astype(int) - shown.astype(int)).mean() > err[(0, 0)]
