@@ -10,9 +10,13 @@ Debian's chromium (``--headless=new --use-angle=swiftshader``, Selenium + chromi
   rows interpolated); ``blend-cold``, the blend of the two precomposed key rows around the
   time plus the direct-sun image, with no key row composed yet (each composed when the time
   first reaches it); ``blend-warm``, with every key row composed (``precompose_ms``: all of
-  them at once, as the page does while it idles after loading):
+  them at once, as the page does while it idles after loading), each with key rows at the
+  canvas's resolution (``scale: 1``); where the page's default moving resolution is lower
+  (software GL from 640x480: half), ``low-cold`` and ``low-warm``: the same at that
+  resolution, as the page composes moving frames (``moving.js``), scaled up by the page:
 
-  * ``fps``: the page's ``povskyView.bench(ms)``: for ``ms`` milliseconds, at every
+  * ``fps``: the page's ``povskyView.bench(ms)`` (the modes interleaved, one run of each a
+    round, ``--runs`` rounds): for ``ms`` milliseconds, at every
     ``requestAnimationFrame`` the time moves on (sunrise to sunset over the run, as a slider
     drag: the nearest direct-sun image), one frame is composed and one pixel read back (so
     the frame was really composed, not only queued); frames / seconds. Best and median of
@@ -23,7 +27,9 @@ Debian's chromium (``--headless=new --use-angle=swiftshader``, Selenium + chromi
   5-minute row of the day's table that is not a key row, the moving frame there
   (the key rows' blend) against that row's exact sum (what the page shows at rest), the same
   direct-sun image and exposure, after tone mapping: the largest per-channel difference over
-  the day (of 255), the mean, the share of channels off by more than 2/255.
+  the day (of 255), the mean, the share of channels off by more than 2/255; ``low_error``:
+  the same for the page's lower moving resolution (scaled up bilinearly in GL).
+* ``--profile``: only where a moving frame's time goes, at each size (docs/view.md).
 * ``compositing``: chromium composites the page through SwiftShader by default; with
   ``--disable-gpu-compositing`` on the CPU (WebGL itself stays on SwiftShader), which on this
   machine gave about 3x the frame rate (each visible change of the page cost ~60-90 ms of
@@ -131,8 +137,105 @@ def unbaked_time(server, start_minute: int) -> str:
 #: (``full``), or the blend of two precomposed key rows, first with none composed yet (``cold``:
 #: each composed as the time reaches it) and then with all of them (``warm``, the page's state
 #: once it has idled after loading or a change)
-MODES = {"full": {"mode": "full"}, "blend-cold": {"mode": "blend", "idle": False, "clear": True},
-         "blend-warm": {"mode": "blend", "idle": False}}
+MODES = {"full": {"mode": "full", "scale": 1},
+         "blend-cold": {"mode": "blend", "idle": False, "clear": True, "scale": 1},
+         "blend-warm": {"mode": "blend", "idle": False, "scale": 1}}
+#: the page's default moving frames where they are not the canvas's own size (software GL
+#: from 640x480: half resolution, scaled up): cold and warm as above
+LOW = {"low-cold": {"mode": "blend", "idle": False, "clear": True, "scale": None},
+       "low-warm": {"mode": "blend", "idle": False, "scale": None}}
+
+
+#: ``--profile``: where a moving frame's time goes, in the page (its compositor and table
+#: through ``povskyView.internals()``): each GL step drawn back to back and read back (one
+#: pixel), the least of n milliseconds; then frames per second of requestAnimationFrame loops
+#: drawing one thing a frame (the time moving over the day, one pixel read back a frame)
+_PROFILE = """const done = arguments[arguments.length - 1];
+const V = window.povskyView;
+const I = V.internals();
+(async () => {
+  const comp = I.comp, day = I.day, gl = comp.gl;
+  V.configure({ idle: false, scale: 1 });
+  const out = { size: [comp.width, comp.height], renderer: comp.software ? "software" : "gpu" };
+  const px = new Uint8Array(4);
+  const sync = () => gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+  const frameAt = (m) => { const r = I.interpolated(m); return { weights: r.weights,
+    colour: r.colour, directA: r.direct, directB: null, blend: 0, sun: r.sun, clear: r.clear,
+    overcast: r.overcast, chroma: r.chroma, sky_fix: r.sky_fix, exposure: r.exposure,
+    curve: "aces", sky: true, minute: m }; };
+  const least = (fn, n = 9) => { const ts = []; for (let i = 0; i < n; i++) {
+    const t = performance.now(); fn(); sync(); ts.push(performance.now() - t); }
+    return +Math.min(...ts).toFixed(2); };
+  const mid = (day.sunrise_minute + day.sunset_minute) / 2 + 2.5;
+  const f = frameAt(mid);
+  const blend = (g, scaled = true) => { const k = I.keyRows(g.minute);
+    const [a, b] = [I.ensureKey(k.a), I.ensureKey(k.b)];
+    if (scaled) comp.drawBlend(a, b, k.t, g);
+    else { comp.low.finish = () => gl.viewport(0, 0, comp.width, comp.height);
+      comp.drawBlend(a, b, k.t, g); delete comp.low.finish; } };
+  const ms = {};
+  ms.readback_1px = least(() => {});
+  ms.clear = least(() => gl.clear(gl.COLOR_BUFFER_BIT));
+  ms.full_sum = least(() => comp.draw(f), 5);
+  ms.key_row = least(() => { comp.clearKeys(); I.ensureKey(I.keyRows(mid).a); }, 5);
+  ms.blend = least(() => blend(f));
+  ms.blend_no_sun = least(() => blend({ ...f, colour: 0 }));
+  ms.blend_one_key = least(() => comp.drawBlend(I.ensureKey(I.keyRows(mid).a),
+    I.ensureKey(I.keyRows(mid).a), 0, { ...f, colour: 0 }));
+  V.configure({ scale: 0.5 });
+  comp.cssUpscale = false;
+  ms.half_key_row = least(() => { comp.clearKeys(); I.ensureKey(I.keyRows(mid).a); }, 5);
+  ms.half_sum = least(() => comp.drawMoving(f), 5);
+  ms.half_blend_gl_upscaled = least(() => blend(f));
+  ms.half_blend_not_upscaled = least(() => blend(f, false));
+  ms.gl_upscale = least(() => comp.low.finish());
+  out.ms = ms;
+  const loop = (body, ms = 2500) => new Promise((res) => {
+    let n = 0; let start = null;
+    const step = (now) => {
+      if (start === null) start = now;
+      if (now - start >= ms) { res(+(n / ((now - start) / 1000)).toFixed(1)); return; }
+      body(frameAt(day.sunrise_minute + (day.sunset_minute - day.sunrise_minute)
+        * ((now - start) / ms)), n); sync(); n++;
+      requestAnimationFrame(step);
+    };
+    requestAnimationFrame(step);
+  });
+  await V.precomposeAll();
+  const fps = {};
+  for (let rep = 0; rep < 2; rep++) {
+    const r = (k, v) => { fps[k] = Math.max(fps[k] || 0, v); };
+    V.configure({ scale: 1 });
+    await V.precomposeAll();
+    r("clear", await loop((g, n) => { gl.clearColor(n % 2 ? 0.1 : 0.2, 0.2, 0.3, 1);
+      gl.clear(gl.COLOR_BUFFER_BIT); }));
+    r("blend", await loop((g) => blend(g)));
+    V.configure({ scale: 0.5 });
+    await V.precomposeAll();
+    comp.cssUpscale = false;
+    r("half_blend_gl_upscale", await loop((g) => blend(g)));
+    comp.cssUpscale = true;
+    r("half_blend_css_upscale", await loop((g) => blend(g)));
+  }
+  out.fps_best_of_2 = fps;
+  V.configure({ scale: null });
+  done(out);
+})().catch((e) => done("error: " + e.message));"""
+
+
+def profile(size: str, cache: Path, driver) -> dict:
+    """``--profile``: the page's GL steps (ms) and animation loops (frames/s) at ``size``."""
+    bake_dir, _ = baked(cache, size)
+    server = api.view(bake_dir, wait=False, date=PLACE["date"])
+    try:
+        driver.get(server.url)
+        assert call(driver, "window.povskyView.waitLoaded(300000)") == "ok"
+        got = driver.execute_async_script(_PROFILE)
+    finally:
+        server.close()
+    if isinstance(got, str):
+        raise SystemExit(f"bench_view --profile: {got}")
+    return got | {"load_average": os.getloadavg()[0]}
 
 
 def interpolation_error(driver, stride: int, chunk: int = 12) -> dict:
@@ -166,21 +269,38 @@ def measure(size: str, cache: Path, ms: int, runs: int, driver,
         driver.get(server.url)
         assert call(driver, "window.povskyView.waitLoaded(300000)") == "ok"
         load = time.perf_counter() - t
-        for mode, config in MODES.items():
-            driver.execute_script("window.povskyView.configure(arguments[0])", config)
-            row = {}
-            if mode == "blend-warm":
-                row["precompose_ms"] = round(call(driver, "window.povskyView.precomposeAll()"), 1)
-            fps = [call(driver, f"window.povskyView.bench({ms})")["fps"] for _ in range(runs)]
-            row |= {"fps_runs": [round(v, 1) for v in fps], "fps_best": round(max(fps), 1),
-                    "fps_median": round(statistics.median(fps), 1),
-                    "compose_ms_median": round(call(driver, "window.povskyView.composeMs(20)"),
-                                               1)}
-            rows[mode] = row
         st = driver.execute_script("return window.povskyView.state()")
-        rows["blend-warm"] |= {"keys": st["keys"]}
-        error = interpolation_error(driver, stride)
-        driver.execute_script("window.povskyView.configure({mode: 'blend', idle: true})")
+        default_factor = st["moving"]["factor"]
+        modes = MODES | (LOW if default_factor > 1 else {})
+        errors = {}
+        # the modes interleaved, one run of each a round (the machine's load changes by the
+        # minute: each mode sees the same), best and median over the rounds
+        fps: dict[str, list[float]] = {mode: [] for mode in modes}
+        compose: dict[str, list[float]] = {mode: [] for mode in modes}
+        for _ in range(runs):
+            for mode, config in modes.items():
+                driver.execute_script("window.povskyView.configure(arguments[0])", config)
+                row = rows.setdefault(mode, {})
+                if mode.endswith("-warm"):
+                    row["precompose_ms"] = round(
+                        call(driver, "window.povskyView.precomposeAll()"), 1)
+                fps[mode].append(call(driver, f"window.povskyView.bench({ms})")["fps"])
+                compose[mode].append(call(driver, "window.povskyView.composeMs(20)"))
+        for mode in modes:
+            driver.execute_script("window.povskyView.configure(arguments[0])", modes[mode])
+            st = driver.execute_script("return window.povskyView.state()")
+            rows[mode] |= {"fps_runs": [round(v, 1) for v in fps[mode]],
+                           "fps_best": round(max(fps[mode]), 1),
+                           "fps_median": round(statistics.median(fps[mode]), 1),
+                           "compose_ms_median": round(statistics.median(compose[mode]), 1),
+                           "factor": st["moving"]["factor"], "moving_size": st["moving"]["size"]}
+            if mode.endswith("-warm"):
+                call(driver, "window.povskyView.precomposeAll()")
+                rows[mode]["keys"] = driver.execute_script(
+                    "return window.povskyView.state()")["keys"]
+                errors[mode.split("-")[0]] = interpolation_error(driver, stride)
+        driver.execute_script("window.povskyView.configure({mode: 'blend', idle: true, "
+                              "scale: null})")
         # latency to a time the bake has (no render), then to one it lacks
         driver.execute_script("window.povskyView.setTime('15:00')")
         t = time.perf_counter()
@@ -203,8 +323,9 @@ def measure(size: str, cache: Path, ms: int, runs: int, driver,
 
     return {"size": size, "width": state["width"], "height": state["height"],
             "layers": len(server.scene.layer_names), "bake_seconds": round(bake_seconds, 2),
-            "page_load_seconds": round(load, 2), "modes": rows,
-            "interpolation_error": error,
+            "page_load_seconds": round(load, 2), "default_moving_factor": default_factor,
+            "modes": rows, "interpolation_error": errors["blend"],
+            "low_error": errors.get("low"),
             "latency_baked_seconds": round(latency_baked, 3), "unbaked_time": when,
             "latency_seconds": round(latency, 3),
             # the page's own clock: slider rest + exact frame, the render (queued, POV-Ray,
@@ -233,7 +354,25 @@ def main() -> None:
     parser.add_argument("--stride", type=int, default=1,
                         help="the blends' error at every stride-th row of the day's table")
     parser.add_argument("--json", type=Path, default=None, help="also write the JSON here")
+    parser.add_argument("--profile", action="store_true",
+                        help="only where a moving frame's time goes (GL steps in ms, animation "
+                             "loops in frames/s) at each size, software compositing")
     args = quick.parse_args(parser, QUICK)
+    if args.profile:
+        driver = browser("software")
+        try:
+            out = {size: profile(size, args.cache, driver) for size in args.sizes.split(",")}
+        finally:
+            driver.quit()
+        print(json.dumps(out, indent=1))
+        if args.json:
+            args.json.write_text(json.dumps(out, indent=1) + "\n")
+        sizes = list(out)
+        for part in ("ms", "fps_best_of_2"):
+            print(f"\n{part:>24} " + " ".join(f"{s:>9}" for s in sizes))
+            for k in out[sizes[0]][part]:
+                print(f"{k:>24} " + " ".join(f"{out[s][part][k]:>9}" for s in sizes))
+        return
     ms, runs = args.ms, args.runs
     rows = []
     version = None
@@ -259,13 +398,20 @@ def main() -> None:
         for mode, m in r["modes"].items():
             print(f"{r['compositing']:>11} {r['size']:>8} {mode:>12} {m['fps_best']:>9} "
                   f"{m['fps_median']:>11} {m['compose_ms_median']:>11}")
-    print(f"\n{'compositing':>11} {'size':>8} {'keys':>5} {'blend err max/255':>17} "
-          f"{'mean':>6} {'>2/255':>8} {'sharp sun s':>12} {'(render s)':>10} "
+    print(f"\n{'compositing':>11} {'size':>8} {'moving':>7} {'keys':>5} "
+          f"{'err max/255':>11} {'mean':>6} {'>2/255':>8}")
+    for r in rows:
+        for name in ("interpolation_error", "low_error"):
+            e = r[name]
+            if e is None:
+                continue
+            how = "blend" if name == "interpolation_error" else f"1/{r['default_moving_factor']}"
+            print(f"{r['compositing']:>11} {r['size']:>8} {how:>7} {e['keys']:>5} "
+                  f"{e['max']:>11} {e['mean']:>6.3f} {e['over2']:>8.1e}")
+    print(f"\n{'compositing':>11} {'size':>8} {'sharp sun s':>12} {'(render s)':>10} "
           f"{'baked time s':>13}")
     for r in rows:
-        e = r["interpolation_error"]
-        print(f"{r['compositing']:>11} {r['size']:>8} {e['keys']:>5} {e['max']:>17} "
-              f"{e['mean']:>6.3f} {e['over2']:>8.1e} {r['latency_seconds']:>12} "
+        print(f"{r['compositing']:>11} {r['size']:>8} {r['latency_seconds']:>12} "
               f"{r['render_seconds'] or '-':>10} {r['latency_baked_seconds']:>13}")
 
 

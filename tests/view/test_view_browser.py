@@ -161,9 +161,11 @@ const step = () => {
     requestAnimationFrame(step);
     return;
   }
+  const canvas = document.getElementById("canvas");
+  const buffer = [canvas.width, canvas.height, canvas.getBoundingClientRect().width];
+  const state = window.povskyView.state();
   const moving = window.povskyView.pixels();  // the frame shown as the drag ends
-  done({before, after: window.povskyView.state().counts, moving,
-        state: window.povskyView.state()});
+  done({before, after: window.povskyView.state().counts, moving, state, buffer});
 };
 requestAnimationFrame(step);"""
 
@@ -176,6 +178,14 @@ def test_a_moving_slider_blends_key_rows_and_rests_on_the_exact_still(served, br
     _open(browser, served.url)
     browser.execute_script("window.povskyView.set({b: 0.5})")
     assert _call(browser, "waitLoaded") == "ok"
+    # the day's key rows, as the page composes them while it idles (a drag that jumps from
+    # one pair of key rows to the next sums the frames whose rows are missing instead)
+    assert _call(browser, "precomposeAll") == "ok"
+    # the rest frame of the change drawn before the drag starts (its exact frame is fetched
+    # asynchronously: drawn during the drag it would count as a full sum there)
+    assert _call(browser, "waitSharp") == "ok", _why(browser, "waitSharp")
+    browser.execute_async_script("const done = arguments[arguments.length - 1];"
+                                 "requestAnimationFrame(() => requestAnimationFrame(done));")
     # a drag over the late morning, ending at a time the bake has no direct-sun image of
     got = browser.execute_async_script(_DRAG, ["10:05", "10:40", "11:15", "11:50", "12:25",
                                                "12:55", "13:20", "13:22"])
@@ -199,3 +209,56 @@ def test_a_moving_slider_blends_key_rows_and_rests_on_the_exact_still(served, br
     assert isinstance(error, dict), error
     assert error["rows"] > 50 and error["keys"] < error["rows"]
     assert error["max"] <= 6 and error["over2"] < 1e-3, error
+    # the same drag with moving frames at half resolution (software GL's default from
+    # 640x480; ?movescale=0.5): said on the status line while moving, not at rest
+    _half_resolution_moves_and_rests_exact(browser)
+
+
+def _half_up(img: np.ndarray, shift: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+    """The image box-averaged over 2x2 pixels and scaled up again bilinearly (pixel centres
+    mapped, edges clamped), optionally shifted by ``shift`` low pixels (rows, columns)."""
+    h, w = img.shape[0] // 2, img.shape[1] // 2
+    low = img[:2 * h, :2 * w].astype(float).reshape(h, 2, w, 2, 3).mean((1, 3))
+
+    def axis(n, m, s):
+        x = (np.arange(n) + 0.5) / 2 - 0.5 + s
+        lo = np.clip(np.floor(x).astype(int), 0, m - 1)
+        return lo, np.clip(lo + 1, 0, m - 1), np.clip(x - np.floor(x), 0, 1)
+
+    y0, y1, fy = axis(img.shape[0], h, shift[0])
+    x0, x1, fx = axis(img.shape[1], w, shift[1])
+    fx = fx[None, :, None]
+    top = low[y0][:, x0] * (1 - fx) + low[y0][:, x1] * fx
+    bottom = low[y1][:, x0] * (1 - fx) + low[y1][:, x1] * fx
+    return top * (1 - fy)[:, None, None] + bottom * fy[:, None, None]
+
+
+def _half_resolution_moves_and_rests_exact(browser) -> None:
+    """Moving frames at half resolution say so while the time moves and not once it rests
+    (then drawn into the full-size buffer again); the moving frame is the rest frame at half
+    resolution scaled up, aligned (not shifted by a pixel)."""
+    browser.execute_script("window.povskyView.configure({scale: 0.5})")
+    assert _call(browser, "precomposeAll") == "ok"
+    got = browser.execute_async_script(_DRAG, ["10:05", "11:30", "12:40", "13:55", "15:00"])
+    state = got["state"]
+    assert state["moving"]["factor"] == 2 and state["moving"]["size"] == [32, 24]
+    assert state["lastFrame"] == {"how": "blend", "factor": 2}, state["lastFrame"]
+    assert "half resolution (32x24)" in state["status"], state["status"]
+    # drawn into a 32x24 drawing buffer the page shows as large as the rest frame (CSS)
+    assert got["buffer"][:2] == [32, 24], got["buffer"]
+    moving = np.frombuffer(base64.b64decode(got["moving"]), np.uint8).reshape(48, 64, 3)
+    assert _call(browser, "waitSharp") == "ok", _why(browser, "waitSharp")
+    shown = _pixels(browser)  # the frame drawn at rest (15:00: a baked time)
+    rested = browser.execute_script("return window.povskyView.state()")
+    assert rested["lastFrame"] == {"how": "full", "factor": 1}
+    assert "half resolution" not in rested["status"], rested["status"]
+    assert browser.execute_script(
+        "const c = document.getElementById('canvas');"
+        "return [c.width, c.height, c.getBoundingClientRect().width]") == [64, 48, got["buffer"][2]]
+    # the moving frame (15:00's own sun) is the rest frame at half resolution: closer to it
+    # than the same shifted half a low pixel any way, and closer than to the full frame
+    err = {sh: np.abs(moving - _half_up(shown, sh)).mean()
+           for sh in [(0, 0), (0.5, 0), (-0.5, 0), (0, 0.5), (0, -0.5)]}
+    shifted = min(v for sh, v in err.items() if sh != (0, 0))
+    assert err[(0, 0)] < 0.7 * shifted and err[(0, 0)] < 8, err  # 64x48: 4.8 against 9.3
+    assert np.abs(moving.astype(int) - shown.astype(int)).mean() > err[(0, 0)]
