@@ -12,9 +12,9 @@
 // software GL moving frames are composed at a lower resolution and scaled up (moving.js; at
 // most 320x240 pixels: half of 640x480; ?movescale=1 keeps the canvas's own, 0.5 halves).
 // After a change the missing key rows are composed as the time reaches them, at most
-// motion.keyPixels pixels of them a frame (one 320x240 key row) while the time stays
-// between the same two key rows; a frame whose key rows are not there yet is summed in full at
-// the moving resolution.
+// motion.keyPixels pixels of them a frame (one 320x240 key row) when that completes the
+// frame's pair; a frame whose key rows are not there is summed in full at the moving
+// resolution.
 
 import { Compositor } from "./gl.js";
 import { array, json, query, ServerError } from "./data.js";
@@ -228,17 +228,13 @@ function draw(now) {
     sky_fix: f.sky_fix, exposure: exposureOf(f), curve: state.curve, sky: state.sky };
   const keys = f.interpolated && blending() ? keyRows(f.minute) : null;
   if (keys) {
-    // the missing key rows, at most motion.keyPixels of them now (nearest the time first),
-    // and only while the time stays between the same two (a key row costs a full sum: one
-    // the time only passes through would cost more than summing this frame)
+    // the missing key rows, composed now only if they fit in motion.keyPixels (a key row
+    // costs a full sum: composing one and summing the frame too would cost more than
+    // summing alone; at 320x240 and up one row: the one that completes the pair)
     const [mw, mh] = comp.movingSize;
-    const stays = draw.between === keys.a;
-    draw.between = keys.a;
-    let budget = stays ? Math.max(1, Math.floor(motion.keyPixels / (mw * mh))) : 0;
-    const order = keys.t < 0.5 ? [keys.a, keys.b] : [keys.b, keys.a];
-    for (const i of order) {
-      if (!comp.hasKey(keyId(i)) && budget-- > 0) ensureKey(i);
-    }
+    const budget = Math.max(1, Math.floor(motion.keyPixels / (mw * mh)));
+    const missing = [...new Set([keys.a, keys.b])].filter((i) => !comp.hasKey(keyId(i)));
+    if (missing.length <= budget) missing.forEach(ensureKey);
     if (comp.hasKey(keyId(keys.a)) && comp.hasKey(keyId(keys.b))) {
       comp.drawBlend(keyId(keys.a), keyId(keys.b), keys.t, frame);
       counts.blend++;
