@@ -45,6 +45,7 @@ def _kinds(plan) -> list[str]:
     return [im.kind for im in plan.images]
 
 
+@pytest.mark.povray  # make_plan asks povray its version (the images' keys)
 def test_the_bakes_own_sky_plans_what_it_planned_before(tmp_path):
     plain = make_plan(OUTDOOR, _options(tmp_path / "b"), _day(None), probe=False)
     own = make_plan(OUTDOOR, _options(tmp_path / "b"), _day("cie:12"), probe=False)
@@ -53,6 +54,7 @@ def test_the_bakes_own_sky_plans_what_it_planned_before(tmp_path):
     assert not any(x["what"] == "gradation images" for x in own.left_out)
 
 
+@pytest.mark.povray  # make_plan asks povray its version (the images' keys)
 def test_a_cie_3_day_adds_one_gradation_image_and_no_new_kind(tmp_path):
     plain = make_plan(OUTDOOR, _options(tmp_path / "b"), _day(None), probe=False)
     plan = make_plan(OUTDOOR, _options(tmp_path / "b"), _day("cie:3"), probe=False)
@@ -69,6 +71,7 @@ def test_a_cie_3_day_adds_one_gradation_image_and_no_new_kind(tmp_path):
     assert any("another sky" in n for n in plan.notes)
 
 
+@pytest.mark.povray  # make_plan asks povray its version (the images' keys)
 def test_a_cie_15_day_adds_sky_directions_within_tolerance(tmp_path):
     plain = make_plan(OUTDOOR, _options(tmp_path / "b"), _day(None), probe=False)
     plan = make_plan(OUTDOOR, _options(tmp_path / "b"), _day("cie:15"), probe=False)
