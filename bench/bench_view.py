@@ -119,7 +119,7 @@ def baked(cache: Path, size: str) -> tuple[Path, float]:
     if not scene.exists():
         shutil.copy(bundled_scene(), scene)
     t = time.perf_counter()
-    job = api.bake(scene, size=size, step=60, **PLACE)
+    job = api.bake(scene, size=size, step=60, basis="steerable", **PLACE)  # the view's basis
     return Path(job.directory), time.perf_counter() - t
 
 
