@@ -52,7 +52,12 @@ sys.path.insert(0, str(REPO))
 from povsky.bake.baker import ensure_images  # noqa: E402
 from povsky.bake.context import BakeOptions, parse_size, prepare  # noqa: E402
 from povsky.bake.direct import direct_sky_light  # noqa: E402
-from povsky.bake.keytimes import DEFAULT_KEY_TOLERANCE, bake_keytimes, plan_keytimes  # noqa: E402
+from povsky.bake.keytimes import (  # noqa: E402
+    DEFAULT_BETWEEN,
+    DEFAULT_KEY_TOLERANCE,
+    bake_keytimes,
+    plan_keytimes,
+)
 from povsky.compose.keytimes import KeyTimeComposer  # noqa: E402
 from povsky.daylight.frames import math_to_compass  # noqa: E402
 from povsky.daylight.timeline import build_timeline  # noqa: E402
@@ -199,8 +204,9 @@ def main() -> None:
     ap.add_argument("--sky-colour", default="preetham", choices=("preetham", "none"),
                     help="the colour model of the keys, the composites and the direct renders "
                          "(default preetham, the product's; none: grey)")
-    ap.add_argument("--between", action="store_true",
-                    help="the pilot also checks the frames midway between its candidates")
+    ap.add_argument("--between", action=argparse.BooleanOptionalAction, default=DEFAULT_BETWEEN,
+                    help="the pilot also checks the frames midway between its candidates "
+                         "(default: the product's, on)")
     ap.add_argument("--variants", default="",
                     help="also measure these plans' keys and accuracy in the same run, e.g. "
                          "0.015,0.015:between (tolerance[:between]), sharing the renders")
