@@ -56,13 +56,14 @@ $(VENV)/.installed: pyproject.toml
 	$(BIN)/pip install -q -e '.[dev]'
 	@touch $@
 
-# The suite in parallel (pytest-xdist): two workers per core, because most of a test's POV-Ray
+# The suite in parallel (pytest-xdist): three workers per core, because most of a test's POV-Ray
 # time is sleep, not CPU (POV-Ray 3.7's front end polls its back end: a 32x24 render takes
 # 0.65 s wall and 0.02 s CPU, docs/pov-facts.md).  Measured on 2 cores: with 2 workers the
 # suite's per-test profile was 576 s of CPU in 1259 s of test time and half the tests took
-# 12.5 min; 4 workers ran all of it in 8:17.  The tests of a module that share a module-scoped bake stay
+# 12.5 min; 4 workers ran all of it in 8:17.  With 1730 tests (clean clones, one after the
+# other, 2026-12-17): 4 workers 598 s, 6 workers 551 s (load average 3-5: still idle CPU).  The tests of a module that share a module-scoped bake stay
 # on one worker (tests/conftest.py).  TEST_JOBS=0 runs it serially.
-TEST_JOBS ?= $(shell echo $$(( 2 * $$(nproc 2>/dev/null || echo 1) )))
+TEST_JOBS ?= $(shell echo $$(( 3 * $$(nproc 2>/dev/null || echo 1) )))
 PYTEST_PAR := $(if $(filter 0,$(TEST_JOBS)),,-n $(TEST_JOBS) --dist loadgroup)
 # more pytest options, e.g. make test PYTEST_ARGS="--durations=25"
 PYTEST_ARGS ?=

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import platform
 import sys
 import tempfile
@@ -59,7 +60,11 @@ def main() -> None:
     manifests: dict[str, dict] = {}
     with tempfile.TemporaryDirectory(prefix="povsky-bench-farm-") as tmp, \
             LocalCluster(n_workers=2, threads_per_worker=1, host="127.0.0.1",
-                         dashboard_address=None) as cluster:
+                         dashboard_address=None,
+                         # a worker's heartbeat racing the cluster's shutdown under load logs
+                         # a traceback (seen once in the suite, 6 workers on 2 cores); the
+                         # bench checks its own results (byte-identical images, exit status)
+                         silence_logs=logging.CRITICAL) as cluster:
         farm = replace(options, scheduler=cluster.scheduler_address)
         from povsky.bake.runners import farm_runner
 
