@@ -327,16 +327,14 @@ def extend_keytime_direct(bake_dir: str | Path, suns, runner: JobRunner | None =
     covers but has not rendered (a still between the day's frames) and add them to its
     ``keytimes.json``.  Returns the timings, or None when nothing was missing.  Suns off the
     key times' path are not rendered (the compositor refuses them with the fix)."""
-    from povsky import progress as _progress
     from povsky.atomic import write_json
     from povsky.bake.baker import ensure_images
     from povsky.bake.context import options_from_record
     from povsky.bake.keyrecord import read_keytimes
-    from povsky.bake.provenance import scene_changes, scene_run_note
+    from povsky.bake.provenance import rerun_scene
     from povsky.daylight.frames import math_to_compass
     from povsky.daylight.photometry import beam_colour
     from povsky.daylight.sunpath import find_directions
-    from povsky.errors import PovskyError
     from povsky.pov.lights import sun_light
 
     bake_dir = Path(bake_dir).resolve()
@@ -358,15 +356,8 @@ def extend_keytime_direct(bake_dir: str | Path, suns, runner: JobRunner | None =
         if not todo:
             return None
         _, record = manifest.read(bake_dir)
-        scene = Path(record["scene"]["path"])
-        changes = scene_changes(record)
-        if not scene.is_file() or changes:
-            what = f"changed ({changes[0]})" if changes else "is missing"
-            raise PovskyError(f"{scene}: the scene {what} since {bake_dir} was baked, so a sun "
-                              "render now would not match the key times; bake it again "
-                              "(povsky bake / animate SCENE.pov)")
+        scene = rerun_scene(record, bake_dir, "the key times")
         options = options_from_record(record.get("options") or {}, bake_dir, quiet=quiet)
-        _progress.message(scene_run_note(scene, bake_dir / manifest.MANIFEST, bake_dir))
         ctx = prepare(scene, options)
         records, timings = ensure_images(ctx, [sun_light(s, kind="sun") for s in todo], runner,
                                          what="direct sun", frames_per_process=24)

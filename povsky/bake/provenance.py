@@ -20,7 +20,7 @@ from pathlib import Path
 
 from povsky.bake.context import sha256_file
 
-__all__ = ["scene_change", "scene_changes", "scene_run_note"]
+__all__ = ["rerun_scene", "scene_change", "scene_changes", "scene_run_note"]
 
 
 def _changed(path: Path, digest: object) -> str | None:
@@ -68,3 +68,24 @@ def scene_run_note(scene: Path, manifest_path: Path, bake_dir: Path) -> str:
     ).is_relative_to(Path(bake_dir).resolve()) else ""
     return (f"rendering with the scene {scene}{inside}, as named in {manifest_path}; its "
             f"povray may write files only inside {bake_dir}")
+
+
+def rerun_scene(record: dict, bake_dir: Path, matches: str) -> Path:
+    """The scene a bake's manifest ``record`` names, checked before rendering more images
+    into ``bake_dir`` with it: refused in one line when it is missing or changed since (the
+    new images would not match ``matches``, e.g. "the bake's images"), else its run note
+    (:func:`scene_run_note`) said through the progress callback."""
+    from povsky import progress
+    from povsky.bake import manifest
+    from povsky.errors import PovskyError
+
+    scene = Path(record["scene"]["path"])
+    changes = scene_changes(record)  # the main file and its includes
+    if not scene.is_file() or changes:
+        what = f"changed ({changes[0]})" if changes else "is missing"
+        raise PovskyError(f"{scene}: the scene {what} since {bake_dir} was baked, so a sun "
+                          f"render now would not match {matches}; bake it again "
+                          "(povsky bake / animate SCENE.pov)")
+    # a received bake runs the scene its manifest names: say which
+    progress.message(scene_run_note(scene, Path(bake_dir) / manifest.MANIFEST, bake_dir))
+    return scene

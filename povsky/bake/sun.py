@@ -38,7 +38,6 @@ from pathlib import Path
 
 import numpy as np
 
-from povsky import progress as _progress
 from povsky.bake import manifest as _manifest
 from povsky.bake.bakedir import off_sun_path, sun_groups
 from povsky.bake.baker import RADIOSITY_FRAMES_PER_PROCESS, add_timings, ensure_images
@@ -49,7 +48,7 @@ from povsky.bake.context import (
     options_from_record,
     prepare,
 )
-from povsky.bake.provenance import scene_changes, scene_run_note
+from povsky.bake.provenance import rerun_scene
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.photometry import SUN_DIAMETER_DEG, beam_colour
 from povsky.daylight.sunpath import find_directions, path_keys
@@ -300,16 +299,8 @@ def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
         if needs is None:
             return None
         manifest, plan, keys = needs
-        scene = Path(manifest["scene"]["path"])
-        changes = scene_changes(manifest)  # the main file and its includes
-        if not scene.is_file() or changes:
-            what = f"changed ({changes[0]})" if changes else "is missing"
-            raise PovskyError(f"{scene}: the scene {what} since {bake_dir} was baked, so a sun "
-                              "render now would not match the bake's images; bake it again "
-                              "(povsky bake / animate SCENE.pov)")
+        scene = rerun_scene(manifest, bake_dir, "the bake's images")
         options = options_from_record(manifest.get("options") or {}, bake_dir, quiet=quiet)
-        # a received bake runs the scene its manifest names: say which
-        _progress.message(scene_run_note(scene, bake_dir / _manifest.MANIFEST, bake_dir))
         ctx = prepare(scene, options)
         plan.key_suns = keys
         section, timings = bake_sun(ctx, plan, manifest.get("sun"), runner)
