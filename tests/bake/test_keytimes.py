@@ -40,6 +40,25 @@ def _rel(a, b) -> float:
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
 
+def _bake_and_check_frames(out, suns, sky_colour: str = "none") -> dict:
+    """Plan and bake ``suns``'s key times in ``out`` (48x36 draft, in ``sky_colour``) and
+    render three frames that are no key directly, in the same colour."""
+    ctx = prepare(SCENE, BakeOptions(size=parse_size("48x36"), quality=get_quality("draft"),
+                                     out=out, quiet=True))
+    kt = plan_keytimes(ctx, suns, tolerance=0.015, sky_colour=sky_colour)
+    timings = bake_keytimes(ctx, kt)
+    keyed = {tuple(np.round(s, 9)) for s in kt.key_suns}
+    others = [i for i in range(len(suns)) if tuple(np.round(suns[i], 9)) not in keyed]
+    picks = [others[0], others[len(others) // 2], others[-1]]
+    lights = [direct_sky_light(ctx.options, "clear",
+                               tuple(float(v) for v in math_to_compass(suns[i])), 1.0,
+                               with_sun=True, sky_colour=sky_colour) for i in picks]
+    records, _ = ensure_images(ctx, lights, None, frames_per_process=3)
+    truth = [read_exr(out / r["file"]).reshape(-1) for r in records]
+    return {"out": out, "ctx": ctx, "kt": kt, "picks": picks, "truth": truth,
+            "timings": timings}
+
+
 @pytest.fixture(scope="module")
 def day(tmp_path_factory):
     """A tiny key-time bake of the interior's June day (48x36 draft, a frame every 40 min),
@@ -48,20 +67,7 @@ def day(tmp_path_factory):
     tl = build_timeline("2026-06-21", 39.95, -75.19, "America/New_York", step_minutes=40)
     suns = np.array([tl.frame(i).sun for i in range(len(tl))])
     suns = suns[suns[:, 2] > 0.01]
-    ctx = prepare(SCENE, BakeOptions(size=parse_size("48x36"), quality=get_quality("draft"),
-                                     out=out, quiet=True))
-    kt = plan_keytimes(ctx, suns, tolerance=0.015)
-    timings = bake_keytimes(ctx, kt)
-    keyed = {tuple(np.round(s, 9)) for s in kt.key_suns}
-    others = [i for i in range(len(suns)) if tuple(np.round(suns[i], 9)) not in keyed]
-    picks = [others[0], others[len(others) // 2], others[-1]]
-    lights = [direct_sky_light(ctx.options, "clear",
-                               tuple(float(v) for v in math_to_compass(suns[i])), 1.0,
-                               with_sun=True) for i in picks]
-    records, _ = ensure_images(ctx, lights, None, frames_per_process=3)
-    truth = [read_exr(out / r["file"]).reshape(-1) for r in records]
-    return {"out": out, "ctx": ctx, "kt": kt, "suns": suns, "picks": picks, "truth": truth,
-            "timings": timings}
+    return {**_bake_and_check_frames(out, suns), "suns": suns}
 
 
 @pytest.fixture(scope="module")
@@ -74,21 +80,7 @@ def colour_day(day, tmp_path_factory):
 
     out = tmp_path_factory.mktemp("keytimes-colour") / "bake"
     shutil.copytree(day["out"], out)
-    ctx = prepare(SCENE, BakeOptions(size=parse_size("48x36"), quality=get_quality("draft"),
-                                     out=out, quiet=True))
-    suns = day["suns"]
-    kt = plan_keytimes(ctx, suns, tolerance=0.015, sky_colour="preetham")
-    timings = bake_keytimes(ctx, kt)
-    keyed = {tuple(np.round(s, 9)) for s in kt.key_suns}
-    others = [i for i in range(len(suns)) if tuple(np.round(suns[i], 9)) not in keyed]
-    picks = [others[0], others[len(others) // 2], others[-1]]
-    lights = [direct_sky_light(ctx.options, "clear",
-                               tuple(float(v) for v in math_to_compass(suns[i])), 1.0,
-                               with_sun=True, sky_colour="preetham") for i in picks]
-    records, _ = ensure_images(ctx, lights, None, frames_per_process=3)
-    truth = [read_exr(out / r["file"]).reshape(-1) for r in records]
-    return {"out": out, "ctx": ctx, "kt": kt, "picks": picks, "truth": truth,
-            "timings": timings}
+    return _bake_and_check_frames(out, day["suns"], sky_colour="preetham")
 
 
 @pytest.mark.povray
