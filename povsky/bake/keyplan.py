@@ -14,9 +14,7 @@ says why; everything they do not serve stays the steerable basis of :mod:`povsky
 * a bake sky that is not clear or intermediate (CIE types 1-5 have no clear part to key);
 * no frame with the sun up, or every frame overcast (b = 0: no sun to key);
 * a scene with a constant layer (fog or media glowing on their own: key times would scale
-  the glow with their weights; :func:`povsky.bake.keytimes.plan_keytimes` refuses it);
-* a coloured composite (``sky_colour`` other than ``none``) while the key times of this
-  povsky are grey renders (:func:`keytimes_colour`).
+  the glow with their weights; :func:`povsky.bake.keytimes.plan_keytimes` refuses it).
 
 The key-time bake's directory says what it holds: its ``manifest.json`` has ``"basis":
 "keytimes"`` and points at ``keytimes.json`` (:func:`execute_keytime_plan`); the steerable
@@ -25,7 +23,6 @@ loader (:func:`povsky.bake.bakedir.load_bake`) refuses it with a line naming the
 
 from __future__ import annotations
 
-import inspect
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,17 +43,12 @@ from povsky.pov.runner import JobRunner
 from povsky.sky.models import CIE_SKIES, parse_sky_model
 
 __all__ = ["BASES", "KeyTimeBakeResult", "KeyTimePlan", "choose_basis",
-           "execute_keytime_plan", "keytimes_colour", "make_keytime_plan"]
+           "execute_keytime_plan", "make_keytime_plan"]
 
 #: ``basis`` values: ``auto`` (key times where they serve the request), or one forced.
 BASES = ("auto", "keytimes", "steerable")
 #: CIE general sky types with a clear part the key times can key (intermediate and clear).
 _CLEAR_TYPES = range(6, 16)
-
-
-def keytimes_colour() -> bool:
-    """True when this povsky's key times render and compose colour (``sky_colour``)."""
-    return "sky_colour" in inspect.signature(plan_keytimes).parameters
 
 
 def _days(request: Request) -> int:
@@ -71,8 +63,8 @@ def _sky_type(model: str) -> int | None:
 
 
 def choose_basis(basis: str, request: Request | None, options: BakeOptions, *, sun: bool,
-                 full: bool, tolerance, sun_key_spacing, has_constant: bool | None = None,
-                 sky_colour: str = "none") -> tuple[str, str]:
+                 full: bool, tolerance, sun_key_spacing, has_constant: bool | None = None
+                 ) -> tuple[str, str]:
     """``("keytimes" | "steerable", why)`` for ``basis`` (auto, keytimes or steerable).
 
     ``basis="keytimes"`` for a request the key times cannot serve is a ParameterError naming
@@ -82,8 +74,7 @@ def choose_basis(basis: str, request: Request | None, options: BakeOptions, *, s
     if basis == "steerable":
         return "steerable", "asked for (--basis steerable)"
     why = _not_keytimes(request, options, sun=sun, full=full, tolerance=tolerance,
-                        sun_key_spacing=sun_key_spacing, has_constant=has_constant,
-                        sky_colour=sky_colour)
+                        sun_key_spacing=sun_key_spacing, has_constant=has_constant)
     if why is None:
         return "keytimes", ("one day with the sun in a clear-sky model: key times (one "
                             "radiosity render per key time of the clear sky and its sun) cost "
@@ -95,8 +86,8 @@ def choose_basis(basis: str, request: Request | None, options: BakeOptions, *, s
     return "steerable", why
 
 
-def _not_keytimes(request, options, *, sun, full, tolerance, sun_key_spacing, has_constant,
-                  sky_colour) -> str | None:
+def _not_keytimes(request, options, *, sun, full, tolerance, sun_key_spacing, has_constant
+                  ) -> str | None:
     """Why key times do not serve the request (None: they do)."""
     if full:
         return "--full bakes the paper's complete steerable basis"
@@ -125,9 +116,6 @@ def _not_keytimes(request, options, *, sun, full, tolerance, sun_key_spacing, ha
     if has_constant:
         return ("the scene's fog or media glows on its own (a constant layer), which key "
                 "times would scale with their weights")
-    if sky_colour != "none" and not keytimes_colour():
-        return (f"--sky-colour {sky_colour}: this povsky's key times are grey renders (give "
-                "--sky-colour none for key times)")
     return None
 
 
@@ -230,16 +218,14 @@ def make_keytime_plan(scene: Path, options: BakeOptions, request: Request, why: 
     lit = np.asarray(request.suns[:, 2] > 0)
     if runner is None:
         runner = _pilot_runner(options)
-    colour = {"sky_colour": sky_colour} if keytimes_colour() else {}
     lock = acquire_lock(ctx.directory)
     try:
         visibility = probe_visibility(pilot_context(ctx, PILOT_SCALE), runner)
         kt = plan_keytimes(ctx, request.suns[lit], runner, tolerance=tolerance,
-                           b=request.b[lit], **colour)
+                           b=request.b[lit], sky_colour=sky_colour)
     finally:
         lock.release()
-    plan = KeyTimePlan(Path(scene), ctx, request, kt, why, lit,
-                       sky_colour if colour else "none", visibility)
+    plan = KeyTimePlan(Path(scene), ctx, request, kt, why, lit, sky_colour, visibility)
     n_dark = int(np.count_nonzero(kt.dark)) if kt.dark is not None else 0
     n_rad = plan.n_keys + int(plan.overcast) + int(
         ctx.options.lights == "keep" and ctx.analysis.has_lamps)
@@ -273,8 +259,8 @@ def execute_keytime_plan(plan: KeyTimePlan, runner: JobRunner | None = None
     """Render the key times (:func:`povsky.bake.keytimes.bake_keytimes`) and write the
     manifest that says the directory holds them (atomically, after ``keytimes.json``)."""
     ctx = plan.ctx
-    colour = {"sky_colour": plan.sky_colour} if keytimes_colour() else {}
-    timings = bake_keytimes(ctx, plan.keytimes, runner, overcast=plan.overcast, **colour)
+    timings = bake_keytimes(ctx, plan.keytimes, runner, overcast=plan.overcast,
+                            sky_colour=plan.sky_colour)
     data = manifest_data(ctx, [], extra={"plan": plan.manifest_section()})
     lit = int(np.count_nonzero(plan.lit))
     n_dark = int(np.count_nonzero(plan.keytimes.dark)) if plan.keytimes.dark is not None \
@@ -302,10 +288,10 @@ def plan_request(scene: Path, options: BakeOptions, request: Request | None, *,
     chosen, why = choose_basis(
         basis, request, options, sun=bool(plan_options.get("sun")),
         full=bool(plan_options.get("full")), tolerance=plan_options.get("tolerance"),
-        sun_key_spacing=plan_options.get("sun_key_spacing"), sky_colour=sky_colour)
+        sun_key_spacing=plan_options.get("sun_key_spacing"))
     if chosen == "keytimes" and prepare(scene, options).has_constant:
         why = _not_keytimes(request, options, sun=True, full=False, tolerance=None,
-                            sun_key_spacing=None, has_constant=True, sky_colour="none")
+                            sun_key_spacing=None, has_constant=True)
         if basis == "keytimes":
             raise ParameterError("basis", f"key times cannot serve this request: {why}; leave "
                                  "{basis} out (auto) or give steerable", refs=("basis",))

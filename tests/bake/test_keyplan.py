@@ -30,8 +30,7 @@ SCENE = Path(__file__).resolve().parents[2] / "scenes" / "interior.pov"
 DAY = {"date": "2026-06-21", "lat": 39.95, "lon": -75.19, "tz": "America/New_York"}
 TINY = {"size": "48x36", "quality": "draft"}
 OPTIONS = BakeOptions(size=parse_size("48x36"), quality=get_quality("draft"))
-AUTO = {"sun": True, "full": False, "tolerance": None, "sun_key_spacing": None,
-        "sky_colour": "none"}
+AUTO = {"sun": True, "full": False, "tolerance": None, "sun_key_spacing": None}
 
 
 def _request(**day) -> Request:
