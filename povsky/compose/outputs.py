@@ -194,6 +194,27 @@ def _keytime_parts(bake: KeyTimeBake, suns, b, lamps_gain, sky_colour: str, skie
             None, None)
 
 
+def _frame_parts(bake, suns, b, lamps_gain, sky_colour: str, skies, with_sun: bool,
+                 exact_sky: bool, beam):
+    """What :func:`still` and :func:`animate` compose for frames ``suns``/``b``: ``(basis,
+    weights, sun layer, exact-sky layer, colour residual, the frames' own sky fit)``, from a
+    steerable bake's images or a key-time bake's (:func:`_keytime_parts`)."""
+    if isinstance(bake, KeyTimeBake):
+        return _keytime_parts(bake, suns, b, lamps_gain, sky_colour, skies, with_sun,
+                              exact_sky, beam)
+    w, residual = frame_weights(bake, suns, b, lamps_gain, sky_colour, skies)
+    image_w, sky_fit = w, None
+    if skies is not None:
+        sky_fit, residual = residual, None
+    basis, w = join_constant(bake, bake.load_basis(), w)
+    layer = SunLayer.make(bake, suns, b, with_sun, sky_colour, beam)
+    if layer is not None:
+        basis, w = layer.join(basis, w)
+    sky_layer = ExactSkyLayer.make(bake, suns, b, exact_sky,
+                                   image_w if np.ndim(image_w) == 3 else None, skies, image_w)
+    return basis, w, layer, sky_layer, residual, sky_fit
+
+
 def _linear_video(basis, w, H, W, scales, tm: ToneMapper, extras, legend, fdir,
                   frames_format: str, kinds):
     """Frames through linear composites (:func:`povsky.compose.streams.linear_frames`):
@@ -298,23 +319,9 @@ def still(
     t0 = _time.perf_counter()
     skies = _frame_skies(sky_model, 1)
     beams = None if beam is None else np.array([float(beam)])
-    if isinstance(bake, KeyTimeBake):
-        basis, w, layer, sky_layer, residual, sky_fit = _keytime_parts(
-            bake, s[None, :], np.array([bval]), lamps_gain, sky_colour, skies, with_sun,
-            exact_sky, beams)
-    else:
-        w, residual = frame_weights(bake, s[None, :], np.array([bval]), lamps_gain,
-                                    sky_colour, skies)
-        image_w, sky_fit = w, None
-        if skies is not None:
-            sky_fit, residual = residual, None
-        basis, w = join_constant(bake, bake.load_basis(), w)
-        layer = SunLayer.make(bake, s[None, :], np.array([bval]), with_sun, sky_colour, beams)
-        if layer is not None:
-            basis, w = layer.join(basis, w)
-        sky_layer = ExactSkyLayer.make(bake, s[None, :], np.array([bval]), exact_sky,
-                                       image_w if np.ndim(image_w) == 3 else None, skies,
-                                       image_w)
+    basis, w, layer, sky_layer, residual, sky_fit = _frame_parts(
+        bake, s[None, :], np.array([bval]), lamps_gain, sky_colour, skies, with_sun, exact_sky,
+        beams)
     extras = _Extras(layer, sky_layer)
     info = {
         "path": str(out), "time": t.isoformat(timespec="seconds") if t else None,
@@ -452,24 +459,9 @@ def animate(
     skies = _frame_skies(sky_model, len(timeline))
     if skies is None:  # a weather file's day: its Perez skies (povsky.daylight.weathersky)
         skies = getattr(timeline, "skies", None)
-    if isinstance(bake, KeyTimeBake):
-        basis, w, layer, sky_layer, residual, sky_fit = _keytime_parts(
-            bake, timeline.suns, timeline.b, lamps_gain, sky_colour, skies, with_sun,
-            exact_sky, getattr(timeline, "beam", None))
-    else:
-        w, residual = frame_weights(bake, timeline.suns, timeline.b, lamps_gain, sky_colour,
-                                    skies)
-        image_w, sky_fit = w, None
-        if skies is not None:
-            sky_fit, residual = residual, None
-        basis, w = join_constant(bake, bake.load_basis(), w)
-        layer = SunLayer.make(bake, timeline.suns, timeline.b, with_sun, sky_colour,
-                              getattr(timeline, "beam", None))
-        if layer is not None:
-            basis, w = layer.join(basis, w)
-        sky_layer = ExactSkyLayer.make(bake, timeline.suns, timeline.b, exact_sky,
-                                       image_w if np.ndim(image_w) == 3 else None, skies,
-                                       image_w)
+    basis, w, layer, sky_layer, residual, sky_fit = _frame_parts(
+        bake, timeline.suns, timeline.b, lamps_gain, sky_colour, skies, with_sun, exact_sky,
+        getattr(timeline, "beam", None))
     extras = _Extras(layer, sky_layer)
     H, W = bake.height, bake.width
     auto = isinstance(exposure, str)
