@@ -52,12 +52,14 @@ sys.path.insert(0, str(REPO))
 from povsky.bake.baker import ensure_images  # noqa: E402
 from povsky.bake.context import BakeOptions, parse_size, prepare  # noqa: E402
 from povsky.bake.direct import direct_sky_light  # noqa: E402
+from povsky.bake.keyplan import execute_keytime_plan, make_keytime_plan  # noqa: E402
 from povsky.bake.keytimes import (  # noqa: E402
     DEFAULT_BETWEEN,
     DEFAULT_KEY_TOLERANCE,
     bake_keytimes,
     plan_keytimes,
 )
+from povsky.bake.request import Request  # noqa: E402
 from povsky.compose.keytimes import KeyTimeComposer  # noqa: E402
 from povsky.daylight.frames import math_to_compass  # noqa: E402
 from povsky.daylight.timeline import build_timeline  # noqa: E402
@@ -106,6 +108,12 @@ def direct_renders(ctx, suns, cpus: int, sky_colour: str = "preetham"):
     return [read_exr(ctx.directory / r["file"]).reshape(-1) for r in records], wall
 
 
+def product_path(args) -> bool:
+    """Whether the timed run is the product's own calls (the defaults: no --key-radiosity,
+    the between checks as the product's), else the bench's own plan_keytimes/bake_keytimes."""
+    return not args.key_radiosity and args.between == DEFAULT_BETWEEN
+
+
 def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
     suns = day_suns(day, n)
     name = f"{scene.stem}-{day}-{n}"
@@ -114,14 +122,24 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
         return BakeOptions(size=parse_size(args.size), quality=get_quality(args.quality),
                            out=out / name / sub, quiet=True)
 
-    ctx = prepare(scene, options("keytimes"))
     c0 = _cpu()
     t0 = time.perf_counter()
-    kt = plan_keytimes(ctx, suns, tolerance=args.tolerance, sky_colour=args.sky_colour,
-                       between=args.between)
+    if product_path(args):
+        # what `povsky bake` / `animate` run: the sky-visibility probe, the pilot on the
+        # pilots' runner, the bake and its manifest
+        plan = make_keytime_plan(scene, options("keytimes"), Request(suns, 1.0), "bench_day",
+                                 sky_colour=args.sky_colour, tolerance=args.tolerance)
+        ctx, kt = plan.ctx, plan.keytimes
+    else:
+        ctx = prepare(scene, options("keytimes"))
+        kt = plan_keytimes(ctx, suns, tolerance=args.tolerance, sky_colour=args.sky_colour,
+                           between=args.between)
     t_pilot = time.perf_counter() - t0
     cpu_pilot = _cpu() - c0
-    timings = bake_keytimes(ctx, kt, key_radiosity=args.key_radiosity or None)
+    if product_path(args):
+        timings = execute_keytime_plan(plan).timings
+    else:
+        timings = bake_keytimes(ctx, kt, key_radiosity=args.key_radiosity or None)
     t_bake = time.perf_counter() - t0 - t_pilot
     cpu_bake = _cpu() - c0 - cpu_pilot
     t1 = time.perf_counter()
@@ -164,6 +182,8 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
     baseline = per_direct * len(suns)
     return {"scene": scene.stem, "day": day, "frames": int(len(suns)),
             "sky_colour": args.sky_colour,
+            "timed": ("the product's make_keytime_plan + execute_keytime_plan"
+                      if product_path(args) else "plan_keytimes + bake_keytimes"),
             "plan": kt.format(), "keys": int(len(kt.key_suns)),
             "candidates": int(len(kt.candidate_suns)),
             "pilot_error_max": round(kt.report["error_max"], 5),

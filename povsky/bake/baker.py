@@ -16,7 +16,7 @@ import re
 import shutil
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -309,71 +309,121 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
     POV-Ray's start-up time (~0.65 s wall, ``docs/pov-facts.md``).  A render that fails at POV-Ray's
     start-up (:data:`TRANSIENT_RETRIES`) is run again.
     """
+    ((records, timings),) = ensure_sets([ImageSet(ctx, lights, frames_per_process)], runner,
+                                        what)
+    return records, timings
+
+
+@dataclass(frozen=True)
+class ImageSet:
+    """Lights to render into ``ctx``'s bake directory, up to ``frames_per_process`` to a
+    povray process: one :func:`ensure_images` call's worth, for :func:`ensure_sets`."""
+
+    ctx: BakeContext
+    lights: Sequence[Light]
+    frames_per_process: int = 1
+
+
+def _set_jobs(ctx: BakeContext, missing: list[tuple[Light, str]], frames_per_process: int,
+              slots: int) -> list[list[tuple[Light, str]]]:
+    """The povray runs of one set's missing renders: the lamps alone, the rest in batches of
+    one layer each, at most ``frames_per_process`` a run, spread evenly over ``slots``."""
+    n = max(1, int(frames_per_process)) if ctx.batchable else 1
+    alone = [m for m in missing if m[0].lamps or n == 1]
+    batched = [m for m in missing if not (m[0].lamps or n == 1)]
+    if batched:
+        n = max(1, min(n, math.ceil(len(batched) / slots)))
+    groups = [[m] for m in alone]
+    for layer in dict.fromkeys(ctx.layer_of(m[0]) for m in batched):
+        same = [m for m in batched if ctx.layer_of(m[0]) == layer]
+        groups[:0] = [same[i:i + n] for i in range(0, len(same), n)]
+    return groups
+
+
+def ensure_sets(sets: Sequence[ImageSet], runner: JobRunner | None = None,
+                what: str = "images") -> list[tuple[list[dict], dict]]:
+    """:func:`ensure_images` of several sets in **one** pass over the job slots: their povray
+    runs are queued together, in the sets' order (give the longest first), so a core one set
+    leaves idle renders the next set's, instead of every set waiting for the one before.
+
+    Without a ``runner`` (and no ``--scheduler``) the runs go to local processes, a
+    radiosity render to a core and a batch of radiosity-off frames a quarter of one
+    (:data:`OFF_OVERSUBSCRIBE`: POV-Ray idles between such frames); a given runner runs its
+    own number at a time.  Returns each set's records (in order) and timings: ``wall_seconds``
+    is the whole pass's, ``slot_seconds`` the job-slot seconds the set's own runs took (the
+    wall they would take alone on the same slots)."""
     start = time.perf_counter()
-    lights = [ctx.styled(light) for light in lights]  # the scene's sun's design (scenesun)
-    keys = [ctx.key(light) for light in lights]
-    records: dict[str, dict] = {}
-    for key in keys:
-        if (record := existing_record(ctx, key)) is not None:
-            records[key] = record
-    missing = [(light, key) for light, key in zip(lights, keys, strict=True)
-               if key not in records]
-    missing = list({key: (light, key) for light, key in missing}.values())
-    rendered: list[float] = []
-    if missing:
-        n = max(1, int(frames_per_process)) if ctx.batchable else 1
-        alone = [m for m in missing if m[0].lamps or n == 1]
-        batched = [m for m in missing if not (m[0].lamps or n == 1)]
-        slots = max(1, ctx.options.jobs or os.cpu_count() or 1)
-        if (batched and runner is None and not ctx.options.scheduler
-                and not any(light.radiosity for light, _ in missing)):
-            slots *= OFF_OVERSUBSCRIBE  # radiosity-off frames idle between frames
-            runner = LocalRunner(slots)
-        runner = runner or default_runner(ctx.options)
-        slots = max(slots, int(getattr(runner, "jobs", 1)))  # e.g. a pilot's runner
-        if batched:  # spread the frames evenly over the job slots, at most n per process
-            n = max(1, min(n, math.ceil(len(batched) / slots)))
-        groups = [[m] for m in alone]  # and batches of one layer each:
-        for layer in dict.fromkeys(ctx.layer_of(m[0]) for m in batched):
-            same = [m for m in batched if ctx.layer_of(m[0]) == layer]
-            groups[:0] = [same[i:i + n] for i in range(0, len(same), n)]
+    if not sets:
+        return []
+    options = sets[0].ctx.options
+    slots = max(1, options.jobs or os.cpu_count() or 1)
+    own_local = runner is None and not options.scheduler
+    runner = runner or (LocalRunner(slots) if own_local else default_runner(options))
+    slots = max(slots, int(getattr(runner, "jobs", 1)))  # e.g. a pilot's runner
+    keys_of, records_of, jobs = [], [], {}
 
-        def make(group: Sequence[tuple[Light, str]]) -> RenderJob:
-            return _job(ctx, *group[0]) if len(group) == 1 else _batch_job(ctx, group)
+    def make(index: int, group: Sequence[tuple[Light, str]], weight: float) -> RenderJob:
+        ctx = sets[index].ctx
+        job = _job(ctx, *group[0]) if len(group) == 1 else _batch_job(ctx, group)
+        return replace(job, weight=weight if len(group) > 1 else 1.0)
 
-        jobs = {}
-        for group in groups:
-            job = make(group)
-            jobs[job.key] = (job, group)
+    for index, item in enumerate(sets):
+        ctx = item.ctx
+        lights = [ctx.styled(light) for light in item.lights]  # the scene's sun (scenesun)
+        keys = [ctx.key(light) for light in lights]
+        records: dict[str, dict] = {}
+        for key in keys:
+            if (record := existing_record(ctx, key)) is not None:
+                records[key] = record
+        missing = list({key: (light, key) for light, key in zip(lights, keys, strict=True)
+                        if key not in records}.values())
+        off = own_local and not any(light.radiosity for light, _ in missing)
+        weight = 1.0 / OFF_OVERSUBSCRIBE if off else 1.0
+        for group in _set_jobs(ctx, missing, item.frames_per_process,
+                               slots * OFF_OVERSUBSCRIBE if off else slots):
+            job = make(index, group, weight)
+            jobs[job.key] = (job, group, index)
+        keys_of.append(keys)
+        records_of.append(records)
+    rendered: list[list[float]] = [[] for _ in sets]
+    busy = [0.0 for _ in sets]
+    if jobs:
         progress = RenderProgress(len(jobs), what)
         try:
-            pending = [job for job, _ in jobs.values()]
+            pending = [job for job, _, _ in jobs.values()]
             for attempt in range(1 + TRANSIENT_RETRIES):
                 retry = []
                 for result in runner.run(pending, progress.update):
+                    job, group, index = jobs[result.job.key]
+                    ctx = sets[index].ctx
                     if not result.ok:
                         if attempt < TRANSIENT_RETRIES and _transient_failure(result):
                             retry.append(result.job.key)
                             continue
                         message = render_failure(ctx, result)  # before the partials go
-                        _remove_partials(ctx, result.job, jobs[result.job.key][1])
+                        _remove_partials(ctx, result.job, group)
                         raise PovskyError(message)
-                    group = jobs[result.job.key][1]
                     outputs = ([result.job.output] if len(group) == 1 else
                                _batch_outputs(ctx, result.job.key, len(group)))
                     each = result.seconds / len(group)
                     for (light, key), raw in zip(group, outputs, strict=True):
-                        records[key] = _store_image(ctx, light, key, raw, each, result.job.log)
-                        rendered.append(each)
+                        records_of[index][key] = _store_image(ctx, light, key, raw, each,
+                                                              result.job.log)
+                        rendered[index].append(each)
+                    busy[index] += result.seconds * job.weight
                     progress.finished(result.job, result.seconds, result.worker)
                 if not retry:
                     break
-                pending = [make(jobs[key][1]) for key in retry]
+                pending = [make(jobs[key][2], jobs[key][1], jobs[key][0].weight)
+                           for key in retry]
         finally:
             progress.close()
-    timings = {"rendered": len(rendered), "reused": len(set(keys)) - len(rendered),
-               "render_seconds": rendered, "wall_seconds": time.perf_counter() - start}
-    return [records[key] for key in keys], timings
+    wall = time.perf_counter() - start
+    return [([records_of[i][key] for key in keys_of[i]],
+             {"rendered": len(rendered[i]), "reused": len(set(keys_of[i])) - len(rendered[i]),
+              "render_seconds": rendered[i], "wall_seconds": wall,
+              "slot_seconds": busy[i] / slots})
+            for i in range(len(sets))]
 
 
 def manifest_data(ctx: BakeContext, records: list[dict], *, sky: dict | None = None,

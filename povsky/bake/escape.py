@@ -26,7 +26,7 @@ from povsky.images import read_exr
 from povsky.pov.lights import escape_light
 from povsky.pov.runner import JobRunner
 
-__all__ = ["bake_escape", "escape_lights"]
+__all__ = ["bake_escape", "escape_lights", "escape_section"]
 
 _RECORD_KEYS = ("key", "file", "sha256", "pixel_sha256", "seconds")
 
@@ -41,14 +41,19 @@ def bake_escape(ctx: BakeContext, runner: JobRunner | None = None) -> tuple[dict
     records, timings = ensure_images(ctx, escape_lights(), runner,
                                      what="escape pass (sky seen directly)",
                                      frames_per_process=2)
+    return escape_section(ctx, records), timings
+
+
+def escape_section(ctx: BakeContext, records: list[dict]) -> dict:
+    """The manifest's ``escape`` section from the pass's rendered records (direction,
+    throughput)."""
     direction, throughput = records
     t = read_exr(ctx.directory / throughput["file"])
     seen = t.max(axis=-1) > 0
-    section = {
+    return {
         "encoding": {"mid": 0.5, "half": 0.45, "frame": "math (east, north, up)"},
         "direction": {k: direction[k] for k in _RECORD_KEYS},
         "throughput": {k: throughput[k] for k in _RECORD_KEYS},
         "sees_sky": bool(np.any(seen)),
         "sky_pixel_share": float(np.mean(seen)),
     }
-    return section, timings

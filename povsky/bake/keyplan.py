@@ -36,7 +36,6 @@ from povsky.bake.context import BakeContext, BakeOptions, acquire_lock, prepare
 from povsky.bake.estimate import estimate, sun_estimate
 from povsky.bake.keyrecord import KEYTIMES_FILE, KeyTimes
 from povsky.bake.keytimes import DEFAULT_KEY_TOLERANCE, bake_keytimes, plan_keytimes
-from povsky.bake.pilot import PILOT_SCALE, pilot_context, probe_visibility
 from povsky.bake.request import Request
 from povsky.errors import ParameterError
 from povsky.pov.runner import JobRunner
@@ -220,9 +219,10 @@ def make_keytime_plan(scene: Path, options: BakeOptions, request: Request, why: 
         runner = _pilot_runner(options)
     lock = acquire_lock(ctx.directory)
     try:
-        visibility = probe_visibility(pilot_context(ctx, PILOT_SCALE), runner)
+        # the sky-visibility probe renders in the pilot's pass and is judged before its fit
         kt = plan_keytimes(ctx, request.suns[lit], runner, tolerance=tolerance,
-                           b=request.b[lit], sky_colour=sky_colour)
+                           b=request.b[lit], sky_colour=sky_colour, probe=True)
+        visibility = kt.report.pop("visibility")
     finally:
         lock.release()
     plan = KeyTimePlan(Path(scene), ctx, request, kt, why, lit, sky_colour, visibility)

@@ -61,10 +61,15 @@ from dataclasses import replace
 import numpy as np
 
 from povsky.atomic import write_json
-from povsky.bake.baker import RADIOSITY_FRAMES_PER_PROCESS, add_timings, ensure_images
+from povsky.bake.baker import (
+    RADIOSITY_FRAMES_PER_PROCESS,
+    ImageSet,
+    add_timings,
+    ensure_sets,
+)
 from povsky.bake.context import BakeContext, acquire_lock
 from povsky.bake.direct import direct_sky_light
-from povsky.bake.escape import bake_escape, escape_lights
+from povsky.bake.escape import escape_lights, escape_section
 from povsky.bake.keyrecord import (
     KEYTIMES_FILE,
     KeyTimes,
@@ -75,9 +80,10 @@ from povsky.bake.keyrecord import (
 from povsky.bake.pilot import (
     PILOT_QUALITY,
     PILOT_SCALE,
-    CountedRenders,
+    judge_visibility,
     load_images,
     pilot_size,
+    probe_set,
 )
 from povsky.bake.sunpilot import (
     CANDIDATE_SPACING_DEG,
@@ -160,22 +166,12 @@ def _pilot_context(ctx: BakeContext, scale: int) -> BakeContext:
                                         quality=get_quality(PILOT_QUALITY)))
 
 
-def _surface_mask(pctx: BakeContext, runner: JobRunner | None) -> np.ndarray:
-    """(P*3,) per value ``1 - t(p)``: how much of each pilot pixel is *not* sky seen (the
-    escape pass's throughput at the pilot's size).  The composite puts the exact sky there
-    (:mod:`povsky.compose.keytimes`), so the pilot's error leaves the seen sky out: the
-    aureole sweeping over a window's pixels is no interpolation error of the keys."""
-    (_, throughput), _ = ensure_images(pctx, escape_lights(), runner,
-                                       what="key-time pilot: sky seen", frames_per_process=2)
-    t = read_exr(pctx.directory / throughput["file"]).reshape(-1, 3)
-    return np.repeat(np.clip(1.0 - t.max(axis=1), 0.0, 1.0), 3)
-
-
 def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
                   tolerance: float = DEFAULT_KEY_TOLERANCE, scale: int = PILOT_SCALE,
                   tiles: tuple[int, int] = DEFAULT_TILES,
                   max_candidates: int = MAX_CANDIDATES, b=1.0,
-                  sky_colour: str = "none", between: bool | None = None) -> KeyTimes:
+                  sky_colour: str = "none", between: bool | None = None,
+                  probe: bool = False) -> KeyTimes:
     """The pilot: candidate suns along the lit frames ``suns`` (F, 3, path order), their
     ``G_c`` and ``D_c`` rendered small, keys added greedily (ends first, then the worst
     candidate) until every candidate's interpolation error is within ``tolerance``.
@@ -188,7 +184,14 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     ``between`` (None: :data:`DEFAULT_BETWEEN`): the pilot also renders the frame midway
     between each two neighbouring candidates and measures it with the candidates' weights
     interpolated, as a composite's frame between them gets them (the error the candidates
-    alone do not see); such a check over ``tolerance`` adds a neighbouring candidate."""
+    alone do not see); such a check over ``tolerance`` adds a neighbouring candidate.
+
+    ``probe``: the sky-visibility probe (:func:`povsky.bake.pilot.judge_visibility`) renders
+    in the same pass and is judged before the fit (its verdict in ``report["visibility"]``).
+
+    Every render of the pilot runs in one pass over the job slots
+    (:func:`povsky.bake.baker.ensure_sets`): the tiny renders are mostly POV-Ray's start-up,
+    and one group after another left a core idle for most of it."""
     between = DEFAULT_BETWEEN if between is None else bool(between)
     colour = check_sky_colour(sky_colour)
     if not (np.isfinite(tolerance) and 0 < tolerance < 1):
@@ -210,26 +213,30 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
                                        np.arange(1, len(cand))], axis=1)[keep]
     ms = suns[mids]
     pctx = _pilot_context(ctx, scale)
-    counted = CountedRenders(runner)
-    cost = counted.cost
-
-    def render(lights, what, per):
-        return counted(pctx, lights, what, per)
-
+    dctx = _pilot_context(ctx, DARK_SCALE)  # beams nobody sees: the sun pilot's check
     both = np.concatenate([cs, ms])
-    g = render([_frame_light(pctx.options, s, colour) for s in both],
-               "key-time pilot: sky and sun",
-               RADIOSITY_FRAMES_PER_PROCESS * 2)
-    d = render([sun_light(s, kind="sun") for s in both], "key-time pilot: direct sun",
-               DIRECT_FRAMES_PER_PROCESS)
-    mask = _surface_mask(pctx, runner)
-    cost["renders"] += 2
-    # beams nobody sees (the sun pilot's check: the disc drawn wide, at 1/DARK_SCALE size)
-    dctx = _pilot_context(ctx, DARK_SCALE)
-    seen, _ = ensure_images(dctx, [visibility_light(s) for s in cs], runner,
-                            what="key-time pilot: is the beam seen",
-                            frames_per_process=DIRECT_FRAMES_PER_PROCESS)
-    cost["renders"] += len(seen)
+    # every render of the pilot in one pass over the job slots, the radiosity ones first
+    sets = [*([probe_set(pctx)] if probe else []),
+            ImageSet(pctx, [_frame_light(pctx.options, s, colour) for s in both],
+                     RADIOSITY_FRAMES_PER_PROCESS * 2),
+            ImageSet(pctx, [sun_light(s, kind="sun") for s in both], DIRECT_FRAMES_PER_PROCESS),
+            ImageSet(pctx, escape_lights(), 2),
+            ImageSet(dctx, [visibility_light(s) for s in cs], DIRECT_FRAMES_PER_PROCESS)]
+    done = ensure_sets(sets, runner, what="key-time pilot")
+    if probe:
+        visibility = judge_visibility(pctx, *done[0][0], done[0][1])
+        done = done[1:]
+    (g_rec, _), (d_rec, _), ((_, throughput), _), (seen, _) = done
+    g = load_images(pctx, g_rec).reshape(len(g_rec), -1)
+    d = load_images(pctx, d_rec).reshape(len(d_rec), -1)
+    # 1 - t(p) per value: how much of each pilot pixel is *not* sky seen (the composite puts
+    # the exact sky there, :mod:`povsky.compose.keytimes`), so the pilot's error leaves the
+    # seen sky out: the aureole sweeping over a window's pixels is no interpolation error
+    t = read_exr(pctx.directory / throughput["file"]).reshape(-1, 3)
+    mask = np.repeat(np.clip(1.0 - t.max(axis=1), 0.0, 1.0), 3)
+    cost = {"renders": sum(len(rec) for rec, _ in done),
+            "rendered": sum(tm["rendered"] for _, tm in done),
+            "render_seconds": sum(sum(tm["render_seconds"]) for _, tm in done)}
     dark = frames_between_dark(cand, dark_frames(load_images(dctx, seen).reshape(len(seen), -1)),
                                suns.shape[0])
     r = (g - times_beam(d, _beams(both, colour))) * mask[None, :]
@@ -257,6 +264,7 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
         **({"between": [int(m) for m in mids],
             "between_errors": [float(e) for e in check_err],
             "between_error_max": float(check_err.max())} if len(mids) else {}),
+        **({"visibility": visibility} if probe else {}),
         "renders": cost["renders"], "rendered": cost["rendered"],
         "render_seconds": round(cost["render_seconds"], 2),
         "wall_seconds": round(time.perf_counter() - start, 2),
@@ -305,18 +313,19 @@ def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = Non
         is_key[[int(np.argmax(kt.suns @ k)) for k in kt.key_suns]] = True
         dark = kt.dark if kt.dark is not None else np.zeros(len(kt.suns), dtype=bool)
         lit = is_key | ~dark
-        d_rec, d_t = ensure_images(ctx, [sun_light(s, kind="sun") for s in kt.suns[lit]], runner,
-                                   what="direct sun frames",
-                                   frames_per_process=DIRECT_FRAMES_PER_PROCESS)
-        g_rec, g_t = ensure_images(kctx, [_frame_light(kctx.options, s, colour)
-                                          for s in kt.key_suns],
-                                   runner, what="key times (sky and sun)",
-                                   frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
         others = ([overcast_light()] if overcast else []) + (
             [lamps_light()] if ctx.options.lights == "keep" and ctx.analysis.has_lamps else [])
-        o_rec, o_t = ensure_images(ctx, others, runner, what="overcast and lamps",
-                                   frames_per_process=RADIOSITY_FRAMES_PER_PROCESS)
-        escape, e_t = bake_escape(ctx, runner)
+        # one pass over the job slots, the radiosity renders first: the direct-sun frames
+        # and the escape pass fill the cores the keys leave idle
+        (g_rec, g_t), (o_rec, o_t), (d_rec, d_t), (escape_rec, e_t) = ensure_sets(
+            [ImageSet(kctx, [_frame_light(kctx.options, s, colour) for s in kt.key_suns],
+                      RADIOSITY_FRAMES_PER_PROCESS),
+             ImageSet(ctx, others, RADIOSITY_FRAMES_PER_PROCESS),
+             ImageSet(ctx, [sun_light(s, kind="sun") for s in kt.suns[lit]],
+                      DIRECT_FRAMES_PER_PROCESS),
+             ImageSet(ctx, escape_lights(), 2)], runner,
+            what="key times (sky and sun), direct sun frames, escape pass")
+        escape = escape_section(ctx, escape_rec)
         keyed = {tuple(np.round(s, 12)): i for i, s in enumerate(kt.suns[lit])}
         keys = []
         for s, g in zip(kt.key_suns, g_rec, strict=True):
@@ -347,6 +356,9 @@ def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = Non
         write_json(ctx.directory / KEYTIMES_FILE, data)
     finally:
         lock.release()
-    return add_timings(d_t, g_t, o_t, e_t) | {"direct_seconds": d_t["render_seconds"],
-                                              "direct_wall_seconds": d_t["wall_seconds"],
+    # the pass's wall once (each set's is the pass's); the direct-sun frames' share of it
+    # is the job-slot seconds they took (:func:`povsky.bake.baker.ensure_sets`)
+    return add_timings(d_t, g_t, o_t, e_t) | {"wall_seconds": d_t["wall_seconds"],
+                                              "direct_seconds": d_t["render_seconds"],
+                                              "direct_wall_seconds": d_t["slot_seconds"],
                                               "key_seconds": g_t["render_seconds"]}

@@ -15,7 +15,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from povsky.bake.baker import ensure_images
+from povsky.bake.baker import ImageSet, ensure_images
 from povsky.bake.context import BakeContext
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.request import Request
@@ -33,7 +33,8 @@ from povsky.sky.visibility import VISIBILITY_WARN, sky_visibility
 
 __all__ = ["DEFAULT_MAX_ORDER", "FITS", "INVISIBLE", "PILOT_JOBS_FACTOR", "PILOT_QUALITY",
            "PILOT_SCALE", "PILOT_SUNS", "CountedRenders", "Pilot", "load_images",
-           "pilot_context", "pilot_size", "probe_visibility"]
+           "judge_visibility", "pilot_context", "pilot_size", "probe_set",
+           "probe_visibility"]
 
 #: The pilot renders at 1/PILOT_SCALE of the bake's size each way ...
 PILOT_SCALE = 8
@@ -109,10 +110,22 @@ class CountedRenders:
         return load_images(ctx, records).reshape(len(records), -1)
 
 
+def probe_set(pctx: BakeContext) -> ImageSet:
+    """The sky-visibility probe's render (the overcast sky at the pilot size), for a pass of
+    :func:`~povsky.bake.baker.ensure_sets`; :func:`judge_visibility` checks it."""
+    return ImageSet(pctx, [overcast_light()])
+
+
 def probe_visibility(pctx: BakeContext, runner: JobRunner | None) -> dict:
     """Render the overcast sky at the pilot size; stop when the scene sees no sky at all."""
     (record,), timings = ensure_images(pctx, [overcast_light()], runner,
                                        what="sky visibility probe")
+    return judge_visibility(pctx, record, timings)
+
+
+def judge_visibility(pctx: BakeContext, record: dict, timings: dict) -> dict:
+    """The probe's verdict on its rendered ``record``: a PovskyError naming the camera when
+    the scene sees no sky at all, else what it saw (and a note when it barely does)."""
     image = read_exr(pctx.directory / record["file"])
     level = sky_visibility(image.reshape(1, -1))
     relative = level / _OVERCAST_LEVEL

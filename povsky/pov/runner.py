@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import math
 import os
 import re
 import shutil
@@ -72,6 +73,10 @@ class RenderJob:
     output: Path
     log: Path
     passes: int = 1  # pretrace passes + the final pass, for progress
+    #: The share of one job slot it occupies (:class:`LocalRunner`): a radiosity render keeps
+    #: a core busy (1), a batch of radiosity-off frames idles between frames and runs several
+    #: to a core (e.g. 0.25).  Other runners may ignore it.
+    weight: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -180,6 +185,10 @@ def _ini_images(job: RenderJob) -> int:
     if "final" not in frames:
         return 1
     return max(1, frames["final"] - frames.get("initial", 1) + 1)
+
+
+def _weight(job: RenderJob) -> float:
+    return min(1.0, max(0.01, float(getattr(job, "weight", 1.0))))
 
 
 PR_SET_PDEATHSIG = 1
@@ -331,22 +340,46 @@ class LocalRunner:
             except subprocess.TimeoutExpired:
                 _signal_group(proc, signal.SIGKILL)
 
+    def _threads(self, jobs: Sequence[RenderJob]) -> int:
+        """Worker threads enough for the most jobs that can run at once."""
+        lightest = min((_weight(job) for job in jobs), default=1.0)
+        return max(1, min(len(jobs), math.floor(self.jobs / lightest + 1e-9)))
+
+    def _start_fitting(self, pool: ThreadPoolExecutor, pending: list[RenderJob],
+                       running: dict[Future, float], progress: ProgressFn | None) -> None:
+        """Start pending jobs, in order, while their weights fit in the free job slots (the
+        first that fits, so lighter jobs fill what a heavy one leaves; one job always runs)."""
+        while pending:
+            free = self.jobs - sum(running.values())
+            pick = next((i for i, job in enumerate(pending) if _weight(job) <= free + 1e-9),
+                        None if running else 0)
+            if pick is None:
+                return
+            job = pending.pop(pick)
+            running[pool.submit(self._run_one, job, progress)] = _weight(job)
+
     def run(self, jobs: Sequence[RenderJob], progress: ProgressFn | None = None
             ) -> Iterator[RenderResult]:
         """Yield results as jobs finish.
+
+        Jobs start in order as their :attr:`~RenderJob.weight` fits in the ``jobs`` slots
+        (weight 1 each by default: ``jobs`` at a time).
 
         Stop signals are held from a finished result's ``yield`` until the caller asks for
         the next one (:func:`povsky.signals.deferred`): the caller stores the result's images whole,
         and they count as finished and kept (:func:`povsky.signals.note_finished`).  On any
         exception, or when the caller stops early, the children are stopped; the pool's
         shutdown then waits for the worker threads, each of which has reaped its child."""
-        pool = ThreadPoolExecutor(max_workers=self.jobs, thread_name_prefix="povray")
+        pool = ThreadPoolExecutor(max_workers=self._threads(jobs), thread_name_prefix="povray")
         signals.register(self)
+        pending = list(jobs)
+        running: dict[Future, float] = {}
         try:
-            futures: set[Future] = {pool.submit(self._run_one, job, progress) for job in jobs}
-            while futures:
-                finished, futures = wait(futures, return_when=FIRST_COMPLETED)
+            while pending or running:
+                self._start_fitting(pool, pending, running, progress)
+                finished, _ = wait(running, return_when=FIRST_COMPLETED)
                 for future in finished:
+                    running.pop(future)
                     result = future.result()
                     if not result.ok:  # nothing to store (the caller may raise on it)
                         yield result
