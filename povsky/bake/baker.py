@@ -69,9 +69,32 @@ def _write_light(ctx: BakeContext, light: Light, key: str) -> Path:
     return light_file
 
 
+def window_ini(window: tuple[int, int, int, int] | None, size: tuple[int, int],
+               factor: int) -> str:
+    """POV-Ray's ini lines rendering only ``window`` (x0, y0, x1, y1: the bake's pixels,
+    half-open) of an image of ``size`` supersampled ``factor`` times; POV-Ray counts from 1,
+    inclusive, and reads 1 (or less) as a fraction of the image, so an edge of the image is
+    left to its default rather than written."""
+    if window is None:
+        return ""
+    width, height = size
+    x0, y0, x1, y1 = (int(v) for v in window)
+    if not (0 <= x0 < x1 <= width and 0 <= y0 < y1 <= height):
+        raise PovskyError(f"internal: window {window} outside the image {width}x{height}")
+    lines = []
+    for name, lo, hi, full in (("Column", x0, x1, width), ("Row", y0, y1, height)):
+        if lo > 0:
+            lines.append(f"Start_{name}={lo * factor + 1}")
+        if hi < full and hi * factor > 1:  # (an end at 1 reads as the whole: left out)
+            lines.append(f"End_{name}={hi * factor}")
+    return "\n".join(lines)
+
+
 def _render_files(ctx: BakeContext, name: str, label: str, layer: str, light_ref: str,
-                  output: Path, animation: str = "") -> Path:
-    """Write the wrapper and the ini of one povray run of ``layer``'s copy; return the ini."""
+                  output: Path, animation: str = "",
+                  window: tuple[int, int, int, int] | None = None) -> Path:
+    """Write the wrapper and the ini of one povray run of ``layer``'s copy; return the ini
+    (``window``: only that part of the image, :func:`window_ini`)."""
     sdl = ctx.layer_dir(layer)
     width, height = ctx.options.size
     factor = ctx.options.quality.supersample
@@ -86,7 +109,9 @@ def _render_files(ctx: BakeContext, name: str, label: str, layer: str, light_ref
     atomic.write_text(ini, fill(
         "render.ini", description=label, input=wrapper.name,
         output=relative_name(output, sdl), width=width * factor, height=height * factor,
-        library_paths="\n".join(f'Library_Path="{p}"' for p in library), animation=animation))
+        library_paths="\n".join(f'Library_Path="{p}"' for p in library),
+        animation="\n".join(filter(None, [animation, window_ini(window, ctx.options.size,
+                                                                 factor)]))))
     ctx.image_dir.mkdir(parents=True, exist_ok=True)
     return ini
 
@@ -96,7 +121,7 @@ def _job(ctx: BakeContext, light: Light, key: str) -> RenderJob:
     partial = ctx.image_dir / f"{key}.partial.exr"
     label = light.label or light.kind
     layer = ctx.layer_of(light)
-    ini = _render_files(ctx, key, label, layer, light_file.name, partial)
+    ini = _render_files(ctx, key, label, layer, light_file.name, partial, window=light.window)
     partial.unlink(missing_ok=True)
     passes = _pretrace_passes(ctx.options.quality) + 1 if light.radiosity else 1
     return RenderJob(key=key, label=label, ini=Path(ini.name), cwd=ctx.layer_dir(layer),
@@ -138,8 +163,9 @@ def _batch_job(ctx: BakeContext, group: Sequence[tuple[Light, str]]) -> RenderJo
     cases = []
     layer = ctx.layer_of(group[0][0])
     for i, (light, key) in enumerate(group, start=1):
-        if light.lamps or ctx.layer_of(light) != layer:
-            raise PovskyError("internal: only renders of one layer without lamps are batched")
+        if light.lamps or ctx.layer_of(light) != layer or light.window != group[0][0].window:
+            raise PovskyError("internal: only renders of one layer and one window, without "
+                              "lamps, are batched")
         cases.append(f'#case ({i})\n#include "{_write_light(ctx, light, key).name}"\n#break')
     include = ctx.layer_dir(layer) / f"light_{name}.inc"
     atomic.write_text(include, f"// povsky: {len(group)} renders, one per animation frame\n"
@@ -151,7 +177,7 @@ def _batch_job(ctx: BakeContext, group: Sequence[tuple[Light, str]]) -> RenderJo
     animation = (f"Initial_Frame=1\nFinal_Frame={len(group)}\n"
                  "Initial_Clock=0\nFinal_Clock=0")
     ini = _render_files(ctx, name, label, layer, include.name,
-                        ctx.image_dir / f"{name}.partial-.exr", animation)
+                        ctx.image_dir / f"{name}.partial-.exr", animation, group[0][0].window)
     passes = sum(_pretrace_passes(ctx.options.quality) + 1 if light.radiosity else 1
                  for light, _ in group)
     return RenderJob(key=name, label=label, ini=Path(ini.name), cwd=ctx.layer_dir(layer),
@@ -327,15 +353,16 @@ class ImageSet:
 def _set_jobs(ctx: BakeContext, missing: list[tuple[Light, str]], frames_per_process: int,
               slots: int) -> list[list[tuple[Light, str]]]:
     """The povray runs of one set's missing renders: the lamps alone, the rest in batches of
-    one layer each, at most ``frames_per_process`` a run, spread evenly over ``slots``."""
+    one layer and one window each, at most ``frames_per_process`` a run, spread evenly over
+    ``slots``."""
     n = max(1, int(frames_per_process)) if ctx.batchable else 1
     alone = [m for m in missing if m[0].lamps or n == 1]
     batched = [m for m in missing if not (m[0].lamps or n == 1)]
     if batched:
         n = max(1, min(n, math.ceil(len(batched) / slots)))
     groups = [[m] for m in alone]
-    for layer in dict.fromkeys(ctx.layer_of(m[0]) for m in batched):
-        same = [m for m in batched if ctx.layer_of(m[0]) == layer]
+    for part in dict.fromkeys((ctx.layer_of(m[0]), m[0].window) for m in batched):
+        same = [m for m in batched if (ctx.layer_of(m[0]), m[0].window) == part]
         groups[:0] = [same[i:i + n] for i in range(0, len(same), n)]
     return groups
 
@@ -365,7 +392,7 @@ def ensure_sets(sets: Sequence[ImageSet], runner: JobRunner | None = None,
     def make(index: int, group: Sequence[tuple[Light, str]], weight: float) -> RenderJob:
         ctx = sets[index].ctx
         job = _job(ctx, *group[0]) if len(group) == 1 else _batch_job(ctx, group)
-        return replace(job, weight=weight if len(group) > 1 else 1.0)
+        return replace(job, weight=weight)
 
     for index, item in enumerate(sets):
         ctx = item.ctx

@@ -64,6 +64,9 @@ class KeyTimes:
     #: the colour model the keys and the pilot were rendered in (``"none"``: grey;
     #: ``"preetham"``: Preetham's sky and the sun's own colour, :mod:`povsky.sky.colour`)
     sky_colour: str = "none"
+    #: (F,) each lit frame's direct-sun window ``(x0, y0, x1, y1)`` or None (the whole
+    #: image): where its beam can land (:mod:`povsky.bake.beamwindow`); None: every frame whole
+    windows: list | None = None
 
     def format(self) -> str:
         """What the key times render and why, the error budget's split, and the fallback."""
@@ -79,7 +82,10 @@ class KeyTimes:
                 + ("+ the overcast image (frames with b < 1), " if r.get("cloudy_frames")
                    else "no overcast image (every frame clear), ")
                 + f"+ {len(self.suns) - n_dark} direct-sun frames (radiosity off; {n_dark} "
-                f"frames' beam lights nothing seen); error budget "
+                f"frames' beam lights nothing seen"
+                + (f"; drawn where the beam can land: {r['beam_window_share']:.0%} of the "
+                   "image on average" if r.get("beam_window_share", 1.0) < 1.0 else "")
+                + "); error budget "
                 f"{b.get('total')} per frame: sky {b.get('sky')} (exact in the keys, the seen "
                 f"sky exact per frame), key interpolation {b.get('interpolation')} (measured: "
                 f"at most {r.get('error_max', 0):.3g} at the candidates), the rest "

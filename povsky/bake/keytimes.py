@@ -67,6 +67,7 @@ from povsky.bake.baker import (
     add_timings,
     ensure_sets,
 )
+from povsky.bake.beamwindow import frame_windows, lit_box, window_share
 from povsky.bake.context import BakeContext, acquire_lock
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.escape import escape_lights, escape_section
@@ -171,7 +172,7 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
                   tiles: tuple[int, int] = DEFAULT_TILES,
                   max_candidates: int = MAX_CANDIDATES, b=1.0,
                   sky_colour: str = "none", between: bool | None = None,
-                  probe: bool = False) -> KeyTimes:
+                  probe: bool = False, windowed: bool = True) -> KeyTimes:
     """The pilot: candidate suns along the lit frames ``suns`` (F, 3, path order), their
     ``G_c`` and ``D_c`` rendered small, keys added greedily (ends first, then the worst
     candidate) until every candidate's interpolation error is within ``tolerance``.
@@ -185,6 +186,9 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     between each two neighbouring candidates and measures it with the candidates' weights
     interpolated, as a composite's frame between them gets them (the error the candidates
     alone do not see); such a check over ``tolerance`` adds a neighbouring candidate.
+
+    ``windowed``: each frame's direct sun is drawn only where its beam can land
+    (:mod:`povsky.bake.beamwindow`, from the pilot's beam check); False: the whole image.
 
     ``probe``: the sky-visibility probe (:func:`povsky.bake.pilot.judge_visibility`) renders
     in the same pass and is judged before the fit (its verdict in ``report["visibility"]``).
@@ -226,7 +230,7 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     if probe:
         visibility = judge_visibility(pctx, *done[0][0], done[0][1])
         done = done[1:]
-    (g_rec, _), (d_rec, _), ((_, throughput), _), (seen, _) = done
+    (g_rec, _), (d_rec, _), ((direction, throughput), _), (seen, _) = done
     g = load_images(pctx, g_rec).reshape(len(g_rec), -1)
     d = load_images(pctx, d_rec).reshape(len(d_rec), -1)
     # 1 - t(p) per value: how much of each pilot pixel is *not* sky seen (the composite puts
@@ -237,8 +241,12 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     cost = {"renders": sum(len(rec) for rec, _ in done),
             "rendered": sum(tm["rendered"] for _, tm in done),
             "render_seconds": sum(sum(tm["render_seconds"]) for _, tm in done)}
-    dark = frames_between_dark(cand, dark_frames(load_images(dctx, seen).reshape(len(seen), -1)),
-                               suns.shape[0])
+    beams = load_images(dctx, seen)  # (C, h, w, 3)
+    dark = frames_between_dark(cand, dark_frames(beams.reshape(len(seen), -1)), suns.shape[0])
+    escape = (read_exr(pctx.directory / direction["file"]),
+              read_exr(pctx.directory / throughput["file"]))
+    windows = frame_windows(cand, [lit_box(im) for im in beams], dctx.options.size,
+                            ctx.options.size, suns, escape) if windowed else None
     r = (g - times_beam(d, _beams(both, colour))) * mask[None, :]
     scale_c = 1.0 / np.maximum(np.linalg.norm(g, axis=1), 1e-30)
     pw, ph = pctx.options.size
@@ -258,6 +266,8 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
         "cloudy_frames": int(np.count_nonzero(
             np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],)) < 1.0)),
         "dark_frames": int(np.count_nonzero(dark)), "dark_check_size": list(dctx.options.size),
+        "beam_window_share": round(window_share(
+            [w for w, d in zip(windows or [], dark, strict=False) if not d], ctx.options.size), 4),
         "candidate_spacing_deg": round(spacing, 3),
         "keys": [int(cand[k]) for k in keys], "error_max": float(err.max()),
         "errors": [float(e) for e in err],
@@ -278,7 +288,15 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
                            "the key times' interpolation what the pilot measured, the rest "
                            "what the small draft pilot cannot see"}}
     return KeyTimes(suns, cs, cs[list(keys)], np.asarray(w, dtype=float), float(spacing),
-                    float(tolerance), report, dark=dark, sky_colour=colour)
+                    float(tolerance), report, dark=dark, sky_colour=colour, windows=windows)
+
+
+def _windows(kt: KeyTimes, lit: np.ndarray) -> list:
+    """The direct-sun windows of the frames ``lit`` (None each: the whole image)."""
+    if kt.windows is None:
+        return [None] * int(np.count_nonzero(lit))
+    return [None if w is None else tuple(int(v) for v in w)
+            for w, on in zip(kt.windows, lit, strict=True) if on]
 
 
 def _entry(record: dict) -> dict:
@@ -321,7 +339,8 @@ def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = Non
             [ImageSet(kctx, [_frame_light(kctx.options, s, colour) for s in kt.key_suns],
                       RADIOSITY_FRAMES_PER_PROCESS),
              ImageSet(ctx, others, RADIOSITY_FRAMES_PER_PROCESS),
-             ImageSet(ctx, [sun_light(s, kind="sun") for s in kt.suns[lit]],
+             ImageSet(ctx, [replace(sun_light(s, kind="sun"), window=w)
+                            for s, w in zip(kt.suns[lit], _windows(kt, lit), strict=True)],
                       DIRECT_FRAMES_PER_PROCESS),
              ImageSet(ctx, escape_lights(), 2)], runner,
             what="key times (sky and sun), direct sun frames, escape pass")

@@ -178,6 +178,10 @@ class Light:
     #: the share w of that colour: the clear terms times ``1 + w (g - 1)`` (1: the full
     #: colour; a weather frame's clearness share, :func:`povsky.sky.colour.shared_colour`)
     sky_colour_share: float = 1.0
+    #: render only this part of the image, ``(x0, y0, x1, y1)`` in the bake's pixels
+    #: (half-open), black elsewhere: a direct-sun frame's beam lights only part of an
+    #: interior (:mod:`povsky.bake.beamwindow`); None: the whole image
+    window: tuple[int, int, int, int] | None = None
 
     def to_dict(self) -> dict:
         out = {"kind": self.kind, "lamps": self.lamps,
@@ -195,6 +199,8 @@ class Light:
             out["radiosity"] = False
         if self.scale != 1.0:
             out["scale"] = float(self.scale)
+        if self.window is not None:  # whole-image lights keep the keys they always had
+            out["window"] = [int(v) for v in self.window]
         return out
 
     def bound(self) -> float:

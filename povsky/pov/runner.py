@@ -191,6 +191,27 @@ def _weight(job: RenderJob) -> float:
     return min(1.0, max(0.01, float(getattr(job, "weight", 1.0))))
 
 
+#: Niceness of a job lighter than a slot (:attr:`RenderJob.weight` < 1): such jobs share
+#: cores several to one, so they run at a lower priority and fill what the full-slot jobs
+#: (radiosity renders, the long poles of a pass) leave idle instead of slowing them down --
+#: measured, a batch of 4 key renders took 29.3 s instead of about 21 s beside four
+#: radiosity-off batches of the same priority on the other core's share.
+LIGHT_JOB_NICENESS = 10
+
+
+def _niced(setup: Callable[[], None] | None, light: bool) -> Callable[[], None] | None:
+    """``setup`` (a ``preexec_fn``) that first lowers the child's priority when ``light``."""
+    if not light:
+        return setup
+
+    def niced() -> None:
+        os.nice(LIGHT_JOB_NICENESS)
+        if setup is not None:
+            setup()
+
+    return niced
+
+
 PR_SET_PDEATHSIG = 1
 
 
@@ -280,7 +301,7 @@ class LocalRunner:
         start = time.perf_counter()
         job.log.parent.mkdir(parents=True, exist_ok=True)
         # povray may write only into its own folder and its output's (povsky.pov.confine)
-        setup = confine.child_setup(job_writable(job))
+        setup = _niced(confine.child_setup(job_writable(job)), _weight(job) < 1.0)
         proc = subprocess.Popen([self.binary, str(job.ini)], cwd=job.cwd,
                                 stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.PIPE, start_new_session=True,

@@ -103,6 +103,25 @@ def test_a_key_time_composes_to_its_own_render(day):
 
 
 @pytest.mark.povray
+def test_windowed_direct_sun_frames_lose_no_lit_pixel(day):
+    """Each direct-sun frame drawn in its window (povsky.bake.beamwindow) is, pixel for
+    pixel, the whole-image render of its sun: the beam lands nowhere outside the window."""
+    from povsky.pov.lights import sun_light
+
+    data = json.loads((day["out"] / KEYTIMES_FILE).read_text())
+    assert day["kt"].report["beam_window_share"] < 0.9  # windows were drawn
+    lights = [sun_light(np.array(e["direction"])) for e in data["direct"]]
+    whole, _ = ensure_images(day["ctx"], lights, None, frames_per_process=24)
+    windowed = 0
+    for entry, record in zip(data["direct"], whole, strict=True):
+        assert record["key"] != entry["key"] or "window" not in record["light"]
+        got = read_exr(day["out"] / entry["file"])
+        want = read_exr(day["out"] / record["file"])
+        assert np.array_equal(got, want), entry["direction"]
+        windowed += record["key"] != entry["key"]
+    assert windowed > len(data["direct"]) // 2
+
+
 def test_image_count_of_the_plan(day):
     """Keys (radiosity, sky + sun) are few and among the candidates; one direct-sun render
     per frame whose beam the camera sees (and per key); the escape pass; no overcast image
