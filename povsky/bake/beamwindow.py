@@ -14,7 +14,8 @@ and the sun's disc drawn :data:`~povsky.bake.sunpilot.DARK_DISC_DEG` wide, at 1/
 :data:`~povsky.bake.sunpilot.DARK_SCALE` size) shows where each candidate sun's light lands.
 A frame between candidates ``j`` and ``j + 1`` renders the bounding box of what the
 candidates ``j - 1`` .. ``j + 2`` light (:data:`NEIGHBOURS` on each side: the patch moves
-between them), widened by :data:`MARGIN` pilot pixels, and the whole image when that box is
+between them) and the pilot's direct sun of the frame midway between ``j`` and ``j + 1``
+lights (``between``), widened by :data:`MARGIN` pilot pixels, and the whole image when that box is
 most of it (:data:`WHOLE_SHARE`) or when none of them lights anything.  The sun's own disc,
 seen through a window, is no candidate's light where it is at a frame between them, so the
 window also holds every pixel the pilot's escape pass (:mod:`povsky.bake.escape`) shows
@@ -101,13 +102,17 @@ def _to_image(box: Box, small: tuple[int, int], size: tuple[int, int], margin: i
 def frame_windows(candidates: np.ndarray, boxes: list[Box | None], small: tuple[int, int],
                   size: tuple[int, int], suns: np.ndarray, escape: tuple | None = None,
                   margin: int = MARGIN, neighbours: int = NEIGHBOURS,
-                  whole: float = WHOLE_SHARE) -> list[Box | None]:
+                  whole: float = WHOLE_SHARE, between: tuple | None = None
+                  ) -> list[Box | None]:
     """Each frame's window (None: the whole image) for the frames' ``suns`` (F, 3): the
     candidates' (sorted frame indices, first and last frame among them) lit ``boxes`` at the
     pilot's size ``small`` around the frame's interval, united with where the interval's suns'
     discs can show (``escape``: the pilot's escape pass, ``(direction, throughput)`` images,
-    :func:`sun_seen_box`), widened and scaled to ``size``.  Frames of one interval share their
-    window, so they batch into one povray process."""
+    :func:`sun_seen_box`) and with ``between`` (``(boxes, small)``: a lit box per interval,
+    or None, at that size), widened and scaled to ``size``.  Frames of one interval share
+    their window, so they batch into one povray process.  Measured against whole renders of
+    the bundled interior's 48 frames (320x240): without the two neighbours 15 lit pixels
+    were lost on Berlin 20 March even with ``between``, 27 without it; with both none."""
     cand = np.asarray(candidates, dtype=int)
     suns = np.asarray(suns, dtype=float).reshape(-1, 3)
     n_frames = suns.shape[0]
@@ -118,6 +123,8 @@ def frame_windows(candidates: np.ndarray, boxes: list[Box | None], small: tuple[
     for j in range(max(1, len(cand) - 1)):
         lo, hi = max(0, j - neighbours), min(len(cand), j + 2 + neighbours)
         parts = [_to_image(b, small, size, margin) for b in boxes[lo:hi] if b is not None]
+        if between is not None and between[0][j] is not None:
+            parts.append(_to_image(between[0][j], between[1], size, margin))
         if not parts:  # nothing lit near: whole (such frames are dark, but for a key's)
             per_interval.append(None)
             continue

@@ -232,25 +232,31 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
         done = done[1:]
     (g_rec, _), (d_rec, _), ((direction, throughput), _), (seen, _) = done
     g = load_images(pctx, g_rec).reshape(len(g_rec), -1)
-    d = load_images(pctx, d_rec).reshape(len(d_rec), -1)
+    d_img = load_images(pctx, d_rec)  # (C + M, h, w, 3)
+    d = d_img.reshape(len(d_rec), -1)
     # 1 - t(p) per value: how much of each pilot pixel is *not* sky seen (the composite puts
     # the exact sky there, :mod:`povsky.compose.keytimes`), so the pilot's error leaves the
     # seen sky out: the aureole sweeping over a window's pixels is no interpolation error
-    t = read_exr(pctx.directory / throughput["file"]).reshape(-1, 3)
-    mask = np.repeat(np.clip(1.0 - t.max(axis=1), 0.0, 1.0), 3)
+    escape = (read_exr(pctx.directory / direction["file"]),
+              read_exr(pctx.directory / throughput["file"]))
+    mask = np.repeat(np.clip(1.0 - escape[1].reshape(-1, 3).max(axis=1), 0.0, 1.0), 3)
     cost = {"renders": sum(len(rec) for rec, _ in done),
             "rendered": sum(tm["rendered"] for _, tm in done),
             "render_seconds": sum(sum(tm["render_seconds"]) for _, tm in done)}
     beams = load_images(dctx, seen)  # (C, h, w, 3)
     dark = frames_between_dark(cand, dark_frames(beams.reshape(len(seen), -1)), suns.shape[0])
-    escape = (read_exr(pctx.directory / direction["file"]),
-              read_exr(pctx.directory / throughput["file"]))
-    windows = frame_windows(cand, [lit_box(im) for im in beams], dctx.options.size,
-                            ctx.options.size, suns, escape) if windowed else None
+    n_c = len(cand)
+    windows = None
+    if windowed:  # the frames midway between candidates: their direct sun, at the pilot size
+        mid_boxes: list = [None] * max(1, n_c - 1)
+        for m, (j, _) in enumerate(near):
+            mid_boxes[int(j)] = lit_box(d_img[n_c + m])
+        windows = frame_windows(cand, [lit_box(im) for im in beams], dctx.options.size,
+                                ctx.options.size, suns, escape,
+                                between=(mid_boxes, pctx.options.size))
     r = (g - times_beam(d, _beams(both, colour))) * mask[None, :]
     scale_c = 1.0 / np.maximum(np.linalg.norm(g, axis=1), 1e-30)
     pw, ph = pctx.options.size
-    n_c = len(cand)
     checks = None
     if len(mids):
         from povsky.daylight.sunpath import interpolation_weights
@@ -267,7 +273,8 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
             np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],)) < 1.0)),
         "dark_frames": int(np.count_nonzero(dark)), "dark_check_size": list(dctx.options.size),
         "beam_window_share": round(window_share(
-            [w for w, d in zip(windows or [], dark, strict=False) if not d], ctx.options.size), 4),
+            [w for w, off in zip(windows or [], dark, strict=False) if not off],
+            ctx.options.size), 4),
         "candidate_spacing_deg": round(spacing, 3),
         "keys": [int(cand[k]) for k in keys], "error_max": float(err.max()),
         "errors": [float(e) for e in err],

@@ -142,18 +142,19 @@ def fit_tiles(images: np.ndarray, keys: list[int], width: int, height: int,
             whole[c, keys.index(c)] = 1.0
         else:
             whole[c], _ = nnls(full, images[c])
+    keyed = images[keys]
     for t in range(nx * ny):
-        sel = tid == t
-        basis = images[keys][:, sel].T  # (n, K)
+        sel = np.flatnonzero(tid == t)
+        basis = keyed[:, sel].T  # (n, K)
         lam = shrink * float(np.sqrt(np.mean(basis ** 2) * max(1, basis.shape[0]))) \
             if basis.size else 0.0
+        a = np.vstack([basis, lam * np.eye(k_n)])  # the same for every candidate
+        values = images[:, sel]
         for c in range(c_n):
             if c in keys or lam == 0.0:
                 out[c, :, t] = whole[c]
                 continue
-            a = np.vstack([basis, lam * np.eye(k_n)])
-            b = np.concatenate([images[c, sel], lam * whole[c]])
-            out[c, :, t], _ = nnls(a, b)
+            out[c, :, t], _ = nnls(a, np.concatenate([values[c], lam * whole[c]]))
     return out.reshape(c_n, k_n, ny, nx)
 
 

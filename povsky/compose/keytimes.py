@@ -24,6 +24,8 @@ chunk of suns reads only those frames' direct-sun images.
 
 from __future__ import annotations
 
+from collections import deque
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +47,11 @@ from povsky.sky.colour import check_sky_colour
 from povsky.sky.models import gradation, indicatrix, parse_sky_model
 from povsky.sky.scales import DEFAULT_TURBIDITY, sky_scales
 
-__all__ = ["KeyTimeComposer"]
+__all__ = ["COMPOSE_THREADS", "KeyTimeComposer"]
+
+#: Threads composing frames ahead of the one yielded: measured on 2 cores, 48 coloured
+#: frames of the interior at 320x240 (see :meth:`KeyTimeComposer.frames`).
+COMPOSE_THREADS = 2
 
 
 class KeyTimeComposer:
@@ -143,36 +149,59 @@ class KeyTimeComposer:
         w = self.kt.weights(suns)  # (F, K, ny, nx) or (F, 3, K, ny, nx)
         clear, over = sky_scales(self.sky, suns, bb)
         beams = beam_colours(suns, bb, self.sky_colour)  # (F,) or (F, 3)
-        for i in range(suns.shape[0]):
-            maps = weight_maps(w[i], self.axes, np.float32)  # ([3,] K, H*W)
+
+        def frame(i: int) -> np.ndarray:
+            return self._frame(w[i], suns[i], float(bb[i]), float(clear[i]), float(over[i]),
+                               beams[i], i, lamps_gain, exact_sky)
+
+        if suns.shape[0] < 2 or COMPOSE_THREADS < 2:
+            for i in range(suns.shape[0]):
+                yield frame(i)
+            return
+        # frames composed ahead in threads (numpy lets go of the GIL in its loops), at most
+        # COMPOSE_THREADS + 1 in memory, yielded in order
+        with ThreadPoolExecutor(COMPOSE_THREADS, thread_name_prefix="compose") as pool:
+            ahead: deque = deque()
+            try:
+                for i in range(suns.shape[0]):
+                    ahead.append(pool.submit(frame, i))
+                    if len(ahead) > COMPOSE_THREADS:
+                        yield ahead.popleft().result()
+                while ahead:
+                    yield ahead.popleft().result()
+            finally:
+                for future in ahead:
+                    future.cancel()
+
+    def _frame(self, w, sun, b: float, clear: float, over: float, beam, i: int,
+               lamps_gain: float, exact_sky: bool) -> np.ndarray:
+        """One frame (P*3,) float32: the keys' bounce at weights ``w``, the overcast image,
+        the lamps, the beam, the exact seen sky (``i``: its index, for messages)."""
+        maps = weight_maps(w, self.axes, np.float32)  # ([3,] K, H*W)
+        add = composite_rgb if self.coloured else composite
+        out = add(self.bounced, maps)
+        out *= np.float32(b)
+        if self.overcast is not None:
+            out += np.float32(over) * self.overcast
+        elif over > 0:
+            raise PovskyError(
+                f"frame {i + 1} has b = {b:g} < 1, but this key-time bake has no "
+                "overcast image (its request was clear): bake the key times with the "
+                "overcast image (bake_keytimes(..., overcast=True)) or compose at b = 1")
+        if self.lamps is not None and lamps_gain:
+            out += np.float32(lamps_gain) * self.lamps
+        if np.any(beam > 0) and (d := self.direct(sun)) is not None:
             if self.coloured:
-                out = composite_rgb(self.bounced, maps)
+                out.reshape(-1, 3)[:] += beam.astype(np.float32) * d.reshape(-1, 3)
             else:
-                out = composite(self.bounced, maps)
-            out *= np.float32(bb[i])
-            if self.overcast is not None:
-                out += np.float32(over[i]) * self.overcast
-            elif over[i] > 0:
-                raise PovskyError(
-                    f"frame {i + 1} has b = {bb[i]:g} < 1, but this key-time bake has no "
-                    "overcast image (its request was clear): bake the key times with the "
-                    "overcast image (bake_keytimes(..., overcast=True)) or compose at b = 1")
-            if self.lamps is not None and lamps_gain:
-                out += np.float32(lamps_gain) * self.lamps
-            if np.any(beams[i] > 0) and (d := self.direct(suns[i])) is not None:
-                if self.coloured:
-                    out.reshape(-1, 3)[:] += beams[i].astype(np.float32) * d.reshape(-1, 3)
-                else:
-                    out += np.float32(beams[i]) * d
-            if exact_sky and self.index.size:
-                want = clear_sky_seen(self.sky, self.d, self.l2, suns[i], clear[i],
-                                      self.turbidity)
-                img = out.reshape(-1, 3)
-                if self.coloured:
-                    have = bb[i] * np.einsum("mkc,ckm->mc", self.key_seen,
-                                             maps[:, :, self.index])
-                    img[self.index] += self.t * (want - have)
-                else:
-                    have = bb[i] * np.einsum("mk,km->m", self.key_seen, maps[:, self.index])
-                    img[self.index] += self.t * (want - have)[:, None]
-            yield out
+                out += np.float32(beam) * d
+        if exact_sky and self.index.size:
+            want = clear_sky_seen(self.sky, self.d, self.l2, sun, clear, self.turbidity)
+            img = out.reshape(-1, 3)
+            if self.coloured:
+                have = b * np.einsum("mkc,ckm->mc", self.key_seen, maps[:, :, self.index])
+                img[self.index] += self.t * (want - have)
+            else:
+                have = b * np.einsum("mk,km->m", self.key_seen, maps[:, self.index])
+                img[self.index] += self.t * (want - have)[:, None]
+        return out

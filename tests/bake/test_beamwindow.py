@@ -48,6 +48,16 @@ def test_a_frame_window_unites_its_intervals_neighbours_widened_and_scaled():
     assert wide[4] == (0, 0, 80, 60)  # candidates 0..3
 
 
+def test_the_frame_midway_widens_its_intervals_window():
+    cand = np.array([0, 4, 8])
+    suns = np.tile([0.0, 0.0, 1.0], (9, 1))
+    boxes = [(0, 0, 1, 1), (1, 1, 2, 2), (1, 1, 2, 2)]
+    got = frame_windows(cand, boxes, (8, 6), (80, 60), suns, margin=0, neighbours=0,
+                        whole=1.01, between=([(0, 0, 2, 3), None], (4, 3)))
+    assert got[0] == (0, 0, 40, 60)  # the midway frame's box, at its own (coarser) size
+    assert got[4] == (10, 10, 20, 20)
+
+
 def test_a_window_that_is_most_of_the_image_or_has_no_light_is_the_whole_image():
     cand = np.array([0, 5])
     suns = np.tile([0.0, 0.0, 1.0], (6, 1))

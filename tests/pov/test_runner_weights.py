@@ -5,11 +5,12 @@ A stand-in povray records when each job ran; the intervals show how many ran at 
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
 
-from povsky.pov.runner import LocalRunner, RenderJob
+from povsky.pov.runner import LIGHT_JOB_NICENESS, LocalRunner, RenderJob
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -96,3 +97,18 @@ def test_a_job_heavier_than_the_free_slots_still_runs_alone(tmp_path):
     assert sorted(r.job.key for r in results) == ["a", "b", "c"]
     weight, count = _most_at_once(_intervals(tmp_path), {"a": 1.0, "b": 1.0, "c": 0.5})
     assert count == 1 and weight <= 1.0
+
+
+def test_light_jobs_run_at_a_lower_priority(tmp_path):
+    """A job lighter than a slot fills what the full-slot jobs leave: it runs niced."""
+    script = tmp_path / "fake-povray"
+    script.write_text("#!/bin/sh\nname=$(basename \"$1\" .ini)\n"
+                      "nice > \"$name.nice\"\necho x > \"$name.exr\"\n"
+                      "echo 'POV-Ray finished' >&2\n")
+    script.chmod(0o755)
+    results = list(LocalRunner(2, binary=str(script)).run(
+        _jobs(tmp_path, [("full", 1.0), ("light", 0.25)])))
+    assert all(r.ok for r in results)
+    base = os.nice(0)
+    assert int((tmp_path / "full.nice").read_text()) == base
+    assert int((tmp_path / "light.nice").read_text()) == min(19, base + LIGHT_JOB_NICENESS)
