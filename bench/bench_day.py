@@ -8,7 +8,8 @@ and 180 frames between sunrise and sunset) the bench
   (:mod:`povsky.bake.keytimes`: pilot, key renders, direct sun per frame, overcast image,
   escape pass) and composes every frame (:mod:`povsky.compose.keytimes`), timing the whole
   (wall seconds);
-* renders ``--check`` evenly spread frames directly (exact CIE sky + sun at b = 1, radiosity,
+* renders every frame of a request of at most ``--direct-all`` (48) frames directly, and
+  ``--check`` evenly spread frames of a longer one (exact CIE sky + sun at b = 1, radiosity,
   the same size, quality and cores; POV-Ray animations spread over one process per core, as a
   user's direct renders would run) and compares each composite with its direct render
   (relative RMS);
@@ -68,7 +69,7 @@ from povsky.pov.quality import get_quality  # noqa: E402
 
 DAYS = {"philadelphia-06-21": ("2026-06-21", 39.95, -75.19, "America/New_York"),
         "berlin-03-20": ("2026-03-20", 52.52, 13.405, "Europe/Berlin")}
-QUICK = {"size": "48x36", "quality": "draft", "frames": "8", "check": 3,
+QUICK = {"size": "48x36", "quality": "draft", "frames": "8", "check": 3, "direct_all": 0,
          "scenes": "interior", "days": "philadelphia-06-21"}
 
 
@@ -149,7 +150,8 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
     t_compose = time.perf_counter() - t1
     total = time.perf_counter() - t0
     cpu_total = _cpu() - c0
-    picks = np.unique(np.linspace(0, len(suns) - 1, args.check).round().astype(int))
+    n_check = len(suns) if len(suns) <= args.direct_all else args.check
+    picks = np.unique(np.linspace(0, len(suns) - 1, n_check).round().astype(int))
     gctx = prepare(scene, options("direct"))
     c1 = _cpu()
     truth, direct_wall = direct_renders(gctx, suns[picks], cpus, args.sky_colour)
@@ -218,6 +220,10 @@ def main() -> None:
     ap.add_argument("--size", default="320x240")
     ap.add_argument("--quality", default="medium")
     ap.add_argument("--check", type=int, default=12)
+    ap.add_argument("--direct-all", type=int, default=48,
+                    help="a request of at most this many frames renders every frame directly "
+                         "(the day's direct time measured, not priced; every frame checked); "
+                         "longer ones render --check frames (default 48)")
     ap.add_argument("--tolerance", type=float, default=DEFAULT_KEY_TOLERANCE)
     ap.add_argument("--key-radiosity", default="",
                     help="coarser radiosity for the keys, e.g. count=60,error_bound=1.2")
@@ -253,13 +259,15 @@ def main() -> None:
             "size": args.size, "quality": args.quality, "tolerance": args.tolerance,
             "sky_colour": args.sky_colour, "between": args.between,
             "load_average": list(os.getloadavg()),
-            "key_radiosity": args.key_radiosity, "check": args.check, "cases": cases}
+            "key_radiosity": args.key_radiosity, "check": args.check,
+            "direct_all": args.direct_all, "cases": cases}
     print(json.dumps(data, indent=2))
     if args.json:
         Path(args.json).write_text(json.dumps(data, indent=2) + "\n")
     print(f"\n{args.size} {args.quality}, sky colour {args.sky_colour}, {cpus} cores, load "
           f"average {os.getloadavg()[0]:.1f} at the end; direct renders priced as "
-          f"{args.check} direct renders' wall seconds per frame x frames")
+          f"{args.check} direct renders' wall seconds per frame x frames (every frame rendered "
+          f"and checked up to {args.direct_all} frames)")
     print("| scene | day | frames | radiosity renders | pilot s | bake s | compose s | "
           "povsky s | direct s | speed-up (wall) | speed-up (CPU) | worst vs direct | "
           "s per extra frame (vs direct) |")
