@@ -115,6 +115,10 @@ DEFAULT_KEY_TOLERANCE = 0.015
 #: (at most 0.0196, 58 keys in all); at 0.015 without them three were not (0.0202-0.0215),
 #: at 0.0125 without them one (0.0202, 58 keys too).
 DEFAULT_BETWEEN = True
+#: The candidates' own errors are held to this share of the tolerance (in-sample residuals:
+#: their weights are fitted to their own pilot images; the frames between, whose weights are
+#: interpolated, keep the whole; :func:`povsky.bake.tileweights.greedy_tiles`).
+IN_SAMPLE_SHARE = 0.8
 #: Direct-sun frames per povray process (radiosity off: mostly start-up).
 DIRECT_FRAMES_PER_PROCESS = 24
 #: Candidate suns of the pilot along a day's path, at most (one tiny radiosity render each).
@@ -263,7 +267,8 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
 
         checks = (r[n_c:], scale_c[n_c:], interpolation_weights(cs, ms)[0], near)
     keys, err, w = greedy_tiles(r[:n_c], scale_c[:n_c], tolerance, pw, ph, tiles,
-                                per_channel=colour != "none", checks=checks)
+                                per_channel=colour != "none", checks=checks,
+                                in_sample=IN_SAMPLE_SHARE if len(mids) else 1.0)
     err, check_err = err[:n_c], err[n_c:]
     report = {
         "tolerance": tolerance, "sky_colour": colour, "size": [pw, ph],

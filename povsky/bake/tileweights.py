@@ -160,8 +160,8 @@ def fit_tiles(images: np.ndarray, keys: list[int], width: int, height: int,
 
 def greedy_tiles(images: np.ndarray, scale: np.ndarray, tolerance: float, width: int,
                  height: int, tiles: tuple[int, int], shrink: float = DEFAULT_SHRINK,
-                 per_channel: bool = False, checks: tuple | None = None
-                 ) -> tuple[list[int], np.ndarray, np.ndarray]:
+                 per_channel: bool = False, checks: tuple | None = None,
+                 in_sample: float = 1.0) -> tuple[list[int], np.ndarray, np.ndarray]:
     """Keys added greedily (first and last candidate, then the worst) until every
     candidate's error ``||composite - image_c|| * scale_c`` (the smooth per-pixel weights of
     :func:`weight_maps`; over all three channels) is within ``tolerance``.  Returns keys,
@@ -172,8 +172,15 @@ def greedy_tiles(images: np.ndarray, scale: np.ndarray, tolerance: float, width:
     between the candidates whose weights are the candidates' interpolated (``along``, as a
     composite's frame gets them): they are measured too, and a check over ``tolerance``
     (worse than every candidate) adds the worse of its two neighbouring candidates that is
-    no key yet."""
+    no key yet.
+
+    ``in_sample``: the candidates' errors are held to ``in_sample * tolerance``: a candidate's
+    weights are fitted to its own pilot image, so its error there is an in-sample residual,
+    smaller than the error of the full-size frame (measured 1.5-2.2 times it on the bundled
+    interior); the checks' weights are interpolated, as a frame's are, and keep
+    ``tolerance``."""
     n = images.shape[0]
+    cand_tol = tolerance * in_sample
     axes = tile_axes(width, height, tiles)
     keys = sorted({0, n - 1})
     planes = channel_planes(images) if per_channel else None
@@ -195,17 +202,22 @@ def greedy_tiles(images: np.ndarray, scale: np.ndarray, tolerance: float, width:
         err = errors(w, images, scale)
         worst = int(np.argmax(err))
         if checks is None:
-            if err[worst] <= tolerance or worst in keys:
+            if err[worst] <= cand_tol or worst in keys:
                 return keys, err, w
             keys = sorted(set(keys) | {worst})
             continue
         c_img, c_scale, along, near = checks
         c_err = errors(np.einsum("qc,c...->q...", along, w), c_img, c_scale)
-        q = int(np.argmax(c_err))
+        # the worst check a key can still help (one of its neighbours no key yet): a check
+        # between two keys already is as good as the keys make it, and must not stop the
+        # others being fixed
+        open_ = [q for q in range(len(c_err)) if any(int(c) not in keys for c in near[q])]
+        q = max(open_, key=lambda i: c_err[i]) if open_ else int(np.argmax(c_err))
         free = [int(c) for c in near[q] if int(c) not in keys]
-        if c_err[q] > tolerance and free and not (err[worst] > c_err[q] and worst not in keys):
+        over_c, over_q = err[worst] / cand_tol, c_err[q] / tolerance
+        if over_q > 1 and free and not (over_c > over_q and worst not in keys):
             add = max(free, key=lambda c: err[c])
-        elif err[worst] > tolerance and worst not in keys:
+        elif over_c > 1 and worst not in keys:
             add = worst
         else:
             return keys, np.concatenate([err, c_err]), w
