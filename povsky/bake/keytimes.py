@@ -37,7 +37,12 @@ between candidates, whose weights are interpolated, the pilot measures too (``be
 default on: one more tiny render per candidate, in the same povray processes).  At 0.015
 without them three of eight requests of ``bench/bench_day.py`` had a checked frame at
 0.0202-0.0215, at 0.0125 one (0.0202); at 0.015 with them none (at most 0.0196), for as many
-keys in all as 0.0125 alone (``docs/keytimes.md``, the margin).  Coarser radiosity for
+keys in all as 0.0125 alone (``docs/keytimes.md``, the margin) -- 12 frames checked a day.
+Checking **every** frame of the 48-frame days found two interior requests with frames at
+0.0202-0.0233: the greedy stopped at a check between two keys while another check, a key
+could still help, was over the tolerance (fixed), and a candidate's own error is an in-sample
+residual, 1.5-2.2 times smaller than its full-size frame's (so candidates are held to
+:data:`IN_SAMPLE_SHARE` of the tolerance).  Coarser radiosity for
 the keys does not fit in that rest: ``count 60`` alone moved a key 0.019 from its ``medium``
 render, ``error_bound 1.2`` 0.020, ``pretrace_end 0.04`` 0.019, ``minimum_reuse 0.03`` 0.011
 (for 25-40 %, 11 % of its CPU; the interior at 320x240, ``docs/keytimes.md``), so the keys
