@@ -193,9 +193,10 @@ def _weight(job: RenderJob) -> float:
 
 #: Niceness of a job lighter than a slot (:attr:`RenderJob.weight` < 1): such jobs share
 #: cores several to one, so they run at a lower priority and fill what the full-slot jobs
-#: (radiosity renders, the long poles of a pass) leave idle instead of slowing them down --
-#: measured, a batch of 4 key renders took 29.3 s instead of about 21 s beside four
-#: radiosity-off batches of the same priority on the other core's share.
+#: (radiosity renders, the long poles of a pass) leave idle rather than slow them down.  (Four
+#: radiosity-off batches beside a batch of key renders once stretched it from about 21 s to
+#: 29 s; niced, two A/B pairs of the interior's bake pass took 40.0 / 39.0 s against 42.6 /
+#: 38.9 s not niced on the noisy 2-core machine: no gain shown, none lost.)
 LIGHT_JOB_NICENESS = 10
 
 
