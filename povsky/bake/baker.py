@@ -387,7 +387,9 @@ def ensure_sets(sets: Sequence[ImageSet], runner: JobRunner | None = None,
     own_local = runner is None and not options.scheduler
     runner = runner or (LocalRunner(slots) if own_local else default_runner(options))
     slots = max(slots, int(getattr(runner, "jobs", 1)))  # e.g. a pilot's runner
-    keys_of, records_of, jobs = [], [], {}
+    # one record map for the whole pass: an image two sets ask for is rendered once
+    keys_of, records, jobs = [], {}, {}
+    scheduled: set[str] = set()
 
     def make(index: int, group: Sequence[tuple[Light, str]], weight: float) -> RenderJob:
         ctx = sets[index].ctx
@@ -398,12 +400,12 @@ def ensure_sets(sets: Sequence[ImageSet], runner: JobRunner | None = None,
         ctx = item.ctx
         lights = [ctx.styled(light) for light in item.lights]  # the scene's sun (scenesun)
         keys = [ctx.key(light) for light in lights]
-        records: dict[str, dict] = {}
         for key in keys:
-            if (record := existing_record(ctx, key)) is not None:
+            if key not in records and (record := existing_record(ctx, key)) is not None:
                 records[key] = record
         missing = list({key: (light, key) for light, key in zip(lights, keys, strict=True)
-                        if key not in records}.values())
+                        if key not in records and key not in scheduled}.values())
+        scheduled.update(key for _, key in missing)
         off = own_local and not any(light.radiosity for light, _ in missing)
         weight = 1.0 / OFF_OVERSUBSCRIBE if off else 1.0
         for group in _set_jobs(ctx, missing, item.frames_per_process,
@@ -411,7 +413,6 @@ def ensure_sets(sets: Sequence[ImageSet], runner: JobRunner | None = None,
             job = make(index, group, weight)
             jobs[job.key] = (job, group, index)
         keys_of.append(keys)
-        records_of.append(records)
     rendered: list[list[float]] = [[] for _ in sets]
     busy = [0.0 for _ in sets]
     if jobs:
@@ -434,8 +435,8 @@ def ensure_sets(sets: Sequence[ImageSet], runner: JobRunner | None = None,
                                _batch_outputs(ctx, result.job.key, len(group)))
                     each = result.seconds / len(group)
                     for (light, key), raw in zip(group, outputs, strict=True):
-                        records_of[index][key] = _store_image(ctx, light, key, raw, each,
-                                                              result.job.log)
+                        records[key] = _store_image(ctx, light, key, raw, each,
+                                                    result.job.log)
                         rendered[index].append(each)
                     busy[index] += result.seconds * job.weight
                     progress.finished(result.job, result.seconds, result.worker)
@@ -446,7 +447,7 @@ def ensure_sets(sets: Sequence[ImageSet], runner: JobRunner | None = None,
         finally:
             progress.close()
     wall = time.perf_counter() - start
-    return [([records_of[i][key] for key in keys_of[i]],
+    return [([records[key] for key in keys_of[i]],
              {"rendered": len(rendered[i]), "reused": len(set(keys_of[i])) - len(rendered[i]),
               "render_seconds": rendered[i], "wall_seconds": wall,
               "slot_seconds": busy[i] / slots})

@@ -64,3 +64,10 @@ def test_an_empty_set_and_no_sets(tmp_path):
     assert ensure_sets([]) == []
     ((records, timings),) = ensure_sets([ImageSet(ctx, [])])
     assert records == [] and timings["rendered"] == 0
+
+
+def test_an_image_two_sets_ask_for_renders_once(tmp_path):
+    ctx = _ctx(tmp_path, "shared.povsky")
+    light = sun_light(SUNS[0] / np.linalg.norm(SUNS[0]), kind="sun")
+    (a, ta), (b, tb) = ensure_sets([ImageSet(ctx, [light]), ImageSet(ctx, [light], 2)])
+    assert a == b and ta["rendered"] + tb["rendered"] == 1
