@@ -33,8 +33,6 @@ import math
 
 import numpy as np
 
-from povsky.bake.escape import decode_escape
-
 __all__ = ["DISC_REACH_DEG", "MARGIN", "NEIGHBOURS", "WHOLE_SHARE", "frame_windows", "lit_box",
            "sun_seen_box", "window_share"]
 
@@ -68,16 +66,19 @@ def sun_seen_box(direction: np.ndarray, throughput: np.ndarray, suns: np.ndarray
     """The box of the pixels of the escape pass (``direction``, ``throughput``: (h, w, 3),
     :func:`povsky.pov.lights.escape_light`'s encoding) that see the sky within ``reach_deg``
     of any of ``suns`` (n, 3, math frame): where a sun's disc can show."""
-    h, w = np.asarray(throughput).shape[:2]
-    # every pixel with some throughput: a disc seen through dark glass is still bright
-    index, d, _ = decode_escape(direction, throughput, minimum=np.finfo(np.float32).tiny)
-    if index.size == 0 or len(suns) == 0:
+    from povsky.pov.lights import ESCAPE_HALF, ESCAPE_MID
+
+    t = np.asarray(throughput, dtype=float)
+    h, w = t.shape[:2]
+    seen = np.all(t > 0, axis=2)
+    if not np.any(seen) or len(suns) == 0:
         return None
+    d = (np.asarray(direction, dtype=float)[seen] / t[seen] - ESCAPE_MID) / ESCAPE_HALF
+    d /= np.maximum(np.linalg.norm(d, axis=1, keepdims=True), 1e-12)
     s = np.asarray(suns, dtype=float).reshape(-1, 3)
     s = s / np.linalg.norm(s, axis=1, keepdims=True)
-    near = np.zeros(h * w, dtype=bool)
-    near[index] = (d @ s.T).max(axis=1) >= np.cos(np.radians(reach_deg))
-    near = near.reshape(h, w)
+    near = np.zeros((h, w), dtype=bool)
+    near[seen] = (d @ s.T).max(axis=1) >= np.cos(np.radians(reach_deg))
     return lit_box(near)
 
 

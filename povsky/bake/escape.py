@@ -26,33 +26,9 @@ from povsky.images import read_exr
 from povsky.pov.lights import escape_light
 from povsky.pov.runner import JobRunner
 
-__all__ = ["MIN_THROUGHPUT", "bake_escape", "decode_escape", "escape_lights", "escape_section"]
-
-#: Pixels whose escaping throughput is below this in any channel are left to the polynomial
-#: (a direction cannot be decoded from a channel that carries no light).
-MIN_THROUGHPUT = 1e-3
+__all__ = ["bake_escape", "escape_lights", "escape_section"]
 
 _RECORD_KEYS = ("key", "file", "sha256", "pixel_sha256", "seconds")
-
-
-def decode_escape(direction: np.ndarray, throughput: np.ndarray, mid: float = 0.5,
-                  half: float = 0.45, minimum: float = MIN_THROUGHPUT
-                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Pixels that see the sky, their unit escape directions and throughputs.
-
-    ``direction`` and ``throughput`` are the escape pass's images (P, 3).  Returns
-    ``(index (M,), d (M, 3) math frame, t (M, 3))`` for the pixels with every channel's
-    throughput at least ``minimum`` (default :data:`MIN_THROUGHPUT`).
-    """
-    direction = np.asarray(direction, dtype=np.float64).reshape(-1, 3)
-    throughput = np.asarray(throughput, dtype=np.float64).reshape(-1, 3)
-    index = np.nonzero(np.all(throughput >= minimum, axis=1))[0]
-    t = throughput[index]
-    d = (direction[index] / t - mid) / half
-    norm = np.linalg.norm(d, axis=1)
-    ok = norm > 1e-6
-    index, d, t = index[ok], d[ok] / norm[ok, None], t[ok]
-    return index, d, t
 
 
 def escape_lights() -> list:

@@ -24,7 +24,6 @@ from __future__ import annotations
 import numpy as np
 
 from povsky.bake.bakedir import Bake
-from povsky.bake.escape import MIN_THROUGHPUT, decode_escape
 from povsky.compose.compositor import LUMA, sample_pixels
 from povsky.sky.colour import cie_colour_share, shared_colour, sky_rgb
 from povsky.sky.colourfit import basis_functions
@@ -37,6 +36,30 @@ __all__ = ["MIN_THROUGHPUT", "PURE_THROUGHPUT", "ExactSkyLayer", "clear_sky_seen
 #: A sky pixel whose throughput is at least this in every channel sees only sky: its
 #: correction is computed from the rendered sky images there (:meth:`ExactSkyLayer._minus_fit`).
 PURE_THROUGHPUT = 0.999
+
+#: Pixels whose escaping throughput is below this in any channel are left to the polynomial
+#: (a direction cannot be decoded from a channel that carries no light).
+MIN_THROUGHPUT = 1e-3
+
+
+def decode_escape(direction: np.ndarray, throughput: np.ndarray, mid: float = 0.5,
+                  half: float = 0.45) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pixels that see the sky, their unit escape directions and throughputs.
+
+    ``direction`` and ``throughput`` are the escape pass's images (P, 3).  Returns
+    ``(index (M,), d (M, 3) math frame, t (M, 3))`` for the pixels with every channel's
+    throughput at least :data:`MIN_THROUGHPUT`.
+    """
+    direction = np.asarray(direction, dtype=np.float64).reshape(-1, 3)
+    throughput = np.asarray(throughput, dtype=np.float64).reshape(-1, 3)
+    index = np.nonzero(np.all(throughput >= MIN_THROUGHPUT, axis=1))[0]
+    t = throughput[index]
+    d = (direction[index] / t - mid) / half
+    norm = np.linalg.norm(d, axis=1)
+    ok = norm > 1e-6
+    index, d, t = index[ok], d[ok] / norm[ok, None], t[ok]
+    return index, d, t
+
 
 def clear_sky_seen(sky, d: np.ndarray, l2: np.ndarray, sun, clear: float,
                    turbidity: float | None = None) -> np.ndarray:
