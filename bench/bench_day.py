@@ -129,7 +129,8 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
         # what `povsky bake` / `animate` run: the sky-visibility probe, the pilot on the
         # pilots' runner, the bake and its manifest
         plan = make_keytime_plan(scene, options("keytimes"), Request(suns, 1.0), "bench_day",
-                                 sky_colour=args.sky_colour, tolerance=args.tolerance)
+                                 sky_colour=args.sky_colour, tolerance=args.tolerance,
+                                 ahead=True)
         ctx, kt = plan.ctx, plan.keytimes
     else:
         ctx = prepare(scene, options("keytimes"))

@@ -150,10 +150,12 @@ def _job(given: dict, *, own: tuple[str, ...] = (), need_day: bool = True,
                 "order" in bake_s), rest
 
 
-def _plan(scene: Path, job: _Job, *, bake_it: bool, sky_colour: str | None = None):
+def _plan(scene: Path, job: _Job, *, bake_it: bool, sky_colour: str | None = None,
+          ahead: bool | None = None):
     """Plan (and with ``bake_it`` bake) ``scene`` for the job's request, in the basis
     :func:`povsky.bake.keyplan.choose_basis` picks (``basis``: auto, keytimes, steerable;
-    ``sky_colour``: what it will be composed in, default the plan settings')."""
+    ``sky_colour``: what it will be composed in, default the plan settings'; ``ahead``:
+    the plan is baked next, None: ``bake_it``)."""
     from povsky.bake.keyplan import plan_request
     from povsky.bake.request import Request
 
@@ -175,7 +177,7 @@ def _plan(scene: Path, job: _Job, *, bake_it: bool, sky_colour: str | None = Non
     request = Request.from_timeline(job.timeline) if job.timeline is not None else None
     colour = _sky_colour(sky_colour if sky_colour is not None else p["sky_colour"])
     return plan_request(scene, job.options, request, basis=p["basis"], sky_colour=colour,
-                        bake_it=bake_it, **kw)
+                        bake_it=bake_it, ahead=ahead, **kw)
 
 
 def plan(scene: PathLike | None = None, *, progress: Callback | None = None,
@@ -668,7 +670,7 @@ def _report_planner(fit_given: bool):
 
     def planner(scene: Path, options, timeline):
         job = _Job(options, timeline, {**_s.PLAN}, fit_given, True)
-        return _plan(scene, job, bake_it=False)[0]
+        return _plan(scene, job, bake_it=False, ahead=True)[0]  # the report bakes it next
 
     return planner
 

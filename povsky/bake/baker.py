@@ -44,7 +44,7 @@ from povsky.pov.parsecheck import original_parse_error, to_user_paths
 from povsky.pov.quality import Quality
 from povsky.pov.runner import JobRunner, LocalRunner, RenderJob, RenderResult
 from povsky.pov.safepaths import library_links, relative_name
-from povsky.pov.skysdl import light_include_sdl
+from povsky.pov.skysdl import light_include_sdl, warm_colour_bounds
 from povsky.pov.templates import fill
 
 #: Radiosity-off batches run this many povray processes per job slot: POV-Ray idles between
@@ -408,6 +408,7 @@ def ensure_sets(sets: Sequence[ImageSet], runner: JobRunner | None = None,
         scheduled.update(key for _, key in missing)
         off = own_local and not any(light.radiosity for light, _ in missing)
         weight = 1.0 / OFF_OVERSUBSCRIBE if off else 1.0
+        warm_colour_bounds([light for light, _ in missing], min(slots, 2))
         for group in _set_jobs(ctx, missing, item.frames_per_process,
                                slots * OFF_OVERSUBSCRIBE if off else slots):
             job = make(index, group, weight)

@@ -209,9 +209,12 @@ def _pilot_runner(options: BakeOptions) -> JobRunner:
 
 def make_keytime_plan(scene: Path, options: BakeOptions, request: Request, why: str, *,
                       runner: JobRunner | None = None, sky_colour: str = "none",
-                      tolerance: float = DEFAULT_KEY_TOLERANCE) -> KeyTimePlan:
+                      tolerance: float = DEFAULT_KEY_TOLERANCE, ahead: bool = False
+                      ) -> KeyTimePlan:
     """The key times' pilot for ``request``'s lit frames (after the sky-visibility probe),
-    into the bake directory (locked meanwhile); nothing full size."""
+    into the bake directory (locked meanwhile); nothing full size, unless ``ahead`` (the plan
+    is baked next): then the bake's renders that do not depend on the pilot render in its
+    pass (:func:`povsky.bake.keytimes.plan_keytimes`)."""
     start = time.perf_counter()
     ctx = prepare(scene, options)
     lit = np.asarray(request.suns[:, 2] > 0)
@@ -221,7 +224,8 @@ def make_keytime_plan(scene: Path, options: BakeOptions, request: Request, why: 
     try:
         # the sky-visibility probe renders in the pilot's pass and is judged before its fit
         kt = plan_keytimes(ctx, request.suns[lit], runner, tolerance=tolerance,
-                           b=request.b[lit], sky_colour=sky_colour, probe=True)
+                           b=request.b[lit], sky_colour=sky_colour, probe=True,
+                           ahead=ahead)
         visibility = kt.report.pop("visibility")
     finally:
         lock.release()
@@ -278,9 +282,11 @@ def execute_keytime_plan(plan: KeyTimePlan, runner: JobRunner | None = None
 
 def plan_request(scene: Path, options: BakeOptions, request: Request | None, *,
                  basis: str = "auto", sky_colour: str = "none", bake_it: bool = False,
-                 runner: JobRunner | None = None, **plan_options):
+                 runner: JobRunner | None = None, ahead: bool | None = None, **plan_options):
     """Plan (and with ``bake_it`` bake) ``scene`` for ``request`` in the basis
     :func:`choose_basis` picks: ``(plan, result)`` (``result`` None without ``bake_it``).
+    ``ahead`` (None: ``bake_it``): the plan will be baked, so a key-time pilot renders what
+    the bake needs whatever it finds (:func:`make_keytime_plan`).
     ``plan_options`` as for :func:`povsky.bake.plan.make_plan`."""
     from povsky.bake.execute import execute_plan
     from povsky.bake.plan import make_plan
@@ -298,7 +304,8 @@ def plan_request(scene: Path, options: BakeOptions, request: Request | None, *,
         chosen = "steerable"
     if chosen == "keytimes":
         plan = make_keytime_plan(scene, options, request, why, runner=runner,
-                                 sky_colour=sky_colour)
+                                 sky_colour=sky_colour,
+                                 ahead=bake_it if ahead is None else bool(ahead))
         return plan, (execute_keytime_plan(plan, runner) if bake_it else None)
     plan = make_plan(scene, options, request, runner=runner, **plan_options)
     plan.basis = "steerable"

@@ -181,7 +181,8 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
                   tiles: tuple[int, int] = DEFAULT_TILES,
                   max_candidates: int = MAX_CANDIDATES, b=1.0,
                   sky_colour: str = "none", between: bool | None = None,
-                  probe: bool = False, windowed: bool = True) -> KeyTimes:
+                  probe: bool = False, windowed: bool = True, ahead: bool = False
+                  ) -> KeyTimes:
     """The pilot: candidate suns along the lit frames ``suns`` (F, 3, path order), their
     ``G_c`` and ``D_c`` rendered small, keys added greedily (ends first, then the worst
     candidate) until every candidate's interpolation error is within ``tolerance``.
@@ -201,6 +202,15 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
 
     ``probe``: the sky-visibility probe (:func:`povsky.bake.pilot.judge_visibility`) renders
     in the same pass and is judged before the fit (its verdict in ``report["visibility"]``).
+
+    ``ahead`` (for a plan that is baked next, :func:`bake_keytimes` at the bake's quality):
+    the bake's renders that do not depend on the pilot's outcome render at full size in the
+    pilot's pass, first: the first and last candidates' keys (the greedy keeps both) and
+    the escape pass; the bake then finds them done.  The pilot's tiny renders are mostly
+    POV-Ray's start-up sleeps (~0.7 s wall, 0.03-0.1 s CPU each) and left a core idle for
+    most of the pass.  Measured on the interior (Berlin 03-20, 48 frames, 320x240
+    ``medium``, three interleaved runs each, ``docs/keytimes.md``): pilot + bake 41.3 s
+    instead of 45.5 s; the first key alone ahead 43.3 s.
 
     Every render of the pilot runs in one pass over the job slots
     (:func:`povsky.bake.baker.ensure_sets`): the tiny renders are mostly POV-Ray's start-up,
@@ -229,13 +239,20 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     dctx = _pilot_context(ctx, DARK_SCALE)  # beams nobody sees: the sun pilot's check
     both = np.concatenate([cs, ms])
     # every render of the pilot in one pass over the job slots, the radiosity ones first
-    sets = [*([probe_set(pctx)] if probe else []),
+    # ahead: the first and last candidates' keys at full size (the greedy keeps both,
+    # whatever it finds) and the escape pass
+    ends = cs[:1] if len(cs) == 1 else cs[[0, -1]]
+    sets = [*([ImageSet(ctx, [_frame_light(ctx.options, s, colour) for s in ends], 1),
+               ImageSet(ctx, escape_lights(), 2)] if ahead else []),
+            *([probe_set(pctx)] if probe else []),
             ImageSet(pctx, [_frame_light(pctx.options, s, colour) for s in both],
                      RADIOSITY_FRAMES_PER_PROCESS * 2),
             ImageSet(pctx, [sun_light(s, kind="sun") for s in both], DIRECT_FRAMES_PER_PROCESS),
             ImageSet(pctx, escape_lights(), 2),
             ImageSet(dctx, [visibility_light(s) for s in cs], DIRECT_FRAMES_PER_PROCESS)]
     done = ensure_sets(sets, runner, what="key-time pilot")
+    if ahead:
+        done = done[2:]
     if probe:
         visibility = judge_visibility(pctx, *done[0][0], done[0][1])
         done = done[1:]
@@ -350,17 +367,18 @@ def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = Non
         lit = is_key | ~dark
         others = ([overcast_light()] if overcast else []) + (
             [lamps_light()] if ctx.options.lights == "keep" and ctx.analysis.has_lamps else [])
-        # one pass over the job slots, the radiosity renders first: the direct-sun frames
-        # and the escape pass fill the cores the keys leave idle
-        (g_rec, g_t), (o_rec, o_t), (d_rec, d_t), (escape_rec, e_t) = ensure_sets(
+        # one pass over the job slots, the longest runs first: the radiosity renders, the
+        # escape pass (two whole radiosity-off frames), then the direct-sun frames fill the
+        # cores the keys leave idle
+        (g_rec, g_t), (o_rec, o_t), (escape_rec, e_t), (d_rec, d_t) = ensure_sets(
             [ImageSet(kctx, [_frame_light(kctx.options, s, colour) for s in kt.key_suns],
                       RADIOSITY_FRAMES_PER_PROCESS),
              ImageSet(ctx, others, RADIOSITY_FRAMES_PER_PROCESS),
+             ImageSet(ctx, escape_lights(), 2),
              ImageSet(ctx, [replace(sun_light(s, kind="sun"), window=w)
                             for s, w in zip(kt.suns[lit], _windows(kt, lit), strict=True)],
-                      DIRECT_FRAMES_PER_PROCESS),
-             ImageSet(ctx, escape_lights(), 2)], runner,
-            what="key times (sky and sun), direct sun frames, escape pass")
+                      DIRECT_FRAMES_PER_PROCESS)], runner,
+            what="key times (sky and sun), escape pass, direct sun frames")
         escape = escape_section(ctx, escape_rec)
         keyed = {tuple(np.round(s, 12)): i for i, s in enumerate(kt.suns[lit])}
         keys = []

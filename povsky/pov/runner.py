@@ -402,6 +402,10 @@ class LocalRunner:
                 finished, _ = wait(running, return_when=FIRST_COMPLETED)
                 for future in finished:
                     running.pop(future)
+                # the freed slots start their next jobs before the caller stores these
+                # results (storing a full-size image takes ~30 ms of this thread)
+                self._start_fitting(pool, pending, running, progress)
+                for future in finished:
                     result = future.result()
                     if not result.ok:  # nothing to store (the caller may raise on it)
                         yield result

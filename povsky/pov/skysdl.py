@@ -19,7 +19,9 @@ direction (the first horizontal), ``2 D tan(size / 2)`` long at the sun's distan
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -99,18 +101,50 @@ _COLOUR_SAMPLES = 40000
 _COLOUR_MARGIN = 1.05
 
 
-def _colour_bounds(turbidity: float, sun) -> np.ndarray:
-    """An upper bound per channel of Preetham's colour factor over the upper hemisphere."""
-    from povsky.sky.colour import sky_rgb
-
+@functools.lru_cache(maxsize=1)
+def _colour_directions() -> np.ndarray:
+    """The :data:`_COLOUR_SAMPLES` directions of :func:`_colour_bounds` (read-only)."""
     n = _COLOUR_SAMPLES
     i = np.arange(n) + 0.5
     z = i / n
     phi = np.pi * (1 + 5 ** 0.5) * i
     r = np.sqrt(1 - z * z)
     u = np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=-1)
-    g = sky_rgb(u, np.asarray(sun, dtype=float)[None, :], turbidity)
-    return _COLOUR_MARGIN * g.max(axis=0)
+    u.setflags(write=False)
+    return u
+
+
+@functools.lru_cache(maxsize=512)
+def _cached_bounds(turbidity: float, sun: tuple[float, float, float]) -> np.ndarray:
+    from povsky.sky.colour import sky_rgb
+
+    g = sky_rgb(_colour_directions(), np.asarray(sun, dtype=float)[None, :], turbidity)
+    bounds = _COLOUR_MARGIN * g.max(axis=0)
+    bounds.setflags(write=False)
+    return bounds
+
+
+def _colour_bounds(turbidity: float, sun) -> np.ndarray:
+    """An upper bound per channel of Preetham's colour factor over the upper hemisphere
+    (~25 ms of numpy a sun: kept per (turbidity, sun), so a key time the pilot rendered
+    small costs nothing again; :func:`warm_colour_bounds` computes many at once)."""
+    return _cached_bounds(float(turbidity), tuple(float(v) for v in sun))
+
+
+def warm_colour_bounds(lights: Sequence[Light], workers: int = 2) -> None:
+    """Compute the colour bounds of the coloured ``lights`` on ``workers`` threads ahead of
+    writing their SDL (numpy releases the GIL in the bounds' array arithmetic): a pilot's
+    31 coloured lights took 0.8 s one after another.  The same values as one at a time."""
+    wanted = list(dict.fromkeys(
+        (float(light.sky_colour), tuple(float(v) for v in light.sky_colour_sun))
+        for light in lights if light.sky_colour is not None
+        and light.sky_colour_sun is not None))
+    if len(wanted) < 2 or workers < 2:
+        return
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        list(pool.map(lambda args: _cached_bounds(*args), wanted))
 
 
 def _colour_sdl(light: Light, frame: SceneFrame) -> str:

@@ -91,7 +91,7 @@ def default_planner(scene: Path, options: BakeOptions, timeline: Timeline
     basis auto: key times for the report's clear day; the API passes its own planner, the
     one ``animate`` calls, :attr:`ReportOptions.planner`)."""
     return plan_request(scene, options, Request.from_timeline(timeline), sun=True,
-                        sky_colour=SKY_COLOUR)[0]
+                        sky_colour=SKY_COLOUR, ahead=True)[0]  # baked next, as animate's
 
 
 def _execute(plan, runner):

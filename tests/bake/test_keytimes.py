@@ -332,3 +332,27 @@ def test_downsample_is_the_box_mean_bit_for_bit(seed, factor, exponent):
     got = downsample(raw, factor)
     assert got.dtype == np.float32 and got.shape == want.shape
     assert np.array_equal(got, want)
+
+
+@pytest.mark.povray
+@pytest.mark.timeout(240)
+def test_ahead_renders_the_end_keys_and_the_escape_pass_once_in_the_pilot(day, tmp_path):
+    """``ahead`` (a plan baked next): the first and last keys and the escape pass render at
+    full size in the pilot's pass; the bake reuses them, and its keys are the day's without
+    ahead, image for image."""
+    from povsky.bake.context import existing_record
+    from povsky.bake.escape import escape_lights
+    from povsky.bake.keytimes import _frame_light
+
+    ctx = prepare(SCENE, BakeOptions(size=parse_size("48x36"), quality=get_quality("draft"),
+                                     out=tmp_path / "bake", quiet=True))
+    kt = plan_keytimes(ctx, day["suns"], tolerance=0.015, ahead=True)
+    ahead = [_frame_light(ctx.options, s) for s in kt.key_suns[[0, -1]]] + escape_lights()
+    for light in ahead:
+        assert existing_record(ctx, ctx.key(ctx.styled(light))) is not None, light.label
+    timings = bake_keytimes(ctx, kt)
+    assert timings["reused"] == len(ahead) == 4
+    mine = json.loads((tmp_path / "bake" / KEYTIMES_FILE).read_text())["keys"]
+    theirs = json.loads((day["out"] / KEYTIMES_FILE).read_text())["keys"]
+    assert [(k["total"]["key"], k["total"]["sha256"]) for k in mine] == \
+        [(k["total"]["key"], k["total"]["sha256"]) for k in theirs]

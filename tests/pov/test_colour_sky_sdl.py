@@ -40,3 +40,23 @@ def test_each_channel_evaluates_the_chromaticity_once():
         assert len(re.findall(rf"\bpovsky_g{c}\(x, y, z\)", sdl)) == 1  # the channel's pigment
         for f in ("povsky_cx", "povsky_cy", "povsky_gam"):
             assert _evaluations(sdl, f"povsky_g{c}", f) == 1, (c, f)
+
+
+def test_colour_bounds_on_threads_are_the_bounds_one_at_a_time():
+    """:func:`warm_colour_bounds` computes a pilot's bounds on two threads ahead of its SDL:
+    the same values, so the same SDL and the same image keys, as one light after another."""
+    from povsky.pov import skysdl
+
+    lights = [direct_sky_light(BakeOptions(size=(8, 6)), "clear", (az, el), 1.0,
+                               with_sun=True, sky_colour="preetham")
+              for az, el in ((90.0, 5.0), (135.0, 30.0), (180.0, 60.0), (250.0, 12.0))]
+    frame = SceneFrame.make(np.array([0.0, 0.0, 1.0]))
+    skysdl._cached_bounds.cache_clear()
+    alone = [sky_sphere_sdl(light, frame) for light in lights]
+    skysdl._cached_bounds.cache_clear()
+    skysdl.warm_colour_bounds(lights, workers=2)
+    assert skysdl._cached_bounds.cache_info().currsize == len(lights)
+    assert [sky_sphere_sdl(light, frame) for light in lights] == alone
+    # a bound is read-only: a caller cannot change what the next light's SDL gets
+    bound = skysdl._colour_bounds(lights[0].sky_colour, lights[0].sky_colour_sun)
+    assert not bound.flags.writeable

@@ -112,3 +112,19 @@ def test_light_jobs_run_at_a_lower_priority(tmp_path):
     base = os.nice(0)
     assert int((tmp_path / "full.nice").read_text()) == base
     assert int((tmp_path / "light.nice").read_text()) == min(19, base + LIGHT_JOB_NICENESS)
+
+
+def test_a_freed_slot_starts_its_next_job_while_the_caller_stores_a_result(tmp_path):
+    """The caller stores each result's images (~30 ms a full-size image) before it asks for
+    the next; the slot the result freed is busy again meanwhile."""
+    import time
+
+    results = []
+    for result in _runner(tmp_path, 1, sleep=0.3).run(_jobs(tmp_path, [("a", 1.0),
+                                                                        ("b", 1.0)])):
+        results.append(result)
+        time.sleep(0.8)  # a slow store
+    assert [r.job.key for r in results] == ["a", "b"] and all(r.ok for r in results)
+    spans = _intervals(tmp_path)
+    # b started as a ended, not 0.8 s later when the caller came back
+    assert spans["b"][0] - spans["a"][1] < 0.5, spans
