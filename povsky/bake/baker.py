@@ -15,7 +15,7 @@ import os
 import re
 import shutil
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -368,7 +368,9 @@ def _set_jobs(ctx: BakeContext, missing: list[tuple[Light, str]], frames_per_pro
 
 
 def ensure_sets(sets: Sequence[ImageSet], runner: JobRunner | None = None,
-                what: str = "images") -> list[tuple[list[dict], dict]]:
+                what: str = "images", *,
+                early: tuple[int, Callable[[list[tuple[list[dict], dict]]], None]] | None = None
+                ) -> list[tuple[list[dict], dict]]:
     """:func:`ensure_images` of several sets in **one** pass over the job slots: their povray
     runs are queued together, in the sets' order (give the longest first), so a core one set
     leaves idle renders the next set's, instead of every set waiting for the one before.
@@ -378,7 +380,12 @@ def ensure_sets(sets: Sequence[ImageSet], runner: JobRunner | None = None,
     (:data:`OFF_OVERSUBSCRIBE`: POV-Ray idles between such frames); a given runner runs its
     own number at a time.  Returns each set's records (in order) and timings: ``wall_seconds``
     is the whole pass's, ``slot_seconds`` the job-slot seconds the set's own runs took (the
-    wall they would take alone on the same slots)."""
+    wall they would take alone on the same slots).
+
+    ``early=(first, ready)``: ``ready`` is called, once, with the records and timings of
+    ``sets[first:]`` as soon as every image of those is stored, while the runs of
+    ``sets[:first]`` go on (e.g. the key-time pilot fits its tiny renders while the bake's
+    first keys, queued ahead of them, still render); its exception ends the pass."""
     start = time.perf_counter()
     if not sets:
         return []
@@ -416,6 +423,26 @@ def ensure_sets(sets: Sequence[ImageSet], runner: JobRunner | None = None,
         keys_of.append(keys)
     rendered: list[list[float]] = [[] for _ in sets]
     busy = [0.0 for _ in sets]
+
+    def results(indices: range) -> list[tuple[list[dict], dict]]:
+        wall = time.perf_counter() - start
+        return [([records[key] for key in keys_of[i]],
+                 {"rendered": len(rendered[i]),
+                  "reused": len(set(keys_of[i])) - len(rendered[i]),
+                  "render_seconds": rendered[i], "wall_seconds": wall,
+                  "slot_seconds": busy[i] / slots})
+                for i in indices]
+
+    waiting = early is not None
+
+    def check_early() -> None:
+        nonlocal waiting
+        if waiting and all(key in records for i in range(early[0], len(sets))
+                           for key in keys_of[i]):
+            waiting = False
+            early[1](results(range(early[0], len(sets))))
+
+    check_early()
     if jobs:
         progress = RenderProgress(len(jobs), what)
         try:
@@ -441,18 +468,14 @@ def ensure_sets(sets: Sequence[ImageSet], runner: JobRunner | None = None,
                         rendered[index].append(each)
                     busy[index] += result.seconds * job.weight
                     progress.finished(result.job, result.seconds, result.worker)
+                    check_early()
                 if not retry:
                     break
                 pending = [make(jobs[key][2], jobs[key][1], jobs[key][0].weight)
                            for key in retry]
         finally:
             progress.close()
-    wall = time.perf_counter() - start
-    return [([records[key] for key in keys_of[i]],
-             {"rendered": len(rendered[i]), "reused": len(set(keys_of[i])) - len(rendered[i]),
-              "render_seconds": rendered[i], "wall_seconds": wall,
-              "slot_seconds": busy[i] / slots})
-            for i in range(len(sets))]
+    return results(range(len(sets)))
 
 
 def manifest_data(ctx: BakeContext, records: list[dict], *, sky: dict | None = None,

@@ -250,79 +250,88 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
             ImageSet(pctx, [sun_light(s, kind="sun") for s in both], DIRECT_FRAMES_PER_PROCESS),
             ImageSet(pctx, escape_lights(), 2),
             ImageSet(dctx, [visibility_light(s) for s in cs], DIRECT_FRAMES_PER_PROCESS)]
-    done = ensure_sets(sets, runner, what="key-time pilot")
-    if ahead:
-        done = done[2:]
-    if probe:
-        visibility = judge_visibility(pctx, *done[0][0], done[0][1])
-        done = done[1:]
-    (g_rec, _), (d_rec, _), ((direction, throughput), _), (seen, _) = done
-    g = load_images(pctx, g_rec).reshape(len(g_rec), -1)
-    d_img = load_images(pctx, d_rec)  # (C + M, h, w, 3)
-    d = d_img.reshape(len(d_rec), -1)
-    # 1 - t(p) per value: how much of each pilot pixel is *not* sky seen (the composite puts
-    # the exact sky there, :mod:`povsky.compose.keytimes`), so the pilot's error leaves the
-    # seen sky out: the aureole sweeping over a window's pixels is no interpolation error
-    escape = (read_exr(pctx.directory / direction["file"]),
-              read_exr(pctx.directory / throughput["file"]))
-    mask = np.repeat(np.clip(1.0 - escape[1].reshape(-1, 3).max(axis=1), 0.0, 1.0), 3)
-    cost = {"renders": sum(len(rec) for rec, _ in done),
-            "rendered": sum(tm["rendered"] for _, tm in done),
-            "render_seconds": sum(sum(tm["render_seconds"]) for _, tm in done)}
-    beams = load_images(dctx, seen)  # (C, h, w, 3)
-    dark = frames_between_dark(cand, dark_frames(beams.reshape(len(seen), -1)), suns.shape[0])
-    n_c = len(cand)
-    windows = None
-    if windowed:  # the frames midway between candidates: their direct sun, at the pilot size
-        mid_boxes: list = [None] * max(1, n_c - 1)
-        for m, (j, _) in enumerate(near):
-            mid_boxes[int(j)] = lit_box(d_img[n_c + m])
-        windows = frame_windows(cand, [lit_box(im) for im in beams], dctx.options.size,
-                                ctx.options.size, suns, escape,
-                                between=(mid_boxes, pctx.options.size))
-    r = (g - times_beam(d, _beams(both, colour))) * mask[None, :]
-    scale_c = 1.0 / np.maximum(np.linalg.norm(g, axis=1), 1e-30)
-    pw, ph = pctx.options.size
-    checks = None
-    if len(mids):
-        from povsky.daylight.sunpath import interpolation_weights
 
-        checks = (r[n_c:], scale_c[n_c:], interpolation_weights(cs, ms)[0], near)
-    keys, err, w = greedy_tiles(r[:n_c], scale_c[:n_c], tolerance, pw, ph, tiles,
-                                per_channel=colour != "none", checks=checks,
-                                in_sample=IN_SAMPLE_SHARE if len(mids) else 1.0)
-    err, check_err = err[:n_c], err[n_c:]
-    report = {
-        "tolerance": tolerance, "sky_colour": colour, "size": [pw, ph],
-        "quality": pctx.options.quality.name,
-        "tiles": list(tiles), "candidates": int(cs.shape[0]),
-        "cloudy_frames": int(np.count_nonzero(
-            np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],)) < 1.0)),
-        "dark_frames": int(np.count_nonzero(dark)), "dark_check_size": list(dctx.options.size),
-        "beam_window_share": round(window_share(
-            [w for w, off in zip(windows or [], dark, strict=False) if not off],
-            ctx.options.size), 4),
-        "candidate_spacing_deg": round(spacing, 3),
-        "keys": [int(cand[k]) for k in keys], "error_max": float(err.max()),
-        "errors": [float(e) for e in err],
-        **({"between": [int(m) for m in mids],
-            "between_errors": [float(e) for e in check_err],
-            "between_error_max": float(check_err.max())} if len(mids) else {}),
-        **({"visibility": visibility} if probe else {}),
-        "renders": cost["renders"], "rendered": cost["rendered"],
-        "render_seconds": round(cost["render_seconds"], 2),
-        "wall_seconds": round(time.perf_counter() - start, 2),
-        "error": ("relative RMS that interpolating the key times' light (clear sky and sun "
-                  "bounced, sky seen) adds to a frame (exact sky + sun, radiosity) at the "
-                  "pilot's size and quality, the worst candidate"),
-        "budget": {"total": 0.02, "sky": 0.0, "interpolation": tolerance,
-                   "rest": round(max(0.0, 0.02 - tolerance), 4),
-                   "note": "0.02 per frame against a direct render: the sky takes none (its "
-                           "light is in the keys exactly, the seen sky is exact per frame), "
-                           "the key times' interpolation what the pilot measured, the rest "
-                           "what the small draft pilot cannot see"}}
-    return KeyTimes(suns, cs, cs[list(keys)], np.asarray(w, dtype=float), float(spacing),
-                    float(tolerance), report, dark=dark, sky_colour=colour, windows=windows)
+    def fit(done: list) -> KeyTimes:
+        """The key times from the pilot's renders (``done``: its sets' records)."""
+        if probe:
+            visibility = judge_visibility(pctx, *done[0][0], done[0][1])
+            done = done[1:]
+        (g_rec, _), (d_rec, _), ((direction, throughput), _), (seen, _) = done
+        g = load_images(pctx, g_rec).reshape(len(g_rec), -1)
+        d_img = load_images(pctx, d_rec)  # (C + M, h, w, 3)
+        d = d_img.reshape(len(d_rec), -1)
+        # 1 - t(p) per value: how much of each pilot pixel is *not* sky seen (the composite puts
+        # the exact sky there, :mod:`povsky.compose.keytimes`), so the pilot's error leaves the
+        # seen sky out: the aureole sweeping over a window's pixels is no interpolation error
+        escape = (read_exr(pctx.directory / direction["file"]),
+                  read_exr(pctx.directory / throughput["file"]))
+        mask = np.repeat(np.clip(1.0 - escape[1].reshape(-1, 3).max(axis=1), 0.0, 1.0), 3)
+        cost = {"renders": sum(len(rec) for rec, _ in done),
+                "rendered": sum(tm["rendered"] for _, tm in done),
+                "render_seconds": sum(sum(tm["render_seconds"]) for _, tm in done)}
+        beams = load_images(dctx, seen)  # (C, h, w, 3)
+        dark = frames_between_dark(cand, dark_frames(beams.reshape(len(seen), -1)), suns.shape[0])
+        n_c = len(cand)
+        windows = None
+        if windowed:  # the frames midway between candidates: their direct sun, at the pilot size
+            mid_boxes: list = [None] * max(1, n_c - 1)
+            for m, (j, _) in enumerate(near):
+                mid_boxes[int(j)] = lit_box(d_img[n_c + m])
+            windows = frame_windows(cand, [lit_box(im) for im in beams], dctx.options.size,
+                                    ctx.options.size, suns, escape,
+                                    between=(mid_boxes, pctx.options.size))
+        r = (g - times_beam(d, _beams(both, colour))) * mask[None, :]
+        scale_c = 1.0 / np.maximum(np.linalg.norm(g, axis=1), 1e-30)
+        pw, ph = pctx.options.size
+        checks = None
+        if len(mids):
+            from povsky.daylight.sunpath import interpolation_weights
+
+            checks = (r[n_c:], scale_c[n_c:], interpolation_weights(cs, ms)[0], near)
+        keys, err, w = greedy_tiles(r[:n_c], scale_c[:n_c], tolerance, pw, ph, tiles,
+                                    per_channel=colour != "none", checks=checks,
+                                    in_sample=IN_SAMPLE_SHARE if len(mids) else 1.0)
+        err, check_err = err[:n_c], err[n_c:]
+        report = {
+            "tolerance": tolerance, "sky_colour": colour, "size": [pw, ph],
+            "quality": pctx.options.quality.name,
+            "tiles": list(tiles), "candidates": int(cs.shape[0]),
+            "cloudy_frames": int(np.count_nonzero(
+                np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],)) < 1.0)),
+            "dark_frames": int(np.count_nonzero(dark)), "dark_check_size": list(dctx.options.size),
+            "beam_window_share": round(window_share(
+                [w for w, off in zip(windows or [], dark, strict=False) if not off],
+                ctx.options.size), 4),
+            "candidate_spacing_deg": round(spacing, 3),
+            "keys": [int(cand[k]) for k in keys], "error_max": float(err.max()),
+            "errors": [float(e) for e in err],
+            **({"between": [int(m) for m in mids],
+                "between_errors": [float(e) for e in check_err],
+                "between_error_max": float(check_err.max())} if len(mids) else {}),
+            **({"visibility": visibility} if probe else {}),
+            "renders": cost["renders"], "rendered": cost["rendered"],
+            "render_seconds": round(cost["render_seconds"], 2),
+            "wall_seconds": round(time.perf_counter() - start, 2),
+            "error": ("relative RMS that interpolating the key times' light (clear sky and sun "
+                      "bounced, sky seen) adds to a frame (exact sky + sun, radiosity) at the "
+                      "pilot's size and quality, the worst candidate"),
+            "budget": {"total": 0.02, "sky": 0.0, "interpolation": tolerance,
+                       "rest": round(max(0.0, 0.02 - tolerance), 4),
+                       "note": "0.02 per frame against a direct render: the sky takes none (its "
+                               "light is in the keys exactly, the seen sky is exact per frame), "
+                               "the key times' interpolation what the pilot measured, the rest "
+                               "what the small draft pilot cannot see"}}
+        return KeyTimes(suns, cs, cs[list(keys)], np.asarray(w, dtype=float), float(spacing),
+                        float(tolerance), report, dark=dark, sky_colour=colour, windows=windows)
+
+    if not ahead:
+        return fit(ensure_sets(sets, runner, what="key-time pilot"))
+    # the fit runs as soon as the pilot's own renders are in, while the bake's first keys
+    # (queued ahead of them) go on rendering in the same pass
+    planned: list[KeyTimes] = []
+    ensure_sets(sets, runner, what="key-time pilot",
+                early=(2, lambda ready: planned.append(fit(ready))))
+    return planned[0]
 
 
 def _windows(kt: KeyTimes, lit: np.ndarray) -> list:

@@ -71,3 +71,53 @@ def test_an_image_two_sets_ask_for_renders_once(tmp_path):
     light = sun_light(SUNS[0] / np.linalg.norm(SUNS[0]), kind="sun")
     (a, ta), (b, tb) = ensure_sets([ImageSet(ctx, [light]), ImageSet(ctx, [light], 2)])
     assert a == b and ta["rendered"] + tb["rendered"] == 1
+
+
+def _long_set(tmp_path: Path, name: str) -> ImageSet:
+    """One radiosity render (the clear sky and sun) at 256x192 ``medium``: seconds, where
+    the 32x24 radiosity-off frames of the other sets take POV-Ray's start-up."""
+    from povsky.bake.direct import direct_sky_light
+
+    ctx = prepare(tmp_path / "open.pov", BakeOptions(size=(256, 192), quality=get_quality(
+        "medium"), out=tmp_path / name, quiet=True))
+    return ImageSet(ctx, [direct_sky_light(ctx.options, "clear", (200.0, 40.0), 1.0,
+                                           with_sun=True)], 1)
+
+
+def test_early_sets_are_handed_over_while_the_first_set_still_renders(tmp_path):
+    """``early=(1, ready)``: ``ready`` gets the later sets' records as soon as those are
+    stored, while the first set's long run goes on; the pass still returns everything."""
+    from povsky.bake.context import existing_record
+
+    ctx = _ctx(tmp_path, "early.povsky")
+    long_set = _long_set(tmp_path, "early.povsky")
+    handed = []
+
+    def ready(done):
+        light = long_set.ctx.styled(long_set.lights[0])
+        handed.append((done, existing_record(long_set.ctx, long_set.ctx.key(light))))
+
+    suns = [sun_light(s / np.linalg.norm(s), kind="sun") for s in SUNS]
+    done = ensure_sets([long_set, ImageSet(ctx, suns, 24)], early=(1, ready))
+    assert len(handed) == 1
+    (records, _), = handed[0][0]
+    assert handed[0][1] is None, "ready came after the first set had finished"
+    assert [r["key"] for r in records] == [r["key"] for r in done[1][0]]
+    assert len(done[0][0]) == 1
+
+
+def test_an_error_in_ready_ends_the_pass(tmp_path):
+    ctx = _ctx(tmp_path, "early-error.povsky")
+    long_set = _long_set(tmp_path, "early-error.povsky")
+
+    def ready(done):
+        raise RuntimeError("the fit failed")
+
+    with pytest.raises(RuntimeError, match="the fit failed"):
+        ensure_sets([long_set, ImageSet(ctx, escape_lights()[:1], 1)], early=(1, ready))
+    # the long run was stopped, not left behind: none of its frames was stored
+    from povsky.bake.context import existing_record
+
+    lctx = long_set.ctx
+    assert all(existing_record(lctx, lctx.key(lctx.styled(light))) is None
+               for light in long_set.lights)
