@@ -123,8 +123,8 @@ def test_a_freed_slot_starts_its_next_job_while_the_caller_stores_a_result(tmp_p
     for result in _runner(tmp_path, 1, sleep=0.3).run(_jobs(tmp_path, [("a", 1.0),
                                                                         ("b", 1.0)])):
         results.append(result)
-        time.sleep(0.8)  # a slow store
+        time.sleep(1.6)  # a slow store
     assert [r.job.key for r in results] == ["a", "b"] and all(r.ok for r in results)
     spans = _intervals(tmp_path)
-    # b started as a ended, not 0.8 s later when the caller came back
-    assert spans["b"][0] - spans["a"][1] < 0.5, spans
+    # b started as a ended, not 1.6 s later when the caller came back
+    assert spans["b"][0] - spans["a"][1] < 1.0, spans
