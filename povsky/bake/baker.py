@@ -433,14 +433,12 @@ def ensure_sets(sets: Sequence[ImageSet], runner: JobRunner | None = None,
                   "slot_seconds": busy[i] / slots})
                 for i in indices]
 
-    waiting = early is not None
-
     def check_early() -> None:
-        nonlocal waiting
-        if waiting and all(key in records for i in range(early[0], len(sets))
-                           for key in keys_of[i]):
-            waiting = False
-            early[1](results(range(early[0], len(sets))))
+        nonlocal early
+        if early and all(key in records for i in range(early[0], len(sets))
+                         for key in keys_of[i]):
+            (first, ready), early = early, None
+            ready(results(range(first, len(sets))))
 
     check_early()
     if jobs:

@@ -98,7 +98,7 @@ from povsky.bake.sunpilot import (
     frames_between_dark,
     visibility_light,
 )
-from povsky.bake.tileweights import greedy_tiles
+from povsky.bake.tileweights import end_keys, greedy_tiles
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.sunpath import angle_between, path_keys
 from povsky.errors import ParameterError, PovskyError
@@ -239,10 +239,9 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     dctx = _pilot_context(ctx, DARK_SCALE)  # beams nobody sees: the sun pilot's check
     both = np.concatenate([cs, ms])
     # every render of the pilot in one pass over the job slots, the radiosity ones first
-    # ahead: the first and last candidates' keys at full size (the greedy keeps both,
-    # whatever it finds) and the escape pass
-    ends = cs[:1] if len(cs) == 1 else cs[[0, -1]]
-    sets = [*([ImageSet(ctx, [_frame_light(ctx.options, s, colour) for s in ends], 1),
+    # ahead: the keys the greedy keeps whatever it finds, at full size, and the escape pass
+    sets = [*([ImageSet(ctx, [_frame_light(ctx.options, s, colour)
+                              for s in cs[end_keys(len(cs))]], 1),
                ImageSet(ctx, escape_lights(), 2)] if ahead else []),
             *([probe_set(pctx)] if probe else []),
             ImageSet(pctx, [_frame_light(pctx.options, s, colour) for s in both],

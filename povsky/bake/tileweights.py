@@ -19,8 +19,8 @@ import numpy as np
 #: Ridge weight pulling a tile's mix towards the whole image's (see :func:`fit_tiles`).
 DEFAULT_SHRINK = 0.3
 
-__all__ = ["composite", "composite_rgb", "fit_tiles", "fit_tiles_rgb", "greedy_tiles",
-           "tile_axes", "weight_maps"]
+__all__ = ["composite", "composite_rgb", "end_keys", "fit_tiles", "fit_tiles_rgb",
+           "greedy_tiles", "tile_axes", "weight_maps"]
 
 
 def _axis(n_pix: int, n_tiles: int) -> np.ndarray:
@@ -158,6 +158,11 @@ def fit_tiles(images: np.ndarray, keys: list[int], width: int, height: int,
     return out.reshape(c_n, k_n, ny, nx)
 
 
+def end_keys(n: int) -> list[int]:
+    """The candidates :func:`greedy_tiles` keeps whatever it finds: the first and the last."""
+    return sorted({0, n - 1})
+
+
 def greedy_tiles(images: np.ndarray, scale: np.ndarray, tolerance: float, width: int,
                  height: int, tiles: tuple[int, int], shrink: float = DEFAULT_SHRINK,
                  per_channel: bool = False, checks: tuple | None = None,
@@ -182,7 +187,7 @@ def greedy_tiles(images: np.ndarray, scale: np.ndarray, tolerance: float, width:
     n = images.shape[0]
     cand_tol = tolerance * in_sample
     axes = tile_axes(width, height, tiles)
-    keys = sorted({0, n - 1})
+    keys = end_keys(n)
     planes = channel_planes(images) if per_channel else None
 
     def errors(w: np.ndarray, targets: np.ndarray, sc: np.ndarray) -> np.ndarray:

@@ -397,8 +397,9 @@ class LocalRunner:
         pending = list(jobs)
         running: dict[Future, float] = {}
         try:
-            while pending or running:
-                self._start_fitting(pool, pending, running, progress)
+            # one job always starts while any is pending, so running is empty only at the end
+            self._start_fitting(pool, pending, running, progress)
+            while running:
                 finished, _ = wait(running, return_when=FIRST_COMPLETED)
                 for future in finished:
                     running.pop(future)
