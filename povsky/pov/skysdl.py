@@ -136,15 +136,14 @@ def warm_colour_bounds(lights: Sequence[Light], workers: int = 2) -> None:
     writing their SDL (numpy releases the GIL in the bounds' array arithmetic): a pilot's
     31 coloured lights took 0.8 s one after another.  The same values as one at a time."""
     wanted = list(dict.fromkeys(
-        (float(light.sky_colour), tuple(float(v) for v in light.sky_colour_sun))
-        for light in lights if light.sky_colour is not None
-        and light.sky_colour_sun is not None))
+        (light.sky_colour, tuple(light.sky_colour_sun)) for light in lights
+        if light.sky_colour is not None and light.sky_colour_sun is not None))
     if len(wanted) < 2 or workers < 2:
         return
     from concurrent.futures import ThreadPoolExecutor
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        list(pool.map(lambda args: _cached_bounds(*args), wanted))
+        list(pool.map(lambda args: _colour_bounds(*args), wanted))
 
 
 def _colour_sdl(light: Light, frame: SceneFrame) -> str:
