@@ -19,8 +19,8 @@ import numpy as np
 #: Ridge weight pulling a tile's mix towards the whole image's (see :func:`fit_tiles`).
 DEFAULT_SHRINK = 0.3
 
-__all__ = ["composite", "composite_rgb", "end_keys", "fit_tiles", "fit_tiles_rgb",
-           "greedy_tiles", "tile_axes", "weight_maps"]
+__all__ = ["TileFit", "TileFitRGB", "composite", "composite_rgb", "end_keys", "fit_tiles",
+           "fit_tiles_rgb", "greedy_tiles", "tile_axes", "weight_maps"]
 
 
 def _axis(n_pix: int, n_tiles: int) -> np.ndarray:
@@ -116,9 +116,7 @@ def fit_tiles_rgb(images: np.ndarray, keys: list[int], width: int, height: int,
     """(C, 3, K, ny, nx): :func:`fit_tiles` per channel (R, G, B apart, the same keys, the
     same pull): a coloured sky's red and blue light bounce differently, so each channel gets
     its own mix."""
-    planes = channel_planes(images)
-    return np.stack([fit_tiles(planes[c], keys, width, height, tiles, shrink)
-                     for c in range(3)], axis=1)
+    return TileFitRGB(images, keys, width, height, tiles, shrink).all()
 
 
 def fit_tiles(images: np.ndarray, keys: list[int], width: int, height: int,
@@ -129,33 +127,77 @@ def fit_tiles(images: np.ndarray, keys: list[int], width: int, height: int,
     A tile's mix is pulled towards the whole image's (``shrink``: ridge weight relative to
     the tile's own RMS signal per key), so a dim tile, or one the mask leaves empty, takes
     the whole image's weights instead of whatever fits its few values."""
-    from scipy.optimize import nnls
+    return TileFit(images, keys, width, height, tiles, shrink).all()
 
-    nx, ny = tiles
-    c_n, k_n = images.shape[0], len(keys)
-    tid = np.repeat(tile_index(width, height, tiles), images.shape[1] // (width * height))
-    out = np.zeros((c_n, k_n, ny * nx))
-    whole = np.zeros((c_n, k_n))
-    full = images[keys].T
-    for c in range(c_n):
-        if c in keys:
-            whole[c, keys.index(c)] = 1.0
+
+class TileFit:
+    """:func:`fit_tiles` one candidate at a time: the keys' per-tile systems are built once,
+    each candidate's weights fitted when first asked for (the same values as
+    :func:`fit_tiles`), so a search over key sets can stop at the first candidate a set
+    fails."""
+
+    def __init__(self, images: np.ndarray, keys: list[int], width: int, height: int,
+                 tiles: tuple[int, int], shrink: float = DEFAULT_SHRINK):
+        nx, ny = tiles
+        self.images, self.keys, self.tiles = images, list(keys), (nx, ny)
+        tid = np.repeat(tile_index(width, height, tiles), images.shape[1] // (width * height))
+        self._full = images[self.keys].T
+        keyed = images[self.keys]
+        k_n = len(self.keys)
+        self._systems = []
+        for t in range(nx * ny):
+            sel = np.flatnonzero(tid == t)
+            basis = keyed[:, sel].T  # (n, K)
+            lam = shrink * float(np.sqrt(np.mean(basis ** 2) * max(1, basis.shape[0]))) \
+                if basis.size else 0.0
+            self._systems.append((sel, np.vstack([basis, lam * np.eye(k_n)]), lam))
+        self._done: dict[int, np.ndarray] = {}
+
+    def weights(self, c: int) -> np.ndarray:
+        """(K, ny, nx): candidate ``c``'s mix of the keys per tile."""
+        if c not in self._done:
+            self._done[c] = self._fit(c)
+        return self._done[c]
+
+    def all(self) -> np.ndarray:
+        """(C, K, ny, nx): every candidate's weights (:func:`fit_tiles`)."""
+        return np.stack([self.weights(c) for c in range(self.images.shape[0])])
+
+    def _fit(self, c: int) -> np.ndarray:
+        from scipy.optimize import nnls
+
+        nx, ny = self.tiles
+        k_n = len(self.keys)
+        if c in self.keys:
+            whole = np.zeros(k_n)
+            whole[self.keys.index(c)] = 1.0
         else:
-            whole[c], _ = nnls(full, images[c])
-    keyed = images[keys]
-    for t in range(nx * ny):
-        sel = np.flatnonzero(tid == t)
-        basis = keyed[:, sel].T  # (n, K)
-        lam = shrink * float(np.sqrt(np.mean(basis ** 2) * max(1, basis.shape[0]))) \
-            if basis.size else 0.0
-        a = np.vstack([basis, lam * np.eye(k_n)])  # the same for every candidate
-        values = images[:, sel]
-        for c in range(c_n):
-            if c in keys or lam == 0.0:
-                out[c, :, t] = whole[c]
-                continue
-            out[c, :, t], _ = nnls(a, np.concatenate([values[c], lam * whole[c]]))
-    return out.reshape(c_n, k_n, ny, nx)
+            whole, _ = nnls(self._full, self.images[c])
+        out = np.zeros((k_n, ny * nx))
+        for t, (sel, a, lam) in enumerate(self._systems):
+            if c in self.keys or lam == 0.0:
+                out[:, t] = whole
+            else:
+                out[:, t], _ = nnls(a, np.concatenate([self.images[c, sel], lam * whole]))
+        return out.reshape(k_n, ny, nx)
+
+
+class TileFitRGB:
+    """:class:`TileFit` per channel (:func:`fit_tiles_rgb`): ``weights(c)`` is (3, K, ny, nx)."""
+
+    def __init__(self, images: np.ndarray, keys: list[int], width: int, height: int,
+                 tiles: tuple[int, int], shrink: float = DEFAULT_SHRINK,
+                 planes: np.ndarray | None = None):
+        planes = channel_planes(images) if planes is None else planes
+        self._fits = [TileFit(planes[ch], keys, width, height, tiles, shrink)
+                      for ch in range(3)]
+
+    def weights(self, c: int) -> np.ndarray:
+        return np.stack([fit.weights(c) for fit in self._fits])
+
+    def all(self) -> np.ndarray:
+        """(C, 3, K, ny, nx): every candidate's weights (:func:`fit_tiles_rgb`)."""
+        return np.stack([self.weights(c) for c in range(self._fits[0].images.shape[0])])
 
 
 def end_keys(n: int) -> list[int]:
@@ -166,7 +208,8 @@ def end_keys(n: int) -> list[int]:
 def greedy_tiles(images: np.ndarray, scale: np.ndarray, tolerance: float, width: int,
                  height: int, tiles: tuple[int, int], shrink: float = DEFAULT_SHRINK,
                  per_channel: bool = False, checks: tuple | None = None,
-                 in_sample: float = 1.0) -> tuple[list[int], np.ndarray, np.ndarray]:
+                 in_sample: float = 1.0, merge: bool = True
+                 ) -> tuple[list[int], np.ndarray, np.ndarray]:
     """Keys added greedily (first and last candidate, then the worst) until every
     candidate's error ``||composite - image_c|| * scale_c`` (the smooth per-pixel weights of
     :func:`weight_maps`; over all three channels) is within ``tolerance``.  Returns keys,
@@ -183,47 +226,137 @@ def greedy_tiles(images: np.ndarray, scale: np.ndarray, tolerance: float, width:
     weights are fitted to its own pilot image, so its error there is an in-sample residual,
     smaller than the error of the full-size frame (measured 1.5-2.2 times it on the bundled
     interior); the checks' weights are interpolated, as a frame's are, and keep
-    ``tolerance``."""
-    n = images.shape[0]
-    cand_tol = tolerance * in_sample
-    axes = tile_axes(width, height, tiles)
-    keys = end_keys(n)
-    planes = channel_planes(images) if per_channel else None
+    ``tolerance``.
 
-    def errors(w: np.ndarray, targets: np.ndarray, sc: np.ndarray) -> np.ndarray:
-        maps = weight_maps(w, axes)  # (R, [3,] K, P)
-        if per_channel:
-            got = [composite_rgb(planes[:, keys], m) for m in maps]
-        else:
-            got = [composite(images[keys], m) for m in maps]
-        return np.array([np.linalg.norm(g - t) for g, t in zip(got, targets, strict=True)]
-                        ) * sc
+    ``merge``: the greedy's keys are then thinned (:class:`_KeySearch`): a key dropped, or
+    two neighbouring keys replaced by one between their neighbours, while the set still
+    passes what the greedy's passed.  Adding the worst one at a time can leave two keys
+    where one placed between them does (the bundled interior, Berlin 03-20, 48 frames: 9
+    keys, 8 after the merge, every candidate and check within the same bounds)."""
+    search = _KeySearch(images, scale, tolerance * in_sample, tolerance, width, height,
+                        tiles, shrink, per_channel, checks)
+    keys, err, w = search.greedy()
+    thinned = search.merge(keys) if merge else keys
+    if thinned != keys:
+        keys, w = thinned, search.fit(thinned).all()
+        err = search.errors(keys, w)
+    return keys, err, w
 
-    while True:
-        if per_channel:
-            w = fit_tiles_rgb(images, keys, width, height, tiles, shrink)
+
+class _KeySearch:
+    """The key choice of :func:`greedy_tiles`: its errors, the greedy and the merge."""
+
+    def __init__(self, images, scale, cand_tol, tolerance, width, height, tiles, shrink,
+                 per_channel, checks):
+        self.images, self.scale, self.checks = images, scale, checks
+        self.cand_tol, self.tolerance = cand_tol, tolerance
+        self.size, self.tiles, self.shrink = (width, height), tiles, shrink
+        self.per_channel = per_channel
+        self.axes = tile_axes(width, height, tiles)
+        self.planes = channel_planes(images) if per_channel else None
+        self.n = images.shape[0]
+
+    def fit(self, keys: list[int]) -> TileFit | TileFitRGB:
+        width, height = self.size
+        if self.per_channel:
+            return TileFitRGB(self.images, keys, width, height, self.tiles, self.shrink,
+                              planes=self.planes)
+        return TileFit(self.images, keys, width, height, self.tiles, self.shrink)
+
+    def error(self, keys: list[int], w: np.ndarray, target: np.ndarray, sc: float) -> float:
+        """One frame's error with weights ``w`` ([3,] K, ny, nx) over ``keys``."""
+        maps = weight_maps(w[None], self.axes)[0]
+        if self.per_channel:
+            got = composite_rgb(self.planes[:, keys], maps)
         else:
-            w = fit_tiles(images, keys, width, height, tiles, shrink)
-        err = errors(w, images, scale)
-        worst = int(np.argmax(err))
-        if checks is None:
-            if err[worst] <= cand_tol or worst in keys:
-                return keys, err, w
-            keys = sorted(set(keys) | {worst})
-            continue
-        c_img, c_scale, along, near = checks
-        c_err = errors(np.einsum("qc,c...->q...", along, w), c_img, c_scale)
-        # the worst check a key can still help (one of its neighbours no key yet): a check
-        # between two keys already is as good as the keys make it, and must not stop the
-        # others being fixed
-        open_ = [q for q in range(len(c_err)) if any(int(c) not in keys for c in near[q])]
-        q = max(open_, key=lambda i: c_err[i]) if open_ else int(np.argmax(c_err))
-        free = [int(c) for c in near[q] if int(c) not in keys]
-        over_c, over_q = err[worst] / cand_tol, c_err[q] / tolerance
-        if over_q > 1 and free and not (over_c > over_q and worst not in keys):
-            add = max(free, key=lambda c: err[c])
-        elif over_c > 1 and worst not in keys:
-            add = worst
-        else:
-            return keys, np.concatenate([err, c_err]), w
-        keys = sorted(set(keys) | {add})
+            got = composite(self.images[keys], maps)
+        return float(np.linalg.norm(got - target)) * float(sc)
+
+    def errors(self, keys: list[int], w: np.ndarray) -> np.ndarray:
+        """Every candidate's error (and every check's after them) with weights ``w``."""
+        err = [self.error(keys, w[c], self.images[c], self.scale[c]) for c in range(self.n)]
+        if self.checks is not None:
+            c_img, c_scale, along, _ = self.checks
+            wq = np.einsum("qc,c...->q...", along, w)
+            err += [self.error(keys, wq[q], c_img[q], c_scale[q]) for q in range(len(c_img))]
+        return np.array(err)
+
+    def greedy(self) -> tuple[list[int], np.ndarray, np.ndarray]:
+        """The greedy's keys, with the errors and weights of its last fit."""
+        keys = end_keys(self.n)
+        while True:
+            w = self.fit(keys).all()
+            all_err = self.errors(keys, w)
+            err = all_err[:self.n]
+            worst = int(np.argmax(err))
+            if self.checks is None:
+                if err[worst] <= self.cand_tol or worst in keys:
+                    return keys, all_err, w
+                keys = sorted(set(keys) | {worst})
+                continue
+            near = self.checks[3]
+            c_err = all_err[self.n:]
+            # the worst check a key can still help (one of its neighbours no key yet): a check
+            # between two keys already is as good as the keys make it, and must not stop the
+            # others being fixed
+            open_ = [q for q in range(len(c_err)) if any(int(c) not in keys for c in near[q])]
+            q = max(open_, key=lambda i: c_err[i]) if open_ else int(np.argmax(c_err))
+            free = [int(c) for c in near[q] if int(c) not in keys]
+            over_c, over_q = err[worst] / self.cand_tol, c_err[q] / self.tolerance
+            if over_q > 1 and free and not (over_c > over_q and worst not in keys):
+                add = max(free, key=lambda c: err[c])
+            elif over_c > 1 and worst not in keys:
+                add = worst
+            else:
+                return keys, all_err, w
+            keys = sorted(set(keys) | {add})
+
+    def over(self, keys: list[int], limit: float = np.inf, near_to: tuple = ()) -> float:
+        """How far ``keys`` are from passing: the worst of every candidate's error over its
+        bound and every check's that has a neighbour no key (a check between two keys is as
+        good as they make it); stops once past ``limit``, trying first the candidates and
+        checks nearest ``near_to`` (where a changed set fails first)."""
+        fitted = self.fit(keys)
+        ks = set(keys)
+
+        def distance(c) -> float:
+            return min((abs(float(c) - k) for k in near_to), default=0.0)
+
+        todo = [(distance(c), 0, c) for c in range(self.n) if c not in ks]
+        if self.checks is not None:
+            near = self.checks[3]
+            todo += [(distance(near[q].mean()), 1, q) for q in range(len(near))
+                     if any(int(c) not in ks for c in near[q])]
+        worst = 0.0
+        for _, kind, i in sorted(todo):
+            if kind == 0:
+                e = self.error(keys, fitted.weights(i), self.images[i], self.scale[i])
+                worst = max(worst, e / self.cand_tol)
+            else:
+                c_img, c_scale, along, near = self.checks
+                j, k = (int(c) for c in near[i])
+                w = along[i, j] * fitted.weights(j) + along[i, k] * fitted.weights(k)
+                worst = max(worst, self.error(keys, w, c_img[i], c_scale[i]) / self.tolerance)
+            if worst > limit:
+                break
+        return worst
+
+    def merge(self, keys: list[int]) -> list[int]:
+        """Fewer keys that pass what ``keys`` pass: repeatedly, the first of (a key dropped;
+        two neighbouring keys replaced by one candidate between their neighbours) whose set
+        is no further from passing than ``keys`` (or passes)."""
+        limit = max(1.0, self.over(keys))
+        while True:
+            trials = [([k for k in keys if k != d], (d,)) for d in keys[1:-1]]
+            for i in range(1, len(keys) - 2):
+                pair = (keys[i], keys[i + 1])
+                rest = [k for k in keys if k not in pair]
+                trials += [(sorted([*rest, c]), pair)
+                           for c in range(keys[i - 1] + 1, keys[i + 2])]
+            for trial, changed in trials:
+                if self.over(trial, limit, changed) <= limit:
+                    keys = trial
+                    break
+            else:
+                return keys
+
