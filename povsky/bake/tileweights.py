@@ -14,6 +14,8 @@ Every composite is still a weighted sum of the same images (linear in them), per
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 #: Ridge weight pulling a tile's mix towards the whole image's (see :func:`fit_tiles`).
@@ -130,6 +132,17 @@ def fit_tiles(images: np.ndarray, keys: list[int], width: int, height: int,
     return TileFit(images, keys, width, height, tiles, shrink).all()
 
 
+@lru_cache(maxsize=8)
+def _tile_values(width: int, height: int, tiles: tuple[int, int], per_pixel: int
+                 ) -> tuple[np.ndarray, ...]:
+    """Each tile's value indices into an image of ``per_pixel`` values a pixel (read-only)."""
+    tid = np.repeat(tile_index(width, height, tiles), per_pixel)
+    out = tuple(np.flatnonzero(tid == t) for t in range(tiles[0] * tiles[1]))
+    for sel in out:
+        sel.flags.writeable = False
+    return out
+
+
 class TileFit:
     """:func:`fit_tiles` one candidate at a time: the keys' per-tile systems are built once,
     each candidate's weights fitted when first asked for (the same values as
@@ -140,13 +153,11 @@ class TileFit:
                  tiles: tuple[int, int], shrink: float = DEFAULT_SHRINK):
         nx, ny = tiles
         self.images, self.keys, self.tiles = images, list(keys), (nx, ny)
-        tid = np.repeat(tile_index(width, height, tiles), images.shape[1] // (width * height))
         self._full = images[self.keys].T
         keyed = images[self.keys]
         k_n = len(self.keys)
         self._systems = []
-        for t in range(nx * ny):
-            sel = np.flatnonzero(tid == t)
+        for sel in _tile_values(width, height, tiles, images.shape[1] // (width * height)):
             basis = keyed[:, sel].T  # (n, K)
             lam = shrink * float(np.sqrt(np.mean(basis ** 2) * max(1, basis.shape[0]))) \
                 if basis.size else 0.0
