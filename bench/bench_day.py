@@ -16,7 +16,11 @@ and 180 frames between sunrise and sunset) the bench
 * prices the direct renders of the whole day as the checked frames' wall seconds per frame
   times the frame count (said so in the output: the sample is ``--check`` frames), and the
   same in CPU seconds (``getrusage`` of this process and its povray processes), which a
-  machine loaded by other jobs disturbs less than wall seconds.
+  machine loaded by other jobs disturbs less than wall seconds;
+* renders the first half of the direct frames **before** povsky's run and the rest after it,
+  so a machine that speeds up or slows down during the request (measured here: the same
+  render's CPU seconds moved by 25 % between runs minutes apart) moves both sides alike
+  instead of favouring whichever ran in the faster minutes.
 
 Everything is in colour by default (``--sky-colour preetham``, the product's default: the
 keys, the composites and the direct renders in Preetham's sky and the sun's own colour;
@@ -123,6 +127,14 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
         return BakeOptions(size=parse_size(args.size), quality=get_quality(args.quality),
                            out=out / name / sub, quiet=True)
 
+    n_check = len(suns) if len(suns) <= args.direct_all else args.check
+    picks = np.unique(np.linspace(0, len(suns) - 1, n_check).round().astype(int))
+    gctx = prepare(scene, options("direct"))
+    # half the direct renders before povsky's run, half after (see the module's docstring)
+    before, after = picks[0::2], picks[1::2]
+    c1 = _cpu()
+    truth_before, wall_before = direct_renders(gctx, suns[before], cpus, args.sky_colour)
+    cpu_before = _cpu() - c1
     c0 = _cpu()
     t0 = time.perf_counter()
     if product_path(args):
@@ -151,13 +163,12 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
     t_compose = time.perf_counter() - t1
     total = time.perf_counter() - t0
     cpu_total = _cpu() - c0
-    n_check = len(suns) if len(suns) <= args.direct_all else args.check
-    picks = np.unique(np.linspace(0, len(suns) - 1, n_check).round().astype(int))
-    gctx = prepare(scene, options("direct"))
     c1 = _cpu()
-    truth, direct_wall = direct_renders(gctx, suns[picks], cpus, args.sky_colour)
-    per_direct_cpu = (_cpu() - c1) / len(picks)
-    per_direct = direct_wall / len(picks)
+    truth_after, wall_after = direct_renders(gctx, suns[after], cpus, args.sky_colour)
+    per_direct_cpu = (cpu_before + _cpu() - c1) / len(picks)
+    per_direct = (wall_before + wall_after) / len(picks)
+    order = np.argsort(np.concatenate([before, after]), kind="stable")
+    truth = [(truth_before + truth_after)[i] for i in order]
     variants = []
     for v in filter(None, args.variants.split(",")):
         # the same request at another tolerance / with the checks between candidates, in the
@@ -203,6 +214,7 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
             "direct_seconds_per_frame": round(per_direct, 2),
             "direct_seconds_day": round(baseline, 1),
             "direct_priced_from": f"{len(picks)} direct renders x {len(suns)} / {len(picks)}",
+            "direct_before_after": [int(len(before)), int(len(after))],
             "speedup": round(baseline / total, 2),
             "cpu_seconds": round(cpu_total, 1),
             "direct_cpu_seconds_per_frame": round(per_direct_cpu, 2),
@@ -268,7 +280,8 @@ def main() -> None:
     print(f"\n{args.size} {args.quality}, sky colour {args.sky_colour}, {cpus} cores, load "
           f"average {os.getloadavg()[0]:.1f} at the end; direct renders priced as "
           f"{args.check} direct renders' wall seconds per frame x frames (every frame rendered "
-          f"and checked up to {args.direct_all} frames)")
+          f"and checked up to {args.direct_all} frames), half of them rendered before "
+          f"povsky's run and half after it")
     print("| scene | day | frames | radiosity renders | pilot s | bake s | compose s | "
           "povsky s | direct s | speed-up (wall) | speed-up (CPU) | worst vs direct | "
           "s per extra frame (vs direct) |")
