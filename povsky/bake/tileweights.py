@@ -344,9 +344,8 @@ class _KeySearch:
                 e = self.error(keys, fitted.weights(i), self.images[i], self.scale[i])
                 worst = max(worst, e / self.cand_tol)
             else:
-                c_img, c_scale, along, near = self.checks
-                j, k = (int(c) for c in near[i])
-                w = along[i, j] * fitted.weights(j) + along[i, k] * fitted.weights(k)
+                c_img, c_scale, along, _ = self.checks
+                w = sum(along[i, c] * fitted.weights(int(c)) for c in np.flatnonzero(along[i]))
                 worst = max(worst, self.error(keys, w, c_img[i], c_scale[i]) / self.tolerance)
             if worst > limit:
                 break
@@ -362,8 +361,8 @@ class _KeySearch:
             for i in range(1, len(keys) - 2):
                 pair = (keys[i], keys[i + 1])
                 rest = [k for k in keys if k not in pair]
-                trials += [(sorted([*rest, c]), pair)
-                           for c in range(keys[i - 1] + 1, keys[i + 2])]
+                trials += [(sorted([*rest, c]), pair)  # (keeping one of the pair is a drop)
+                           for c in range(keys[i - 1] + 1, keys[i + 2]) if c not in pair]
             for trial, changed in trials:
                 if self.over(trial, limit, changed) <= limit:
                     keys = trial
