@@ -185,7 +185,9 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
                   ) -> KeyTimes:
     """The pilot: candidate suns along the lit frames ``suns`` (F, 3, path order), their
     ``G_c`` and ``D_c`` rendered small, keys added greedily (ends first, then the worst
-    candidate) until every candidate's interpolation error is within ``tolerance``.
+    candidate) until every candidate's interpolation error is within ``tolerance``, then
+    thinned while every bound still holds (:func:`povsky.bake.tileweights.greedy_tiles`'
+    merge).
 
     ``sky_colour="preetham"``: the candidates (and later the keys) are rendered in the
     frames' colours (Preetham's sky, the sun in its own colour, b = 1), ``R = G - C D`` with
