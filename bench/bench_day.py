@@ -167,8 +167,8 @@ def run_case(scene: Path, day: str, n: int, args, out: Path, cpus: int) -> dict:
     truth_after, wall_after = direct_renders(gctx, suns[after], cpus, args.sky_colour)
     per_direct_cpu = (cpu_before + _cpu() - c1) / len(picks)
     per_direct = (wall_before + wall_after) / len(picks)
-    order = np.argsort(np.concatenate([before, after]), kind="stable")
-    truth = [(truth_before + truth_after)[i] for i in order]
+    rendered = truth_before + truth_after  # in the order of before, then after
+    truth = [rendered[i] for i in np.argsort(np.concatenate([before, after]), kind="stable")]
     variants = []
     for v in filter(None, args.variants.split(",")):
         # the same request at another tolerance / with the checks between candidates, in the

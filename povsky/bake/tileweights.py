@@ -247,7 +247,7 @@ def greedy_tiles(images: np.ndarray, scale: np.ndarray, tolerance: float, width:
     search = _KeySearch(images, scale, tolerance * in_sample, tolerance, width, height,
                         tiles, shrink, per_channel, checks)
     keys, err, w = search.greedy()
-    thinned = search.merge(keys) if merge else keys
+    thinned = search.merge(keys, err) if merge else keys
     if thinned != keys:
         keys, w = thinned, search.fit(thinned).all()
         err = search.errors(keys, w)
@@ -322,40 +322,47 @@ class _KeySearch:
                 return keys, all_err, w
             keys = sorted(set(keys) | {add})
 
+    def bounded(self, keys: list[int]) -> list[tuple[int, int, float]]:
+        """What a key set must keep within bounds, as ``(kind, index, bound)``: every candidate
+        that is no key (kind 0, ``cand_tol``) and every check with a neighbour no key (kind 1,
+        ``tolerance``; a check between two keys is as good as they make it)."""
+        ks = set(keys)
+        items = [(0, c, self.cand_tol) for c in range(self.n) if c not in ks]
+        if self.checks is not None:
+            items += [(1, q, self.tolerance) for q, pair in enumerate(self.checks[3])
+                      if any(int(c) not in ks for c in pair)]
+        return items
+
     def over(self, keys: list[int], limit: float = np.inf, near_to: tuple = ()) -> float:
-        """How far ``keys`` are from passing: the worst of every candidate's error over its
-        bound and every check's that has a neighbour no key (a check between two keys is as
-        good as they make it); stops once past ``limit``, trying first the candidates and
+        """How far ``keys`` are from passing: the worst error over its bound of
+        :meth:`bounded`'s items; stops once past ``limit``, trying first the candidates and
         checks nearest ``near_to`` (where a changed set fails first)."""
         fitted = self.fit(keys)
-        ks = set(keys)
 
-        def distance(c) -> float:
-            return min((abs(float(c) - k) for k in near_to), default=0.0)
+        def distance(kind: int, i: int) -> float:
+            at = float(i) if kind == 0 else float(self.checks[3][i].mean())
+            return min((abs(at - k) for k in near_to), default=0.0)
 
-        todo = [(distance(c), 0, c) for c in range(self.n) if c not in ks]
-        if self.checks is not None:
-            near = self.checks[3]
-            todo += [(distance(near[q].mean()), 1, q) for q in range(len(near))
-                     if any(int(c) not in ks for c in near[q])]
         worst = 0.0
-        for _, kind, i in sorted(todo):
+        for kind, i, bound in sorted(self.bounded(keys), key=lambda b: (distance(*b[:2]), b)):
             if kind == 0:
                 e = self.error(keys, fitted.weights(i), self.images[i], self.scale[i])
-                worst = max(worst, e / self.cand_tol)
             else:
                 c_img, c_scale, along, _ = self.checks
                 w = sum(along[i, c] * fitted.weights(int(c)) for c in np.flatnonzero(along[i]))
-                worst = max(worst, self.error(keys, w, c_img[i], c_scale[i]) / self.tolerance)
+                e = self.error(keys, w, c_img[i], c_scale[i])
+            worst = max(worst, e / bound)
             if worst > limit:
                 break
         return worst
 
-    def merge(self, keys: list[int]) -> list[int]:
-        """Fewer keys that pass what ``keys`` pass: repeatedly, the first of (a key dropped;
-        two neighbouring keys replaced by one candidate between their neighbours) whose set
-        is no further from passing than ``keys`` (or passes)."""
-        limit = max(1.0, self.over(keys))
+    def merge(self, keys: list[int], err: np.ndarray) -> list[int]:
+        """Fewer keys that pass what ``keys`` pass (``err``: their errors, as
+        :meth:`errors` gives them): repeatedly, the first of (a key dropped; two neighbouring
+        keys replaced by one candidate between their neighbours) whose set is no further from
+        passing than ``keys`` (or passes)."""
+        limit = max([1.0] + [err[i if kind == 0 else self.n + i] / bound
+                             for kind, i, bound in self.bounded(keys)])
         while True:
             trials = [([k for k in keys if k != d], (d,)) for d in keys[1:-1]]
             for i in range(1, len(keys) - 2):
