@@ -24,6 +24,8 @@ OUT     ?= out
 JOBS    ?=
 JOBS_OPT := $(if $(JOBS),--jobs $(JOBS),)
 
+
+.PHONY: lock test-latest
 .PHONY: setup povray browser test check bench-quick demo bake still animate basis plan report lint bench clean corpus
 
 setup: povray browser $(VENV)/.installed
@@ -50,11 +52,36 @@ browser:
 	    echo "povsky: no chromium + chromedriver (sudo apt-get install chromium chromium-driver); the browser tests of povsky view will skip" >&2; \
 	  fi; }
 
-$(VENV)/.installed: pyproject.toml
+# The tested set is pinned (requirements/constraints.txt): a fresh install gets the versions the
+# suite passed on, not whatever is newest that day.  `make lock` refreshes the pins on purpose;
+# `make test-latest` runs the suite on the newest versions in a venv of its own.
+CONSTRAINTS := requirements/constraints.txt
+LATEST_VENV ?= .venv-latest
+
+$(VENV)/.installed: pyproject.toml $(CONSTRAINTS)
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e '.[dev]'
+	$(BIN)/pip install -q -c $(CONSTRAINTS) -e '.[dev]'
 	@touch $@
+
+# the newest versions pyproject.toml allows, pinned into requirements/constraints.txt
+lock:
+	rm -rf $(LATEST_VENV) && $(PYTHON) -m venv $(LATEST_VENV)
+	$(LATEST_VENV)/bin/pip install -q --upgrade pip
+	$(LATEST_VENV)/bin/pip install -q -e '.[dev]'
+	@{ sed -n '1,3p' $(CONSTRAINTS); \
+	  echo "# Generated $$(date +%F) on Python $$($(PYTHON) -c 'import platform; print(platform.python_version())')."; \
+	  $(LATEST_VENV)/bin/pip freeze --exclude-editable | grep -v '^povsky'; } > $(CONSTRAINTS).new
+	mv $(CONSTRAINTS).new $(CONSTRAINTS)
+	@echo "povsky: $(CONSTRAINTS) updated; run make test before committing it"
+
+# the suite on the newest versions (unpinned), beside the pinned .venv
+test-latest: povray browser
+	rm -rf $(LATEST_VENV) && $(PYTHON) -m venv $(LATEST_VENV)
+	$(LATEST_VENV)/bin/pip install -q --upgrade pip
+	$(LATEST_VENV)/bin/pip install -q -e '.[dev]'
+	$(LATEST_VENV)/bin/pip freeze --exclude-editable | grep -iE '^(numpy|hypothesis|scipy|pvlib|openimageio|matplotlib)=' || true
+	$(LATEST_VENV)/bin/pytest -q $(PYTEST_PAR) $(PYTEST_ARGS); $(NO_TESTS)
 
 # The suite in parallel (pytest-xdist): three workers per core, because most of a test's POV-Ray
 # time is sleep, not CPU (POV-Ray 3.7's front end polls its back end: a 32x24 render takes

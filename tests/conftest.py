@@ -35,7 +35,14 @@ from hypothesis import HealthCheck, settings
 # example sometimes takes longer -- a failure of the machine, not of the code.
 settings.register_profile("povsky", deadline=None,
                           suppress_health_check=[HealthCheck.too_slow])
-settings.load_profile("povsky")
+# In CI (CI=true, as .ci/run is started) every property test draws the same examples run after
+# run (derandomize: examples from a hash of the test), so a landing's result does not depend on
+# the draw; the edit loop keeps exploring new examples.  POVSKY_HYPOTHESIS_PROFILE overrides.
+settings.register_profile("ci", parent=settings.get_profile("povsky"), derandomize=True,
+                          database=None, print_blob=True)
+settings.load_profile(os.environ.get("POVSKY_HYPOTHESIS_PROFILE")
+                      or ("ci" if os.environ.get("CI", "").lower() in ("1", "true", "yes")
+                          else "povsky"))
 
 # One OpenBLAS thread in the tests and the povsky processes they start (set before numpy
 # loads): the suite runs two workers per core beside povray processes, where a second BLAS thread

@@ -25,11 +25,13 @@ from PIL import Image, ImageDraw, ImageFont
 
 from povsky.errors import ParameterError
 
-__all__ = ["DECADES", "LEVELS", "Legend", "auto_range", "falsecolor_lut", "map_luminance",
-           "parse_range"]
+__all__ = ["DECADES", "LEVELS", "Legend", "auto_range", "band_index", "falsecolor_lut",
+           "map_luminance", "parse_range"]
 
 #: Decades of the default scale (Radiance's ``-log`` takes a count; 3 shows 1000:1).
 DECADES = 3
+#: The widest range ``--falsecolor-range`` takes (HI / LO at most 10**MAX_DECADES).
+MAX_DECADES = 20
 #: Entries of the colour table.
 LEVELS = 256
 #: The legend's bar is this share of the image height / 5 wide; the strip fits the labels.
@@ -57,6 +59,10 @@ def parse_range(value) -> tuple[float, float] | None:
     if not (math.isfinite(lo) and math.isfinite(hi) and 0 < lo < hi):
         raise ParameterError("falsecolor_range", f"expected 0 < LO < HI (finite, cd/m^2); got "
                              f"{lo:g},{hi:g}")
+    if not math.log10(hi) - math.log10(lo) <= MAX_DECADES:
+        raise ParameterError("falsecolor_range", f"expected at most {MAX_DECADES} decades "
+                             f"between LO and HI (a legend of more shows no detail); got "
+                             f"{lo:g},{hi:g}")
     return lo, hi
 
 
@@ -83,13 +89,22 @@ def map_luminance(luminance: np.ndarray, lo: float, hi: float,
                   lut: np.ndarray | None = None) -> np.ndarray:
     """uint8 (..., 3): each luminance's colour on the log scale from ``lo`` to ``hi``."""
     table = falsecolor_lut() if lut is None else lut
-    n = table.shape[0]
+    return table[band_index(luminance, lo, hi, table.shape[0])]
+
+
+def band_index(luminance, lo: float, hi: float, n: int) -> np.ndarray:
+    """intp (...): the band (0 = darkest) of each luminance among ``n`` equal log steps from
+    ``lo`` to ``hi``; NaN, zero and negative values take band 0.
+
+    The image (:func:`map_luminance`) and the legend's bar (:meth:`Legend.row_of`) both take
+    their bands from here, so a value on a band boundary (``t * n`` an integer, where a
+    scalar and a vectorised ``log10`` can differ by one ulp) lands in the same band in both.
+    """
     y = np.asarray(luminance, dtype=np.float64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = np.log10(np.maximum(y, 1e-300) / lo) / math.log10(hi / lo)
-    t = np.where(np.isfinite(t), t, 0.0)
-    index = np.clip(np.floor(t * n), 0, n - 1).astype(np.intp)
-    return table[index]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        t = np.log10(np.maximum(y, 1e-300) / lo) / np.log10(hi / lo)
+        t = np.where(np.isfinite(t), t, np.where(y > lo, 1.0, 0.0))
+        return np.clip(np.floor(t * n), 0, n - 1).astype(np.intp)
 
 
 def _label(v: float) -> str:
@@ -138,8 +153,7 @@ class Legend:
         return self.lo * (self.hi / self.lo) ** t
 
     def _band(self, luminance: float) -> int:
-        t = math.log10(luminance / self.lo) / math.log10(self.hi / self.lo)
-        return min(self.lut.shape[0] - 1, max(0, int(math.floor(t * self.lut.shape[0]))))
+        return int(band_index(luminance, self.lo, self.hi, self.lut.shape[0]))
 
     def row_of(self, luminance: float) -> int:
         """The image row (from the top) of the bar where ``luminance`` is shown."""

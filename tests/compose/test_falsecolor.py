@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from povsky.compose.falsecolor import Legend, auto_range, map_luminance, parse_range
@@ -30,6 +30,7 @@ def test_a_pixel_has_the_legend_colour_at_its_luminance(height):
 @settings(max_examples=200, deadline=None)
 @given(st.floats(-3.0, 6.0), st.floats(0.5, 5.0), st.floats(0.0, 0.9999),
        st.integers(24, 400))
+@example(0.0, 0.5, 0.5, 24)  # t * bands an integer: numpy's and math's log10 differed by an ulp
 def test_legend_property(log_lo, decades, t, height):
     """For any range and height: the colour of L is the bar's colour at L."""
     lo = 10.0**log_lo
@@ -75,3 +76,22 @@ def test_auto_range_and_parse_range():
         with pytest.raises(ParameterError) as err:
             parse_range(bad)
         assert err.value.parameter == "falsecolor_range"
+
+
+@pytest.mark.parametrize("text", ["1e-300,1e300", "1e-30,1e30", "1,1e21"])
+def test_a_range_of_too_many_decades_is_refused(text):
+    with pytest.raises(ParameterError, match="at most 20 decades"):
+        parse_range(text)
+    assert parse_range("1e-10,1e10") == (1e-10, 1e10)
+
+
+def test_every_band_boundary_maps_to_the_bar_colour():
+    """Values exactly on band boundaries (t * n an integer), where rounding decides."""
+    for height in (24, 36, 100, 240):
+        for lo, hi in ((1.0, 10.0**0.5), (1.0, 1000.0), (0.3, 7.0e4)):
+            legend = Legend(height, lo, hi)
+            n = legend.lut.shape[0]
+            for k in range(n + 1):
+                value = lo * (hi / lo) ** (k / n)
+                got = map_luminance(np.array([value]), lo, hi, legend.lut)[0]
+                assert tuple(got) == tuple(legend.strip[legend.row_of(value), legend.bar_x0])
