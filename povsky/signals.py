@@ -53,6 +53,7 @@ _finished = 0
 _stopping = False  # a SIGTERM / SIGHUP has been raised as Stopped
 _held = 0  # depth of deferred() blocks
 _pending: int | None = None  # a signal that came during a deferred() block
+_leaving = False  # the command is reporting its stop and exiting: every signal is ignored
 
 
 def signal_name(signum: int) -> str:
@@ -73,7 +74,7 @@ def _raise(signum: int) -> None:
 
 def _handler(signum: int, frame) -> None:  # noqa: ARG001 - the signal module's signature
     global _pending
-    if signum != signal.SIGINT and _stopping:
+    if _leaving or (signum != signal.SIGINT and _stopping):
         return  # a stop is under way (e.g. timeout's second SIGTERM, to the process group)
     if _held:
         if _pending is None:
@@ -114,12 +115,12 @@ def install() -> Callable[[], None]:
     handlers: elsewhere (e.g. a test calling the command line from a worker thread) this does
     nothing.  It also resets the finished-image count.
     """
-    global _finished, _stopping, _held, _pending
+    global _finished, _stopping, _held, _pending, _leaving
     if threading.current_thread() is not threading.main_thread():
         return lambda: None
     with _lock:
         _finished = 0
-    _stopping, _held, _pending = False, 0, None
+    _stopping, _held, _pending, _leaving = False, 0, None, False
     previous = {}
     for signum in (*STOP_SIGNALS, signal.SIGINT):
         usual = signal.default_int_handler if signum == signal.SIGINT else signal.SIG_DFL
@@ -127,12 +128,22 @@ def install() -> Callable[[], None]:
             previous[signum] = signal.signal(signum, _handler)
 
     def restore() -> None:
+        global _leaving
         if _stopping:  # the process is on its way out: a late signal must not kill it now
             return
+        _leaving = False
         for signum, handler in previous.items():
             signal.signal(signum, handler)
 
     return restore
+
+
+def leaving() -> None:
+    """The command is stopping (it caught a Ctrl-C or :class:`Stopped`) and only reports and
+    exits now: ignore every further stop signal, Ctrl-C included, so the clean-up and its one
+    line are never cut short by a traceback."""
+    global _leaving
+    _leaving = True
 
 
 def stopping() -> bool:

@@ -76,17 +76,23 @@ def _fail_cleanly(func):
 
         from povsky import signals
 
+        # A stop signal can come while an error is being reported (``timeout`` signals the
+        # whole process group: povray dies of the same SIGTERM, its render fails, and the
+        # signal reaches povsky inside the PovskyError branch): the outer ``except`` takes
+        # it, so the stop wins and prints its one line instead of a traceback.
         try:
-            return func(*args, **kwargs)
-        except ParameterError as exc:  # the library names its parameter; show the flag
-            signals.stop_children()
-            click.echo(f"povsky: error: {exc.text(flag_of)}", err=True)
-            sys.exit(2)
-        except PovskyError as exc:
-            signals.stop_children()  # e.g. a failed render: the others need not finish
-            click.echo(f"povsky: error: {exc}", err=True)
-            sys.exit(2)
+            try:
+                return func(*args, **kwargs)
+            except ParameterError as exc:  # the library names its parameter; show the flag
+                signals.stop_children()
+                click.echo(f"povsky: error: {exc.text(flag_of)}", err=True)
+                sys.exit(2)
+            except PovskyError as exc:
+                signals.stop_children()  # e.g. a failed render: the others need not finish
+                click.echo(f"povsky: error: {exc}", err=True)
+                sys.exit(2)
         except KeyboardInterrupt as exc:  # Ctrl-C, or a signals.Stopped
+            signals.leaving()  # from here on every stop signal is ignored: we are leaving
             signals.stop_children()  # even if a runner's generator is still alive
             with contextlib.suppress(OSError):  # SIGHUP: the terminal may be gone
                 click.echo(signals.stop_message(exc), err=True)
