@@ -139,6 +139,7 @@ class _Job:
 def _job(given: dict, *, own: tuple[str, ...] = (), need_day: bool = True,
          start_option: str = "--start", end_option: str = "--end") -> tuple[_Job, dict]:
     day, bake_s, plan_s = _s.split(given, _s.DAY, _s.BAKE, _s.PLAN, own=own)
+    _s.check_sky_with_weather(bake_s.get("sky_model"), day.get("weather"))
     rest = {k: v for k, v in given.items() if k in own}
     timeline = (_s.day_timeline(start_option=start_option, end_option=end_option, **day)
                 if need_day or day else None)
@@ -338,6 +339,7 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
     lamps_gain = _s.finite("lamps_gain", lamps_gain, 0)
     sky_colour = _sky_colour(sky_colour)
     _frame_sky(sky_model)
+    _s.check_sky_with_weather(sky_model, day.get("weather"))
     bake_ = _load(bake_dir)
     if getattr(bake_, "basis", None) == "keytimes":
         raise PovskyError(f"{bake_.path} holds key times, whose frames mix the keys per pixel "

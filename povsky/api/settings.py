@@ -107,6 +107,25 @@ def check_sky(directions: str | None, sky_model: str) -> None:
         raise ParameterError("sky_model", str(exc)) from None
 
 
+def check_sky_with_weather(sky_model: str | None, weather: object) -> None:
+    """A weather file gives each frame's sky (its Perez all-weather sky) and sun: a
+    ``sky_model`` other than the default (None or cie:12) beside it would silently replace the
+    file's sky (or plan for a sky the frames never have), so it is refused."""
+    if weather is None or sky_model is None:
+        return
+    from povsky.sky.models import CLEAR, parse_sky_model
+
+    try:
+        default = parse_sky_model(sky_model) == CLEAR
+    except PovskyError as exc:
+        raise ParameterError("sky_model", str(exc)) from None
+    if not default:
+        raise ParameterError("sky_model", f"{sky_model!r} with {{weather}}: the weather file's "
+                             "Perez sky decides each frame's sky; leave {sky_model} out with "
+                             "{weather} (or leave {weather} out to use the CIE sky)",
+                             refs=("sky_model", "weather"))
+
+
 def _check_radiosity(text: str) -> None:
     for key, _, value in (item.strip().partition("=") for item in text.split(",")):
         with contextlib.suppress(ValueError):  # get_quality names what is not a number
