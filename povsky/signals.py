@@ -54,6 +54,7 @@ _stopping = False  # a SIGTERM / SIGHUP has been raised as Stopped
 _held = 0  # depth of deferred() blocks
 _pending: int | None = None  # a signal that came during a deferred() block
 _leaving = False  # the command is reporting its stop and exiting: every signal is ignored
+_rendered = False  # a runner has been registered since install(): this command renders
 
 
 def signal_name(signum: int) -> str:
@@ -115,11 +116,11 @@ def install() -> Callable[[], None]:
     handlers: elsewhere (e.g. a test calling the command line from a worker thread) this does
     nothing.  It also resets the finished-image count.
     """
-    global _finished, _stopping, _held, _pending, _leaving
+    global _finished, _stopping, _held, _pending, _leaving, _rendered
     if threading.current_thread() is not threading.main_thread():
         return lambda: None
     with _lock:
-        _finished = 0
+        _finished, _rendered = 0, False
     _stopping, _held, _pending, _leaving = False, 0, None, False
     previous = {}
     for signum in (*STOP_SIGNALS, signal.SIGINT):
@@ -153,8 +154,10 @@ def stopping() -> bool:
 
 def register(runner: _Cancellable) -> None:
     """Note a runner that has (or may start) child processes."""
+    global _rendered
     with _lock:
         _runners.add(runner)
+        _rendered = True
 
 
 def unregister(runner: _Cancellable) -> None:
@@ -190,8 +193,12 @@ def exit_status(exc: KeyboardInterrupt) -> int:
 
 def stop_message(exc: KeyboardInterrupt) -> str:
     """``povsky: stopped by SIGTERM; 3 finished images kept, re-run the same command to
-    resume`` (``interrupted`` for Ctrl-C)."""
+    resume`` (``interrupted`` for Ctrl-C); just ``povsky: stopped by SIGTERM`` for a command
+    that rendered nothing (no runner registered, no image finished): there is nothing to
+    resume."""
     n = finished_images()
     what = f"stopped by {exc.name}" if isinstance(exc, Stopped) else "interrupted"
+    if n == 0 and not _rendered:
+        return f"povsky: {what}"
     images = f"{n} finished image{'' if n == 1 else 's'} kept"
     return f"povsky: {what}; {images}, re-run the same command to resume"

@@ -61,3 +61,33 @@ def test_a_second_ctrl_c_while_stopping_is_ignored(installed, monkeypatch, capsy
         command()
     assert stop.value.code == 130
     assert "interrupted" in capsys.readouterr().err
+
+
+def test_a_command_that_renders_nothing_promises_no_resume(installed, capsys):
+    """``weights`` stopped at its time limit rendered nothing: no "images kept, re-run"."""
+    @_fail_cleanly
+    def command():
+        _signal_self(signal.SIGTERM)
+
+    with pytest.raises(SystemExit) as stop:
+        command()
+    assert stop.value.code == 143
+    assert capsys.readouterr().err.strip() == "povsky: stopped by SIGTERM"
+
+
+def test_a_command_that_started_a_runner_says_what_it_kept(installed, capsys):
+    class Runner:
+        def cancel(self):
+            pass
+
+    runner = Runner()
+
+    @_fail_cleanly
+    def command():
+        signals.register(runner)
+        _signal_self(signal.SIGTERM)
+
+    with pytest.raises(SystemExit):
+        command()
+    signals.unregister(runner)
+    assert "0 finished images kept, re-run the same command to resume" in capsys.readouterr().err
