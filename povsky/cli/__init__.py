@@ -198,14 +198,21 @@ def weights(bake_dir, as_json, as_csv, **kwargs):
 @click.option("--sky-model", "sky_model", default=None,
               help="Each frame's sky: cie:1 .. cie:15 (default: the bake's own model), "
                    "composed from the same images.")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print the still's summary as JSON (the sun's exact azimuth and elevation, "
+                   "for `povsky render --sun`).")
 @_fail_cleanly
-def still(bake_dir, **kwargs):
+def still(bake_dir, as_json, **kwargs):
     """One re-rendered image for a sun position or a date, time and place.
 
     With the sun (the default) a sun this bake has not rendered yet gets its direct-sun image
     (and, if the bake's keys do not reach it, its bounced light) rendered now, cached."""
     info = api.still(bake_dir, progress=Display(), **given(kwargs, always=("output",)))
-    click.echo(f"{info['path']}: sun az {info['azimuth']:.1f} el {info['elevation']:.1f}, "
+    if as_json:
+        click.echo(json.dumps(info, indent=2, default=str))
+    # the sun to 1e-4 degrees: `render --sun AZ,EL` with these values hits the same disc
+    # (rounded to 0.1 degrees the disc moved by a pixel: 0.04 relative RMS from it alone)
+    click.echo(f"{info['path']}: sun az {info['azimuth']:.4f} el {info['elevation']:.4f}, "
                f"b {info['b']:.2f}, in {info['seconds']:.2f} s", err=True)
 
 
