@@ -31,6 +31,7 @@ from povsky.compose.compositor import (
 from povsky.compose.constant import join_constant
 from povsky.compose.exactsky import ExactSkyLayer
 from povsky.compose.falsecolor import Legend, auto_range, map_luminance, parse_range
+from povsky.compose.framefiles import frame_name, remove_stale_frames
 from povsky.compose.keybake import KeyTimeBake, KeyTimeLayer
 from povsky.compose.label import ClockLabel, label_text
 from povsky.compose.streams import chunked_weights, frame_statistics, linear_frames
@@ -194,6 +195,22 @@ def _keytime_parts(bake: KeyTimeBake, suns, b, lamps_gain, sky_colour: str, skie
             None, None)
 
 
+def _frame_beam(suns, b, skies, beam):
+    """Each frame's direct normal illuminance (klux) when a frame's own CIE sky is an overcast
+    type (1-5: no beam, whatever b), else ``beam`` as given (None: gensky's ``b E_n``)."""
+    if beam is not None or skies is None or skies.scales is not None \
+            or not any(sky.overcast for sky in skies.skies):
+        return beam
+    from povsky.daylight.frames import math_to_compass
+    from povsky.daylight.photometry import beam_normal_illuminance
+
+    s = np.asarray(suns, dtype=float).reshape(-1, 3)
+    _, el = math_to_compass(s)
+    bb = np.broadcast_to(np.asarray(b, dtype=float), s.shape[:1])
+    hidden = np.array([skies.skies[int(k)].overcast for k in skies.index])
+    return np.where(hidden, 0.0, beam_normal_illuminance(np.atleast_1d(el), bb))
+
+
 def _frame_parts(bake, suns, b, lamps_gain, sky_colour: str, skies, with_sun: bool,
                  exact_sky: bool, beam):
     """What :func:`still` and :func:`animate` compose for frames ``suns``/``b``: ``(basis,
@@ -207,7 +224,7 @@ def _frame_parts(bake, suns, b, lamps_gain, sky_colour: str, skies, with_sun: bo
     if skies is not None:
         sky_fit, residual = residual, None
     basis, w = join_constant(bake, bake.load_basis(), w)
-    layer = SunLayer.make(bake, suns, b, with_sun, sky_colour, beam)
+    layer = SunLayer.make(bake, suns, b, with_sun, sky_colour, _frame_beam(suns, b, skies, beam))
     if layer is not None:
         basis, w = layer.join(basis, w)
     sky_layer = ExactSkyLayer.make(bake, suns, b, exact_sky,
@@ -225,7 +242,7 @@ def _linear_video(basis, w, H, W, scales, tm: ToneMapper, extras, legend, fdir,
     meta = absolute_metadata() | {"kinds": kinds}
     for i, img in linear_frames(basis, w, H, W, extras.extra if extras else None):
         if fdir is not None and frames_format == "exr":
-            write_exr(fdir / f"frame_{i + 1:05d}.exr", img * np.float32(LUMINANCE_SCALE),
+            write_exr(fdir / frame_name(i, "exr"), img * np.float32(LUMINANCE_SCALE),
                       meta | {"frame": i + 1}, half=False)
         neg = int(np.count_nonzero(img * np.float32(scales[i]) < -NOISE_FLOOR))
         if legend is not None:
@@ -504,7 +521,7 @@ def animate(
                 writer.write(frame)
                 t3 = _time.perf_counter()
                 if fdir is not None and frames_format == "png":
-                    write_png(fdir / f"frame_{st.index + 1:05d}.png", frame)
+                    write_png(fdir / frame_name(st.index, "png"), frame)
                 t = _time.perf_counter()
                 t_label += t2 - t1
                 t_enc += t3 - t2
@@ -517,6 +534,8 @@ def animate(
         t_enc += _time.perf_counter() - t4  # finishing the encode
     finally:
         gen.close()  # restores the BLAS thread count even when we stop early
+    stale_note = (remove_stale_frames(fdir, n_frames, frames_format) if fdir is not None
+                  else None)
     plot_file = None
     if plot:
         from povsky.compose.plot import illuminance_plot, plot_path
@@ -551,7 +570,8 @@ def animate(
                                     if residual is not None else None),
         "sky_fit_error_max": ({k: float(v.max()) for k, v in sky_fit.items()}
                               if sky_fit is not None else None),
-        "notes": [*timeline.notes, *([writer.size_note] if writer.size_note else [])],
+        "notes": [*timeline.notes, *([writer.size_note] if writer.size_note else []),
+                  *([stale_note] if stale_note else [])],
         "first": timeline.times[0].isoformat(timespec="minutes"),
         "last": timeline.times[-1].isoformat(timespec="minutes"),
         "days": len(timeline.days) or 1,
