@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import bisect
 import re
+from collections import OrderedDict
 from collections.abc import Sequence
 from enum import StrEnum
 from pathlib import Path
@@ -33,6 +34,7 @@ __all__ = [
     "TokenKind",
     "Token",
     "tokenize",
+    "clear_token_cache",
     "decode_string",
     "match_braces",
     "eval_literal",
@@ -116,10 +118,15 @@ class Token(NamedTuple):
         return self.kind is TokenKind.DIRECTIVE and self.value in names
 
 
-_NUM = r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
+#: A number inside mesh data.  Everything in the data pattern is atomic/possessive: a number
+#: or separator run can only end one way, so the regex never backtracks into it.  The
+#: backtracking form (``[0-9]+\.?[0-9]*`` etc.) matched the same text but, each time a run of
+#: numbers turned out shorter than 32 (every CAD ``cylinder { <...>, <...>, r }``), it retried
+#: every way of splitting every digit string: seconds per 100 KB of integer coordinates.
+_NUM = r"[-+]?+(?>[0-9]++\.?+[0-9]*+|\.[0-9]++)(?>[eE][+-]?+[0-9]++)?+"
 _MASTER = re.compile(
     r"""
-     (?P<data>(?:{_NUM}(?:[ \t\r\n]*[,<>])+[ \t\r\n]*){32,})
+     (?P<data>(?>{_NUM}(?>[ \t\r\n]*+[,<>])++[ \t\r\n]*+){32,})
     |(?P<ws>[ \t\r\n\f\v]+)
     |(?P<ident>[A-Za-z_][A-Za-z0-9_]*)
     |(?P<number>(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)
@@ -165,14 +172,48 @@ def decode_string(body: str) -> str:
     return "".join(out).encode("latin-1", "replace").decode("utf-8", "surrogateescape")
 
 
+#: Token lists of recently tokenized sources, by (source, file, keep_comments): the analyses
+#: of one ``inspect``/``bake`` (scene, domes, scene suns, lights, rewrite) each read every
+#: file, and tokenizing a 10 MB include once is enough.  Bounded by the sources' total size.
+_CACHE: OrderedDict[tuple[bytes | str, Path, bool], list[Token]] = OrderedDict()
+_CACHE_BYTES = 256 << 20
+_CACHE_ENTRIES = 64
+_cached_bytes = 0
+
+
 def tokenize(source: bytes | str, file: Path | str, *, keep_comments: bool = False) -> list[Token]:
     """Split SDL source into tokens (whitespace dropped; comments only if ``keep_comments``).
 
     ``source`` is the file's bytes (or text that is taken as already Latin-1 decoded).
-    Raises ``PovskyError`` for an unterminated string or block comment.
+    Raises ``PovskyError`` for an unterminated string or block comment.  The same source
+    and file tokenized again costs a copy of the list (recent results are kept).
     """
-    text = source.decode("latin-1") if isinstance(source, bytes) else source
+    global _cached_bytes
     path = Path(file)
+    key = (source, path, keep_comments)
+    hit = _CACHE.get(key)
+    if hit is not None:
+        _CACHE.move_to_end(key)
+        return list(hit)
+    tokens = _tokenize(source, path, keep_comments)
+    if len(source) <= _CACHE_BYTES:
+        _CACHE[key] = tokens
+        _cached_bytes += len(source)
+        while _cached_bytes > _CACHE_BYTES or len(_CACHE) > _CACHE_ENTRIES:
+            (old, _, _), _ = _CACHE.popitem(last=False)
+            _cached_bytes -= len(old)
+    return list(tokens)
+
+
+def clear_token_cache() -> None:
+    """Forget the kept token lists (benchmarks time tokenizing from cold)."""
+    global _cached_bytes
+    _CACHE.clear()
+    _cached_bytes = 0
+
+
+def _tokenize(source: bytes | str, path: Path, keep_comments: bool) -> list[Token]:
+    text = source.decode("latin-1") if isinstance(source, bytes) else source
     lines = _Lines(text)
     tokens: list[Token] = []
     append = tokens.append
