@@ -1,6 +1,7 @@
 """The key times' record in a bake directory (``keytimes.json``): read side, no renders.
 
-Written by :func:`povsky.bake.keytimes.bake_keytimes`; read by it and by the compositor
+Written by :func:`povsky.bake.keytimes.bake_keytimes`; read only through :func:`read_record`
+(every field's type checked) by it, the report and the compositor
 (:mod:`povsky.compose.keytimes`), which may not reach POV-Ray (``tests/test_layout.py``).
 """
 
@@ -18,20 +19,23 @@ from povsky.errors import PovskyError
 from povsky.sky.colour import check_sky_colour, sun_rgb
 from povsky.sky.scales import DEFAULT_TURBIDITY
 
-__all__ = ["KEYTIMES_FILE", "KeyTimes", "beam_colours", "read_keytimes", "times_beam"]
+__all__ = ["KEYTIMES_FILE", "KeyTimes", "beam_colours", "check_record", "read_keytimes",
+           "read_record", "times_beam"]
 
 #: The key times' record in the bake directory.
 KEYTIMES_FILE = "keytimes.json"
 
 
-def beam_colours(suns, b=1.0, sky_colour: str = "none") -> np.ndarray:
+def beam_colours(suns, b=1.0, sky_colour: str = "none", sky=None) -> np.ndarray:
     """The beam's colour ``C`` of each sun (F,) grey, or (F, 3) per channel in colour: the
     gensky beam ``b E_n / pi`` times the sun's own colour of luminance 1 at its zenith angle
     (:func:`povsky.sky.colour.sun_rgb` at the turbidity of the coloured direct renders,
-    :func:`povsky.bake.direct.direct_sky_light`)."""
+    :func:`povsky.bake.direct.direct_sky_light`).  ``sky``: the bake's CieSky (an overcast
+    type 1-5 has no beam)."""
     _, el = math_to_compass(np.asarray(suns, dtype=float).reshape(-1, 3))
     el = np.atleast_1d(el)
-    c = np.atleast_1d(beam_colour(el, np.broadcast_to(np.asarray(b, dtype=float), el.shape)))
+    c = np.atleast_1d(beam_colour(el, np.broadcast_to(np.asarray(b, dtype=float), el.shape),
+                                  sky))
     if check_sky_colour(sky_colour) == "none":
         return c
     return c[:, None] * sun_rgb(90.0 - el, DEFAULT_TURBIDITY)
@@ -118,28 +122,144 @@ class KeyTimes:
         return np.einsum("fc,c...->f...", along, self.key_weights)
 
 
-def read_keytimes(directory: str | Path) -> tuple[dict, KeyTimes]:
-    """The bake directory's ``keytimes.json`` and its :class:`KeyTimes` (PovskyError if
-    absent or broken)."""
+#: What to do about a record that is not as povsky wrote it.
+_REBUILD = ("the file was edited or is damaged: bake the scene again for its day to rebuild "
+            "it (povsky bake SCENE --date ...), or into a new --out")
+
+
+def _bad(path: Path, field: str, what: str) -> PovskyError:
+    return PovskyError(f"{path}: '{field}' must be {what}; {_REBUILD}")
+
+
+def _is_number(value: object) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) \
+        and bool(np.isfinite(value))
+
+
+def _check_vector(path: Path, field: str, value: object, n: int = 3) -> None:
+    if not (isinstance(value, list) and len(value) == n and all(map(_is_number, value))):
+        raise _bad(path, field, f"a list of {n} numbers")
+
+
+def _check_entry(path: Path, field: str, value: object) -> None:
+    """An image's record: an object with its ``key`` and ``file`` (texts)."""
+    if not (isinstance(value, dict) and isinstance(value.get("key"), str)
+            and isinstance(value.get("file"), str) and value["file"].strip()):
+        raise _bad(path, field, "an image record (an object with texts 'key' and 'file')")
+
+
+def _check_list(path: Path, field: str, value: object, *, objects: bool = False,
+                empty: bool = True) -> list:
+    if not isinstance(value, list) or (not empty and not value) or (
+            objects and not all(isinstance(v, dict) for v in value)):
+        raise _bad(path, field, ("a list of objects" if objects else "a list")
+                   + ("" if empty else ", not empty"))
+    return value
+
+
+def _check_whole_pair(path: Path, field: str, value: object) -> None:
+    if not (isinstance(value, list) and len(value) == 2
+            and all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in value)):
+        raise _bad(path, field, "a list of two whole numbers >= 1")
+
+
+def check_record(data: object, path: Path) -> dict:
+    """``data`` (a parsed ``keytimes.json``) if every field has the type and shape
+    :func:`povsky.bake.keytimes.bake_keytimes` writes; else a PovskyError naming the file and
+    the field."""
+    if not isinstance(data, dict):
+        raise PovskyError(f"{path}: must hold one JSON object (it holds a "
+                          f"{type(data).__name__}); {_REBUILD}")
+    for name in ("size", "tiles"):
+        _check_whole_pair(path, name, data.get(name))
+    if not isinstance(data.get("sky"), str):
+        raise _bad(path, "sky", "a sky model's text such as 'cie:12'")
+    if not isinstance(data.get("sky_colour", "none"), str):
+        raise _bad(path, "sky_colour", "a text ('none' or 'preetham')")
+    for name in ("tolerance", "reach_deg"):
+        if not _is_number(data.get(name)):
+            raise _bad(path, name, "a number")
+    if "turbidity" in data and not _is_number(data["turbidity"]):
+        raise _bad(path, "turbidity", "a number")
+    for i, sun in enumerate(_check_list(path, "candidate_suns", data.get("candidate_suns"),
+                                        empty=False)):
+        _check_vector(path, f"candidate_suns[{i}]", sun)
+    for i, key in enumerate(_check_list(path, "keys", data.get("keys"), objects=True,
+                                        empty=False)):
+        _check_vector(path, f"keys[{i}].direction", key.get("direction"))
+        beam = key.get("beam")
+        if not _is_number(beam):
+            _check_vector(path, f"keys[{i}].beam", beam)
+        for part in ("total", "direct"):
+            _check_entry(path, f"keys[{i}].{part}", key.get(part))
+    for i, entry in enumerate(_check_list(path, "direct", data.get("direct"), objects=True)):
+        _check_vector(path, f"direct[{i}].direction", entry.get("direction"))
+        _check_entry(path, f"direct[{i}]", entry)
+    for i, sun in enumerate(_check_list(path, "dark", data.get("dark", []))):
+        _check_vector(path, f"dark[{i}]", sun)
+    for name in ("overcast", "lamps"):
+        if data.get(name) is not None:
+            _check_entry(path, name, data[name])
+    escape = data.get("escape")
+    if escape is not None:
+        if not isinstance(escape, dict):
+            raise _bad(path, "escape", "an object (the escape pass's record) or null")
+        if escape.get("sees_sky"):
+            for part in ("direction", "throughput"):
+                _check_entry(path, f"escape.{part}", escape.get(part))
+    if not isinstance(data.get("pilot", {}), dict):
+        raise _bad(path, "pilot", "an object (the pilot's report)")
+    channels = 3 if data.get("sky_colour", "none") != "none" else 1
+    shape = (len(data["candidate_suns"]), *((3,) if channels == 3 else ()), len(data["keys"]),
+             data["tiles"][1], data["tiles"][0])
+    try:
+        weights = np.asarray(data.get("key_weights"), dtype=float)
+    except (TypeError, ValueError):
+        raise _bad(path, "key_weights", "nested lists of numbers") from None
+    if weights.size != int(np.prod(shape)) or not np.all(np.isfinite(weights)):
+        raise _bad(path, "key_weights", f"{int(np.prod(shape))} finite numbers (candidates x "
+                   + ("3 channels x " if channels == 3 else "") + "keys x tiles)")
+    return data
+
+
+def read_record(directory: str | Path) -> dict:
+    """The bake directory's ``keytimes.json``, checked (:func:`check_record`): the one reader
+    of the file; a missing, unreadable or edited record is a PovskyError naming it."""
     path = Path(directory) / KEYTIMES_FILE
     try:
-        data = json.loads(path.read_text())
-        colour = str(data.get("sky_colour", "none"))
-        channels = (3,) if colour != "none" else ()
-        kt = KeyTimes(np.asarray([e["direction"] for e in data["direct"]]
-                                 + list(data.get("dark", [])), dtype=float).reshape(-1, 3),
-                      np.asarray(data["candidate_suns"], dtype=float),
-                      np.asarray([k["direction"] for k in data["keys"]],
-                                 dtype=float).reshape(-1, 3),
-                      np.asarray(data["key_weights"], dtype=float).reshape(
-                          len(data["candidate_suns"]), *channels, len(data["keys"]),
-                          int(data["tiles"][1]), int(data["tiles"][0])),
-                      float(data["reach_deg"]), float(data["tolerance"]), data.get("pilot", {}),
-                      sky_colour=colour)
+        text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise PovskyError(f"{path}: no key times in this bake directory; bake them first "
-                          "(bake_keytimes), or compose with the steerable sky") from None
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise PovskyError(f"{path}: unreadable key-time record ({exc}); bake again") from None
-    kt.candidate_suns = kt.candidate_suns.reshape(-1, 3)
+        raise PovskyError(f"{path}: no key times in this bake directory; bake the scene with "
+                          "--basis keytimes for its day, or compose with the steerable sky "
+                          "basis (--basis steerable)") from None
+    except OSError as exc:
+        raise PovskyError(f"{path}: cannot read the key-time record "
+                          f"({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise PovskyError(f"{path}: not UTF-8 text; {_REBUILD}") from None
+    try:
+        data = json.loads(text)
+    except ValueError as exc:
+        where = f" (line {exc.lineno}: {exc.msg})" if isinstance(exc, json.JSONDecodeError) \
+            else ""
+        raise PovskyError(f"{path}: not valid JSON{where}; {_REBUILD}") from None
+    return check_record(data, path)
+
+
+def read_keytimes(directory: str | Path) -> tuple[dict, KeyTimes]:
+    """The bake directory's ``keytimes.json`` (:func:`read_record`) and its
+    :class:`KeyTimes`."""
+    data = read_record(directory)
+    colour = str(data.get("sky_colour", "none"))
+    channels = (3,) if colour != "none" else ()
+    kt = KeyTimes(np.asarray([e["direction"] for e in data["direct"]]
+                             + list(data.get("dark", [])), dtype=float).reshape(-1, 3),
+                  np.asarray(data["candidate_suns"], dtype=float).reshape(-1, 3),
+                  np.asarray([k["direction"] for k in data["keys"]],
+                             dtype=float).reshape(-1, 3),
+                  np.asarray(data["key_weights"], dtype=float).reshape(
+                      len(data["candidate_suns"]), *channels, len(data["keys"]),
+                      int(data["tiles"][1]), int(data["tiles"][0])),
+                  float(data["reach_deg"]), float(data["tolerance"]), data.get("pilot", {}),
+                  sky_colour=colour)
     return data, kt

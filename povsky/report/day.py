@@ -53,7 +53,7 @@ from povsky.bake.context import BakeOptions, locked, prepare
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.execute import execute_plan
 from povsky.bake.keyplan import KeyTimePlan, execute_keytime_plan, plan_request
-from povsky.bake.keyrecord import KEYTIMES_FILE
+from povsky.bake.keyrecord import read_record
 from povsky.bake.plan import Plan
 from povsky.bake.request import Request
 from povsky.compose.compositor import channel_matmul, exposure_scales, render_uint8
@@ -227,10 +227,7 @@ def _image_keys(manifest: dict, directory: Path | None = None) -> list[str]:
     """Every image the bake's manifest composes (basis, escape, constant, sun; a key-time
     bake's keys, direct-sun frames, overcast and lamps from its ``keytimes.json``)."""
     if manifest.get("basis") == "keytimes" and directory is not None:
-        try:
-            kt = json.loads((Path(directory) / KEYTIMES_FILE).read_text())
-        except (OSError, ValueError):
-            return []
+        kt = read_record(directory)  # checked: a broken record is said, naming the file
         keys = [e[k]["key"] for e in kt.get("keys", []) for k in ("total", "direct")]
         keys += [e["key"] for e in kt.get("direct", [])]
         keys += [kt[k]["key"] for k in ("overcast", "lamps") if kt.get(k)]
