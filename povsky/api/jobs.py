@@ -284,8 +284,9 @@ def _with_sun_for(bake, suns, b, what: str):
     return _load(bake.path), timings
 
 
-def _add_illuminances(table: dict, bake, timeline) -> None:
-    """Each frame's sun (direct normal, klux) and sky (horizontal, klux) illuminance."""
+def _add_illuminances(table: dict, bake, timeline, sky_model: str | None = None) -> None:
+    """Each frame's sun (direct normal, klux) and sky (horizontal, klux) illuminance
+    (``sky_model`` "cie:N": of that sky, else of the bake's own)."""
     from povsky.compose.units import frame_illuminances, weather_illuminances
 
     if getattr(timeline, "weather", None) is not None:  # a weather file's day
@@ -293,8 +294,12 @@ def _add_illuminances(table: dict, bake, timeline) -> None:
         model = (f"Perez all-weather sky and beam of {timeline.source} (DHI, DNI x Perez 1990 "
                  "efficacies)")
     else:  # the sky's integral tabulated over elevation (povsky.compose.units): a year in ~1 s
-        lux = frame_illuminances(bake, timeline.suns, timeline.b)
-        model = "gensky clear sky (CIE sky, eq. 9; gensky sun)"
+        from povsky.sky.models import parse_sky_model
+
+        sky = None if sky_model is None else parse_sky_model(sky_model)
+        lux = frame_illuminances(bake, timeline.suns, timeline.b, sky)
+        model = ("gensky clear sky (CIE sky, eq. 9; gensky sun)" if sky is None or not sky.overcast
+                 else f"{sky.name} (gensky's overcast zenith luminance, no sun)")
     table["illuminance"] = {"model": model, "units": "klux"}
     for i, frame in enumerate(table["frames"]):
         frame["sun_normal_klux"] = round(float(lux["sun_normal"][i]) / 1000.0, 4)
@@ -357,7 +362,8 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
         table["sky_model"] = sky_model if sky_model is not None else "perez"
         for i, frame in enumerate(table["frames"]):
             frame["sky_fit_error"] = {k: round(float(v[i]), 6) for k, v in fit.items()}
-    _add_illuminances(table, bake_, timeline)
+    _add_illuminances(table, bake_, timeline,
+                      sky_model if isinstance(sky_model, str) else None)
     _add_weather(table, timeline, day.get("weather"))
     if timeline.multi_day:  # "date" and "sunrise"/"sunset" are the first day's
         table["days"] = [d.isoformat() for d in timeline.days]

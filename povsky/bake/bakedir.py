@@ -411,7 +411,8 @@ class Bake:
             colours = np.broadcast_to(np.asarray(beam, dtype=float), el.shape) / np.pi
             colours = np.where(el > 0, colours, 0.0)
         else:
-            colours = beam_colour(el, np.broadcast_to(np.asarray(b, dtype=float), el.shape))
+            colours = beam_colour(el, np.broadcast_to(np.asarray(b, dtype=float), el.shape),
+                                  self.spec.sky)
         if sky_colour == "none":
             return colours
         from povsky.sky.colour import check_sky_colour, sun_rgb

@@ -499,11 +499,14 @@ def check_bake_dir(directory: Path) -> None:
         raise ParameterError("out", f"{problem}")
 
 
-def acquire_lock(directory: Path, *, wait: bool = False, quiet: bool = False) -> FileLock:
-    """Take the bake directory's lock now (PovskyError if another process holds it; with
-    ``wait``, as composing commands do, wait for it, saying so on stderr unless ``quiet``)
-    and, when this process did not hold it yet, remove the partial images a killed run left
-    behind.
+def acquire_lock(directory: Path, *, wait: bool = True, quiet: bool = False) -> FileLock:
+    """Take the bake directory's lock, waiting while another process holds it (saying so
+    unless ``quiet``; without ``wait``, PovskyError instead) and, when this process did not
+    hold it yet, remove the partial images a killed run left behind.
+
+    Every command waits, bakes and renders as composing commands do: a second ``povsky
+    render`` or ``bake`` of the same scene starts when the first is done, and then finds
+    what it rendered (the lock is an OS file lock: a killed holder frees it at once).
 
     The directory must be povsky's (:func:`check_bake_dir`: new, empty or a bake); it gets
     its marker.  The lock is re-entrant within a process: each ``acquire_lock`` is matched by

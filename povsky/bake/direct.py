@@ -58,7 +58,7 @@ def direct_sky_light(options: BakeOptions, kind: str, sun: tuple[float, float], 
             raise ParameterError("sky", f"poly:N needs a whole number N; got {kind!r}") from None
         polynomial = fit_indicatrix(lambda t: indicatrix(sky, t), order, options.fit)
     clear, overcast = sky_scales(sky, np.atleast_2d(sun_vector), np.atleast_1d(float(b)))
-    beam = float(beam_colour(sun[1], b)) if with_sun else 0.0
+    beam = float(beam_colour(sun[1], b, sky)) if with_sun else 0.0
     return direct_light(sky, polynomial, sun_vector, float(clear[0]), float(overcast[0]),
                         lamps_gain=int(lamps), beam_colour=beam,
                         sky_colour=DEFAULT_TURBIDITY if colour else None,

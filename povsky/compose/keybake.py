@@ -74,7 +74,7 @@ class KeyTimeBake:
         :meth:`povsky.bake.bakedir.Bake.beam_colours` (gensky's b E_n; ``beam`` unused)."""
         s = np.asarray(suns, dtype=float).reshape(-1, 3)
         bb = np.broadcast_to(np.asarray(b, dtype=float), s.shape[:1])
-        return beam_colours(s, bb, sky_colour)
+        return beam_colours(s, bb, sky_colour, self.spec.sky)
 
     def uncovered(self, suns) -> str | None:
         """One line about the first sun (F, 3) the key times cannot compose, or None."""

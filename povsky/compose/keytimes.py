@@ -148,7 +148,7 @@ class KeyTimeComposer:
                 "still without key times), which cover any sun")
         w = self.kt.weights(suns)  # (F, K, ny, nx) or (F, 3, K, ny, nx)
         clear, over = sky_scales(self.sky, suns, bb)
-        beams = beam_colours(suns, bb, self.sky_colour)  # (F,) or (F, 3)
+        beams = beam_colours(suns, bb, self.sky_colour, self.sky)  # (F,) or (F, 3)
 
         def frame(i: int) -> np.ndarray:
             return self._frame(w[i], suns[i], float(bb[i]), float(clear[i]), float(over[i]),

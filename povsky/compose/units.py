@@ -90,10 +90,12 @@ def weather_illuminances(timeline) -> dict[str, np.ndarray]:
             "global_horizontal": horizontal + sky, "elevation": el}
 
 
-def frame_illuminances(bake, suns, b) -> dict[str, np.ndarray]:
+def frame_illuminances(bake, suns, b, sky=None) -> dict[str, np.ndarray]:
     """Per frame (F,): ``sun_normal``, ``sun_horizontal``, ``sky_horizontal`` and
     ``global_horizontal`` illuminance in lux (gensky's clear-sky sun and the bake's CIE sky
     scaled by b, :func:`povsky.sky.illuminance.horizontal_illuminance`), and ``elevation``.
+    ``sky``: the frames' own CIE sky (a ``CieSky``) instead of the bake's; an overcast type
+    (1-5) has no sun and the overcast zenith luminance.
 
     The sky's integral is tabulated over elevation (the quadrature per frame takes ~8 ms; a
     year's 4400 frames ~35 s) and interpolated: within 1e-4 of the quadrature per frame
@@ -110,20 +112,21 @@ def frame_illuminances(bake, suns, b) -> dict[str, np.ndarray]:
     _, el = math_to_compass(s)
     el = np.atleast_1d(np.asarray(el, dtype=float))
     spec = bake.spec
+    model = spec.sky if sky is None else sky
     grid = np.stack([compass_to_math(180.0, float(e)) for e in _ELEVATION_GRID])
-    clear_g, _ = sky_scales(spec.sky, grid, 1.0, turbidity=spec.turbidity)
-    e_g = horizontal_illuminance(spec.sky, grid, 1.0, spec.turbidity)
+    clear_g, _ = sky_scales(model, grid, 1.0, turbidity=spec.turbidity)
+    e_g = horizontal_illuminance(model, grid, 1.0, spec.turbidity)
     unit = np.where(clear_g > 0, e_g / np.where(clear_g > 0, clear_g, 1.0), 0.0)
     ok = clear_g > 0
     spline = CubicSpline(_ELEVATION_GRID[ok], unit[ok])
-    clear, overcast = sky_scales(spec.sky, s, bb, turbidity=spec.turbidity)
+    clear, overcast = sky_scales(model, s, bb, turbidity=spec.turbidity)
     lo = float(_ELEVATION_GRID[ok][0])
     integral = spline(np.clip(el, lo, 90.0))
     sky = (clear * integral + overcast * overcast_horizontal_factor()) * 1000.0
     low = (el < lo) & (clear > 0)
     if low.any():
-        sky[low] = horizontal_illuminance(spec.sky, s[low], bb[low], spec.turbidity) * 1000.0
-    normal = beam_normal_illuminance(el, bb) * 1000.0
+        sky[low] = horizontal_illuminance(model, s[low], bb[low], spec.turbidity) * 1000.0
+    normal = beam_normal_illuminance(el, bb, model) * 1000.0
     horizontal = normal * np.maximum(np.sin(np.radians(el)), 0.0)
     return {"elevation": el, "sun_normal": normal, "sun_horizontal": horizontal,
             "sky_horizontal": sky, "global_horizontal": horizontal + sky}

@@ -10,7 +10,9 @@ come from one named model ("gensky clear sky"):
   ``E_n = 90 (1.147 - 0.147 / max(sin(el), 0.16))`` klux: 90 klux at the zenith, 76.7 klux at
   30 deg, 20.5 klux at and below 9.2 deg (gensky's floor), 0 at and below the horizon;
 * cloudiness b (1 = clear, 0 = overcast, paper section 4.4) scales the beam as it scales the
-  clear sky: ``b E_n``; b = 0 has no sun.
+  clear sky: ``b E_n``; b = 0 has no sun;
+* a CIE overcast sky (types 1-5, ``CieSky.overcast``) has no beam whatever b: the sun is
+  hidden (``sky=``); the partly cloudy types 6-10 and the clear 11-15 keep ``b E_n``.
 
 Luminous efficacy: gensky's formulas are photometric already (cd/m^2, lux); Radiance itself
 stores them as radiance with ``SUNEFFICACY`` = 208 lm/W for the sun and ``SKYEFFICACY`` = 179
@@ -27,9 +29,14 @@ beam of ``E_n`` klux is a ``parallel`` light of colour ``E_n / pi`` next to a sk
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from povsky.errors import PovskyError
+
+if TYPE_CHECKING:
+    from povsky.sky.models import CieSky
 
 __all__ = [
     "GENSKY_SUN_SOLID_ANGLE",
@@ -60,11 +67,12 @@ def _elevations(elevation_deg) -> np.ndarray:
     return el
 
 
-def beam_normal_illuminance(elevation_deg, b=1.0) -> np.ndarray:
+def beam_normal_illuminance(elevation_deg, b=1.0, sky: CieSky | None = None) -> np.ndarray:
     """Direct normal illuminance of the sun (klux) at ``elevation_deg``, scaled by b.
 
     gensky's clear-sky sun: ``90 (1.147 - 0.147 / max(sin el, 0.16))`` klux above the horizon,
-    0 at and below it; ``b`` (number or array in [0, 1]) multiplies it.
+    0 at and below it; ``b`` (number or array in [0, 1]) multiplies it.  Under an overcast
+    ``sky`` (CIE types 1-5) it is 0 whatever b.
     """
     el = _elevations(elevation_deg)
     bb = np.asarray(b, dtype=float)
@@ -73,12 +81,14 @@ def beam_normal_illuminance(elevation_deg, b=1.0) -> np.ndarray:
     sz = np.sin(np.radians(el))
     f = 1.147 - 0.147 / np.maximum(sz, 0.16)
     lum = _GENSKY_SUN_LUMINANCE * GENSKY_SUN_SOLID_ANGLE / 1000.0 * f  # klux
-    return np.where(sz > 0, lum, 0.0) * bb
+    lit = sz > 0 if sky is None or not sky.overcast else np.zeros_like(sz, dtype=bool)
+    return np.where(lit, lum, 0.0) * bb
 
 
-def beam_colour(elevation_deg, b=1.0) -> np.ndarray:
-    """The POV-Ray light colour of the beam next to a sky in kcd/m^2: ``E_n / pi``."""
-    return beam_normal_illuminance(elevation_deg, b) / np.pi
+def beam_colour(elevation_deg, b=1.0, sky: CieSky | None = None) -> np.ndarray:
+    """The POV-Ray light colour of the beam next to a sky in kcd/m^2: ``E_n / pi`` (0 under
+    an overcast ``sky``)."""
+    return beam_normal_illuminance(elevation_deg, b, sky) / np.pi
 
 
 def sun_solid_angle(diameter_deg: float = SUN_DIAMETER_DEG) -> float:

@@ -38,6 +38,8 @@ __all__ = [
     "parse_sky_model",
     "CLEAR_ZENITH_MAX_ELEVATION_DEG",
     "OVERCAST_TWILIGHT_DEG",
+    "OVERCAST_TYPES",
+    "zenith_luminance",
 ]
 
 
@@ -49,6 +51,10 @@ class CieSky:
     ``f(chi) = 1 + c (exp(d chi) - exp(d pi/2)) + e cos^2 chi`` (indicatrix).
     ``b`` must be negative (so that ``phi = 1`` at the horizon) and ``phi`` must be
     non-negative on the upper hemisphere.
+
+    ``overcast``: one of the overcast types 1-5 (ISO 15469 groups 1-5 as overcast skies,
+    6-10 partly cloudy, 11-15 clear): such a sky has no sun's beam (whatever the cloudiness b)
+    and the overcast zenith luminance (:func:`zenith_luminance_overcast`), not the clear one.
     """
 
     a: float
@@ -57,6 +63,7 @@ class CieSky:
     d: float
     e: float
     name: str = "custom"
+    overcast: bool = False
 
     def __post_init__(self) -> None:
         vals = (self.a, self.b, self.c, self.d, self.e)
@@ -89,9 +96,13 @@ _CIE_TABLE = {
     15: (-1.0, -0.15, 24.0, -2.8, 0.15, "CIE 15: white-blue turbid sky, broad solar corona"),
 }
 
+#: CIE types 1 to this one are overcast skies (ISO 15469:2004): no beam, overcast zenith.
+OVERCAST_TYPES = 5
+
 #: The 15 CIE general sky types, keyed by type number.
 CIE_SKIES: dict[int, CieSky] = {
-    k: CieSky(a=v[0], b=v[1], c=v[2], d=v[3], e=v[4], name=v[5]) for k, v in _CIE_TABLE.items()
+    k: CieSky(a=v[0], b=v[1], c=v[2], d=v[3], e=v[4], name=v[5], overcast=k <= OVERCAST_TYPES)
+    for k, v in _CIE_TABLE.items()
 }
 
 #: The paper's clear sky, eq. (9): CIE type 12.  ``1 + c(exp(d pi/2)...)`` gives the printed
@@ -231,6 +242,15 @@ def zenith_luminance_overcast(elevation_deg) -> np.ndarray:
     day = 8.6 * np.sin(np.radians(np.maximum(el, 0.0))) + 0.123
     twilight = 0.123 * np.clip(1.0 - el / OVERCAST_TWILIGHT_DEG, 0.0, 1.0)
     return np.where(el >= 0, day, twilight)
+
+
+def zenith_luminance(sky: CieSky, elevation_deg, turbidity: float = 2.45) -> np.ndarray:
+    """The zenith luminance (kcd/m^2) of ``sky``'s own part of a frame: the overcast one
+    (:func:`zenith_luminance_overcast`) for an overcast type (1-5), else gensky's clear one
+    (:func:`zenith_luminance_clear`)."""
+    if sky.overcast:
+        return zenith_luminance_overcast(elevation_deg)
+    return zenith_luminance_clear(elevation_deg, turbidity)
 
 
 def parse_sky_model(text: str) -> CieSky:

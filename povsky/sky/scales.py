@@ -6,6 +6,10 @@ For a frame with sun ``s`` and brightness ``b`` (1 = clear, 0 = overcast) the co
     clear_scale    = b * Lz_clear(elevation) * L1(s)        (L1 = povsky.sky.models.l1)
     overcast_scale = (1 - b) * Lz_overcast(elevation)
 
+For the CIE overcast types 1-5 (``CieSky.overcast``) the "clear" part is that overcast type,
+and its zenith luminance is the overcast one (``Lz_overcast``) too: such a sky has no clear
+zenith and no sun's beam (:mod:`povsky.daylight.photometry`).
+
 Both the complete bases (:mod:`povsky.sky.weights`) and the key-sun bases
 (:mod:`povsky.sky.keysuns`) scale their steering weights by these.
 """
@@ -17,7 +21,7 @@ from typing import Protocol
 import numpy as np
 
 from povsky.errors import PovskyError
-from povsky.sky.models import CieSky, l1, zenith_luminance_clear, zenith_luminance_overcast
+from povsky.sky.models import CieSky, l1, zenith_luminance, zenith_luminance_overcast
 from povsky.sky.sh import unit_vectors
 
 __all__ = ["DEFAULT_TURBIDITY", "as_brightness", "as_sun_vectors", "sky_scales"]
@@ -56,7 +60,8 @@ def sky_scales(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``(clear_scale, overcast_scale)`` per frame (F,) in kcd/m^2 (eq. (12), section 4.4).
 
-    ``clear_scale = b Lz_clear(el) L1(s)``, ``overcast_scale = (1 - b) Lz_overcast(el)``,
+    ``clear_scale = b Lz_clear(el) L1(s)`` (``Lz_overcast`` for an overcast CIE type 1-5),
+    ``overcast_scale = (1 - b) Lz_overcast(el)``,
     ``el`` the sun elevation from ``s_z``.  ``b`` is a number or (F,) in [0, 1]
     (PovskyError otherwise, also for NaN).  ``spec`` is anything with ``sky`` and
     ``turbidity`` (a :class:`povsky.sky.weights.BasisSpec`) or a bare :class:`CieSky` (for
@@ -71,6 +76,6 @@ def sky_scales(
     s = as_sun_vectors(suns)
     bb = as_brightness(b, s.shape[0])
     el = np.degrees(np.arcsin(np.clip(s[:, 2], -1.0, 1.0)))
-    clear = bb * zenith_luminance_clear(el, turb) * l1(sky, s)
+    clear = bb * zenith_luminance(sky, el, turb) * l1(sky, s)
     overcast = (1.0 - bb) * zenith_luminance_overcast(el)
     return clear, overcast

@@ -288,7 +288,7 @@ class ViewScene:
             version = self.version
         az, el = math_to_compass(suns)
         az, el = np.atleast_1d(az), np.atleast_1d(el)
-        e_n = beam_normal_illuminance(el, b)
+        e_n = beam_normal_illuminance(el, b, bake.spec.sky)
         e_sky = (horizontal_illuminance(bake.spec.sky, suns, b, bake.spec.turbidity, rtol=1e-3)
                  if illuminance else np.full(n, np.nan))
         frames = []

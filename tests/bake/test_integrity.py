@@ -1,9 +1,9 @@
 """A bake directory never holds, or composes from, an image that does not match its key.
 
 Real povray, tiny renders: a second bake of *another* scene with the same file name into a
-running bake's directory is refused before it writes anything, the running bake's images equal
-a clean bake's pixel for pixel, and an image replaced by another valid file is refused when the
-bake is loaded (pixel hashes).
+running bake's directory waits for the lock, writes nothing meanwhile and is then refused;
+the running bake's images equal a clean bake's pixel for pixel, and an image replaced by
+another valid file is refused when the bake is loaded (pixel hashes).
 """
 
 from __future__ import annotations
@@ -53,7 +53,11 @@ def _pixel_hashes(out: Path) -> dict[str, tuple[str, str]]:
             for image in manifest["images"]}
 
 
-def test_a_locked_directory_gets_nothing_written(tmp_path):
+def test_a_locked_directory_gets_nothing_written_until_it_is_free(tmp_path):
+    """A second povsky waits for the lock (it used to be refused) and writes nothing while
+    it waits; it goes on when the holder lets go."""
+    import threading
+
     out = tmp_path / "bake"
     out.mkdir()
     holder = subprocess.Popen(
@@ -61,21 +65,38 @@ def test_a_locked_directory_gets_nothing_written(tmp_path):
             import sys, time
             from filelock import FileLock
             lock = FileLock({str(out / 'lock')!r}); lock.acquire()
-            print('held', flush=True); time.sleep(60)""")],
-        stdout=subprocess.PIPE, text=True)
+            print('held', flush=True); sys.stdin.readline()""")],
+        stdout=subprocess.PIPE, stdin=subprocess.PIPE, text=True)
+    outcome: list = []
     try:
         assert holder.stdout.readline().strip() == "held"
         options = BakeOptions(size=(16, 12), quality=get_quality("draft"), order=1, out=out,
                               quiet=True)
-        with pytest.raises(PovskyError, match="another povsky bake is running"):
-            prepare(_other_room(tmp_path / "other"), options)
+
+        def second() -> None:
+            try:
+                outcome.append(prepare(_other_room(tmp_path / "other"), options))
+            except BaseException as exc:  # noqa: BLE001 - reported by the assertion below
+                outcome.append(exc)
+
+        waiter = threading.Thread(target=second, daemon=True)
+        waiter.start()
+        waiter.join(2.0)
+        assert waiter.is_alive() and not outcome, outcome  # waiting, not refused
         assert sorted(p.name for p in out.iterdir()) == ["lock"]  # no sdl/, images/, logs/
+        holder.stdin.write("\n")
+        holder.stdin.flush()
+        waiter.join(60)
+        assert not waiter.is_alive()
+        assert not isinstance(outcome[0], BaseException), outcome[0]
+        outcome[0].lock_hold.release()
+        assert (out / "sdl").is_dir()
     finally:
         holder.kill()
         holder.wait()
 
 
-def test_second_bake_of_another_scene_is_refused_and_the_first_stays_right(tmp_path):
+def test_second_bake_of_another_scene_waits_is_refused_and_the_first_stays_right(tmp_path):
     shared, clean = tmp_path / "shared", tmp_path / "clean"
     subprocess.run(_bake_cmd(ROOM, clean), check=True, capture_output=True, timeout=300)
     first = subprocess.Popen(_bake_cmd(ROOM, shared), stderr=subprocess.PIPE, text=True)
@@ -89,11 +110,11 @@ def test_second_bake_of_another_scene_is_refused_and_the_first_stays_right(tmp_p
     sdl_before = copies()
     assert sdl_before
     second = subprocess.run(_bake_cmd(_other_room(tmp_path / "other"), shared),
-                            capture_output=True, text=True, timeout=120)
-    assert second.returncode != 0
-    assert "another povsky bake is running" in second.stderr
-    assert copies() == sdl_before
+                            capture_output=True, text=True, timeout=300)
     assert first.wait(timeout=300) == 0, first.stderr.read()
+    assert second.returncode != 0
+    assert "holds a finished bake of" in second.stderr, second.stderr  # after waiting
+    assert copies() == sdl_before
     assert _pixel_hashes(shared) == _pixel_hashes(clean)
     load_bake(shared)  # every image matches its recorded pixels
 
@@ -143,3 +164,23 @@ def test_sigkill_part_way_then_resume_gives_a_clean_bakes_pixels(tmp_path):
     assert " reused" in resumed.stderr and not list(killed.glob("images/*.partial*"))
     assert _pixel_hashes(killed) == _pixel_hashes(clean)
     load_bake(killed)
+
+
+def test_two_renders_of_one_scene_at_once_both_finish(tmp_path):
+    """The second ``povsky render`` waits for the first's lock instead of being refused."""
+    out = tmp_path / "bake"
+
+    def cmd(name: str) -> list[str]:
+        return [sys.executable, "-m", "povsky.cli", "render", str(ROOM), "--sun", "180,40",
+                "--size", "32x24", "--quality", "draft", "--out", str(out), "-o",
+                str(tmp_path / name)]
+
+    first = subprocess.Popen(cmd("a.exr"), stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 60
+    while time.time() < deadline and not (out / "lock").exists():
+        time.sleep(0.01)
+    second = subprocess.run(cmd("b.exr"), capture_output=True, text=True, timeout=300)
+    assert first.wait(timeout=300) == 0, first.stderr.read()
+    assert second.returncode == 0, second.stderr
+    assert "another povsky bake is running" not in second.stderr
+    np.testing.assert_array_equal(read_exr(tmp_path / "a.exr"), read_exr(tmp_path / "b.exr"))
