@@ -229,16 +229,56 @@ def write_json(path: str | os.PathLike, data: object) -> None:
 MAX_INPUT_BYTES = 64 << 20
 
 
+def _file_kind(mode: int) -> str | None:
+    """``None`` for a regular file, else what it is ("a pipe", "a character device", ...)."""
+    if stat.S_ISREG(mode):
+        return None
+    if stat.S_ISFIFO(mode):
+        return "a pipe"
+    if stat.S_ISCHR(mode):
+        return "a character device"
+    if stat.S_ISBLK(mode):
+        return "a block device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    return "not a regular file"
+
+
+def not_a_file(path: str | os.PathLike, what: str) -> PovskyError | None:
+    """The error for an input ``path`` that is not a regular file (a pipe such as ``/dev/fd/63``
+    from ``<(...)``, ``/dev/stdin``, a device), naming ``path`` as given; ``None`` for a
+    regular file or one that cannot be stat'ed (opening it then says why).  ``stat`` never
+    blocks, where opening a named pipe without a writer waits for one."""
+    try:
+        mode = os.stat(path).st_mode
+    except OSError:
+        return None
+    kind = _file_kind(mode)
+    if kind is None:
+        return None
+    return PovskyError(f"{what}: {path} is {kind}, not a file povsky can read (it would wait "
+                       "or read without end); save it to a file first and give that file")
+
+
 def read_limited(path: str | os.PathLike, what: str, limit: int = MAX_INPUT_BYTES) -> bytes:
     """The bytes of the input file ``path``, refused (PovskyError naming ``what`` and the file)
     when it is not a regular file or holds more than ``limit`` bytes: ``/dev/zero`` or a
-    huge file is never read whole."""
+    huge file is never read whole, and a named pipe (``<(...)``, ``/dev/stdin``) is refused
+    before it is opened, so nothing waits for a writer."""
     p = Path(path)
+    refused = not_a_file(path, what)
+    if refused is not None:
+        raise refused
     try:
-        with open(p, "rb") as handle:
-            if not stat.S_ISREG(os.fstat(handle.fileno()).st_mode):
-                raise PovskyError(f"{what}: {p} is not a regular file (a device or a pipe); "
-                                  "give a file")
+        # O_NONBLOCK: a pipe swapped in after the stat does not block the open either
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+        with os.fdopen(fd, "rb") as handle:
+            kind = _file_kind(os.fstat(handle.fileno()).st_mode)
+            if kind is not None:
+                raise PovskyError(f"{what}: {path} is {kind}, not a file povsky can read; "
+                                  "save it to a file first and give that file")
             data = handle.read(limit + 1)
     except OSError as exc:
         raise PovskyError(f"{what}: cannot read {p}: {exc.strerror or exc}") from None

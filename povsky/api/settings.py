@@ -217,6 +217,13 @@ def day_timeline(*, start_option: str = "--start", end_option: str = "--end", **
         if lat is None and lon is None:
             lat, lon = site.latitude, site.longitude
             place = place if place is not None else site.name
+        elif lat is not None and lon is not None:
+            from povsky.daylight.weathercheck import site_mismatch
+
+            far = site_mismatch(weather, lat, lon, ("{lat}", "{lon}"))  # another place's
+            if far:
+                raise ParameterError("weather", far, refs=("lat", "lon"))
+        tz_given = tz
         if tz is None:
             tz = site.tz
         _progress.message(f"povsky: note: --weather: {weather.describe()}; the place and "
@@ -232,6 +239,12 @@ def day_timeline(*, start_option: str = "--start", end_option: str = "--end", **
             weather.at(timeline.times)  # every record a frame needs exists and is valid
         except PovskyError as exc:
             raise ParameterError("weather", str(exc).removeprefix("weather: ")) from None
+        from povsky.daylight.weathercheck import clock_note, year_note
+
+        for note in (clock_note(weather, timeline.times, tz_given) if tz_given else None,
+                     year_note(weather, timeline.times)):
+            if note:
+                _progress.message(f"povsky: note: --weather: {note}")
         # each frame's Perez sky and beam, for the plan and the compositor
         from povsky.compose.weathersky import weather_sky_timeline
 
@@ -251,14 +264,19 @@ def read_weather_file(path: str | os.PathLike):
         raise ParameterError("weather", f"cannot read {p}: {exc.strerror or exc}; give an "
                              "EPW, TMY3 or TMY2 weather file") from None
     check("weather", not p.is_dir(), "an EPW, TMY3 or TMY2 file, not a folder", str(p))
+    from povsky.atomic import not_a_file
+
+    refused = not_a_file(p, "weather")  # a pipe (<(...), /dev/stdin): named as given
     try:
-        return _read_weather(str(p.resolve()), st.st_mtime_ns, st.st_size)
+        if refused is not None:
+            raise refused
+        return _read_weather(str(p), str(p.resolve()), st.st_mtime_ns, st.st_size)
     except PovskyError as exc:
         raise ParameterError("weather", str(exc).removeprefix("weather: ")) from None
 
 
 @functools.lru_cache(maxsize=4)
-def _read_weather(path: str, _mtime_ns: int, _size: int):
+def _read_weather(path: str, _resolved: str, _mtime_ns: int, _size: int):
     from povsky.daylight.weather import read_weather
 
     return read_weather(path)

@@ -45,10 +45,13 @@ note).
 
 from __future__ import annotations
 
+import codecs
+import csv
 import datetime as dt
 import io
 import math
 import os
+import tempfile
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -112,6 +115,7 @@ class WeatherSample:
     lines: list[tuple[int, ...]]
     weights: list[tuple[float, ...]]
     standard_times: list[dt.datetime]
+    records: list[tuple[int, ...]] = field(default_factory=list)  # record indices (0-based)
 
 
 @dataclass
@@ -131,6 +135,7 @@ class Weather:
     temperature: np.ndarray
     line: np.ndarray  # the file line of each record (1-based)
     notes: list[str] = field(default_factory=list)
+    year: np.ndarray | None = None  # each record's year as the file gives it
 
     def __len__(self) -> int:
         return len(self.line)
@@ -192,10 +197,13 @@ class Weather:
             dni=mix(self.dni), dhi=mix(self.dhi), ghi=mix(self.ghi),
             dew_point=mix(self.dew_point), temperature=mix(self.temperature),
             lines=[tuple(int(self.line[i]) for i in g) for g in out_i],
-            weights=out_w, standard_times=stds)
+            weights=out_w, standard_times=stds, records=out_i)
 
     def _bracket(self, p: float, centres: np.ndarray, period: int, n: int,
                  std: dt.datetime) -> tuple[tuple[int, ...], tuple[float, ...]]:
+        if n == 0:  # read_weather refuses such a file; a Weather built by hand may have none
+            raise PovskyError(f"weather: {self.path} has no hourly records; give a weather "
+                              "file with its hourly records")
         k = int(np.searchsorted(centres, p, side="right")) - 1  # centres[k] <= p
         if 0 <= k < n - 1:
             lo, hi = k, k + 1
@@ -295,11 +303,52 @@ def _number(path: Path, lineno: int, text: str, what: str) -> float:
                    "or give an unaltered weather file") from None
 
 
+def _header_number(path: Path, text: str, field_name: str, expected: str,
+                   low: float, high: float) -> float:
+    """A header field as a number in [low, high], else a PovskyError naming line 1 and it."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and low <= value <= high):
+        raise _bad(path, 1, f"the header's {field_name} is {text.strip()!r}; expected "
+                   f"{expected}; fix line 1 or give an unaltered weather file")
+    return value
+
+
+#: Header fields checked before pvlib reads them: what is expected, range.
+_SITE_FIELDS = {
+    "latitude": ("degrees north, -90 to 90", -90.0, 90.0),
+    "longitude": ("degrees east, -180 to 180", -180.0, 180.0),
+    "time zone": ("the site's standard time as hours from UTC, -12 to +14 (e.g. -5.0 for "
+                  "New York, 9.0 for Tokyo)", -12.0, 14.0),
+    "elevation": ("metres above sea level, -500 to 9000", -500.0, 9000.0),
+}
+
+
+def _check_site_fields(path: Path, cells: list[str], first: int, names: tuple[str, ...],
+                       what: str) -> None:
+    """The site fields ``names`` at ``cells[first:]`` of the header line ``what`` describes
+    ("field 9" in messages, counting from 1)."""
+    if len(cells) < first + len(names):
+        raise _bad(path, 1, f"the header line ({what}) has {len(cells)} comma-separated "
+                   f"fields, not {first + len(names)}; give an unaltered weather file")
+    for k, name in enumerate(names):
+        expected, low, high = _SITE_FIELDS[name]
+        _header_number(path, cells[first + k], f"{name} (field {first + k + 1})", expected,
+                       low, high)
+
+
 def _prescan_epw(path: Path, lines: list[str]) -> list[int]:
-    if len(lines) <= EPW_HEADER_LINES:
-        raise _bad(path, None, f"an EPW file has {EPW_HEADER_LINES} header lines and then "
-                   "hourly records; this one has no records")
     rec = _record_lines(lines, EPW_HEADER_LINES)
+    if len(lines) <= EPW_HEADER_LINES or not rec:
+        raise _bad(path, None, f"has no hourly records: an EPW file has {EPW_HEADER_LINES} "
+                   "header lines (LOCATION ... DATA PERIODS) and then one record per hour; "
+                   "give the whole file")
+    _check_site_fields(path, lines[0].split(","), 6,
+                       ("latitude", "longitude", "time zone", "elevation"),
+                       "LOCATION,city,state,country,source,WMO,latitude,longitude,time zone,"
+                       "elevation")
     for n in rec:
         cells = lines[n - 1].split(",")
         if len(cells) != EPW_FIELDS:
@@ -318,8 +367,11 @@ def _prescan_epw(path: Path, lines: list[str]) -> list[int]:
 def _prescan_tmy3(path: Path, lines: list[str]) -> list[int]:
     rec = _record_lines(lines, 2)
     if not rec:
-        raise _bad(path, None, "a TMY3 file has 2 header lines and then hourly records; "
-                   "this one has no records")
+        raise _bad(path, None, "has no hourly records: a TMY3 file has 2 header lines and "
+                   "then one record per hour; give the whole file")
+    _check_site_fields(path, next(csv.reader([lines[0]])), 3,
+                       ("time zone", "latitude", "longitude", "elevation"),
+                       "USAF,name,state,time zone,latitude,longitude,elevation")
     width = lines[1].count(",") + 1
     for n in rec:
         cells = lines[n - 1].split(",")
@@ -351,8 +403,10 @@ _TMY2_FIELDS = {"year": (1, 3), "month": (3, 5), "day": (5, 7), "hour": (7, 9),
 def _prescan_tmy2(path: Path, lines: list[str]) -> list[int]:
     rec = _record_lines(lines, 1)
     if not rec:
-        raise _bad(path, None, "a TMY2 file has 1 header line and then hourly records; "
-                   "this one has no records")
+        raise _bad(path, None, "has no hourly records: a TMY2 file has 1 header line and "
+                   "then one record per hour; give the whole file")
+    _header_number(path, lines[0][33:36], "time zone (columns 34-36)",
+                   *_SITE_FIELDS["time zone"])
     width = len(lines[rec[0] - 1].rstrip("\r\n"))
     for n in rec:
         line = lines[n - 1].rstrip("\r\n")
@@ -378,8 +432,9 @@ def _missing_to_nan(values: np.ndarray, codes: tuple[float, ...], at_least: floa
     return out
 
 
-def _parse(fmt: str, path: Path, text: str):
-    """pvlib's reader for ``fmt`` -> (data frame, metadata)."""
+def _parse(fmt: str, path: Path, text: str, as_is: bool):
+    """pvlib's reader for ``fmt`` -> (data frame, metadata).  pvlib reads a TMY2 file only
+    by name: one that was not ``as_is`` (decoded from UTF-16) is read from a plain copy."""
     import pvlib.iotools as iot
 
     with warnings.catch_warnings():
@@ -388,7 +443,38 @@ def _parse(fmt: str, path: Path, text: str):
             return iot.read_epw(io.StringIO(text))
         if fmt == "tmy3":
             return iot.read_tmy3(io.StringIO(text), map_variables=True)
-        return iot.read_tmy2(str(path))
+        if as_is:
+            return iot.read_tmy2(str(path))
+        with tempfile.TemporaryDirectory(prefix="povsky-tmy2-") as folder:
+            copy = Path(folder) / path.name
+            copy.write_text(text, encoding="latin-1", errors="replace")
+            return iot.read_tmy2(str(copy))
+
+
+#: Byte-order marks and their codecs (a UTF-32 mark starts like a UTF-16 one: first).
+_BOMS = ((codecs.BOM_UTF32_LE, "utf-32"), (codecs.BOM_UTF32_BE, "utf-32"),
+         (codecs.BOM_UTF8, "utf-8-sig"), (codecs.BOM_UTF16_LE, "utf-16"),
+         (codecs.BOM_UTF16_BE, "utf-16"))
+
+
+def decode_weather(path: Path, raw: bytes) -> tuple[str, bool]:
+    """A weather file's text, decoded by its byte-order mark (UTF-8, UTF-16 or UTF-32, as a
+    spreadsheet may save it), else as UTF-8, else Latin-1 (accented place names); and
+    whether the bytes are the text as is (no UTF-16/32 decoding)."""
+    for bom, codec in _BOMS:
+        if raw.startswith(bom):
+            try:
+                return raw.decode(codec), codec == "utf-8-sig"
+            except UnicodeDecodeError as exc:
+                if codec == "utf-8-sig":  # a UTF-8 mark on Latin-1 text
+                    return raw[len(bom):].decode("latin-1"), True
+                raise _bad(path, None, f"starts with a {codec.upper()} byte-order mark but "
+                           f"byte {exc.start} is no {codec.upper()} text; save it again as "
+                           "UTF-8 (or give an unaltered weather file)") from None
+    try:
+        return raw.decode("utf-8"), True
+    except UnicodeDecodeError:
+        return raw.decode("latin-1"), True
 
 
 def read_weather(path: str | os.PathLike) -> Weather:
@@ -399,10 +485,7 @@ def read_weather(path: str | os.PathLike) -> Weather:
     """
     p = Path(path)
     raw = read_limited(p, "weather", WEATHER_MAX_BYTES)
-    try:
-        text = raw.decode("utf-8-sig")
-    except UnicodeDecodeError:
-        text = raw.decode("latin-1")  # EPW/TMY headers may hold accented place names
+    text, as_is = decode_weather(p, raw)
     text = text.replace("\r\n", "\n")
     fmt = sniff_format(text)
     if fmt is None:
@@ -412,7 +495,7 @@ def read_weather(path: str | os.PathLike) -> Weather:
     lines = text.split("\n")
     rec = {"epw": _prescan_epw, "tmy3": _prescan_tmy3, "tmy2": _prescan_tmy2}[fmt](p, lines)
     try:
-        data, meta = _parse(fmt, p, text)
+        data, meta = _parse(fmt, p, text, as_is)
     except Exception as exc:  # pvlib/pandas on a malformed file: say which file
         raise _bad(p, None, f"pvlib could not read this {FORMATS[fmt]} file ({exc}); give an "
                    "unaltered weather file") from None
@@ -429,18 +512,20 @@ def read_weather(path: str | os.PathLike) -> Weather:
         raise _bad(p, 1, "the header has no valid latitude, longitude, time zone and "
                    "elevation") from None
     if not (-90 <= site.latitude <= 90 and -180 <= site.longitude <= 180
-            and -14 <= site.utc_offset <= 14 and math.isfinite(site.elevation)):
+            and -12 <= site.utc_offset <= 14 and math.isfinite(site.elevation)):
         raise _bad(p, 1, f"the site {site.latitude}, {site.longitude}, UTC"
                    f"{site.utc_offset:+g} is not a place on Earth; fix the header")
     if fmt == "epw":
         month, day, hour = (_as_float(data[c]) for c in ("month", "day", "hour"))
         dni, dhi, ghi = (_as_float(data[c]) for c in ("dni", "dhi", "ghi"))
+        year = _as_float(data["year"])
         temp = _missing_to_nan(_as_float(data["temp_air"]), (), 99.9)
         dew = _missing_to_nan(_as_float(data["temp_dew"]), (), 99.9)
     elif fmt == "tmy3":
         dates = [str(s) for s in data["Date (MM/DD/YYYY)"]]
         month = _as_float([int(s[:2]) for s in dates])
         day = _as_float([int(s[3:5]) for s in dates])
+        year = _as_float([int(s[6:10]) for s in dates])
         hour = _as_float([int(str(s).split(":")[0]) for s in data["Time (HH:MM)"]])
         dni, dhi, ghi = (_as_float(data[c]) for c in ("dni", "dhi", "ghi"))
         temp = _missing_to_nan(_as_float(data["temp_air"]), (_TMY3_MISSING,), _MISSING_AT_LEAST)
@@ -448,13 +533,16 @@ def read_weather(path: str | os.PathLike) -> Weather:
     else:
         month, day, hour = (_as_float(data[c]) for c in ("month", "day", "hour"))
         dni, dhi, ghi = (_as_float(data[c]) for c in ("DNI", "DHI", "GHI"))
+        yy = _as_float(data["year"]) % 100  # two digits (TMY2: 1961-1990)
+        year = np.where(yy >= 50, 1900 + yy, 2000 + yy)
         # TMY2 temperatures are tenths of a degree C
         temp = _missing_to_nan(_as_float(data["DryBulb"]), (), _MISSING_AT_LEAST) / 10.0
         dew = _missing_to_nan(_as_float(data["DewPoint"]), (), _MISSING_AT_LEAST) / 10.0
     lines_arr = np.asarray(rec, dtype=int)
     weather = Weather(path=p, format=fmt, site=site, month=month.astype(int),
                       day=day.astype(int), hour=hour.astype(int), dni=dni, dhi=dhi, ghi=ghi,
-                      dew_point=dew, temperature=temp, line=lines_arr)
+                      dew_point=dew, temperature=temp, line=lines_arr,
+                      year=year.astype(int))
     _check_calendar(weather)
     return weather
 

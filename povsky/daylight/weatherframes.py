@@ -31,6 +31,7 @@ import numpy as np
 
 from povsky.daylight.timeline import Timeline, build_timeline
 from povsky.daylight.weather import Weather, read_weather
+from povsky.daylight.weathercheck import site_mismatch, year_note
 from povsky.errors import PovskyError
 
 #: ``sky_model(dni, dhi, zenith_deg, day_of_year, dew_point_c_or_None)`` -> a sky object with
@@ -137,6 +138,9 @@ def weather_frames(timeline: Timeline, weather: Weather,
     sample = weather.at(timeline.times)
     frames = []
     notes = list(weather.notes)
+    years = year_note(weather, timeline.times, sample)
+    if years:
+        notes.append(years)
     el_all = np.asarray(timeline.elevation, dtype=float).reshape(-1)
     night_all = el_all <= 0.0  # no sun and no sky (module docstring)
     doy_all = np.array([t.timetuple().tm_yday for t in sample.standard_times], dtype=int)
@@ -189,12 +193,17 @@ def weather_timeline(
 
     The place is the file's (latitude, longitude, elevation; the clock its standard time)
     unless ``lat``/``lon``/``tz`` are given; ``start``/``end``/``step_minutes``/
-    ``keep_night`` as in :func:`~povsky.daylight.timeline.build_timeline`.
+    ``keep_night`` as in :func:`~povsky.daylight.timeline.build_timeline`.  A ``lat``/``lon``
+    far from the file's site is refused (:mod:`povsky.daylight.weathercheck`).
     """
     w = weather if isinstance(weather, Weather) else read_weather(weather)
     if (lat is None) != (lon is None):
         raise PovskyError("weather: give both lat and lon (or neither, for the file's site)")
     site = w.site
+    if lat is not None and lon is not None:
+        far = site_mismatch(w, lat, lon, ("lat", "lon"))
+        if far:
+            raise PovskyError(f"weather: {far}")
     timeline = build_timeline(
         date, site.latitude if lat is None else lat, site.longitude if lon is None else lon,
         site.tz if tz is None else tz, start, end, step_minutes, 1.0, keep_night,
