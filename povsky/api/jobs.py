@@ -54,9 +54,11 @@ class Inspection:
     data: dict
 
 
+@checked
 def inspect(scene: PathLike, *, lights: str = "keep", scene_sun: str = "replace",
-            library_paths=(), keep_dome=()) -> Inspection:
-    """What bake finds in ``scene`` (file:line) and exactly what it will change."""
+            library_paths=(), keep_dome=(), up: str | None = None) -> Inspection:
+    """What bake finds in ``scene`` (file:line) and exactly what it will change (``up``: the
+    scene's up axis, as bake's ``up``, instead of the one the analysis infers)."""
     from povsky.pov.inspect_report import format_inspection, inspection_json
     from povsky.pov.scene import analyze
 
@@ -65,6 +67,19 @@ def inspect(scene: PathLike, *, lights: str = "keep", scene_sun: str = "replace"
         raise PovskyError(f"{scene}: " + ("a folder, not a" if scene.is_dir() else "no such")
                           + " scene file")
     analysis = analyze(scene, _s.folders(library_paths))
+    if up is not None:
+        from dataclasses import replace
+
+        from povsky.daylight.frames import parse_axis
+
+        check("up", bool(str(up).strip()), "an axis such as +y or X,Y,Z (or leave it out)")
+        try:
+            axis = tuple(float(v) for v in parse_axis(str(up), "--up"))
+        except PovskyError as exc:
+            raise ParameterError("up", str(exc).removeprefix("--up: ")) from None
+        notes = ("up axis ", "the up axis is ambiguous")
+        analysis = replace(analysis, up=axis, up_source="given (--up)",
+                           warnings=[w for w in analysis.warnings if not w.startswith(notes)])
     return Inspection(analysis,
                       format_inspection(analysis, lights, scene_sun=scene_sun,
                                         keep_dome=keep_dome),
@@ -213,7 +228,7 @@ def _content_warnings(scene: Path, options) -> list[str]:
 
     if not scene.is_file():
         return []
-    found = content_warnings(analyze(scene, options.library_paths))
+    found = content_warnings(analyze(scene, options.library_paths), bool(options.up))
     for text in found:  # what is odd about the scene itself, said before rendering
         _warn(text)
     return found

@@ -76,6 +76,8 @@ def basis(order, directions, fit, sky_model, as_json):
 @click.option("-L", "--library-path", "library_paths", multiple=True,
               type=click.Path(path_type=Path))
 @keep_dome_option()
+@click.option("--up", default=None,
+              help="Scene up axis (default: the ground plane's normal, else the camera's sky).")
 @click.option("--json", "as_json", is_flag=True)
 @_fail_cleanly
 def inspect(scene, as_json, **kwargs):

@@ -34,7 +34,7 @@ from povsky.pov.analysis import (
     Vec3,
     relative_to_scene,
 )
-from povsky.pov.domeshape import SHAPES, candidate_text
+from povsky.pov.domeshape import SHAPES, candidate_text, read_shape
 from povsky.pov.filewrites import fopen_target, save_file_target
 from povsky.pov.includes import resolve_include, system_include_dirs
 from povsky.pov.tokenizer import (
@@ -86,6 +86,8 @@ class _Camera:
     rotations: list[tuple[tuple[float, ...], int]] = field(default_factory=list)
     #: literal up/right/direction vectors (None: given but not literal); absent keys: default
     axes: dict[str, Vec3 | None] = field(default_factory=dict)
+    location: Value | None = None  # literal location / look_at (None: absent or computed)
+    look_at: Value | None = None
 
 
 @dataclass
@@ -120,6 +122,9 @@ class _Analyzer:
         self.gamma_spans: list[Span] = []
         self.writes: list[FileWrite] = []
         self.main_tokens: int | None = None  # tokens of the main file (None: not tokenized)
+        #: top-level infinite planes whose normal lies along an axis: (normal, file:line)
+        self.grounds: list[tuple[Vec3, str]] = []
+        self.up_notes: list[str] = []  # the camera's sky overruled, or an ambiguous up axis
 
     # -- helpers --
     def find(self, kind: str, tok: Token, text: str) -> None:
@@ -185,6 +190,46 @@ class _Analyzer:
         return 1, f"left-handed camera at {where}"
 
     def up_axis(self) -> tuple[Vec3, str]:
+        """The scene's up axis and why: the ground (a top-level ``plane`` along an axis) over
+        the camera's ``sky`` when they disagree (a top view's sky points along the picture,
+        not up), else the camera's sky (POV-Ray's default <0,1,0>).  ``--up`` (bake, plan,
+        inspect ...) overrides both.  A note in ``up_notes`` says when the sky was overruled
+        or when nothing decides and the camera looks straight along its sky."""
+        vec, text = self._camera_up()
+        axes = {g for g, _ in self.grounds}
+        if len(axes) == 1:
+            ground, where = next(iter(axes)), self.grounds[0][1]
+            if sum(a * b for a, b in zip(ground, vec, strict=True)) > 0.999999:
+                return vec, text
+            name = _axis_name(ground)
+            note = (f"up axis {name}, the normal of the ground plane at {where}: {text} "
+                    f"({_axis_name(vec)}) is overruled (a top view's sky points along the "
+                    "picture, not up); give --up if that is wrong")
+            self.up_notes.append(note)
+            return ground, (f"{name} from the ground plane at {where} ({text}, "
+                            f"{_axis_name(vec)}, overruled)")
+        if len(axes) > 1:
+            return vec, text + " (ground planes along several axes do not decide)"
+        look = self._look_direction()
+        if look is not None and abs(sum(a * b for a, b in zip(look, vec, strict=True))) > 0.999:
+            self.up_notes.append(
+                f"the up axis is ambiguous: the camera looks straight along its sky "
+                f"({_axis_name(vec)}, {text}) and no ground plane decides; povsky takes "
+                f"{_axis_name(vec)}: give --up (e.g. --up +y) to say which axis is up")
+            return vec, text + " (ambiguous: the camera looks along it; give --up)"
+        return vec, text
+
+    def _look_direction(self) -> Vec3 | None:
+        """The last camera's unit view direction from literal location and look_at."""
+        if not self.cameras:
+            return None
+        cam = self.cameras[-1]
+        loc, at = (_vector3(v) for v in (cam.location, cam.look_at))
+        if loc is None or at is None:
+            return None
+        return _unit3(tuple(b - a for a, b in zip(loc, at, strict=True)))
+
+    def _camera_up(self) -> tuple[Vec3, str]:
         statements = self.cameras
         if not statements:
             return (0.0, 1.0, 0.0), "default +y (the scene has no camera statement)"
@@ -232,6 +277,23 @@ class _Analyzer:
 _DEFAULT_CAMERA_AXES: dict[str, Vec3] = {
     "up": (0.0, 1.0, 0.0), "right": (1.33, 0.0, 0.0), "direction": (0.0, 0.0, 1.0)}
 _AXIS_NAMES: dict[str, Vec3] = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+def _vector3(value: Value | None) -> Vec3 | None:
+    """A literal vector, or a number promoted to one as POV-Ray does (``look_at 0``)."""
+    if isinstance(value, int | float):
+        return (float(value),) * 3  # type: ignore[return-value]
+    if isinstance(value, tuple) and len(value) == 3:
+        return value  # type: ignore[return-value]
+    return None
+
+
+def _axis_name(v: Vec3) -> str:
+    for name, axis in _AXIS_NAMES.items():
+        for sign in (1.0, -1.0):
+            if all(abs(sign * a - b) < 1e-6 for a, b in zip(axis, v, strict=True)):
+                return ("+" if sign > 0 else "-") + name
+    return "<" + ", ".join(f"{c:g}" for c in v) + ">"
 
 
 def _handedness_of(axes: dict[str, Vec3 | None]) -> float | None:
@@ -547,6 +609,8 @@ class _FileScan:
                 sky_tok = tj
             elif tj.is_ident("up", "right", "direction"):
                 cam.axes[tj.text] = _camera_vector(t, j + 1)
+            elif tj.is_ident("location", "look_at"):
+                setattr(cam, tj.text, eval_literal(t, j + 1)[0])
             elif tj.is_ident("matrix", "transform"):
                 cam.transforms.append(f"'{tj.text}' at line {tj.line}")
             elif tj.is_ident("rotate"):
@@ -621,12 +685,24 @@ class _FileScan:
         if self.parent() not in _DOME_PARENTS:
             return
         text = candidate_text(self.toks, self.pairs, i)
+        if tok.text == "plane" and text is None and self.parent() is None:
+            self.on_ground(i, tok)
         if text is not None:
             loc = self.an.loc(tok)
             self.an.find("sky_dome", tok, f"{text} like a sky dome")
             self.an.warn(f"{loc}: a {text} looks like a sky dome: bake removes it if it "
                          "surrounds or hangs over the camera, and povsky's sky takes its place "
                          "(`povsky inspect` lists the sky domes and what bake does with each)")
+
+    def on_ground(self, i: int, tok: Token) -> None:
+        """A top-level ``plane { y, 0 }`` (normal along an axis, not a sky dome): the scene's
+        ground, evidence of its up axis (:meth:`_Analyzer.up_axis`)."""
+        close = self.pairs.get(i + 1)
+        shape = read_shape(self.toks, i, close) if close is not None else None
+        normal = _unit3(shape.values[0]) if shape is not None else None
+        if normal is not None and max(abs(c) for c in normal) > 0.999999:
+            axis = tuple(float(round(c)) + 0.0 for c in normal)
+            self.an.grounds.append((axis, self.an.loc(tok)))  # type: ignore[arg-type]
 
     def on_skies_inc_cloud(self, tok: Token) -> None:
         """skies.inc's O_Cloud1/O_Cloud2 are big spheres/planes around the scene."""
@@ -686,11 +762,19 @@ def _content_warnings(an: _Analyzer) -> list[str]:
             "origin looking along +z, which rarely shows the scene; add a camera"]
 
 
-def content_warnings(analysis: SceneAnalysis) -> list[str]:
+def content_warnings(analysis: SceneAnalysis, up_given: bool = False) -> list[str]:
     """The warnings of :func:`analyze` about the scene itself (empty, no SDL, not text, no
-    camera), which ``bake`` prints before it renders; they come first in ``warnings``."""
+    camera), which ``bake`` prints before it renders; they come first in ``warnings``.  Then,
+    unless ``up_given`` (``--up``), the note that the camera's sky was overruled by the
+    ground, or that the up axis is ambiguous."""
     marks = (" is empty: ", " is not a text file ", " has no SDL, ", " has no camera statement")
-    return [w for w in analysis.warnings[:1] if any(m in w for m in marks)]
+    odd = [w for w in analysis.warnings[:1] if any(m in w for m in marks)]
+    ups = [] if up_given else [w for w in analysis.warnings if w.startswith(_UP_NOTES)]
+    return odd + ups
+
+
+#: How :meth:`_Analyzer.up_axis`'s notes begin.
+_UP_NOTES = ("up axis ", "the up axis is ambiguous")
 
 
 def analyze(scene: Path, library_paths: Sequence[Path] = ()) -> SceneAnalysis:
@@ -713,6 +797,8 @@ def analyze(scene: Path, library_paths: Sequence[Path] = ()) -> SceneAnalysis:
         raise
     odd = _content_warnings(an)
     up, up_source = an.up_axis()
+    for note in an.up_notes:
+        an.warn(note)
     handedness, handedness_source = an.camera_handedness()
     legacy = an.version is None or an.version < 3.7
     if an.version is None:
