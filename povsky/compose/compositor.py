@@ -19,11 +19,13 @@ exposure, tone mapping.  Pure numpy, bounded memory.
   per-frame *and* whole-day statistics cost nothing like composing the frames (and the day
   mode needs no second pass over the frames).  Any statistic is exact on the samples this way,
   percentiles included (the mean would also follow from per-image means, but it is a poor
-  exposure statistic).  The default is the log-average luminance mapped to 0.18 (Reinhard et
-  al. 2002's "key"): robust to a few hot pixels and to a bright window, and on the bundled
-  interior it exposed the room well, where the 99th percentile (``p99``, mapped to display
-  0.9, the alternative that avoids clipping) exposed for the sky seen through the window and
-  left the room at ~6 % grey.
+  exposure statistic).  Statistics are over the lit pixels only (above 1e-4 of the
+  frame's bright end, :func:`povsky.compose.tonemap.lit_statistic`), so the black around a
+  groundless scene's object does not count.  The default is the log-average luminance mapped
+  to 0.18 (Reinhard et al. 2002's "key"): robust to a few hot pixels and to a bright window,
+  and on the bundled interior it exposed the room well, where the 99th percentile (``p99``,
+  mapped to display 0.9, the alternative that avoids clipping) exposed for the sky seen
+  through the window and left the room at ~6 % grey.
 * **Colour** (:mod:`povsky.sky.colourfit`): weights may be per channel, ``(F, 3, K)``; channel
   c of a frame is then ``weights[:, c] @ basis[:, c::3]`` (:func:`channel_matmul`: one GEMM
   per channel on a contiguous copy of that channel's values; tiles hold whole pixels).
@@ -42,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from povsky.compose.tonemap import ToneMapper, display_input
+from povsky.compose.tonemap import ToneMapper, display_input, lit_statistic
 from povsky.errors import ParameterError, PovskyError
 
 __all__ = [
@@ -213,22 +215,10 @@ def frame_statistic(
 
 
 def luminance_statistic(y: np.ndarray, stat: str = "logavg") -> np.ndarray:
-    """:func:`frame_statistic` of the frames' luminances ``y`` (F, S) at the sample pixels."""
-    y = np.maximum(np.atleast_2d(y), 0.0)
-    if stat == "mean":
-        return y.mean(axis=1).astype(float)
-    if stat == "logavg":
-        top = y.max(axis=1, keepdims=True)
-        eps = 1e-4 * np.maximum(top, 1e-30)  # log(0) guard, per frame
-        return np.where(top[:, 0] > 0, np.exp(np.log(y + eps).mean(axis=1)), 0.0)
-    if stat.startswith("p"):
-        try:
-            q = float(stat[1:])
-        except ValueError:
-            q = -1.0
-        if 0 < q <= 100:
-            return np.percentile(y, q, axis=1)
-    raise ParameterError("exposure_stat", f"unknown statistic {stat!r}; use p99, mean or logavg")
+    """:func:`frame_statistic` of the frames' luminances ``y`` (F, S) at the sample pixels,
+    over each frame's lit pixels (:func:`povsky.compose.tonemap.lit_statistic`: the black
+    of a groundless scene does not count)."""
+    return lit_statistic(y, stat)
 
 
 def exposure_scales(

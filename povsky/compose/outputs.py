@@ -43,7 +43,7 @@ from povsky.daylight.timeline import Timeline, TimelineFrame
 from povsky.errors import ParameterError, PovskyError
 from povsky.images import write_exr, write_png
 
-__all__ = ["SunLayer", "frame_weights", "still", "animate"]
+__all__ = ["SunLayer", "clipped_share", "frame_weights", "still", "animate"]
 
 
 class SunLayer:
@@ -269,6 +269,24 @@ def _samples(basis: np.ndarray, weights: np.ndarray) -> np.ndarray:
     return channel_samples(basis) if np.ndim(weights) == 3 else luminance_samples(basis)
 
 
+def clipped_share(frame: np.ndarray) -> float:
+    """Share of the lit (not black) pixels of an 8-bit frame with a channel at 255."""
+    top = np.asarray(frame).max(axis=-1)
+    lit = np.count_nonzero(top)
+    return float(np.count_nonzero(top == 255) / lit) if lit else 0.0
+
+
+def _clip_warning(out: Path, ev: float, clipped: float, w, samples, tonemap: str, stat: str,
+                  extras) -> str:
+    """The warning for a fixed EV that whites out most of the lit pixels, with the EV the
+    automatic exposure would take (the linear composite is in kcd/m^2: EV 0 already puts
+    1000 cd/m^2 near white, so every EV above a few whites out a sunlit scene alike)."""
+    auto = float(exposure_scales(w, samples, "frame", tonemap, 0.0, stat, extras.samples())[0])
+    return (f"{out.name}: --exposure {ev:g} makes {100 * clipped:.0f} % of the lit pixels "
+            f"white (EV 0 puts 1000 cd/m^2 near white); the automatic exposure here is EV "
+            f"{np.log2(auto):.1f}: give --exposure auto or an EV near it")
+
+
 def still(
     bake: Bake,
     sun: np.ndarray | TimelineFrame,
@@ -398,11 +416,16 @@ def still(
         scales = exposure_scales(w, samples, mode, tonemap, ev, stat, extras.samples())
         frame, st = next(render_uint8(basis, w, bake.height, bake.width, scales, tonemap,
                                       extra=extras.extra if extras else None))
+        clipped = clipped_share(frame)  # before the (white) label
         if label and t is not None:
             ClockLabel(bake.height, bake.width).draw(
                 frame, label_text(t, show_date=True, place=place))
         write_png(out, frame)
-        info.update(exposure=float(scales[0]), tonemap=tonemap, negative=st.negative)
+        info.update(exposure=float(scales[0]), tonemap=tonemap, negative=st.negative,
+                    clipped=round(clipped, 4))
+        if not isinstance(mode, str) and clipped > 0.5:
+            _progress.emit(_progress.Event("warning", message=_clip_warning(
+                out, float(mode), clipped, w, samples, tonemap, stat, extras)))
     info["seconds"] = _time.perf_counter() - t0
     return info
 

@@ -12,6 +12,13 @@ gives code 255.  Measured on this project's 2-core machine at 640x480: ~1.1 ms p
 (clip + cast + ``np.take``) against ~6 ms for the direct float32 formulas; the table's
 quantisation step is < 0.1 of an 8-bit code everywhere (tests check <= 1 code against
 the direct path).
+
+Automatic exposure takes its statistic over the *lit* pixels only (:func:`lit_statistic`):
+those above :data:`LIT_FRACTION` of the lit part's bright end (the 99th percentile of the
+positive luminances).  A groundless scene (an object on black, 75 % of the frame 0) then
+exposes its object to mid tones; over all pixels the black pulled the log-average down by
+orders of magnitude and every frame came out a white blob.  A frame with no (near) black
+keeps the statistic of all its pixels.
 """
 
 from __future__ import annotations
@@ -31,7 +38,17 @@ __all__ = [
     "tonemap_direct",
     "ToneMapper",
     "white_input",
+    "LIT_FRACTION",
+    "lit_mask",
+    "lit_statistic",
 ]
+
+#: Pixels darker than this fraction of the lit part's bright end (13 EV below it) are
+#: background for the automatic exposure: black, or the composite's noise around black.  The
+#: log-average floored such pixels at 1e-4 of the top before, so a normal frame loses none.
+LIT_FRACTION = 1e-4
+#: The lit part's bright end: this percentile of the positive luminances of a frame.
+LIT_REFERENCE = 99.0
 
 
 def srgb_encode(x) -> np.ndarray:
@@ -126,6 +143,64 @@ def _invert_increasing(f, target: float) -> float:
         else:
             lo = mid
     return hi
+
+
+def _bright_end(ys: np.ndarray) -> np.ndarray:
+    """Per row of sorted luminances (F, S): :data:`LIT_REFERENCE` percentile of the positive
+    ones (0 for a row with none), as :func:`numpy.percentile` (linear) would give it."""
+    F, S = ys.shape
+    npos = np.count_nonzero(ys > 0, axis=1)
+    return _suffix_percentile(ys, npos, LIT_REFERENCE)
+
+
+def _suffix_percentile(ys: np.ndarray, n: np.ndarray, q: float) -> np.ndarray:
+    """Per row of sorted values (F, S): the ``q`` percentile of its ``n`` largest values
+    (linear interpolation, :func:`numpy.percentile`'s default); 0 where ``n`` is 0."""
+    F, S = ys.shape
+    pos = (S - np.maximum(n, 1)) + q / 100.0 * (np.maximum(n, 1) - 1)
+    lo = np.floor(pos).astype(np.intp)
+    hi = np.minimum(lo + 1, S - 1)
+    rows = np.arange(F)
+    frac = pos - lo
+    v = ys[rows, lo] * (1.0 - frac) + ys[rows, hi] * frac
+    return np.where(n > 0, v, 0.0)
+
+
+def lit_mask(y) -> np.ndarray:
+    """Per row of luminances (F, S) (or one row (S,)): the lit pixels, those above
+    :data:`LIT_FRACTION` of the row's bright end (:data:`LIT_REFERENCE` percentile of its
+    positive values), as booleans (F, S); a row with no positive value has none."""
+    y = np.atleast_2d(np.asarray(y, dtype=np.float64))
+    ref = _bright_end(np.sort(y, axis=1))
+    return (y > LIT_FRACTION * ref[:, None]) & (ref[:, None] > 0)
+
+
+def lit_statistic(y, stat: str = "logavg") -> np.ndarray:
+    """The exposure statistic of each row of luminances (F, S) over its lit pixels
+    (:func:`lit_mask`), (F,): ``logavg`` (log-average, Reinhard et al. 2002, with the
+    ``1e-4`` of the row's top as before), ``mean``, or ``pNN`` (percentile).  0 for a row
+    with nothing lit."""
+    y = np.maximum(np.atleast_2d(np.asarray(y, dtype=np.float64)), 0.0)
+    ys = np.sort(y, axis=1)
+    ref = _bright_end(ys)
+    mask = (y > LIT_FRACTION * ref[:, None]) & (ref[:, None] > 0)
+    n = np.count_nonzero(mask, axis=1)
+    safe = np.maximum(n, 1)
+    if stat == "mean":
+        return np.where(n > 0, np.where(mask, y, 0.0).sum(axis=1) / safe, 0.0)
+    if stat == "logavg":
+        top = ys[:, -1:]
+        eps = 1e-4 * np.maximum(top, 1e-30)  # as over all pixels before
+        logs = np.where(mask, np.log(np.where(mask, y, 1.0) + eps), 0.0)
+        return np.where(n > 0, np.exp(logs.sum(axis=1) / safe), 0.0)
+    if stat.startswith("p"):
+        try:
+            q = float(stat[1:])
+        except ValueError:
+            q = -1.0
+        if 0 < q <= 100:
+            return _suffix_percentile(ys, n, q)  # the lit pixels are the sorted suffix
+    raise ParameterError("exposure_stat", f"unknown statistic {stat!r}; use p99, mean or logavg")
 
 
 class ToneMapper:
