@@ -21,8 +21,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from PIL import Image, ImageDraw, ImageFont
+from PIL import Image, ImageDraw
 
+from povsky.compose.fonts import text_font
 from povsky.errors import ParameterError
 
 __all__ = ["DECADES", "LEVELS", "Legend", "auto_range", "band_index", "falsecolor_lut",
@@ -124,10 +125,7 @@ class Legend:
         self.height, self.lo, self.hi = int(height), float(lo), float(hi)
         self.margin = max(4, self.height // 16)  # room for the top and bottom labels
         self.font_size = max(8, min(self.margin * 2, self.height // 12))
-        try:
-            self.font = ImageFont.load_default(size=self.font_size)
-        except (TypeError, ValueError, OSError, ImportError):  # pragma: no cover
-            self.font = ImageFont.load_default()
+        self.font, _ = text_font(self.font_size)  # DejaVu Sans (povsky.compose.fonts)
         bar = max(6, round(_LEGEND_SHARE * height) // 5)
         ticks = self.ticks()
         text = max(self.font.getlength(self._tick_text(v, ticks)) for v in ticks)

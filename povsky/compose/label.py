@@ -1,10 +1,10 @@
 """A clock label (local time, optionally date and place) drawn on 8-bit frames.
 
-Each character is rendered once with Pillow (a scalable FreeType font when Pillow has it,
-``ImageFont.load_default(size=...)``) into a small mask, texts are laid out from those masks,
-and drawing is one numpy blend of the label's box: ``frame = frame * M + C`` with
-``M = (1 - a_box)(1 - a_text)`` and ``C = 255 a_text`` precomputed (white text on a
-translucent dark box).
+Each character is rendered once with Pillow (DejaVu Sans from matplotlib's data, so "ü" or
+"—" in a place name is a glyph and not a box; :mod:`povsky.compose.fonts`) into a small
+mask, texts are laid out from those masks, and drawing is one numpy blend of the label's
+box: ``frame = frame * M + C`` with ``M = (1 - a_box)(1 - a_text)`` and ``C = 255 a_text``
+precomputed (white text on a translucent dark box).
 """
 
 from __future__ import annotations
@@ -12,7 +12,9 @@ from __future__ import annotations
 import datetime as dt
 
 import numpy as np
-from PIL import Image, ImageDraw, ImageFont
+from PIL import Image, ImageDraw
+
+from povsky.compose.fonts import text_font
 
 __all__ = ["ClockLabel", "label_text"]
 
@@ -34,10 +36,8 @@ def label_text(
 
 
 def _font(size: int):
-    try:
-        return ImageFont.load_default(size=size), True
-    except (TypeError, ValueError, OSError, ImportError):  # no FreeType: fixed bitmap font
-        return ImageFont.load_default(), False
+    """``(font, scalable)``: DejaVu Sans (non-ASCII characters too), else Pillow's default."""
+    return text_font(size)
 
 
 class ClockLabel:
