@@ -302,7 +302,9 @@ def compose_options(func):
     options = [
         sky_colour_option(),
         click.option("--exposure", default=None,
-                     help="auto-day (one exposure for the day), auto (per frame) or an EV."),
+                     help="auto-day (one exposure for the day), auto (per frame) or an EV: "
+                          "2^EV times the linear image in kcd/m^2, so EV 0 puts 1000 cd/m^2 "
+                          "near white and a sunlit scene wants a negative EV."),
         click.option("--tonemap", default="aces", show_default=True,
                      type=click.Choice(["aces", "hable", "linear"])),
         click.option("--lamps", "lamps_gain", type=_Finite(0), default=1.0, show_default=True,
