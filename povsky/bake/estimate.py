@@ -204,15 +204,23 @@ def memory_text(memory: dict) -> str:
             f"{_gb(memory['machine_bytes'])}")
 
 
-def check_memory(size: tuple[int, int], rows: int, direct_frames: int = 0) -> dict:
+def check_memory(size: tuple[int, int], rows: int, direct_frames: int = 0, *,
+                 likely_rows: int | None = None) -> dict:
     """:func:`compose_memory`, or PovskyError naming ``--size`` (and the largest size that
-    would fit) when composing would not fit in this machine's memory."""
+    would fit) when composing would not fit in this machine's memory.
+
+    ``likely_rows``: ``rows`` is a lower bound (checked before a pilot chooses how many keys
+    the bake gets) and this is the likelier count, which the suggested size is made for, so
+    the user's next try is not refused again after the pilot."""
     memory = compose_memory(size, rows, direct_frames)
     if not memory["fits"]:
         width, height = size
-        shrink = math.sqrt(MEMORY_SHARE * memory["machine_bytes"] / memory["bytes"])
+        need = memory["bytes"] if likely_rows is None else max(
+            memory["bytes"], compose_memory(size, likely_rows, direct_frames)["bytes"])
+        shrink = math.sqrt(MEMORY_SHARE * memory["machine_bytes"] / need)
         raise PovskyError(
-            f"--size {width}x{height}: composing this bake needs about "
+            f"--size {width}x{height}: composing this bake needs "
+            f"{'at least ' if likely_rows is not None else ''}about "
             f"{_gb(memory['bytes'])} of memory ({rows} basis images of "
             f"{_gb(memory['image_bytes'])}, held twice while composing), more than this "
             f"machine's {_gb(memory['machine_bytes'])} allows ({MEMORY_SHARE:.0%}); choose a "

@@ -72,6 +72,7 @@ from povsky.bake.runners import default_runner
 from povsky.bake.skyplan import plan_frame_skies
 from povsky.bake.sun import DEFAULT_KEY_SPACING, SunPlan, plan_sun
 from povsky.bake.sunpilot import DEFAULT_SUN_TOLERANCE, run_sun_pilot
+from povsky.bake.tileweights import end_keys
 from povsky.daylight.frames import math_to_compass
 from povsky.errors import ParameterError, PovskyError
 from povsky.pov.lights import Light, basis_light, lamps_light, overcast_light
@@ -382,6 +383,12 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
         plan.sun = plan_sun(request.suns, request.b, spacing)
         if sun_key_spacing is None and sky_options.get("probe", True) \
                 and np.any(plan.sun.lit):
+            # the fewest keys the pilot can choose (the first and last lit frames') and the
+            # direct-sun frames must fit too: say so before the pilot renders for a minute
+            fewest = len(end_keys(int(np.count_nonzero(plan.sun.lit))))
+            sky_rows = len(plan.images) + int(plan.ctx.has_constant)
+            check_memory(plan.ctx.options.size, sky_rows + 2 * fewest, plan.sun.n_direct,
+                         likely_rows=sky_rows + 2 * max(fewest, len(plan.sun.key_suns)))
             _run_sun_pilot(plan, sun_tolerance, sky_options.get("runner"), sun_fit)
         plan.left_out.extend(plan.sun.left_out)
         sp = plan.sun

@@ -144,3 +144,31 @@ def test_an_input_file_is_read_with_a_size_limit(tmp_path):
         with pytest.raises(PovskyError, match="--cloudiness") as exc:
             read_cloudiness_csv(path, "2026-06-21", "UTC")
         assert str(path) in str(exc.value)
+
+
+@pytest.mark.povray
+@pytest.mark.timeout(180)
+def test_a_sun_that_cannot_fit_is_refused_before_the_sun_pilot(tmp_path, monkeypatch,
+                                                               request_day):
+    """The sky's images fit but not even the fewest sun keys the pilot can choose with the
+    direct-sun frames: refused before the sun pilot renders (it used to render ~50 s of
+    pilots at 7000x7000 before refusing), and the size it suggests is for the likelier key
+    count, not the fewest."""
+    import povsky.bake.estimate as estimate
+
+    size = (1000, 1000)
+    image = size[0] * size[1] * 12
+    options = BakeOptions(size=size, out=tmp_path / "b", quiet=True)
+    sky = make_plan(ROOM, options, request_day, probe=False)
+    rows = len(sky.images) + int(sky.ctx.has_constant)
+    # room for the sky's rows and a little more, not for two keys and the direct frames
+    machine = (2 * rows * image + 4 * image + image) / estimate.MEMORY_SHARE
+    monkeypatch.setattr(estimate, "machine_memory", lambda: int(machine))
+    started = []
+    monkeypatch.setattr("povsky.bake.plan._run_sun_pilot", lambda *a, **k: started.append(1))
+    with pytest.raises(PovskyError, match=r"--size 1000x1000: .* needs at least about") as e:
+        make_plan(ROOM, BakeOptions(size=size, out=tmp_path / "c", quiet=True), request_day,
+                  sun=True, probe=True)
+    assert not started
+    suggested = int(str(e.value).split("about ")[-1].split("x")[0])
+    assert suggested < 1000
