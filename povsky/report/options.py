@@ -34,6 +34,10 @@ _QUALITY_RANK = {name: i for i, name in enumerate(PRESETS)}
 Log = Callable[[str], None]
 
 
+#: The most frames the report's day takes: one a minute (a day with the sun up is shorter).
+MAX_FRAMES = 1440
+
+
 @dataclass(frozen=True)
 class ReportDay:
     """Where and when the report's planned day is (:mod:`povsky.report.day`): by default
@@ -94,8 +98,11 @@ class ReportOptions:
         if not 0.0 < self.partly_cloudy < 1.0:
             raise ParameterError("partly_cloudy", f"b must be strictly between 0 and 1, got "
                               f"{self.partly_cloudy}")
-        if self.frames < 1:
-            raise ParameterError("frames", "expected a whole number >= 1")
+        if not 1 <= self.frames <= MAX_FRAMES:
+            raise ParameterError("frames", f"expected a whole number from 1 to {MAX_FRAMES} "
+                                 f"(one frame a minute of the report's day: each frame with "
+                                 f"the sun up gets its own direct-sun render and image); got "
+                                 f"{self.frames}")
         if self.check_frames < 1:
             raise ParameterError("check_frames", "expected a whole number >= 1")
         if not (math.isfinite(self.sun_key_spacing) and 0.0 < self.sun_key_spacing <= 180.0):
