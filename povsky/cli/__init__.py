@@ -255,13 +255,17 @@ def animate(scene_or_bake, **kwargs):
 @main.command()
 @click.argument("bake_or_scene", required=False, type=click.Path(path_type=Path))
 @click.option("--host", default="127.0.0.1", show_default=True,
-              help="Address to listen on (another than this machine's is warned about).")
+              help="Address to listen on (another than this machine's is warned about; "
+                   "others may not start renders without --allow-remote-renders).")
 @click.option("--port", type=click.IntRange(0, 65535), default=0, show_default=True,
               help="Port (0: any free one).")
 @click.option("--open", "open_browser", is_flag=True, help="Open the page in the browser.")
 @click.option("--render/--no-render", default=True, show_default=True,
               help="Render the direct sun of times the bake lacks (cached in the bake), or "
                    "show the nearest direct-sun image.")
+@click.option("--allow-remote-renders", "allow_remote_renders", is_flag=True,
+              help="With --host: let other machines start renders (they write into the "
+                   "bake); refused by default.")
 @sky_colour_option()
 @day_options
 @plan_options

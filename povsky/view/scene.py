@@ -98,6 +98,7 @@ class ViewScene:
         self.timeline = timeline
         self.lock = threading.RLock()
         self.version = 0
+        self.generation = 0  # reloads (the day tables' cache key, :mod:`povsky.view.daytables`)
         self.bake: Bake
         self.reload()
 
@@ -150,7 +151,7 @@ class ViewScene:
             self.dark = np.asarray(section.get("dark", []), dtype=float).reshape(-1, 3)
             self._samples: dict[bool, np.ndarray] = {}  # per channel or not
             self._direct_samples: dict[str, np.ndarray] = {}
-            self._days: dict[tuple, dict] = {}  # the day tables asked for, newest last
+            self.generation += 1  # the server's cached day tables are of the old bake
             self.version += old is not None and old != names  # the page reloads its layers
 
     # -- what the page uploads once ----------------------------------------------------------
@@ -329,14 +330,9 @@ class ViewScene:
     def day(self, *, date: str | None, cloudiness: float, lamps_gain: float = 1.0,
             with_sun: bool = True, exact_sky: bool = True, step: float = TABLE_STEP,
             sky_colour: str = "preetham") -> dict:
-        """The day's table: a frame every ``step`` minutes from sunrise to sunset."""
+        """The day's table: a frame every ``step`` minutes from sunrise to sunset (computed
+        each call; the server caches them, :mod:`povsky.view.daytables`)."""
         sky_colour = check_sky_colour(sky_colour)
-        key = (date, float(cloudiness), float(lamps_gain), bool(with_sun), bool(exact_sky),
-               float(step), sky_colour)
-        with self.lock:
-            cached = self._days.get(key)
-        if cached is not None:  # a second browser, or the page reloaded
-            return cached
         timeline = self.timeline(date=date, cloudiness=cloudiness, step=step)
         st = timeline.sun_times
         out = self.frames(timeline, lamps_gain=lamps_gain, with_sun=with_sun,
@@ -350,10 +346,6 @@ class ViewScene:
                        "sunset": sset.isoformat(timespec="minutes"),
                        "sunrise_minute": rise.hour * 60 + rise.minute,
                        "sunset_minute": sset.hour * 60 + sset.minute}
-        with self.lock:
-            self._days[key] = table
-            while len(self._days) > 8:
-                self._days.pop(next(iter(self._days)))
         return table
 
     def sun_at(self, *, date: str | None, time: str) -> tuple[list[float], bool]:
