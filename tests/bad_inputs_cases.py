@@ -286,6 +286,8 @@ CASES: list[Case] = [
          "--falsecolor-range"),
         ("still falsecolor range without falsecolor", "--falsecolor-range 1,10 -o {tmp}/o.png",
          "--falsecolor"),
+        ("still falsecolor range of 600 decades",
+         "--falsecolor --falsecolor-range 1e-300,1e300 -o {tmp}/o.png", "--falsecolor-range"),
         ("still exr in unwritable place", "--exr /proc/povsky-test/o.exr -o {tmp}/o.png",
          "/proc/povsky-test"),
         ("still unknown per-frame sky", "--sky-model cie:0 -o {tmp}/o.png", "--sky-model"),
@@ -312,6 +314,8 @@ CASES: list[Case] = [
         ("animate output into the bake's images", "-o {bake}/images/day.mp4", "-o"),
         ("animate frames dir in the bake's images", "--frames-dir {bake}/images "
          "-o {tmp}/day.mp4", "--frames-dir"),
+        ("animate falsecolor range of 600 decades",
+         "--falsecolor --falsecolor-range 1e-300,1e300 -o {tmp}/day.mp4", "--falsecolor-range"),
     ]),
     *_cases("animate", "", [
         ("animate missing scene", "{tmp}/missing.pov -o {tmp}/day.mp4 " + TINY, "missing.pov"),
@@ -329,6 +333,7 @@ CASES: list[Case] = [
     ]),
     *_cases("report", "{scene} --size 8x6 --orders 1 --qualities draft --quiet", [
         ("report orders not numbers", "--orders 1,x", "--orders"),
+        ("report frames beyond one a minute", "--frames 100000", "--frames"),
         ("report order too high", "--orders 99", "--orders"),
         ("report unknown quality", "--qualities draft,ultra", "--qualities"),
         ("report sun nan", "--suns nan,30", "--suns"),
