@@ -21,6 +21,7 @@ import numpy as np
 
 import povsky.api.settings as _s
 from povsky import progress as _progress
+from povsky.api.checks import checked
 from povsky.errors import ParameterError, PovskyError, check
 from povsky.progress import Callback
 from povsky.resources import bundled_scene
@@ -87,6 +88,7 @@ def inspect(scene: PathLike, *, lights: str = "keep", scene_sun: str = "replace"
                                       keep_dome=keep_dome))
 
 
+@checked
 def basis(order: int = 2, *, directions: str | None = None, fit: str = "solid-angle",
           sky_model: str = "cie:12") -> dict:
     """Diagnostics of a steerable basis (polynomial, conditioning, noise gain, residual);
@@ -115,6 +117,7 @@ class RenderResult:
     reused: bool
 
 
+@checked
 def render(scene: PathLike, *, sun, output: PathLike, sky: str = "clear",
            cloudiness: float = 1.0, lamps: bool = False, with_sun: bool = False,
            sky_colour: str = "preetham", progress: Callback | None = None,
@@ -196,6 +199,7 @@ def _plan(scene: Path, job: _Job, *, bake_it: bool, sky_colour: str | None = Non
                         bake_it=bake_it, ahead=ahead, **kw)
 
 
+@checked
 def plan(scene: PathLike | None = None, *, progress: Callback | None = None,
          **request: Any):
     """What a bake for a request needs, why, what is left out, and the cost
@@ -234,6 +238,7 @@ def _content_warnings(scene: Path, options) -> list[str]:
     return found
 
 
+@checked
 def bake(scene: PathLike, *, progress: Callback | None = None, **request: Any) -> BakeJob:
     """Render the basis images of ``scene`` into its bake directory (incremental, resumable).
 
@@ -342,6 +347,7 @@ def _sky_colour(value: str) -> str:
     return value.strip().lower()
 
 
+@checked
 def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "preetham",
             sky_model: str | None = None, progress: Callback | None = None,
             **day: Any) -> dict:
@@ -420,6 +426,7 @@ def _add_weather(table: dict, timeline, weather: PathLike | None) -> None:
                       "sun": sky.sun, "sky": sky.sky, "clamps": list(sky.clamps)}}
 
 
+@checked
 def weights_csv(table: dict) -> str:
     """The frames of a :func:`weights` table as CSV (time, azimuth, elevation, b, weights)."""
     from povsky.compose.weights_table import weights_csv_text
@@ -427,6 +434,7 @@ def weights_csv(table: dict) -> str:
     return weights_csv_text(table)
 
 
+@checked
 def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = None,
           exposure: str | float | None = None, tonemap: str = "aces", lamps_gain: float = 1.0,
           exact_sky: bool = True, with_sun: bool = True, label: bool = False,
@@ -459,9 +467,6 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
         mode = _s.exposure_mode(exposure, "frame")
         bake_ = _load(bake_dir)
         _say_if_scene_changed(bake_, "still")
-        output = _s.output_dir_for(output)
-        if exr is not None:
-            exr = _s.output_dir_for(exr, "exr")
         beam = None
         if sun is not None:
             if day.get("weather") is not None:
@@ -493,6 +498,9 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
                                          "leave {sky_model} out with {weather}",
                                          refs=("sky_model", "weather"))
                 sky_model, beam = timeline.skies, float(timeline.beam[0])
+        output = _s.output_dir_for(output)  # the request checked: now its folders
+        if exr is not None:
+            exr = _s.output_dir_for(exr, "exr")
         sun_timings = None
         if with_sun:
             bake_, sun_timings = _with_sun_for(bake_, [vec], [bval], "this still")
@@ -505,6 +513,7 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
     return info | {"sun_render": sun_timings}
 
 
+@checked
 def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/day.mp4",
             fps: float = 12.0, exposure: str | float | None = None, tonemap: str = "aces",
             lamps_gain: float = 1.0, exact_sky: bool = True,
@@ -590,30 +599,30 @@ def _day_factory(base: dict):
     return timeline
 
 
+@checked
 def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port: int = 0,
          open_browser: bool = False, render: bool = True, wait: bool = True,
-         sky_colour: str = "preetham", allow_remote_renders: bool = False,
-         progress: Callback | None = None, **request: Any):
+         sky_colour: str = "preetham", progress: Callback | None = None, **request: Any):
     """Serve the live relighting page (:mod:`povsky.view`) for a bake directory, or for a
     ``.pov`` (default: the bundled interior) after baking what the day's request needs.
 
     ``host``/``port``: where to listen (127.0.0.1 and a free port by default; another host
     is warned about).  ``render``: render the direct sun of times the bake lacks (cached in
-    the bake directory); asked for by another machine only with ``allow_remote_renders``.
-    ``sky_colour``: the page's colour model at start (``preetham`` as :func:`still`, or
-    ``none``; the page can switch).  With ``wait`` (the command line) it
+    the bake directory).  ``sky_colour``: the page's colour model at start (``preetham`` as
+    :func:`still`, or ``none``; the page can switch).  With ``wait`` (the command line) it
     serves until Ctrl-C or SIGTERM and returns ``{"url", "requests", "renders",
     "stopped_by"}``; without, it returns the started
     :class:`~povsky.view.server.ViewServer` (``.url``, ``.close()``).
     ``request``: the day (date, lat, lon, tz, cloudiness, place, ...) and, for a scene, the
     bake's and plan's settings as for :func:`bake`."""
+    import ipaddress
     import webbrowser
 
     from povsky import signals
     from povsky.bake.sun import extend_sun
     from povsky.view.renders import SunRenders
     from povsky.view.scene import ViewScene
-    from povsky.view.server import ViewServer, exposure_warning
+    from povsky.view.server import ViewServer
 
     check("port", isinstance(port, int) and 0 <= port <= 65535, "a port number 0-65535", port)
     check("host", isinstance(host, str) and bool(host.strip()), "a host name or address", host)
@@ -648,11 +657,14 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
             defaults["cloudiness"] = float(day.get("cloudiness", 1.0))
         except (TypeError, ValueError):  # a CSV of time,b: the page starts clear
             defaults["cloudiness"] = 1.0
-        server = ViewServer(scene, renders, host=host, port=port, defaults=defaults,
-                            allow_remote_renders=allow_remote_renders)
-        if not server.loopback:
-            _warn(exposure_warning(server.host, server.port, renders.enabled,
-                                   server.allow_remote_renders))
+        server = ViewServer(scene, renders, host=host, port=port, defaults=defaults)
+        try:
+            loop = ipaddress.ip_address(server.host).is_loopback
+        except ValueError:
+            loop = False
+        if not loop:
+            _warn(f"serving on {server.host}, not only this machine: anyone who can reach "
+                  f"port {server.port} sees the bake's images (read-only)")
         _progress.emit(_progress.Event("message", stage="view",
                                        message=f"povsky view: {server.url} (Ctrl-C stops)"))
         if not wait:
@@ -743,6 +755,7 @@ def _report_options(given: dict):
                          default_variant=(int(_s.BAKE["order"]), str(_s.BAKE["quality"])))
 
 
+@checked
 def report(scene: PathLike | None = None, *, progress: Callback | None = None,
            **settings: Any) -> dict:
     """Errors (linearity, sky fit, render noise, total; with the sun also its bounced light's
@@ -762,6 +775,7 @@ def report(scene: PathLike | None = None, *, progress: Callback | None = None,
         return run_report(_scene_path(scene), options)
 
 
+@checked
 def stability(target: PathLike | None = None, *, orders=None,
               progress: Callback | None = None, **settings: Any) -> dict:
     """The numerical stability report (``stability.md``/``.json`` in ``out``): steering

@@ -1,0 +1,157 @@
+"""Every public call of :mod:`povsky.api` checks its arguments before it creates or touches
+anything: a wrong-typed or out-of-range argument is a ParameterError naming the parameter
+(the command line shows its flag), and the folders stay as they were."""
+
+from __future__ import annotations
+
+import inspect
+import math
+import shutil
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from povsky import api
+from povsky.api import jobs
+from povsky.cli import main
+from povsky.errors import ParameterError
+
+REPO = Path(__file__).resolve().parents[1]
+NAN = math.nan
+
+#: Wrong values of every parameter a public call takes (wrong types first, then wrong values).
+BAD: dict[str, list] = {
+    **dict.fromkeys(("scene", "bake_dir", "scene_or_bake", "bake_or_scene", "target",
+                     "output", "exr", "frames_dir", "out", "weather"), [123, ["b"], ""]),
+    "library_paths": ["folder", 7], "keep_dome": ["dome", [1]], "progress": [42, "print"],
+    "date": [12345, "2026-13-01", ["2026-06-21"]], "date_from": [20260601, "June"],
+    "date_to": [20260602], "dates": [12345, [20260621]],
+    "start": [1200, 7.5], "end": [1800], "time": [1200], "tz": [5, ["UTC"]],
+    "place": [3], "lat": ["north", NAN, [39.95], 91], "lon": ["west", math.inf, 181],
+    "step": ["often", 0, -15], "cloudiness": [2, -0.5, True, [1.0]], "keep_night": ["yes", 2],
+    "size": [[48], 48, (48.5, 36)], "quality": [3], "radiosity": [1], "fit": [2],
+    "sky_model": [12], "overcast": [True], "lights": [0], "scene_sun": [1],
+    "north": [[1]], "up": [[0, 1, 0]], "directions": [9], "scheduler": [8786],
+    "order": ["two", 2.5, -1, 13], "supersample": [0, "4"], "jobs": [0, 1.5],
+    "shared_fs": ["no"], "force": ["yes"],
+    "tolerance": ["tight", -0.1, NAN], "key_tolerance": [0, "x"], "max_order": [0, 99],
+    "sun_key_spacing": [0, 181], "sun_tolerance": [-1, 5, 0, 1, "x"],
+    "sun_fit": [1], "basis": [2], "sky_colour": [0], "full": ["yes"],
+    "exposure": ["bright", 100, [1]], "tonemap": [1], "lamps_gain": [-1, "x"],
+    "fps": [0, 1000, "x"], "frames_format": [1], "falsecolor_range": [(1, 2)],
+    **dict.fromkeys(("exact_sky", "with_sun", "label", "falsecolor", "show_date", "plot",
+                     "lamps", "open_browser", "render", "wait", "allow_remote_renders"),
+                    ["yes", 3]),
+    "sky": [1], "host": [127001], "port": [-1, 70000, "80", 8.5],
+    "partly_cloudy": [2, "x"], "frames": [0, 4.5], "check_frames": [0], "suns": [[180, 30]],
+    "qualities": [["draft"]], "orders": [[1.5], 3], "table": [3, [], {"frames": 3}],
+}
+#: A sun position (render, still) is "AZ,EL"; the plan's ``sun`` is a flag.
+SUN_POSITION = ["north", [180], (180, 100)]
+SUN_FLAG = ["yes", 2]
+
+#: Each call's keyword groups beyond its own signature.
+GROUPS = {"render": (api.BAKE,), "plan": (api.DAY, api.BAKE, api.PLAN),
+          "bake": (api.DAY, api.BAKE, api.PLAN), "weights": (api.DAY,), "still": (api.DAY,),
+          "animate": (api.DAY, api.BAKE, api.PLAN), "view": (api.DAY, api.BAKE, api.PLAN),
+          "report": (jobs.REPORT, dict.fromkeys(jobs.REPORT_BAKE)),
+          "stability": (jobs.REPORT, dict.fromkeys(jobs.REPORT_BAKE))}
+CALLS = [n for n in api.__all__ if inspect.isfunction(getattr(api, n))]
+
+
+def _parameters(call: str) -> list[str]:
+    sig = inspect.signature(getattr(api, call))
+    own = [n for n, p in sig.parameters.items() if p.kind is not p.VAR_KEYWORD]
+    return own + [n for g in GROUPS.get(call, ()) for n in g if n not in own]
+
+
+def _bad_values(call: str, name: str) -> list:
+    if name == "sun":
+        return SUN_POSITION if call in ("render", "still") else SUN_FLAG
+    return BAD[name]
+
+
+CASES = [pytest.param(call, name, value, id=f"{call}-{name}-{value!r}")
+         for call in CALLS for name in _parameters(call) for value in _bad_values(call, name)]
+
+
+@pytest.fixture(scope="module")
+def scene(tmp_path_factory) -> Path:
+    src = tmp_path_factory.mktemp("src")
+    shutil.copy(REPO / "scenes" / "interior.pov", src / "interior.pov")
+    return src / "interior.pov"
+
+
+def _base(call: str, scene: Path, tmp: Path) -> dict:
+    """Valid arguments of ``call`` (outputs in ``tmp``, which stays empty)."""
+    bake_dir = tmp / "bake.povsky"
+    return {"inspect": {"scene": scene}, "basis": {},
+            "render": {"scene": scene, "sun": "180,30", "output": tmp / "r.exr"},
+            "plan": {"scene": scene}, "bake": {"scene": scene},
+            "weights": {"bake_dir": bake_dir}, "weights_csv": {"table": {"frames": []}},
+            "still": {"bake_dir": bake_dir, "output": tmp / "s.png", "sun": "180,30"},
+            "animate": {"scene_or_bake": scene, "output": tmp / "d.mp4"},
+            "view": {"bake_or_scene": scene, "wait": False},
+            "report": {"scene": scene, "out": tmp / "rep"},
+            "stability": {"target": scene, "out": tmp / "st"}}[call]
+
+
+def _call(call: str, arguments: dict):
+    sig = inspect.signature(getattr(api, call))
+    positional = [arguments.pop(n) for n, p in sig.parameters.items()
+                  if p.kind is p.POSITIONAL_OR_KEYWORD and n in arguments]
+    return getattr(api, call)(*positional, **arguments)
+
+
+@pytest.mark.parametrize(("call", "name", "value"), CASES)
+def test_a_wrong_argument_names_its_parameter_and_creates_nothing(call, name, value, scene,
+                                                                  tmp_path, monkeypatch):
+    monkeypatch.setenv("PATH", "/nonexistent")  # a render would fail differently
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    with pytest.raises(ParameterError) as info:
+        _call(call, {**_base(call, scene, work), name: value})
+    assert info.value.parameter == name, str(info.value)
+    assert str(info.value).startswith(f"{name}: ") and "\n" not in str(info.value)
+    assert list(work.iterdir()) == [] and [p.name for p in scene.parent.iterdir()] == [
+        scene.name]
+
+
+def test_every_parameter_of_every_call_has_wrong_values():
+    from povsky.api.checks import KINDS
+
+    for call in CALLS:
+        for name in _parameters(call):
+            assert name in BAD or name == "sun", (call, name)
+            assert name in KINDS, (call, name)
+    assert set(CALLS) == {"animate", "bake", "basis", "inspect", "plan", "render", "report",
+                          "stability", "still", "view", "weights", "weights_csv"}
+
+
+@pytest.mark.parametrize("basis", ["keytimes", "steerable", "auto"])
+@pytest.mark.parametrize("tolerance", [-1, 0, 1, 5])
+def test_sun_tolerance_is_checked_for_both_plan_kinds(basis, tolerance, scene, monkeypatch):
+    monkeypatch.setenv("PATH", "/nonexistent")
+    with pytest.raises(ParameterError) as info:
+        api.plan(scene, date="2026-06-21", basis=basis, sun_tolerance=tolerance)
+    assert info.value.parameter == "sun_tolerance" and "(0, 1)" in str(info.value)
+
+
+def test_a_bad_date_names_date_in_the_library_and_the_flag_on_the_command_line(scene):
+    with pytest.raises(ParameterError) as info:
+        api.plan(scene, date=12345)
+    assert str(info.value).startswith("date: ") and "--date" not in str(info.value)
+    with pytest.raises(ParameterError) as info:
+        api.plan(scene, date="2026-02-30")
+    assert str(info.value).startswith("date: ") and "--date" not in str(info.value)
+    result = CliRunner().invoke(main, ["plan", str(scene), "--date", "2026-02-30"])
+    assert result.exit_code == 2
+    assert "povsky: error: --date: '2026-02-30' is not a valid date" in result.output
+
+
+def test_a_bad_progress_fails_before_the_bake_directory_is_made(scene):
+    with pytest.raises(ParameterError, match="^progress: "):
+        api.bake(scene, progress=42, size="48x36")
+    assert not (scene.parent / "interior.povsky").exists()
