@@ -162,15 +162,21 @@ def _suffix_percentile(ys: np.ndarray, n: np.ndarray, q: float) -> np.ndarray:
     hi = np.minimum(lo + 1, S - 1)
     rows = np.arange(F)
     frac = pos - lo
-    v = ys[rows, lo] * (1.0 - frac) + ys[rows, hi] * frac
+    v = ys[rows, lo].astype(np.float64) * (1.0 - frac) + ys[rows, hi].astype(np.float64) * frac
     return np.where(n > 0, v, 0.0)
+
+
+def _rows(y) -> np.ndarray:
+    """``y`` as 2-D rows of floats (float32 kept, anything else float64)."""
+    a = np.atleast_2d(np.asarray(y))
+    return a if a.dtype in (np.float32, np.float64) else a.astype(np.float64)
 
 
 def lit_mask(y) -> np.ndarray:
     """Per row of luminances (F, S) (or one row (S,)): the lit pixels, those above
     :data:`LIT_FRACTION` of the row's bright end (:data:`LIT_REFERENCE` percentile of its
     positive values), as booleans (F, S); a row with no positive value has none."""
-    y = np.atleast_2d(np.asarray(y, dtype=np.float64))
+    y = _rows(y)
     ref = _bright_end(np.sort(y, axis=1))
     return (y > LIT_FRACTION * ref[:, None]) & (ref[:, None] > 0)
 
@@ -180,19 +186,21 @@ def lit_statistic(y, stat: str = "logavg") -> np.ndarray:
     (:func:`lit_mask`), (F,): ``logavg`` (log-average, Reinhard et al. 2002, with the
     ``1e-4`` of the row's top as before), ``mean``, or ``pNN`` (percentile).  0 for a row
     with nothing lit."""
-    y = np.maximum(np.atleast_2d(np.asarray(y, dtype=np.float64)), 0.0)
-    ys = np.sort(y, axis=1)
+    y = np.maximum(_rows(y), 0)
+    ys = np.sort(y, axis=1)  # in float32 when given float32: 4x faster than float64
     ref = _bright_end(ys)
     mask = (y > LIT_FRACTION * ref[:, None]) & (ref[:, None] > 0)
     n = np.count_nonzero(mask, axis=1)
     safe = np.maximum(n, 1)
     if stat == "mean":
-        return np.where(n > 0, np.where(mask, y, 0.0).sum(axis=1) / safe, 0.0)
+        return np.where(n > 0, np.where(mask, y, 0.0).sum(axis=1, dtype=np.float64) / safe,
+                        0.0)
     if stat == "logavg":
         top = ys[:, -1:]
-        eps = 1e-4 * np.maximum(top, 1e-30)  # as over all pixels before
-        logs = np.where(mask, np.log(np.where(mask, y, 1.0) + eps), 0.0)
-        return np.where(n > 0, np.exp(logs.sum(axis=1) / safe), 0.0)
+        eps = (1e-4 * np.maximum(top, 1e-30)).astype(y.dtype)  # as over all pixels before
+        logs = np.log(np.where(mask, y, eps) + eps)  # in y's precision, summed in float64
+        logs[~mask] = 0
+        return np.where(n > 0, np.exp(logs.sum(axis=1, dtype=np.float64) / safe), 0.0)
     if stat.startswith("p"):
         try:
             q = float(stat[1:])
