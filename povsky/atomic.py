@@ -241,25 +241,26 @@ def _file_kind(mode: int) -> str | None:
         return "a block device"
     if stat.S_ISSOCK(mode):
         return "a socket"
-    if stat.S_ISDIR(mode):
-        return "a folder"
     return "not a regular file"
 
 
 def not_a_file(path: str | os.PathLike, what: str) -> PovskyError | None:
     """The error for an input ``path`` that is not a regular file (a pipe such as ``/dev/fd/63``
     from ``<(...)``, ``/dev/stdin``, a device), naming ``path`` as given; ``None`` for a
-    regular file or one that cannot be stat'ed (opening it then says why).  ``stat`` never
-    blocks, where opening a named pipe without a writer waits for one."""
+    regular file, a folder or one that cannot be stat'ed (opening it then says why).
+    ``stat`` never blocks, where opening a named pipe without a writer waits for one."""
     try:
         mode = os.stat(path).st_mode
     except OSError:
         return None
+    if stat.S_ISDIR(mode):
+        return None
     kind = _file_kind(mode)
     if kind is None:
         return None
-    return PovskyError(f"{what}: {path} is {kind}, not a file povsky can read (it would wait "
-                       "or read without end); save it to a file first and give that file")
+    return PovskyError(f"{what}: {path} is {kind}, not a file povsky can read (reading it "
+                       "could wait for a writer or never end); save it to a file first and "
+                       "give that file")
 
 
 def read_limited(path: str | os.PathLike, what: str, limit: int = MAX_INPUT_BYTES) -> bytes:

@@ -29,6 +29,7 @@ from povsky.daylight.weatherframes import weather_timeline
 from povsky.errors import ParameterError, PovskyError
 
 TMY3 = Path(pvlib.__file__).parent / "data" / "723170TYA.CSV"  # Greensboro NC, 1980-2003
+TMY2 = Path(pvlib.__file__).parent / "data" / "12839.tm2"  # Miami FL, 1961-1990
 TOKYO = "LOCATION,Tokyo,JP,JPN,IWEC,476620,35.68,139.77,9.0,35.0"
 
 
@@ -65,8 +66,8 @@ def test_a_fifo_without_a_writer_as_weather_is_refused_at_once(bake_dir, tmp_pat
                  *extra)
     assert result.exit_code == 2, result.output
     assert last_line(result) == (
-        f"povsky: error: --weather: {fifo} is a pipe, not a file povsky can read (it would "
-        "wait or read without end); save it to a file first and give that file")
+        f"povsky: error: --weather: {fifo} is a pipe, not a file povsky can read (reading it "
+        "could wait for a writer or never end); save it to a file first and give that file")
     assert "Traceback" not in result.output
 
 
@@ -170,6 +171,22 @@ def test_bom_encoded_epw_is_read_like_utf8(tmp_path, codec):
     a, b = read_weather(plain), read_weather(path)
     assert b.format == "epw" and b.site == a.site and len(b) == len(a) == 24
     assert (b.dni == a.dni).all() and (b.line == a.line).all()
+
+
+def test_utf16_tmy2_is_read_like_the_plain_file(tmp_path):
+    lines = TMY2.read_text().split("\n")[:40]
+    plain, wide = tmp_path / "plain.tm2", tmp_path / "wide.tm2"
+    plain.write_text("\n".join(lines) + "\n")
+    wide.write_bytes(("\n".join(lines) + "\n").encode("utf-16"))
+    a, b = read_weather(plain), read_weather(wide)
+    assert b.format == "tmy2" and b.site == a.site and len(b) == len(a) == 39
+    assert (b.dni == a.dni).all() and (b.year == a.year).all()
+
+
+@pytest.mark.parametrize("path", ["/dev/null", "/dev/zero"])
+def test_a_device_is_refused_naming_it(path):
+    with pytest.raises(PovskyError, match=f"^--cloudiness: {path} is a character device"):
+        read_limited(path, "--cloudiness")
 
 
 def test_utf16_tmy3_is_read(tmp_path):
