@@ -41,6 +41,13 @@ a frame needs the record (a year's file with one broken record still serves the 
 a line that cannot be parsed at all is refused when the file is read.  A missing dew point
 (EPW 99.9, TMY 9999/-9900) is no error: the Perez efficacies then use W = 2 cm (said in a
 note).
+
+Inputs refused or decoded (docs/weather.md, "Files povsky refuses or warns about"): a pipe or
+device is refused before it is opened (:func:`povsky.atomic.read_limited`); a header without
+records, or a latitude, longitude, time zone or elevation field that is no number in range,
+is a PovskyError naming the file, line 1 and the field, before pvlib reads it; a UTF-8, UTF-16
+or UTF-32 byte-order mark decodes the file.  Each record keeps its year (``Weather.year``)
+for :func:`povsky.daylight.weathercheck.year_note`.
 """
 
 from __future__ import annotations
