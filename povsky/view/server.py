@@ -34,7 +34,9 @@ import logging
 import mimetypes
 import re
 import socket
+import sys
 import threading
+import time
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 from pathlib import Path
 from urllib.parse import parse_qs, unquote, urlsplit
@@ -102,8 +104,6 @@ class _HTTPServer(ThreadingHTTPServer):
         super().server_bind()
 
     def handle_error(self, request, client_address) -> None:
-        import sys
-
         exc = sys.exc_info()[1]
         _LOG.warning("povsky view: a request from %s failed: %s: %s", client_address[0],
                      type(exc).__name__, exc)
@@ -382,16 +382,16 @@ class _Handler(BaseHTTPRequestHandler):
 
     def finish(self) -> None:
         """After a reply that closes the connection, a short lingering close: stop sending,
-        read (and drop) what the client still sends for up to a second, so that closing
+        read (and drop) what the client still sends, for a second at most, so that closing
         with unread bytes does not reset the connection before the client read the reply."""
         super().finish()
         if not self._linger:
             return
         with contextlib.suppress(OSError):
             self.connection.shutdown(socket.SHUT_WR)
-            self.connection.settimeout(1.0)
-            left = 4 * 1024 * 1024
-            while left > 0:
+            end, left = time.monotonic() + 1.0, 4 * 1024 * 1024
+            while left > 0 and (wait := end - time.monotonic()) > 0:
+                self.connection.settimeout(wait)
                 chunk = self.connection.recv(65536)
                 if not chunk:
                     break
