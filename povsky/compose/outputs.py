@@ -38,6 +38,7 @@ from povsky.compose.streams import chunked_weights, frame_statistics, linear_fra
 from povsky.compose.tonemap import ToneMapper
 from povsky.compose.units import LUMINANCE_SCALE, absolute_metadata, luminance_cd
 from povsky.compose.video import DEFAULT_PRESET, VideoWriter
+from povsky.compose.whiteout import white_share
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.timeline import Timeline, TimelineFrame
 from povsky.errors import ParameterError, PovskyError
@@ -510,6 +511,15 @@ def animate(
         stats, tops = frame_statistics(w, _samples(basis, w), extras.extra if extras else None,
                                        H * W, stat)
     scales = exposure_scales(w, None, exposure, tonemap, ev, stat, statistic=stats)
+    if not auto and not falsecolor:  # a fixed EV: say when it whites out the lit part
+        share, sub = white_share(w, _samples(basis, w), extras.extra if extras else None,
+                                 H * W, scales, tm.x_white, stat)
+        if share > 0.5:
+            day = float(exposure_scales(sub, None, "day", tonemap, 0.0, stat, statistic=sub)[0])
+            _progress.emit(_progress.Event("warning", message=(
+                f"{out.name}: --exposure {float(exposure):g} makes up to {100 * share:.0f} % "
+                f"of the lit pixels white (EV 0 puts 1000 cd/m^2 near white); auto-day here "
+                f"is about EV {np.log2(day):.1f}: give --exposure auto-day or an EV near it")))
     legend = None
     if falsecolor:
         lo, hi = fc_range or auto_range(tops * LUMINANCE_SCALE)

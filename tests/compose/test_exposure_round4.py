@@ -184,3 +184,29 @@ def test_lit_mask_of_luminance_rows():
     y = np.array([[0.0, 0.0, 1e-5, 1.0, 2.0], [0.0] * 5])
     assert lit_mask(y).tolist() == [[False, False, False, True, True], [False] * 5]
     assert LUMA.shape == (3,)
+
+
+@pytest.mark.povray
+@pytest.mark.timeout(240)
+def test_a_fixed_ev_that_whites_out_says_so(groundless, tmp_path):
+    """A still and a video at a fixed EV that whites out the lit part warn, with the
+    automatic EV; at the automatic exposure or a fitting EV nothing is said."""
+    from povsky import api
+
+    def warnings_of(call, **kw) -> list[str]:
+        said: list[str] = []
+        call(groundless, progress=lambda e: said.append(e.message) if e.kind == "warning"
+             else None, **kw)
+        return said
+
+    day = {**PLACE, "start": "12:00", "end": "12:00"}
+    for ev in (8, 30):
+        (text,) = warnings_of(api.still, time="12:00", output=tmp_path / "s.png",
+                              exposure=ev, **PLACE)
+        assert f"--exposure {ev}" in text and "white" in text and "EV -5" in text
+        (text,) = warnings_of(api.animate, output=tmp_path / "d.mp4", exposure=ev,
+                              plot=False, **day)
+        assert f"--exposure {ev}" in text and "auto-day" in text and "EV -5" in text
+    assert warnings_of(api.still, time="12:00", output=tmp_path / "a.png", **PLACE) == []
+    assert warnings_of(api.animate, output=tmp_path / "a.mp4", exposure=-6, plot=False,
+                       **day) == []
