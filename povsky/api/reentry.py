@@ -68,7 +68,11 @@ def guard(call: str, given: Mapping[str, Any]) -> Iterator[Callback | None]:
     if callback is None or not directories:
         yield given.get("progress")
         return
-    held = _inside.get() | directories
+    yield _guarded(callback, _inside.get() | directories)
+
+
+def _guarded(callback: Callback, held: frozenset[Path]) -> Callback:
+    """``callback``, run with ``held`` marked as the directories of the calls it is inside."""
 
     def guarded(event: _progress.Event) -> None:
         token = _inside.set(_inside.get() | held)
@@ -77,4 +81,5 @@ def guard(call: str, given: Mapping[str, Any]) -> Iterator[Callback | None]:
         finally:
             _inside.reset(token)
 
-    yield guarded
+    return guarded
+

@@ -261,6 +261,18 @@ def _signal_group(proc: subprocess.Popen, signum: int) -> None:
         os.killpg(proc.pid, signum)
 
 
+def _remove_outputs(job: RenderJob) -> None:
+    """What a render stopped half way leaves: its image (a batch's frames ``NAME-NN.exr``
+    beside ``NAME-.exr``) and POV-Ray's trace state."""
+    out = job.output
+    stem = out.name[: -len(out.suffix)] if out.suffix else out.name
+    frames = list(out.parent.glob(f"{stem}[0-9]*{out.suffix}")) if stem.endswith(
+        ".partial-") else []  # only a batch's own numbered frames, never another file
+    for path in [out, out.with_suffix(".pov-state"), *frames]:
+        with contextlib.suppress(OSError):
+            path.unlink(missing_ok=True)
+
+
 class LocalRunner:
     """Run jobs as local povray processes, ``jobs`` at a time (default: the CPU count)."""
 
@@ -318,6 +330,7 @@ class LocalRunner:
         except BaseException:  # e.g. a failing progress callback: never leave the child
             _signal_group(proc, signal.SIGKILL)
             proc.wait()
+            _remove_outputs(job)  # nor its half-written image
             raise
         finally:
             if proc.stderr is not None:
