@@ -158,7 +158,7 @@ def compare_oiio(test: np.ndarray, reference: np.ndarray, fail: float = 0.05, wa
 
     t, r = _validate(test, reference)
     if not (fail > 0 and warn > 0):
-        raise PovskyError(f"compare_oiio: thresholds must be positive, got fail={fail}, "
+        raise PovskyError(f"comparing images: thresholds must be positive, got fail={fail}, "
                           f"warn={warn}")
     A = oiio.ImageBuf(np.ascontiguousarray(t))
     B = oiio.ImageBuf(np.ascontiguousarray(r))

@@ -4,8 +4,10 @@ anything: a wrong-typed or out-of-range argument is a ParameterError naming the 
 
 from __future__ import annotations
 
+import ast
 import inspect
 import math
+import re
 import shutil
 from pathlib import Path
 
@@ -15,7 +17,7 @@ from click.testing import CliRunner
 from povsky import api
 from povsky.api import jobs
 from povsky.cli import main
-from povsky.errors import ParameterError
+from povsky.errors import ParameterError, PovskyError
 
 REPO = Path(__file__).resolve().parents[1]
 NAN = math.nan
@@ -155,3 +157,110 @@ def test_a_bad_progress_fails_before_the_bake_directory_is_made(scene):
     with pytest.raises(ParameterError, match="^progress: "):
         api.bake(scene, progress=42, size="48x36")
     assert not (scene.parent / "interior.povsky").exists()
+
+
+# --- a progress callback that calls povsky again -------------------------------------------
+
+
+def _partials(bake_dir: Path) -> list[str]:
+    return sorted(p.name for p in (bake_dir / "images").iterdir() if ".partial" in p.name)
+
+
+TINY = {"size": "48x36", "quality": "draft", "order": 1}
+
+
+@pytest.mark.povray
+@pytest.mark.timeout(300)
+def test_a_call_on_the_same_bake_from_inside_a_progress_callback_is_refused(tmp_path):
+    from synthetic import make_bake
+
+    scene = tmp_path / "interior.pov"
+    shutil.copy(REPO / "scenes" / "interior.pov", scene)
+    other, _ = make_bake(tmp_path / "other")
+    seen: dict[str, object] = {}
+
+    def inner(name: str, call) -> None:
+        if name not in seen:
+            try:
+                seen[name] = call()
+            except Exception as exc:  # noqa: BLE001 - recorded, asserted below
+                seen[name] = exc
+
+    def callback(event) -> None:
+        if event.kind == "update":  # in a render's worker thread, povray running
+            inner("bake", lambda: api.bake(scene, **TINY))
+        if event.kind == "done":  # between two renders, in the call's own thread
+            inner("still", lambda: api.still(tmp_path / "interior.povsky", sun="180,30",
+                                             output=tmp_path / "s.png", with_sun=False))
+            inner("weights", lambda: api.weights(other, sky_colour="none", date="2026-06-21"))
+
+    job = api.bake(scene, progress=callback, **TINY)
+    for name in ("bake", "still"):
+        assert isinstance(seen[name], PovskyError), (name, seen[name])
+        assert "inside a progress callback of a call on the same bake" in str(seen[name])
+        assert str(seen[name]).startswith(str(job.directory))
+    assert isinstance(seen["weights"], dict)  # another bake is fine
+    assert not (tmp_path / "s.png").exists() and _partials(job.directory) == []
+    for image in job.result.manifest["images"]:
+        assert (job.directory / image["file"]).is_file()
+    again = api.bake(scene, **TINY)  # the outer call's images are whole: all reused
+    assert again.result.timings["rendered"] == 0
+
+
+@pytest.mark.povray
+@pytest.mark.timeout(300)
+def test_a_callback_that_raises_mid_render_leaves_no_partial_image(tmp_path):
+    scene = tmp_path / "interior.pov"
+    shutil.copy(REPO / "scenes" / "interior.pov", scene)
+
+    def callback(event) -> None:
+        if event.kind == "update":
+            raise RuntimeError("the callback's own bug")
+
+    with pytest.raises(RuntimeError, match="the callback's own bug"):
+        api.bake(scene, progress=callback, **TINY)
+    assert _partials(tmp_path / "interior.povsky") == []
+
+
+# --- no message names an internal function ----------------------------------------------
+
+#: Names with an underscore a message may say: POV-Ray's own keywords (the scene's words).
+SDL_WORDS = {"max_sample", "light_source", "sky_sphere", "global_settings", "area_light",
+             "looks_like", "spotlight_radius", "fade_distance", "fade_power"}
+_IDENT = re.compile(r"(?<![\w./{-])([A-Za-z]\w*_\w*|_\w+)(?![\w{}]*\.(?:json|exr|csv|md|png))")
+_CALLS = re.compile(r"\w+\(\.\.\.|\w+=(?:True|False)\)|\b[a-z]\w*_\w*\(")
+
+
+def _error_texts():
+    """(file:line, text) of every string constant in a PovskyError/ParameterError/check
+    call of the package (the message parts an f-string is made of; not a dict's keys)."""
+    errors = {"PovskyError", "ParameterError", "RankDeficientError", "check"}
+    for path in sorted((REPO / "povsky").rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(node, ast.Call):
+                continue
+            f = node.func
+            name = f.id if isinstance(f, ast.Name) else getattr(f, "attr", "")
+            if name not in errors:
+                continue
+            parts = node.args[1:] if name in ("ParameterError", "check") else node.args
+            for part in parts:
+                keys = {id(c) for sub in ast.walk(part) if isinstance(sub, ast.Subscript)
+                        for c in ast.walk(sub.slice)}
+                for c in ast.walk(part):
+                    if isinstance(c, ast.Constant) and isinstance(c.value, str) \
+                            and id(c) not in keys:
+                        yield f"{path.relative_to(REPO)}:{node.lineno}", c.value
+
+
+def test_no_error_message_names_an_internal_function():
+    from povsky.api.checks import KINDS
+
+    said = set(KINDS) | set(api.DAY) | set(api.BAKE) | set(api.PLAN) | set(jobs.REPORT)
+    found = []
+    for where, text in _error_texts():
+        names = [n for n in _IDENT.findall(text)
+                 if n not in said and n not in SDL_WORDS and not n.isupper()]
+        found += [(where, n, text) for n in names + _CALLS.findall(text)]
+    assert found == []
+    assert any("keytimes.json" in t for _, t in _error_texts())  # the scan sees messages

@@ -361,7 +361,7 @@ def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = Non
     if colour != kt.sky_colour:
         raise ParameterError("sky_colour", f"the key times were planned with sky colour "
                              f"{kt.sky_colour!r}, not {colour!r}: plan them again with "
-                             f"sky_colour={colour!r}")
+                             f"{{sky_colour}} {colour}", refs=("sky_colour",))
     if overcast is None:
         overcast = bool(kt.report.get("cloudy_frames", 1))
     kctx = replace(ctx, options=replace(ctx.options,

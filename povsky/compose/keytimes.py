@@ -136,7 +136,7 @@ class KeyTimeComposer:
         if sky_colour is not None and check_sky_colour(sky_colour) != self.sky_colour:
             raise ParameterError("sky_colour", f"these key times were baked with sky colour "
                                  f"{self.sky_colour!r}, not {sky_colour!r}: plan and bake them "
-                                 f"with sky_colour={sky_colour!r}")
+                                 f"with {{sky_colour}} {sky_colour}", refs=("sky_colour",))
         suns = np.asarray(suns, dtype=float).reshape(-1, 3)
         bb = np.broadcast_to(np.asarray(b, dtype=float), (suns.shape[0],))
         if check and not np.all(covered := self.covers(suns)):
@@ -186,8 +186,9 @@ class KeyTimeComposer:
         elif over > 0:
             raise PovskyError(
                 f"frame {i + 1} has b = {b:g} < 1, but this key-time bake has no "
-                "overcast image (its request was clear): bake the key times with the "
-                "overcast image (bake_keytimes(..., overcast=True)) or compose at b = 1")
+                "overcast image (its request was clear): bake the scene again for a day "
+                "with cloud (--cloudiness below 1 renders the overcast image), or compose "
+                "at --cloudiness 1")
         if self.lamps is not None and lamps_gain:
             out += np.float32(lamps_gain) * self.lamps
         if np.any(beam > 0) and (d := self.direct(sun)) is not None:

@@ -78,27 +78,27 @@ def _db(x: float) -> str:
 def _check_rows(rows: Sequence[Mapping]) -> list[dict]:
     """Rows validated and normalised (``kind`` filled in, numbers as float)."""
     if not rows:
-        raise PovskyError("error_vs_time_plot: no rows to plot")
+        raise PovskyError("the error-vs-time figure: no rows to plot")
     out = []
     for i, row in enumerate(rows):
         missing = [k for k in _REQUIRED if k not in row]
         if missing:
-            raise PovskyError(f"error_vs_time_plot: row {i} ({row.get('label', '?')!r}) lacks "
-                              f"{', '.join(missing)}")
+            raise PovskyError(f"the error-vs-time figure: row {i} "
+                              f"({row.get('label', '?')!r}) lacks {', '.join(missing)}")
         kind = row.get("kind") or "composite"
         if kind not in ("composite", "direct"):
-            raise PovskyError(f"error_vs_time_plot: row {i} ({row['label']!r}) has kind "
+            raise PovskyError(f"the error-vs-time figure: row {i} ({row['label']!r}) has kind "
                               f"{kind!r}; use 'composite' or 'direct'")
         clean = dict(row, kind=kind)
         for key in ("seconds", "error"):
             try:
                 value = float(row[key])
             except (TypeError, ValueError):
-                raise PovskyError(f"error_vs_time_plot: row {i} ({row['label']!r}): {key} "
+                raise PovskyError(f"the error-vs-time figure: row {i} ({row['label']!r}): {key} "
                                   f"{row[key]!r} is not a number") from None
             if not math.isfinite(value) or value < 0:
-                raise PovskyError(f"error_vs_time_plot: row {i} ({row['label']!r}): {key} must "
-                                  f"be finite and >= 0, got {value}")
+                raise PovskyError(f"the error-vs-time figure: row {i} ({row['label']!r}): "
+                                  f"{key} must be finite and >= 0, got {value}")
             clean[key] = value
         out.append(clean)
     return out
@@ -269,7 +269,7 @@ def side_by_side(direct: np.ndarray, composite: np.ndarray, out_png: Path, title
         exposure_note = f"exposure {exposure:.3g} (99th percentile of direct luminance = white)"
     else:
         if not (math.isfinite(exposure) and exposure > 0):
-            raise PovskyError(f"side_by_side: exposure must be a positive number, got "
+            raise PovskyError(f"the side-by-side figure: exposure must be a positive number, got "
                               f"{exposure}")
         exposure_note = f"exposure {exposure:.3g}"
     rel_pct = relative_error_map(composite, direct, floor_fraction=FLOOR_FRACTION) * 100.0

@@ -205,11 +205,12 @@ def _budget_scale(V: np.ndarray, frame_weights) -> np.ndarray:
         a = np.full(V.shape[0], float(a[0]))
     if a.shape != (V.shape[0],) or not np.all(np.isfinite(a)) or np.any(a < 0):
         raise PovskyError(
-            f"frame_weights must be {V.shape[0]} finite non-negative numbers, got shape {a.shape}"
+            f"the frames' weights must be {V.shape[0]} finite non-negative numbers, got "
+            f"shape {a.shape}"
         )
     top = float(np.max(a * norms))
     if top <= 0:
-        raise PovskyError("frame_weights are all zero: no frame to represent")
+        raise PovskyError("the frames' weights are all zero: no frame to represent")
     return a / top
 
 

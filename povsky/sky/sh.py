@@ -68,7 +68,8 @@ def real_sh(l_max: int, v) -> np.ndarray:
     ndarray (..., (l_max + 1)^2), columns ordered ``(l, m = -l..l)``.
     """
     if isinstance(l_max, bool) or int(l_max) != l_max or l_max < 0:
-        raise PovskyError(f"l_max must be a non-negative integer, got {l_max!r}")
+        raise PovskyError(f"the spherical-harmonic degree must be a whole number >= 0, got "
+                          f"{l_max!r}")
     l_max = int(l_max)
     u = unit_vectors(v)
     x, y, z = u[..., 0], u[..., 1], u[..., 2]

@@ -302,7 +302,8 @@ def poor_directions(
     n = (int(order) + 1) ** 2
     zmin = float(np.sin(np.radians(min_elevation_deg)))
     if not -1.0 <= zmin < 1.0:
-        raise PovskyError(f"min_elevation_deg must be in [-90, 90), got {min_elevation_deg}")
+        raise PovskyError(f"the lowest elevation must be in [-90, 90) degrees, got "
+                          f"{min_elevation_deg}")
     if kind == "cap":
         i = np.arange(n) + 0.5
         z = 1.0 - (1.0 - zmin) * i / n
