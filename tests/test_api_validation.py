@@ -13,6 +13,8 @@ from pathlib import Path
 
 import pytest
 from click.testing import CliRunner
+from hypothesis import given
+from hypothesis import strategies as st
 
 from povsky import api
 from povsky.api import jobs
@@ -264,3 +266,19 @@ def test_no_error_message_names_an_internal_function():
         found += [(where, n, text) for n in names + _CALLS.findall(text)]
     assert found == []
     assert any("keytimes.json" in t for _, t in _error_texts())  # the scan sees messages
+
+
+@given(st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10, 10)))
+def test_a_number_is_accepted_exactly_when_finite_and_in_its_range(x):
+    from povsky.api.checks import check_argument
+
+    for name, low, high, open_ends in (("sun_tolerance", 0, 1, True), ("lat", -90, 90, False),
+                                       ("partly_cloudy", 0, 1, False)):
+        inside = math.isfinite(x) and ((low < x < high) if open_ends else (low <= x <= high))
+        try:
+            check_argument(name, x)
+            accepted = True
+        except ParameterError as exc:
+            accepted = False
+            assert exc.parameter == name
+        assert accepted == inside, (name, x)

@@ -15,6 +15,7 @@ import datetime as dt
 import functools
 import inspect as _inspect
 import math
+import numbers
 import os
 from collections.abc import Callable, Iterable
 from typing import Any, TypeVar
@@ -78,9 +79,9 @@ def _dates(name: str, value: object) -> None:
 
 
 def _clock(name: str, value: object) -> None:
-    if not isinstance(value, (str, dt.time)):
-        raise ParameterError(name, f"expected a time of day 'HH:MM' or a datetime.time; got "
-                             f"{value!r}")
+    if not isinstance(value, (str, dt.time, dt.datetime)):
+        raise ParameterError(name, f"expected a time of day 'HH:MM', a datetime.time or a "
+                             f"datetime.datetime; got {value!r}")
 
 
 def _number(low: float = -math.inf, high: float = math.inf, *, open_low: bool = False,
@@ -94,8 +95,7 @@ def _number(low: float = -math.inf, high: float = math.inf, *, open_low: bool = 
 
     def check(name: str, value: object) -> None:
         number = math.nan
-        if not isinstance(value, bool) and (not whole or isinstance(value, int)
-                                            or _is_int_like(value)):
+        if not isinstance(value, bool) and (not whole or isinstance(value, numbers.Integral)):
             with contextlib.suppress(TypeError, ValueError, OverflowError):
                 number = float(value)  # type: ignore[arg-type]
         ok = (math.isfinite(number) and (low < number if open_low else low <= number)
@@ -105,14 +105,6 @@ def _number(low: float = -math.inf, high: float = math.inf, *, open_low: bool = 
             raise ParameterError(name, f"expected {what}; got {value!r}")
 
     return check
-
-
-def _is_int_like(value: object) -> bool:
-    try:
-        import numpy as np
-    except ImportError:  # pragma: no cover - numpy is a dependency
-        return False
-    return isinstance(value, np.integer)
 
 
 def _flag(name: str, value: object) -> None:
@@ -137,7 +129,8 @@ def _size(name: str, value: object) -> None:
     if isinstance(value, str):
         return  # "WxH": povsky.bake.context.parse_size says what is wrong
     if not (isinstance(value, (tuple, list)) and len(value) == 2
-            and all(isinstance(v, int) and not isinstance(v, bool) for v in value)):
+            and all(isinstance(v, numbers.Integral) and not isinstance(v, bool)
+                    for v in value)):
         raise ParameterError(name, f"expected 'WIDTHxHEIGHT' or (width, height) in whole "
                              f"pixels; got {value!r}")
 
@@ -158,7 +151,7 @@ def _cloudiness(name: str, value: object) -> None:
     """A constant b in [0, 1] (a number or its text) or a CSV file's path."""
     if isinstance(value, bool):
         raise ParameterError(name, f"expected b from 0 to 1 or a CSV of time,b; got {value!r}")
-    if isinstance(value, (int, float)):
+    if isinstance(value, numbers.Real):  # numpy's numbers too
         _number(0, 1)(name, value)
         return
     if isinstance(value, str):
