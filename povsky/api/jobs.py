@@ -602,27 +602,28 @@ def _day_factory(base: dict):
 @checked
 def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port: int = 0,
          open_browser: bool = False, render: bool = True, wait: bool = True,
-         sky_colour: str = "preetham", progress: Callback | None = None, **request: Any):
+         sky_colour: str = "preetham", allow_remote_renders: bool = False,
+         progress: Callback | None = None, **request: Any):
     """Serve the live relighting page (:mod:`povsky.view`) for a bake directory, or for a
     ``.pov`` (default: the bundled interior) after baking what the day's request needs.
 
     ``host``/``port``: where to listen (127.0.0.1 and a free port by default; another host
     is warned about).  ``render``: render the direct sun of times the bake lacks (cached in
-    the bake directory).  ``sky_colour``: the page's colour model at start (``preetham`` as
-    :func:`still`, or ``none``; the page can switch).  With ``wait`` (the command line) it
+    the bake directory); asked for by another machine only with ``allow_remote_renders``.
+    ``sky_colour``: the page's colour model at start (``preetham`` as :func:`still`, or
+    ``none``; the page can switch).  With ``wait`` (the command line) it
     serves until Ctrl-C or SIGTERM and returns ``{"url", "requests", "renders",
     "stopped_by"}``; without, it returns the started
     :class:`~povsky.view.server.ViewServer` (``.url``, ``.close()``).
     ``request``: the day (date, lat, lon, tz, cloudiness, place, ...) and, for a scene, the
     bake's and plan's settings as for :func:`bake`."""
-    import ipaddress
     import webbrowser
 
     from povsky import signals
     from povsky.bake.sun import extend_sun
     from povsky.view.renders import SunRenders
     from povsky.view.scene import ViewScene
-    from povsky.view.server import ViewServer
+    from povsky.view.server import ViewServer, exposure_warning
 
     check("port", isinstance(port, int) and 0 <= port <= 65535, "a port number 0-65535", port)
     check("host", isinstance(host, str) and bool(host.strip()), "a host name or address", host)
@@ -657,14 +658,11 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
             defaults["cloudiness"] = float(day.get("cloudiness", 1.0))
         except (TypeError, ValueError):  # a CSV of time,b: the page starts clear
             defaults["cloudiness"] = 1.0
-        server = ViewServer(scene, renders, host=host, port=port, defaults=defaults)
-        try:
-            loop = ipaddress.ip_address(server.host).is_loopback
-        except ValueError:
-            loop = False
-        if not loop:
-            _warn(f"serving on {server.host}, not only this machine: anyone who can reach "
-                  f"port {server.port} sees the bake's images (read-only)")
+        server = ViewServer(scene, renders, host=host, port=port, defaults=defaults,
+                            allow_remote_renders=allow_remote_renders)
+        if not server.loopback:
+            _warn(exposure_warning(server.host, server.port, renders.enabled,
+                                   server.allow_remote_renders))
         _progress.emit(_progress.Event("message", stage="view",
                                        message=f"povsky view: {server.url} (Ctrl-C stops)"))
         if not wait:
