@@ -261,7 +261,7 @@ def plan(analysis: SceneAnalysis, lights: Lights, out_dir: Path | None = None, *
     _plan_includes(p, analysis, out_dir or Path("/nonexistent-povsky-out"))
     main = analysis.main.resolve()
     data = analysis.sources[main]
-    at, line = _after_leading_version(data)
+    at, line = _after_leading_version(data, analysis.main)
     prologue = _PROLOGUE
     if at is None:
         at = 3 if data.startswith(b"\xef\xbb\xbf") else 0
@@ -287,10 +287,11 @@ def _when(p: Plan) -> str:
     return "in the sky renders" if p.lights == "keep" else "in every render (lights=drop)"
 
 
-def _after_leading_version(data: bytes) -> tuple[int | None, int]:
+def _after_leading_version(data: bytes, path: Path) -> tuple[int | None, int]:
     """Offset just after a leading '#version N;' statement (None if the file does not start
-    with #version), and its line."""
-    tokens = tokenize(data, "main")
+    with #version), and its line.  (Tokenized as ``path``, as the analysis did: the tokenizer
+    keeps that list, a 10 MB scene is not tokenized again.)"""
+    tokens = tokenize(data, path)
     if not tokens or not tokens[0].is_directive("version"):
         return None, 1
     value, k = eval_literal(tokens, 1)

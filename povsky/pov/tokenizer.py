@@ -124,9 +124,11 @@ class Token(NamedTuple):
 #: numbers turned out shorter than 32 (every CAD ``cylinder { <...>, <...>, r }``), it retried
 #: every way of splitting every digit string: seconds per 100 KB of integer coordinates.
 _NUM = r"[-+]?+(?>[0-9]++\.?+[0-9]*+|\.[0-9]++)(?>[eE][+-]?+[0-9]++)?+"
+#: A run of >= 32 numbers joined by ',', '<', '>' (and blanks): mesh data, one DATA token.
+_DATA = r"(?>" + _NUM + r"(?>[ \t\r\n]*+[,<>])++[ \t\r\n]*+){32,}"
 _MASTER = re.compile(
     r"""
-     (?P<data>(?>{_NUM}(?>[ \t\r\n]*+[,<>])++[ \t\r\n]*+){32,})
+     (?P<data>{_DATA})
     |(?P<ws>[ \t\r\n\f\v]+)
     |(?P<ident>[A-Za-z_][A-Za-z0-9_]*)
     |(?P<number>(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?)
@@ -136,7 +138,7 @@ _MASTER = re.compile(
     |(?P<bad_string>")
     |(?P<directive>\#[ \t]*[A-Za-z_][A-Za-z0-9_]*)
     |(?P<punct><=|>=|!=|.)
-    """.replace("{_NUM}", _NUM),
+    """.replace("{_DATA}", _DATA),
     re.VERBOSE | re.DOTALL,
 )
 _KIND = {
