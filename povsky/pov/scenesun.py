@@ -64,7 +64,7 @@ from povsky.pov.lightdirectives import branching, marks, resolve, taken_branches
 from povsky.pov.lights import AreaSun, SunStyle
 from povsky.pov.rewrite import block_key
 from povsky.pov.sunprobe import ProbeItem, run_probe
-from povsky.pov.tokenizer import Token, match_braces, tokenize
+from povsky.pov.tokenizer import Token, TokenKind, match_braces, tokenize
 
 __all__ = ["FAR_FACTOR", "SCENE_SUN_MODES", "AreaLight", "LightFinding", "SunSearch",
            "check_mode", "find_scene_suns"]
@@ -306,6 +306,8 @@ class _Files:
         self.analysis = analysis
         self.tokens: dict[Path, list[Token]] = {}
         self.pairs: dict[Path, dict[int, int]] = {}
+        self._used: frozenset[str] | None = None
+        self._groups: dict[Path, list[tuple[int, int]]] = {}
 
     def of(self, path: Path) -> tuple[list[Token], dict[int, int]]:
         key = path.resolve()
@@ -313,6 +315,28 @@ class _Files:
             self.tokens[key] = tokenize(self.analysis.sources[key], path)
             self.pairs[key] = match_braces(self.tokens[key])[0]
         return self.tokens[key], self.pairs[key]
+
+    def used_names(self) -> frozenset[str]:
+        """Every identifier that appears anywhere but right after ``#declare``/``#local``
+        (one pass over the scene; asked once per declared light)."""
+        if self._used is None:
+            used = set()
+            for path in self.analysis.files:
+                tokens, _ = self.of(path)
+                used.update(tok.text for i, tok in enumerate(tokens)
+                            if tok.kind is TokenKind.IDENT
+                            and not (i and tokens[i - 1].is_directive("declare", "local")))
+            self._used = frozenset(used)
+        return self._used
+
+    def light_groups(self, path: Path) -> list[tuple[int, int]]:
+        """The (open, close) brace indexes of the ``light_group { }`` blocks in ``path``."""
+        key = path.resolve()
+        if key not in self._groups:
+            tokens, pairs = self.of(path)
+            self._groups[key] = [(o, c) for o, c in pairs.items()
+                                 if o > 0 and tokens[o - 1].is_ident("light_group")]
+        return self._groups[key]
 
 
 def _index_at(tokens: Sequence[Token], offset: int) -> int:
@@ -326,9 +350,8 @@ def _index_at(tokens: Sequence[Token], offset: int) -> int:
     return lo
 
 
-def _in_light_group(tokens: Sequence[Token], pairs: dict[int, int], k: int) -> bool:
-    return any(o < k < c and o > 0 and tokens[o - 1].is_ident("light_group")
-               for o, c in pairs.items())
+def _in_light_group(files: _Files, path: Path, k: int) -> bool:
+    return any(o < k < c for o, c in files.light_groups(path))
 
 
 def _declared_names(files: _Files, kind: str) -> frozenset[str]:
@@ -344,12 +367,7 @@ def _declared_names(files: _Files, kind: str) -> frozenset[str]:
 
 def _used(files: _Files, name: str) -> bool:
     """Whether ``name`` appears anywhere but in its own ``#declare name =``."""
-    for path in files.analysis.files:
-        tokens, _ = files.of(path)
-        for i, tok in enumerate(tokens):
-            if tok.is_ident(name) and not (i and tokens[i - 1].is_directive("declare", "local")):
-                return True
-    return False
+    return name in files.used_names()
 
 
 def _cameras(files: _Files) -> list[ProbeItem]:
@@ -575,7 +593,7 @@ def find_scene_suns(analysis: SceneAnalysis, *, probe: bool = True,
                           declared)
         raw.append((block, tokens, pairs, open_, close, body))
     raw = _resolve_directives(analysis, raw, declared, probe, cache_dir)
-    for block, tokens, pairs, open_, close, body in raw:
+    for block, tokens, _pairs, open_, close, body in raw:
         where = f"{analysis.rel(block.file)}:{block.line}"
         item = ProbeItem(f"L{len(items)}", block, block.file, block.line, tokens, open_, close,
                      body, bool(block.macro or block.conditional))
@@ -587,7 +605,7 @@ def find_scene_suns(analysis: SceneAnalysis, *, probe: bool = True,
             findings[item.id] = LightFinding(block, where, "unread", body.problem)
         elif not_sun:
             findings[item.id] = LightFinding(block, where, "lamp", f"a {not_sun[0]} light")
-        elif _in_light_group(tokens, pairs, open_ - 1):
+        elif _in_light_group(files, block.file, open_ - 1):
             findings[item.id] = LightFinding(block, where, "lamp", "inside a light_group")
         elif block.declared and not _used(files, block.declared):
             findings[item.id] = LightFinding(block, where, "not in scene",

@@ -199,3 +199,28 @@ def test_inspect_of_a_200_kb_cad_include(tmp_path):
     assert _findings(found) == {"camera": ["scene.pov:3"], "light_source": ["scene.pov:4"]}
     assert [p.name for p in found.analysis.files] == ["scene.pov", "parts.inc"]
     assert seconds < 15  # measured 0.5 s (it was 33 s)
+
+
+@pytest.mark.timeout(120)
+def test_inspect_of_two_thousand_declared_street_lamps(tmp_path):
+    """Whether a declared light is used, and whether a light is in a light_group, are looked
+    up in indexes built once (each was a scan of the whole scene per light)."""
+    lines = ["#version 3.7;", "global_settings { assumed_gamma 1 }",
+             "camera { location <0, 20000, -40000> look_at <0, 0, 0> }"]
+    for i in range(2000):
+        lines.append(f"#declare Lamp{i} = light_source {{ < {i * 10:6d},   500,  {-i:6d} >"
+                     " color rgb <1, 0.9, 0.7> fade_distance 1000 fade_power 2 }")
+        lines.append(f"object {{ Lamp{i} }}")
+    lines.append("#declare Spare = light_source { < 0,   500, 0 > color rgb 1 }")
+    lines.append("light_group { light_source { < 0,   900, 0 > color rgb 1 } sphere { 0, 1 } }")
+    scene = tmp_path / "lamps.pov"
+    scene.write_text("\n".join(lines) + "\n")
+    t0 = time.perf_counter()
+    found = api.inspect(scene)
+    seconds = time.perf_counter() - t0
+    status = {light["where"]: light["status"] for light in found.data["scene_sun"]["lights"]}
+    assert len(status) == 2002
+    assert status["lamps.pov:4004"] == "not in scene"
+    assert status["lamps.pov:4005"] == "lamp"
+    assert list(status.values()).count("lamp") == 2001
+    assert seconds < 10, seconds  # measured 1.3 s (it was 21 s)
