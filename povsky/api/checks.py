@@ -85,8 +85,10 @@ def _clock(name: str, value: object) -> None:
 
 
 def _number(low: float = -math.inf, high: float = math.inf, *, open_low: bool = False,
-            open_high: bool = False, whole: bool = False) -> Callable[[str, object], None]:
-    """A finite number (a numeric text too: the command line's) in its range."""
+            open_high: bool = False, whole: bool = False, hint: str = ""
+            ) -> Callable[[str, object], None]:
+    """A finite number (a numeric text too: the command line's) in its range; ``hint`` is
+    added to the message (what the number means, an example)."""
     lo = "(" if open_low else "["
     hi = ")" if open_high else "]"
     span = (f" in {lo}{low:g}, {high:g}{hi}" if math.isfinite(low) and math.isfinite(high)
@@ -102,7 +104,7 @@ def _number(low: float = -math.inf, high: float = math.inf, *, open_low: bool = 
               and (number < high if open_high else number <= high)
               and (not whole or number.is_integer()))
         if not ok:
-            raise ParameterError(name, f"expected {what}; got {value!r}")
+            raise ParameterError(name, f"expected {what}{hint}; got {value!r}")
 
     return check
 
@@ -159,10 +161,10 @@ def _cloudiness(name: str, value: object) -> None:
             float(value)
             _number(0, 1)(name, value)
             return
-    if not isinstance(value, (str, os.PathLike)):
-        raise ParameterError(name, f"expected b from 0 to 1 or the path of a CSV of time,b; "
-                             f"got {value!r}")
-    _path(name, value)
+    text = os.fspath(value) if isinstance(value, os.PathLike) else value
+    if not isinstance(text, str) or not text.strip() or "\0" in text:
+        raise ParameterError(name, f"expected b from 0 to 1 (1 = clear sky, 0 = overcast) or "
+                             f"the path of a CSV of time,b; got {value!r}")
 
 
 def _timezone(name: str, value: object) -> None:
@@ -195,7 +197,9 @@ KINDS: dict[str, Callable[[str, object], None]] = {
     # the day
     "date": _date, "date_from": _date, "date_to": _date, "dates": _dates,
     "start": _clock, "end": _clock, "time": _clock, "tz": _timezone, "place": _text,
-    "lat": _number(-90, 90), "lon": _number(-180, 180), "step": _number(0, open_low=True),
+    "lat": _number(-90, 90, hint=" (degrees north, south negative; e.g. 39.95)"),
+    "lon": _number(-180, 180, hint=" (degrees east, west negative; e.g. -75.19)"),
+    "step": _number(0, open_low=True, hint=" (minutes between frames)"),
     "cloudiness": _cloudiness, "keep_night": _flag,
     # the bake's settings
     "size": _size, "quality": _text, "radiosity": _text, "fit": _text, "sky_model": _text,
