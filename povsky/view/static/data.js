@@ -2,13 +2,22 @@
 
 export class ServerError extends Error {}
 
+// A busy server (its day tables are computed one at a time) answers 503 with Retry-After:
+// the page waits that long and asks again, a few times, before it shows the error.
+const BUSY_RETRIES = 6;
+
 export async function json(url, options) {
   let response;
-  try {
-    response = await fetch(url, options);
-  } catch (err) {
-    throw new ServerError(`the povsky view server does not answer (${err.message}): ` +
-      "is it still running?");
+  for (let attempt = 0; ; attempt++) {
+    try {
+      response = await fetch(url, options);
+    } catch (err) {
+      throw new ServerError(`the povsky view server does not answer (${err.message}): ` +
+        "is it still running?");
+    }
+    if (response.status !== 503 || attempt >= BUSY_RETRIES) break;
+    const wait = Math.min(10, Math.max(0.2, Number(response.headers.get("Retry-After")) || 1));
+    await new Promise((resolve) => setTimeout(resolve, wait * 1000));
   }
   let body = null;
   try {
