@@ -53,6 +53,8 @@ are read by :mod:`povsky.pov.domeshape`.
 
 from __future__ import annotations
 
+import bisect
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -80,6 +82,7 @@ from povsky.pov.lightbody import Body, camera_body
 from povsky.pov.rewrite import Cut
 from povsky.pov.tokenizer import (
     OPENING_DIRECTIVES,
+    Token,
     TokenKind,
     eval_literal,
     is_zero,
@@ -459,17 +462,46 @@ class DomeSearch:
                  if d.action == "remove" and d.start is not None and d.end is not None]
         if not spans:
             return analysis
-        gone: list[str] = []
+        drop: Counter[str] = Counter()
+        tokens: dict[Path, list[Token]] = {}
         for file, start, end in spans:
-            gone.extend(_lamp_reasons(analysis, file, start, end))
-        reasons = list(analysis.lamp_reasons)
-        for text in gone:
-            if text in reasons:
-                reasons.remove(text)
-        blocks = [b for b in analysis.blocks
-                  if not any(b.file.resolve() == file and start <= b.start < end
-                             for file, start, end in spans)]
+            if file not in tokens:
+                tokens[file] = tokenize(analysis.sources[file], file)
+            drop.update(_lamp_reasons(analysis, file, tokens[file], start, end))
+        reasons = []
+        for text in analysis.lamp_reasons:  # each reason gone once per time it is gone
+            if drop[text] > 0:
+                drop[text] -= 1
+            else:
+                reasons.append(text)
+        cut = _Covered(spans)
+        resolved = {f: f.resolve() for f in {b.file for b in analysis.blocks}}
+        blocks = [b for b in analysis.blocks if not cut.covers(resolved[b.file], b.start)]
         return replace(analysis, lamp_reasons=reasons, has_lamps=bool(reasons), blocks=blocks)
+
+
+class _Covered:
+    """Byte spans per file, merged, for "is this offset inside one of them" by bisection
+    (was a scan of every span for every block: quadratic in a scene of many domes)."""
+
+    def __init__(self, spans: Sequence[tuple[Path, int, int]]) -> None:
+        merged: dict[Path, list[list[int]]] = {}
+        for file, start, end in sorted(spans):
+            runs = merged.setdefault(file, [])
+            if runs and start <= runs[-1][1]:
+                runs[-1][1] = max(runs[-1][1], end)
+            elif start < end:
+                runs.append([start, end])
+        self._starts = {f: [r[0] for r in runs] for f, runs in merged.items()}
+        self._ends = {f: [r[1] for r in runs] for f, runs in merged.items()}
+
+    def covers(self, file: Path, offset: int) -> bool:
+        """True when ``start <= offset < end`` for one of ``file``'s spans."""
+        starts = self._starts.get(file)
+        if not starts:
+            return False
+        k = bisect.bisect_right(starts, offset) - 1
+        return k >= 0 and offset < self._ends[file][k]
 
 
 def _stays(d: Dome) -> str:
@@ -478,10 +510,16 @@ def _stays(d: Dome) -> str:
     return "kept by --keep-dome" if d.action == "keep" else "not a sky dome"
 
 
-def _lamp_reasons(analysis: SceneAnalysis, file: Path, start: int, end: int) -> list[str]:
-    """The lamp reasons ``analyze`` gave for finish emission in ``start:end`` of ``file``."""
-    data = analysis.sources[file.resolve()]
-    t = [tok for tok in tokenize(data, file) if start <= tok.start < end]
+def _start(tok: Token) -> int:
+    return tok.start
+
+
+def _lamp_reasons(analysis: SceneAnalysis, file: Path, tokens: Sequence[Token], start: int,
+                  end: int) -> list[str]:
+    """The lamp reasons ``analyze`` gave for finish emission in ``start:end`` of ``file``
+    (``tokens``: the file's, in order of start, so the span's tokens are one slice)."""
+    t = tokens[bisect.bisect_left(tokens, start, key=_start):
+               bisect.bisect_left(tokens, end, key=_start)]
     owners: list[str | None] = []
     out = []
     for j, tok in enumerate(t):
@@ -532,8 +570,8 @@ def find_domes(analysis: SceneAnalysis, keep: Sequence[str] = (), *,
         key = (file, stmt.start) if stmt else (file, line, len(found))
         if key not in found or rank[verdict.status] < rank[found[key].status]:
             found[key] = dome
-    items = sorted(found.values(), key=lambda d: (list(analysis.files).index(d.file)
-                                                  if d.file in analysis.files else 0, d.line))
+    order = {f: k for k, f in enumerate(analysis.files)}
+    items = sorted(found.values(), key=lambda d: (order.get(d.file, 0), d.line))
     items = _apply_keep(analysis, items, keep)
     return DomeSearch(items, cams.text)
 

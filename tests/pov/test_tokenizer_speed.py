@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 
 import povsky.pov.tokenizer as tokenizer
 from povsky import api
+from povsky.pov.domes import find_domes
 from povsky.pov.tokenizer import TokenKind, clear_token_cache, tokenize
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
@@ -224,3 +225,29 @@ def test_inspect_of_two_thousand_declared_street_lamps(tmp_path):
     assert status["lamps.pov:4005"] == "lamp"
     assert list(status.values()).count("lamp") == 2001
     assert seconds < 10, seconds  # measured 1.3 s (it was 21 s)
+
+
+@pytest.mark.timeout(120)
+def test_inspect_and_bake_view_of_a_thousand_sky_domes(tmp_path):
+    """Which blocks and lamp reasons a cut dome takes away is found by bisection in the
+    file's tokens and in the merged cut spans (each was a scan per dome: 36 s here)."""
+    lines = ["#version 3.7;", "global_settings { assumed_gamma 1 }",
+             "camera { location <0, 20000, -40000> look_at <0, 0, 0> }",
+             "light_source { <1000, 30000, 0> rgb 1 }",
+             "#macro Win(P) sphere { P, 30 pigment { rgb 1 } finish { emission 0.5 } } #end"]
+    for i in range(1000):
+        lines.append(f"#declare B{i} = union {{ box {{ < 0,     0, 0 >, < 400,   {i:5d}, 300 > }}"
+                     " sphere { < 0, 0, 0 >, 50000 pigment { rgb 1 } finish { emission 1 } } }")
+        lines.append(f"object {{ B{i} translate < {i * 20:6d}, 0, 0 > }}")
+        lines.append(f"Win(< {i:5d}, 100, 0 >)")
+    scene = tmp_path / "domes.pov"
+    scene.write_text("\n".join(lines) + "\n")
+    t0 = time.perf_counter()
+    found = api.inspect(scene)
+    search = find_domes(found.analysis)
+    baked = search.for_bake(found.analysis)
+    seconds = time.perf_counter() - t0
+    assert len(search.domes) == 1000 and {d.action for d in search.domes} == {"remove"}
+    assert baked.lamp_reasons == ["light_source at domes.pov:4", "emission at domes.pov:5"]
+    assert not any(b.line > 5 and b.kind == "finish" for b in baked.blocks)
+    assert seconds < 10, seconds  # measured 1.3 s
