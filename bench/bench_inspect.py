@@ -1,12 +1,12 @@
 """Benchmark: scene analysis (``povsky inspect``) on CAD-sized SDL.
 
 Writes a scene the way CAD exporters and city models write them: a camera, a light, a
-``mesh2`` of ``--vertices`` vertices with integer-ish coordinates (the defaults, 10⁶ and 10⁴
-parts, make about 10 MB) and, in an ``#include``, a ``union`` of ``--parts`` cylinders and boxes
-with integer coordinates padded with runs of spaces (``< -12000,     0, -4000 >``).  Times
-tokenizing each file alone and the library's ``api.inspect`` on the scene (the same analysis
-``povsky inspect`` prints), checks it found the camera and the light, and prints JSON and a
-short table.  The goal: the full 10 MB inspects in at most 10 s.
+``mesh2`` of ``--vertices`` vertices with integer-ish coordinates and, in an ``#include``, a
+``union`` of ``--parts`` cylinders and boxes with integer coordinates padded with runs of
+spaces (``< -12000,     0, -4000 >``); the defaults (10⁶ vertices, 10⁴ parts) make 12 MB.
+Times the library's ``api.inspect`` on the scene (the analysis ``povsky inspect`` prints;
+its imports apart) and tokenizing each file alone, checks it found the camera and the light,
+and prints JSON and a short table.  The goal: the full scene inspects in at most 10 s.
 
 ``--quick``: about 200 KB (the suite runs it, ``tests/test_bench_quick.py``).
 """

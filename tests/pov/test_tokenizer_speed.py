@@ -128,7 +128,7 @@ def test_tokenizing_cost_grows_linearly():
 
 def test_integer_coordinates_tokenize_at_plain_scan_speed():
     """Tokenizing CAD integer coordinates costs a small multiple of one plain regex pass over
-    the same text (measured 6x; with the backtracking pattern it was ~500x)."""
+    the same text (measured 6x; with the backtracking pattern it was ~400x)."""
     text = cad_parts(300)
     plain = re.compile(r"[A-Za-z_]\w*|[-+]?\d+|\S")
     ratios = []
@@ -224,13 +224,13 @@ def test_inspect_of_two_thousand_declared_street_lamps(tmp_path):
     assert status["lamps.pov:4004"] == "not in scene"
     assert status["lamps.pov:4005"] == "lamp"
     assert list(status.values()).count("lamp") == 2001
-    assert seconds < 10, seconds  # measured 1.3 s (it was 21 s)
+    assert seconds < 10, seconds  # measured 1.4 s (it was 21 s)
 
 
 @pytest.mark.timeout(120)
 def test_inspect_and_bake_view_of_a_thousand_sky_domes(tmp_path):
     """Which blocks and lamp reasons a cut dome takes away is found by bisection in the
-    file's tokens and in the merged cut spans (each was a scan per dome: 36 s here)."""
+    file's tokens and in the merged cut spans (each was a scan per dome: over 120 s)."""
     lines = ["#version 3.7;", "global_settings { assumed_gamma 1 }",
              "camera { location <0, 20000, -40000> look_at <0, 0, 0> }",
              "light_source { <1000, 30000, 0> rgb 1 }",
@@ -250,4 +250,4 @@ def test_inspect_and_bake_view_of_a_thousand_sky_domes(tmp_path):
     assert len(search.domes) == 1000 and {d.action for d in search.domes} == {"remove"}
     assert baked.lamp_reasons == ["light_source at domes.pov:4", "emission at domes.pov:5"]
     assert not any(b.line > 5 and b.kind == "finish" for b in baked.blocks)
-    assert seconds < 10, seconds  # measured 1.3 s
+    assert seconds < 10, seconds  # measured 1.7 s (it was over 120 s)
