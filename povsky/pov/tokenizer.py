@@ -176,11 +176,12 @@ def decode_string(body: str) -> str:
 
 #: Token lists of recently tokenized sources, by (source, file, keep_comments): the analyses
 #: of one ``inspect``/``bake`` (scene, domes, scene suns, lights, rewrite) each read every
-#: file, and tokenizing a 10 MB include once is enough.  Bounded by the sources' total size.
+#: file, and tokenizing a 10 MB include once is enough.  Bounded by the kept tokens (about
+#: 180 bytes each: 2M tokens are ~360 MB; a 705 KB CAD include is 210k tokens).
 _CACHE: OrderedDict[tuple[bytes | str, Path, bool], list[Token]] = OrderedDict()
-_CACHE_BYTES = 256 << 20
+_CACHE_TOKENS = 2_000_000
 _CACHE_ENTRIES = 64
-_cached_bytes = 0
+_cached_tokens = 0
 
 
 def tokenize(source: bytes | str, file: Path | str, *, keep_comments: bool = False) -> list[Token]:
@@ -190,7 +191,7 @@ def tokenize(source: bytes | str, file: Path | str, *, keep_comments: bool = Fal
     Raises ``PovskyError`` for an unterminated string or block comment.  The same source
     and file tokenized again costs a copy of the list (recent results are kept).
     """
-    global _cached_bytes
+    global _cached_tokens
     path = Path(file)
     key = (source, path, keep_comments)
     hit = _CACHE.get(key)
@@ -198,20 +199,20 @@ def tokenize(source: bytes | str, file: Path | str, *, keep_comments: bool = Fal
         _CACHE.move_to_end(key)
         return list(hit)
     tokens = _tokenize(source, path, keep_comments)
-    if len(source) <= _CACHE_BYTES:
+    if len(tokens) <= _CACHE_TOKENS:
         _CACHE[key] = tokens
-        _cached_bytes += len(source)
-        while _cached_bytes > _CACHE_BYTES or len(_CACHE) > _CACHE_ENTRIES:
-            (old, _, _), _ = _CACHE.popitem(last=False)
-            _cached_bytes -= len(old)
+        _cached_tokens += len(tokens)
+        while _cached_tokens > _CACHE_TOKENS or len(_CACHE) > _CACHE_ENTRIES:
+            _, dropped = _CACHE.popitem(last=False)
+            _cached_tokens -= len(dropped)
     return list(tokens)
 
 
 def clear_token_cache() -> None:
     """Forget the kept token lists (benchmarks time tokenizing from cold)."""
-    global _cached_bytes
+    global _cached_tokens
     _CACHE.clear()
-    _cached_bytes = 0
+    _cached_tokens = 0
 
 
 def _tokenize(source: bytes | str, path: Path, keep_comments: bool) -> list[Token]:

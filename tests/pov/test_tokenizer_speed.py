@@ -153,6 +153,20 @@ def test_same_source_is_tokenized_once_and_copies_are_independent():
     assert tokenize(text, "other.inc")[0].file == Path("other.inc")
 
 
+def test_kept_token_lists_are_bounded(monkeypatch):
+    monkeypatch.setattr(tokenizer, "_CACHE_TOKENS", 500)
+    clear_token_cache()
+    texts = [cad_parts(10, seed) for seed in range(20)]  # ~110 tokens each
+    def spans(text):
+        return [(t.kind, t.text, t.start, t.end, t.line) for t in tokenize(text, "p.inc")]
+
+    firsts = [spans(t) for t in texts]
+    assert 0 < sum(len(v) for v in tokenizer._CACHE.values()) <= 500
+    assert tokenize(cad_parts(60), "big.inc") and len(tokenizer._CACHE) <= 5  # 600: not kept
+    assert [spans(t) for t in texts] == firsts  # evicted ones are redone alike
+    clear_token_cache()
+
+
 def test_inspect_tokenizes_each_file_once(monkeypatch):
     calls: list[Path] = []
     real = tokenizer._tokenize
