@@ -19,7 +19,7 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 BENCHES = sorted((REPO / "bench").glob("bench_*.py"))
 #: the benches that run no POV-Ray (synthetic images, weights only)
-NO_POVRAY = {"bench_weights.py", "bench_compose.py"}
+NO_POVRAY = {"bench_weights.py", "bench_compose.py", "bench_inspect.py"}
 
 
 def _param(path: Path):

@@ -60,6 +60,9 @@ _INTERESTING_WORDS = (
     b"include", b"version", b"sphere", b"plane", b"disc", b"box", b"O_Cloud", b"fopen",
     b"save_file",
 )
+#: Nested include files POV-Ray 3.7 takes (measured: the 32nd is "Too many nested include
+#: files", docs/pov-facts.md); deeper chains are refused before the Python scan recurses.
+MAX_INCLUDE_DEPTH = 31
 _CONDITIONAL = frozenset({"if", "ifdef", "ifndef", "switch", "while", "for"})
 _DOME_PARENTS = frozenset({None, "union", "merge", "object"})
 
@@ -125,6 +128,7 @@ class _Analyzer(AxesMixin):
         #: top-level infinite planes whose normal lies along an axis: (normal, file:line)
         self.grounds: list[tuple[Vec3, str]] = []
         self.up_notes: list[str] = []  # the camera's sky overruled, or an ambiguous up axis
+        self.depth = 0  # include files between the main file and the one being scanned
 
     # -- helpers --
     def find(self, kind: str, tok: Token, text: str) -> None:
@@ -141,7 +145,8 @@ class _Analyzer(AxesMixin):
         return f"{self.rel(tok.file)}:{tok.line}"
 
     # -- files --
-    def scan(self, path: Path) -> None:
+    def scan(self, path: Path, depth: int = 0) -> None:
+        """Tokenize and scan ``path``, an ``#include`` ``depth`` files below the main one."""
         key = path.resolve()
         if key in self.visited:
             return
@@ -154,7 +159,11 @@ class _Analyzer(AxesMixin):
         tokens = tokenize(data, path)
         if len(self.visited) == 1:  # the main file
             self.main_tokens = len(tokens)
-        _FileScan(self, path, data, tokens).run()
+        outer, self.depth = self.depth, depth
+        try:
+            _FileScan(self, path, data, tokens).run()
+        finally:
+            self.depth = outer
 
     @staticmethod
     def _read(path: Path) -> bytes:
@@ -304,10 +313,19 @@ class _FileScan:
                                        nxt.end, cond))
             an.find("include", tok, f'#include "{name}" (standard: {path})')
             return
+        depth = an.depth + 1
+        if depth > MAX_INCLUDE_DEPTH and path.resolve() not in an.visited:
+            msg = (f"{an.loc(tok)}: #include \"{name}\" is the {depth}th nested include file; "
+                   f"POV-Ray 3.7 stops at {MAX_INCLUDE_DEPTH} (\"Too many nested include "
+                   f"files\"): include fewer files inside one another")
+            if not cond:
+                raise PovskyError(msg)
+            an.warn(msg + "; it is inside #if/#macro, so povsky does not follow it")
+            return
         an.includes.append(Include(tok.file, tok.line, name, path, "local", nxt.start, nxt.end,
                                    cond))
         an.find("include", tok, f'#include "{name}" -> {an.rel(path)}')
-        an.scan(path)
+        an.scan(path, depth)
 
     def add_write(self, tok: Token, mode: str, name: str | None) -> None:
         write = FileWrite(tok.file, tok.line, mode, name, self.may_not_run())
