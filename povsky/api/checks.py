@@ -262,7 +262,7 @@ def _arguments(signature: _inspect.Signature, args: tuple, kwargs: dict
 def checked(func: F) -> F:
     """``func`` with its arguments checked (:data:`KINDS`) before it runs, and refused from
     inside a progress callback of a call on the same bake (:mod:`povsky.api.reentry`)."""
-    from povsky.api import reentry
+    from povsky.api.reentry import guard
 
     signature = _inspect.signature(func)
     name = func.__name__
@@ -272,7 +272,7 @@ def checked(func: F) -> F:
         given = _arguments(signature, args, kwargs)
         for parameter, value in given.items():
             check_argument(parameter, value, call=name)
-        with reentry.guard(name, given) as progress:
+        with guard(name, given) as progress:
             if "progress" in signature.parameters:  # keyword-only in every call
                 kwargs = {**kwargs, "progress": progress}
             return func(*args, **kwargs)

@@ -535,6 +535,10 @@ def acquire_lock(directory: Path, *, wait: bool = True, quiet: bool = False) -> 
     except Timeout:
         raise PovskyError(f"{directory}: another povsky bake is running in this directory; "
                           f"wait for it to finish (lock: {directory / 'lock'})") from None
+    except RuntimeError as exc:  # filelock: this very thread holds it through another object
+        raise PovskyError(f"{directory}: this program already holds the bake's lock "
+                          f"({directory / 'lock'}) through another lock object, so waiting "
+                          f"for it would never end ({exc})") from None
     except OSError as exc:
         raise PovskyError(f"{directory}: cannot take the bake's lock "
                           f"({directory / 'lock'}: {exc.strerror or exc})") from None

@@ -128,10 +128,13 @@ def test_manifest_points_only_at_complete_images(open_scene, tmp_path):
     assert not list(result.directory.glob("images/*.partial.exr"))
 
 
-def test_second_bake_into_same_directory_fails_clearly(open_scene, tmp_path):
+def test_a_lock_this_thread_holds_otherwise_fails_clearly(open_scene, tmp_path):
+    """A bake waits for another process's lock (tests/bake/test_integrity.py); one this very
+    thread holds through another lock object would be waited on forever: a clear error."""
     options = tiny_options(tmp_path)
     (tmp_path / "bake").mkdir()
-    with FileLock(str(tmp_path / "bake" / "lock")), pytest.raises(PovskyError, match="another"):
+    with FileLock(str(tmp_path / "bake" / "lock")), \
+            pytest.raises(PovskyError, match="already holds the bake's lock"):
         bake(open_scene, options)
 
 

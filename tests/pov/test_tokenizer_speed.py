@@ -8,6 +8,7 @@ file again.  See docs/scene-analysis-speed.md.
 
 from __future__ import annotations
 
+import gc
 import random
 import re
 import time
@@ -46,11 +47,22 @@ def cad_parts(parts: int, seed: int = 0) -> str:
 
 
 def _best(fn, repeat: int = 5) -> float:
+    """The least CPU time (this process's, so other processes' load does not count) of
+    ``repeat`` runs, with the cyclic garbage collector off while timing: its full passes over
+    a growing heap of token objects made one run of 64 copies 9x slower than the rest in a
+    loaded suite."""
     times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
+    gc.collect()
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        for _ in range(repeat):
+            t0 = time.process_time()
+            fn()
+            times.append(time.process_time() - t0)
+    finally:
+        if was:
+            gc.enable()
     return min(times)
 
 
@@ -208,9 +220,9 @@ def test_inspect_of_a_200_kb_cad_include(tmp_path):
                      "light_source { <10000, 30000, -20000> rgb 1 }\n"
                      '#include "parts.inc"\nobject { Parts }\n')
     clear_token_cache()
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     found = api.inspect(scene)
-    seconds = time.perf_counter() - t0
+    seconds = time.process_time() - t0
     assert _findings(found) == {"camera": ["scene.pov:3"], "light_source": ["scene.pov:4"]}
     assert [p.name for p in found.analysis.files] == ["scene.pov", "parts.inc"]
     assert seconds < 15  # measured 0.5 s (it was 33 s)
@@ -230,9 +242,9 @@ def test_inspect_of_two_thousand_declared_street_lamps(tmp_path):
     lines.append("light_group { light_source { < 0,   900, 0 > color rgb 1 } sphere { 0, 1 } }")
     scene = tmp_path / "lamps.pov"
     scene.write_text("\n".join(lines) + "\n")
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     found = api.inspect(scene)
-    seconds = time.perf_counter() - t0
+    seconds = time.process_time() - t0
     status = {light["where"]: light["status"] for light in found.data["scene_sun"]["lights"]}
     assert len(status) == 2002
     assert status["lamps.pov:4004"] == "not in scene"
@@ -256,11 +268,11 @@ def test_inspect_and_bake_view_of_a_thousand_sky_domes(tmp_path):
         lines.append(f"Win(< {i:5d}, 100, 0 >)")
     scene = tmp_path / "domes.pov"
     scene.write_text("\n".join(lines) + "\n")
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     found = api.inspect(scene)
     search = find_domes(found.analysis)
     baked = search.for_bake(found.analysis)
-    seconds = time.perf_counter() - t0
+    seconds = time.process_time() - t0
     assert len(search.domes) == 1000 and {d.action for d in search.domes} == {"remove"}
     assert baked.lamp_reasons == ["light_source at domes.pov:4", "emission at domes.pov:5"]
     assert not any(b.line > 5 and b.kind == "finish" for b in baked.blocks)

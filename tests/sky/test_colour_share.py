@@ -83,7 +83,10 @@ def test_the_direct_renderer_draws_overcast_types_grey_and_the_clear_sky_as_befo
     grey = direct_sky_light(options, "cie:3", (200.0, 35.0), 1.0, with_sun=True,
                             sky_colour="preetham")
     assert grey.sky_colour is None and "sky_colour" not in grey.to_dict()
-    assert grey.sun.rgb is not None and grey.sun.rgb[0] > grey.sun.rgb[2]  # the sun: coloured
+    assert grey.sun is None  # an overcast type (CIE 1-5) has no beam, whatever b
+    partly = direct_sky_light(options, "cie:8", (200.0, 35.0), 1.0, with_sun=True,
+                              sky_colour="preetham")
+    assert partly.sun.rgb is not None and partly.sun.rgb[0] > partly.sun.rgb[2]  # coloured
     clear = direct_sky_light(options, "clear", (200.0, 35.0), 1.0, with_sun=True,
                              sky_colour="preetham")
     assert clear.sky_colour is not None and "share" not in clear.to_dict()["sky_colour"]
