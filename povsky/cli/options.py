@@ -91,6 +91,11 @@ def _fail_cleanly(func):
                 signals.stop_children()  # e.g. a failed render: the others need not finish
                 click.echo(f"povsky: error: {exc}", err=True)
                 sys.exit(2)
+            except Exception as exc:  # a stop that came inside an import (ImportError) or a
+                stop = _stop_behind(exc)  # library that wrapped it is still the stop
+                if stop is None:
+                    raise
+                raise stop from None
         except KeyboardInterrupt as exc:  # Ctrl-C, or a signals.Stopped
             signals.leaving()  # from here on every stop signal is ignored: we are leaving
             signals.stop_children()  # even if a runner's generator is still alive
@@ -99,6 +104,19 @@ def _fail_cleanly(func):
             sys.exit(signals.exit_status(exc))
 
     return wrapper
+
+
+def _stop_behind(exc: BaseException) -> KeyboardInterrupt | None:
+    """The Ctrl-C or stop signal an exception was raised from (``__cause__`` /
+    ``__context__``), if any: a SIGTERM during ``import scipy`` surfaces as the extension's
+    ``ImportError: initialization failed``."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        exc = exc.__cause__ or exc.__context__
+    return None
 
 
 #: Library parameters whose flag is not ``--`` + the name with dashes.

@@ -45,6 +45,12 @@ def _bake_cmd(scene: Path, out: Path) -> list[str]:
             "--quiet"]
 
 
+def _baked(cmd: list[str]) -> None:
+    """Run a bake; a failure shows its message (``check=True`` hid it)."""
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+
+
 def _pixel_hashes(out: Path) -> dict[str, tuple[str, str]]:
     """Each image's pixel hash and file hash: a re-bake gives byte-identical files too (no
     write time in the EXR header)."""
@@ -98,7 +104,7 @@ def test_a_locked_directory_gets_nothing_written_until_it_is_free(tmp_path):
 
 def test_second_bake_of_another_scene_waits_is_refused_and_the_first_stays_right(tmp_path):
     shared, clean = tmp_path / "shared", tmp_path / "clean"
-    subprocess.run(_bake_cmd(ROOM, clean), check=True, capture_output=True, timeout=300)
+    _baked(_bake_cmd(ROOM, clean))
     first = subprocess.Popen(_bake_cmd(ROOM, shared), stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 60
     while time.time() < deadline and not list((shared / "logs").glob("*.log")):
@@ -121,7 +127,7 @@ def test_second_bake_of_another_scene_waits_is_refused_and_the_first_stays_right
 
 def test_a_replaced_image_is_refused_on_load(tmp_path):
     out = tmp_path / "bake"
-    subprocess.run(_bake_cmd(ROOM, out), check=True, capture_output=True, timeout=300)
+    _baked(_bake_cmd(ROOM, out))
     manifest = json.loads((out / "manifest.json").read_text())
     victim = out / manifest["images"][0]["file"]
     other = out / manifest["images"][1]["file"]
@@ -137,7 +143,7 @@ def test_a_replaced_image_is_refused_on_load(tmp_path):
     assert result.returncode != 0 and "Traceback" not in result.stderr
     assert victim.name in result.stderr and not (tmp_path / "s.png").exists()
     # a re-run of the bake renders the replaced image again and the bake loads
-    subprocess.run(_bake_cmd(ROOM, out), check=True, capture_output=True, timeout=300)
+    _baked(_bake_cmd(ROOM, out))
     load_bake(out)
 
 
@@ -148,7 +154,7 @@ def test_sigkill_part_way_then_resume_gives_a_clean_bakes_pixels(tmp_path):
     import signal
 
     killed, clean = tmp_path / "killed", tmp_path / "clean"
-    subprocess.run(_bake_cmd(ROOM, clean), check=True, capture_output=True, timeout=300)
+    _baked(_bake_cmd(ROOM, clean))
     proc = subprocess.Popen(_bake_cmd(ROOM, killed), stderr=subprocess.DEVNULL,
                             start_new_session=True)
     deadline = time.time() + 120

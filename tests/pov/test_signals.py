@@ -206,7 +206,10 @@ def test_timeout_stops_a_bake_cleanly(scene, tmp_path):
     cmd = ["timeout", "--preserve-status", "2.5", *_bake_cmd(scene, out)]
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert done.returncode == 143, done.stderr
-    assert "povsky: stopped by SIGTERM; " in done.stderr
+    # "; N finished images kept, ..." once it renders; on a loaded machine the 2.5 s may
+    # still be in the imports (then just "stopped by SIGTERM": nothing to resume)
+    assert re.search(r"^povsky: stopped by SIGTERM(; \d+ finished images? kept|$)",
+                     done.stderr, re.MULTILINE), done.stderr
     assert "Traceback" not in done.stderr
     assert _survivors([], out) == []
 

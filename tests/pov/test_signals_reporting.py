@@ -91,3 +91,28 @@ def test_a_command_that_started_a_runner_says_what_it_kept(installed, capsys):
         command()
     signals.unregister(runner)
     assert "0 finished images kept, re-run the same command to resume" in capsys.readouterr().err
+
+
+def test_a_stop_inside_an_import_is_the_stop(installed, capsys):
+    """SIGTERM during ``import scipy`` came out as the extension's ``ImportError:
+    initialization failed`` (caused by the Stopped): it is the stop's one line and status."""
+    @_fail_cleanly
+    def command():
+        try:
+            _signal_self(signal.SIGTERM)
+        except signals.Stopped as stop:
+            raise ImportError("initialization failed") from stop
+
+    with pytest.raises(SystemExit) as stop:
+        command()
+    err = capsys.readouterr().err
+    assert stop.value.code == 143 and "stopped by SIGTERM" in err and "Traceback" not in err
+
+
+def test_other_errors_still_propagate(installed):
+    @_fail_cleanly
+    def command():
+        raise ImportError("no module named nothing")
+
+    with pytest.raises(ImportError):
+        command()
