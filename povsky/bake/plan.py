@@ -380,7 +380,7 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
     check_memory(plan.ctx.options.size, len(plan.images) + int(plan.ctx.has_constant))
     if sun:
         spacing = DEFAULT_KEY_SPACING if sun_key_spacing is None else float(sun_key_spacing)
-        plan.sun = plan_sun(request.suns, request.b, spacing)
+        plan.sun = plan_sun(request.suns, request.b, spacing, plan.ctx.sky)
         if sun_key_spacing is None and sky_options.get("probe", True) \
                 and np.any(plan.sun.lit):
             # the fewest keys the pilot can choose (the first and last lit frames') and the

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -55,6 +56,9 @@ from povsky.daylight.sunpath import find_directions, path_keys
 from povsky.errors import PovskyError
 from povsky.pov.lights import sun_light
 from povsky.pov.runner import JobRunner
+
+if TYPE_CHECKING:
+    from povsky.sky.models import CieSky
 
 __all__ = ["DEFAULT_KEY_SPACING", "FRAMES_PER_PROCESS", "SUN_MODEL", "SunPlan", "bake_sun",
            "extend_sun", "plan_sun"]
@@ -138,17 +142,24 @@ class SunPlan:
         return direct, total, bare
 
 
-def plan_sun(suns, b, key_spacing: float = DEFAULT_KEY_SPACING) -> SunPlan:
-    """The sun pass for frames ``suns`` (F, 3) with cloudiness ``b``: what it renders and
-    what it leaves out (frames without a beam)."""
+def plan_sun(suns, b, key_spacing: float = DEFAULT_KEY_SPACING,
+             sky: CieSky | None = None) -> SunPlan:
+    """The sun pass for frames ``suns`` (F, 3) with cloudiness ``b`` under the bake's
+    ``sky`` (None: the clear sky): what it renders and what it leaves out (frames without a
+    beam; every frame under an overcast CIE type, whose beam is 0 whatever b)."""
     s = np.asarray(suns, dtype=float).reshape(-1, 3)
     s = s / np.linalg.norm(s, axis=1, keepdims=True)
     bb = np.broadcast_to(np.asarray(b, dtype=float), (s.shape[0],)).copy()
     _, el = math_to_compass(s)
-    lit = beam_colour(el, bb) > 0
+    lit = beam_colour(el, bb, sky) > 0
     left: list[dict] = []
     night = int(np.count_nonzero(s[:, 2] <= 0))
     cloudy = int(np.count_nonzero((s[:, 2] > 0) & (bb <= 0)))
+    if sky is not None and sky.overcast and np.any((s[:, 2] > 0) & (bb > 0)):
+        n = int(np.count_nonzero((s[:, 2] > 0) & (bb > 0)))
+        left.append({"what": "sun renders", "images": n,
+                     "reason": f"{n} frames are under {sky.name}, an overcast CIE type: no "
+                               "beam"})
     if night:
         left.append({"what": "sun renders", "images": night,
                      "reason": f"{night} frames have the sun at or below the horizon: no beam"})
@@ -255,6 +266,17 @@ def _merged_keys(ctx: BakeContext, plan: SunPlan, previous: dict | None,
     return indirect, groups
 
 
+def _bake_sky(manifest: dict) -> CieSky | None:
+    """The bake's sky model from its manifest's options (None when not recorded)."""
+    from povsky.sky.models import parse_sky_model
+
+    model = (manifest.get("options") or {}).get("sky")
+    try:
+        return parse_sky_model(model) if model else None
+    except PovskyError:
+        return None
+
+
 def _sun_needs(bake_dir: Path, suns, b, key_spacing: float | None
                ) -> tuple[dict, SunPlan, np.ndarray] | None:
     """(manifest, plan, new keys) of what ``suns``/``b`` need of the sun that the bake at
@@ -262,7 +284,7 @@ def _sun_needs(bake_dir: Path, suns, b, key_spacing: float | None
     _, manifest = _manifest.read(bake_dir)
     previous = manifest.get("sun")
     spacing = float(key_spacing or (previous or {}).get("key_spacing_deg", DEFAULT_KEY_SPACING))
-    plan = plan_sun(suns, b, spacing)
+    plan = plan_sun(suns, b, spacing, _bake_sky(manifest))
     known = [e["direction"] for e in (previous or {}).get("direct", [])]
     dark = list((previous or {}).get("dark", []))
     plan.dark = plan.lit & (find_directions(dark, plan.suns) >= 0) if dark else None
