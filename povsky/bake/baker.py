@@ -48,11 +48,11 @@ from povsky.pov.skysdl import light_include_sdl, warm_colour_bounds
 from povsky.pov.templates import fill
 
 #: Radiosity-off batches run this many povray processes per job slot: POV-Ray idles between
-#: animation frames (~0.2 s a frame, measured), so 48 direct-sun frames of the interior at
-#: 320x240 medium took 15.4 s wall as 2 processes and 10.2 s as 8 on 2 cores.  Radiosity
-#: frames are CPU-bound (8 keys: 12.8 s as 2 processes, 14.1 s as 4), so they are not.
+#: animation frames, so more processes than cores finish a batch sooner.  Radiosity frames
+#: are CPU-bound, so they are not oversubscribed
+#: (measured: docs/results.md, "Measurements behind design choices").
 OFF_OVERSUBSCRIBE = 4
-#: Radiosity renders per povray process in a batch (each frame is ~1-3 s of CPU, so a few per
+#: Radiosity renders per povray process in a batch (each frame is seconds of CPU, so a few per
 #: process hide most of the start-up while a killed run loses little).
 RADIOSITY_FRAMES_PER_PROCESS = 4
 
@@ -332,7 +332,7 @@ def ensure_images(ctx: BakeContext, lights: Sequence[Light], runner: JobRunner |
 
     ``frames_per_process`` > 1 renders up to that many lights per povray process (animation
     frames; the lamps render always alone), spread evenly over the job slots, which hides
-    POV-Ray's start-up time (~0.65 s wall, ``docs/pov-facts.md``).  A render that fails at POV-Ray's
+    POV-Ray's start-up time (``docs/pov-facts.md``).  A render that fails at POV-Ray's
     start-up (:data:`TRANSIENT_RETRIES`) is run again.
     """
     ((records, timings),) = ensure_sets([ImageSet(ctx, lights, frames_per_process)], runner,

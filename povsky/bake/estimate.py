@@ -20,9 +20,9 @@ from povsky.pov.quality import Quality
 
 __all__ = ["check_memory", "compose_memory", "estimate", "estimate_seconds", "memory_text"]
 
-# Render-time model when nothing comparable was measured: overhead + rate * pixels * cost.
-# Measured on this project's 2-core machine (POV-Ray 3.7, bundled interior): a 40x30 draft
-# image takes 0.70 s (process start, parse, pretrace), 320x240 draft 0.86 s.
+# Render-time model when nothing comparable was measured: overhead + rate * pixels * cost,
+# calibrated on the bundled interior
+# (measured: docs/results.md, "Measurements behind design choices").
 _DEFAULT_OVERHEAD = 0.7
 _DEFAULT_RATE = 2.1e-6  # seconds per rendered pixel at draft cost (count 40, recursion 1)
 _RATE_MIN_PIXELS = 20000  # smaller renders are all overhead: no rate is measured from them
@@ -58,8 +58,8 @@ def _light(rec: dict) -> dict:
 
 
 #: Without a measured direct-sun frame at the bake's size and quality, one is assumed to cost
-#: this share of a basis image (measured on the bundled interior at 320x240 medium: 0.21 s
-#: CPU a direct-sun frame, ~2.9 s a radiosity render).
+#: this share of a basis image, as on the bundled interior at 320x240 medium
+#: (measured: docs/results.md, "Measurements behind design choices").
 _DIRECT_SHARE = 0.08
 
 

@@ -54,8 +54,8 @@ PILOT_MIN_ELEVATION = 5.0
 #: Candidate polynomial fits of the pilot (``povsky.sky.fit``): the paper's and the solid-angle one.
 FITS = ("angle", "solid-angle")
 #: Pilot and probe renders run this many povray processes per job slot: a tiny render is
-#: nearly all process start-up, which sleeps (POV-Ray 3.7 on this machine: 0.65 s wall,
-#: < 0.02 s CPU), so 4x oversubscription cut the outdoor pilot from 23 s to 7 s wall.
+#: nearly all process start-up, which sleeps, so oversubscribing the cores finishes a pilot
+#: sooner (measured: docs/results.md, "Measurements behind design choices").
 PILOT_JOBS_FACTOR = 4
 #: Highest order the pilot tries by default.
 DEFAULT_MAX_ORDER = 8

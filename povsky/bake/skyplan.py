@@ -1,4 +1,4 @@
-"""The plan adds what the request's per-frame skies need (issue 20: one bake for all the weather).
+"""The plan adds what the request's per-frame skies need (one bake for all the weather).
 
 A request may give each frame its own sky (:attr:`povsky.bake.request.Request.skies`: another
 CIE general type than the bake's, or a weather file's Perez skies with their absolute scale).

@@ -235,8 +235,8 @@ def greedy_tiles(images: np.ndarray, scale: np.ndarray, tolerance: float, width:
 
     ``in_sample``: the candidates' errors are held to ``in_sample * tolerance``: a candidate's
     weights are fitted to its own pilot image, so its error there is an in-sample residual,
-    smaller than the error of the full-size frame (measured 1.5-2.2 times it on the bundled
-    interior); the checks' weights are interpolated, as a frame's are, and keep
+    smaller than the error of the full-size frame (docs/results.md, "Measurements behind
+    design choices"); the checks' weights are interpolated, as a frame's are, and keep
     ``tolerance``.
 
     ``merge``: the greedy's keys are then thinned (:class:`_KeySearch`): a key dropped, or

@@ -10,9 +10,8 @@ exposure, tone mapping.  Pure numpy, bounded memory.
   never held in memory (:func:`compose_frames`, linear float32 frames).
 * The video path (:func:`render_uint8`) also blocks over pixels: per chunk of 8 frames and
   tile of 65536 values one small GEMM whose output is tone mapped while still in cache, with
-  OpenBLAS single-threaded (:func:`blas_threads`).  Measured at 640x480 with 9 images on the
-  2-core machine: ~450 frames/s to 8-bit frames, 0.5-0.6 of the "read the basis once per
-  frame" bandwidth bound; the rest is compute (the table lookup ~0.8 ms, GEMM ~0.6 ms).
+  OpenBLAS single-threaded (:func:`blas_threads`); its speed is measured by
+  ``bench/bench_compose.py`` (docs/results.md).
 * Exposure is a per-frame multiplier folded into the weights (frames are linear).  Automatic
   exposure uses the luminance of a fixed subset of pixels (:func:`luminance_samples`): by
   linearity the subset's luminances for every frame are ``weights @ samples``, a tiny GEMM, so
@@ -309,9 +308,9 @@ _BLAS: tuple | bool | None = None
 def blas_threads(n: int) -> Iterator[None]:
     """Run the block with OpenBLAS limited to ``n`` threads (no-op if it cannot be found).
 
-    Measured on the 2-core machine: small GEMMs interleaved with other numpy work ran up to
-    20x slower with 2 OpenBLAS threads (worker wake-up and spinning) than with one, and the
-    spinning workers also steal the core that ffmpeg needs.
+    Small GEMMs interleaved with other numpy work run slower with several OpenBLAS threads
+    (worker wake-up and spinning) than with one, and the spinning workers also steal the core
+    that ffmpeg needs (measured: docs/results.md, "Measurements behind design choices").
     """
     blas = _openblas()
     if blas is None:

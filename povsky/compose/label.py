@@ -45,7 +45,7 @@ class ClockLabel:
 
     Glyph masks are rendered once per character (Pillow) and laid out by their advances
     (no kerning, which a clock label does not need); each distinct text's blend arrays are
-    cached, so a day video renders its labels in well under 0.1 ms per frame.
+    cached, so a day video renders each label once.
     ``position`` is one of ``bottom-left``, ``bottom-right``, ``top-left``, ``top-right``.
     The font height defaults to ``H / 16`` (15 px at 320x240, 30 px at 640x480) and shrinks
     when a text would be wider than the frame.

@@ -8,10 +8,10 @@ exact piecewise curve) -> 8 bit (round to nearest).
 
 :class:`ToneMapper` does all of it with one table of 65536 entries indexed by the input
 quantised uniformly on ``[0, x_white]``, ``x_white`` being the smallest input that already
-gives code 255.  Measured on this project's 2-core machine at 640x480: ~1.1 ms per frame
-(clip + cast + ``np.take``) against ~6 ms for the direct float32 formulas; the table's
-quantisation step is < 0.1 of an 8-bit code everywhere (tests check <= 1 code against
-the direct path).
+gives code 255, several times faster than the direct float32 formulas
+(measured: docs/results.md, "Measurements behind design choices"); the table's
+quantisation step is < 0.1 of an 8-bit code everywhere (tests check <= 1 code against the
+direct path).
 
 Automatic exposure takes its statistic over the *lit* pixels only (:func:`lit_statistic`):
 those above :data:`LIT_FRACTION` of the lit part's bright end (the 99th percentile of the
@@ -187,7 +187,7 @@ def lit_statistic(y, stat: str = "logavg") -> np.ndarray:
     ``1e-4`` of the row's top as before), ``mean``, or ``pNN`` (percentile).  0 for a row
     with nothing lit."""
     y = np.maximum(_rows(y), 0)
-    ys = np.sort(y, axis=1)  # in float32 when given float32: 4x faster than float64
+    ys = np.sort(y, axis=1)  # in float32 when given float32: faster than float64
     ref = _bright_end(ys)
     mask = (y > LIT_FRACTION * ref[:, None]) & (ref[:, None] > 0)
     n = np.count_nonzero(mask, axis=1)

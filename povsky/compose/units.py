@@ -97,8 +97,8 @@ def frame_illuminances(bake, suns, b, sky=None) -> dict[str, np.ndarray]:
     ``sky``: the frames' own CIE sky (a ``CieSky``) instead of the bake's; an overcast type
     (1-5) has no sun and the overcast zenith luminance.
 
-    The sky's integral is tabulated over elevation (the quadrature per frame takes ~8 ms; a
-    year's 4400 frames ~35 s) and interpolated: within 1e-4 of the quadrature per frame
+    The sky's integral is tabulated over elevation (a quadrature per frame would dominate a
+    year) and interpolated: within 1e-4 of the quadrature per frame
     (tested)."""
     from scipy.interpolate import CubicSpline
 

@@ -29,10 +29,9 @@ from povsky.images import atomic_output
 
 __all__ = ["VideoWriter", "even_size", "DEFAULT_PRESET", "FPS_RANGE"]
 
-#: x264 preset.  Measured on the 2-core machine (bench/bench_compose.py, 640x480, with the
-#: compositor running): "ultrafast" ~200-250 frames/s end to end, "veryfast" ~150 (the
-#: encoder then needs more CPU than the compositor); the PSNR against the 8-bit frames was
-#: the same (46.3 dB, limited by yuv420p), ultrafast's files ~1.6x larger (0.6 KB/frame).
+#: x264 preset: "ultrafast" keeps the encoder from needing more CPU than the compositor, at
+#: the same PSNR and somewhat larger files
+#: (measured: docs/results.md, "Measurements behind design choices").
 DEFAULT_PRESET = "ultrafast"
 #: Frames per second a video may have (``--fps``): one frame per 10 s up to 240 frames/s
 #: (ffmpeg writes an empty or broken file far outside, e.g. at 1e6 or 1e-300).

@@ -1,4 +1,4 @@
-"""A day of a weather file as per-frame skies and sun beams (issue 20: Perez frames).
+"""A day of a weather file as per-frame skies and sun beams (Perez frames).
 
 :func:`weather_sky_timeline` turns a day's timeline and its per-frame weather
 (:class:`povsky.daylight.weatherframes.WeatherFrames`, each frame's Perez all-weather sky,

@@ -19,8 +19,8 @@ day's first frame, a skipped local time refused naming the option, a repeated on
 occurrence; :mod:`povsky.daylight.timeline`): those days are built by ``build_timeline``
 itself.  The other days have one UTC offset all day, where the wall-clock grid and the
 elapsed-time grid are the same instants; their frames are made directly and the sun's
-positions of all days come from one vectorised NREL SPA call (a year in ~0.3 s instead of
-~366 sunrise searches).  ``tests/test_days.py`` checks that both give the same frames.
+positions of all days come from one vectorised NREL SPA call (instead of ~366 sunrise
+searches).  ``tests/test_days.py`` checks that both give the same frames.
 
 Cloudiness: a constant, or a ``time,b`` CSV whose rows are ISO 8601 date-times (a bare
 ``HH:MM`` names no day and is refused in a multi-day request, naming the file and line).

@@ -75,7 +75,7 @@ def _parses_as_main(binary: str | None, links: list[str], work: Path) -> bool:
 def original_parse_error(main: Path, library_paths: Sequence[Path],
                          binary: str | None = None) -> str | None:
     """POV-Ray's parse error for the user's untouched scene, as ``file:line: message`` with the
-    user's paths, or None when it parses (run in a temporary folder; ~0.3-0.6 s)."""
+    user's paths, or None when it parses (run in a temporary folder)."""
     main = Path(main).resolve()
     dirs = [main.parent, *[Path(p).resolve() for p in library_paths]]
     with tempfile.TemporaryDirectory(prefix="povsky-parse-") as tmp:

@@ -193,10 +193,8 @@ def _weight(job: RenderJob) -> float:
 
 #: Niceness of a job lighter than a slot (:attr:`RenderJob.weight` < 1): such jobs share
 #: cores several to one, so they run at a lower priority and fill what the full-slot jobs
-#: (radiosity renders, the long poles of a pass) leave idle rather than slow them down.  (Four
-#: radiosity-off batches beside a batch of key renders once stretched it from about 21 s to
-#: 29 s; niced, two A/B pairs of the interior's bake pass took 40.0 / 39.0 s against 42.6 /
-#: 38.9 s not niced on the noisy 2-core machine: no gain shown, none lost.)
+#: (radiosity renders, the long poles of a pass) leave idle rather than slow them down
+#: (measured: docs/results.md, "Measurements behind design choices").
 LIGHT_JOB_NICENESS = 10
 
 
@@ -417,7 +415,7 @@ class LocalRunner:
                 for future in finished:
                     running.pop(future)
                 # the freed slots start their next jobs before the caller stores these
-                # results (storing a full-size image takes ~30 ms of this thread)
+                # results (storing a full-size image takes this thread a while)
                 self._start_fitting(pool, pending, running, progress)
                 for future in finished:
                     result = future.result()

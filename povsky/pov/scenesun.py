@@ -25,8 +25,8 @@ prints, with ``#debug`` just before its closing brace, its location, point_at, c
 area axes after its transforms (:mod:`povsky.pov.lightbody` says which transform applies to
 what), and ends with ``#error`` right after the scene: nothing is rendered.  A block inside a
 macro or loop prints once per run (it is a sun only if every run is); a light that never runs
-is not in the scene.  The probe costs one POV-Ray start-up plus the scene's parse time (about
-0.6 s wall for the small test scenes, :mod:`povsky.pov.sunprobe`) and is cached in the bake's
+is not in the scene.  The probe costs one POV-Ray start-up plus the scene's parse time
+(:mod:`povsky.pov.sunprobe`) and is cached in the bake's
 ``sdl/`` directory by the scene's file hashes; scenes whose lights and cameras are literals
 need no probe at all.
 

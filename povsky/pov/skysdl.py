@@ -126,15 +126,15 @@ def _cached_bounds(turbidity: float, sun: tuple[float, float, float]) -> np.ndar
 
 def _colour_bounds(turbidity: float, sun) -> np.ndarray:
     """An upper bound per channel of Preetham's colour factor over the upper hemisphere
-    (~25 ms of numpy a sun: kept per (turbidity, sun), so a key time the pilot rendered
+    (kept per (turbidity, sun), so a key time the pilot rendered
     small costs nothing again; :func:`warm_colour_bounds` computes many at once)."""
     return _cached_bounds(float(turbidity), tuple(float(v) for v in sun))
 
 
 def warm_colour_bounds(lights: Sequence[Light], workers: int = 2) -> None:
     """Compute the colour bounds of the coloured ``lights`` on ``workers`` threads ahead of
-    writing their SDL (numpy releases the GIL in the bounds' array arithmetic): a pilot's
-    31 coloured lights took 0.8 s one after another.  The same values as one at a time."""
+    writing their SDL (numpy releases the GIL in the bounds' array arithmetic).  The same values
+    as one at a time."""
     wanted = list(dict.fromkeys(
         (light.sky_colour, tuple(light.sky_colour_sun)) for light in lights
         if light.sky_colour is not None and light.sky_colour_sun is not None))

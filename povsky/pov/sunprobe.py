@@ -15,9 +15,8 @@ macro or a loop prints once per run; one that never runs prints nothing.
 POV-Ray runs single-threaded in the copy's directory with the scene's ``+L`` paths, exactly
 as the render driver does.  When the parse fails at a probed block's inserted lines (a body
 povsky misread) that block is left out and the probe runs again (at most three times).
-Measured (POV-Ray 3.7.0.10, a 2-core Intel Xeon, Debian 12): 0.54-0.59 s wall and 0.02 s
-CPU for the small test scenes (tests/scenes/sun_*, realistic/livingroom.pov), i.e. POV-Ray's
-start-up; the result is cached by the scene's file hashes.
+For small scenes it costs about POV-Ray's start-up (docs/results.md, "Measurements behind
+design choices"); the result is cached by the scene's file hashes.
 """
 
 from __future__ import annotations
