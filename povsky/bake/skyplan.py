@@ -27,7 +27,7 @@ where 3 directions reach 0.021; for CIE 3 the zenith lobe does what they do
 ``illuminance`` measure), of its grey sky and of each colour channel of its coloured sky
 (:data:`CHANNELS`: composites are coloured by default), is at most ``max(tolerance, 1.05 x
 complete)``: ``tolerance`` is the plan's ``--tolerance`` when given, else
-:data:`SKY_FIT_TOLERANCE` (the issue's goal, 0.02), and ``complete`` the error of the same
+:data:`SKY_FIT_TOLERANCE` (the goal, 0.02), and ``complete`` the error of the same
 frame on every candidate (the complete order-N basis with the overcast image): what no image
 of this order can improve (the indicatrix's order is the pilot's choice, ``--tolerance``).
 Frames of the bake's own sky are not looked at (they keep today's weights), so a request of

@@ -62,7 +62,7 @@ from povsky.pov.runner import JobRunner
 __all__ = ["CANDIDATE_SPACING_DEG", "DARK_DISC_DEG", "DARK_SCALE", "DEFAULT_SUN_TOLERANCE",
            "MAX_CANDIDATES", "choose_keys", "dark_frames", "run_sun_pilot"]
 
-#: Relative RMS the bounced light's interpolation may add to a frame (half of the issue's
+#: Relative RMS the bounced light's interpolation may add to a frame (half of the
 #: 0.02 budget for the whole composite against a direct render of the same sky and sun).
 DEFAULT_SUN_TOLERANCE = 0.01
 #: Candidate suns for the bounced-light keys: this many degrees of path apart ...

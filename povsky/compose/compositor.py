@@ -27,9 +27,9 @@ exposure, tone mapping.  Pure numpy, bounded memory.
   through the window and left the room at ~6 % grey.
 * **Colour** (:mod:`povsky.sky.colourfit`): weights may be per channel, ``(F, 3, K)``; channel
   c of a frame is then ``weights[:, c] @ basis[:, c::3]`` (:func:`channel_matmul`: one GEMM
-  per channel on a contiguous copy of that channel's values; tiles hold whole pixels).
-  Measured on the 2-core AMD EPYC with 25 images at 640x480: 102 frames/s to 8-bit frames
-  against 136 with grey weights; exposure statistics take :func:`channel_samples`.
+  per channel on a contiguous copy of that channel's values; tiles hold whole pixels)
+  (its speed against grey weights: docs/results.md, "Measurements behind design
+  choices"); exposure statistics take :func:`channel_samples`.
 * Negative composite values are clamped at 0; the values below ``-noise_floor`` (exposed
   display-linear units, white = 1) are counted per frame.
 """

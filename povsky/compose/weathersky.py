@@ -25,7 +25,7 @@ it joins the daylight stage's weather to the sky stage's :class:`FrameSkies`:
   :mod:`povsky.sky.colour`) weighted by the frame's clearness, ``w = clip((epsilon - 1) /
   (6.2 - 1), 0, 1)`` (Perez's clearness: 1 = overcast, 6.2 = the clearest bin's lower
   edge): the frame's colour factor is ``1 + w (g_preetham - 1)``, neutral for an overcast
-  sky (the issue: overcast skies stay neutral), the full Preetham blue for a clear one.  The
+  sky (overcast skies stay neutral), the full Preetham blue for a clear one.  The
   sun's colour is the bake's (its spectral transmittance at the sun's air mass).
 
 Units: luminance kcd/m^2, illuminance klux, irradiance W/m^2 (the file's).

@@ -34,7 +34,7 @@ are left out (as the brief for the model names: Rayleigh, aerosol, ozone).
 
 **Which skies take the colour** (:func:`cie_colour_share`): Preetham's model is a model of the
 *clear* sky (its chromaticity comes from the scattering of a cloudless atmosphere of turbidity
-T; Preetham et al. 1999, section 3), and the issue asks that overcast skies stay neutral.  The
+T; Preetham et al. 1999, section 3), and povsky keeps overcast skies neutral.  The
 CIE general skies come in three groups of five (CIE S 011/E:2003, Table 1; Kittler, Darula &
 Perez 1998): types 1-5 overcast (the sky's luminance from a cloud layer, which scatters all
 wavelengths alike: grey), 6-10 partly cloudy, 11-15 cloudless.  A sky's colour factor is
