@@ -68,7 +68,7 @@ from povsky.sky.illuminance import horizontal_illuminance
 from povsky.sky.models import gradation
 from povsky.sky.scales import sky_scales
 
-__all__ = ["DirectImage", "ViewScene"]
+__all__ = ["DirectImage", "ViewScene", "sampled_escape"]
 
 #: Minutes between the rows of the day's table the page interpolates while the slider moves.
 TABLE_STEP = 5.0
@@ -83,6 +83,30 @@ class DirectImage:
     id: str
     direction: tuple[float, float, float]
     path: Path
+
+
+def sampled_escape(direction: np.ndarray, throughput: np.ndarray,
+                   n_samples: int = 16384) -> tuple[np.ndarray, np.ndarray]:
+    """The escape pass (P, 3) images with every pixel but :func:`sample_pixels`' masked out
+    (throughput 0: :func:`~povsky.compose.exactsky.decode_escape` drops it), so that an
+    :class:`~povsky.compose.exactsky.ExactSkyLayer` on them holds the sampled sky pixels
+    only, with the same directions and throughputs as on the whole pass."""
+    direction = np.asarray(direction).reshape(-1, 3)
+    throughput = np.asarray(throughput).reshape(-1, 3)
+    pix = sample_pixels(direction.shape[0], n_samples)
+    masked = np.zeros_like(throughput)
+    masked[pix] = throughput[pix]
+    return direction, masked
+
+
+def _file_stamp(path: Path) -> tuple[int, int]:
+    """A file's modification time (ns) and size, (0, 0) if it cannot be read (its loading
+    then says what is wrong)."""
+    try:
+        st = path.stat()
+    except OSError:
+        return 0, 0
+    return st.st_mtime_ns, st.st_size
 
 
 class ViewScene:
@@ -121,11 +145,12 @@ class ViewScene:
         rows.append(sun_basis[:n_keys] - sun_basis[n_keys:])
         names += [f"sun-bounced:{j}" for j in range(n_keys)]
         layers = np.ascontiguousarray(np.vstack(rows), dtype=np.float32)
-        direction = tl2 = None
+        direction = tl2 = sample_escape = None
         escape = bake.load_escape()
         if escape is not None:
             index, d, t = decode_escape(*escape)
             if index.size:
+                sample_escape = sampled_escape(*escape)
                 n_pix = bake.width * bake.height
                 direction = np.zeros((n_pix, 3), np.float32)
                 tl2 = np.zeros((n_pix, 3), np.float32)
@@ -146,11 +171,15 @@ class ViewScene:
             self.n_sun_keys = n_keys
             self.escape_direction = direction
             self.escape_tl2 = tl2
+            self.sample_escape = sample_escape  # the escape pass at the exposure's samples
             self.direct = direct
             self.direct_by_id = {im.id: im for im in direct}
             self.dark = np.asarray(section.get("dark", []), dtype=float).reshape(-1, 3)
             self._samples: dict[bool, np.ndarray] = {}  # per channel or not
-            self._direct_samples: dict[str, np.ndarray] = {}
+            # a direct-sun image's samples outlive a reload (a render's) while its file stands
+            self._direct_samples = {key: v for key, v in getattr(self, "_direct_samples",
+                                                                   {}).items()
+                                    if key[0] in {im.path for im in direct}}
             self.generation += 1  # the server's cached day tables are of the old bake
             self.version += old is not None and old != names  # the page reloads its layers
 
@@ -197,14 +226,34 @@ class ViewScene:
         return bake.load_direct_sun(im.path).reshape(bake.height, bake.width, 3)
 
     def _direct_rgb(self, image_id: str) -> np.ndarray:
-        """A direct-sun image at the exposure's sample pixels, (S, 3) float32."""
-        got = self._direct_samples.get(image_id)
+        """A direct-sun image at the exposure's sample pixels, (S, 3) float32, read once
+        (kept across reloads while its file is unchanged: a render adds images, and the next
+        table reads only the new ones)."""
+        path = self.direct_by_id[image_id].path
+        n_pix = self.bake.width * self.bake.height
+        key = (path, *_file_stamp(path), n_pix)
+        got = self._direct_samples.get(key)
         if got is None:
             img = self.direct_image(image_id).reshape(-1)
-            n_pix = self.bake.width * self.bake.height
             got = img.reshape(n_pix, 3)[sample_pixels(n_pix)]
-            self._direct_samples[image_id] = got
+            self._direct_samples[key] = got
         return got
+
+    def _sky_samples(self, suns: np.ndarray, b: np.ndarray, exact_sky: bool,
+                     colour_weights: np.ndarray | None) -> np.ndarray | None:
+        """The exact seen sky's correction at the exposure's sample pixels, (F, S), as
+        :meth:`~povsky.compose.exactsky.ExactSkyLayer.samples` (what ``povsky still``'s
+        exposure adds), or None without it (off, no escape pass, no pixel seeing sky).
+
+        The same layer, built on the escape pass with every pixel but the samples masked
+        out (:func:`sampled_escape`): each frame's correction is evaluated at the sampled
+        sky pixels only (at 640x480 about 1 in 19 of them), to the same values."""
+        if not exact_sky or self.sample_escape is None:
+            return None
+        layer = ExactSkyLayer(self.bake, suns, b, self.sample_escape, colour_weights)
+        if not layer.index.size:  # sky seen, but at none of the samples
+            return np.zeros((suns.shape[0], sample_pixels(layer.n_pixels).size), np.float32)
+        return layer.samples()
 
     def _layer_samples(self, rgb: bool) -> np.ndarray:
         """The layers at the sample pixels: luminance (K, S) or per channel (3, K, S)."""
@@ -271,16 +320,16 @@ class ViewScene:
                 if image_id is not None and lit[i]:
                     extra[i] = self._direct_rgb(image_id) @ (
                         np.asarray(colours[i], np.float32) * LUMA).astype(np.float32)
-            sky_layer = ExactSkyLayer.make(bake, suns, b, exact_sky, image_w if rgb else None)
+            sky = self._sky_samples(suns, b, exact_sky, image_w if rgb else None)
             clear, overcast = sky_scales(bake.spec, suns, b)
-            if sky_layer is None:
+            if sky is None:
                 fix = np.zeros(n, bool)
             elif rgb:
                 fix = (clear != 0) | ((not bake.spec.overcast_image) & (overcast != 0))
             else:
                 fix = clear != 0
-            if sky_layer is not None:
-                extra = extra + sky_layer.samples()
+            if sky is not None:
+                extra = extra + sky
             chroma = self._chroma(suns) if rgb and fix.any() else np.zeros((n, 2))
             stat = frame_statistic(w, samples, STAT, extra)
             auto = np.where((stat > 0) & np.isfinite(stat), 0.18 / np.where(stat > 0, stat, 1),
