@@ -262,13 +262,14 @@ def bake(scene: PathLike, *, progress: Callback | None = None, **request: Any) -
 # composing: weights, still, animate
 
 
-def _load(bake_dir: PathLike):
+def _load(bake_dir: PathLike, suns=None):
     """The bake directory: a steerable :class:`~povsky.bake.bakedir.Bake`, or the
-    :class:`~povsky.compose.keybake.KeyTimeBake` its manifest says it holds."""
+    :class:`~povsky.compose.keybake.KeyTimeBake` its manifest says it holds (its day that
+    serves ``suns``; None: the newest)."""
     from povsky.bake.bakedir import load_bake
     from povsky.compose.keybake import load_keytime_bake
 
-    return load_keytime_bake(bake_dir) or load_bake(bake_dir)
+    return load_keytime_bake(bake_dir, suns) or load_bake(bake_dir)
 
 
 def _say_if_scene_changed(bake, output: str) -> None:
@@ -282,19 +283,22 @@ def _say_if_scene_changed(bake, output: str) -> None:
 
 def _with_sun_for(bake, suns, b, what: str):
     """``bake``, after rendering what ``suns``/``b`` need of the sun into it (cached).  A
-    key-time bake renders nothing: a sun it cannot compose is said in one line."""
+    key-time bake: its day serving ``suns``, after rendering the direct sun it lacks and, for
+    b < 1, its overcast image; a sun it cannot compose is said in one line."""
     from povsky.bake.sun import extend_sun
 
-    if getattr(bake, "basis", None) == "keytimes":  # covered suns' direct sun only
-        from povsky.bake.keyplan import extend_keytime_direct
+    if getattr(bake, "basis", None) == "keytimes":  # the day serving suns; what it lacks
+        from povsky.bake.keyplan import extend_keytime_day
 
+        bake = _load(bake.path, suns)
         if (text := bake.uncovered(suns)) is not None:
             raise PovskyError(text)
-        if (timings := extend_keytime_direct(bake.path, suns)) is None:
+        if (timings := extend_keytime_day(bake.path, suns, b)) is None:
             return bake, None
-        _say(f"rendered the direct sun for {what}: {timings['rendered']} images in "
-             f"{timings['wall_seconds']:.1f} s (the key times cover it)")
-        return _load(bake.path), timings
+        _say(f"rendered what the key times lack for {what} (its direct sun; at b < 1 the "
+             f"overcast image): {timings['rendered']} images ({timings['reused']} reused) "
+             f"in {timings['wall_seconds']:.1f} s")
+        return _load(bake.path, suns), timings
 
     timings = extend_sun(bake.path, suns, b)
     if timings is None:
@@ -560,7 +564,8 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
             _say(the_plan.summary())
             _say(result.summary())
             bake_seconds = float(result.timings["wall_seconds"])
-            bake_ = _load(result.directory)
+            bake_ = _load(result.directory,
+                          None if job.timeline is None else job.timeline.suns)
         else:
             if job.plan["tolerance"] is not None or job.plan["full"]:
                 raise ParameterError("tolerance" if job.plan["tolerance"] is not None else "full",

@@ -25,7 +25,7 @@ from povsky.bake.keyrecord import KEYTIMES_FILE
 from povsky.errors import PovskyError
 from povsky.images import read_exr, read_exr_header
 
-__all__ = ["Bake", "load_bake", "KIND_ORDER"]
+__all__ = ["Bake", "load_bake", "KIND_ORDER", "read_checked_image"]
 
 #: Basis image kinds, in the order of the weight columns.
 KIND_ORDER = ("sky", "overcast", "lamps")
@@ -118,25 +118,12 @@ class Bake:
         return self._hashes
 
     def _read_image(self, path: Path, label: str, what: str) -> np.ndarray:
-        """One of the bake's images as (H*W*3,) float32: this bake's size, finite pixels, and
-        the pixels the bake recorded (``pixel_sha256``): a file replaced by another image,
-        even a valid one of the right size, is refused."""
-        img = read_exr(path, what=what)
-        expected = self.pixel_hashes.get(path)
-        if expected is not None:
-            got = hashlib.sha256(np.ascontiguousarray(img, dtype=np.float32).tobytes())
-            if got.hexdigest() != expected:
-                raise PovskyError(f"{label} {path} does not hold the pixels this bake rendered "
-                                  f"(its pixel hash differs from {self.path / 'manifest.json'}:"
-                                  f" the file was replaced or changed); {_RERUN}")
-        if img.shape != (self.height, self.width, 3):
-            raise PovskyError(
-                f"{label} {path} is {img.shape[1]}x{img.shape[0]}, expected "
-                f"{self.width}x{self.height}; {_RERUN}"
-            )
-        if not np.all(np.isfinite(img)):
-            raise PovskyError(f"{label} {path} has NaN or infinite pixels; {_RERUN}")
-        return img.reshape(-1)
+        """One of the bake's images as (H*W*3,) float32 (:func:`read_checked_image` against
+        the manifest's ``pixel_sha256``)."""
+        return read_checked_image(path, label=label, what=what,
+                                  pixel_sha256=self.pixel_hashes.get(path),
+                                  size=(self.width, self.height),
+                                  record=self.path / "manifest.json")
 
     # -- weights -------------------------------------------------------------------------
     @property
@@ -506,6 +493,28 @@ BAKE_FOLDERS = ("images", "sdl", "logs")
 BAKE_FILES = ("manifest.json", "lock", ".povsky-bake")
 #: The file that marks a directory as a povsky bake directory (written when a bake starts).
 MARKER = ".povsky-bake"
+
+
+def read_checked_image(path: Path, *, label: str, what: str, pixel_sha256: str | None,
+                       size: tuple[int, int], record: Path, fix: str = _RERUN) -> np.ndarray:
+    """An image of a bake (a steerable one's, or a key-time day's) as (H*W*3,) float32:
+    ``size`` (W, H), finite pixels, and the pixels the bake recorded (``pixel_sha256``,
+    in ``record``; None: a bake that recorded none): a file replaced by another image,
+    even a valid one of the right size, is refused naming it and ``fix``."""
+    img = read_exr(path, what=what)
+    if pixel_sha256 is not None:
+        got = hashlib.sha256(np.ascontiguousarray(img, dtype=np.float32).tobytes())
+        if got.hexdigest() != pixel_sha256:
+            raise PovskyError(f"{label} {path} does not hold the pixels this bake rendered "
+                              f"(its pixel hash differs from {record}: the file was "
+                              f"replaced or changed); {fix}")
+    width, height = size
+    if img.shape != (height, width, 3):
+        raise PovskyError(f"{label} {path} is {img.shape[1]}x{img.shape[0]}, expected "
+                          f"{width}x{height}; {fix}")
+    if not np.all(np.isfinite(img)):
+        raise PovskyError(f"{label} {path} has NaN or infinite pixels; {fix}")
+    return img.reshape(-1)
 
 
 def refuse_own_file(bake_dir: str | os.PathLike, output: str | os.PathLike,

@@ -24,7 +24,7 @@ loader (:func:`povsky.bake.bakedir.load_bake`) refuses it with a line naming the
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -34,7 +34,7 @@ from povsky.bake.bakedir import KEYTIMES_BASIS
 from povsky.bake.baker import BakeResult, manifest_data
 from povsky.bake.context import BakeContext, BakeOptions, acquire_lock, prepare
 from povsky.bake.estimate import estimate, sun_estimate
-from povsky.bake.keyrecord import KEYTIMES_FILE, KeyTimes
+from povsky.bake.keyrecord import KEYTIMES_FILE, KeyTimes, read_days
 from povsky.bake.keytimes import DEFAULT_KEY_TOLERANCE, bake_keytimes, plan_keytimes
 from povsky.bake.request import Request
 from povsky.errors import ParameterError
@@ -260,18 +260,21 @@ class KeyTimeBakeResult(BakeResult):
 
 def execute_keytime_plan(plan: KeyTimePlan, runner: JobRunner | None = None
                          ) -> KeyTimeBakeResult:
-    """Render the key times (:func:`povsky.bake.keytimes.bake_keytimes`) and write the
-    manifest that says the directory holds them (atomically, after ``keytimes.json``)."""
+    """Render the key times (:func:`povsky.bake.keytimes.bake_keytimes`: the day is added to
+    ``keytimes.json``, the days baked before stay) and write the manifest that says the
+    directory holds them (atomically, after ``keytimes.json``; the manifest's ``plan`` is
+    this day's)."""
     ctx = plan.ctx
     timings = bake_keytimes(ctx, plan.keytimes, runner, overcast=plan.overcast,
-                            sky_colour=plan.sky_colour)
+                            sky_colour=plan.sky_colour, request=plan.request.summary())
     data = manifest_data(ctx, [], extra={"plan": plan.manifest_section()})
     lit = int(np.count_nonzero(plan.lit))
     n_dark = int(np.count_nonzero(plan.keytimes.dark)) if plan.keytimes.dark is not None \
         else 0
     data["basis"] = KEYTIMES_BASIS
     data["keytimes"] = {"file": KEYTIMES_FILE, "keys": plan.n_keys, "overcast": plan.overcast,
-                        "direct_frames": lit - n_dark, "sky_colour": plan.sky_colour}
+                        "direct_frames": lit - n_dark, "sky_colour": plan.sky_colour,
+                        "days": len(read_days(ctx.directory))}
     lock = acquire_lock(ctx.directory)
     try:
         manifest.write(ctx.directory, data)
@@ -316,49 +319,69 @@ def plan_request(scene: Path, options: BakeOptions, request: Request | None, *,
 
 def extend_keytime_direct(bake_dir: str | Path, suns, runner: JobRunner | None = None,
                           quiet: bool = False) -> dict | None:
-    """Render the direct sun (radiosity off, cheap) of ``suns`` (F, 3) the key-time bake
-    covers but has not rendered (a still between the day's frames) and add them to its
-    ``keytimes.json``.  Returns the timings, or None when nothing was missing.  Suns off the
+    """:func:`extend_keytime_day` at b = 1: only the missing direct-sun frames."""
+    return extend_keytime_day(bake_dir, suns, 1.0, runner, quiet)
+
+
+def extend_keytime_day(bake_dir: str | Path, suns, b=1.0, runner: JobRunner | None = None,
+                       quiet: bool = False) -> dict | None:
+    """Render what the key-time day serving ``suns`` (F, 3) at cloudiness ``b`` (a number or
+    (F,)) lacks, and add it to that day's section of ``keytimes.json`` (the other days as
+    they are): the direct sun (radiosity off, cheap) of suns the keys cover but the day has
+    not rendered (a still between the day's frames), and the overcast image when a frame
+    with the sun up has b < 1 and the day was baked clear (one radiosity render, as a
+    steerable bake's).  Returns the timings, or None when nothing was missing.  Suns off the
     key times' path are not rendered (the compositor refuses them with the fix)."""
-    from povsky.atomic import write_json
     from povsky.bake.baker import ensure_images
     from povsky.bake.context import options_from_record
-    from povsky.bake.keyrecord import read_keytimes
+    from povsky.bake.keyrecord import key_times, pick_day, read_days, replace_day
     from povsky.bake.provenance import rerun_scene
     from povsky.daylight.frames import math_to_compass
     from povsky.daylight.photometry import beam_colour
     from povsky.daylight.sunpath import find_directions
-    from povsky.pov.lights import sun_light
+    from povsky.pov.lights import overcast_light, sun_light
 
     bake_dir = Path(bake_dir).resolve()
+    s = np.asarray(suns, dtype=float).reshape(-1, 3)
+    bb = np.broadcast_to(np.asarray(b, dtype=float), s.shape[:1])
 
-    def missing() -> tuple[dict, list[np.ndarray]]:
-        data, kt = read_keytimes(bake_dir)
-        s = np.asarray(suns, dtype=float).reshape(-1, 3)
+    def missing() -> tuple[int, dict, list[np.ndarray], bool]:
+        days = read_days(bake_dir)
+        i = pick_day(days, s)
+        data, kt = days[i], key_times(days[i])
         _, el = math_to_compass(s)
         want = (s[:, 2] > 0) & (np.atleast_1d(beam_colour(el, 1.0)) > 0) & kt.covers(s)
         known = [e["direction"] for e in data["direct"]] + list(data.get("dark", []))
         todo = [x for x in s[want] if find_directions(known, x[None, :])[0] < 0]
-        return data, todo
+        cloudy = bool(np.any((s[:, 2] > 0) & (bb < 1.0)) and data.get("overcast") is None)
+        return i, data, todo, cloudy
 
-    if not missing()[1]:
+    if not any(missing()[2:]):
         return None
     lock = acquire_lock(bake_dir, wait=True, quiet=quiet)
     try:
-        data, todo = missing()
-        if not todo:
+        i, data, todo, cloudy = missing()
+        if not todo and not cloudy:
             return None
         _, record = manifest.read(bake_dir)
         scene = rerun_scene(record, bake_dir, "the key times")
         options = options_from_record(record.get("options") or {}, bake_dir, quiet=quiet)
+        if tuple(options.size) != tuple(int(v) for v in data["size"]):
+            options = replace(options, size=tuple(int(v) for v in data["size"]))
         ctx = prepare(scene, options)
-        records, timings = ensure_images(ctx, [sun_light(s, kind="sun") for s in todo], runner,
-                                         what="direct sun", frames_per_process=24)
-        data["direct"] = list(data["direct"]) + [
-            {"direction": [float(v) for v in s],
-             **{k: r[k] for k in ("key", "file", "sha256", "seconds") if k in r}}
-            for s, r in zip(todo, records, strict=True)]
-        write_json(bake_dir / KEYTIMES_FILE, data)
+        lights = ([overcast_light()] if cloudy else []) + [sun_light(x, kind="sun")
+                                                            for x in todo]
+        records, timings = ensure_images(ctx, lights, runner,
+                                         what=("overcast image and " if cloudy else "")
+                                         + "direct sun", frames_per_process=24)
+        keep = ("key", "file", "sha256", "pixel_sha256", "seconds")
+        if cloudy:
+            data = {**data, "overcast": {k: records[0][k] for k in keep if k in records[0]}}
+            records = records[1:]
+        data = {**data, "direct": list(data["direct"]) + [
+            {"direction": [float(v) for v in x], **{k: r[k] for k in keep if k in r}}
+            for x, r in zip(todo, records, strict=True)]}
+        replace_day(bake_dir, i, data)
     finally:
         lock.release()
     return timings

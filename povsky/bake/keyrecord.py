@@ -1,8 +1,16 @@
-"""The key times' record in a bake directory (``keytimes.json``): read side, no renders.
+"""The key times' record in a bake directory (``keytimes.json``): no renders.
 
-Written by :func:`povsky.bake.keytimes.bake_keytimes`; read only through :func:`read_record`
-(every field's type checked) by it, the report and the compositor
-(:mod:`povsky.compose.keytimes`), which may not reach POV-Ray (``tests/test_layout.py``).
+The file holds every day baked into the directory: ``{"version": 2, "days": [section, ...]}``,
+each section one day's keys, weights, direct-sun frames, overcast image... as
+:func:`povsky.bake.keytimes.bake_keytimes` writes it.  A new day is appended
+(:func:`add_day`, atomically), never replacing another; a day baked again (the same sun path)
+takes its old place's direct frames along and moves last.  An old single-day file (one
+section, ``"version": 1``) reads as a list of one.  The composer takes the day that serves
+its suns (:func:`pick_day`).
+
+Read only through :func:`read_days` (every field's type checked) by the bake, the report and
+the compositor (:mod:`povsky.compose.keytimes`), which may not reach POV-Ray
+(``tests/test_layout.py``).
 """
 
 from __future__ import annotations
@@ -19,8 +27,9 @@ from povsky.errors import PovskyError
 from povsky.sky.colour import check_sky_colour, sun_rgb
 from povsky.sky.scales import DEFAULT_TURBIDITY
 
-__all__ = ["KEYTIMES_FILE", "KeyTimes", "beam_colours", "check_record", "read_keytimes",
-           "read_record", "times_beam"]
+__all__ = ["KEYTIMES_FILE", "KeyTimes", "add_day", "beam_colours", "check_days", "check_record",
+           "key_times", "pick_day", "read_days", "read_keytimes", "read_record", "replace_day",
+           "times_beam"]
 
 #: The key times' record in the bake directory.
 KEYTIMES_FILE = "keytimes.json"
@@ -127,7 +136,7 @@ _REBUILD = ("the file was edited or is damaged: bake the scene again for its day
             "it (povsky bake SCENE --date ...), or into a new --out")
 
 
-def _bad(path: Path, field: str, what: str) -> PovskyError:
+def _bad(path: Path | str, field: str, what: str) -> PovskyError:
     return PovskyError(f"{path}: '{field}' must be {what}; {_REBUILD}")
 
 
@@ -136,19 +145,19 @@ def _is_number(value: object) -> bool:
         and bool(np.isfinite(value))
 
 
-def _check_vector(path: Path, field: str, value: object, n: int = 3) -> None:
+def _check_vector(path: Path | str, field: str, value: object, n: int = 3) -> None:
     if not (isinstance(value, list) and len(value) == n and all(map(_is_number, value))):
         raise _bad(path, field, f"a list of {n} numbers")
 
 
-def _check_entry(path: Path, field: str, value: object) -> None:
+def _check_entry(path: Path | str, field: str, value: object) -> None:
     """An image's record: an object with its ``key`` and ``file`` (texts)."""
     if not (isinstance(value, dict) and isinstance(value.get("key"), str)
             and isinstance(value.get("file"), str) and value["file"].strip()):
         raise _bad(path, field, "an image record (an object with texts 'key' and 'file')")
 
 
-def _check_list(path: Path, field: str, value: object, *, objects: bool = False,
+def _check_list(path: Path | str, field: str, value: object, *, objects: bool = False,
                 empty: bool = True) -> list:
     if not isinstance(value, list) or (not empty and not value) or (
             objects and not all(isinstance(v, dict) for v in value)):
@@ -157,13 +166,13 @@ def _check_list(path: Path, field: str, value: object, *, objects: bool = False,
     return value
 
 
-def _check_whole_pair(path: Path, field: str, value: object) -> None:
+def _check_whole_pair(path: Path | str, field: str, value: object) -> None:
     if not (isinstance(value, list) and len(value) == 2
             and all(isinstance(v, int) and not isinstance(v, bool) and v >= 1 for v in value)):
         raise _bad(path, field, "a list of two whole numbers >= 1")
 
 
-def check_record(data: object, path: Path) -> dict:
+def check_record(data: object, path: Path | str) -> dict:
     """``data`` (a parsed ``keytimes.json``) if every field has the type and shape
     :func:`povsky.bake.keytimes.bake_keytimes` writes; else a PovskyError naming the file and
     the field."""
@@ -222,10 +231,21 @@ def check_record(data: object, path: Path) -> dict:
     return data
 
 
-def read_record(directory: str | Path) -> dict:
-    """The bake directory's ``keytimes.json``, checked (:func:`check_record`): the one reader
-    of the file; a missing, unreadable or edited record is a PovskyError naming it."""
-    path = Path(directory) / KEYTIMES_FILE
+def check_days(data: object, path: Path) -> list[dict]:
+    """The day sections of a parsed ``keytimes.json``, each checked (:func:`check_record`;
+    a message names the file and, in a file of several days, ``day N``): ``{"days": [...]}``,
+    or one section (a bake from before several days were kept) as a list of one."""
+    if isinstance(data, dict) and "days" in data:
+        days = data["days"]
+        if not (isinstance(days, list) and days):
+            raise _bad(path, "days", "a list of day sections, not empty")
+        if len(days) == 1:
+            return [check_record(days[0], path)]
+        return [check_record(day, f"{path}: day {i + 1}") for i, day in enumerate(days)]
+    return [check_record(data, path)]
+
+
+def _load_json(path: Path) -> object:
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -238,28 +258,130 @@ def read_record(directory: str | Path) -> dict:
     except UnicodeDecodeError:
         raise PovskyError(f"{path}: not UTF-8 text; {_REBUILD}") from None
     try:
-        data = json.loads(text)
+        return json.loads(text)
     except ValueError as exc:
         where = f" (line {exc.lineno}: {exc.msg})" if isinstance(exc, json.JSONDecodeError) \
             else ""
         raise PovskyError(f"{path}: not valid JSON{where}; {_REBUILD}") from None
-    return check_record(data, path)
 
 
-def read_keytimes(directory: str | Path) -> tuple[dict, KeyTimes]:
-    """The bake directory's ``keytimes.json`` (:func:`read_record`) and its
-    :class:`KeyTimes`."""
-    data = read_record(directory)
+def read_days(directory: str | Path) -> list[dict]:
+    """Every day section of the bake directory's ``keytimes.json``, checked, oldest first:
+    the one reader of the file; a missing, unreadable or edited record is a PovskyError
+    naming it."""
+    path = Path(directory) / KEYTIMES_FILE
+    return check_days(_load_json(path), path)
+
+
+def read_record(directory: str | Path) -> dict:
+    """The newest day section of the bake directory's ``keytimes.json`` (:func:`read_days`)."""
+    return read_days(directory)[-1]
+
+
+def key_times(data: dict) -> KeyTimes:
+    """A checked day section's :class:`KeyTimes`."""
     colour = str(data.get("sky_colour", "none"))
     channels = (3,) if colour != "none" else ()
-    kt = KeyTimes(np.asarray([e["direction"] for e in data["direct"]]
-                             + list(data.get("dark", [])), dtype=float).reshape(-1, 3),
-                  np.asarray(data["candidate_suns"], dtype=float).reshape(-1, 3),
-                  np.asarray([k["direction"] for k in data["keys"]],
-                             dtype=float).reshape(-1, 3),
-                  np.asarray(data["key_weights"], dtype=float).reshape(
-                      len(data["candidate_suns"]), *channels, len(data["keys"]),
-                      int(data["tiles"][1]), int(data["tiles"][0])),
-                  float(data["reach_deg"]), float(data["tolerance"]), data.get("pilot", {}),
-                  sky_colour=colour)
-    return data, kt
+    return KeyTimes(np.asarray([e["direction"] for e in data["direct"]]
+                               + list(data.get("dark", [])), dtype=float).reshape(-1, 3),
+                    np.asarray(data["candidate_suns"], dtype=float).reshape(-1, 3),
+                    np.asarray([k["direction"] for k in data["keys"]],
+                               dtype=float).reshape(-1, 3),
+                    np.asarray(data["key_weights"], dtype=float).reshape(
+                        len(data["candidate_suns"]), *channels, len(data["keys"]),
+                        int(data["tiles"][1]), int(data["tiles"][0])),
+                    float(data["reach_deg"]), float(data["tolerance"]), data.get("pilot", {}),
+                    sky_colour=colour)
+
+
+def _rendered(data: dict, suns: np.ndarray) -> int:
+    """How many of ``suns`` have a direct-sun render (or are dark) in the day section."""
+    from povsky.daylight.sunpath import find_directions
+
+    known = [e["direction"] for e in data["direct"]] + list(data.get("dark", []))
+    if not known or not len(suns):
+        return 0
+    return int(np.count_nonzero(find_directions(known, suns) >= 0))
+
+
+def pick_day(days: list[dict], suns=None) -> int:
+    """The index of the day section that serves ``suns`` (F, 3): among the days whose key
+    times cover every sun above the horizon, the one with the most of them already rendered
+    (their direct sun), the newest on a tie; None suns, or none covering: the newest (the
+    compositor then says which sun is off its path)."""
+    if suns is None or len(days) == 1:
+        return len(days) - 1
+    s = np.asarray(suns, dtype=float).reshape(-1, 3)
+    s = s[s[:, 2] > 0]
+    if not len(s):
+        return len(days) - 1
+    best, score = len(days) - 1, -1
+    for i, day in enumerate(days):
+        if np.all(key_times(day).covers(s)) and (n := _rendered(day, s)) >= score:
+            best, score = i, n
+    return best
+
+
+def read_keytimes(directory: str | Path, suns=None) -> tuple[dict, KeyTimes]:
+    """The day section of the bake directory's ``keytimes.json`` that serves ``suns``
+    (:func:`pick_day`; None: the newest) and its :class:`KeyTimes`."""
+    days = read_days(directory)
+    data = days[pick_day(days, suns)]
+    return data, key_times(data)
+
+
+def _same_path(a: dict, b: dict) -> bool:
+    """Whether two day sections key the same sun path (a day baked again)."""
+    ca, cb = (np.asarray(d["candidate_suns"], dtype=float) for d in (a, b))
+    return (ca.shape == cb.shape and list(a["size"]) == list(b["size"])
+            and a.get("sky") == b.get("sky") and a.get("sky_colour") == b.get("sky_colour")
+            and bool(np.allclose(ca, cb, rtol=0, atol=1e-9)))
+
+
+def _write(directory: Path, days: list[dict]) -> None:
+    from povsky.atomic import write_json
+
+    write_json(directory / KEYTIMES_FILE, {"version": 2, "days": days})
+
+
+def _old_days(directory: Path) -> list[dict]:
+    """The days already in the directory's record; none when there is no record, or when it
+    is damaged (baking a day again rebuilds it, as its message says)."""
+    if not (directory / KEYTIMES_FILE).exists():
+        return []
+    try:
+        return read_days(directory)
+    except PovskyError:
+        return []
+
+
+def add_day(directory: str | Path, section: dict) -> list[dict]:
+    """Append the day ``section`` to the directory's ``keytimes.json`` (atomically; the
+    caller holds the bake's lock): every other day stays.  A day of the same sun path
+    (baked again) is taken out first, its direct-sun frames the new one lacks kept (stills
+    between the frames rendered since).  Returns the days written."""
+    from povsky.daylight.sunpath import find_directions
+
+    directory = Path(directory)
+    days = []
+    for old in _old_days(directory):
+        if not _same_path(old, section):
+            days.append(old)
+            continue
+        have = [e["direction"] for e in section["direct"]] + list(section.get("dark", []))
+        extra = [e for e in old["direct"]
+                 if not have or find_directions(have, np.asarray([e["direction"]]))[0] < 0]
+        section = {**section, "direct": list(section["direct"]) + extra}
+        if section.get("overcast") is None and old.get("overcast") is not None:
+            section["overcast"] = old["overcast"]
+    days.append(section)
+    _write(directory, days)
+    return days
+
+
+def replace_day(directory: str | Path, index: int, section: dict) -> None:
+    """Write ``section`` as day ``index`` of the directory's ``keytimes.json`` (atomically;
+    the caller holds the lock and read the days under it): the other days as they are."""
+    days = read_days(directory)
+    days[index] = section
+    _write(Path(directory), days)

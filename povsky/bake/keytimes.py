@@ -65,7 +65,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from povsky.atomic import write_json
 from povsky.bake.baker import (
     RADIOSITY_FRAMES_PER_PROCESS,
     ImageSet,
@@ -79,6 +78,7 @@ from povsky.bake.escape import escape_lights, escape_section
 from povsky.bake.keyrecord import (
     KEYTIMES_FILE,
     KeyTimes,
+    add_day,
     beam_colours,
     read_keytimes,
     times_beam,
@@ -130,7 +130,7 @@ DIRECT_FRAMES_PER_PROCESS = 24
 MAX_CANDIDATES = 16
 #: Tiles (nx, ny) of the per-tile fitted weights (:mod:`povsky.bake.tileweights`).
 DEFAULT_TILES = (8, 6)
-_RECORD_KEYS = ("key", "file", "sha256", "seconds")
+_RECORD_KEYS = ("key", "file", "sha256", "pixel_sha256", "seconds")
 
 
 def key_quality(quality: Quality, overrides: str | None) -> Quality:
@@ -349,14 +349,16 @@ def _entry(record: dict) -> dict:
 
 def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = None, *,
                   overcast: bool | None = None, key_radiosity: str | None = None,
-                  sky_colour: str | None = None) -> dict:
+                  sky_colour: str | None = None, request: dict | None = None) -> dict:
     """Render the key times ``kt`` at full size into ``ctx``'s bake directory: each key's
     ``G_j`` (radiosity, at ``key_radiosity``-coarsened settings if given; in the plan's
     colour), every lit frame's direct sun ``D_f`` (white: its colour is the frame's beam's,
     applied when composing), the overcast image (``overcast``; None: when a frame of the
     request has b < 1, else it is left out; grey), the lamps image (a scene with lights),
-    the escape pass; write ``keytimes.json``.  ``sky_colour``: None for the plan's (a
-    different one is refused: the weights were fitted in the plan's).  Returns timings."""
+    the escape pass; add the day to ``keytimes.json`` (:func:`povsky.bake.keyrecord.add_day`:
+    the days baked before stay).  ``sky_colour``: None for the plan's (a different one is
+    refused: the weights were fitted in the plan's).  ``request``: the request's summary,
+    kept with the day.  Returns timings."""
     colour = kt.sky_colour if sky_colour is None else check_sky_colour(sky_colour)
     if colour != kt.sky_colour:
         raise ParameterError("sky_colour", f"the key times were planned with sky colour "
@@ -416,8 +418,9 @@ def bake_keytimes(ctx: BakeContext, kt: KeyTimes, runner: JobRunner | None = Non
             "overcast": _entry(o_rec[0]) if overcast else None,
             "lamps": _entry(o_rec[-1]) if len(others) > int(overcast) else None,
             "escape": escape, "pilot": kt.report,
+            **({"request": request} if request is not None else {}),
         }
-        write_json(ctx.directory / KEYTIMES_FILE, data)
+        add_day(ctx.directory, data)
     finally:
         lock.release()
     # the pass's wall once (each set's is the pass's); the direct-sun frames' share of it

@@ -43,10 +43,11 @@ class KeyTimeBake:
     sun = None  # no steerable sun pass: the layer is :class:`KeyTimeLayer`
     basis = "keytimes"
 
-    def __init__(self, path: str | Path, manifest: dict) -> None:
+    def __init__(self, path: str | Path, manifest: dict, suns=None) -> None:
+        """The bake's day that serves ``suns`` (F, 3; None: the newest day baked)."""
         self.path = Path(path)
         self.manifest = manifest
-        self.composer = KeyTimeComposer(self.path)
+        self.composer = KeyTimeComposer(self.path, suns)
         self.width, self.height = (int(v) for v in self.composer.data["size"])
         sky = manifest.get("sky") or {}
         turbidity = float(sky.get("turbidity",
@@ -88,12 +89,13 @@ class KeyTimeBake:
         return None
 
 
-def load_keytime_bake(path: str | Path) -> KeyTimeBake | None:
-    """The directory's :class:`KeyTimeBake` when its manifest says it holds key times."""
+def load_keytime_bake(path: str | Path, suns=None) -> KeyTimeBake | None:
+    """The directory's :class:`KeyTimeBake` when its manifest says it holds key times: its
+    day that serves ``suns`` (F, 3; None: the newest day baked into it)."""
     bdir, manifest = _manifest.read(path)
     if manifest.get("basis") != "keytimes":
         return None
-    return KeyTimeBake(bdir, manifest)
+    return KeyTimeBake(bdir, manifest, suns)
 
 
 def _colour_kw(composer: KeyTimeComposer, sky_colour: str) -> dict:

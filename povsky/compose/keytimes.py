@@ -30,7 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
-from povsky.bake.keyrecord import beam_colours, read_keytimes, times_beam
+from povsky.bake.bakedir import read_checked_image
+from povsky.bake.keyrecord import KEYTIMES_FILE, beam_colours, read_keytimes, times_beam
 from povsky.bake.tileweights import (
     channel_planes,
     composite,
@@ -42,7 +43,6 @@ from povsky.compose.exactsky import clear_sky_seen, decode_escape
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.sunpath import find_directions
 from povsky.errors import ParameterError, PovskyError
-from povsky.images import read_exr
 from povsky.sky.colour import check_sky_colour
 from povsky.sky.models import gradation, indicatrix, parse_sky_model
 from povsky.sky.scales import DEFAULT_TURBIDITY, sky_scales
@@ -52,15 +52,20 @@ __all__ = ["COMPOSE_THREADS", "KeyTimeComposer"]
 #: Threads composing frames ahead of the one yielded: measured on 2 cores, 48 coloured
 #: frames of the interior at 320x240 (see :meth:`KeyTimeComposer.frames`).
 COMPOSE_THREADS = 2
+#: What to do about a key-time image that is missing or not the one rendered.
+_REBAKE = ("bake the key times again (povsky bake / animate SCENE.pov --date ... into the "
+           "same --out renders what is missing or changed)")
 
 
 class KeyTimeComposer:
     """A bake directory's key times, ready to compose frames (grey or in the colour they
     were planned in)."""
 
-    def __init__(self, directory: str | Path) -> None:
+    def __init__(self, directory: str | Path, suns=None) -> None:
+        """The key times of the directory's day that serves ``suns`` (F, 3; None: the newest
+        day baked, :func:`povsky.bake.keyrecord.pick_day`)."""
         self.directory = Path(directory)
-        self.data, self.kt = read_keytimes(self.directory)
+        self.data, self.kt = read_keytimes(self.directory, suns)
         self.sky = parse_sky_model(str(self.data["sky"]))
         self.sky_colour = self.kt.sky_colour
         self.coloured = self.sky_colour != "none"
@@ -104,10 +109,17 @@ class KeyTimeComposer:
                     self.sky, np.clip(self.d @ self.key_suns.T, -1, 1)))
 
     def _read(self, entry: dict, dtype=np.float64) -> np.ndarray:
+        """A key-time image, through the steerable images' hash-checked reader (its recorded
+        ``pixel_sha256``, this day's size, finite pixels)."""
         path = self.directory / entry["file"]
         if not path.is_file():
-            raise PovskyError(f"{path}: a key-time image is missing; bake the key times again")
-        return read_exr(path).reshape(-1).astype(dtype, copy=False)
+            raise PovskyError(f"{path}: a key-time image is missing; {_REBAKE}")
+        width, height = (int(v) for v in self.data["size"])
+        img = read_checked_image(path, label="key-time image", what="key-time image",
+                                 pixel_sha256=entry.get("pixel_sha256"),
+                                 size=(width, height),
+                                 record=self.directory / KEYTIMES_FILE, fix=_REBAKE)
+        return img.astype(dtype, copy=False)
 
     def covers(self, suns) -> np.ndarray:
         """(F,) bool: frames the key times serve (the others fall back to the steerable
@@ -185,10 +197,10 @@ class KeyTimeComposer:
             out += np.float32(over) * self.overcast
         elif over > 0:
             raise PovskyError(
-                f"frame {i + 1} has b = {b:g} < 1, but this key-time bake has no "
-                "overcast image (its request was clear): bake the scene again for a day "
-                "with cloud (--cloudiness below 1 renders the overcast image), or compose "
-                "at --cloudiness 1")
+                f"frame {i + 1} has b = {b:g} < 1, but {self.directory} has no overcast "
+                "image yet (its day was baked clear): povsky still / animate on it with "
+                "--cloudiness below 1 and the sun renders it into the bake once, or "
+                "compose at --cloudiness 1")
         if self.lamps is not None and lamps_gain:
             out += np.float32(lamps_gain) * self.lamps
         if np.any(beam > 0) and (d := self.direct(sun)) is not None:

@@ -3,7 +3,6 @@ with the sun from one radiosity render per key time, against direct renders."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
@@ -14,7 +13,7 @@ from hypothesis import strategies as st
 from povsky.bake.baker import ensure_images
 from povsky.bake.context import BakeOptions, parse_size, prepare
 from povsky.bake.direct import direct_sky_light
-from povsky.bake.keyrecord import KEYTIMES_FILE
+from povsky.bake.keyrecord import read_record
 from povsky.bake.keytimes import bake_keytimes, plan_keytimes
 from povsky.bake.tileweights import (
     channel_planes,
@@ -95,7 +94,7 @@ def test_frames_within_tolerance_of_direct_renders(day):
 def test_a_key_time_composes_to_its_own_render(day):
     """At a key's own sun the weights pick that key alone: the composite is its render."""
     comp = KeyTimeComposer(day["out"])
-    data = json.loads((day["out"] / KEYTIMES_FILE).read_text())
+    data = read_record(day["out"])
     key = data["keys"][len(data["keys"]) // 2]
     (frame,) = comp.frames(np.array([key["direction"]]))
     g = read_exr(day["out"] / key["total"]["file"]).reshape(-1)
@@ -108,7 +107,7 @@ def test_windowed_direct_sun_frames_lose_no_lit_pixel(day):
     pixel, the whole-image render of its sun: the beam lands nowhere outside the window."""
     from povsky.pov.lights import sun_light
 
-    data = json.loads((day["out"] / KEYTIMES_FILE).read_text())
+    data = read_record(day["out"])
     assert day["kt"].report["beam_window_share"] < 0.9  # windows were drawn
     lights = [sun_light(np.array(e["direction"])) for e in data["direct"]]
     whole, _ = ensure_images(day["ctx"], lights, None, frames_per_process=24)
@@ -126,7 +125,7 @@ def test_image_count_of_the_plan(day):
     """Keys (radiosity, sky + sun) are few and among the candidates; one direct-sun render
     per frame whose beam the camera sees (and per key); the escape pass; no overcast image
     for a clear request; nothing else."""
-    kt, data = day["kt"], json.loads((day["out"] / KEYTIMES_FILE).read_text())
+    kt, data = day["kt"], read_record(day["out"])
     n_keys = len(kt.key_suns)
     assert 2 <= n_keys < len(kt.candidate_suns)
     n_direct = len(data["direct"])
@@ -171,7 +170,7 @@ def test_cloudiness_needs_the_overcast_image(day, tmp_path):
     (half,) = comp.frames(np.array([s]), b=0.5)
     (clear,) = comp.frames(np.array([s]), b=1.0)
     (dull,) = comp.frames(np.array([s]), b=0.0)
-    over = read_exr(out / json.loads((out / KEYTIMES_FILE).read_text())[
+    over = read_exr(out / read_record(out)[
         "overcast"]["file"]).reshape(-1)
     assert np.linalg.norm(dull) > 0 and _rel(dull, over * (dull @ over) / (over @ over)) < 1e-5
     # b = 0.5: half the clear part plus the overcast part at b = 0.5
@@ -201,7 +200,7 @@ def test_grey_key_times_stay_grey(day):
     same frames bit for bit; a grey bake refuses to compose in colour."""
     from povsky.errors import ParameterError
 
-    kt, data = day["kt"], json.loads((day["out"] / KEYTIMES_FILE).read_text())
+    kt, data = day["kt"], read_record(day["out"])
     assert kt.sky_colour == "none" and not kt.coloured and kt.key_weights.ndim == 4
     assert "sky_colour" not in data and all(isinstance(k["beam"], float) for k in data["keys"])
     comp = KeyTimeComposer(day["out"])
@@ -226,7 +225,7 @@ def test_colour_frames_within_tolerance_of_coloured_direct_renders(colour_day, d
     # the grey composite is far from the coloured truth: the colour is what matches
     grey = list(KeyTimeComposer(day["out"]).frames(suns))
     assert min(_rel(f, g) for f, g in zip(grey, colour_day["truth"], strict=True)) > 0.03
-    data = json.loads((colour_day["out"] / KEYTIMES_FILE).read_text())
+    data = read_record(colour_day["out"])
     key = data["keys"][len(data["keys"]) // 2]
     (frame,) = comp.frames(np.array([key["direction"]]))
     assert _rel(frame, read_exr(colour_day["out"] / key["total"]["file"]).reshape(-1)) < 1e-3
@@ -352,7 +351,7 @@ def test_ahead_renders_the_end_keys_and_the_escape_pass_once_in_the_pilot(day, t
         assert existing_record(ctx, ctx.key(ctx.styled(light))) is not None, light.label
     timings = bake_keytimes(ctx, kt)
     assert timings["reused"] == len(ahead) == 4
-    mine = json.loads((tmp_path / "bake" / KEYTIMES_FILE).read_text())["keys"]
-    theirs = json.loads((day["out"] / KEYTIMES_FILE).read_text())["keys"]
+    mine = read_record(tmp_path / "bake")["keys"]
+    theirs = read_record(day["out"])["keys"]
     assert [(k["total"]["key"], k["total"]["sha256"]) for k in mine] == \
         [(k["total"]["key"], k["total"]["sha256"]) for k in theirs]

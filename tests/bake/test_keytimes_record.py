@@ -143,7 +143,12 @@ def _edited_copy(bake: Path, tmp_path: Path, change) -> Path:
 
 
 def _json_edit(fn):
-    return lambda text: json.dumps(fn(json.loads(text)))
+    """Edit the record's (first) day section, as a hand edit of the file would."""
+    def change(text: str) -> str:
+        data = json.loads(text)
+        data["days"][0] = fn(data["days"][0])
+        return json.dumps(data)
+    return change
 
 
 @pytest.mark.povray
