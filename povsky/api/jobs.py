@@ -264,8 +264,7 @@ def bake(scene: PathLike, *, progress: Callback | None = None, **request: Any) -
 
 def _load(bake_dir: PathLike, suns=None):
     """The bake directory: a steerable :class:`~povsky.bake.bakedir.Bake`, or the
-    :class:`~povsky.compose.keybake.KeyTimeBake` its manifest says it holds (its day that
-    serves ``suns``; None: the newest)."""
+    :class:`~povsky.compose.keybake.KeyTimeBake` it holds (its day serving ``suns``)."""
     from povsky.bake.bakedir import load_bake
     from povsky.compose.keybake import load_keytime_bake
 
@@ -282,9 +281,8 @@ def _say_if_scene_changed(bake, output: str) -> None:
 
 
 def _with_sun_for(bake, suns, b, what: str):
-    """``bake``, after rendering what ``suns``/``b`` need of the sun into it (cached).  A
-    key-time bake: its day serving ``suns``, after rendering the direct sun it lacks and, for
-    b < 1, its overcast image; a sun it cannot compose is said in one line."""
+    """``bake``, after rendering what ``suns``/``b`` need of the sun into it (cached; a key-time
+    bake: the day serving ``suns``, its direct sun and overcast image; else one line why)."""
     from povsky.bake.sun import extend_sun
 
     if getattr(bake, "basis", None) == "keytimes":  # the day serving suns; what it lacks
@@ -293,12 +291,11 @@ def _with_sun_for(bake, suns, b, what: str):
         bake = _load(bake.path, suns)
         if (text := bake.uncovered(suns)) is not None:
             raise PovskyError(text)
-        if (timings := extend_keytime_day(bake.path, suns, b)) is None:
+        if (t := extend_keytime_day(bake.path, suns, b)) is None:
             return bake, None
-        _say(f"rendered what the key times lack for {what} (its direct sun; at b < 1 the "
-             f"overcast image): {timings['rendered']} images ({timings['reused']} reused) "
-             f"in {timings['wall_seconds']:.1f} s")
-        return _load(bake.path, suns), timings
+        _say(f"rendered the key times' missing images for {what} (direct sun, overcast): "
+             f"{t['rendered']} ({t['reused']} reused) in {t['wall_seconds']:.1f} s")
+        return _load(bake.path, suns), t
 
     timings = extend_sun(bake.path, suns, b)
     if timings is None:
@@ -564,8 +561,7 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
             _say(the_plan.summary())
             _say(result.summary())
             bake_seconds = float(result.timings["wall_seconds"])
-            bake_ = _load(result.directory,
-                          None if job.timeline is None else job.timeline.suns)
+            bake_ = _load(result.directory, getattr(job.timeline, "suns", None))
         else:
             if job.plan["tolerance"] is not None or job.plan["full"]:
                 raise ParameterError("tolerance" if job.plan["tolerance"] is not None else "full",
