@@ -5,6 +5,8 @@ Routes (GET unless said; nothing else is served):
 * ``/`` and ``/static/NAME``: the page (``povsky/view/static/``; only the files shipped
   there, listed when the server starts, never a path built from the URL).
 * ``/api/info``: the bake's description (:meth:`ViewScene.info`) and the view's defaults.
+* ``/api/ping``: ``{"ok": true}`` and nothing else (the page's check, every 2 s, that the
+  server still runs).
 * ``/api/day?date=&b=&lamps=&sun=&sky=&colour=``: the day's table (:meth:`ViewScene.day`;
   ``colour``: ``preetham`` or ``none``, default the view's ``sky_colour``).
 * ``/api/frame?date=&time=HH:MM&b=&lamps=&sun=&sky=&colour=``: one frame, as ``povsky still``.
@@ -217,6 +219,8 @@ class ViewServer:
             return self._file(parts[1])
         if path == "/api/info":
             return self._json(self._info(client))
+        if path == "/api/ping":
+            return self._json({"ok": True})
         if path == "/api/day":
             return self._day(query)
         if path == "/api/frame":

@@ -17,7 +17,7 @@
 // resolution.
 
 import { Compositor } from "./gl.js";
-import { array, json, query, ServerError } from "./data.js";
+import { array, json, ping, query, ServerError, ServerGone } from "./data.js";
 import { SunPath } from "./sunpath.js";
 
 const $ = (id) => document.getElementById(id);
@@ -25,6 +25,8 @@ const SETTLE_MS = 100; // the slider rests this long: fetch the exact frame
 const BLEND_MS = 400; // the sharp sun image fades in over this long
 const POLL_MS = 300;
 const READOUT_MS = 150; // the readout's refresh while the time moves
+const PING_MS = 2000; // how often the page asks whether the server still runs
+const PING_TIMEOUT_MS = 5000; // a ping not answered this long (twice running): gone
 
 const state = {
   date: null, minute: 720, b: 1, lamps: 1, exposure: "auto", ev: 0, curve: "aces",
@@ -42,6 +44,8 @@ let settleTimer = null;
 let dayTimer = null;
 let render = null; // {key, minute, state, message}
 let failure = null;
+let failureGone = false; // the failure shown is the server gone (a ping's answer clears it)
+const directClocks = new Map(); // a direct-sun image's id -> the time (HH:MM) it is of
 let frameCount = 0;
 let lastMove = -Infinity; // when the time last changed
 let benchRunning = false;
@@ -80,8 +84,9 @@ function dayQuery() {
     sun: state.sun ? 1 : 0, sky: state.sky ? 1 : 0, colour: state.colour });
 }
 
-function showError(message) {
+function showError(message, isGone = false) {
   failure = message;
+  failureGone = isGone;
   const box = $("error");
   box.textContent = `povsky view: ${message}`;
   box.hidden = false;
@@ -89,8 +94,56 @@ function showError(message) {
 }
 
 function clearError() {
+  if (failure == null) return;
   failure = null;
+  failureGone = false;
   $("error").hidden = true;
+  dirty = true;
+}
+
+/** An error of a request: the banner; the server gone also ends a pending render's note. */
+function requestFailed(e) {
+  const isGone = e instanceof ServerGone;
+  if (isGone && render && (render.state === "waiting" || render.state === "rendering")) {
+    render = { ...render, state: "gone" };
+  }
+  showError(e.message, isGone);
+  dirty = true;
+}
+
+/** Every PING_MS: whether the server still answers (a refused connection at once; no
+ * answer twice running within PING_TIMEOUT_MS); when it answers again, the banner clears. */
+async function pingLoop() {
+  let missed = 0;
+  for (;;) {
+    await new Promise((r) => setTimeout(r, PING_MS));
+    try {
+      await ping(PING_TIMEOUT_MS);
+      missed = 0;
+      if (failureGone) { clearError(); scheduleSettle(); }
+    } catch (e) {
+      if (!(e instanceof ServerGone)) continue; // answered, with an error: not gone
+      missed++;
+      if (missed >= 2 || !/no answer in/.test(e.message)) requestFailed(e);
+    }
+  }
+}
+
+/** The time (HH:MM) of the direct-sun image id: a row of the day's table or an exact frame
+ * that is its own time, else the table's row whose sun is nearest the image's. */
+function directClock(id) {
+  if (id == null) return null;
+  const known = directClocks.get(id);
+  if (known) return known;
+  const im = info && info.direct && info.direct.find((d) => d.id === id);
+  if (!im || !day) return null;
+  let best = null;
+  let dot = -Infinity;
+  for (const r of day.frames) {
+    const d = r.sun[0] * im.direction[0] + r.sun[1] * im.direction[1] + r.sun[2] * im.direction[2];
+    if (d > dot) { dot = d; best = r; }
+  }
+  return best ? `~${best.clock}` : null;
 }
 
 // -- loading ---------------------------------------------------------------------------------
@@ -120,14 +173,19 @@ async function reloadInfo() {
 }
 
 async function loadDay() {
-  const key = paramsKey();
+  let key = paramsKey();
   const table = await json(`/api/day?${dayQuery()}`);
   if (key !== paramsKey()) return;
+  // no date asked (povsky view without --date): the table's day (the server's default) is
+  // the page's, before the table is keyed (keyed by no date it never matched the page's)
+  if (!state.date) { state.date = table.date; key = paramsKey(); }
   if (table.version !== info.version) await reloadInfo();
+  if (key !== paramsKey()) return;
   day = table;
   dayKey = key;
+  clearError();
   if (comp) comp.clearKeys();
-  if (!state.date) state.date = table.date;
+  for (const r of table.frames) if (r.direct != null && r.direct_exact) directClocks.set(r.direct, r.clock);
   $("date").value = table.date;
   const slider = $("time");
   slider.min = String(table.sunrise_minute);
@@ -145,7 +203,7 @@ async function loadDay() {
 
 function scheduleDay() {
   clearTimeout(dayTimer);
-  dayTimer = setTimeout(() => loadDay().catch((e) => showError(e.message)), 120);
+  dayTimer = setTimeout(() => loadDay().catch(requestFailed), 120);
 }
 
 // -- frames ----------------------------------------------------------------------------------
@@ -173,7 +231,6 @@ function interpolated(minute) {
     azimuth: (Math.atan2(sun[0], sun[1]) * 180 / Math.PI + 360) % 360,
     elevation: Math.asin(sun[2]) * 180 / Math.PI,
     direct: near.direct, direct_exact: near.direct_exact && Math.abs(near.minute - minute) < 1e-6,
-    nearest: near.clock,
     sun_normal_klux: lerp(a.sun_normal_klux, b.sun_normal_klux),
     sun_horizontal_klux: lerp(a.sun_horizontal_klux, b.sun_horizontal_klux),
     sky_horizontal_klux: lerp(a.sky_horizontal_klux, b.sky_horizontal_klux),
@@ -369,9 +426,12 @@ function readout(f) {
     if (f.direct_exact && !blend) note = "sun: sharp (this time's own direct-sun image)";
     else if (blend) note = "sun: the new image blending in";
     else {
-      note = `sun: the nearest baked image (${f.nearest || "another time"}) meanwhile`;
+      // the image drawn (the one shown until the frame's own is loaded), by its own time
+      const drawn = shown ?? f.direct;
+      note = `sun: the nearest baked image (${directClock(drawn) || "another time"}) meanwhile`;
       if (render && render.minute === state.minute) {
-        note += render.state === "failed" ? ` — its render failed: ${render.message}`
+        note += render.state === "gone" ? " — not rendered: the povsky view server does not answer"
+          : render.state === "failed" ? ` — its render failed: ${render.message}`
           : render.state === "off" ? " — this server does not render (--no-render)"
             : render.state === "dropped" ? "" : ` — rendering ${clock(state.minute)}...`;
       }
@@ -387,6 +447,12 @@ function readout(f) {
 
 /** What the status line says of the frame shown while it is not the sharp one. */
 function movingNote(f) {
+  if (!f.interpolated && !blend && lastFrame && lastFrame.how === "full") {
+    // the exact frame is shown; only its sun is not this time's own image
+    const pending = render && render.minute === state.minute
+      && (render.state === "waiting" || render.state === "rendering");
+    return pending ? "composing... (rendering the sun)" : "ready (the sun: the nearest baked image)";
+  }
   if (!f.interpolated || !lastFrame || lastFrame.how === "full") return "composing...";
   const [w, h] = comp.movingSize;
   const res = lastFrame.factor === 2 ? `half resolution (${w}x${h})`
@@ -421,7 +487,7 @@ function scheduleSettle() {
   clearTimeout(settleTimer);
   exact = exact && exact.minute === state.minute && exact.key === paramsKey() ? exact : null;
   if (state.playing) return;
-  settleTimer = setTimeout(() => settle().catch((e) => showError(e.message)), SETTLE_MS);
+  settleTimer = setTimeout(() => settle().catch(requestFailed), SETTLE_MS);
 }
 
 async function settle() {
@@ -437,7 +503,8 @@ async function settle() {
   if (key !== paramsKey() || minute !== state.minute) return;
   f.key = key;
   f.minute = minute;
-  f.nearest = f.direct_exact ? null : nearestClock(minute);
+  clearError();
+  if (f.direct != null && f.direct_exact) directClocks.set(f.direct, time);
   if (timing.minute === minute) timing[f.direct_exact ? "uploaded" : "exact"] = performance.now();
   const old = shown;
   exact = f;
@@ -445,12 +512,7 @@ async function settle() {
     blend = { from: old, to: f.direct, start: performance.now() };
   }
   dirty = true;
-  if (state.sun && beamOn(f) && !f.direct_exact) requestRender(minute, time);
-}
-
-function nearestClock(minute) {
-  const f = interpolated(minute);
-  return f.nearest;
+  if (state.sun && beamOn(f) && !f.direct_exact) requestRender(minute, time).catch(requestFailed);
 }
 
 async function requestRender(minute, time) {
@@ -503,7 +565,7 @@ function syncControls() {
   $("sky").checked = state.sky;
   $("colour").value = state.colour;
   $("exposure").value = state.exposure;
-  $("ev").value = String(state.ev);
+  if (document.activeElement !== $("ev")) $("ev").value = String(state.ev);
   $("curve").value = state.curve;
   if (state.date) $("date").value = state.date;
 }
@@ -532,10 +594,23 @@ function bindControls() {
   $("sky").addEventListener("change", (e) => setParams({ sky: e.target.checked }));
   $("colour").addEventListener("change", (e) => setParams({ colour: e.target.value }));
   $("exposure").addEventListener("change", (e) => setParams({ exposure: e.target.value }));
-  $("ev").addEventListener("input", (e) => {
-    const v = Number(e.target.value);
-    if (Number.isFinite(v)) setParams({ ev: v, exposure: "ev" });
-  });
+  // the EV box: applied while typed only when its text is a whole number ("-" or "1." read
+  // "" and wait), never re-written while it has the focus
+  const ev = $("ev");
+  const applyEv = () => {
+    const text = ev.value.trim();
+    const v = text === "" ? NaN : Number(text);
+    if (Number.isFinite(v) && Math.abs(v) <= 64 && v !== (state.exposure === "ev" ? state.ev : NaN)) {
+      setParams({ ev: v, exposure: "ev" });
+    }
+  };
+  ev.addEventListener("input", applyEv);
+  ev.addEventListener("change", applyEv);
+  ev.addEventListener("keydown", (e) => { if (e.key === "Enter") { e.preventDefault(); applyEv(); } });
+  // left with text that is no number ("-"): the value applied again (an emptied box stays
+  // empty, to be typed into)
+  ev.addEventListener("blur", () => { if (ev.validity.badInput) ev.value = String(state.ev); });
+  $("controls").addEventListener("submit", (e) => e.preventDefault());
   $("curve").addEventListener("change", (e) => setParams({ curve: e.target.value }));
   $("zoom").addEventListener("change", (e) => zoom(e.target.value));
   $("play").addEventListener("click", () => play(!state.playing));
@@ -589,7 +664,7 @@ function toBase64(bytes) {
 const sunpath = new SunPath($("sunpath"), (minute) => { if (state.playing) play(false); setMinute(minute); });
 
 window.povskyView = {
-  state: () => ({ ...state, sharp: isSharp(), failure, frames: frameCount, width: comp && comp.width,
+  state: () => ({ ...state, sharp: isSharp(), failure, shown, frames: frameCount, width: comp && comp.width,
     height: comp && comp.height, render, loaded: ready && !!day, motion: { ...motion },
     counts: { ...counts }, keys: comp ? comp.keys.size : 0, timing: { ...timing },
     canPrecompose: !!(comp && comp.canPrecompose), lastFrame: lastFrame && { ...lastFrame },
@@ -728,6 +803,7 @@ async function main() {
     showError(`cannot show this bake: ${e.message}`);
     return;
   }
+  pingLoop();
   $("bake").textContent = info.bake;
   const d = info.defaults || {};
   state.date = d.date || null;
