@@ -30,6 +30,11 @@ Debian's chromium (``--headless=new --use-angle=swiftshader``, Selenium + chromi
   the day (of 255), the mean, the share of channels off by more than 2/255; ``low_error``:
   the same for the page's lower moving resolution (scaled up bilinearly in GL).
 * ``--profile``: only where a moving frame's time goes, at each size (docs/view.md).
+* ``day_tables``: seconds of a new date's day table as the page asks for it (``/api/day``
+  through the server's route: computed, cached as JSON), two dates, the first right after the
+  server started; ``--day-tables``: only that (no browser), four dates, for both bundled
+  scenes (the outdoor one sees much sky: the exact sky's exposure term was what grew with
+  the pixels, docs/view.md).
 * ``compositing``: chromium composites the page through SwiftShader by default; with
   ``--disable-gpu-compositing`` on the CPU (WebGL itself stays on SwiftShader), which on this
   machine gave about 3x the frame rate (each visible change of the page cost ~60-90 ms of
@@ -42,7 +47,8 @@ Debian's chromium (``--headless=new --use-angle=swiftshader``, Selenium + chromi
   frame and no render).
 
 The machine is shared (2 cores, several agents): numbers are noisy; compare within one run.
-Run: ``.venv/bin/python bench/bench_view.py [--quick] [--sky-colour none] [--json out.json]``;
+Run: ``.venv/bin/python bench/bench_view.py [--quick] [--day-tables] [--sky-colour none]
+[--json out.json]``;
 ``--quick`` (the suite's smoke run): 96x72, software compositing, one 1-second run per mode,
 the error at every fourth row.
 """
@@ -67,6 +73,10 @@ import quick  # noqa: E402  (bench/quick.py: the shared --quick option)
 from povsky import api  # noqa: E402
 from povsky.resources import bundled_scene  # noqa: E402
 
+#: new dates for the day tables (none is the bake's own, PLACE's)
+DAY_DATES = ("2026-03-10", "2026-09-02", "2026-12-01", "2026-04-15")
+#: --day-tables: the bundled scenes (the outdoor one sees much more sky)
+DAY_SCENES = ("interior.pov", "outdoor.pov")
 #: --quick: a smoke run (a tiny bake, kept in --cache; one short run per mode)
 QUICK = {"sizes": "96x72", "compositing": "software", "ms": 1000, "runs": 1, "stride": 4}
 PLACE = {"date": "2026-06-21", "lat": 39.95, "lon": -75.19, "tz": "America/New_York"}
@@ -112,15 +122,49 @@ def call(driver, js: str):
     return driver.execute_async_script(_ASYNC.format(call=js))
 
 
-def baked(cache: Path, size: str) -> tuple[Path, float]:
-    folder = cache / size
+def baked(cache: Path, size: str, name: str = "interior.pov") -> tuple[Path, float]:
+    folder = cache / (size if name == "interior.pov" else f"{size}-{Path(name).stem}")
     folder.mkdir(parents=True, exist_ok=True)
-    scene = folder / "interior.pov"
+    scene = folder / name
     if not scene.exists():
-        shutil.copy(bundled_scene(), scene)
+        shutil.copy(bundled_scene(name), scene)
     t = time.perf_counter()
     job = api.bake(scene, size=size, step=60, basis="steerable", **PLACE)  # the view's basis
     return Path(job.directory), time.perf_counter() - t
+
+
+def day_tables(bake_dir: Path, sky_colour: str, dates=DAY_DATES) -> dict:
+    """Seconds of each new date's day table as the page asks for it (``/api/day``, the
+    server's route: computed, cached, JSON), the first right after the server started (its
+    direct-sun images' samples read then), then the others."""
+    server = api.view(bake_dir, wait=False, render=False, date=PLACE["date"],
+                      sky_colour=sky_colour)
+    seconds = []
+    try:
+        for date in dates:
+            t = time.perf_counter()
+            status, _, body = server.route("GET", f"/api/day?date={date}&b=0.5", None,
+                                           "127.0.0.1")
+            seconds.append(time.perf_counter() - t)
+            if status != 200:
+                raise SystemExit(f"bench_view: /api/day?date={date}: {status} {body[:200]!r}")
+        rows = len(json.loads(body)["frames"])
+    finally:
+        server.close()
+    return {"dates": list(dates), "rows": rows, "seconds": [round(v, 3) for v in seconds],
+            "first": round(seconds[0], 3), "median": round(statistics.median(seconds), 3),
+            "max": round(max(seconds), 3), "load_average": round(os.getloadavg()[0], 2)}
+
+
+def day_table_rows(sizes: list[str], cache: Path, sky_colour: str) -> list[dict]:
+    """``--day-tables``: :func:`day_tables` of both bundled scenes at each size (no browser)."""
+    rows = []
+    for size in sizes:
+        for name in DAY_SCENES:
+            bake_dir, bake_seconds = baked(cache, size, name)
+            rows.append({"size": size, "scene": name, "bake_seconds": round(bake_seconds, 2)}
+                        | day_tables(bake_dir, sky_colour))
+    return rows
 
 
 def unbaked_time(server, start_minute: int) -> str:
@@ -262,6 +306,7 @@ def interpolation_error(driver, stride: int, chunk: int = 12) -> dict:
 def measure(size: str, cache: Path, ms: int, runs: int, driver,
             sky_colour: str = "preetham", stride: int = 1) -> dict:
     bake_dir, bake_seconds = baked(cache, size)
+    tables = day_tables(bake_dir, sky_colour, DAY_DATES[:2])
     server = api.view(bake_dir, wait=False, date=PLACE["date"], sky_colour=sky_colour)
     rows = {}
     try:
@@ -335,7 +380,8 @@ def measure(size: str, cache: Path, ms: int, runs: int, driver,
                               "render_seen_done": part("asked", "rendered"),
                               "fetch_upload": part("rendered", "uploaded"),
                               "blend_in": part("uploaded", "blended")},
-            "render_seconds": render.get("seconds"), "render_state": render.get("state")}
+            "render_seconds": render.get("seconds"), "render_state": render.get("state"),
+            "day_tables": tables}
 
 
 def main() -> None:
@@ -357,7 +403,21 @@ def main() -> None:
     parser.add_argument("--profile", action="store_true",
                         help="only where a moving frame's time goes (GL steps in ms, animation "
                              "loops in frames/s) at each size, software compositing")
+    parser.add_argument("--day-tables", action="store_true",
+                        help="only the day tables' seconds for new dates (/api/day, no "
+                             "browser), of both bundled scenes at each size")
     args = quick.parse_args(parser, QUICK)
+    if args.day_tables:
+        out = day_table_rows(args.sizes.split(","), args.cache, args.sky_colour)
+        print(json.dumps(out, indent=1))
+        if args.json:
+            args.json.write_text(json.dumps(out, indent=1) + "\n")
+        print(f"\n{'size':>8} {'scene':>12} {'rows':>5} {'first s':>8} {'median s':>9} "
+              f"{'max s':>6} {'load':>5}")
+        for r in out:
+            print(f"{r['size']:>8} {r['scene']:>12} {r['rows']:>5} {r['first']:>8} "
+                  f"{r['median']:>9} {r['max']:>6} {r['load_average']:>5}")
+        return
     if args.profile:
         driver = browser("software")
         try:
@@ -409,10 +469,11 @@ def main() -> None:
             print(f"{r['compositing']:>11} {r['size']:>8} {how:>7} {e['keys']:>5} "
                   f"{e['max']:>11} {e['mean']:>6.3f} {e['over2']:>8.1e}")
     print(f"\n{'compositing':>11} {'size':>8} {'sharp sun s':>12} {'(render s)':>10} "
-          f"{'baked time s':>13}")
+          f"{'baked time s':>13} {'day table s':>12}")
     for r in rows:
         print(f"{r['compositing']:>11} {r['size']:>8} {r['latency_seconds']:>12} "
-              f"{r['render_seconds'] or '-':>10} {r['latency_baked_seconds']:>13}")
+              f"{r['render_seconds'] or '-':>10} {r['latency_baked_seconds']:>13} "
+              f"{r['day_tables']['max']:>12}")
 
 
 if __name__ == "__main__":
