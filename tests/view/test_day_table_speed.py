@@ -1,5 +1,5 @@
 """The view's day table for a new date evaluates the exact sky's exposure term at the exposure's
-sample pixels only (``povsky view``'s ``/api/day`` at 640x480 was 6-9 s here, 34-42 s on a
+sample pixels only (``povsky view``'s ``/api/day`` at 640x480 was 5-9 s here, 34-42 s on a
 loaded server), to the same values as before and as ``povsky still``'s exposure."""
 
 from __future__ import annotations
