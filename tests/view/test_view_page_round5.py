@@ -7,6 +7,7 @@ stops is said at once (a ping while idle), and a pending "rendering..." ends in 
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -149,12 +150,14 @@ def test_the_nearest_baked_image_named_is_the_one_shown(norender, browser):
         assert rows[0].endswith(":00")  # the bake has a frame an hour
 
 
-def _serve(bake: Path, log: Path, *args: str) -> tuple[subprocess.Popen, str]:
+def _serve(bake: Path, log: Path, *args: str, env: dict | None = None
+           ) -> tuple[subprocess.Popen, str]:
     """`povsky view BAKE` in its own process; (the process, its URL)."""
     exe = Path(sys.executable).with_name("povsky")
     with log.open("w") as err:
         proc = subprocess.Popen([str(exe), "view", str(bake), "--date", PLACE["date"], *args],
-                                stdout=err, stderr=subprocess.STDOUT, start_new_session=True)
+                                stdout=err, stderr=subprocess.STDOUT, start_new_session=True,
+                                env=env)
     url = _until(lambda: next((w for w in log.read_text().split() if w.startswith("http://")),
                               None), 60, 0.1)
     if not url:
@@ -189,7 +192,15 @@ def test_a_stopped_server_is_said_at_once_while_idle(day_bake, browser, tmp_path
 
 @pytest.mark.timeout(300)
 def test_a_pending_render_ends_in_the_server_gone_message(day_bake, browser, tmp_path):
-    proc, url = _serve(copy_bake(day_bake, tmp_path), tmp_path / "view.log")
+    # the server's povray waits 60 s before it starts, so a render is still pending when the
+    # server is killed (a quick render could finish between seeing it and the kill)
+    slow = tmp_path / "slow-povray"
+    slow.write_text("#!/bin/sh\n"  # renders wait; a version query does not
+                    "case \"$*\" in *--version*) ;; *) sleep 60 ;; esac\n"
+                    f"exec {shutil.which('povray')} \"$@\"\n")
+    slow.chmod(0o755)
+    env = {**os.environ, "POVSKY_POVRAY": str(slow)}
+    proc, url = _serve(copy_bake(day_bake, tmp_path), tmp_path / "view.log", env=env)
     try:
         _open(browser, url)
         seen = False
