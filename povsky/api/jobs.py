@@ -314,7 +314,7 @@ def _add_illuminances(table: dict, bake, timeline, sky_model: str | None = None)
         lux = weather_illuminances(timeline)
         model = (f"Perez all-weather sky and beam of {timeline.source} (DHI, DNI x Perez 1990 "
                  "efficacies)")
-    else:  # the sky's integral tabulated over elevation (povsky.compose.units): a year in ~1 s
+    else:  # the sky's integral tabulated over elevation (povsky.compose.units)
         from povsky.sky.models import parse_sky_model
 
         sky = None if sky_model is None else parse_sky_model(sky_model)

@@ -1,4 +1,4 @@
-"""Which basis a request's bake uses, and the key-time plan and bake (issue 22).
+"""Which basis a request's bake uses, and the key-time plan and bake.
 
 A day with the sun is baked by default as **key times** (:mod:`povsky.bake.keytimes`: one
 radiosity render per key time with the clear sky and that time's sun, weights fitted by a

@@ -1,4 +1,4 @@
-"""Key times: a day with the sun in a handful of radiosity renders (issue 22).
+"""Key times: a day with the sun in a handful of radiosity renders.
 
 The default sun pass (:mod:`povsky.bake.sun`) renders the steerable sky basis (6 images at
 order 2) *and* bounced-light keys of the sun alone (about 10 a day); each is a radiosity render
