@@ -280,29 +280,11 @@ def _say_if_scene_changed(bake, output: str) -> None:
         _warn(text)
 
 
-def _with_sun_for(bake, suns, b, what: str):
-    """``bake``, after rendering what ``suns``/``b`` need of the sun into it (cached; a key-time
-    bake: the day serving ``suns``, its direct sun and overcast image; else one line why)."""
-    from povsky.bake.sun import extend_sun
+def _with_sun_for(bake, suns, b, what: str, **kw):
+    """:func:`povsky.api.sunlayers.with_sun_for` with this module's loader."""
+    from povsky.api.sunlayers import with_sun_for
 
-    if getattr(bake, "basis", None) == "keytimes":  # the day serving suns; what it lacks
-        from povsky.bake.keyplan import extend_keytime_day
-
-        bake = _load(bake.path, suns)
-        if (text := bake.uncovered(suns)) is not None:
-            raise PovskyError(text)
-        if (t := extend_keytime_day(bake.path, suns, b)) is None:
-            return bake, None
-        _say(f"rendered the key times' missing images for {what} (direct sun, overcast): "
-             f"{t['rendered']} ({t['reused']} reused) in {t['wall_seconds']:.1f} s")
-        return _load(bake.path, suns), t
-
-    timings = extend_sun(bake.path, suns, b)
-    if timings is None:
-        return bake, None
-    _say(f"rendered the sun for {what}: {timings['rendered']} images ({timings['reused']} "
-         f"reused) in {timings['wall_seconds']:.1f} s")
-    return _load(bake.path), timings
+    return with_sun_for(bake, suns, b, what, _load, **kw)
 
 
 def _add_illuminances(table: dict, bake, timeline, sky_model: str | None = None) -> None:
@@ -504,7 +486,9 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
             exr = _s.output_dir_for(exr, "exr")
         sun_timings = None
         if with_sun:
-            bake_, sun_timings = _with_sun_for(bake_, [vec], [bval], "this still")
+            bake_, sun_timings = _with_sun_for(bake_, [vec], [bval], "this still",
+                                               day=None if sun is not None else day,
+                                               sky_colour=sky_colour)
         extra = {} if beam is None else {"beam": beam}
         info = compose_still(bake_, target, b, out_path=output, exposure=mode, tonemap=tonemap,
                              lamps_gain=lamps_gain, time=when, place=place, label=label,
@@ -570,7 +554,8 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
             frame_sky = request.get("sky_model")
             _say_if_scene_changed(bake_, "video")
             if with_sun:
-                bake_, _ = _with_sun_for(bake_, job.timeline.suns, job.timeline.b, "this day")
+                bake_, _ = _with_sun_for(bake_, job.timeline.suns, job.timeline.b, "this day",
+                                         day=request, sky_colour=sky_colour)
         summary = compose_animate(bake_, job.timeline, output, fps=fps, exposure=mode,
                                   tonemap=tonemap, lamps_gain=lamps_gain, frames_dir=frames_dir,
                                   show_date=show_date, with_sun=with_sun, exact_sky=exact_sky,

@@ -137,9 +137,10 @@ def test_commands_on_a_key_time_bake_say_what_it_serves(day, tmp_path):
     between = api.still(bake, output=tmp_path / "b.png", time="13:10", sky_colour="none",
                         **DAY)
     assert between["sun_render"]["rendered"] == 1
+    # a sun position off the day's path (no date, so no day to bake for it): one line why
+    # (another date is baked into the bake: tests/bake/test_keytime_days.py)
     with pytest.raises(PovskyError, match="off the key times' path.*--basis steerable"):
-        api.still(bake, output=tmp_path / "dec.png", time="12:00", sky_colour="none",
-                  **{**DAY, "date": "2026-12-21"})
+        api.still(bake, output=tmp_path / "north.png", sun="0,10", sky_colour="none")
     with pytest.raises(PovskyError, match="key times.*--basis steerable"):
         api.weights(bake, sky_colour="none", **DAY)
     with pytest.raises(PovskyError, match="holds key times.*--basis steerable"):

@@ -207,3 +207,32 @@ def test_a_cloudy_still_renders_the_overcast_image_once_and_matches_a_direct_ren
     truth = read_exr(direct.path) * np.float32(1000.0)  # the still's EXR is in cd/m^2
     error = float(np.linalg.norm(composite - truth) / np.linalg.norm(truth))
     assert error <= 0.02, error
+
+
+@pytest.mark.povray
+@pytest.mark.timeout(300)
+def test_a_still_on_another_date_bakes_that_days_key_times_into_the_bake(two_days, tmp_path,
+                                                                        capsys):
+    """A June key-time bake asked for a December still: December's key times are baked into
+    the same directory (said first), the still composes, June stays, and a second December
+    still renders nothing."""
+    bake = tmp_path / "bake"
+    shutil.copytree(two_days["june_only"], bake)
+    events = []
+    info, december = _still(bake, tmp_path / "december", DECEMBER, progress=events.append)
+    said = [e.message for e in events if e.kind == "message" and e.message]
+    assert any("holds no key times for 2026-12-21" in m for m in said), said
+    assert len(read_days(bake)) >= 2 and info["sun_render"] is not None
+    rendered = _renders(bake)
+    again, same = _still(bake, tmp_path / "december-again", DECEMBER)
+    assert again["sun_render"] is None and _renders(bake) == rendered
+    assert np.array_equal(same, december)
+    _, june = _still(bake, tmp_path / "june", JUNE)
+    assert _renders(bake) == rendered  # June composes from its own day, nothing rendered
+    direct = api.render(two_days["root"] / "interior.pov", sun=(info["azimuth"],
+                                                                info["elevation"]),
+                        output=tmp_path / "direct.exr", with_sun=True, out=str(bake), **TINY)
+    truth = read_exr(direct.path) * np.float32(1000.0)  # the still's EXR is in cd/m^2
+    error = float(np.linalg.norm(december - truth) / np.linalg.norm(truth))
+    print(f"december still vs direct: {error:.5f} relative RMS")
+    assert error <= 0.02, error
