@@ -218,6 +218,8 @@ def test_a_pending_render_ends_in_the_server_gone_message(day_bake, browser, tmp
         assert said, (_banner(browser), _text(browser, "sunnote"))
         assert took < 3.5, f"said after {took:.1f} s"
         assert "server does not answer" in _banner(browser)
-        assert "server" in _text(browser, "sunnote")
+        # the note no longer promises the render ("rendering ..." forever was the bug); it
+        # may say why (" — not rendered: ...") or just show the nearest image meanwhile
+        assert "rendering" not in _text(browser, "sunnote")
     finally:
         _stop(proc)
