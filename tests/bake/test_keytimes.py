@@ -121,6 +121,7 @@ def test_windowed_direct_sun_frames_lose_no_lit_pixel(day):
     assert windowed > len(data["direct"]) // 2
 
 
+@pytest.mark.povray
 def test_image_count_of_the_plan(day):
     """Keys (radiosity, sky + sun) are few and among the candidates; one direct-sun render
     per frame whose beam the camera sees (and per key); the escape pass; no overcast image

@@ -79,6 +79,7 @@ INFO_CLOSE = _request("GET", "/api/info", "Connection: close\r\n")
 
 @pytest.mark.parametrize("value", ["abc", "-5", "+5", "5_0", "1e3", " ", "9" * 30,
                                    str(MAX_BODY + 1)])
+@pytest.mark.povray
 def test_a_bad_content_length_is_a_short_reply_and_no_traceback(served, capfd, caplog, value):
     caplog.set_level(logging.DEBUG)
     data = _request("POST", "/api/render?time=15:00", f"Content-Length: {value}\r\n")
@@ -91,6 +92,7 @@ def test_a_bad_content_length_is_a_short_reply_and_no_traceback(served, capfd, c
     assert "Traceback" not in out + err and not [r for r in caplog.records if r.exc_info]
 
 
+@pytest.mark.povray
 def test_a_body_over_the_limit_is_413_and_its_rest_is_not_a_request(served):
     smuggled = _request("GET", "/api/info")
     body = b"x" * MAX_BODY + smuggled + b"y" * 30000  # the old server read only 64 KiB
@@ -102,6 +104,7 @@ def test_a_body_over_the_limit_is_413_and_its_rest_is_not_a_request(served):
     assert "limit" in json.loads(answers[0][2])["error"] and closed
 
 
+@pytest.mark.povray
 @pytest.mark.parametrize("method", ["POST", "GET"])
 def test_a_body_within_the_limit_is_read_whole(served, method):
     """One answer per request sent: the body (a request's text here) is never parsed."""
@@ -116,6 +119,7 @@ def test_a_body_within_the_limit_is_read_whole(served, method):
     assert json.loads(answers[1][2])["width"] == 64 and closed
 
 
+@pytest.mark.povray
 def test_renders_from_other_machines_are_refused_unless_allowed(served):
     remote = "192.0.2.7"  # TEST-NET: the route as a request from another machine sees it
     with pytest.raises(RefusedError) as info:
@@ -152,6 +156,7 @@ def test_the_startup_warning_says_what_others_can_do():
     assert "--allow-remote-renders" in result.output
 
 
+@pytest.mark.povray
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("host", ["no-such-host.invalid", "192.0.2.1", "300.1.1.1"])
 def test_a_bad_host_is_blamed_on_host(day_bake, host):
@@ -163,6 +168,7 @@ def test_a_bad_host_is_blamed_on_host(day_bake, host):
     assert host in lines[0] and "--port" not in lines[0] and "Traceback" not in result.output
 
 
+@pytest.mark.povray
 def test_a_port_in_use_is_still_blamed_on_port(day_bake):
     with socket.socket() as busy:
         busy.bind(("127.0.0.1", 0))
@@ -185,6 +191,7 @@ def _get(port: int, path: str) -> tuple[int, dict, bytes, float]:
         conn.close()
 
 
+@pytest.mark.povray
 @pytest.mark.timeout(180)
 def test_a_flood_of_day_tables_is_answered_in_bounded_time_and_memory(day_bake):
     cap = 400_000  # ~2 tables of this bake (~160 kB of JSON each)
