@@ -14,17 +14,13 @@ import time as _time
 from collections.abc import Callable
 from typing import Any
 
-from povsky import progress as _progress
 from povsky.errors import PovskyError
+from povsky.progress import message as _say
 
 __all__ = ["with_sun_for"]
 
 #: The settings of a request's day that a whole day's key times are baked for.
 _PLACE = ("date", "lat", "lon", "tz", "place")
-
-
-def _say(text: str) -> None:
-    _progress.message(text)
 
 
 def _bake_day(bake, day: dict[str, Any], sky_colour: str) -> dict:

@@ -377,7 +377,8 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
     plan = _make_sky_plan(scene, options, request, **sky_options)
     plan_frame_skies(plan, request, sky_options.get("tolerance"), _planned)  # frames' skies
     # the sky's images alone may not fit: say so before the sun pilot renders
-    check_memory(plan.ctx.options.size, len(plan.images) + int(plan.ctx.has_constant))
+    sky_rows = len(plan.images) + int(plan.ctx.has_constant)
+    check_memory(plan.ctx.options.size, sky_rows)
     if sun:
         spacing = DEFAULT_KEY_SPACING if sun_key_spacing is None else float(sun_key_spacing)
         plan.sun = plan_sun(request.suns, request.b, spacing, plan.ctx.sky)
@@ -386,7 +387,6 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
             # the fewest keys the pilot can choose (the first and last lit frames') and the
             # direct-sun frames must fit too: say so before the pilot renders for a minute
             fewest = len(end_keys(int(np.count_nonzero(plan.sun.lit))))
-            sky_rows = len(plan.images) + int(plan.ctx.has_constant)
             check_memory(plan.ctx.options.size, sky_rows + 2 * fewest, plan.sun.n_direct,
                          likely_rows=sky_rows + 2 * max(fewest, len(plan.sun.key_suns)))
             _run_sun_pilot(plan, sun_tolerance, sky_options.get("runner"), sun_fit)
@@ -396,8 +396,7 @@ def make_plan(scene: Path, options: BakeOptions, request: Request | None = None,
         missing_keys = sum(not _record_cached(plan.ctx, plan.ctx.key(t)) for t in total)
         missing_direct = sum(not _record_cached(plan.ctx, plan.ctx.key(d)) for d in direct)
         plan.estimate["sun"] = sun_estimate(plan.ctx, missing_keys, missing_direct)
-    rows = len(plan.images) + int(plan.ctx.has_constant) + (
-        2 * len(plan.sun.key_suns) if plan.sun is not None else 0)
+    rows = sky_rows + (2 * len(plan.sun.key_suns) if plan.sun is not None else 0)
     plan.estimate["memory"] = check_memory(plan.ctx.options.size, rows,
                                            plan.sun.n_direct if plan.sun is not None else 0)
     return plan
