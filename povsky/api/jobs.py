@@ -350,10 +350,12 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
     _frame_sky(sky_model)
     _s.check_sky_with_weather(sky_model, day.get("weather"))
     bake_ = _load(bake_dir)
-    if getattr(bake_, "basis", None) == "keytimes":
-        raise PovskyError(f"{bake_.path} holds key times, whose frames mix the keys per pixel "
-                          "(weights per tile, in its keytimes.json), not one weight per image: "
-                          "for a weights table bake the scene with --basis steerable")
+    if getattr(bake_, "basis", None) == "keytimes":  # weights per tile and key
+        from povsky.compose.keyweights import keytime_weights_table
+
+        with _progress.reporting(progress):
+            return keytime_weights_table(bake_, _s.day_timeline(**day), lamps_gain=lamps_gain,
+                                         sky_colour=sky_colour, sky_model=sky_model)
     with _progress.reporting(progress):
         timeline = _s.day_timeline(**day)
     skies = _frame_skies(sky_model, len(timeline))
@@ -412,9 +414,10 @@ def _add_weather(table: dict, timeline, weather: PathLike | None) -> None:
 @checked
 def weights_csv(table: dict) -> str:
     """The frames of a :func:`weights` table as CSV (time, azimuth, elevation, b, weights)."""
+    from povsky.compose.keyweights import is_keytime_table, keytime_weights_csv
     from povsky.compose.weights_table import weights_csv_text
 
-    return weights_csv_text(table)
+    return keytime_weights_csv(table) if is_keytime_table(table) else weights_csv_text(table)
 
 
 @checked

@@ -150,6 +150,27 @@ def plan(scene, as_json, **kwargs):
                else result.format())
 
 
+def _keytime_lines(table: dict) -> list[str]:
+    """A key-time bake's weights table for people: its days' keys, then per frame its time,
+    sun, b and each key's weights' range over the tiles (``k0 0.12..0.95``), or its note."""
+    lines = []
+    for d in table["key_days"]:
+        keys = ", ".join(f"k{k['index']} az {k['azimuth']:.1f} el {k['elevation']:.1f}"
+                         for k in d["keys"])
+        lines.append(f"key-time day {d['day']} ({d['date'] or 'date not recorded'}): "
+                     f"{len(d['keys'])} keys ({keys}); tiles {d['tiles'][0]} rows x "
+                     f"{d['tiles'][1]}")
+    for f in table["frames"]:
+        line = f"{f['time']}  az {f['azimuth']:6.1f}  el {f['elevation']:5.1f}  b {f['b']:.2f}"
+        cells = [cell for row in f["key_weights"] or [] for cell in row]
+        for k in range(len(cells[0]) if cells else 0):
+            values = [v for cell in cells for v in (cell[k] if isinstance(cell[k], list)
+                                                     else [cell[k]])]
+            line += f"  k{k} {min(values):.3g}..{max(values):.3g}"
+        lines.append(line + (f"  ({f['note']})" if f.get("note") else ""))
+    return lines
+
+
 @main.command()
 @click.argument("bake_dir", type=click.Path(path_type=Path))
 @day_options
@@ -167,12 +188,17 @@ def weights(bake_dir, as_json, as_csv, **kwargs):
     """Per frame: time, sun azimuth/elevation, b and every basis image's weight.
 
     --json labels each weight column ("columns": kind, image key, file relative to the bake
-    directory, direction as azimuth/elevation); --csv names them in its header."""
+    directory, direction as azimuth/elevation); --csv names them in its header.  A key-time
+    bake's frame mixes its keys per tile: each key's weights' range (--json: every tile's,
+    --csv: a row per frame, tile and key; docs/reference.md)."""
     table = api.weights(bake_dir, progress=Display(), **given(kwargs))
     if as_csv:
         click.echo(api.weights_csv(table), nl=False)
     elif as_json:
         click.echo(json.dumps(table, indent=2))
+    elif table.get("basis") == "keytimes":  # weights per tile and key
+        for line in _keytime_lines(table):
+            click.echo(line)
     else:
         for frame in table["frames"]:
             w = " ".join(f"{v:+.4g}" for v in frame["weights"])
