@@ -22,6 +22,9 @@ import numpy as np
 import povsky.api.settings as _s
 from povsky import progress as _progress
 from povsky.api.checks import checked
+from povsky.api.composing import add_illuminances as _add_illuminances
+from povsky.api.composing import add_weather as _add_weather
+from povsky.api.composing import frame_sky as _frame_sky
 from povsky.errors import ParameterError, PovskyError, check
 from povsky.progress import Callback
 from povsky.resources import bundled_scene
@@ -280,46 +283,17 @@ def _say_if_scene_changed(bake, output: str) -> None:
         _warn(text)
 
 
-def _with_sun_for(bake, suns, b, what: str, **kw):
-    """:func:`povsky.api.sunlayers.with_sun_for` with this module's loader."""
-    from povsky.api.sunlayers import with_sun_for
+def _served(bake_dir, suns, b, what: str, render: bool, *, skies=None, **kw):
+    """:func:`povsky.api.extend.ensure_served` for frames ``suns``/``b``; ``skies`` a
+    ``sky_model`` text ("cie:N"), the frames' :class:`~povsky.sky.anysky.FrameSkies` or None."""
+    from povsky.api.extend import ensure_served
 
-    return with_sun_for(bake, suns, b, what, _load, **kw)
+    if isinstance(skies, str):
+        from povsky.compose.outputs import _frame_skies
 
-
-def _add_illuminances(table: dict, bake, timeline, sky_model: str | None = None) -> None:
-    """Each frame's sun (direct normal, klux) and sky (horizontal, klux) illuminance
-    (``sky_model`` "cie:N": of that sky, else of the bake's own)."""
-    from povsky.compose.units import frame_illuminances, weather_illuminances
-
-    if getattr(timeline, "weather", None) is not None:  # a weather file's day
-        lux = weather_illuminances(timeline)
-        model = (f"Perez all-weather sky and beam of {timeline.source} (DHI, DNI x Perez 1990 "
-                 "efficacies)")
-    else:  # the sky's integral tabulated over elevation (povsky.compose.units)
-        from povsky.sky.models import parse_sky_model
-
-        sky = None if sky_model is None else parse_sky_model(sky_model)
-        lux = frame_illuminances(bake, timeline.suns, timeline.b, sky)
-        model = ("gensky clear sky (CIE sky, eq. 9; gensky sun)" if sky is None or not sky.overcast
-                 else f"{sky.name} (gensky's overcast zenith luminance, no sun)")
-    table["illuminance"] = {"model": model, "units": "klux"}
-    for i, frame in enumerate(table["frames"]):
-        frame["sun_normal_klux"] = round(float(lux["sun_normal"][i]) / 1000.0, 4)
-        frame["sun_horizontal_klux"] = round(float(lux["sun_horizontal"][i]) / 1000.0, 4)
-        frame["sky_horizontal_klux"] = round(float(lux["sky_horizontal"][i]) / 1000.0, 4)
-
-
-def _frame_sky(value) -> None:
-    """A per-frame ``sky_model`` ("cie:N" or None), with its error naming the parameter."""
-    if value is None:
-        return
-    from povsky.sky.models import parse_sky_model
-
-    try:
-        parse_sky_model(value)
-    except PovskyError as exc:
-        raise ParameterError("sky_model", str(exc)) from None
+        skies = _frame_skies(skies, len(suns))
+    return ensure_served(bake_dir, suns=suns, b=b, skies=skies, what=what,
+                         render=bool(render), **kw)
 
 
 def _sky_colour(value: str) -> str:
@@ -332,8 +306,8 @@ def _sky_colour(value: str) -> str:
 
 @checked
 def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "preetham",
-            sky_model: str | None = None, progress: Callback | None = None,
-            **day: Any) -> dict:
+            sky_model: str | None = None, render: bool = True,
+            progress: Callback | None = None, **day: Any) -> dict:
     """Per frame of the day: time, sun azimuth/elevation, b, every image's weight (columns
     labelled by kind, key, file and direction) and the sun's and sky's illuminance.  With
     ``sky_colour="preetham"`` each frame also has ``weights_rgb`` (per channel: the coloured
@@ -349,7 +323,11 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
     sky_colour = _sky_colour(sky_colour)
     _frame_sky(sky_model)
     _s.check_sky_with_weather(sky_model, day.get("weather"))
-    bake_ = _load(bake_dir)
+    with _progress.reporting(progress):  # what the day needs, rendered into the bake first
+        tl = _s.day_timeline(**day)
+        bake_, _ = _served(bake_dir, tl.suns, tl.b, "this day", render,
+                           skies=sky_model or getattr(tl, "skies", None), times=tl.times,
+                           day=day, sky_colour=sky_colour, with_sun=False)
     if getattr(bake_, "basis", None) == "keytimes":  # weights per tile and key
         from povsky.compose.keyweights import keytime_weights_table
 
@@ -391,26 +369,6 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
     return table
 
 
-def _add_weather(table: dict, timeline, weather: PathLike | None) -> None:
-    """With a weather file: each frame's weather and Perez sky (docs/weather.md) as data."""
-    frames = _s.day_weather(timeline, weather)
-    if frames is None:
-        return
-    table["weather"] = {"file": str(frames.weather.path), "format": frames.weather.format,
-                        "notes": frames.notes}
-    for row, f in zip(table["frames"], frames, strict=True):
-        sky = f.sky
-        row["weather"] = {
-            "standard_time": f.standard_time.isoformat(), "lines": list(f.lines),
-            "dni": f.dni, "dhi": f.dhi, "ghi": f.ghi, "night": f.night,
-            "perez": {"epsilon": sky.epsilon, "delta": sky.delta, "bin": sky.bin,
-                      "coefficients": [float(v) for v in sky.coefficients],
-                      "zenith_luminance_kcd": sky.zenith_luminance,
-                      "diffuse_illuminance_klux": sky.diffuse_illuminance,
-                      "beam_illuminance_klux": sky.beam_illuminance,
-                      "sun": sky.sun, "sky": sky.sky, "clamps": list(sky.clamps)}}
-
-
 @checked
 def weights_csv(table: dict) -> str:
     """The frames of a :func:`weights` table as CSV (time, azimuth, elevation, b, weights)."""
@@ -426,7 +384,7 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
           exact_sky: bool = True, with_sun: bool = True, label: bool = False,
           sky_colour: str = "preetham", sky_model: str | None = None,
           exr: PathLike | None = None, falsecolor: bool = False,
-          falsecolor_range: str | None = None,
+          falsecolor_range: str | None = None, render: bool = True,
           progress: Callback | None = None, **day: Any) -> dict:
     """One re-rendered image (``output``: ``.png`` tone mapped, ``.exr`` linear) for a sun
     position (``sun="AZ,EL"`` with a constant ``cloudiness``) or a local ``time`` ``"HH:MM"``
@@ -487,11 +445,10 @@ def still(bake_dir: PathLike, *, output: PathLike, sun=None, time: str | None = 
         output = _s.output_dir_for(output)  # the request checked: now its folders
         if exr is not None:
             exr = _s.output_dir_for(exr, "exr")
-        sun_timings = None
-        if with_sun:
-            bake_, sun_timings = _with_sun_for(bake_, [vec], [bval], "this still",
-                                               day=None if sun is not None else day,
-                                               sky_colour=sky_colour)
+        bake_, sun_timings = _served(bake_dir, [vec], [bval], "this still", render,
+                                     skies=sky_model, times=None if when is None else [when],
+                                     day=None if sun is not None else day,
+                                     sky_colour=sky_colour, with_sun=with_sun)
         extra = {} if beam is None else {"beam": beam}
         info = compose_still(bake_, target, b, out_path=output, exposure=mode, tonemap=tonemap,
                              lamps_gain=lamps_gain, time=when, place=place, label=label,
@@ -508,7 +465,7 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
             frames_dir: PathLike | None = None, show_date: bool = False,
             sky_colour: str = "preetham", frames_format: str = "png",
             falsecolor: bool = False, falsecolor_range: str | None = None, plot: bool = True,
-            progress: Callback | None = None, **request: Any) -> dict:
+            render: bool = True, progress: Callback | None = None, **request: Any) -> dict:
     """A timed MP4 of a day.  Given a ``.pov`` (default: the bundled interior) it first bakes
     what the day needs (:func:`plan`; ``full=True``: the complete basis), reusing every image
     already rendered; given a bake directory it renders only the sun's missing images.
@@ -556,9 +513,11 @@ def animate(scene_or_bake: PathLike | None = None, *, output: PathLike = "out/da
             bake_ = _load(source)
             frame_sky = request.get("sky_model")
             _say_if_scene_changed(bake_, "video")
-            if with_sun:
-                bake_, _ = _with_sun_for(bake_, job.timeline.suns, job.timeline.b, "this day",
-                                         day=request, sky_colour=sky_colour)
+            tl = job.timeline
+            bake_, _ = _served(source, tl.suns, tl.b, "this day", render,
+                               skies=frame_sky if frame_sky is not None
+                               else getattr(tl, "skies", None), times=tl.times, day=request,
+                               sky_colour=sky_colour, with_sun=with_sun)
         summary = compose_animate(bake_, job.timeline, output, fps=fps, exposure=mode,
                                   tonemap=tonemap, lamps_gain=lamps_gain, frames_dir=frames_dir,
                                   show_date=show_date, with_sun=with_sun, exact_sky=exact_sky,

@@ -178,6 +178,10 @@ def _keytime_lines(table: dict) -> list[str]:
 @click.option("--lamps", "lamps_gain", type=_Finite(0), default=1.0, show_default=True,
               help="Gain of the scene's own lamps layer.")
 @click.option("--json", "as_json", is_flag=True, help="Print JSON.")
+@click.option("--no-render", "no_render", is_flag=True,
+              help="Render nothing into the bake: refuse, naming what it lacks, when its "
+                   "images do not serve this request (by default what is missing is "
+                   "rendered into the bake first, said in one line).")
 @click.option("--csv", "as_csv", is_flag=True, help="Print CSV.")
 @sky_colour_option()
 @click.option("--sky-model", "sky_model", default=None,
@@ -226,6 +230,10 @@ def weights(bake_dir, as_json, as_csv, **kwargs):
 @click.option("--sky-model", "sky_model", default=None,
               help="Each frame's sky: cie:1 .. cie:15 (default: the bake's own model), "
                    "composed from the same images.")
+@click.option("--no-render", "no_render", is_flag=True,
+              help="Render nothing into the bake: refuse, naming what it lacks, when its "
+                   "images do not serve this request (by default what is missing is "
+                   "rendered into the bake first, said in one line).")
 @click.option("--json", "as_json", is_flag=True,
               help="Print the still's summary as JSON (the sun's exact azimuth and elevation, "
                    "for `povsky render --sun`).")
@@ -262,6 +270,10 @@ def still(bake_dir, as_json, **kwargs):
                    "top).")
 @click.option("--no-plot", "no_plot", is_flag=True,
               help="Do not write the sun and sky illuminance plot (VIDEO-illuminance.png).")
+@click.option("--no-render", "no_render", is_flag=True,
+              help="Render nothing into the bake: refuse, naming what it lacks, when its "
+                   "images do not serve this request (by default what is missing is "
+                   "rendered into the bake first, said in one line).")
 @click.option("--show-date", is_flag=True, help="Put the date in the clock label.")
 @click.option("-o", "--output", type=click.Path(path_type=Path), default=Path("out/day.mp4"),
               show_default=True, help="The MP4 to write.")

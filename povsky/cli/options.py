@@ -122,7 +122,8 @@ def _stop_behind(exc: BaseException) -> KeyboardInterrupt | None:
 #: Library parameters whose flag is not ``--`` + the name with dashes.
 _FLAGS = {"output": "-o", "library_paths": "-L", "lamps_gain": "--lamps", "out": "--out",
           "exact_sky": "--no-exact-sky", "with_sun": "--no-sun", "lamps": "--lamps",
-          "sky": "--sky", "date_from": "--from", "date_to": "--to", "plot": "--no-plot"}
+          "sky": "--sky", "date_from": "--from", "date_to": "--to", "plot": "--no-plot",
+          "render": "--no-render"}
 
 
 def flag_of(parameter: str) -> str:
@@ -135,7 +136,7 @@ _RENAMES = {"out_dir": ("out", None), "no_sun": ("sun", lambda v: not v),
             "no_exact_sky": ("exact_sky", lambda v: not v),
             "compose_no_sun": ("with_sun", lambda v: not v), "clock": ("time", None),
             "kind": ("sky", None), "b": ("cloudiness", None), "lamps_on": ("lamps", None),
-            "no_plot": ("plot", lambda v: not v)}
+            "no_plot": ("plot", lambda v: not v), "no_render": ("render", lambda v: not v)}
 
 
 def given(kwargs: dict, always: tuple[str, ...] = ()) -> dict:

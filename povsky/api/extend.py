@@ -1,0 +1,349 @@
+"""One bake serves every request: what a bake directory stores, and rendering what it lacks.
+
+:func:`serves` says (cheaply, nothing rendered) whether the directory's stored images compose
+the frames: a key-time day whose key times cover their suns, in the bake's own sky; or the
+steerable sky basis (:meth:`povsky.bake.bakedir.Bake.coverage`: a planned bake's key-sun
+basis reaches every frame's sky, and each frame's own sky -- another CIE type, a weather
+file's Perez sky -- fits its images within the plan's sky tolerance,
+:mod:`povsky.bake.skyplan`).  Otherwise it is one line naming what is missing.
+
+:func:`ensure_served` composes from what is stored when it serves, and otherwise plans what is
+missing (:func:`povsky.bake.keyplan.plan_request`, basis ``auto``: key times for one clear
+day, the steerable basis for other skies, weather hours, other days), says one line first
+(what it renders and the plan's estimate) and renders it into the same bake, reusing every
+image already there.  Then the frames' own sun images (their direct sun, bounced-light keys
+where a steerable bake's keys do not reach, a key-time day's overcast image for b < 1) are
+rendered as :func:`povsky.bake.sun.extend_sun` and
+:func:`povsky.bake.keyplan.extend_keytime_day` do.  With ``render=False`` (the command line's
+``--no-render``) nothing is rendered: what is missing is refused in one line naming the flag.
+"""
+
+from __future__ import annotations
+
+import time as _time
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+
+from povsky.errors import ParameterError, PovskyError
+from povsky.progress import message as _say
+
+__all__ = ["NotRenderedError", "ensure_served", "serves"]
+
+#: The settings of a request's day that a whole day's frames are planned for.
+_PLACE = ("date", "lat", "lon", "tz", "place")
+
+
+class NotRenderedError(ParameterError):
+    """What a bake lacks for a request made with ``render=False`` (``--no-render``)."""
+
+    def __init__(self, missing: str, seconds: float | None = None) -> None:
+        self.missing = missing
+        self.seconds = seconds
+        super().__init__("render", missing)
+
+    def text(self, name_of) -> str:
+        flag = name_of("render")
+        cli = flag.startswith("-")
+        cost = f" (~{self.seconds:.0f} s)" if self.seconds is not None else ""
+        how = (f"leave {flag} out" if cli else "call it with render=True")
+        return (f"{flag if cli else 'render=False'}: {self.missing}; nothing was rendered: "
+                f"{how} to render it into the bake{cost}")
+
+
+# --------------------------------------------------------------------------------------------
+# what the directory stores
+
+
+def _manifest(bake_dir: Path) -> dict:
+    from povsky.bake import manifest
+
+    return manifest.read(bake_dir)[1]
+
+
+def _days(bake_dir: Path) -> list[dict]:
+    from povsky.bake.keyrecord import KEYTIMES_FILE, read_days
+
+    return read_days(bake_dir) if (bake_dir / KEYTIMES_FILE).is_file() else []
+
+
+def _has_steerable(record: dict) -> bool:
+    images = record.get("images")
+    return isinstance(images, list) and bool(images) and isinstance(record.get("sky"), dict)
+
+
+def _own_sky(record: dict):
+    from povsky.sky.models import parse_sky_model
+
+    return parse_sky_model(str((record.get("options") or {}).get("sky") or "cie:12"))
+
+
+def _lit(suns: np.ndarray) -> np.ndarray:
+    return suns[suns[:, 2] > 0]
+
+
+def _when(times, suns: np.ndarray) -> str:
+    from povsky.daylight.frames import math_to_compass
+
+    if times:
+        dates = sorted({t.date().isoformat() for t in times})
+        return dates[0] if len(dates) == 1 else f"{dates[0]} to {dates[-1]} ({len(dates)} days)"
+    az, el = math_to_compass(suns[0])
+    return f"the sun at az {float(az):.1f}, el {float(el):.1f}"
+
+
+def _keytime_day(days: list[dict], suns: np.ndarray) -> int | None:
+    """The index of a key-time day whose key times cover every lit sun, else None."""
+    from povsky.bake.keyrecord import key_times, pick_day
+
+    if not days:
+        return None
+    i = pick_day(days, suns)
+    lit = _lit(suns)
+    return i if not len(lit) or bool(np.all(key_times(days[i]).covers(lit))) else None
+
+
+def _steerable_missing(bake_dir: Path, suns, b, skies) -> str | None:
+    """What the steerable basis of ``bake_dir`` lacks for the frames (None: nothing)."""
+    from povsky.bake.bakedir import load_bake
+    from povsky.daylight.frames import math_to_compass
+
+    bake = load_bake(bake_dir, verify_pixels=False)
+    cov = bake.coverage(suns, b)
+    if not np.all(cov["ok"]):
+        bad = np.nonzero(~cov["ok"])[0]
+        worst = int(bad[np.argmax(np.maximum(cov["residual"], cov["overcast_residual"])[bad])])
+        az, el = math_to_compass(suns[worst])
+        part = ("overcast part (it has no overcast image)" if cov["overcast_residual"][worst]
+                > cov["residual"][worst] else "clear sky")
+        return (f"{len(bad)} of {len(suns)} frames lie outside its steerable key-sun basis "
+                f"(the sun at az {float(az):.1f}, el {float(el):.1f}: its {part} is off by "
+                f"{max(cov['residual'][worst], cov['overcast_residual'][worst]):.2g} > "
+                f"{cov['tolerance']:g})")
+    if skies is None or not bake.planned:  # the complete basis fits any sky as well as it can
+        return None
+    return _sky_fit_missing(bake, suns, b, skies)
+
+
+def _sky_fit_missing(bake, suns, b, skies) -> str | None:
+    """The frames' own skies checked as the plan checks them (:mod:`povsky.bake.skyplan`):
+    each frame's worst error within ``max(tolerance, 1.05 x the complete basis's)``."""
+    from povsky.bake import skyplan
+    from povsky.bake.context import options_from_record
+
+    other = np.nonzero(~skies.is_own(bake.spec.sky))[0]
+    if other.size == 0:
+        return None
+    options = options_from_record(bake.manifest.get("options") or {}, bake.path)
+    ctx = SimpleNamespace(sky=bake.spec.sky, polynomial=bake.spec.polynomial, options=options)
+    cols = skyplan._Columns(ctx)
+    tol = float((bake.manifest.get("plan") or {}).get("tolerance") or skyplan.SKY_FIT_TOLERANCE)
+    complete = np.vstack([bake.directions, skyplan._candidate_directions(ctx)])
+    bb = np.broadcast_to(np.asarray(b, dtype=float), suns.shape[:1])
+    worst, bad = 0.0, 0
+    for i in range(0, other.size, skyplan.MAX_EVAL_FRAMES):
+        rows = other[i:i + skyplan.MAX_EVAL_FRAMES]
+        t = cols.targets(skyplan._targets(skies.subset(rows), suns[rows], bb[rows], cols.u,
+                                          2.45))
+        limit = np.maximum(tol, skyplan._per_frame(cols.errors(complete, True, t))
+                           * skyplan.FLOOR_SLACK)
+        err = skyplan._per_frame(cols.errors(bake.directions, bake.has_overcast, t))
+        out = err > limit * (1 + 1e-6)
+        bad += int(np.count_nonzero(out))
+        worst = max(worst, float(err.max()))
+    if not bad:
+        return None
+    names = sorted({skies.sky(int(i)).name for i in other})
+    return (f"{bad} frames have their own sky ({', '.join(names[:3])}) that its steerable "
+            f"images fit to {worst:.2g} only (the sky tolerance is {tol:g})")
+
+
+def serves(bake_dir, *, suns, b, skies=None, day: dict | None = None) -> str | None:
+    """None when what ``bake_dir`` stores composes the frames (``suns`` (F, 3) math frame,
+    ``b`` a number or (F,), ``skies`` each frame's own sky or None: the bake's), else one
+    line naming the directory and what is missing.  Nothing is rendered and no image is
+    read, only the records.  ``day``: the request's day settings (unused here: the frames
+    say what they need; :func:`ensure_served` plans that day)."""
+    del day
+    path = Path(bake_dir)
+    s = np.asarray(suns, dtype=float).reshape(-1, 3)
+    record = _manifest(path)
+    days = _days(path)
+    own_sky = _own_sky(record)
+    own = skies is None or bool(np.all(skies.is_own(own_sky)))
+    if own and _keytime_day(days, s) is not None:
+        return None
+    if _steerable(record):
+        text = _steerable_missing(path, s, b, skies)
+        return None if text is None else f"{path}: {text}"
+    if days and not own:
+        names = (["a weather file's Perez sky"] if skies.scales is not None else sorted(
+            {skies.sky(int(i)).name for i in np.nonzero(~skies.is_own(own_sky))[0]}))
+        return (f"{path} holds key times of the bake's own sky ({own_sky.name}) only: frames "
+                f"of another sky ({', '.join(names[:3])}) need the steerable sky basis")
+    if days:
+        lit = _lit(s)
+        return (f"{path}: none of its key-time days serves "
+                f"{_when(None, lit if len(lit) else s)}")
+    return f"{path} holds no images that compose these frames"
+
+
+def _steerable(record: dict) -> bool:
+    """Whether the directory holds a steerable basis (alone, or beside key-time days)."""
+    return _has_steerable(record)
+
+
+# --------------------------------------------------------------------------------------------
+# rendering what is missing
+
+
+def _request(s: np.ndarray, b, skies, times, day: dict | None):
+    """``(Request, basis)``: what to plan for the frames.  One frame of a day in the bake's
+    own sky widens to that whole day (sunrise to sunset, as animate would bake it); a sun
+    position without a day is planned steerable (no day's key times to follow)."""
+    from povsky.api.settings import day_timeline
+    from povsky.bake.request import Request
+
+    bb = np.broadcast_to(np.asarray(b, dtype=float), s.shape[:1])
+    if skies is None and len(s) == 1 and day and day.get("date") and day.get("weather") is None:
+        whole = day_timeline(**{k: day[k] for k in _PLACE if day.get(k) is not None})
+        return Request(whole.suns, np.full(len(whole), float(bb.min())), tuple(whole.times),
+                       whole.describe()), "auto"
+    if times is None:
+        return Request(s, bb, None, _when(None, s), skies), "steerable"
+    return Request(s, bb, tuple(times), f"{len(s)} frames of {_when(times, s)}", skies), "auto"
+
+
+def _what_renders(plan) -> tuple[str, float]:
+    """The plan's renders in words and its estimated wall seconds."""
+    est = plan.estimate or {}
+    if getattr(plan, "basis", None) == "keytimes":
+        parts = [f"{plan.n_keys} key times"] + (["the overcast image"] if plan.overcast else [])
+        parts.append(f"{est.get('direct_frames', 0)} direct-sun frames")
+        return ", ".join(parts[:-1]) + " and " + parts[-1], float(est.get("wall_seconds", 0))
+    kinds = [im.kind for im in plan.to_render]
+    parts = [f"{kinds.count('sky')} sky images"] + [k + " image" for k in ("overcast", "lamps")
+                                                    if k in kinds]
+    if plan.sun is not None:
+        parts.append(f"{len(plan.sun.key_suns)} sun keys")
+    seconds = float(est.get("wall_seconds", 0)) + float((est.get("sun") or {}).get(
+        "wall_seconds", 0))
+    return ", ".join(parts[:-1]) + (" and " if len(parts) > 1 else "") + parts[-1], seconds
+
+
+def _render_missing(path: Path, s, b, skies, times, day, sky_colour: str) -> dict:
+    """Plan what the frames need (:func:`_request`), say it in one line, render it into
+    ``path``; the timings."""
+    from povsky.bake.context import options_from_record
+    from povsky.bake.execute import execute_plan
+    from povsky.bake.keyplan import execute_keytime_plan, plan_request
+    from povsky.bake.provenance import rerun_scene
+
+    start = _time.perf_counter()
+    record = _manifest(path)
+    scene = rerun_scene(record, path, "the bake's images")
+    options = options_from_record(record.get("options") or {}, path)
+    request, basis = _request(s, b, skies, times, day)
+    plan, _ = plan_request(scene, options, request, basis=basis, sky_colour=sky_colour,
+                           bake_it=False, ahead=True, sun=True)
+    words, seconds = _what_renders(plan)
+    when = _when(request.times, request.suns)
+    _say(f"{path}: rendering {words} for {when} (~{seconds:.0f} s)")
+    if getattr(plan, "basis", None) == "keytimes":
+        result = execute_keytime_plan(plan)
+    else:
+        result = execute_plan(plan)
+    _say(result.summary())
+    return {"wall_seconds": _time.perf_counter() - start, "planned": plan.basis}
+
+
+def _load(path: Path, s: np.ndarray, keytimes: bool):
+    from povsky.bake.bakedir import load_bake
+    from povsky.compose.keybake import load_keytime_bake
+
+    if keytimes:
+        found = load_keytime_bake(path, s)
+        if found is not None:
+            return found
+    return load_bake(path)
+
+
+def _keytime_sun_missing(bake, s: np.ndarray, b) -> str | None:
+    """What a key-time day lacks of the frames' own sun (direct sun, overcast image)."""
+    from povsky.bake.keyrecord import beam_colours
+    from povsky.daylight.frames import math_to_compass
+
+    bb = np.broadcast_to(np.asarray(b, dtype=float), s.shape[:1])
+    up = s[:, 2] > 0
+    lit = up & (beam_colours(s, 1.0) > 0)
+    for x in s[lit]:
+        try:
+            bake.composer.direct(x)
+        except PovskyError:
+            az, el = math_to_compass(x)
+            return (f"{bake.path}: the direct sun at az {float(az):.1f}, el {float(el):.1f} is "
+                    "not rendered yet")
+    if np.any(up & (bb < 1.0)) and bake.composer.data.get("overcast") is None:
+        return f"{bake.path}: its key-time day has no overcast image (for b < 1)"
+    return None
+
+
+def _with_sun(bake, path: Path, s, b, what: str, render: bool, keytimes: bool):
+    """``(bake, timings)`` after rendering the frames' own sun images into ``path``."""
+    if keytimes:
+        from povsky.bake.keyplan import extend_keytime_day
+
+        if not render:
+            if (text := _keytime_sun_missing(bake, s, b)) is not None:
+                raise NotRenderedError(text)
+            return bake, None
+        if (t := extend_keytime_day(path, s, b)) is None:
+            return bake, None
+        _say(f"rendered the key times' missing images for {what} (direct sun, overcast): "
+             f"{t['rendered']} ({t['reused']} reused) in {t['wall_seconds']:.1f} s")
+        return _load(path, s, True), t
+    from povsky.bake.sun import _sun_needs, extend_sun
+
+    if not render:
+        if _sun_needs(path.resolve(), s, b, None) is not None:
+            raise NotRenderedError(f"{path}: the sun of {what} (its direct-sun images or "
+                              "bounced-light keys) is not rendered yet")
+        return bake, None
+    timings = extend_sun(path, s, b)
+    if timings is None:
+        return bake, None
+    _say(f"rendered the sun for {what}: {timings['rendered']} images ({timings['reused']} "
+         f"reused) in {timings['wall_seconds']:.1f} s")
+    return _load(path, s, False), timings
+
+
+def ensure_served(bake_dir, *, suns, b, skies=None, day: dict | None = None, what: str,
+                  render: bool = True, sky_colour: str = "none", with_sun: bool = True,
+                  times=None) -> tuple[Any, dict | None]:
+    """``(frame source, timings or None)`` for frames ``suns``/``b`` (``skies``: each
+    frame's own sky, None: the bake's; ``times``: the frames' local times, None for a sun
+    position; ``day``: the request's day settings, with which one frame on a date no key-time
+    day serves gets that whole day planned).  The source is the key-time day serving the
+    frames, else the steerable :class:`~povsky.bake.bakedir.Bake`.  What the directory lacks
+    (:func:`serves`) is planned, said in one line and rendered into it first, then (with
+    ``with_sun``) the frames' own sun images; ``render=False`` refuses instead, naming what
+    is missing (:class:`NotRenderedError`).  ``what`` names the frames in the steps said."""
+    path = Path(bake_dir)
+    s = np.asarray(suns, dtype=float).reshape(-1, 3)
+    timings = None
+    if (missing := serves(path, suns=s, b=b, skies=skies)) is not None:
+        if not render:
+            raise NotRenderedError(missing)
+        timings = _render_missing(path, s, b, skies, times, day, sky_colour)
+        if (still := serves(path, suns=s, b=b)) is not None:  # its sky fits as well as it can
+            raise PovskyError(still)
+    record = _manifest(path)
+    own = skies is None or bool(np.all(skies.is_own(_own_sky(record))))
+    keytimes = own and _keytime_day(_days(path), s) is not None
+    bake = _load(path, s, keytimes)
+    if with_sun:
+        bake, sun = _with_sun(bake, path, s, b, what, render, keytimes)
+        timings = sun if timings is None else timings | {"sun": sun}
+    return bake, timings
