@@ -25,13 +25,15 @@ from povsky.bake.keyrecord import KEYTIMES_FILE
 from povsky.errors import PovskyError
 from povsky.images import read_exr, read_exr_header
 
-__all__ = ["Bake", "load_bake", "KIND_ORDER", "read_checked_image"]
+__all__ = ["Bake", "load_bake", "KIND_ORDER", "holds", "read_checked_image"]
 
 #: Basis image kinds, in the order of the weight columns.
 KIND_ORDER = ("sky", "overcast", "lamps")
-#: The manifest's ``basis`` of a bake of key times (:mod:`povsky.bake.keyplan`); a bake of
-#: the steerable sky basis has none (or ``"steerable"``).
-KEYTIMES_BASIS = "keytimes"
+#: The manifest's ``basis`` of a directory holding key times (:mod:`povsky.bake.keyplan`);
+#: what a directory stores is :func:`holds`'s (it may hold both kinds).
+KEYTIMES_BASIS = _manifest.KEYTIMES_BASIS
+#: What the bake directory stores (:func:`povsky.bake.manifest.holds`; no pixels read).
+holds = _manifest.holds
 _RERUN = _manifest.RERUN
 
 
@@ -614,9 +616,12 @@ def _check_entry(entry, i: int, mpath: Path) -> dict:
 
 
 def bake_basis(path: str | os.PathLike) -> str:
-    """``"keytimes"`` or ``"steerable"``: what the bake directory (or its manifest) holds."""
-    _, manifest = _manifest.read(path)
-    return KEYTIMES_BASIS if manifest.get("basis") == KEYTIMES_BASIS else "steerable"
+    """``"steerable"`` when the bake directory (or its manifest) lists steerable images (it may
+    hold key times too: :func:`holds`), else ``"keytimes"`` when it holds key-time days."""
+    bdir, manifest = _manifest.read(path)
+    if _manifest.has_steerable(manifest):
+        return "steerable"
+    return KEYTIMES_BASIS if holds(bdir)["keytime_days"] else "steerable"
 
 
 def load_bake(path: str | os.PathLike, *, verify_pixels: bool = True) -> Bake:
@@ -628,12 +633,14 @@ def load_bake(path: str | os.PathLike, *, verify_pixels: bool = True) -> Bake:
     """
     bdir, manifest = _manifest.read(path)
     mpath = bdir / _manifest.MANIFEST
-    if manifest.get("basis") == KEYTIMES_BASIS:
-        raise PovskyError(f"{bdir} holds key times (a day's clear sky and sun, "
+    if not _manifest.has_steerable(manifest) and (
+            manifest.get("basis") == KEYTIMES_BASIS or isinstance(manifest.get("keytimes"),
+                                                                  dict)):
+        raise PovskyError(f"{bdir} holds only key times (a day's clear sky and sun, "
                           f"{KEYTIMES_FILE}), not the steerable sky basis this needs: "
-                          "bake the scene with --basis steerable (povsky bake SCENE.pov "
-                          "--basis steerable --date ...), or compose the key-time day with "
-                          "povsky animate / still")
+                          "bake the scene into it with --basis steerable (povsky bake "
+                          "SCENE.pov --basis steerable --date ...; its key times stay), or "
+                          "compose the key-time day with povsky animate / still")
     if manifest.get("complete") is False:
         raise PovskyError(f"{mpath}: the bake is incomplete; {_RERUN}")
     entries = manifest.get("images")

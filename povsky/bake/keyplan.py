@@ -17,8 +17,11 @@ says why; everything they do not serve stays the steerable basis of :mod:`povsky
   the glow with their weights; :func:`povsky.bake.keytimes.plan_keytimes` refuses it).
 
 The key-time bake's directory says what it holds: its ``manifest.json`` has ``"basis":
-"keytimes"`` and points at ``keytimes.json`` (:func:`execute_keytime_plan`); the steerable
-loader (:func:`povsky.bake.bakedir.load_bake`) refuses it with a line naming the fix.
+"keytimes"`` and points at ``keytimes.json`` (:func:`execute_keytime_plan`).  A bake
+directory is a store of both kinds (:mod:`povsky.bake.manifest`): key times baked into a
+directory with a steerable basis keep it (and a steerable bake keeps the key times), so the
+steerable loader (:func:`povsky.bake.bakedir.load_bake`) refuses, with a line naming the fix,
+only a directory that holds key times alone.
 """
 
 from __future__ import annotations
@@ -262,21 +265,24 @@ def execute_keytime_plan(plan: KeyTimePlan, runner: JobRunner | None = None
                          ) -> KeyTimeBakeResult:
     """Render the key times (:func:`povsky.bake.keytimes.bake_keytimes`: the day is added to
     ``keytimes.json``, the days baked before stay) and write the manifest that says the
-    directory holds them (atomically, after ``keytimes.json``; the manifest's ``plan`` is
-    this day's)."""
+    directory holds them (atomically, after ``keytimes.json``, all under the bake's lock):
+    a steerable basis the directory holds stays as it was (:func:`povsky.bake.manifest.merge`)
+    and this day's request is added to the manifest's ``plan`` list."""
     ctx = plan.ctx
-    timings = bake_keytimes(ctx, plan.keytimes, runner, overcast=plan.overcast,
-                            sky_colour=plan.sky_colour, request=plan.request.summary())
-    data = manifest_data(ctx, [], extra={"plan": plan.manifest_section()})
-    lit = int(np.count_nonzero(plan.lit))
-    n_dark = int(np.count_nonzero(plan.keytimes.dark)) if plan.keytimes.dark is not None \
-        else 0
-    data["basis"] = KEYTIMES_BASIS
-    data["keytimes"] = {"file": KEYTIMES_FILE, "keys": plan.n_keys, "overcast": plan.overcast,
-                        "direct_frames": lit - n_dark, "sky_colour": plan.sky_colour,
-                        "days": len(read_days(ctx.directory))}
     lock = acquire_lock(ctx.directory)
     try:
+        timings = bake_keytimes(ctx, plan.keytimes, runner, overcast=plan.overcast,
+                                sky_colour=plan.sky_colour, request=plan.request.summary())
+        data = manifest_data(ctx, [], extra={"plan": plan.manifest_section()})
+        lit = int(np.count_nonzero(plan.lit))
+        n_dark = int(np.count_nonzero(plan.keytimes.dark)) \
+            if plan.keytimes.dark is not None else 0
+        data["basis"] = KEYTIMES_BASIS
+        data["keytimes"] = {"file": KEYTIMES_FILE, "keys": plan.n_keys,
+                            "overcast": plan.overcast, "direct_frames": lit - n_dark,
+                            "sky_colour": plan.sky_colour,
+                            "days": len(read_days(ctx.directory))}
+        data = manifest.merge(manifest.read_if_valid(ctx.directory), data, "keytimes")
         manifest.write(ctx.directory, data)
     finally:
         lock.release()

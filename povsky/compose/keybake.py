@@ -1,14 +1,16 @@
-"""A key-time bake directory composed through the same outputs as a steerable one.
+"""A key-time day of a bake directory as a frame source of the one frame model.
 
-:func:`povsky.compose.outputs.still` and :func:`~povsky.compose.outputs.animate` compose
-``weights @ basis`` plus per-frame images (the direct sun, the exact seen sky) and stream
-them through tone mapping, exposure, labels, falsecolour, EXR and the video.  A key-time bake
-(:mod:`povsky.bake.keyplan`, composed by :class:`povsky.compose.keytimes.KeyTimeComposer`)
-has no steerable basis: its frame is a per-pixel mix of the keys.  :class:`KeyTimeBake`
-stands in for :class:`povsky.bake.bakedir.Bake` there: its "basis" is one zero row and the
-whole frame comes from :class:`KeyTimeLayer` as the per-frame image, so every output of a
-steerable bake (exposure ``day``, labels, falsecolour, EXR in cd/m^2, the illuminance plot,
-progress per frame) is the same code.
+:mod:`povsky.compose.frame` composes every frame as ``weights @ images`` plus per-frame
+images, streamed by :func:`povsky.compose.outputs.still` and
+:func:`~povsky.compose.outputs.animate` through tone mapping, exposure, labels, falsecolour,
+EXR and the video.  A key-time day (:mod:`povsky.bake.keyplan`, composed by
+:class:`povsky.compose.keytimes.KeyTimeComposer`) weighs no image per frame: its frame is a
+per-pixel mix of the keys.  :class:`KeyTimeBake` is a
+:class:`~povsky.compose.frame.FrameSource` whose parts have no weighted images and each frame
+whole as the per-frame image (:class:`KeyTimeLayer`), so every output of a steerable bake
+(exposure ``day``, labels, falsecolour, EXR in cd/m^2, the illuminance plot, progress per
+frame) is the same code; what the key times cannot compose (the sky alone, a frame's own
+sky) :meth:`KeyTimeBake.frame_parts` refuses.
 
 Frames with the sun below the horizon (``keep_night``) are the lamps alone (the key times
 hold no night sky).  A sun off the key times' path, or without its direct-sun render, is
@@ -17,31 +19,41 @@ refused with one line naming the fix (plan it with ``--basis steerable``).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
-from povsky.bake.bakedir import _manifest
-from povsky.bake.keyrecord import beam_colours
+from povsky.bake.bakedir import _manifest, holds
+from povsky.bake.keyrecord import beam_colours, key_times, read_days
 from povsky.compose.compositor import LUMA, sample_pixels
+from povsky.compose.frame import Extras, FrameParts
 from povsky.compose.keytimes import KeyTimeComposer
 from povsky.daylight.frames import math_to_compass
 from povsky.errors import ParameterError, PovskyError
 from povsky.sky.weights import BasisSpec
 
-__all__ = ["KeyTimeBake", "KeyTimeLayer", "load_keytime_bake"]
+__all__ = ["KeyTimeBake", "KeyTimeLayer", "KeyTimeSky", "load_keytime_bake"]
 
 _FIX = "plan it with the steerable sky basis and sun keys (--basis steerable)"
 
 
+@dataclass(frozen=True)
+class KeyTimeSky:
+    """A key-time day's sky: its model and turbidity (what
+    :func:`povsky.compose.units.frame_illuminances` reads of a bake's ``spec``)."""
+
+    sky: object
+    turbidity: float
+
+
 class KeyTimeBake:
-    """A key-time bake directory (``manifest.json`` with ``"basis": "keytimes"``)."""
+    """A key-time day of a bake directory (``keytimes.json``), a
+    :class:`povsky.compose.frame.FrameSource`: each frame whole from its keys."""
 
     kinds = ["keytimes"]
-    planned = False
-    sun = None  # no steerable sun pass: the layer is :class:`KeyTimeLayer`
-    basis = "keytimes"
+    #: the basis it composes with (:attr:`povsky.compose.frame.FrameSource.name`)
+    name = basis = "keytimes"
 
     def __init__(self, path: str | Path, manifest: dict, suns=None) -> None:
         """The bake's day that serves ``suns`` (F, 3; None: the newest day baked)."""
@@ -52,23 +64,11 @@ class KeyTimeBake:
         sky = manifest.get("sky") or {}
         turbidity = float(sky.get("turbidity",
                                   BasisSpec.__dataclass_fields__["turbidity"].default))
-        #: what :func:`povsky.compose.units.frame_illuminances` reads of a bake
-        self.spec = SimpleNamespace(sky=self.composer.sky, turbidity=turbidity)
-        self.images: list[dict] = []
+        self.spec = KeyTimeSky(sky=self.composer.sky, turbidity=turbidity)
 
     @property
     def keytimes(self):
         return self.composer.kt
-
-    def load_basis(self) -> np.ndarray:
-        """One zero row: the frames are all :class:`KeyTimeLayer`'s."""
-        return np.zeros((1, self.width * self.height * 3), dtype=np.float32)
-
-    def load_escape(self):
-        return None  # the key-time compositor puts the exact sky in itself
-
-    def load_constant(self):
-        return None  # key times refuse scenes with a constant layer
 
     def beam_colours(self, suns, b, sky_colour: str = "none", beam=None) -> np.ndarray:
         """(F,) beam colours, or (F, 3) per channel for ``sky_colour`` ``preetham``, as
@@ -88,13 +88,50 @@ class KeyTimeBake:
                     f"the key times' path (this bake's day): {_FIX}")
         return None
 
+    def frame_parts(self, suns, b, *, lamps_gain: float = 1.0, sky_colour: str = "none",
+                    skies=None, with_sun: bool = True, exact_sky: bool = True,
+                    beam=None) -> FrameParts:
+        """Frames ``suns``/``b`` whole as the per-frame images (:class:`KeyTimeLayer`), no
+        image weighted per frame; the sky alone and a frame's own sky are refused (the keys
+        hold the sun's bounced light of the bake's own sky)."""
+        if not with_sun:
+            raise ParameterError("with_sun", f"{self.path} holds key times, whose keys hold "
+                                 "the sun's bounced light: they cannot compose the sky alone; "
+                                 "bake the scene with --basis steerable for that")
+        if skies is not None or beam is not None:
+            raise ParameterError("sky_model", f"{self.path} holds key times of the bake's own "
+                                 "sky: a frame's own sky (--sky-model, a weather file) needs "
+                                 "the steerable basis; bake the scene with --basis steerable")
+        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+        layer = KeyTimeLayer(self, suns, b, lamps_gain, exact_sky, sky_colour)
+        share = layer.share
+        return FrameParts(
+            basis=np.zeros((0, self.width * self.height * 3), dtype=np.float32),
+            weights=np.zeros((suns.shape[0], 0), dtype=np.float32), extras=Extras(layer),
+            sun=True, beam_colours=layer.colours, exact_sky=share > 0,
+            exact_sky_pixels=round(share, 4), info={"basis": self.name})
+
 
 def load_keytime_bake(path: str | Path, suns=None) -> KeyTimeBake | None:
-    """The directory's :class:`KeyTimeBake` when its manifest says it holds key times: its
-    day that serves ``suns`` (F, 3; None: the newest day baked into it)."""
+    """The directory's :class:`KeyTimeBake` when it holds key-time days (its
+    ``keytimes.json``, :func:`povsky.bake.bakedir.holds`, whatever the manifest's ``basis``
+    says): its day that serves ``suns`` (F, 3; None: the newest day baked into it).  None
+    when it holds no day, or when it also holds a steerable basis and no day's key times
+    cover the suns above the horizon (the steerable basis composes them:
+    :func:`povsky.bake.bakedir.load_bake`).  An unreadable ``keytimes.json`` of a directory
+    with no steerable basis is a PovskyError naming it."""
     bdir, manifest = _manifest.read(path)
-    if manifest.get("basis") != "keytimes":
+    held = holds(bdir)
+    if not held["keytime_days"]:
+        if held["keytimes_problem"] and not held["steerable"]:
+            raise PovskyError(held["keytimes_problem"])
         return None
+    if suns is not None and held["steerable"]:
+        s = np.asarray(suns, dtype=float).reshape(-1, 3)
+        up = s[s[:, 2] > 0]
+        if len(up) and not any(np.all(key_times(day).covers(up))
+                               for day in read_days(bdir)):
+            return None
     return KeyTimeBake(bdir, manifest, suns)
 
 
