@@ -102,8 +102,8 @@ def _tiles(width: int, height: int, tiles: tuple[int, int]) -> tuple[list, list]
             ys, xs = np.nonzero(tid == c + nx * r)
             rects[-1].append([int(xs.min()), int(ys.min()), int(xs.max()) + 1,
                               int(ys.max()) + 1] if xs.size else None)
-            centres[-1].append([round((c + 0.5) * width / nx - 0.5, 6),
-                                round((r + 0.5) * height / ny - 0.5, 6)])
+            centres[-1].append([(c + 0.5) * width / nx - 0.5,
+                                (r + 0.5) * height / ny - 0.5])
     return rects, centres
 
 
