@@ -253,3 +253,50 @@ def test_type_checking_imports_are_not_counted():
     src = ("from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n"
            "    from povsky.pov.scene import X\nelse:\n    from povsky.sky import fit\n")
     assert imports_of(src, "povsky.sky.models") == {"povsky.sky", "povsky.sky.fit"}
+
+
+#: The one frame model (docs/design.md): what a key-time day composes is answered by its frame
+#: source (povsky/compose/keybake.py) through povsky/compose/frame.py, never by a type fork.
+#: (compose/keyweights.py is the key-time day's weights table: its "basis" is the table's.)
+FRAME_MODEL = ("compose/frame.py", "compose/keybake.py", "compose/keyweights.py")
+KEYTIME_TYPES = {"KeyTimeBake", "KeyTimeLayer"}
+
+
+def keytime_forks(source: str) -> list[str]:
+    """``line: what`` for each use of the key-time bake's types (a name, an attribute, an
+    import) and each comparison with ``"keytimes"`` (a fork on the basis) in ``source``."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Name) and node.id in KEYTIME_TYPES \
+                or isinstance(node, ast.Attribute) and node.attr in KEYTIME_TYPES:
+            found.append(f"{node.lineno}: names {getattr(node, 'id', None) or node.attr}")
+        elif isinstance(node, ast.ImportFrom):
+            found += [f"{node.lineno}: imports {a.name}" for a in node.names
+                      if a.name in KEYTIME_TYPES]
+        elif isinstance(node, ast.Compare) and any(
+                isinstance(op, ast.Eq | ast.NotEq) for op in node.ops) and any(
+                isinstance(v, ast.Constant) and v.value == "keytimes"
+                for v in (node.left, *node.comparators)):
+            found.append(f"{node.lineno}: compares with 'keytimes'")
+    return found
+
+
+def test_compose_and_report_take_frames_from_the_one_frame_model():
+    bad = []
+    for stage in ("compose", "report"):
+        for path in sorted((PACKAGE / stage).rglob("*.py")):
+            rel = path.relative_to(PACKAGE).as_posix()
+            if rel not in FRAME_MODEL:
+                bad += [f"povsky/{rel}:{hit}" for hit in keytime_forks(path.read_text())]
+    assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize("source", [
+    "from povsky.compose.keybake import KeyTimeBake\n",
+    "if isinstance(bake, keybake.KeyTimeLayer):\n    pass\n",
+    "if manifest.get('basis') == 'keytimes':\n    pass\n",
+    "x = 'keytimes' != getattr(bake, 'basis', None)\n",
+])
+def test_the_frame_model_checker_catches_a_fork(source):
+    assert keytime_forks(source)
+    assert not keytime_forks("basis = {'keytimes': 1}\nname = 'keytimes'\n")

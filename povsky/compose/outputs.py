@@ -5,6 +5,8 @@ No renders: every image is ``weights @ basis`` (eq. 4 / eq. 12), the weights fro
 when the bake has a sun pass (:mod:`povsky.bake.sun`) and ``with_sun`` is on, the sun: each frame's
 own direct-sun image times its beam colour, and the bounced light of the bake's key suns
 weighted for the frame (:meth:`povsky.bake.bakedir.Bake.sun_weights`; :class:`SunLayer`).
+The frames' parts, of a steerable bake or a key-time day alike, come from the one frame model
+(:mod:`povsky.compose.frame`); this module streams them into stills, videos and frame files.
 """
 
 from __future__ import annotations
@@ -18,23 +20,12 @@ import numpy as np
 
 from povsky import progress as _progress
 from povsky.bake.bakedir import Bake, refuse_own_file
-from povsky.compose.compositor import (
-    LUMA,
-    NOISE_FLOOR,
-    channel_matmul,
-    channel_samples,
-    exposure_scales,
-    luminance_samples,
-    render_uint8,
-    sample_pixels,
-)
-from povsky.compose.constant import join_constant
-from povsky.compose.exactsky import ExactSkyLayer
+from povsky.compose.compositor import NOISE_FLOOR, exposure_scales, render_uint8
 from povsky.compose.falsecolor import Legend, auto_range, map_luminance, parse_range
+from povsky.compose.frame import FrameParts, SunLayer, composite, frame_source, frame_weights
 from povsky.compose.framefiles import frame_name, remove_stale_frames
-from povsky.compose.keybake import KeyTimeBake, KeyTimeLayer
 from povsky.compose.label import ClockLabel, label_text
-from povsky.compose.streams import chunked_weights, frame_statistics, linear_frames
+from povsky.compose.streams import frame_statistics, linear_frames
 from povsky.compose.tonemap import ToneMapper
 from povsky.compose.units import LUMINANCE_SCALE, absolute_metadata, luminance_cd
 from povsky.compose.video import DEFAULT_PRESET, VideoWriter
@@ -47,106 +38,6 @@ from povsky.images import write_exr, write_png
 __all__ = ["SunLayer", "clipped_share", "frame_weights", "still", "animate"]
 
 
-class SunLayer:
-    """The sun's part of a set of frames: bounced-light rows (joined to the basis) and each
-    frame's direct-sun image (added per frame, read when needed)."""
-
-    #: Direct-sun images up to this many bytes in all are read once and kept.
-    MEMORY_BUDGET = 512 * 2**20
-
-    def __init__(self, bake: Bake, suns, b, sky_colour: str = "none", beam=None) -> None:
-        suns = np.asarray(suns, dtype=float).reshape(-1, 3)
-        self.bake = bake
-        #: (F,) beam colours, or (F, 3) per channel for a coloured sun (``beam``: each frame's
-        #: direct normal illuminance, klux, e.g. a weather file's; None: gensky's b E_n)
-        self.colours = bake.beam_colours(suns, b, sky_colour, beam)
-        self.files = bake.direct_sun_files(suns, b, beam)
-        self.weights = bake.sun_weights(suns, b, sky_colour, beam)
-        self.basis = bake.load_sun_basis()
-        frame_bytes = bake.width * bake.height * 3 * 4
-        lit = sum(f is not None for f in self.files)
-        #: weighted direct-sun images kept after their first read (the exposure samples read
-        #: them all once; composing then does not read them again) while they fit the budget
-        self._keep = lit * frame_bytes <= self.MEMORY_BUDGET
-        self._cache: dict[int, np.ndarray] = {}
-
-    @classmethod
-    def make(cls, bake: Bake, suns, b, enabled: bool, sky_colour: str = "none", beam=None
-             ) -> SunLayer | None:
-        """The layer, or None when ``enabled`` is off or the bake has no sun pass."""
-        return cls(bake, suns, b, sky_colour, beam) if enabled and bake.sun is not None \
-            else None
-
-    def join(self, basis: np.ndarray, weights: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Basis and weights (F, K) or (F, 3, K) with the bounced-light rows and columns
-        appended."""
-        if self.basis.shape[0] == 0:
-            return basis, weights
-        return (np.vstack([basis, self.basis]),
-                np.concatenate([np.asarray(weights), self.weights], axis=-1))
-
-    def direct(self, i: int) -> np.ndarray | None:
-        """Frame i's direct sun, weighted by its beam colour (P,), or None."""
-        if i in self._cache:
-            return self._cache[i]
-        img = self.bake.load_direct_sun(self.files[i])
-        colour = self.colours[i]
-        if img is None:
-            out = None
-        elif np.ndim(colour):  # per channel
-            out = (img.reshape(-1, 3) * colour.astype(np.float32)).reshape(-1)
-        else:
-            out = img * np.float32(colour)
-        if self._keep and out is not None:
-            self._cache[i] = out
-        return out
-
-    def extra(self, first: int, m: int) -> np.ndarray | None:
-        """Frames first..first+m's direct sun (m, P) for the compositor, None if all dark."""
-        rows = [self.direct(i) for i in range(first, first + m)]
-        if all(r is None for r in rows):
-            return None
-        size = next(r.size for r in rows if r is not None)
-        return np.stack([r if r is not None else np.zeros(size, np.float32) for r in rows])
-
-    def samples(self, n_samples: int = 16384) -> np.ndarray:
-        """Luminance of every frame's direct sun at :func:`luminance_samples`' pixels, (F, S)."""
-        n_pix = self.bake.width * self.bake.height
-        pix = sample_pixels(n_pix, n_samples)
-        out = np.zeros((len(self.files), pix.size), dtype=np.float32)
-        for i in range(len(self.files)):
-            img = self.direct(i)
-            if img is not None:
-                out[i] = img.reshape(n_pix, 3)[pix] @ LUMA
-        return out
-
-
-class _Extras:
-    """The per-frame images added to ``weights @ basis``: the direct sun and the exact sky."""
-
-    def __init__(self, *layers) -> None:
-        self.layers = [layer for layer in layers if layer is not None]
-
-    def __bool__(self) -> bool:
-        return bool(self.layers)
-
-    def extra(self, first: int, m: int) -> np.ndarray | None:
-        out = None
-        for layer in self.layers:
-            part = layer.extra(first, m)
-            if part is not None:
-                out = part if out is None else out + part
-        return out
-
-    def samples(self) -> np.ndarray | None:
-        parts = [layer.samples() for layer in self.layers]
-        return sum(parts[1:], parts[0]) if parts else None
-
-    def frame(self, i: int) -> np.ndarray | None:
-        part = self.extra(i, 1)
-        return None if part is None else part[0]
-
-
 def _sun_input(sun, b: float | None) -> tuple[np.ndarray, float, dt.datetime | None]:
     if isinstance(sun, TimelineFrame):
         return np.asarray(sun.sun, dtype=float), float(sun.b if b is None else b), sun.time
@@ -156,81 +47,13 @@ def _sun_input(sun, b: float | None) -> tuple[np.ndarray, float, dt.datetime | N
     return v / np.linalg.norm(v), 1.0 if b is None else float(b), None
 
 
-def frame_weights(bake: Bake, suns, b, lamps_gain=1.0, sky_colour: str = "none",
-                  skies=None) -> tuple[np.ndarray, np.ndarray | None]:
-    """The frames' image weights and, for a coloured sky, each channel's fit residual:
-    ``sky_colour="none"``: (F, K) luminance weights (:meth:`Bake.weights`), residual None;
-    ``"preetham"``: (F, 3, K) per channel (:meth:`Bake.colour_weights`) and (F, 3).
-    ``skies`` (:class:`povsky.sky.anysky.FrameSkies`): each frame's own sky
-    (:meth:`Bake.frame_sky_weights`); the residual is then the fit's errors (a dict)."""
-    from povsky.sky.colour import check_sky_colour
-
-    if skies is not None:
-        return bake.frame_sky_weights(suns, b, skies, lamps_gain,
-                                      colour=check_sky_colour(sky_colour) != "none")
-    if check_sky_colour(sky_colour) == "none":
-        return bake.weights(suns, b, lamps_gain=lamps_gain), None
-    suns = np.asarray(suns, dtype=float).reshape(-1, 3)
-    if bake.planned:  # the coverage check once, on every frame
-        bake.check_coverage(suns, np.broadcast_to(np.asarray(b, dtype=float), suns.shape[:1]))
-    # in chunks of frames: the coloured sky's fit holds a quadrature grid per frame
-    return chunked_weights(lambda s, bb: bake.colour_weights(s, bb, lamps_gain=lamps_gain,
-                                                              check=False), suns, b)
-
-
-def _keytime_parts(bake: KeyTimeBake, suns, b, lamps_gain, sky_colour: str, skies,
-                   with_sun: bool, exact_sky: bool, beam):
-    """A key-time bake's (basis, weights, layer, None, None, None) for the outputs: one zero
-    row, and every frame whole as :class:`KeyTimeLayer`'s per-frame image."""
-    if not with_sun:
-        raise ParameterError("with_sun", f"{bake.path} holds key times, whose keys hold the "
-                             "sun's bounced light: they cannot compose the sky alone; bake "
-                             "the scene with --basis steerable for that")
-    if skies is not None or beam is not None:
-        raise ParameterError("sky_model", f"{bake.path} holds key times of the bake's own "
-                             "sky: a frame's own sky (--sky-model, a weather file) needs the "
-                             "steerable basis; bake the scene with --basis steerable")
-    suns = np.asarray(suns, dtype=float).reshape(-1, 3)
-    layer = KeyTimeLayer(bake, suns, b, lamps_gain, exact_sky, sky_colour)
-    return (bake.load_basis(), np.zeros((suns.shape[0], 1), dtype=np.float32), layer, None,
-            None, None)
-
-
-def _frame_beam(suns, b, skies, beam):
-    """Each frame's direct normal illuminance (klux) when a frame's own CIE sky is an overcast
-    type (1-5: no beam, whatever b), else ``beam`` as given (None: gensky's ``b E_n``)."""
-    if beam is not None or skies is None or skies.scales is not None \
-            or not any(sky.overcast for sky in skies.skies):
-        return beam
-    from povsky.daylight.frames import math_to_compass
-    from povsky.daylight.photometry import beam_normal_illuminance
-
-    s = np.asarray(suns, dtype=float).reshape(-1, 3)
-    _, el = math_to_compass(s)
-    bb = np.broadcast_to(np.asarray(b, dtype=float), s.shape[:1])
-    hidden = np.array([skies.skies[int(k)].overcast for k in skies.index])
-    return np.where(hidden, 0.0, beam_normal_illuminance(np.atleast_1d(el), bb))
-
-
 def _frame_parts(bake, suns, b, lamps_gain, sky_colour: str, skies, with_sun: bool,
-                 exact_sky: bool, beam):
-    """What :func:`still` and :func:`animate` compose for frames ``suns``/``b``: ``(basis,
-    weights, sun layer, exact-sky layer, colour residual, the frames' own sky fit)``, from a
-    steerable bake's images or a key-time bake's (:func:`_keytime_parts`)."""
-    if isinstance(bake, KeyTimeBake):
-        return _keytime_parts(bake, suns, b, lamps_gain, sky_colour, skies, with_sun,
-                              exact_sky, beam)
-    w, residual = frame_weights(bake, suns, b, lamps_gain, sky_colour, skies)
-    image_w, sky_fit = w, None
-    if skies is not None:
-        sky_fit, residual = residual, None
-    basis, w = join_constant(bake, bake.load_basis(), w)
-    layer = SunLayer.make(bake, suns, b, with_sun, sky_colour, _frame_beam(suns, b, skies, beam))
-    if layer is not None:
-        basis, w = layer.join(basis, w)
-    sky_layer = ExactSkyLayer.make(bake, suns, b, exact_sky,
-                                   image_w if np.ndim(image_w) == 3 else None, skies, image_w)
-    return basis, w, layer, sky_layer, residual, sky_fit
+                 exact_sky: bool, beam) -> FrameParts:
+    """What :func:`still` and :func:`animate` compose for frames ``suns``/``b``: the frame
+    model's parts (:mod:`povsky.compose.frame`) of whichever basis the bake holds."""
+    return frame_source(bake).frame_parts(suns, b, lamps_gain=lamps_gain,
+                                          sky_colour=sky_colour, skies=skies,
+                                          with_sun=with_sun, exact_sky=exact_sky, beam=beam)
 
 
 def _linear_video(basis, w, H, W, scales, tm: ToneMapper, extras, legend, fdir,
@@ -241,7 +64,7 @@ def _linear_video(basis, w, H, W, scales, tm: ToneMapper, extras, legend, fdir,
     from povsky.compose.compositor import FrameStats
 
     meta = absolute_metadata() | {"kinds": kinds}
-    for i, img in linear_frames(basis, w, H, W, extras.extra if extras else None):
+    for i, img in linear_frames(basis, w, H, W, extras.callback):
         if fdir is not None and frames_format == "exr":
             write_exr(fdir / frame_name(i, "exr"), img * np.float32(LUMINANCE_SCALE),
                       meta | {"frame": i + 1}, half=False)
@@ -264,10 +87,6 @@ def _frame_skies(sky_model, n: int):
         return parse_frame_skies(sky_model, n)
     except PovskyError as exc:
         raise ParameterError("sky_model", str(exc)) from None
-
-
-def _samples(basis: np.ndarray, weights: np.ndarray) -> np.ndarray:
-    return channel_samples(basis) if np.ndim(weights) == 3 else luminance_samples(basis)
 
 
 def clipped_share(frame: np.ndarray) -> float:
@@ -355,27 +174,24 @@ def still(
     t0 = _time.perf_counter()
     skies = _frame_skies(sky_model, 1)
     beams = None if beam is None else np.array([float(beam)])
-    basis, w, layer, sky_layer, residual, sky_fit = _frame_parts(
-        bake, s[None, :], np.array([bval]), lamps_gain, sky_colour, skies, with_sun, exact_sky,
-        beams)
-    extras = _Extras(layer, sky_layer)
+    parts = _frame_parts(bake, s[None, :], np.array([bval]), lamps_gain, sky_colour, skies,
+                         with_sun, exact_sky, beams)
+    basis, w, extras = parts.basis, parts.weights, parts.extras
+    residual, sky_fit = parts.residual, parts.sky_fit
     info = {
         "path": str(out), "time": t.isoformat(timespec="seconds") if t else None,
         "place": place, "azimuth": float(az), "elevation": float(el), "b": bval,
         "lamps_gain": float(lamps_gain), "weights": np.asarray(w[0], dtype=float).tolist(),
         "width": bake.width, "height": bake.height,
-        "sun": layer is not None,
-        "beam_colour": (np.asarray(layer.colours[0], dtype=float).tolist()
-                        if layer is not None else 0.0),
-        "sun_normal_klux": (float(bake.beam_colours(s[None, :], np.array([bval]),
-                                                    beam=beams)[0] * np.pi)
-                            if layer is not None else 0.0),
-        "exact_sky": sky_layer is not None,
-        "exact_sky_pixels": round(sky_layer.share, 4) if sky_layer is not None else 0.0,
+        "sun": parts.sun,
+        "beam_colour": (np.asarray(parts.beam_colours[0], dtype=float).tolist()
+                        if parts.sun else 0.0),
+        "sun_normal_klux": (float(frame_source(bake).beam_colours(
+            s[None, :], np.array([bval]), beam=beams)[0] * np.pi) if parts.sun else 0.0),
+        "exact_sky": parts.exact_sky,
+        "exact_sky_pixels": parts.exact_sky_pixels,
+        **parts.info,
     }
-    if isinstance(layer, KeyTimeLayer):  # the key times put the exact seen sky in themselves
-        info.update(exact_sky=layer.share > 0, exact_sky_pixels=round(layer.share, 4),
-                    basis="keytimes")
     if sky_fit is not None:
         info["sky_model"] = skies.sky(0).name if skies.scales is None else "perez"
         info["sky_fit_error"] = {k: float(v[0]) for k, v in sky_fit.items()}
@@ -384,11 +200,7 @@ def still(
         info["sky_colour_residual"] = [float(v) for v in residual[0]]
     img = None
     if ext == ".exr" or exr_out is not None or falsecolor:
-        img = (w.astype(np.float32) @ basis if w.ndim == 2 else channel_matmul(
-            w.astype(np.float32), basis, np.empty((1, basis.shape[1]), np.float32))[0])
-        if (more := extras.frame(0)) is not None:
-            img = img + more
-        img = img.reshape(bake.height, bake.width, 3)
+        img = composite(parts, 0).reshape(bake.height, bake.width, 3)
         info["negative"] = int(np.count_nonzero(img < -NOISE_FLOOR * max(
             float(np.percentile(img[::7, ::7], 99)), 1e-30)))
         meta = {k: v for k, v in info.items() if k not in ("path", "width", "height")}
@@ -411,12 +223,12 @@ def still(
         write_png(out, legend.attach(frame))
         info.update(falsecolor=[lo, hi], units="cd/m^2")
     elif ext == ".png":
-        samples = _samples(basis, w)
+        samples = parts.samples()
         mode = "frame" if isinstance(exposure, str) and exposure.lower() in (
             "day", "auto", "auto-day") else exposure
         scales = exposure_scales(w, samples, mode, tonemap, ev, stat, extras.samples())
         frame, st = next(render_uint8(basis, w, bake.height, bake.width, scales, tonemap,
-                                      extra=extras.extra if extras else None))
+                                      extra=extras.callback))
         clipped = clipped_share(frame)  # before the (white) label
         if label and t is not None:
             ClockLabel(bake.height, bake.width).draw(
@@ -500,20 +312,19 @@ def animate(
     skies = _frame_skies(sky_model, len(timeline))
     if skies is None:  # a weather file's day: its Perez skies (povsky.daylight.weathersky)
         skies = getattr(timeline, "skies", None)
-    basis, w, layer, sky_layer, residual, sky_fit = _frame_parts(
-        bake, timeline.suns, timeline.b, lamps_gain, sky_colour, skies, with_sun, exact_sky,
-        getattr(timeline, "beam", None))
-    extras = _Extras(layer, sky_layer)
+    parts = _frame_parts(bake, timeline.suns, timeline.b, lamps_gain, sky_colour, skies,
+                         with_sun, exact_sky, getattr(timeline, "beam", None))
+    basis, w, extras = parts.basis, parts.weights, parts.extras
+    residual, sky_fit = parts.residual, parts.sky_fit
     H, W = bake.height, bake.width
     auto = isinstance(exposure, str)
     stats = tops = None
     if auto or (falsecolor and fc_range is None):  # one chunked pass over the frames' samples
-        stats, tops = frame_statistics(w, _samples(basis, w), extras.extra if extras else None,
-                                       H * W, stat)
+        stats, tops = frame_statistics(w, parts.samples(), extras.callback, H * W, stat)
     scales = exposure_scales(w, None, exposure, tonemap, ev, stat, statistic=stats)
     if not auto and not falsecolor:  # a fixed EV: say when it whites out the lit part
-        share, sub = white_share(w, _samples(basis, w), extras.extra if extras else None,
-                                 H * W, scales, tm.x_white, stat)
+        share, sub = white_share(w, parts.samples(), extras.callback, H * W, scales,
+                                 tm.x_white, stat)
         if share > 0.5:
             day = float(exposure_scales(sub, None, "day", tonemap, 0.0, stat, statistic=sub)[0])
             _progress.emit(_progress.Event("warning", message=(
@@ -540,7 +351,7 @@ def animate(
                             bake.kinds)
     else:
         gen = render_uint8(basis, w, H, W, scales, tm, chunk=chunk,
-                           extra=extras.extra if extras else None)
+                           extra=extras.callback)
     try:
         with writer:
             t = _time.perf_counter()
@@ -594,10 +405,9 @@ def animate(
                     "label": round(t_label, 4), "encode": round(t_enc, 4),
                     "png": round(t_png, 4)},
         "frames_dir": str(fdir) if fdir is not None else None,
-        "sun": layer is not None,
-        "exact_sky": sky_layer is not None or (isinstance(layer, KeyTimeLayer)
-                                               and layer.share > 0),
-        "basis": getattr(bake, "basis", "steerable"),
+        "sun": parts.sun,
+        "exact_sky": parts.exact_sky,
+        "basis": frame_source(bake).name,
         "sky_colour": sky_colour,
         "sky_colour_residual_max": ([float(v) for v in residual.max(axis=0)]
                                     if residual is not None else None),

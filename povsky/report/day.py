@@ -53,14 +53,12 @@ from povsky.bake.context import BakeOptions, locked, prepare
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.execute import execute_plan
 from povsky.bake.keyplan import KeyTimePlan, execute_keytime_plan, plan_request
-from povsky.bake.keyrecord import read_record
+from povsky.bake.keyrecord import KEYTIMES_FILE, read_record
 from povsky.bake.plan import Plan
 from povsky.bake.request import Request
-from povsky.compose.compositor import channel_matmul, exposure_scales, render_uint8
-from povsky.compose.constant import join_constant
-from povsky.compose.exactsky import ExactSkyLayer
-from povsky.compose.keybake import KeyTimeBake, load_keytime_bake
-from povsky.compose.outputs import SunLayer, _Extras, _keytime_parts, _samples, frame_weights
+from povsky.compose.compositor import exposure_scales, render_uint8
+from povsky.compose.frame import FrameParts, FrameSource, composite, frame_source
+from povsky.compose.keybake import load_keytime_bake
 from povsky.daylight.timeline import Timeline, build_timeline
 from povsky.images import read_exr
 from povsky.metrics import compare
@@ -79,6 +77,8 @@ EXTRA_FRAMES = (48, 180)
 #: ``animate``'s composing defaults (``povsky.api.animate``): colour, lamps at gain 1.
 SKY_COLOUR = "preetham"
 LAMPS_GAIN = 1.0
+#: The figure's label of a planned day by its basis (the steerable one's by its order).
+_BASIS_LABELS = {"keytimes": "key times {quality}"}
 _TIMINGS = "timings.json"
 _FORMAT = 1
 
@@ -141,52 +141,31 @@ def check_frames(timeline: Timeline, n: int) -> list[int]:
 # composing as animate does
 
 
-def _layers(bake: Bake | KeyTimeBake, suns: np.ndarray, b: np.ndarray):
-    """``animate``'s basis, weights and per-frame extras (constant, sun, exact seen sky;
-    a key-time bake's frames whole, :class:`povsky.compose.keybake.KeyTimeLayer`)."""
-    if isinstance(bake, KeyTimeBake):
-        basis, w, layer, *_ = _keytime_parts(bake, suns, b, LAMPS_GAIN, SKY_COLOUR, None,
-                                             True, True, None)
-        return basis, w, _Extras(layer)
-    w, residual = frame_weights(bake, suns, b, LAMPS_GAIN, SKY_COLOUR)
-    image_w = w
-    basis, w = join_constant(bake, bake.load_basis(), w)
-    layer = SunLayer.make(bake, suns, b, True, SKY_COLOUR)
-    if layer is not None:
-        basis, w = layer.join(basis, w)
-    sky_layer = ExactSkyLayer.make(bake, suns, b, True,
-                                   image_w if residual is not None else None)
-    return basis, w, _Extras(layer, sky_layer)
+def _parts(bake: Bake | FrameSource, suns: np.ndarray, b: np.ndarray) -> FrameParts:
+    """``animate``'s parts of the frames (:mod:`povsky.compose.frame`): with the sun, the
+    exact seen sky, in colour, lamps at gain 1, whichever basis the bake holds."""
+    return frame_source(bake).frame_parts(suns, b, lamps_gain=LAMPS_GAIN,
+                                          sky_colour=SKY_COLOUR)
 
 
-def compose_frames_like_animate(bake: Bake, timeline: Timeline, frames: list[int]
-                                ) -> list[np.ndarray]:
+def compose_frames_like_animate(bake: Bake | FrameSource, timeline: Timeline,
+                                frames: list[int]) -> list[np.ndarray]:
     """The linear ``(H, W, 3)`` frames ``frames`` of the day as ``animate`` composes them
     (before exposure and tone mapping): with the sun, the exact seen sky, in colour."""
-    suns, b = timeline.suns[frames], timeline.b[frames]
-    basis, w, extras = _layers(bake, suns, b)
-    out = []
-    for i in range(len(frames)):
-        if isinstance(bake, KeyTimeBake):  # the whole frame is the layer's
-            out.append(extras.frame(i).reshape(bake.height, bake.width, 3))
-            continue
-        img = channel_matmul(w[i:i + 1].astype(np.float32), basis,
-                             np.empty((1, basis.shape[1]), np.float32))[0]
-        if (more := extras.frame(i)) is not None:
-            img = img + more
-        out.append(img.reshape(bake.height, bake.width, 3))
-    return out
+    parts = _parts(bake, timeline.suns[frames], timeline.b[frames])
+    return [composite(parts, i).reshape(bake.height, bake.width, 3)
+            for i in range(len(frames))]
 
 
 def time_animate_compose(bake: Bake, timeline: Timeline) -> float:
     """Wall seconds of ``animate``'s composing of the whole day: weights, the day's exposure,
     composing and tone mapping every frame (ACES), without the clock label and the encoder."""
     t0 = time.perf_counter()
-    basis, w, extras = _layers(bake, timeline.suns, timeline.b)
-    samples = _samples(basis, w)
-    scales = exposure_scales(w, samples, "day", "aces", 0.0, "logavg", extras.samples())
-    gen = render_uint8(basis, w, bake.height, bake.width, scales, "aces",
-                       extra=extras.extra if extras else None)
+    parts = _parts(bake, timeline.suns, timeline.b)
+    scales = exposure_scales(parts.weights, parts.samples(), "day", "aces", 0.0, "logavg",
+                             parts.extras.samples())
+    gen = render_uint8(parts.basis, parts.weights, bake.height, bake.width, scales, "aces",
+                       extra=parts.extras.callback)
     try:
         for _frame in gen:
             pass
@@ -224,18 +203,19 @@ def _wipe(directory: Path, root: Path) -> None:
 
 
 def _image_keys(manifest: dict, directory: Path | None = None) -> list[str]:
-    """Every image the bake's manifest composes (basis, escape, constant, sun; a key-time
-    bake's keys, direct-sun frames, overcast and lamps from its ``keytimes.json``)."""
-    if manifest.get("basis") == "keytimes" and directory is not None:
-        kt = read_record(directory)  # checked: a broken record is said, naming the file
-        keys = [e[k]["key"] for e in kt.get("keys", []) for k in ("total", "direct")]
-        keys += [e["key"] for e in kt.get("direct", [])]
-        keys += [kt[k]["key"] for k in ("overcast", "lamps") if kt.get(k)]
-        return sorted(set(keys))
+    """Every image the bake composes: its manifest's (basis, escape, constant, sun) and, when
+    it holds key times (its ``keytimes.json``), their keys, direct-sun frames, overcast and
+    lamps."""
     keys = [im["key"] for im in manifest.get("images", [])]
     sun = manifest.get("sun") or {}
     keys += [e["key"] for e in sun.get("direct", [])]
     keys += [e[k]["key"] for e in sun.get("indirect", []) for k in ("total", "bare") if k in e]
+    if directory is not None and (directory / KEYTIMES_FILE).is_file():
+        kt = read_record(directory)  # checked: a broken record is said, naming the file
+        keys += [e[k]["key"] for e in kt.get("keys", []) for k in ("total", "direct")]
+        keys += [e["key"] for e in kt.get("direct", [])]
+        keys += [kt[k]["key"] for k in ("overcast", "lamps") if kt.get(k)]
+        return sorted(set(keys))
     return sorted(keys)
 
 
@@ -378,7 +358,7 @@ def measure_day(scene: Path, options: ReportOptions, out: Path, runner: JobRunne
             log(f"the day at {quality}, order {order}: plan and bake as animate does")
             plan, measured = _bake_day(scene, o, timeline, planner, runner, root, log)
             counts = _plan_counts(plan)
-            keyed = counts["basis"] == "keytimes"
+            keyed = isinstance(plan, KeyTimePlan)
             if keyed:
                 counts["order"] = order  # the row's order: what the request asked
             bake = _load(plan.ctx.directory)
@@ -459,8 +439,8 @@ def measure_day(scene: Path, options: ReportOptions, out: Path, runner: JobRunne
 def day_plot_rows(day: dict, best: str) -> list[dict]:
     """The figure's points: each planned day (error vs the best quality's direct renders
     against its measured seconds), the default marked, and the direct renders per quality."""
-    rows = [{"label": (f"key times {v['quality']}" if v.get("basis") == "keytimes"
-                       else f"N={v['order']} {v['quality']}"), "order": v["order"],
+    rows = [{"label": _BASIS_LABELS.get(v.get("basis"), "N={order} {quality}").format(**v),
+             "order": v["order"],
              "quality": v["quality"], "seconds": v["povsky_seconds"],
              "error": v["vs_best_rel_rms"], "kind": "composite", "default": v["default"]}
             for v in day["variants"]]
