@@ -331,9 +331,8 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
     if getattr(bake_, "basis", None) == "keytimes":  # weights per tile and key
         from povsky.compose.keyweights import keytime_weights_table
 
-        with _progress.reporting(progress):
-            return keytime_weights_table(bake_, _s.day_timeline(**day), lamps_gain=lamps_gain,
-                                         sky_colour=sky_colour, sky_model=sky_model)
+        return keytime_weights_table(bake_, tl, lamps_gain=lamps_gain, sky_colour=sky_colour,
+                                     sky_model=sky_model)
     with _progress.reporting(progress):
         timeline = _s.day_timeline(**day)
     skies = _frame_skies(sky_model, len(timeline))
