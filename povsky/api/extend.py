@@ -139,7 +139,10 @@ def _sky_fit_missing(bake, suns, b, skies) -> str | None:
     options = options_from_record(bake.manifest.get("options") or {}, bake.path)
     ctx = SimpleNamespace(sky=bake.spec.sky, polynomial=bake.spec.polynomial, options=options)
     cols = skyplan._Columns(ctx)
-    tol = float((bake.manifest.get("plan") or {}).get("tolerance") or skyplan.SKY_FIT_TOLERANCE)
+    plans = bake.manifest.get("plan") or {}
+    plans = plans if isinstance(plans, list) else [plans]  # one section per request planned
+    given = [p.get("tolerance") for p in plans if isinstance(p, dict) and p.get("tolerance")]
+    tol = float(min(given)) if given else skyplan.SKY_FIT_TOLERANCE
     complete = np.vstack([bake.directions, skyplan._candidate_directions(ctx)])
     bb = np.broadcast_to(np.asarray(b, dtype=float), suns.shape[:1])
     worst, bad = 0.0, 0
@@ -248,6 +251,10 @@ def _render_missing(path: Path, s, b, skies, times, day, sky_colour: str) -> dic
     request, basis = _request(s, b, skies, times, day)
     plan, _ = plan_request(scene, options, request, basis=basis, sky_colour=sky_colour,
                            bake_it=False, ahead=True, sun=True)
+    est = plan.estimate or {}
+    if getattr(plan, "basis", None) != "keytimes" and not plan.to_render and not any(
+            (est.get("sun") or {}).get(k) for k in ("keys", "direct_frames")):
+        return None  # stored already: a frame's own sky fits as well as this order can
     words, seconds = _what_renders(plan)
     when = _when(request.times, request.suns)
     _say(f"{path}: rendering {words} for {when} (~{seconds:.0f} s)")
