@@ -159,7 +159,7 @@ def _keytime_lines(table: dict) -> list[str]:
                          for k in d["keys"])
         lines.append(f"key-time day {d['day']} ({d['date'] or 'date not recorded'}): "
                      f"{len(d['keys'])} keys ({keys}); tiles {d['tiles'][0]} rows x "
-                     f"{d['tiles'][1]}")
+                     f"{d['tiles'][1]} columns")
     for f in table["frames"]:
         line = f"{f['time']}  az {f['azimuth']:6.1f}  el {f['elevation']:5.1f}  b {f['b']:.2f}"
         cells = [cell for row in f["key_weights"] or [] for cell in row]
