@@ -482,7 +482,8 @@ def manifest_data(ctx: BakeContext, records: list[dict], *, sky: dict | None = N
 
     ``sky`` updates the ``sky`` section (a planned bake records ``"directions": "key-suns"``,
     ``"steering": "least-squares"``, its tolerance and metric); ``extra`` adds top-level
-    sections (e.g. ``"plan"``).
+    sections (e.g. ``"plan"``: this request's; :func:`povsky.bake.manifest.merge` then keeps
+    what the directory held of the other kind and makes ``plan`` the list of every request).
     """
     width, height = ctx.options.size
     data = {
