@@ -83,24 +83,22 @@ from povsky.bake.keyrecord import (
     read_keytimes,
     times_beam,
 )
+from povsky.bake.keysearch import candidate_suns, end_keys
 from povsky.bake.pilot import (
-    PILOT_QUALITY,
     PILOT_SCALE,
     judge_visibility,
     load_images,
-    pilot_size,
+    pilot_context,
     probe_set,
 )
 from povsky.bake.sunpilot import (
-    CANDIDATE_SPACING_DEG,
     DARK_SCALE,
     dark_frames,
     frames_between_dark,
     visibility_light,
 )
-from povsky.bake.tileweights import end_keys, greedy_tiles
+from povsky.bake.tileweights import greedy_tiles
 from povsky.daylight.frames import math_to_compass
-from povsky.daylight.sunpath import angle_between, path_keys
 from povsky.errors import ParameterError, PovskyError
 from povsky.images import read_exr
 from povsky.pov.lights import Light, lamps_light, overcast_light, sun_light
@@ -150,13 +148,10 @@ def key_quality(quality: Quality, overrides: str | None) -> Quality:
 def candidates(suns: np.ndarray, max_candidates: int = MAX_CANDIDATES
                ) -> tuple[np.ndarray, float]:
     """Candidate indices into ``suns`` (F, 3, path order), at least
-    :data:`~povsky.bake.sunpilot.CANDIDATE_SPACING_DEG` of path apart and at most
-    ``max_candidates``, and their spacing (deg): how far a frame may lie from their path."""
-    if suns.shape[0] == 1:
-        return np.array([0]), CANDIDATE_SPACING_DEG
-    length = float(np.degrees(np.sum(angle_between(suns[:-1], suns[1:]))))
-    spacing = max(CANDIDATE_SPACING_DEG, length / (max(2, max_candidates) - 1))
-    return path_keys(suns, spacing), spacing
+    :data:`~povsky.bake.keysearch.CANDIDATE_SPACING_DEG` of path apart and at most
+    ``max_candidates``, and their spacing (deg): how far a frame may lie from their path
+    (:func:`povsky.bake.keysearch.candidate_suns`)."""
+    return candidate_suns(suns, max_candidates)
 
 
 def _frame_light(options, sun, sky_colour: str = "none") -> Light:
@@ -169,11 +164,6 @@ def _frame_light(options, sun, sky_colour: str = "none") -> Light:
 
 def _beams(suns: np.ndarray, sky_colour: str = "none") -> np.ndarray:
     return beam_colours(suns, 1.0, sky_colour)
-
-
-def _pilot_context(ctx: BakeContext, scale: int) -> BakeContext:
-    return replace(ctx, options=replace(ctx.options, size=pilot_size(ctx.options.size, scale),
-                                        quality=get_quality(PILOT_QUALITY)))
 
 
 def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
@@ -237,8 +227,8 @@ def plan_keytimes(ctx: BakeContext, suns, runner: JobRunner | None = None,
     mids, near = mids[keep], np.stack([np.arange(len(cand) - 1),
                                        np.arange(1, len(cand))], axis=1)[keep]
     ms = suns[mids]
-    pctx = _pilot_context(ctx, scale)
-    dctx = _pilot_context(ctx, DARK_SCALE)  # beams nobody sees: the sun pilot's check
+    pctx = pilot_context(ctx, scale)
+    dctx = pilot_context(ctx, DARK_SCALE)  # beams nobody sees: the sun pilot's check
     both = np.concatenate([cs, ms])
     # every render of the pilot in one pass over the job slots, the radiosity ones first
     # ahead: the keys the greedy keeps whatever it finds, at full size, and the escape pass

@@ -39,24 +39,18 @@ re-plan renders nothing), each turning into something the plan leaves out:
 from __future__ import annotations
 
 import time
-from dataclasses import replace
 
 import numpy as np
 
 from povsky.bake.context import BakeContext
 from povsky.bake.direct import direct_sky_light
-from povsky.bake.pilot import (
-    PILOT_QUALITY,
-    PILOT_SCALE,
-    CountedRenders,
-    pilot_size,
-)
+from povsky.bake.keysearch import CANDIDATE_SPACING_DEG, candidate_suns, greedy_keys, worst_over
+from povsky.bake.pilot import PILOT_SCALE, CountedRenders, pilot_context
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.photometry import beam_colour
-from povsky.daylight.sunpath import angle_between, interpolation_weights, path_keys
+from povsky.daylight.sunpath import angle_between, interpolation_weights
 from povsky.errors import ParameterError
 from povsky.pov.lights import Light, sun_light
-from povsky.pov.quality import get_quality
 from povsky.pov.runner import JobRunner
 
 __all__ = ["CANDIDATE_SPACING_DEG", "DARK_DISC_DEG", "DARK_SCALE", "DEFAULT_SUN_TOLERANCE",
@@ -65,9 +59,8 @@ __all__ = ["CANDIDATE_SPACING_DEG", "DARK_DISC_DEG", "DARK_SCALE", "DEFAULT_SUN_
 #: Relative RMS the bounced light's interpolation may add to a frame (half of the
 #: 0.02 budget for the whole composite against a direct render of the same sky and sun).
 DEFAULT_SUN_TOLERANCE = 0.01
-#: Candidate suns for the bounced-light keys: this many degrees of path apart ...
-CANDIDATE_SPACING_DEG = 5.0
-#: ... but at most this many (a longer path spaces them wider).
+#: Candidate suns for the bounced-light keys: :data:`CANDIDATE_SPACING_DEG` of path apart
+#: (:mod:`povsky.bake.keysearch`) but at most this many (a longer path spaces them wider).
 MAX_CANDIDATES = 24
 #: The dark-frame check renders at 1/DARK_SCALE of the bake's size each way ...
 DARK_SCALE = 4
@@ -83,12 +76,6 @@ _FRAMES_PER_PROCESS_RADIOSITY = 8
 def visibility_light(direction) -> Light:
     """The dark-frame check's light: the unit beam and a :data:`DARK_DISC_DEG` wide disc."""
     return sun_light(direction, kind="sun", disc_deg=DARK_DISC_DEG, label="sun visibility")
-
-
-def _context(ctx: BakeContext, scale: int, quality: str | None) -> BakeContext:
-    q = ctx.options.quality if quality is None else get_quality(quality)
-    return replace(ctx, options=replace(ctx.options, size=pilot_size(ctx.options.size, scale),
-                                        quality=q))
 
 
 def dark_frames(images: np.ndarray) -> np.ndarray:
@@ -128,22 +115,21 @@ def frames_between_dark(candidates: np.ndarray, dark: np.ndarray, n_frames: int,
 
 def _greedy_keys(bounced: np.ndarray, scale: np.ndarray, tolerance: float,
                  weights_for) -> tuple[list[int], np.ndarray, np.ndarray]:
-    """Keys added greedily, ends first, then the candidate of largest error, until every
-    candidate's error ``||w @ I_keys - I_c|| * scale_c`` is within ``tolerance``;
-    ``weights_for(keys)`` gives the (C, K) weights.  No key when the bounced light alone is
-    within it.  Returns keys, errors, weights."""
+    """Keys added greedily (:func:`povsky.bake.keysearch.greedy_keys`: ends first, then the
+    candidate of largest error) until every candidate's error
+    ``||w @ I_keys - I_c|| * scale_c`` is within ``tolerance``; ``weights_for(keys)`` gives
+    the (C, K) weights.  No key when the bounced light alone is within it.  Returns keys,
+    errors, weights."""
     n = bounced.shape[0]
     alone = np.linalg.norm(bounced, axis=1) * scale
     if n == 0 or float(alone.max()) <= tolerance:
         return [], alone, np.zeros((n, 0))
-    keys = sorted({0, n - 1})
-    while True:
+
+    def measure(keys: list[int]) -> tuple[np.ndarray, np.ndarray]:
         w = weights_for(keys)
-        err = np.linalg.norm(w @ bounced[keys] - bounced, axis=1) * scale
-        worst = int(np.argmax(err))
-        if err[worst] <= tolerance or worst in keys:
-            return keys, err, w
-        keys = sorted(set(keys) | {worst})
+        return np.linalg.norm(w @ bounced[keys] - bounced, axis=1) * scale, w
+
+    return greedy_keys(n, measure, worst_over(tolerance))
 
 
 def _error_scale(truth_norm: np.ndarray, colours: np.ndarray) -> np.ndarray:
@@ -188,15 +174,11 @@ def choose_keys_fitted(bounced: np.ndarray, truth_norm: np.ndarray, colours: np.
 
 
 def _candidates(suns: np.ndarray) -> tuple[np.ndarray, float]:
-    """Candidate indices into ``suns`` (F, 3, path order) and their spacing (deg)."""
-    if suns.shape[0] == 1:
-        return np.array([0]), CANDIDATE_SPACING_DEG
-    length = float(np.degrees(np.sum(angle_between(suns[:-1], suns[1:]))))
-    # a request over many days is a path thousands of degrees long: the spacing stays a
-    # spacing (at most 180 deg), the candidates then sample the days (path_breaks keeps the
-    # dark check from spanning the nights between them)
-    spacing = min(180.0, max(CANDIDATE_SPACING_DEG, length / (MAX_CANDIDATES - 1)))
-    return path_keys(suns, spacing), spacing
+    """Candidate indices into ``suns`` (F, 3, path order) and their spacing (deg): at most
+    :data:`MAX_CANDIDATES`, the spacing at most 180 deg (a request over many days is a path
+    thousands of degrees long: the candidates then sample the days, and
+    :func:`path_breaks` keeps the dark check from spanning the nights between them)."""
+    return candidate_suns(suns, MAX_CANDIDATES, max_spacing=180.0)
 
 
 def run_sun_pilot(ctx: BakeContext, suns: np.ndarray, b: np.ndarray, runner: JobRunner | None,
@@ -214,10 +196,10 @@ def run_sun_pilot(ctx: BakeContext, suns: np.ndarray, b: np.ndarray, runner: Job
     render = CountedRenders(runner)
     cost = render.cost
 
-    pctx = _context(ctx, scale, PILOT_QUALITY)
+    pctx = pilot_context(ctx, scale)
     cand, spacing = _candidates(suns)
     cs = suns[cand]
-    dctx = _context(ctx, DARK_SCALE, PILOT_QUALITY)
+    dctx = pilot_context(ctx, DARK_SCALE)
     seen = render(dctx, [visibility_light(s) for s in cs], "sun pilot: is the beam seen",
                   _FRAMES_PER_PROCESS)
     dark = frames_between_dark(cand, dark_frames(seen), suns.shape[0], path_breaks(suns))

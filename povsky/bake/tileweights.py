@@ -18,6 +18,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from povsky.bake.keysearch import end_keys, greedy_keys, worst_over
+
 #: Ridge weight pulling a tile's mix towards the whole image's (see :func:`fit_tiles`).
 DEFAULT_SHRINK = 0.3
 
@@ -211,11 +213,6 @@ class TileFitRGB:
         return np.stack([self.weights(c) for c in range(self._fits[0].images.shape[0])])
 
 
-def end_keys(n: int) -> list[int]:
-    """The candidates :func:`greedy_tiles` keeps whatever it finds: the first and the last."""
-    return sorted({0, n - 1})
-
-
 def greedy_tiles(images: np.ndarray, scale: np.ndarray, tolerance: float, width: int,
                  height: int, tiles: tuple[int, int], shrink: float = DEFAULT_SHRINK,
                  per_channel: bool = False, checks: tuple | None = None,
@@ -292,35 +289,38 @@ class _KeySearch:
             err += [self.error(keys, wq[q], c_img[q], c_scale[q]) for q in range(len(c_img))]
         return np.array(err)
 
+    def measure(self, keys: list[int]) -> tuple[np.ndarray, np.ndarray]:
+        """The errors of ``keys`` (every candidate's, then every check's) and their weights."""
+        w = self.fit(keys).all()
+        return self.errors(keys, w), w
+
     def greedy(self) -> tuple[list[int], np.ndarray, np.ndarray]:
-        """The greedy's keys, with the errors and weights of its last fit."""
-        keys = end_keys(self.n)
-        while True:
-            w = self.fit(keys).all()
-            all_err = self.errors(keys, w)
-            err = all_err[:self.n]
-            worst = int(np.argmax(err))
-            if self.checks is None:
-                if err[worst] <= self.cand_tol or worst in keys:
-                    return keys, all_err, w
-                keys = sorted(set(keys) | {worst})
-                continue
-            near = self.checks[3]
-            c_err = all_err[self.n:]
-            # the worst check a key can still help (one of its neighbours no key yet): a check
-            # between two keys already is as good as the keys make it, and must not stop the
-            # others being fixed
-            open_ = [q for q in range(len(c_err)) if any(int(c) not in keys for c in near[q])]
-            q = max(open_, key=lambda i: c_err[i]) if open_ else int(np.argmax(c_err))
-            free = [int(c) for c in near[q] if int(c) not in keys]
-            over_c, over_q = err[worst] / self.cand_tol, c_err[q] / self.tolerance
-            if over_q > 1 and free and not (over_c > over_q and worst not in keys):
-                add = max(free, key=lambda c: err[c])
-            elif over_c > 1 and worst not in keys:
-                add = worst
-            else:
-                return keys, all_err, w
-            keys = sorted(set(keys) | {add})
+        """The greedy's keys (:func:`povsky.bake.keysearch.greedy_keys`), with the errors and
+        weights of its last fit."""
+        pick = worst_over(self.cand_tol, self.n) if self.checks is None else self.pick
+        return greedy_keys(self.n, self.measure, pick)
+
+    def pick(self, keys: list[int], all_err: np.ndarray) -> int | None:
+        """With checks: the candidate to add, or None when the set passes (or no key left
+        can help).  The worst check a key can still help (one of its neighbours no key yet)
+        adds the worse of its free neighbours, unless a candidate is further over its own
+        bound; else the worst candidate over its bound."""
+        err = all_err[:self.n]
+        worst = int(np.argmax(err))
+        near = self.checks[3]
+        c_err = all_err[self.n:]
+        # the worst check a key can still help (one of its neighbours no key yet): a check
+        # between two keys already is as good as the keys make it, and must not stop the
+        # others being fixed
+        open_ = [q for q in range(len(c_err)) if any(int(c) not in keys for c in near[q])]
+        q = max(open_, key=lambda i: c_err[i]) if open_ else int(np.argmax(c_err))
+        free = [int(c) for c in near[q] if int(c) not in keys]
+        over_c, over_q = err[worst] / self.cand_tol, c_err[q] / self.tolerance
+        if over_q > 1 and free and not (over_c > over_q and worst not in keys):
+            return max(free, key=lambda c: err[c])
+        if over_c > 1 and worst not in keys:
+            return worst
+        return None
 
     def bounded(self, keys: list[int]) -> list[tuple[int, int, float]]:
         """What a key set must keep within bounds, as ``(kind, index, bound)``: every candidate
