@@ -78,7 +78,7 @@ def test_key_times_alone_are_refused_by_the_steerable_loader_naming_the_fix(tmp_
     with pytest.raises(PovskyError) as info:
         load_bake(bdir)
     text = str(info.value)
-    assert "holds only key times" in text and "--basis steerable" in text
+    assert "holds key times only" in text and "--basis steerable" in text
     assert holds(bdir)["keytime_days"] == ["2026-06-21"] and not holds(bdir)["steerable"]
 
 

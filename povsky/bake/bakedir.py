@@ -636,7 +636,7 @@ def load_bake(path: str | os.PathLike, *, verify_pixels: bool = True) -> Bake:
     if not _manifest.has_steerable(manifest) and (
             manifest.get("basis") == KEYTIMES_BASIS or isinstance(manifest.get("keytimes"),
                                                                   dict)):
-        raise PovskyError(f"{bdir} holds only key times (a day's clear sky and sun, "
+        raise PovskyError(f"{bdir} holds key times only (a day's clear sky and sun, "
                           f"{KEYTIMES_FILE}), not the steerable sky basis this needs: "
                           "bake the scene into it with --basis steerable (povsky bake "
                           "SCENE.pov --basis steerable --date ...; its key times stay), or "
