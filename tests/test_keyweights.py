@@ -5,7 +5,7 @@ round-trips; the CLI prints it for people, as JSON and as CSV; a frame the bake 
 as it is says why.
 
 One tiny real bake per colour model (interior, 48x36 draft, June, a frame every two hours),
-module-scoped."""
+module-scoped, and one of a scene with a lamp."""
 
 from __future__ import annotations
 
@@ -155,6 +155,30 @@ def test_a_cloudy_frame_adds_the_overcast_image_at_its_weight(bakes, tmp_path):
     error = _relative(_from_table(table, bake, i), truth)
     print(f"b = 0.5, 14:00: {error:.2e} relative RMS vs still --exr")
     assert error <= 1e-3
+
+
+@pytest.fixture(scope="module")
+def lamp_bake(tmp_path_factory):
+    """A key-time bake of a scene with a lamp (tests/scenes/basic/room.pov): a lamps layer."""
+    root = tmp_path_factory.mktemp("keyweights-lamp")
+    shutil.copy(REPO / "tests" / "scenes" / "basic" / "room.pov", root / "room.pov")
+    return api.bake(root / "room.pov", step=120, basis="keytimes", date=JUNE,
+                    out=str(root / "bake"), sky_colour="none", **PLACE, **TINY).directory
+
+
+@pytest.mark.povray
+@pytest.mark.timeout(300)
+def test_the_lamps_layer_adds_at_its_gain(lamp_bake, tmp_path):
+    table = _table(lamp_bake, "none", lamps_gain=2.5)
+    assert table["key_days"][0]["lamps_file"] is not None
+    i = [f["time"][11:16] for f in table["frames"]].index("14:00")
+    assert table["frames"][i]["lamps_gain"] == 2.5
+    truth = _still(lamp_bake, tmp_path, "14:00", "none", exact_sky=False, lamps_gain=2.5)
+    error = _relative(_from_table(table, lamp_bake, i), truth)
+    print(f"lamps x 2.5, 14:00: {error:.2e} relative RMS vs still --exr")
+    assert error <= 1e-3
+    unlit = _from_table(_table(lamp_bake, "none", lamps_gain=0.0), lamp_bake, i)
+    assert _relative(unlit, truth) > 1e-2  # the lamps count
 
 
 @pytest.mark.povray
