@@ -82,8 +82,10 @@ def test_a_still_renders_what_the_key_time_bake_lacks_once(keytime_bake, tmp_pat
     again = _still(bake, tmp_path / "again", **settings)  # everything is stored now
     assert again["sun_render"] is None and renders(bake) == done
     assert np.array_equal(read_exr(tmp_path / "again.exr"), image)
-    if case != "weather":  # a weather hour's Perez fit is judged stricter than it is planned
-        _still(bake, tmp_path / "stored", render=False, **settings)  # served: no refusal
+    # served: no refusal (a weather hour's Perez sky too, which this order's images fit only
+    # to 0.025 > the 0.02 tolerance: no image would bring it closer, the plan said so)
+    stored = _still(bake, tmp_path / "stored", render=False, **settings)
+    assert stored["sun_render"] is None and renders(bake) == done
 
 
 @pytest.mark.povray

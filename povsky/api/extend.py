@@ -128,39 +128,32 @@ def _steerable_missing(bake_dir: Path, suns, b, skies) -> str | None:
 
 
 def _sky_fit_missing(bake, suns, b, skies) -> str | None:
-    """The frames' own skies checked as the plan checks them (:mod:`povsky.bake.skyplan`):
-    each frame's worst error within ``max(tolerance, 1.05 x the complete basis's)``."""
+    """The frames' own skies checked as the plan checks them
+    (:func:`povsky.bake.skyplan.choose_sky_images`, starting from the stored sky images):
+    missing is what a plan would add, so a frame that no image of this order brings within
+    the tolerance (the plan said so, "stay outside") is served by what is stored."""
     from povsky.bake import skyplan
     from povsky.bake.context import options_from_record
+    from povsky.bake.manifest import plans as plans_of
 
-    other = np.nonzero(~skies.is_own(bake.spec.sky))[0]
-    if other.size == 0:
-        return None
     options = options_from_record(bake.manifest.get("options") or {}, bake.path)
     ctx = SimpleNamespace(sky=bake.spec.sky, polynomial=bake.spec.polynomial, options=options)
-    cols = skyplan._Columns(ctx)
-    plans = bake.manifest.get("plan") or {}
-    plans = plans if isinstance(plans, list) else [plans]  # one section per request planned
-    given = [p.get("tolerance") for p in plans if isinstance(p, dict) and p.get("tolerance")]
+    given = [p.get("tolerance") for p in plans_of(bake.manifest)
+             if isinstance(p, dict) and p.get("tolerance")]
     tol = float(min(given)) if given else skyplan.SKY_FIT_TOLERANCE
-    complete = np.vstack([bake.directions, skyplan._candidate_directions(ctx)])
-    bb = np.broadcast_to(np.asarray(b, dtype=float), suns.shape[:1])
-    worst, bad = 0.0, 0
-    for i in range(0, other.size, skyplan.MAX_EVAL_FRAMES):
-        rows = other[i:i + skyplan.MAX_EVAL_FRAMES]
-        t = cols.targets(skyplan._targets(skies.subset(rows), suns[rows], bb[rows], cols.u,
-                                          2.45))
-        limit = np.maximum(tol, skyplan._per_frame(cols.errors(complete, True, t))
-                           * skyplan.FLOOR_SLACK)
-        err = skyplan._per_frame(cols.errors(bake.directions, bake.has_overcast, t))
-        out = err > limit * (1 + 1e-6)
-        bad += int(np.count_nonzero(out))
-        worst = max(worst, float(err.max()))
-    if not bad:
+    choice = skyplan.choose_sky_images(ctx, bake.directions, bake.has_overcast, suns, b,
+                                       skies, tol)
+    if choice is None or not choice.added:
         return None
-    names = sorted({skies.sky(int(i)).name for i in other})
-    return (f"{bad} frames have their own sky ({', '.join(names[:3])}) that its steerable "
-            f"images fit to {worst:.2g} only (the sky tolerance is {tol:g})")
+    names = sorted({skies.sky(int(i)).name for i in choice.other})
+    kinds = [a[0] for a in choice.added]
+    images = ", ".join(([] if "overcast" not in kinds else ["the overcast image"])
+                       + ([f"{kinds.count('direction')} sky directions"]
+                          if "direction" in kinds else []))
+    return (f"{int(np.count_nonzero(choice.before > tol))} frames have their own sky "
+            f"({', '.join(names[:3])}) that its steerable images fit to "
+            f"{float(choice.before.max()):.2g} only (the sky tolerance is {tol:g}): they need "
+            f"{images}")
 
 
 def serves(bake_dir, *, suns, b, skies=None, day: dict | None = None) -> str | None:
@@ -311,10 +304,10 @@ def _with_sun(bake, path: Path, s, b, what: str, render: bool, keytimes: bool):
         _say(f"rendered the key times' missing images for {what} (direct sun, overcast): "
              f"{t['rendered']} ({t['reused']} reused) in {t['wall_seconds']:.1f} s")
         return _load(path, s, True), t
-    from povsky.bake.sun import _sun_needs, extend_sun
+    from povsky.bake.sun import extend_sun, sun_needs
 
     if not render:
-        if _sun_needs(path.resolve(), s, b, None) is not None:
+        if sun_needs(path.resolve(), s, b, None) is not None:
             raise NotRenderedError(f"{path}: the sun of {what} (its direct-sun images or "
                               "bounced-light keys) is not rendered yet")
         return bake, None

@@ -40,6 +40,7 @@ second round.  Targets are sampled once; each candidate is one small SVD.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
@@ -52,7 +53,8 @@ from povsky.sky.colourfit import basis_functions
 from povsky.sky.directions import fibonacci_sphere
 from povsky.sky.keysuns import KeySunBasis
 
-__all__ = ["MAX_EVAL_FRAMES", "SKY_FIT_TOLERANCE", "plan_frame_skies"]
+__all__ = ["MAX_EVAL_FRAMES", "SKY_FIT_TOLERANCE", "SkyChoice", "choose_sky_images",
+           "plan_frame_skies"]
 
 #: The frames' fit tolerance without ``--tolerance`` (relative RMS illuminance).
 SKY_FIT_TOLERANCE = 0.02
@@ -168,17 +170,51 @@ def plan_frame_skies(plan, request, tolerance: float | None, planned) -> None:
         return
     _, skies = got
     ctx = plan.ctx
-    other = np.nonzero(~skies.is_own(ctx.sky))[0]
-    if other.size == 0:
-        return
     tol = float(tolerance) if tolerance is not None else SKY_FIT_TOLERANCE
-    turb = 2.45
-    cols = _Columns(ctx)
-    u = cols.u
-    suns, b = request.suns, request.b
     dirs = np.array([im.light.direction for im in plan.images if im.kind == "sky"],
                     dtype=float).reshape(-1, 3)
     overcast = any(im.kind == "overcast" for im in plan.images)
+    choice = choose_sky_images(ctx, dirs, overcast, request.suns, request.b, skies, tol)
+    if choice is None:
+        return
+    _apply(plan, ctx, choice.added, choice.other, choice.before, choice.after,
+           choice.outside, tol, planned)
+
+
+@dataclass(frozen=True)
+class SkyChoice:
+    """What :func:`choose_sky_images` adds for the frames of another sky than the bake's:
+    ``other`` those frames' indices, ``before``/``after`` their worst fit errors on the given
+    images and with the additions, ``outside`` which stay outside their limit, ``added``
+    ``(kind, direction or None, worst error after)`` per image added ("overcast" or
+    "direction"), cheapest first."""
+
+    other: np.ndarray
+    before: np.ndarray
+    after: np.ndarray
+    outside: np.ndarray
+    added: list
+
+
+def choose_sky_images(ctx, directions, overcast: bool, suns, b, skies: FrameSkies,
+                      tolerance: float) -> SkyChoice | None:
+    """The images (the overcast one, sky directions of the order's table) the frames
+    ``suns``/``b`` of their own ``skies`` need beyond the sky images at ``directions`` and
+    the overcast image (``overcast``) to fit within ``tolerance`` (module docstring: the
+    greedy choice, the limit ``max(tolerance, 1.05 x complete)``); ``ctx``: the bake's
+    sky, polynomial and options.  None when no frame has another sky than the bake's.
+    The plan adds them; an empty ``added`` says the images given serve these skies as well
+    as this order can."""
+    other = np.nonzero(~skies.is_own(ctx.sky))[0]
+    if other.size == 0:
+        return None
+    tol = float(tolerance)
+    turb = 2.45
+    cols = _Columns(ctx)
+    u = cols.u
+    suns = np.asarray(suns, dtype=float).reshape(-1, 3)
+    b = np.broadcast_to(np.asarray(b, dtype=float), suns.shape[:1])
+    dirs = np.asarray(directions, dtype=float).reshape(-1, 3)
     start_dirs = dirs.copy()
 
     pool = _candidate_directions(ctx)
@@ -241,7 +277,7 @@ def plan_frame_skies(plan, request, tolerance: float | None, planned) -> None:
         if outside.size == 0 or _round == 1:
             break
         eval_rows = np.union1d(eval_rows, outside[:MAX_EVAL_FRAMES])
-    _apply(plan, ctx, added, other, before, after, outside_mask, tol, planned)
+    return SkyChoice(other, before, after, outside_mask, added)
 
 
 def _apply(plan, ctx, added, other, before, after, outside, tol, _planned) -> None:

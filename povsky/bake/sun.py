@@ -61,7 +61,7 @@ if TYPE_CHECKING:
     from povsky.sky.models import CieSky
 
 __all__ = ["DEFAULT_KEY_SPACING", "FRAMES_PER_PROCESS", "SUN_MODEL", "SunPlan", "bake_sun",
-           "extend_sun", "plan_sun"]
+           "extend_sun", "plan_sun", "sun_needs"]
 
 SUN_MODEL = "gensky"
 #: Degrees of sun path between two fixed-spacing key suns (``docs/results.md``, the sun).
@@ -277,8 +277,8 @@ def _bake_sky(manifest: dict) -> CieSky | None:
         return None
 
 
-def _sun_needs(bake_dir: Path, suns, b, key_spacing: float | None
-               ) -> tuple[dict, SunPlan, np.ndarray] | None:
+def sun_needs(bake_dir: Path, suns, b, key_spacing: float | None
+              ) -> tuple[dict, SunPlan, np.ndarray] | None:
     """(manifest, plan, new keys) of what ``suns``/``b`` need of the sun that the bake at
     ``bake_dir`` lacks, or None when it has all of it."""
     _, manifest = _manifest.read(bake_dir)
@@ -313,11 +313,11 @@ def extend_sun(bake_dir: Path, suns, b, runner: JobRunner | None = None,
     for it, saying so unless ``quiet``, and then looks again at what is missing.
     """
     bake_dir = Path(bake_dir).resolve()  # once, at the boundary ('../BAKE' from a subfolder)
-    if _sun_needs(bake_dir, suns, b, key_spacing) is None:
+    if sun_needs(bake_dir, suns, b, key_spacing) is None:
         return None
     lock = acquire_lock(bake_dir, wait=True, quiet=quiet)
     try:
-        needs = _sun_needs(bake_dir, suns, b, key_spacing)  # what the other one left to do
+        needs = sun_needs(bake_dir, suns, b, key_spacing)  # what the other one left to do
         if needs is None:
             return None
         manifest, plan, keys = needs
