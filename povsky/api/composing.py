@@ -1,15 +1,17 @@
-"""What the composing jobs (weights, still, animate) add to their results and check of their
-``sky_model``: each frame's sun and sky illuminance, a weather file's frames, the per-frame sky.
+"""What the composing jobs (weights, still, animate, report of a bake) add to their results and
+check of their ``sky_model``: each frame's sun and sky illuminance, a weather file's frames, the
+per-frame sky; the report of a bake directory (:func:`report_bake`).
 """
 
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
 import povsky.api.settings as _s
 from povsky.errors import ParameterError, PovskyError
 
-__all__ = ["add_illuminances", "add_weather", "frame_sky"]
+__all__ = ["add_illuminances", "add_weather", "frame_sky", "report_bake"]
 
 
 def add_illuminances(table: dict, bake, timeline, sky_model: str | None = None) -> None:
@@ -65,3 +67,32 @@ def frame_sky(value) -> None:
         parse_sky_model(value)
     except PovskyError as exc:
         raise ParameterError("sky_model", str(exc)) from None
+
+
+def report_bake(bake_dir: str | os.PathLike, options, render: bool = True) -> dict:
+    """``povsky report BAKE``: the report's day (``options.day``, ``frames``,
+    ``check_frames``) composed from the bake directory's images against direct renders of
+    its scene (:func:`povsky.report.run.run_bake_report`).  What the directory lacks for the
+    day is rendered into it first, said in one line (:func:`povsky.api.extend.ensure_served`),
+    or with ``render=False`` refused naming it.  Composed in the colour of its key-time days
+    (the one they were baked in), else ``animate``'s ``preetham``."""
+    from povsky.api.extend import ensure_served
+    from povsky.bake import manifest
+    from povsky.bake.context import options_from_record
+    from povsky.bake.keyrecord import KEYTIMES_FILE, read_days
+    from povsky.bake.provenance import rerun_scene
+    from povsky.report.day import SKY_COLOUR, report_timeline
+    from povsky.report.run import run_bake_report
+
+    path = Path(bake_dir)
+    days = read_days(path) if (path / KEYTIMES_FILE).is_file() else []
+    colour = str(days[-1].get("sky_colour", "none")) if days else SKY_COLOUR
+    tl = report_timeline(options)
+    d = options.day
+    day = {"date": d.date, "lat": d.lat, "lon": d.lon, "tz": d.tz, "place": d.place}
+    source, served = ensure_served(path, suns=tl.suns, b=tl.b, times=tl.times, day=day,
+                                   what="the report's day", render=render, sky_colour=colour)
+    record = manifest.read(path)[1]
+    scene = rerun_scene(record, path, "the bake's images")
+    bake_options = options_from_record(record.get("options") or {}, path)
+    return run_bake_report(source, scene, options, bake_options, served, colour)

@@ -256,18 +256,15 @@ def _render_missing(path: Path, s, b, skies, times, day, sky_colour: str) -> dic
     else:
         result = execute_plan(plan)
     _say(result.summary())
-    return {"wall_seconds": _time.perf_counter() - start, "planned": plan.basis}
+    return {"wall_seconds": _time.perf_counter() - start, "planned": plan.basis,
+            "rendered": int((getattr(result, "timings", None) or {}).get("rendered", 0))}
 
 
 def _load(path: Path, s: np.ndarray, keytimes: bool):
-    from povsky.bake.bakedir import load_bake
-    from povsky.compose.keybake import load_keytime_bake
+    """The frame source (the one loader, :func:`povsky.compose.keybake.load_frames`)."""
+    from povsky.compose.keybake import load_frames
 
-    if keytimes:
-        found = load_keytime_bake(path, s)
-        if found is not None:
-            return found
-    return load_bake(path)
+    return load_frames(path, s, keytimes=keytimes)
 
 
 def _keytime_sun_missing(bake, s: np.ndarray, b) -> str | None:

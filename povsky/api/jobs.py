@@ -268,10 +268,9 @@ def bake(scene: PathLike, *, progress: Callback | None = None, **request: Any) -
 def _load(bake_dir: PathLike, suns=None):
     """The bake directory: a steerable :class:`~povsky.bake.bakedir.Bake`, or the
     :class:`~povsky.compose.keybake.KeyTimeBake` it holds (its day serving ``suns``)."""
-    from povsky.bake.bakedir import load_bake
-    from povsky.compose.keybake import load_keytime_bake
+    from povsky.compose.keybake import load_frames
 
-    return load_keytime_bake(bake_dir, suns) or load_bake(bake_dir)
+    return load_frames(bake_dir, suns)
 
 
 def _say_if_scene_changed(bake, output: str) -> None:
@@ -701,8 +700,8 @@ def _report_options(given: dict):
 
 
 @checked
-def report(scene: PathLike | None = None, *, progress: Callback | None = None,
-           **settings: Any) -> dict:
+def report(scene: PathLike | None = None, *, render: bool = True,
+           progress: Callback | None = None, **settings: Any) -> dict:
     """Errors (linearity, sky fit, render noise, total; with the sun also its bounced light's
     interpolation) and run times of composites against direct renders, per order and quality,
     written as ``report.md``/``report.json`` and figures into ``out`` (default SCENE.report).
@@ -710,13 +709,22 @@ def report(scene: PathLike | None = None, *, progress: Callback | None = None,
     the planned day's date, lat, lon, tz, place and check_frames (the day ``animate`` would
     run, planned, baked and timed as it does, :mod:`povsky.report.day`), and the bake settings
     size, fit, sky_model, jobs, lights, scene_sun, north, up,
-    library_paths, scheduler, shared_fs.  Returns the report's data."""
+    library_paths, scheduler, shared_fs.  Returns the report's data.  Given a bake directory,
+    the day composed from its images against direct renders (``out``: BAKE.report), what it
+    lacks for the day rendered into it first (``render=False``: refused, naming it)."""
     from povsky.report.run import run_report
 
     with _progress.reporting(progress):
         options = _report_options(settings)
         if options.out is not None:
             _s.output_dir_for(options.out, "out", folder=True)
+        if scene is not None and Path(scene).is_dir():  # a bake directory: its day
+            from povsky.api.composing import report_bake
+
+            return report_bake(scene, options, render)
+        if not render:
+            raise ParameterError("render", "applies to a bake directory only: the "
+                                 "report of a scene bakes its own variants")
         return run_report(_scene_path(scene), options)
 
 

@@ -370,6 +370,10 @@ def view(bake_or_scene, **kwargs):
               show_default=True,
               help="Frames of the planned day compared with direct renders (each one "
                    "direct render per quality).")
+@click.option("--no-render", "no_render", is_flag=True,
+              help="With a bake directory: render nothing into it; refuse, naming what it "
+                   "lacks, when its images do not serve the day (by default what is missing "
+                   "is rendered into the bake first, said in one line).")
 @click.option("--quiet", is_flag=True, help="No progress bars or step lines.")
 @farm_options
 @_fail_cleanly
@@ -392,5 +396,7 @@ def report(scene, stability, **kwargs):
                        f"sky visibility {row['sky_visibility']:.3g}")
         return
     data = api.report(scene, progress=display, **settings)
-    click.echo(f"{Path(data['out']) / 'report.md'}: {len(data['rows'])} settings, "
+    what = (f"{len(data['day']['checked'])} checked frames of the day" if data.get("kind")
+            == "bake" else f"{len(data['rows'])} settings")
+    click.echo(f"{Path(data['out']) / 'report.md'}: {what}, "
                f"{data['renders']['rendered_total']} images rendered", err=True)

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from povsky.bake.bakedir import _manifest, holds
+from povsky.bake.bakedir import _manifest, holds, load_bake
 from povsky.bake.keyrecord import beam_colours, key_times, read_days
 from povsky.compose.compositor import LUMA, sample_pixels
 from povsky.compose.frame import Extras, FrameParts
@@ -33,7 +33,7 @@ from povsky.daylight.frames import math_to_compass
 from povsky.errors import ParameterError, PovskyError
 from povsky.sky.weights import BasisSpec
 
-__all__ = ["KeyTimeBake", "KeyTimeLayer", "KeyTimeSky", "load_keytime_bake"]
+__all__ = ["KeyTimeBake", "KeyTimeLayer", "KeyTimeSky", "load_frames", "load_keytime_bake"]
 
 _FIX = "plan it with the steerable sky basis and sun keys (--basis steerable)"
 
@@ -133,6 +133,17 @@ def load_keytime_bake(path: str | Path, suns=None) -> KeyTimeBake | None:
                                for day in read_days(bdir)):
             return None
     return KeyTimeBake(bdir, manifest, suns)
+
+
+def load_frames(path: str | Path, suns=None, *, keytimes: bool = True):
+    """What composes frames ``suns`` (F, 3; None: any) from a bake directory -- the one
+    loader of every command: its key-time day serving them (:func:`load_keytime_bake`;
+    not looked at with ``keytimes=False``), else its steerable
+    :class:`~povsky.bake.bakedir.Bake` (:func:`~povsky.bake.bakedir.load_bake`, which says
+    what is wrong with a directory that holds neither)."""
+    if keytimes and (found := load_keytime_bake(path, suns)) is not None:
+        return found
+    return load_bake(path)
 
 
 def _colour_kw(composer: KeyTimeComposer, sky_colour: str) -> dict:

@@ -47,7 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from povsky import atomic
-from povsky.bake.bakedir import Bake, load_bake
+from povsky.bake.bakedir import Bake
 from povsky.bake.baker import ensure_images
 from povsky.bake.context import BakeOptions, locked, prepare
 from povsky.bake.direct import direct_sky_light
@@ -58,7 +58,7 @@ from povsky.bake.plan import Plan
 from povsky.bake.request import Request
 from povsky.compose.compositor import exposure_scales, render_uint8
 from povsky.compose.frame import FrameParts, FrameSource, composite, frame_source
-from povsky.compose.keybake import load_keytime_bake
+from povsky.compose.keybake import load_frames
 from povsky.daylight.timeline import Timeline, build_timeline
 from povsky.images import read_exr
 from povsky.metrics import compare
@@ -68,7 +68,7 @@ from povsky.report.options import Log, ReportOptions
 
 __all__ = ["DIRECT_FRAMES_PER_PROCESS", "EXTRA_FRAMES", "check_frames",
            "compose_frames_like_animate", "day_plot_rows", "day_request", "default_planner",
-           "measure_day", "report_timeline"]
+           "measure_bake_day", "measure_day", "report_timeline"]
 
 #: Direct renders per povray process, as the benchmark renders its baseline (a user's batch).
 DIRECT_FRAMES_PER_PROCESS = 24
@@ -99,10 +99,6 @@ def _execute(plan, runner):
     if isinstance(plan, KeyTimePlan):
         return execute_keytime_plan(plan, runner)
     return execute_plan(plan, runner)
-
-
-def _load(directory: Path):
-    return load_keytime_bake(directory) or load_bake(directory)
 
 
 def day_request(options: ReportOptions) -> dict:
@@ -141,27 +137,30 @@ def check_frames(timeline: Timeline, n: int) -> list[int]:
 # composing as animate does
 
 
-def _parts(bake: Bake | FrameSource, suns: np.ndarray, b: np.ndarray) -> FrameParts:
+def _parts(bake: Bake | FrameSource, suns: np.ndarray, b: np.ndarray,
+           sky_colour: str = SKY_COLOUR) -> FrameParts:
     """``animate``'s parts of the frames (:mod:`povsky.compose.frame`): with the sun, the
     exact seen sky, in colour, lamps at gain 1, whichever basis the bake holds."""
     return frame_source(bake).frame_parts(suns, b, lamps_gain=LAMPS_GAIN,
-                                          sky_colour=SKY_COLOUR)
+                                          sky_colour=sky_colour)
 
 
 def compose_frames_like_animate(bake: Bake | FrameSource, timeline: Timeline,
-                                frames: list[int]) -> list[np.ndarray]:
+                                frames: list[int], sky_colour: str = SKY_COLOUR
+                                ) -> list[np.ndarray]:
     """The linear ``(H, W, 3)`` frames ``frames`` of the day as ``animate`` composes them
     (before exposure and tone mapping): with the sun, the exact seen sky, in colour."""
-    parts = _parts(bake, timeline.suns[frames], timeline.b[frames])
+    parts = _parts(bake, timeline.suns[frames], timeline.b[frames], sky_colour)
     return [composite(parts, i).reshape(bake.height, bake.width, 3)
             for i in range(len(frames))]
 
 
-def time_animate_compose(bake: Bake, timeline: Timeline) -> float:
+def time_animate_compose(bake: Bake, timeline: Timeline, sky_colour: str = SKY_COLOUR
+                         ) -> float:
     """Wall seconds of ``animate``'s composing of the whole day: weights, the day's exposure,
     composing and tone mapping every frame (ACES), without the clock label and the encoder."""
     t0 = time.perf_counter()
-    parts = _parts(bake, timeline.suns, timeline.b)
+    parts = _parts(bake, timeline.suns, timeline.b, sky_colour)
     scales = exposure_scales(parts.weights, parts.samples(), "day", "aces", 0.0, "logavg",
                              parts.extras.samples())
     gen = render_uint8(parts.basis, parts.weights, bake.height, bake.width, scales, "aces",
@@ -288,14 +287,15 @@ def _bake_day(scene: Path, options: BakeOptions, timeline: Timeline, planner: Pl
 
 
 def _direct_renders(scene: Path, options: BakeOptions, timeline: Timeline, frames: list[int],
-                    runner: JobRunner | None, root: Path) -> tuple[list[np.ndarray], dict]:
+                    runner: JobRunner | None, root: Path, sky_colour: str = SKY_COLOUR
+                    ) -> tuple[list[np.ndarray], dict]:
     """The checked frames rendered directly (exact sky + sun, colour, lamps as ``animate``),
     and the measured wall seconds of rendering them (stored beside them)."""
     directory = Path(options.out)
     lights = [direct_sky_light(options, "clear", (float(timeline.azimuth[i]),
                                                   float(timeline.elevation[i])),
                                float(timeline.b[i]), lamps=LAMPS_GAIN > 0, with_sun=True,
-                               sky_colour=SKY_COLOUR) for i in frames]
+                               sky_colour=sky_colour) for i in frames]
     stored = _read_timings(directory)
     for attempt in range(2):
         fresh = stored is None or attempt == 1
@@ -361,7 +361,7 @@ def measure_day(scene: Path, options: ReportOptions, out: Path, runner: JobRunne
             keyed = isinstance(plan, KeyTimePlan)
             if keyed:
                 counts["order"] = order  # the row's order: what the request asked
-            bake = _load(plan.ctx.directory)
+            bake = load_frames(plan.ctx.directory)
             compose = time_animate_compose(bake, timeline)
             comps = compose_frames_like_animate(bake, timeline, frames)
             vcases = []
@@ -434,6 +434,43 @@ def measure_day(scene: Path, options: ReportOptions, out: Path, runner: JobRunne
             "variants": variants, "cases": cases,
             "rendered_now": (sum(v["rendered_now"] for v in variants)
                              + sum(t["rendered_now"] for t in direct_t.values()))}
+
+
+def measure_bake_day(bake: Bake | FrameSource, scene: Path, options: ReportOptions,
+                     bake_options: BakeOptions, out: Path, runner: JobRunner | None, log: Log,
+                     sky_colour: str = SKY_COLOUR) -> dict:
+    """The report's day (:func:`report_timeline`) composed from a bake directory's stored
+    images (``bake``: its frame source serving the day, loaded by the caller after rendering
+    what was missing) as ``animate`` composes it, against direct renders of the exact sky +
+    sun of ``scene`` at the bake's own settings (``bake_options``: size, quality, sky; into
+    ``out/days/direct``, reused on a re-run), and the composing's wall seconds."""
+    timeline = report_timeline(options)
+    frames = check_frames(timeline, options.check_frames)
+    root = out / "days"
+    o = dataclasses.replace(bake_options, out=root / "direct")
+    log(f"the day from {bake.path}: {len(frames)} checked frames rendered directly "
+        "(exact sky + sun)")
+    directs, direct_t = _direct_renders(scene, o, timeline, frames, runner, root, sky_colour)
+    compose = time_animate_compose(bake, timeline, sky_colour)
+    comps = compose_frames_like_animate(bake, timeline, frames, sky_colour)
+    cases = []
+    for n, i in enumerate(frames):
+        case = {"frame": i, "time": timeline.times[i].isoformat(timespec="seconds"),
+                "azimuth": float(timeline.azimuth[i]),
+                "elevation": float(timeline.elevation[i])}
+        cases.append(case | metrics_of("day", compare(comps[n], directs[n])))
+    rel = [c["day_rel_rms"] for c in cases]
+    request = day_request(options)
+    return {"bake_dir": str(bake.path), "basis": frame_source(bake).name,
+            "request": {k: (v.isoformat() if isinstance(v, dt.datetime) else
+                            str(v) if isinstance(v, dt.tzinfo) else v)
+                        for k, v in request.items()},
+            "frames": len(timeline), "checked": frames, "sky_colour": sky_colour,
+            "lamps_gain": LAMPS_GAIN, "compose_seconds": compose,
+            "compose_seconds_per_frame": compose / max(1, len(timeline)),
+            "direct": {k: v for k, v in direct_t.items() if k != "keys"},
+            "rel_rms": mean_finite(rel), "rel_rms_max": max(rel) if rel else None,
+            "cases": cases, "rendered_now": int(direct_t["rendered_now"])}
 
 
 def day_plot_rows(day: dict, best: str) -> list[dict]:

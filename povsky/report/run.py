@@ -99,7 +99,7 @@ from povsky.report.common import (
     step_log,
     write_csv,
 )
-from povsky.report.day import day_plot_rows, measure_day
+from povsky.report.day import day_plot_rows, measure_bake_day, measure_day
 from povsky.report.figures import error_vs_time_plot, side_by_side
 from povsky.report.markdown import format_report_md
 from povsky.report.options import (
@@ -114,7 +114,7 @@ from povsky.report.sun import analyse_sun, render_sun, sun_info, sun_row
 from povsky.report.sun import noise_cases as sun_noise_cases
 from povsky.sky.weights import image_weights
 
-__all__ = ["run_report"]
+__all__ = ["bake_report_dir", "run_bake_report", "run_report"]
 
 
 DirectKey = tuple[str, int, float]  # ("exact" | "poly:N", sun index, b)
@@ -462,3 +462,72 @@ def run_report(scene: Path, options: ReportOptions, runner: JobRunner | None = N
     log(f"wrote {out / 'report.md'} ({rendered_total} images rendered, "
         f"{report['wall_seconds']:.1f} s)")
     return report
+
+
+# --------------------------------------------------------------------------------------------
+# the report of a bake directory
+
+
+def bake_report_dir(bake_dir: Path) -> Path:
+    """``BAKE.report/`` beside the bake directory (``interior.povsky.report``)."""
+    bake_dir = Path(bake_dir)
+    return bake_dir.with_name(bake_dir.name + ".report")
+
+
+def run_bake_report(bake, scene: Path, options: ReportOptions, bake_options: BakeOptions,
+                    served: dict | None, sky_colour: str, runner: JobRunner | None = None,
+                    log: Log | None = None) -> dict:
+    """``povsky report BAKE``: the report's day composed from what the bake directory stores
+    (``bake``, its frame source serving the day; ``served``: the timings of what was
+    rendered into it first, None when it served the day as it was) against direct renders
+    of its ``scene`` at its own settings (:func:`povsky.report.day.measure_bake_day`).
+    Writes ``report.json``, ``report.md`` and ``day.csv`` into ``options.out`` (default
+    :func:`bake_report_dir`); returns the report (JSON-ready)."""
+    out = Path(options.out or bake_report_dir(bake.path)).absolute()
+    log = log or step_log(options.base.quiet)
+    start = time.perf_counter()
+    day = measure_bake_day(bake, scene, options, bake_options, out, runner, log, sky_colour)
+    served_now = 0 if served is None else int(served.get("rendered", 0) or 0) + int(
+        (served.get("sun") or {}).get("rendered", 0) or 0)
+    report = json_ready({
+        "format": 1, "kind": "bake", "date": now_text(),
+        "machine": machine_info(options.base.jobs), "bake": str(Path(bake.path).resolve()),
+        "scene": str(Path(scene).resolve()), "out": str(out),
+        "size": [int(bake.width), int(bake.height)], "day": day, "served": served,
+        "renders": {"bake": served_now, "direct": day["rendered_now"],
+                    "rendered_total": served_now + day["rendered_now"]},
+        "wall_seconds": time.perf_counter() - start})
+    atomic.write_json(out / "report.json", report)
+    write_csv(out / "day.csv", report["day"]["cases"])
+    atomic.write_text(out / "report.md", _bake_report_md(report))
+    log(f"wrote {out / 'report.md'} ({report['renders']['rendered_total']} images rendered, "
+        f"{report['wall_seconds']:.1f} s)")
+    return report
+
+
+def _bake_report_md(report: dict) -> str:
+    """The bake's report as Markdown: the day, its error per checked frame, the times."""
+    day = report["day"]
+    r = day["request"]
+    place = r.get("place") or f"{r['lat']:g}, {r['lon']:g}"
+    lines = [f"# povsky report: {report['bake']}", "",
+             f"The day of {r['date']} at {place}: {day['frames']} frames composed from the "
+             f"bake's stored images ({day['basis']}) as `povsky animate` composes them, "
+             f"{len(day['checked'])} of them against direct renders of the exact sky + sun "
+             f"at the bake's settings ({report['size'][0]}x{report['size'][1]}).", "",
+             f"- relative RMS error: mean {_num(day['rel_rms'])}, max {_num(day['rel_rms_max'])}",
+             f"- composing the day: {day['compose_seconds']:.2f} s "
+             f"({day['compose_seconds_per_frame'] * 1e3:.2f} ms per frame)",
+             f"- direct renders of the checked frames: {day['direct']['wall_seconds']:.1f} s",
+             f"- rendered into the bake first: {report['renders']['bake']} images", "",
+             "| frame | time | azimuth | elevation | rel. RMS | PSNR dB |",
+             "|---:|---|---:|---:|---:|---:|"]
+    for c in day["cases"]:
+        lines.append(f"| {c['frame']} | {c['time']} | {c['azimuth']:.1f} | "
+                     f"{c['elevation']:.1f} | {_num(c['day_rel_rms'])} | "
+                     f"{_num(c['day_psnr_db'])} |")
+    return "\n".join(lines) + "\n"
+
+
+def _num(value) -> str:
+    return "-" if value is None else f"{float(value):.3g}"
