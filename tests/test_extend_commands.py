@@ -66,7 +66,8 @@ def test_report_of_a_bake_renders_what_its_day_lacks_once(bake, tmp_path):
     result = CliRunner().invoke(main, [
         "report", str(bake), "--date", JUNE, *WHERE, "--frames", "4", "--check-frames", "2",
         "--out", str(out), "--no-render", "--quiet"])
-    _refused(result, bake, before)
+    line = _refused(result, bake, before)
+    assert f"3 of the 4 sunlit frames of {JUNE}" in line  # the key times cover 10:00-14:00
     assert not (out / "report.json").exists()
 
     first = api.report(bake, out=str(out), **REPORT_DAY)
@@ -134,5 +135,5 @@ def test_no_render_refuses_a_day_the_bake_lacks(bake, tmp_path, command):
         args += ["--start", "11:00", "--end", "13:00", "--step", "60", "--sky-colour", "none",
                  "-o", str(tmp_path / "day.mp4")]
     line = _refused(CliRunner().invoke(main, args), bake, before)
-    assert DECEMBER in line or "key-time days" in line
+    assert DECEMBER in line and "key-time days" in line
     assert not (tmp_path / "day.mp4").exists()

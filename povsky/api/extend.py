@@ -156,12 +156,14 @@ def _sky_fit_missing(bake, suns, b, skies) -> str | None:
             f"{images}")
 
 
-def serves(bake_dir, *, suns, b, skies=None, day: dict | None = None) -> str | None:
+def serves(bake_dir, *, suns, b, skies=None, day: dict | None = None,
+           times=None) -> str | None:
     """None when what ``bake_dir`` stores composes the frames (``suns`` (F, 3) math frame,
     ``b`` a number or (F,), ``skies`` each frame's own sky or None: the bake's), else one
     line naming the directory and what is missing.  Nothing is rendered and no image is
     read, only the records.  ``day``: the request's day settings (unused here: the frames
-    say what they need; :func:`ensure_served` plans that day)."""
+    say what they need; :func:`ensure_served` plans that day); ``times``: the frames' local
+    times (the line names their date), None for sun positions."""
     del day
     path = Path(bake_dir)
     s = np.asarray(suns, dtype=float).reshape(-1, 3)
@@ -180,10 +182,27 @@ def serves(bake_dir, *, suns, b, skies=None, day: dict | None = None) -> str | N
         return (f"{path} holds key times of the bake's own sky ({own_sky.name}) only: frames "
                 f"of another sky ({', '.join(names[:3])}) need the steerable sky basis")
     if days:
-        lit = _lit(s)
-        return (f"{path}: none of its key-time days serves "
-                f"{_when(None, lit if len(lit) else s)}")
+        return f"{path}: {_uncovered(days, s, times)}"
     return f"{path} holds no images that compose these frames"
+
+
+def _uncovered(days: list[dict], suns: np.ndarray, times) -> str:
+    """Which sunlit frames no key-time day covers, in words."""
+    from povsky.bake.keyrecord import key_times, pick_day
+    from povsky.daylight.frames import math_to_compass
+
+    up = np.nonzero(suns[:, 2] > 0)[0]
+    if not len(up):
+        return f"none of its key-time days serves {_when(times, suns)}"
+    out = up[~np.asarray(key_times(days[pick_day(days, suns)]).covers(suns[up]), dtype=bool)]
+    out = out if len(out) else up
+    az, el = math_to_compass(suns[out[0]])
+    where = f"the sun at az {float(az):.1f}, el {float(el):.1f}"
+    if times is None or len(up) == 1:
+        return f"none of its key-time days serves {where}" + (
+            f" ({_when(times, suns)})" if times is not None else "")
+    return (f"none of its key-time days covers {len(out)} of the {len(up)} sunlit frames of "
+            f"{_when(times, suns)} (the first: {where})")
 
 
 def _steerable(record: dict) -> bool:
@@ -330,7 +349,7 @@ def ensure_served(bake_dir, *, suns, b, skies=None, day: dict | None = None, wha
     path = Path(bake_dir)
     s = np.asarray(suns, dtype=float).reshape(-1, 3)
     timings = None
-    if (missing := serves(path, suns=s, b=b, skies=skies)) is not None:
+    if (missing := serves(path, suns=s, b=b, skies=skies, times=times)) is not None:
         if not render:
             raise NotRenderedError(missing)
         timings = _render_missing(path, s, b, skies, times, day, sky_colour)

@@ -383,7 +383,8 @@ def report(scene, stability, **kwargs):
     --no-sun for the sky-only report, --stability for the numerical stability report."""
     display = _display(kwargs)
     settings = given(kwargs)
-    if stability:
+    if stability:  # renders nothing into a bake: --no-render changes nothing
+        settings.pop("render", None)
         data = api.stability(scene, orders=settings.pop("orders", None), progress=display,
                              **settings)
         click.echo(data["text"])
