@@ -58,3 +58,23 @@ def test_a_still_renders_what_the_steerable_bake_lacks_once(steerable_bake, tmp_
     assert again["sun_render"] is None and renders(bake) == done
     assert np.array_equal(read_exr(tmp_path / "again.exr"), image)
     del first
+
+
+@pytest.mark.povray
+@pytest.mark.timeout(300)
+def test_report_of_the_steerable_bake_renders_its_day_once(steerable_bake, tmp_path):
+    bake = tmp_path / "interior.povsky"
+    shutil.copytree(steerable_bake, bake)
+    day = {"date": JUNE, **PLACE, "frames": 6, "check_frames": 3, "out": str(tmp_path / "r")}
+    before = renders(bake)
+    with pytest.raises(NotRenderedError) as info:  # sunrise to sunset: its sun is not there
+        api.report(bake, render=False, **day)
+    assert str(info.value).startswith("render=False: ") and renders(bake) == before
+    first = api.report(bake, **day)
+    assert renders(bake) > before and first["renders"]["bake"] > 0
+    assert first["day"]["basis"] == "steerable" and len(first["day"]["cases"]) == 3
+    assert first["day"]["rel_rms_max"] <= 0.02  # measured 0.014 at 48x36 draft
+    done = renders(bake)
+    again = api.report(bake, render=False, **day)
+    assert again["renders"]["rendered_total"] == 0 and renders(bake) == done
+    assert again["day"]["rel_rms"] == first["day"]["rel_rms"]
