@@ -17,6 +17,7 @@
 // resolution.
 
 import { Compositor } from "./gl.js";
+import { FrameMeter, fpsNotice, rendererName } from "./moving.js";
 import { array, json, ping, query, ServerError, ServerGone } from "./data.js";
 import { SunPath } from "./sunpath.js";
 
@@ -49,6 +50,7 @@ const directClocks = new Map(); // a direct-sun image's id -> the time (HH:MM) i
 let frameCount = 0;
 let lastMove = -Infinity; // when the time last changed
 let benchRunning = false;
+const meter = new FrameMeter(); // the moving frames' rate (moving.js)
 let ready = false; // main() finished: the page answers to its controls
 const search = new URLSearchParams(location.search);
 // how a moving frame is composed: "blend" (precomposed key rows) or "full" (every layer)
@@ -60,6 +62,8 @@ const motion = {
   // key rows composed at most per moving frame, in pixels (one 320x240 row, as much as the
   // frame's own full sum there; at least one row): the rest summed meanwhile
   keyPixels: Number(search.get("keypixels")) || 320 * 240,
+  // moving frames below this many a second: the page says so and why (moving.js)
+  fpsGoal: Number(search.get("fpsgoal")) || 24,
 };
 // frames drawn each way (full: exact, at rest; sum: a moving frame summed in full at the
 // moving resolution; blend: of key rows), key rows made
@@ -474,11 +478,28 @@ function tick(now) {
   tick.last = now;
   if ((dirty || blend) && !tick.paused) {
     dirty = false;
+    const movingFrame = moving() && !document.hidden;
+    const timed = movingFrame && meter.sampleDue();
+    const t0 = performance.now();
     draw(now);
+    if (timed) { comp.sync(); meter.composed(performance.now() - t0); }
+    meter.tick(now, movingFrame);
+    if (movingFrame) showFps();
   } else if (!tick.paused) {
+    meter.tick(now, false);
     idleKey();
   }
   requestAnimationFrame(tick);
+}
+
+/** The moving frames' rate (FrameMeter): below motion.fpsGoal, one line saying why. */
+function showFps() {
+  showFps.renderer ??= rendererName(comp.gl);
+  const text = fpsNotice(meter.result(), motion.fpsGoal, showFps.renderer, comp.software);
+  const note = $("fpsnote");
+  if (!note || meter.result() == null) return;
+  if ((text ?? "") !== note.textContent) note.textContent = text ?? "";
+  note.hidden = text == null;
 }
 
 // -- the exact frame and its sun render ------------------------------------------------------
@@ -669,7 +690,8 @@ window.povskyView = {
     counts: { ...counts }, keys: comp ? comp.keys.size : 0, timing: { ...timing },
     canPrecompose: !!(comp && comp.canPrecompose), lastFrame: lastFrame && { ...lastFrame },
     moving: comp ? { factor: comp.movingFactor, size: comp.movingSize, software: comp.software }
-      : null, status: $("status").textContent }),
+      : null, status: $("status").textContent, fps: meter.result(),
+    fpsNote: $("fpsnote") && !$("fpsnote").hidden ? $("fpsnote").textContent : null }),
   /** The compositor and the page's internals (the benchmark's profile only). */
   internals: () => ({ comp, day, keyRows, ensureKey, keyList, draw, current, interpolated }),
   /** How moving frames are composed: {mode: "blend" | "full", keyStep: minutes, idle,
@@ -812,6 +834,9 @@ async function main() {
   try {
     comp = new Compositor($("canvas"), info.width, info.height, search.get("movescale"));
     zoom(info.width >= 320 ? "1" : "fit");
+    const fpsLine = Object.assign(document.createElement("div"), { id: "fpsnote", hidden: true });
+    fpsLine.setAttribute("role", "status");
+    $("sunnote").after(fpsLine);
     await loadLayers();
     syncControls();
     await loadDay();

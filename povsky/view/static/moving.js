@@ -246,3 +246,100 @@ export class LowRes {
     gl.deleteProgram(this.up.prog);
   }
 }
+
+// -- the moving frames' rate, and the page's line when it is too slow -------------------------
+//
+// Measured (bench/bench_view_fps.py, docs/results.md): in headless chromium with software GL
+// (SwiftShader) and chromium's default GPU compositing, every visible change of the page costs
+// the browser's own compositing through SwiftShader, whatever the page draws: a loop that only
+// changes a div's colour ran at 10-20 frames/s on a busy 2-core machine, the same with
+// --disable-gpu-compositing at 60; the page's own moving frame composes in 3-5 ms.  So the
+// page cannot reach 24 frames/s there by drawing less: it measures its rate and says why.
+
+/** The WebGL renderer's name (WEBGL_debug_renderer_info's unmasked one where given). */
+export function rendererName(gl) {
+  const ext = gl.getExtension("WEBGL_debug_renderer_info");
+  return String(gl.getParameter(ext ? ext.UNMASKED_RENDERER_WEBGL : gl.RENDERER));
+}
+
+/** The renderer's short name: "SwiftShader", "llvmpipe", ... or its whole name. */
+export function shortRenderer(name) {
+  const m = /swiftshader|llvmpipe|softpipe|lavapipe/i.exec(name);
+  return m ? { swiftshader: "SwiftShader", llvmpipe: "llvmpipe", softpipe: "softpipe",
+    lavapipe: "lavapipe" }[m[0].toLowerCase()] : name;
+}
+
+/**
+ * The frame rate of moving frames drawn back to back: the interval between two animation
+ * frames that both drew one (so a slow drag's pauses are not counted, only how fast the
+ * browser shows frames when the page has one every tick), over the last `spanMs` of them,
+ * and now and then one frame's own composing time (drawn and waited for: the page's part of
+ * the interval; the rest is the browser's).  A rate once `minMs` of intervals were measured.
+ */
+export class FrameMeter {
+  constructor(spanMs = 2000, minMs = 1000, sampleEvery = 10) {
+    this.spanMs = spanMs;
+    this.minMs = minMs;
+    this.sampleEvery = sampleEvery;
+    this.intervals = [];
+    this.total = 0;
+    this.composeMs = [];
+    this.lastTick = null;
+    this.lastDrew = false;
+    this.drawn = 0;
+  }
+
+  /** One animation frame at `now` (ms) that drew a moving frame (`drew`) or not. */
+  tick(now, drew) {
+    if (drew && this.lastDrew && this.lastTick != null) {
+      const dt = now - this.lastTick;
+      this.intervals.push(dt);
+      this.total += dt;
+      while (this.intervals.length > 2 && this.total - this.intervals[0] >= this.spanMs) {
+        this.total -= this.intervals.shift();
+      }
+    }
+    if (drew) this.drawn++;
+    this.lastTick = now;
+    this.lastDrew = drew;
+  }
+
+  /** Whether this frame should be timed (drawn and waited for): every sampleEvery-th. */
+  sampleDue() { return this.drawn % this.sampleEvery === 0; }
+
+  /** A timed frame's milliseconds (its JS and GL work, waited for). */
+  composed(ms) {
+    this.composeMs.push(ms);
+    if (this.composeMs.length > 5) this.composeMs.shift();
+  }
+
+  /** {fps, frameMs, composeMs} once minMs of intervals were measured (at least 3), else null. */
+  result() {
+    if (this.intervals.length < 3 || this.total < this.minMs) return null;
+    const ms = this.total / this.intervals.length;
+    const compose = this.composeMs.length ? Math.min(...this.composeMs) : null;
+    return { fps: 1000 / ms, frameMs: ms, composeMs: compose };
+  }
+}
+
+/**
+ * The page's one line when moving frames run below `goal` frames/s (null when they do not):
+ * the rate measured, the renderer, where the time goes and what to do.
+ */
+export function fpsNotice(r, goal, renderer, software) {
+  if (!r || r.fps >= goal) return null;
+  const fps = r.fps < 10 ? r.fps.toFixed(1) : Math.round(r.fps);
+  const gl = software ? `software WebGL (${shortRenderer(renderer)})` : `WebGL on ${renderer}`;
+  const head = `moving frames: ${fps} fps (goal ${goal}), ${gl}`;
+  const own = r.composeMs;
+  if (own != null && own < 0.5 * r.frameMs) {
+    const part = `a frame composes in ${own.toFixed(1)} ms of its ${Math.round(r.frameMs)}`;
+    return software
+      ? `${head}: ${part}; the rest is the browser compositing the page in software GL too` +
+        " — start chromium with --disable-gpu-compositing, or use a browser with a GPU"
+      : `${head}: ${part}; the rest is the browser's (a busy machine or a background tab)`;
+  }
+  const part = own != null ? `a frame composes in ${own.toFixed(1)} ms` : "composing is slow";
+  return `${head}: ${part} — lower the moving resolution (?movescale=0.5)` +
+    (software ? ", or use a browser with a GPU" : "");
+}
