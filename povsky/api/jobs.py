@@ -563,12 +563,14 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
     :class:`~povsky.view.server.ViewServer` (``.url``, ``.close()``).
     ``request``: the day (date, lat, lon, tz, cloudiness, place, ...) and, for a scene, the
     bake's and plan's settings as for :func:`bake`."""
+    import threading
     import webbrowser
 
     from povsky import signals
     from povsky.bake.sun import extend_sun
-    from povsky.view.renders import SunRenders
-    from povsky.view.scene import ViewScene
+    from povsky.view.extending import serve_day
+    from povsky.view.renders import Extensions, SunRenders
+    from povsky.view.scene import ViewScene, serve_timeline
     from povsky.view.server import ViewServer, exposure_warning
 
     check("port", isinstance(port, int) and 0 <= port <= 65535, "a port number 0-65535", port)
@@ -597,7 +599,14 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
         def render_sun(suns):
             extend_sun(scene.path, suns, [1.0] * len(suns), quiet=True)
 
-        renders = SunRenders(render_sun if render else None, done=scene.reload)
+        def extend_day(job):  # a day the bake does not serve: its missing images
+            date, b = job
+            serve_day(scene.path, serve_timeline(day_timeline, date, b),
+                      {**day, "date": date, "cloudiness": b})
+
+        writing = threading.Lock()  # one render into the bake at a time
+        renders = SunRenders(render_sun if render else None, done=scene.reload, lock=writing)
+        extensions = Extensions(extend_day if render else None, done=scene.reload, lock=writing)
         defaults = {k: day[k] for k in ("date", "place") if day.get(k) is not None}
         defaults["sky_colour"] = sky_colour
         try:
@@ -605,7 +614,7 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
         except (TypeError, ValueError):  # a CSV of time,b: the page starts clear
             defaults["cloudiness"] = 1.0
         server = ViewServer(scene, renders, host=host, port=port, defaults=defaults,
-                            allow_remote_renders=allow_remote_renders)
+                            allow_remote_renders=allow_remote_renders, extensions=extensions)
         if not server.loopback:
             _warn(exposure_warning(server.host, server.port, renders.enabled,
                                    server.allow_remote_renders))

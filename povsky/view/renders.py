@@ -1,12 +1,21 @@
-"""The queue of direct-sun renders for times the bake has no image of.
+"""The view's background renders: direct-sun images, and the sky basis of days the bake
+cannot serve yet.
 
-The page asks for the frame it shows once the time slider rests; a drag across the day must
-not start a render per position, so the queue holds at most :data:`MAX_WAITING` requests
-besides the one rendering: a new request goes first and pushes the oldest waiting one out
-(``dropped``; the page asks again if it still needs it).  A request for a time already
-waiting or rendering is the same request (de-duplicated by its key).  One render at a time,
-in one worker thread; ``render(suns)`` (given by :func:`povsky.api.view`) renders the images
-into the bake directory, where they stay cached (the same key as ``povsky still``).
+**Direct sun** (:class:`SunRenders`).  The page asks for the frame it shows once the time
+slider rests; a drag across the day must not start a render per position, so the queue holds
+at most :data:`MAX_WAITING` requests besides the one rendering: a new request goes first and
+pushes the oldest waiting one out (``dropped``; the page asks again if it still needs it).  A
+request for a time already waiting or rendering is the same request (de-duplicated by its
+key).  One render at a time, in one worker thread; ``render(suns)`` (given by
+:func:`povsky.api.view`) renders the images into the bake directory, where they stay cached
+(the same key as ``povsky still``).
+
+**Extensions** (:class:`Extensions`).  A date (or cloudiness) whose day the bake does not
+serve (a request-planned bake off its plan, a key-time bake without that day) gets what is
+missing rendered into the same bake (``render(payload)``, :func:`povsky.view.extending.serve_day`),
+queued the same way (one at a time, de-duplicated by ``"DATE b=B"``, the oldest waiting pushed
+out).  Both queues write into the bake directory, so they share one lock: a sun render and an
+extension never run at once.
 """
 
 from __future__ import annotations
@@ -20,27 +29,35 @@ import numpy as np
 
 from povsky.errors import PovskyError
 
-__all__ = ["MAX_WAITING", "SunRenders"]
+__all__ = ["MAX_WAITING", "Extensions", "RenderQueue", "SunRenders"]
 
 #: Requests that may wait besides the one rendering.
 MAX_WAITING = 2
 
 
-class SunRenders:
-    """Renders direct-sun images one at a time; ``done()`` runs after each success."""
+class RenderQueue:
+    """Runs ``render(payload)`` for queued keys one at a time; ``done()`` after each success.
 
-    def __init__(self, render: Callable[[np.ndarray], object] | None,
-                 done: Callable[[], None] = lambda: None) -> None:
+    ``lock``: held while a render runs (queues that write into the same bake share one)."""
+
+    #: What the state says with ``render`` None.
+    OFF = "this server renders nothing (--no-render)"
+
+    def __init__(self, render: Callable[[object], object] | None,
+                 done: Callable[[], None] = lambda: None, *,
+                 lock: threading.Lock | None = None, name: str = "povsky-view-renders",
+                 max_waiting: int = MAX_WAITING) -> None:
         self._render = render
         self._done = done
+        self._lock = lock or threading.Lock()
+        self.max_waiting = int(max_waiting)
         self._cond = threading.Condition()
-        self._waiting: OrderedDict[str, np.ndarray] = OrderedDict()
+        self._waiting: OrderedDict[str, object] = OrderedDict()
         self._running: str | None = None
         self._state: dict[str, dict] = {}
         self._closed = False
         self.started = 0  # renders started (tests, the benchmark)
-        self._thread = threading.Thread(target=self._work, name="povsky-view-renders",
-                                        daemon=True)
+        self._thread = threading.Thread(target=self._work, name=name, daemon=True)
         if render is not None:
             self._thread.start()
 
@@ -48,18 +65,18 @@ class SunRenders:
     def enabled(self) -> bool:
         return self._render is not None
 
-    def request(self, key: str, sun) -> dict:
-        """Queue the render of ``sun`` (math-frame 3-vector) under ``key``; its state."""
+    def _queue(self, key: str, payload: object) -> dict:
+        """Queue ``payload`` under ``key`` (newest first); its state."""
         with self._cond:
             if self._render is None:
-                return {"state": "off", "message": "this server renders nothing (--no-render)"}
+                return {"state": "off", "message": self.OFF}
             st = self._state.get(key)
             if st is not None and st["state"] in ("done", "rendering", "waiting"):
                 return dict(st)
-            self._waiting[key] = np.asarray(sun, dtype=float)
+            self._waiting[key] = payload
             self._waiting.move_to_end(key, last=False)  # newest first
             self._state[key] = {"state": "waiting", "since": time.time()}
-            while len(self._waiting) > MAX_WAITING:
+            while len(self._waiting) > self.max_waiting:
                 old, _ = self._waiting.popitem(last=True)
                 self._state[old] = {"state": "dropped"}
             self._cond.notify_all()
@@ -69,6 +86,12 @@ class SunRenders:
         with self._cond:
             return dict(self._state.get(key, {"state": "unknown"}))
 
+    def forget(self, key: str) -> None:
+        """Drop a finished key's state (asked again, it renders again)."""
+        with self._cond:
+            if self._state.get(key, {}).get("state") not in ("waiting", "rendering"):
+                self._state.pop(key, None)
+
     def _work(self) -> None:
         while True:
             with self._cond:
@@ -76,14 +99,15 @@ class SunRenders:
                     self._cond.wait()
                 if self._closed:
                     return
-                key, sun = self._waiting.popitem(last=False)
+                key, payload = self._waiting.popitem(last=False)
                 self._running = key
                 self._state[key] = {"state": "rendering", "since": time.time()}
                 self.started += 1
             t0 = time.perf_counter()
             try:
-                self._render(sun[None, :])
-                self._done()
+                with self._lock:
+                    self._render(payload)
+                    self._done()
                 result = {"state": "done", "seconds": round(time.perf_counter() - t0, 3)}
             except PovskyError as exc:
                 result = {"state": "failed", "message": str(exc)}
@@ -132,3 +156,32 @@ class SunRenders:
             signals.stop_children()
         if self._thread.is_alive():
             self._thread.join(timeout)
+
+
+class SunRenders(RenderQueue):
+    """Renders direct-sun images one at a time: ``render(suns)`` with suns (1, 3)."""
+
+    def request(self, key: str, sun) -> dict:
+        """Queue the render of ``sun`` (math-frame 3-vector) under ``key``; its state."""
+        return self._queue(key, np.asarray(sun, dtype=float).reshape(1, 3))
+
+
+class Extensions(RenderQueue):
+    """Renders what a day the bake does not serve needs, one day at a time:
+    ``render((date, b))``; keyed ``"DATE b=B"``."""
+
+    OFF = ("this server renders nothing (--no-render): bake the scene for this date "
+           "(povsky bake SCENE.pov --date ...) and start the view again")
+
+    def __init__(self, render: Callable[[object], object] | None,
+                 done: Callable[[], None] = lambda: None, *,
+                 lock: threading.Lock | None = None) -> None:
+        super().__init__(render, done, lock=lock, name="povsky-view-extensions")
+
+    @staticmethod
+    def key(date: str, b: float) -> str:
+        return f"{date} b={b:.2f}"
+
+    def request(self, date: str, b: float) -> dict:
+        """Queue the extension of the bake to ``date`` at cloudiness ``b``; its state."""
+        return self._queue(self.key(date, b), (date, float(b)))

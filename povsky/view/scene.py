@@ -72,6 +72,10 @@ __all__ = ["DirectImage", "ViewScene", "sampled_escape"]
 
 #: Minutes between the rows of the day's table the page interpolates while the slider moves.
 TABLE_STEP = 5.0
+#: Minutes between the frames a day is served by (:func:`serve_timeline`): the bake serves
+#: the day when its basis composes these within the plan's tolerance (the table's rows
+#: between them, a sunrise's or sunset's five minutes, may lie a little outside).
+SERVE_STEP = 60.0
 #: The exposure statistic (the still's default) and its target.
 STAT = "logavg"
 
@@ -107,6 +111,24 @@ def _file_stamp(path: Path) -> tuple[int, int]:
     except OSError:
         return 0, 0
     return st.st_mtime_ns, st.st_size
+
+
+def _served(coverage: dict | None) -> dict:
+    """Whether the bake's sky basis serves every frame (``served``) and, when not, the
+    estimated error of the composite: the largest coverage residual of a frame outside it
+    (:meth:`~povsky.bake.bakedir.Bake.coverage`, the relative error of its sky in the
+    bake's key-sun basis; ``error_estimate``, None when served)."""
+    if coverage is None or bool(np.all(coverage["ok"])):
+        return {"served": True, "error_estimate": None}
+    bad = ~np.asarray(coverage["ok"], bool)
+    err = np.maximum(coverage["residual"], coverage["overcast_residual"])[bad]
+    return {"served": False, "error_estimate": round(float(err.max()), 4)}
+
+
+def serve_timeline(timeline: Callable[..., object], date: str | None, cloudiness: float):
+    """The frames a day is served by: every :data:`SERVE_STEP` minutes, sunrise to sunset
+    (a day's video of the bake); what :func:`povsky.view.extending.serve_day` renders for."""
+    return timeline(date=date, cloudiness=cloudiness, step=SERVE_STEP)
 
 
 class ViewScene:
@@ -386,6 +408,10 @@ class ViewScene:
         st = timeline.sun_times
         out = self.frames(timeline, lamps_gain=lamps_gain, with_sun=with_sun,
                           exact_sky=exact_sky, illuminance=True, sky_colour=sky_colour)
+        with self.lock:
+            bake = self.bake
+        served = serve_timeline(self.timeline, date, cloudiness)
+        out |= _served(bake.coverage(served.suns, served.b) if bake.planned else None)
         rise = st.sunrise or timeline.times[0]
         sset = st.sunset or timeline.times[-1]
         table = out | {"date": timeline.date.isoformat(), "place": timeline.place,

@@ -14,6 +14,11 @@ Routes (GET unless said; nothing else is served):
   (:class:`~povsky.view.renders.SunRenders`); ``GET`` the same URL: its state.  A render
   writes into the bake directory, so one asked for by another machine (the server bound
   with ``--host``) is refused (403) unless ``allow_remote_renders`` (``--allow-remote-renders``).
+* ``POST /api/extend?date=&b=``: a day the bake does not serve (its table says
+  ``"served": false``): queue the rendering of what it lacks into the bake
+  (:class:`~povsky.view.renders.Extensions`, one at a time, in the background; the server
+  reloads the bake when it is done, and the day's table is computed again); ``GET``: its
+  state.  Refused to other machines as a direct-sun render is.
 * ``/data/layer/I``, ``/data/escape/direction``, ``/data/escape/tl2``, ``/data/direct/ID``:
   images in :mod:`povsky.view.arrays`' raw format.  A direct-sun image is found by its id in
   the manifest; a file that resolves outside the bake directory (a symlink) is refused.
@@ -48,7 +53,7 @@ from povsky.sky.colour import SKY_COLOURS
 from povsky.view import arrays
 from povsky.view.daytables import DayTables
 from povsky.view.limits import RefusedError, body_length, is_local
-from povsky.view.renders import SunRenders
+from povsky.view.renders import Extensions, SunRenders
 from povsky.view.scene import ViewScene
 
 __all__ = ["STATIC", "ViewServer", "exposure_warning", "listen_address"]
@@ -144,9 +149,11 @@ class ViewServer:
 
     def __init__(self, scene: ViewScene, renders: SunRenders, *, host: str = "127.0.0.1",
                  port: int = 0, defaults: dict | None = None,
-                 allow_remote_renders: bool = False, tables: DayTables | None = None) -> None:
+                 allow_remote_renders: bool = False, tables: DayTables | None = None,
+                 extensions: Extensions | None = None) -> None:
         self.scene = scene
         self.renders = renders
+        self.extensions = extensions or Extensions(None)
         self.defaults = dict(defaults or {})
         self.allow_remote_renders = bool(allow_remote_renders)
         self.tables = tables or DayTables()
@@ -190,6 +197,7 @@ class ViewServer:
             self._thread.join(10)
         self.httpd.server_close()
         self.renders.close()
+        self.extensions.close()
 
     # -- requests ----------------------------------------------------------------------------
     def route(self, method: str, raw_path: str, host: str | None,
@@ -212,6 +220,8 @@ class ViewServer:
         if method == "POST":
             if path == "/api/render":
                 return self._json(self._render(query, start=True, client=client))
+            if path == "/api/extend":
+                return self._json(self._extend(query, start=True, client=client))
             raise RefusedError(405, f"{path}: POST not allowed")
         if path in ("/", "/index.html"):
             return self._file("index.html")
@@ -228,6 +238,8 @@ class ViewServer:
             return self._json(self.scene.frame(time=self._time(query), **args))
         if path == "/api/render":
             return self._json(self._render(query, start=False))
+        if path == "/api/extend":
+            return self._json(self._extend(query, start=False))
         if len(parts) == 3 and parts[0] == "data":
             return self._data(parts[1], parts[2])
         raise RefusedError(404, f"{path}: not found")
@@ -298,6 +310,19 @@ class ViewServer:
         if known:
             return {"state": "done", "key": key, "cached": True}
         return self.renders.request(key, sun) | {"key": key}
+
+    def _extend(self, query: dict, start: bool, client: str | None = None) -> dict:
+        """Queue (``start``) or tell the state of the extension of the bake to a day."""
+        args = self._day_args(query)
+        date = args["date"] or self.scene.timeline(step=60).date.isoformat()
+        key = self.extensions.key(date, args["cloudiness"])
+        if not start:
+            return self.extensions.status(key) | {"key": key}
+        if self.extensions.enabled and not self._may_render(client):
+            raise RefusedError(403, "renders asked for by other machines are refused: a render "
+                               "writes into the bake directory (start povsky view with "
+                               "--allow-remote-renders to let them)")
+        return self.extensions.request(date, args["cloudiness"]) | {"key": key}
 
     def _data(self, group: str, name: str) -> tuple[int, str, bytes]:
         scene = self.scene

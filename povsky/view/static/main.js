@@ -15,6 +15,12 @@
 // motion.keyPixels pixels of them a frame (one 320x240 key row) when that completes the
 // frame's pair; a frame whose key rows are not there is summed in full at the moving
 // resolution.
+//
+// A day the bake does not serve (its table says served: false: a request-planned bake off
+// its plan) is shown meanwhile as the best composite the bake has, labelled approximate with
+// its estimated error, while the server renders what the day lacks into the bake in the
+// background (POST /api/extend); when that is done the page fetches the day's table again
+// and shows the exact frames.
 
 import { Compositor } from "./gl.js";
 import { FrameMeter, fpsNotice, rendererName } from "./moving.js";
@@ -44,6 +50,7 @@ let dirty = true;
 let settleTimer = null;
 let dayTimer = null;
 let render = null; // {key, minute, state, message}
+let extend = null; // the day's extension: {date, b, state, message}
 let failure = null;
 let failureGone = false; // the failure shown is the server gone (a ping's answer clears it)
 const directClocks = new Map(); // a direct-sun image's id -> the time (HH:MM) it is of
@@ -110,6 +117,9 @@ function requestFailed(e) {
   const isGone = e instanceof ServerGone;
   if (isGone && render && (render.state === "waiting" || render.state === "rendering")) {
     render = { ...render, state: "gone" };
+  }
+  if (isGone && extend && (extend.state === "waiting" || extend.state === "rendering")) {
+    extend = { ...extend, state: "gone" };
   }
   showError(e.message, isGone);
   dirty = true;
@@ -188,6 +198,7 @@ async function loadDay() {
   day = table;
   dayKey = key;
   clearError();
+  if (table.served === false) requestExtend(table.date, state.b).catch(requestFailed);
   if (comp) comp.clearKeys();
   for (const r of table.frames) if (r.direct != null && r.direct_exact) directClocks.set(r.direct, r.clock);
   $("date").value = table.date;
@@ -263,6 +274,7 @@ function isSharp() {
   const f = current();
   if (f.interpolated) return false;
   if (blend) return false;
+  if (day.served === false) return false; // approximate meanwhile
   if (!state.sun || !beamOn(f) || f.direct == null) return true;
   return f.direct_exact && comp.hasDirect(f.direct) && shown === f.direct;
 }
@@ -443,10 +455,24 @@ function readout(f) {
   } else if (state.sun && !beamOn(f)) note = "sun: no beam (below the horizon or overcast)";
   $("sunnote").textContent = note;
   const warn = $("warning");
-  warn.hidden = f.covered !== false;
-  warn.textContent = f.covered === false ? "this frame lies outside the bake's planned basis " +
-    "(`povsky still` refuses it): bake for this request, or with --full" : "";
+  const approx = day && day.served === false ? approximateNote() : "";
+  warn.hidden = !approx;
+  warn.textContent = approx;
   $("status").textContent = failure ? "error" : isSharp() ? "ready" : movingNote(f);
+}
+
+/** The warning of a day the bake does not serve: approximate, and how its render goes. */
+function approximateNote() {
+  const err = day.error_estimate == null ? "" : ` (its sky off by up to ${(100 * day.error_estimate).toPrecision(2)}%)`;
+  let note = `approximate: the bake's sky basis does not serve ${day.date}${err}`;
+  const e = extend && extend.date === day.date ? extend : null;
+  if (!e || e.state === "waiting" || e.state === "rendering") {
+    note += ` — rendering the sky basis for ${day.date} ...`;
+  } else if (e.state === "off") note += " — this server does not render (--no-render)";
+  else if (e.state === "failed") note += ` — its render failed: ${e.message}`;
+  else if (e.state === "gone") note += " — not rendered: the povsky view server does not answer";
+  else if (e.state === "dropped") note += " — its render was pushed out by a newer day";
+  return note;
 }
 
 /** What the status line says of the frame shown while it is not the sharp one. */
@@ -455,6 +481,7 @@ function movingNote(f) {
     // the exact frame is shown; only its sun is not this time's own image
     const pending = render && render.minute === state.minute
       && (render.state === "waiting" || render.state === "rendering");
+    if (day && day.served === false) return `approximate (rendering the sky basis for ${day.date} ...)`;
     return pending ? "composing... (rendering the sun)" : "ready (the sun: the nearest baked image)";
   }
   if (!f.interpolated || !lastFrame || lastFrame.how === "full") return "composing...";
@@ -554,6 +581,30 @@ async function requestRender(minute, time) {
   if (st.state === "done" && state.minute === minute) {
     exact = null;
     await settle();
+  }
+}
+
+/** Render what the day (date, b) lacks into the bake (the server's queue); when done, the
+ * day's table again.  A day already extended that still does not serve is not asked again. */
+async function requestExtend(date, b) {
+  const mine = () => state.date === date && state.b.toFixed(2) === b.toFixed(2);
+  if (!info.renders) { extend = { date, b, state: "off" }; dirty = true; return; }
+  if (extend && extend.date === date && extend.b === b && extend.state === "done") return;
+  const q = query({ date, b: b.toFixed(2) });
+  let st = await json(`/api/extend?${q}`, { method: "POST" });
+  const already = st.state === "done";
+  extend = { date, b, ...st };
+  dirty = true;
+  while (st.state === "waiting" || st.state === "rendering") {
+    await new Promise((r) => setTimeout(r, 2 * POLL_MS));
+    if (!mine()) return; // the page moved on; the server finishes it (queued, cached)
+    st = await json(`/api/extend?${q}`);
+    extend = { date, b, ...st };
+    dirty = true;
+  }
+  if (st.state === "done" && mine() && !already) {
+    dayKey = null;
+    await loadDay();
   }
 }
 
@@ -686,7 +737,8 @@ const sunpath = new SunPath($("sunpath"), (minute) => { if (state.playing) play(
 
 window.povskyView = {
   state: () => ({ ...state, sharp: isSharp(), failure, shown, frames: frameCount, width: comp && comp.width,
-    height: comp && comp.height, render, loaded: ready && !!day, motion: { ...motion },
+    height: comp && comp.height, render, extend, served: day ? day.served !== false : null,
+    loaded: ready && !!day, motion: { ...motion },
     counts: { ...counts }, keys: comp ? comp.keys.size : 0, timing: { ...timing },
     canPrecompose: !!(comp && comp.canPrecompose), lastFrame: lastFrame && { ...lastFrame },
     moving: comp ? { factor: comp.movingFactor, size: comp.movingSize, software: comp.software }

@@ -1,0 +1,33 @@
+"""What the view renders into its bake for a day the bake does not serve yet.
+
+The page asks for a day (a date, a cloudiness) by its table (``/api/day``); when the bake's
+stored images do not compose that day (a request-planned steerable bake off its plan: its
+key-sun basis misses the day's sky; a key-time bake without that date's key times), the
+server queues :func:`serve_day` (:class:`povsky.view.renders.Extensions`, one at a time, in
+the background), which renders what is missing into the same bake through
+:func:`povsky.api.extend.ensure_served` (the same code as every other command), then reloads
+the bake; the page meanwhile shows the best composite it has, labelled approximate.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+__all__ = ["serve_day"]
+
+
+def serve_day(bake_dir: str | Path, timeline, day: dict[str, Any]) -> None:
+    """Render into ``bake_dir`` what ``timeline``'s frames (one day) need of the sky that it
+    lacks (said in one line first by :func:`~povsky.api.extend.ensure_served`).
+
+    ``day``: the request's day settings (place, date, cloudiness).  Planned in the
+    steerable sky basis.  The frames' direct sun is not rendered here: the page asks for the
+    time it rests on (:class:`povsky.view.renders.SunRenders`), as on any day."""
+    from povsky.api.extend import ensure_served
+
+    what = f"the view's {timeline.times[0].date().isoformat()}"
+    # no times: planned in the steerable basis (the page composes that on the GPU at any
+    # time of the day; a key-time day serves only its own frames)
+    ensure_served(bake_dir, suns=timeline.suns, b=timeline.b, day=day, what=what, render=True,
+                  with_sun=False, times=None)
