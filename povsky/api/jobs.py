@@ -568,7 +568,7 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
 
     from povsky import signals
     from povsky.bake.sun import extend_sun
-    from povsky.view.extending import serve_day
+    from povsky.view.extending import add_steerable, serve_day
     from povsky.view.renders import Extensions, SunRenders
     from povsky.view.scene import ViewScene, serve_timeline
     from povsky.view.server import ViewServer, exposure_warning
@@ -592,6 +592,8 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
                                      "directory")
             bake_dir = source
         day_timeline = _day_factory(day)
+        if source.suffix.lower() != ".pov":  # key-time days alone: the steerable basis too
+            add_steerable(bake_dir, serve_timeline(day_timeline, None, None), render=render)
         scene = ViewScene(bake_dir, day_timeline)  # a missing or broken bake is said first
         with _progress.reporting(lambda event: None):  # the page's own steps need no notes
             day_timeline(step=60)  # the place and day checked before serving

@@ -31,3 +31,42 @@ def serve_day(bake_dir: str | Path, timeline, day: dict[str, Any]) -> None:
     # time of the day; a key-time day serves only its own frames)
     ensure_served(bake_dir, suns=timeline.suns, b=timeline.b, day=day, what=what, render=True,
                   with_sun=False, times=None)
+
+
+def add_steerable(bake_dir: str | Path, timeline, *, render: bool) -> bool:
+    """A directory of key-time days alone gets the steerable sky basis for ``timeline``'s
+    day (one line first), beside its days: the page composes that basis on the GPU at any
+    time, cloudiness and date (a key-time day composes its own frames only, one whole image
+    each on the CPU).  True when it rendered; False when the directory holds a steerable
+    basis already.  ``render`` False: :class:`~povsky.api.extend.NotRenderedError` naming
+    what is missing and the flag."""
+    from povsky.api.extend import NotRenderedError
+    from povsky.bake.manifest import holds
+
+    if holds(bake_dir)["steerable"]:
+        return False
+    date = timeline.times[0].date().isoformat()
+    if not render:
+        raise NotRenderedError(f"{bake_dir} holds key-time days only, and the view composes "
+                               f"the steerable sky basis (for {date}, to render into it)")
+    _plan_steerable(Path(bake_dir), timeline)
+    return True
+
+
+def _plan_steerable(bake_dir: Path, timeline) -> None:
+    """Plan and bake ``timeline``'s day in the steerable basis into ``bake_dir`` (its recorded
+    scene and options; the key-time days stay), sky only."""
+    from povsky.bake import manifest
+    from povsky.bake.context import options_from_record
+    from povsky.bake.keyplan import plan_request
+    from povsky.bake.provenance import rerun_scene
+    from povsky.bake.request import Request
+    from povsky.progress import message
+
+    _, record = manifest.read(bake_dir)
+    scene = rerun_scene(record, bake_dir, "the bake's images")
+    options = options_from_record(record.get("options") or {}, bake_dir)
+    message(f"{bake_dir} holds key-time days only: rendering the steerable sky basis for "
+            f"{timeline.times[0].date().isoformat()} into it, for the view")
+    plan_request(scene, options, Request.from_timeline(timeline), basis="steerable",
+                 bake_it=True, sun=False)

@@ -161,3 +161,33 @@ def test_the_page_extends_a_june_bake_to_december_and_composes_the_still(june_ba
     diff = np.abs(page.astype(int) - still.astype(int)).mean()
     print(f"page vs still at {DECEMBER} 12:00: mean abs {diff:.3f}/255")
     assert diff <= 2.0, diff
+
+
+@pytest.mark.povray
+@pytest.mark.timeout(300)
+def test_a_key_time_bake_is_viewed_with_its_days_kept(tmp_path):
+    """`povsky view` of a key-time bake (it used to refuse: "the view needs the steerable sky
+    basis"): with --no-render one line naming the flag; else the steerable sky basis for the
+    view's day is rendered beside its key-time days (kept) and the page's day is served."""
+    if shutil.which("povray") is None:
+        pytest.skip("POV-Ray is not installed (make setup installs it)")
+    scene = tmp_path / "interior.pov"
+    shutil.copy(bundled_scene(), scene)
+    bake = Path(api.bake(scene, size="48x36", quality="draft", step=60, basis="keytimes",
+                         **JUNE).directory)
+    from povsky.api.extend import NotRenderedError
+    from povsky.bake.manifest import holds
+
+    with pytest.raises(NotRenderedError, match="key-time days only"):
+        api.view(bake, wait=False, render=False, **JUNE)
+    assert not holds(bake)["steerable"]
+    server = api.view(bake, wait=False, **JUNE)
+    try:
+        _, day = _get(server, f"/api/day?date={JUNE['date']}&b=1")
+        assert day["served"] is True and len(day["frames"]) > 100
+        _, frame = _get(server, f"/api/frame?date={JUNE['date']}&b=1&time=12:00")
+        assert frame["covered"] is True
+    finally:
+        server.close()
+    stored = holds(bake)
+    assert stored["steerable"] and stored["keytime_days"] == [JUNE["date"]]
