@@ -137,16 +137,20 @@ def test_commands_on_a_key_time_bake_say_what_it_serves(day, tmp_path):
     between = api.still(bake, output=tmp_path / "b.png", time="13:10", sky_colour="none",
                         **DAY)
     assert between["sun_render"]["rendered"] == 1
-    # a sun position off the day's path (no date, so no day to bake for it): one line why
-    # (another date is baked into the bake: tests/bake/test_keytime_days.py)
-    with pytest.raises(PovskyError, match="off the key times' path.*--basis steerable"):
-        api.still(bake, output=tmp_path / "north.png", sun="0,10", sky_colour="none")
-    with pytest.raises(PovskyError, match="key times.*--basis steerable"):
-        api.weights(bake, sky_colour="none", **DAY)
-    with pytest.raises(PovskyError, match="holds key times.*--basis steerable"):
-        load_bake(bake)  # what the view (and anything needing the steerable basis) reads
-    with pytest.raises(PovskyError, match="holds key times"):
-        api.view(bake, wait=False)
+    # a sun position off the day's path: with rendering disabled, one line naming what is
+    # missing and the flag (with rendering on it is planned into the bake: tests/test_extend_*)
+    with pytest.raises(PovskyError, match="render=True"):
+        api.still(bake, output=tmp_path / "north.png", sun="0,10", sky_colour="none",
+                  render=False)
+    # weights per key and tile (povsky.compose.keyweights), not a refusal
+    table = api.weights(bake, sky_colour="none", **DAY)
+    assert table["basis"] == "keytimes" and table["frames"]
+    with pytest.raises(PovskyError, match="holds key times only.*--basis steerable"):
+        load_bake(bake)  # a directory of key times alone has no steerable basis to load
+    # the view of a key-time bake adds the steerable basis for its day; with rendering
+    # disabled it says what that needs and the flag
+    with pytest.raises(PovskyError, match="render=True"):
+        api.view(bake, wait=False, render=False)
     again = api.animate(bake, output=tmp_path / "again.mp4", sky_colour="none", step=120,
                         plot=False, **DAY)
     assert again["basis"] == "keytimes" and again["frames"] == len(day[1]["plan"].request)

@@ -221,7 +221,7 @@ def test_a_still_on_another_date_bakes_that_days_key_times_into_the_bake(two_day
     events = []
     info, december = _still(bake, tmp_path / "december", DECEMBER, progress=events.append)
     said = [e.message for e in events if e.kind == "message" and e.message]
-    assert any("holds no key times for 2026-12-21" in m for m in said), said
+    assert any("rendering" in m and "2026-12-21" in m for m in said), said
     assert len(read_days(bake)) >= 2 and info["sun_render"] is not None
     rendered = _renders(bake)
     again, same = _still(bake, tmp_path / "december-again", DECEMBER)
