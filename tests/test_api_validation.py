@@ -236,7 +236,8 @@ _CALLS = re.compile(r"\w+\(\.\.\.|\w+=(?:True|False)\)|\b[a-z]\w*_\w*\(")
 def _error_texts():
     """(file:line, text) of every string constant in a PovskyError/ParameterError/check
     call of the package (the message parts an f-string is made of; not a dict's keys)."""
-    errors = {"PovskyError", "ParameterError", "RankDeficientError", "check"}
+    errors = {"PovskyError", "ParameterError", "RankDeficientError", "NotRenderedError",
+              "check"}
     for path in sorted((REPO / "povsky").rglob("*.py")):
         for node in ast.walk(ast.parse(path.read_text())):
             if not isinstance(node, ast.Call):
@@ -265,7 +266,7 @@ def test_no_error_message_names_an_internal_function():
                  if n not in said and n not in SDL_WORDS and not n.isupper()]
         found += [(where, n, text) for n in names + _CALLS.findall(text)]
     assert found == []
-    assert any("keytimes.json" in t for _, t in _error_texts())  # the scan sees messages
+    assert any("holds key times only" in t for _, t in _error_texts())  # the scan sees them
 
 
 @given(st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10, 10)))
