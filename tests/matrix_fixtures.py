@@ -90,10 +90,13 @@ def view_frame(bake: Path, *, time: str = NOON, render: bool = True, **day) -> d
 
 def view_without_renders(bake: Path, *, time: str = NOON, **day) -> str:
     """What a view started with ``render=False`` says of a frame at ``time`` it lacks: the
-    frame's refusal, or (the page shows the best composite it has) the answer to the page's
-    request to render that time's sun and extend the bake to the day (``POST /api/render``,
-    ``POST /api/extend``), as text."""
-    server = api.view(bake, wait=False, render=False, **day)
+    view's or the frame's refusal, or (the page shows the best composite it has) the answer
+    to the page's request to render that time's sun and extend the bake to the day
+    (``POST /api/render``, ``POST /api/extend``), as text."""
+    try:
+        server = api.view(bake, wait=False, render=False, **day)
+    except api.PovskyError as exc:  # refused at the start: nothing to show without renders
+        return str(exc)
     try:
         where = f"date={day['date']}&time={time}&b={day.get('cloudiness', 1.0)}"
         status, body = http_get(server.url, f"/api/frame?{where}")
