@@ -274,7 +274,7 @@ function isSharp() {
   const f = current();
   if (f.interpolated) return false;
   if (blend) return false;
-  if (day.served === false) return false; // approximate meanwhile
+  if (day.served === false && extendPending()) return false; // approximate meanwhile
   if (!state.sun || !beamOn(f) || f.direct == null) return true;
   return f.direct_exact && comp.hasDirect(f.direct) && shown === f.direct;
 }
@@ -461,11 +461,24 @@ function readout(f) {
   $("status").textContent = failure ? "error" : isSharp() ? "ready" : movingNote(f);
 }
 
+/** The extension of the day shown (its date and cloudiness), or null. */
+function thisExtend() {
+  const same = extend && day && extend.date === day.date && extend.b.toFixed(2) === state.b.toFixed(2);
+  return same ? extend : null;
+}
+
+/** Whether the exact frames of a day the bake does not serve may still come: its
+ * extension not asked yet, waiting or rendering. */
+function extendPending() {
+  const e = thisExtend();
+  return !e || e.state === "waiting" || e.state === "rendering";
+}
+
 /** The warning of a day the bake does not serve: approximate, and how its render goes. */
 function approximateNote() {
   const err = day.error_estimate == null ? "" : ` (its sky off by up to ${(100 * day.error_estimate).toPrecision(2)}%)`;
   let note = `approximate: the bake's sky basis does not serve ${day.date}${err}`;
-  const e = extend && extend.date === day.date ? extend : null;
+  const e = thisExtend();
   if (!e || e.state === "waiting" || e.state === "rendering") {
     note += ` — rendering the sky basis for ${day.date} ...`;
   } else if (e.state === "off") note += " — this server does not render (--no-render)";
@@ -481,7 +494,10 @@ function movingNote(f) {
     // the exact frame is shown; only its sun is not this time's own image
     const pending = render && render.minute === state.minute
       && (render.state === "waiting" || render.state === "rendering");
-    if (day && day.served === false) return `approximate (rendering the sky basis for ${day.date} ...)`;
+    if (day && day.served === false) {
+      return extendPending() ? `approximate (rendering the sky basis for ${day.date} ...)`
+        : "ready (approximate: the bake does not serve this day)";
+    }
     return pending ? "composing... (rendering the sun)" : "ready (the sun: the nearest baked image)";
   }
   if (!f.interpolated || !lastFrame || lastFrame.how === "full") return "composing...";
