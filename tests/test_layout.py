@@ -300,3 +300,57 @@ def test_compose_and_report_take_frames_from_the_one_frame_model():
 def test_the_frame_model_checker_catches_a_fork(source):
     assert keytime_forks(source)
     assert not keytime_forks("basis = {'keytimes': 1}\nname = 'keytimes'\n")
+
+
+#: The basis seam (docs/design.md): the steerable basis and key times are two implementations
+#: of one protocol (povsky/bake/basis/); what a basis is or cannot do is answered there, and
+#: callers use a plan through its interface and a frame source through its capabilities.
+#: (The manifest, the bake directory's reader and the key times' record read the stored
+#: ``basis``; the frame model and the key-time day's weights table name their own.)
+BASIS_SEAM = ("bake/basis/", "bake/manifest.py", "bake/bakedir.py", "bake/keyrecord.py",
+              "compose/frame.py", "compose/keybake.py", "compose/keyweights.py")
+BASIS_NAMES = {"keytimes", "steerable"}
+PLAN_TYPES = {"KeyTimePlan"}
+
+
+def basis_forks(source: str) -> list[str]:
+    """``line: what`` for each use of a basis's plan type (a name, an attribute, an import)
+    and each comparison (==, !=, is, in) with the string ``"keytimes"`` or ``"steerable"``
+    (a fork on the basis) in ``source``."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Name) and node.id in PLAN_TYPES \
+                or isinstance(node, ast.Attribute) and node.attr in PLAN_TYPES:
+            found.append(f"{node.lineno}: names {getattr(node, 'id', None) or node.attr}")
+        elif isinstance(node, ast.ImportFrom):
+            found += [f"{node.lineno}: imports {a.name}" for a in node.names
+                      if a.name in PLAN_TYPES]
+        elif isinstance(node, ast.Compare):
+            sides = [node.left, *node.comparators]
+            values = [v.value for side in sides for v in (
+                side.elts if isinstance(side, ast.Tuple | ast.List | ast.Set) else [side])
+                if isinstance(v, ast.Constant)]
+            found += [f"{node.lineno}: compares with {v!r}" for v in values
+                      if v in BASIS_NAMES]
+    return found
+
+
+def test_the_bases_are_one_protocol_used_only_through_the_seam():
+    bad = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        rel = path.relative_to(PACKAGE).as_posix()
+        if not any(rel == s or (s.endswith("/") and rel.startswith(s)) for s in BASIS_SEAM):
+            bad += [f"povsky/{rel}:{hit}" for hit in basis_forks(path.read_text())]
+    assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize("source", [
+    "from povsky.bake.keyplan import KeyTimePlan\n",
+    "if isinstance(plan, keyplan.KeyTimePlan):\n    pass\n",
+    "if getattr(plan, 'basis', None) == 'keytimes':\n    pass\n",
+    "x = plan.basis != 'steerable'\n",
+    "x = chosen in ('auto', 'steerable')\n",
+])
+def test_the_basis_checker_catches_a_fork(source):
+    assert basis_forks(source)
+    assert not basis_forks("basis = {'keytimes': 1}\nname = 'steerable'\nf(basis='keytimes')\n")

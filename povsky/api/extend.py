@@ -8,13 +8,14 @@ file's Perez sky -- fits its images within the plan's sky tolerance,
 :mod:`povsky.bake.skyplan`).  Otherwise it is one line naming what is missing.
 
 :func:`ensure_served` composes from what is stored when it serves, and otherwise plans what is
-missing (:func:`povsky.bake.keyplan.plan_request`, basis ``auto``: key times for one clear
+missing (:func:`povsky.bake.basis.plan_request`, basis ``auto``: key times for one clear
 day, the steerable basis for other skies, weather hours, other days), says one line first
 (what it renders and the plan's estimate) and renders it into the same bake, reusing every
 image already there.  Then the frames' own sun images (their direct sun, bounced-light keys
 where a steerable bake's keys do not reach, a key-time day's overcast image for b < 1) are
 rendered as :func:`povsky.bake.sun.extend_sun` and
-:func:`povsky.bake.keyplan.extend_keytime_day` do.  With ``render=False`` (the command line's
+:func:`povsky.bake.basis.keytimes.extend_keytime_day` do (the basis's
+:meth:`~povsky.bake.basis.protocol.Basis.extend`).  With ``render=False`` (the command line's
 ``--no-render``) nothing is rendered: what is missing is refused in one line naming the flag.
 """
 
@@ -233,27 +234,17 @@ def _request(s: np.ndarray, b, skies, times, day: dict | None):
 
 def _what_renders(plan) -> tuple[str, float]:
     """The plan's renders in words and its estimated wall seconds."""
-    est = plan.estimate or {}
-    if getattr(plan, "basis", None) == "keytimes":
-        parts = [f"{plan.n_keys} key times"] + (["the overcast image"] if plan.overcast else [])
-        parts.append(f"{est.get('direct_frames', 0)} direct-sun frames")
-        return ", ".join(parts[:-1]) + " and " + parts[-1], float(est.get("wall_seconds", 0))
-    kinds = [im.kind for im in plan.to_render]
-    parts = [f"{kinds.count('sky')} sky images"] + [k + " image" for k in ("overcast", "lamps")
-                                                    if k in kinds]
-    if plan.sun is not None:
-        parts.append(f"{len(plan.sun.key_suns)} sun keys")
-    seconds = float(est.get("wall_seconds", 0)) + float((est.get("sun") or {}).get(
-        "wall_seconds", 0))
-    return ", ".join(parts[:-1]) + (" and " if len(parts) > 1 else "") + parts[-1], seconds
+    parts = plan.images_to_render()
+    return (", ".join(parts[:-1]) + (" and " if len(parts) > 1 else "") + parts[-1],
+            plan.estimated_seconds())
 
 
 def _render_missing(path: Path, s, b, skies, times, day, sky_colour: str) -> dict:
     """Plan what the frames need (:func:`_request`), say it in one line, render it into
     ``path``; the timings."""
+    from povsky.bake.basis import plan_request
     from povsky.bake.context import options_from_record
     from povsky.bake.execute import execute_plan
-    from povsky.bake.keyplan import execute_keytime_plan, plan_request
     from povsky.bake.provenance import rerun_scene
 
     start = _time.perf_counter()
@@ -263,17 +254,12 @@ def _render_missing(path: Path, s, b, skies, times, day, sky_colour: str) -> dic
     request, basis = _request(s, b, skies, times, day)
     plan, _ = plan_request(scene, options, request, basis=basis, sky_colour=sky_colour,
                            bake_it=False, ahead=True, sun=True)
-    est = plan.estimate or {}
-    if getattr(plan, "basis", None) != "keytimes" and not plan.to_render and not any(
-            (est.get("sun") or {}).get(k) for k in ("keys", "direct_frames")):
+    if not plan.needs_rendering():
         return None  # stored already: a frame's own sky fits as well as this order can
     words, seconds = _what_renders(plan)
     when = _when(request.times, request.suns)
     _say(f"{path}: rendering {words} for {when} (~{seconds:.0f} s)")
-    if getattr(plan, "basis", None) == "keytimes":
-        result = execute_keytime_plan(plan)
-    else:
-        result = execute_plan(plan)
+    result = execute_plan(plan)
     _say(result.summary())
     return {"wall_seconds": _time.perf_counter() - start, "planned": plan.basis,
             "rendered": int((getattr(result, "timings", None) or {}).get("rendered", 0))}
@@ -286,53 +272,22 @@ def _load(path: Path, s: np.ndarray, keytimes: bool):
     return load_frames(path, s, keytimes=keytimes)
 
 
-def _keytime_sun_missing(bake, s: np.ndarray, b) -> str | None:
-    """What a key-time day lacks of the frames' own sun (direct sun, overcast image)."""
-    from povsky.bake.keyrecord import beam_colours
-    from povsky.daylight.frames import math_to_compass
-
-    bb = np.broadcast_to(np.asarray(b, dtype=float), s.shape[:1])
-    up = s[:, 2] > 0
-    lit = up & (beam_colours(s, 1.0) > 0)
-    for x in s[lit]:
-        try:
-            bake.composer.direct(x)
-        except PovskyError:
-            az, el = math_to_compass(x)
-            return (f"{bake.path}: the direct sun at az {float(az):.1f}, el {float(el):.1f} is "
-                    "not rendered yet")
-    if np.any(up & (bb < 1.0)) and bake.composer.data.get("overcast") is None:
-        return f"{bake.path}: its key-time day has no overcast image (for b < 1)"
-    return None
-
-
 def _with_sun(bake, path: Path, s, b, what: str, render: bool, keytimes: bool):
-    """``(bake, timings)`` after rendering the frames' own sun images into ``path``."""
-    if keytimes:
-        from povsky.bake.keyplan import extend_keytime_day
+    """``(bake, timings)`` after rendering the frames' own sun images into ``path``, as the
+    basis of the frame source ``bake`` extends a bake it holds
+    (:meth:`povsky.bake.basis.protocol.Basis.extend`)."""
+    from povsky.bake.basis import basis_named
+    from povsky.compose.frame import frame_source
 
-        if not render:
-            if (text := _keytime_sun_missing(bake, s, b)) is not None:
-                raise NotRenderedError(text)
-            return bake, None
-        if (t := extend_keytime_day(path, s, b)) is None:
-            return bake, None
-        _say(f"rendered the key times' missing images for {what} (direct sun, overcast): "
-             f"{t['rendered']} ({t['reused']} reused) in {t['wall_seconds']:.1f} s")
-        return _load(path, s, True), t
-    from povsky.bake.sun import extend_sun, sun_needs
-
+    basis = basis_named(frame_source(bake).name)
     if not render:
-        if sun_needs(path.resolve(), s, b, None) is not None:
-            raise NotRenderedError(f"{path}: the sun of {what} (its direct-sun images or "
-                              "bounced-light keys) is not rendered yet")
+        if (text := basis.extension_missing(bake, path, s, b, what)) is not None:
+            raise NotRenderedError(text)
         return bake, None
-    timings = extend_sun(path, s, b)
-    if timings is None:
+    if (timings := basis.extend(path, s, b)) is None:
         return bake, None
-    _say(f"rendered the sun for {what}: {timings['rendered']} images ({timings['reused']} "
-         f"reused) in {timings['wall_seconds']:.1f} s")
-    return _load(path, s, False), timings
+    _say(basis.extended(what, timings))
+    return _load(path, s, keytimes), timings
 
 
 def ensure_served(bake_dir, *, suns, b, skies=None, day: dict | None = None, what: str,

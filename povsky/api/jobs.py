@@ -327,11 +327,9 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
         bake_, _ = _served(bake_dir, tl.suns, tl.b, "this day", render,
                            skies=sky_model or getattr(tl, "skies", None), times=tl.times,
                            day=day, sky_colour=sky_colour, with_sun=False)
-    if getattr(bake_, "basis", None) == "keytimes":  # weights per tile and key
-        from povsky.compose.keyweights import keytime_weights_table
-
-        return keytime_weights_table(bake_, tl, lamps_gain=lamps_gain, sky_colour=sky_colour,
-                                     sky_model=sky_model)
+    if (own_table := getattr(bake_, "weights_table", None)) is not None:  # a source's own
+        return own_table(tl, lamps_gain=lamps_gain, sky_colour=sky_colour,  # (per tile, key)
+                         sky_model=sky_model)
     with _progress.reporting(progress):
         timeline = _s.day_timeline(**day)
     skies = _frame_skies(sky_model, len(timeline))
@@ -567,6 +565,7 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
     import webbrowser
 
     from povsky import signals
+    from povsky.bake.basis.choose import require_basis
     from povsky.bake.sun import extend_sun
     from povsky.view.extending import add_steerable, serve_day
     from povsky.view.renders import Extensions, SunRenders
@@ -579,9 +578,8 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
     source = _scene_path(bake_or_scene)
     day, _bake_s, _plan_s = _s.split(request, _s.DAY, _s.BAKE, _s.PLAN)
     _s.one_day(day, "the view")
-    if request.get("basis", "steerable") != "steerable":
-        raise ParameterError("basis", "the view needs the steerable sky basis (its date "
-                             "control serves any day): leave {basis} out", refs=("basis",))
+    require_basis(request.get("basis", "steerable"), "steerable", "the view needs the "
+                  "steerable sky basis (its date control serves any day)")
     with _progress.reporting(progress):
         if source.suffix.lower() == ".pov":
             bake_dir = bake(source, **{**request, "basis": "steerable"}).directory

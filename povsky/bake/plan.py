@@ -229,6 +229,50 @@ class Plan:
                             if k in self.pilot}
         return out
 
+    def images_to_render(self) -> list[str]:
+        """The sky images, the overcast and lamps images to render and the sun keys, in words
+        (:class:`povsky.bake.basis.protocol.BasisPlan`)."""
+        kinds = [im.kind for im in self.to_render]
+        return ([f"{kinds.count('sky')} sky images"]
+                + [k + " image" for k in ("overcast", "lamps") if k in kinds]
+                + ([f"{len(self.sun.key_suns)} sun keys"] if self.sun is not None else []))
+
+    def needs_rendering(self) -> bool:
+        """Whether an image, a sun key or a direct-sun frame is to be rendered."""
+        return bool(self.to_render) or any(
+            ((self.estimate or {}).get("sun") or {}).get(k) for k in ("keys", "direct_frames"))
+
+    def estimated_seconds(self) -> float:
+        """The estimate's wall seconds, the sun pass's included."""
+        est = self.estimate or {}
+        return float(est.get("wall_seconds", 0)) + float((est.get("sun") or {}).get(
+            "wall_seconds", 0))
+
+    def counts(self) -> dict:
+        """What the plan renders as numbers (``povsky report``'s day row)."""
+        data = self.to_json()
+        kinds = [im["kind"] for im in data["images"]]
+        sun = data.get("sun") or {}
+        keys = len(sun.get("key_suns") or [])
+        radiosity = sum(bool(im.light.radiosity) for im in self.images)
+        if self.sun is not None:
+            radiosity += sum(bool(light.radiosity) for light in self.sun.lights()[1])
+        return {"mode": data["mode"], "order": self.order, "fit": self.fit,
+                "images": len(kinds), "sky_images": kinds.count("sky"),
+                "overcast_images": kinds.count("overcast"), "lamps_images": kinds.count("lamps"),
+                "sun_keys": keys, "sun_direct_frames": int(sun.get("direct_frames") or 0),
+                "key_choice": sun.get("key_choice"), "radiosity_renders": int(radiosity),
+                "basis": "steerable", "summary": self.summary()}
+
+    def sun_pass_timings(self, timings: dict) -> dict:
+        """The sun pass's direct-sun frames, its wall seconds and their share of it (their
+        share of its record seconds)."""
+        sun_t = timings.get("sun") or {}
+        direct = [float(s) for s in sun_t.get("direct_seconds", [])]
+        records = [float(s) for s in sun_t.get("render_seconds", [])]
+        return {"direct": direct, "wall": float(sun_t.get("wall_seconds", 0.0)),
+                "share": sum(direct) / sum(records) if sum(records) > 0 else 0.0}
+
     def format(self) -> str:
         """A human-readable account of the plan (``povsky plan``)."""
         return format_plan(self)

@@ -200,7 +200,7 @@ def weights(bake_dir, as_json, as_csv, **kwargs):
         click.echo(api.weights_csv(table), nl=False)
     elif as_json:
         click.echo(json.dumps(table, indent=2))
-    elif table.get("basis") == "keytimes":  # weights per tile and key
+    elif "key_days" in table:  # a key-time bake's table: weights per tile and key
         for line in _keytime_lines(table):
             click.echo(line)
     else:

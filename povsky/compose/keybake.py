@@ -77,6 +77,15 @@ class KeyTimeBake:
         bb = np.broadcast_to(np.asarray(b, dtype=float), s.shape[:1])
         return beam_colours(s, bb, sky_colour, self.spec.sky)
 
+    def weights_table(self, timeline, *, lamps_gain: float = 1.0,
+                      sky_colour: str | None = None, sky_model: str | None = None) -> dict:
+        """Its own weights table, per tile and key
+        (:func:`povsky.compose.keyweights.keytime_weights_table`; ``povsky weights``)."""
+        from povsky.compose.keyweights import keytime_weights_table
+
+        return keytime_weights_table(self, timeline, lamps_gain=lamps_gain,
+                                     sky_colour=sky_colour, sky_model=sky_model)
+
     def uncovered(self, suns) -> str | None:
         """One line about the first sun (F, 3) the key times cannot compose, or None."""
         s = np.asarray(suns, dtype=float).reshape(-1, 3)

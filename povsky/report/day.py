@@ -49,12 +49,11 @@ import numpy as np
 from povsky import atomic
 from povsky.bake.bakedir import Bake
 from povsky.bake.baker import ensure_images
+from povsky.bake.basis import BasisPlan, plan_request
 from povsky.bake.context import BakeOptions, locked, prepare
 from povsky.bake.direct import direct_sky_light
 from povsky.bake.execute import execute_plan
-from povsky.bake.keyplan import KeyTimePlan, execute_keytime_plan, plan_request
 from povsky.bake.keyrecord import KEYTIMES_FILE, read_record
-from povsky.bake.plan import Plan
 from povsky.bake.request import Request
 from povsky.compose.compositor import exposure_scales, render_uint8
 from povsky.compose.frame import FrameParts, FrameSource, composite, frame_source
@@ -82,23 +81,16 @@ _BASIS_LABELS = {"keytimes": "key times {quality}"}
 _TIMINGS = "timings.json"
 _FORMAT = 1
 
-Planner = Callable[[Path, BakeOptions, Timeline], Plan]
+Planner = Callable[[Path, BakeOptions, Timeline], BasisPlan]
 
 
 def default_planner(scene: Path, options: BakeOptions, timeline: Timeline
-                    ) -> Plan | KeyTimePlan:
-    """The library's default plan with the sun (:func:`povsky.bake.keyplan.plan_request`,
+                    ) -> BasisPlan:
+    """The library's default plan with the sun (:func:`povsky.bake.basis.plan_request`,
     basis auto: key times for the report's clear day; the API passes its own planner, the
     one ``animate`` calls, :attr:`ReportOptions.planner`)."""
     return plan_request(scene, options, Request.from_timeline(timeline), sun=True,
                         sky_colour=SKY_COLOUR, ahead=True)[0]  # baked next, as animate's
-
-
-def _execute(plan, runner):
-    """Bake ``plan`` as ``animate`` does, whichever basis it is."""
-    if isinstance(plan, KeyTimePlan):
-        return execute_keytime_plan(plan, runner)
-    return execute_plan(plan, runner)
 
 
 def day_request(options: ReportOptions) -> dict:
@@ -218,35 +210,8 @@ def _image_keys(manifest: dict, directory: Path | None = None) -> list[str]:
     return sorted(keys)
 
 
-def _plan_counts(plan: Plan | KeyTimePlan) -> dict:
-    """What the plan renders, read from the plan itself."""
-    if isinstance(plan, KeyTimePlan):
-        est = plan.estimate
-        return {"mode": "keytimes", "basis": "keytimes", "order": None, "fit": None,
-                "images": int(est["radiosity_renders"]), "sky_images": 0,
-                "overcast_images": int(plan.overcast),
-                "lamps_images": int(est["radiosity_renders"]) - plan.n_keys
-                - int(plan.overcast), "sun_keys": plan.n_keys,
-                "sun_direct_frames": int(est["direct_frames"]), "key_choice": "key-time pilot",
-                "radiosity_renders": int(est["radiosity_renders"]),
-                "summary": plan.summary()}
-    data = plan.to_json()
-    kinds = [im["kind"] for im in data["images"]]
-    sun = data.get("sun") or {}
-    keys = len(sun.get("key_suns") or [])
-    radiosity = sum(bool(im.light.radiosity) for im in plan.images)
-    if plan.sun is not None:
-        radiosity += sum(bool(light.radiosity) for light in plan.sun.lights()[1])
-    return {"mode": data["mode"], "order": plan.order, "fit": plan.fit,
-            "images": len(kinds), "sky_images": kinds.count("sky"),
-            "overcast_images": kinds.count("overcast"), "lamps_images": kinds.count("lamps"),
-            "sun_keys": keys, "sun_direct_frames": int(sun.get("direct_frames") or 0),
-            "key_choice": sun.get("key_choice"), "radiosity_renders": int(radiosity),
-            "basis": "steerable", "summary": plan.summary()}
-
-
 def _bake_day(scene: Path, options: BakeOptions, timeline: Timeline, planner: Planner,
-              runner: JobRunner | None, root: Path, log: Log) -> tuple[Plan, dict]:
+              runner: JobRunner | None, root: Path, log: Log) -> tuple[BasisPlan, dict]:
     """Plan and bake the day in ``options.out``; the measured seconds (fresh or stored)."""
     directory = Path(options.out)
     stored = _read_timings(directory)
@@ -257,22 +222,14 @@ def _bake_day(scene: Path, options: BakeOptions, timeline: Timeline, planner: Pl
         t0 = time.perf_counter()
         plan = planner(scene, options, timeline)
         t1 = time.perf_counter()
-        result = _execute(plan, runner)
+        result = execute_plan(plan, runner)  # as animate bakes it, in its basis
         t2 = time.perf_counter()
         keys = _image_keys(result.manifest, directory)
         if not fresh and stored.get("keys") == keys and not result.timings["rendered"]:
             return plan, stored | {"reused": True, "rendered_now": 0}
         if fresh:
-            sun_t = result.timings.get("sun") or {}
-            direct = [float(s) for s in sun_t.get("direct_seconds", [])]
-            sun_records = [float(s) for s in sun_t.get("render_seconds", [])]
-            sun_wall = float(sun_t.get("wall_seconds", 0.0))
-            share = sum(direct) / sum(sun_records) if sum(sun_records) > 0 else 0.0
-            if isinstance(plan, KeyTimePlan):  # the direct-sun frames are timed on their own
-                direct = [float(s) for s in result.timings.get("direct_seconds", [])]
-                sun_wall = float(result.timings["wall_seconds"])
-                share = (float(result.timings.get("direct_wall_seconds", 0.0)) / sun_wall
-                         if sun_wall > 0 else 0.0)
+            sun_t = plan.sun_pass_timings(result.timings)
+            direct, sun_wall, share = sun_t["direct"], sun_t["wall"], sun_t["share"]
             measured = {"keys": keys, "plan_seconds": t1 - t0, "bake_seconds": t2 - t1,
                         "rendered": int(result.timings["rendered"]),
                         "sun_pass_seconds": sun_wall,
@@ -357,8 +314,8 @@ def measure_day(scene: Path, options: ReportOptions, out: Path, runner: JobRunne
                                     out=root / quality / f"o{order}")
             log(f"the day at {quality}, order {order}: plan and bake as animate does")
             plan, measured = _bake_day(scene, o, timeline, planner, runner, root, log)
-            counts = _plan_counts(plan)
-            keyed = isinstance(plan, KeyTimePlan)
+            counts = plan.counts()
+            keyed = counts["order"] is None  # key times: one day per quality
             if keyed:
                 counts["order"] = order  # the row's order: what the request asked
             bake = load_frames(plan.ctx.directory)
