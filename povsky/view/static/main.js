@@ -523,6 +523,7 @@ function tick(now) {
     dirty = false;
     const movingFrame = moving() && !document.hidden;
     const timed = movingFrame && meter.sampleDue();
+    if (timed) comp.sync(); // the GL work queued before (the browser's too) not counted
     const t0 = performance.now();
     draw(now);
     if (timed) { comp.sync(); meter.composed(performance.now() - t0); }
