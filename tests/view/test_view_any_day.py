@@ -148,6 +148,11 @@ def test_the_page_extends_a_june_bake_to_december_and_composes_the_still(june_ba
         st = _state(browser)
         assert got == "ok", (got, st)
         assert st["served"] is True and st["date"] == DECEMBER and st["minute"] == 720
+        # the warning goes with the next frame drawn (the readout follows the state)
+        end = time.monotonic() + 10
+        while (browser.find_element("id", "warning").get_attribute("hidden") is None
+               and time.monotonic() < end):
+            time.sleep(0.05)
         assert browser.find_element("id", "warning").get_attribute("hidden") is not None
         raw = base64.b64decode(browser.execute_script("return window.povskyView.pixels()"))
         page = np.frombuffer(raw, np.uint8).reshape(st["height"], st["width"], 3)
