@@ -366,7 +366,7 @@ def extend_keytime_day(bake_dir: str | Path, suns, b=1.0, runner: JobRunner | No
         replace_day(bake_dir, i, data)
     finally:
         lock.release()
-
+    return timings
 
 
 class KeyTimeBasis:
