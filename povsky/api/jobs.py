@@ -591,7 +591,8 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
             bake_dir = source
         day_timeline = _day_factory(day)
         if source.suffix.lower() != ".pov":  # key-time days alone: the steerable basis too
-            add_steerable(bake_dir, serve_timeline(day_timeline, None, None), render=render)
+            add_steerable(bake_dir, lambda: serve_timeline(day_timeline, None, None),
+                          render=render)
         scene = ViewScene(bake_dir, day_timeline)  # a missing or broken bake is said first
         with _progress.reporting(lambda event: None):  # the page's own steps need no notes
             day_timeline(step=60)  # the place and day checked before serving

@@ -39,12 +39,14 @@ def add_steerable(bake_dir: str | Path, timeline, *, render: bool) -> bool:
     time, cloudiness and date (a key-time day composes its own frames only, one whole image
     each on the CPU).  True when it rendered; False when the directory holds a steerable
     basis already.  ``render`` False: :class:`~povsky.api.extend.NotRenderedError` naming
-    what is missing and the flag."""
+    what is missing and the flag.  ``timeline``: a callable giving the day's frames."""
     from povsky.api.extend import NotRenderedError
     from povsky.bake.manifest import holds
 
-    if holds(bake_dir)["steerable"]:
-        return False
+    stored = holds(bake_dir)
+    if stored["steerable"] or not stored["keytime_days"]:  # nothing to add (or no bake: said
+        return False                                      # when it is read)
+    timeline = timeline()
     date = timeline.times[0].date().isoformat()
     if not render:
         raise NotRenderedError(f"{bake_dir} holds key-time days only, and the view composes "

@@ -128,7 +128,10 @@ def _served(coverage: dict | None) -> dict:
 def serve_timeline(timeline: Callable[..., object], date: str | None, cloudiness: float):
     """The frames a day is served by: every :data:`SERVE_STEP` minutes, sunrise to sunset
     (a day's video of the bake); what :func:`povsky.view.extending.serve_day` renders for."""
-    return timeline(date=date, cloudiness=cloudiness, step=SERVE_STEP)
+    from povsky import progress
+
+    with progress.reporting(lambda event: None):  # its notes (the hour grid) are not the view's
+        return timeline(date=date, cloudiness=cloudiness, step=SERVE_STEP)
 
 
 class ViewScene:
