@@ -330,8 +330,7 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
     if (own_table := getattr(bake_, "weights_table", None)) is not None:  # a source's own
         return own_table(tl, lamps_gain=lamps_gain, sky_colour=sky_colour,  # (per tile, key)
                          sky_model=sky_model)
-    with _progress.reporting(progress):
-        timeline = _s.day_timeline(**day)
+    timeline = tl  # built once: its notes (no --tz, another year's file) are said once
     skies = _frame_skies(sky_model, len(timeline))
     if skies is None:  # a weather file's day: its Perez skies
         skies = getattr(timeline, "skies", None)
