@@ -186,11 +186,23 @@ def _now() -> str:
 
 
 def _wipe(directory: Path, root: Path) -> None:
-    """Empty one of the report's own day directories (never anything outside ``root``)."""
+    """Empty one of the report's own day directories (never anything outside ``root``).
+
+    Only while this process holds no lock on it (:func:`_release` every context of it
+    first): a directory wiped under a held lock loses its lock file and marker, and the
+    re-entrant lock taken next does not write them again, so the next run refused it as "not
+    a povsky bake directory"."""
     directory, root = directory.resolve(), root.resolve()
     if root not in directory.parents:  # pragma: no cover - a programming error
         raise RuntimeError(f"refusing to remove {directory}: not under {root}")
     shutil.rmtree(directory, ignore_errors=True)
+
+
+def _release(ctx) -> None:
+    """Let go of the bake directory lock a prepared context holds (its ``lock_hold``)."""
+    hold = getattr(ctx, "lock_hold", None)
+    if hold is not None:
+        hold.release()
 
 
 def _image_keys(manifest: dict, directory: Path | None = None) -> list[str]:
@@ -239,6 +251,7 @@ def _bake_day(scene: Path, options: BakeOptions, timeline: Timeline, planner: Pl
             return plan, measured | {"reused": False,
                                      "rendered_now": int(result.timings["rendered"])}
         log(f"{directory}: its images changed since they were timed; baking the day afresh")
+        _release(plan.ctx)  # wiped next: not under this process's own lock
         stored = None
     raise AssertionError("unreachable")  # pragma: no cover
 
@@ -266,6 +279,7 @@ def _direct_renders(scene: Path, options: BakeOptions, timeline: Timeline, frame
                                              what="direct renders of the day",
                                              frames_per_process=DIRECT_FRAMES_PER_PROCESS)
             wall = time.perf_counter() - t0
+        _release(ctx)  # a retry wipes the directory: not under this process's own lock
         images = [read_exr(ctx.directory / r["file"], what="direct render") for r in records]
         if not fresh and stored.get("keys") == keys and not timings["rendered"]:
             return images, stored | {"reused": True, "rendered_now": 0}
