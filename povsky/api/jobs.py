@@ -324,9 +324,13 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
     _s.check_sky_with_weather(sky_model, day.get("weather"))
     with _progress.reporting(progress):  # what the day needs, rendered into the bake first
         tl = _s.day_timeline(**day)
-        bake_, _ = _served(bake_dir, tl.suns, tl.b, "this day", render,
-                           skies=sky_model or getattr(tl, "skies", None), times=tl.times,
-                           day=day, sky_colour=sky_colour, with_sun=False)
+        served = {"skies": sky_model or getattr(tl, "skies", None), "times": tl.times,
+                  "day": day, "sky_colour": sky_colour}
+        bake_, _ = _served(bake_dir, tl.suns, tl.b, "this day", render, **served,
+                           with_sun=False)
+        if getattr(bake_, "weights_table", None) is not None:  # a key-time day's table
+            bake_, _ = _served(bake_dir, tl.suns, tl.b, "this day", render, **served,
+                               with_sun=True)  # weighs its frames' direct sun and overcast
     if (own_table := getattr(bake_, "weights_table", None)) is not None:  # a source's own
         return own_table(tl, lamps_gain=lamps_gain, sky_colour=sky_colour,  # (per tile, key)
                          sky_model=sky_model)
