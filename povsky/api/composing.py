@@ -69,30 +69,65 @@ def frame_sky(value) -> None:
         raise ParameterError("sky_model", str(exc)) from None
 
 
-def report_bake(bake_dir: str | os.PathLike, options, render: bool = True) -> dict:
+def report_bake(bake_dir: str | os.PathLike, options, render: bool = True,
+                sky: dict | None = None, place: dict | None = None) -> dict:
     """``povsky report BAKE``: the report's day (``options.day``, ``frames``,
     ``check_frames``) composed from the bake directory's images against direct renders of
     its scene (:func:`povsky.report.run.run_bake_report`).  What the directory lacks for the
     day is rendered into it first, said in one line (:func:`povsky.api.extend.ensure_served`),
     or with ``render=False`` refused naming it.  Composed in the colour of its key-time days
-    (the one they were baked in), else ``animate``'s ``preetham``."""
+    (the one they were baked in), else ``animate``'s ``preetham``.  ``sky``: the request's
+    ``cloudiness`` (a number or a CSV of time,b), ``sky_model`` ("cie:N": each frame's sky)
+    and ``weather`` (a file: each frame's Perez sky and beam, its site and clock unless
+    ``place`` gives lat/lon/tz), as given; the day is composed and checked in that sky."""
     from povsky.api.extend import ensure_served
     from povsky.bake import manifest
     from povsky.bake.context import options_from_record
     from povsky.bake.keyrecord import KEYTIMES_FILE, read_days
     from povsky.bake.provenance import rerun_scene
-    from povsky.report.day import SKY_COLOUR, report_timeline
+    from povsky.report.day import SKY_COLOUR
     from povsky.report.run import run_bake_report
 
     path = Path(bake_dir)
     days = read_days(path) if (path / KEYTIMES_FILE).is_file() else []
     colour = str(days[-1].get("sky_colour", "none")) if days else SKY_COLOUR
-    tl = report_timeline(options)
+    sky = {k: v for k, v in (sky or {}).items() if v is not None}
+    tl, skies = _report_day(options, sky, place or {})
     d = options.day
-    day = {"date": d.date, "lat": d.lat, "lon": d.lon, "tz": d.tz, "place": d.place}
-    source, served = ensure_served(path, suns=tl.suns, b=tl.b, times=tl.times, day=day,
-                                   what="the report's day", render=render, sky_colour=colour)
+    day = {"date": d.date, "lat": d.lat, "lon": d.lon, "tz": d.tz, "place": d.place, **sky}
+    source, served = ensure_served(path, suns=tl.suns, b=tl.b, skies=skies, times=tl.times,
+                                   day=day, what="the report's day", render=render,
+                                   sky_colour=colour)
     record = manifest.read(path)[1]
     scene = rerun_scene(record, path, "the bake's images")
     bake_options = options_from_record(record.get("options") or {}, path)
-    return run_bake_report(source, scene, options, bake_options, served, colour)
+    return run_bake_report(source, scene, options, bake_options, served, colour,
+                           timeline=tl, skies=skies, sky=sky)
+
+
+def _report_day(options, sky: dict, place: dict):
+    """``(timeline, skies)`` of the report's day in the request's sky: the report's frames
+    (:func:`povsky.report.day.report_timeline`) at its cloudiness; a weather file's day (its
+    Perez skies, the file's site and clock unless ``place`` gives them) spread the same way
+    between that site's sunrise and sunset; ``skies`` each frame's own sky or None."""
+    from povsky.api import settings as _s
+    from povsky.compose.outputs import _frame_skies
+    from povsky.report.day import day_request, day_span, report_timeline
+
+    _s.check_sky_with_weather(sky.get("sky_model"), sky.get("weather"))
+    frame_sky(sky.get("sky_model"))
+    if not sky.keys() & {"cloudiness", "weather"}:
+        tl = report_timeline(options)
+    elif sky.get("weather") is not None:
+        given = {k: v for k, v in place.items() if v is not None}
+        if "cloudiness" in sky:
+            given["cloudiness"] = sky["cloudiness"]  # refused with a weather file, naming both
+        probe = _s.day_timeline(date=options.day.date, weather=sky["weather"], step=60.0,
+                                **given)
+        tl = _s.day_timeline(date=options.day.date, weather=sky["weather"], **given,
+                             **day_span(probe, options.frames))
+    else:
+        r = day_request(options) | {"cloudiness": sky["cloudiness"]}
+        tl = _s.day_timeline(**r)
+    skies = _frame_skies(sky.get("sky_model"), len(tl)) if sky.get("sky_model") else None
+    return tl, skies if skies is not None else getattr(tl, "skies", None)

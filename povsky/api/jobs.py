@@ -654,6 +654,10 @@ REPORT_BAKE = ("size", "fit", "sky_model", "jobs", "lights", "scene_sun", "north
                "library_paths", "scheduler", "shared_fs")
 
 
+#: The sky of the day of a bake directory's report (``sky_model`` there is the frames' sky).
+REPORT_SKY = ("cloudiness", "weather", "sky_model")
+
+
 def _report_planner(fit_given: bool):
     """The report's planner: a day planned exactly as :func:`animate` plans it (its default
     plan settings, the order and quality the report gives)."""
@@ -724,17 +728,27 @@ def report(scene: PathLike | None = None, *, render: bool = True,
     size, fit, sky_model, jobs, lights, scene_sun, north, up,
     library_paths, scheduler, shared_fs.  Returns the report's data.  Given a bake directory,
     the day composed from its images against direct renders (``out``: BAKE.report), what it
-    lacks for the day rendered into it first (``render=False``: refused, naming it)."""
+    lacks for the day rendered into it first (``render=False``: refused, naming it); there
+    ``cloudiness`` (a number or a CSV of time,b), ``sky_model`` ("cie:N") and ``weather``
+    (a file: its hours' Perez skies) are the day's sky, composed and checked in it."""
     from povsky.report.run import run_report
 
+    bake_dir = scene is not None and Path(scene).is_dir()
+    sky = {k: settings.pop(k) for k in REPORT_SKY if k in settings and (
+        bake_dir or k != "sky_model")}
     with _progress.reporting(progress):
+        if not bake_dir and sky:
+            raise ParameterError(next(iter(sky)), "is the sky of the day of a bake directory "
+                                 "(povsky report BAKE): the report of a scene measures its "
+                                 "own clear, partly cloudy and overcast skies")
         options = _report_options(settings)
         if options.out is not None:
             _s.output_dir_for(options.out, "out", folder=True)
-        if scene is not None and Path(scene).is_dir():  # a bake directory: its day
+        if bake_dir:  # a bake directory: its day, in the request's sky
             from povsky.api.composing import report_bake
 
-            return report_bake(scene, options, render)
+            place = {k: settings.get(k) for k in ("lat", "lon", "tz", "place")}
+            return report_bake(scene, options, render, sky, place)
         if not render:
             raise ParameterError("render", "applies to a bake directory only: the "
                                  "report of a scene bakes its own variants")

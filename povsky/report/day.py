@@ -51,7 +51,7 @@ from povsky.bake.bakedir import Bake
 from povsky.bake.baker import ensure_images
 from povsky.bake.basis import BasisPlan, plan_request
 from povsky.bake.context import BakeOptions, locked, prepare
-from povsky.bake.direct import direct_sky_light
+from povsky.bake.direct import direct_frame_light, direct_sky_light
 from povsky.bake.execute import execute_plan
 from povsky.bake.keyrecord import KEYTIMES_FILE, read_record
 from povsky.bake.request import Request
@@ -98,15 +98,21 @@ def day_request(options: ReportOptions) -> dict:
     place): ``api.plan(scene, **day_request(options), ...)`` plans the same day."""
     d = options.day
     probe = build_timeline(d.date, d.lat, d.lon, d.tz, step_minutes=60.0, place=d.place)
+    return {"date": d.date, "lat": d.lat, "lon": d.lon, "tz": d.tz, "place": d.place,
+            **day_span(probe, options.frames), "cloudiness": 1.0}
+
+
+def day_span(probe: Timeline, frames: int) -> dict:
+    """``start``, ``end`` and ``step`` of a day of ``frames`` frames between the sunrise and
+    sunset of ``probe``'s day, each frame in the middle of its share (no frame at the
+    horizon)."""
     st = probe.sun_times
     first, last = st.day_start, st.day_end
-    span = (last - first).total_seconds() / 60.0
-    step = span / options.frames
+    step = (last - first).total_seconds() / 60.0 / frames
     start = first + dt.timedelta(minutes=step / 2.0)
     end = last - dt.timedelta(minutes=step / 4.0)
-    return {"date": d.date, "lat": d.lat, "lon": d.lon, "tz": d.tz, "place": d.place,
-            "start": start.replace(microsecond=0), "end": end.replace(microsecond=0),
-            "step": step, "cloudiness": 1.0}
+    return {"start": start.replace(microsecond=0), "end": end.replace(microsecond=0),
+            "step": step}
 
 
 def report_timeline(options: ReportOptions) -> Timeline:
@@ -130,29 +136,43 @@ def check_frames(timeline: Timeline, n: int) -> list[int]:
 
 
 def _parts(bake: Bake | FrameSource, suns: np.ndarray, b: np.ndarray,
-           sky_colour: str = SKY_COLOUR) -> FrameParts:
+           sky_colour: str = SKY_COLOUR, skies=None, beam=None) -> FrameParts:
     """``animate``'s parts of the frames (:mod:`povsky.compose.frame`): with the sun, the
-    exact seen sky, in colour, lamps at gain 1, whichever basis the bake holds."""
+    exact seen sky, in colour, lamps at gain 1, whichever basis the bake holds (``skies``:
+    each frame's own sky, a CIE type or a weather file's Perez sky; ``beam``: a weather
+    frame's direct normal klux)."""
     return frame_source(bake).frame_parts(suns, b, lamps_gain=LAMPS_GAIN,
-                                          sky_colour=sky_colour)
+                                          sky_colour=sky_colour, skies=skies, beam=beam)
+
+
+def _frame_beam(timeline: Timeline, frames=None):
+    """A weather day's beam (klux) of ``frames`` (None: all), else None (gensky's b E_n)."""
+    beam = getattr(timeline, "beam", None)
+    if beam is None:
+        return None
+    beam = np.asarray(beam, dtype=float)
+    return beam if frames is None else beam[frames]
 
 
 def compose_frames_like_animate(bake: Bake | FrameSource, timeline: Timeline,
-                                frames: list[int], sky_colour: str = SKY_COLOUR
+                                frames: list[int], sky_colour: str = SKY_COLOUR, skies=None
                                 ) -> list[np.ndarray]:
     """The linear ``(H, W, 3)`` frames ``frames`` of the day as ``animate`` composes them
-    (before exposure and tone mapping): with the sun, the exact seen sky, in colour."""
-    parts = _parts(bake, timeline.suns[frames], timeline.b[frames], sky_colour)
+    (before exposure and tone mapping): with the sun, the exact seen sky, in colour
+    (``skies``: each frame of the day's own sky, :class:`povsky.sky.anysky.FrameSkies`)."""
+    sub = None if skies is None else skies.subset(np.asarray(frames, dtype=int))
+    parts = _parts(bake, timeline.suns[frames], timeline.b[frames], sky_colour, sub,
+                   _frame_beam(timeline, frames))
     return [composite(parts, i).reshape(bake.height, bake.width, 3)
             for i in range(len(frames))]
 
 
-def time_animate_compose(bake: Bake, timeline: Timeline, sky_colour: str = SKY_COLOUR
-                         ) -> float:
+def time_animate_compose(bake: Bake, timeline: Timeline, sky_colour: str = SKY_COLOUR,
+                         skies=None) -> float:
     """Wall seconds of ``animate``'s composing of the whole day: weights, the day's exposure,
     composing and tone mapping every frame (ACES), without the clock label and the encoder."""
     t0 = time.perf_counter()
-    parts = _parts(bake, timeline.suns, timeline.b, sky_colour)
+    parts = _parts(bake, timeline.suns, timeline.b, sky_colour, skies, _frame_beam(timeline))
     scales = exposure_scales(parts.weights, parts.samples(), "day", "aces", 0.0, "logavg",
                              parts.extras.samples())
     gen = render_uint8(parts.basis, parts.weights, bake.height, bake.width, scales, "aces",
@@ -256,16 +276,31 @@ def _bake_day(scene: Path, options: BakeOptions, timeline: Timeline, planner: Pl
     raise AssertionError("unreachable")  # pragma: no cover
 
 
+def _direct_light(options: BakeOptions, timeline: Timeline, i: int, sky_colour: str,
+                  frame_sky: str | None = None):
+    """The direct render of frame ``i``: the exact sky + sun, colour, lamps as ``animate``
+    composes it.  ``frame_sky`` ``"cie:N"``: that CIE general sky (as ``povsky render
+    --sky cie:N``); a weather file's day (its ``skies`` and ``beam``): the frame's Perez sky
+    and beam exactly as the compositor fits them (:func:`povsky.bake.direct.direct_frame_light`);
+    else the bake's own clear sky at the frame's cloudiness."""
+    if getattr(timeline, "skies", None) is not None and getattr(timeline, "beam", None) \
+            is not None:
+        return direct_frame_light(timeline.skies, i, timeline.suns[i], float(timeline.b[i]),
+                                  beam=float(timeline.beam[i]), sky_colour=sky_colour,
+                                  lamps=LAMPS_GAIN > 0)
+    return direct_sky_light(options, frame_sky or "clear",
+                            (float(timeline.azimuth[i]), float(timeline.elevation[i])),
+                            float(timeline.b[i]), lamps=LAMPS_GAIN > 0, with_sun=True,
+                            sky_colour=sky_colour)
+
+
 def _direct_renders(scene: Path, options: BakeOptions, timeline: Timeline, frames: list[int],
-                    runner: JobRunner | None, root: Path, sky_colour: str = SKY_COLOUR
-                    ) -> tuple[list[np.ndarray], dict]:
-    """The checked frames rendered directly (exact sky + sun, colour, lamps as ``animate``),
-    and the measured wall seconds of rendering them (stored beside them)."""
+                    runner: JobRunner | None, root: Path, sky_colour: str = SKY_COLOUR,
+                    frame_sky: str | None = None) -> tuple[list[np.ndarray], dict]:
+    """The checked frames rendered directly (:func:`_direct_light`), and the measured wall
+    seconds of rendering them (stored beside them)."""
     directory = Path(options.out)
-    lights = [direct_sky_light(options, "clear", (float(timeline.azimuth[i]),
-                                                  float(timeline.elevation[i])),
-                               float(timeline.b[i]), lamps=LAMPS_GAIN > 0, with_sun=True,
-                               sky_colour=sky_colour) for i in frames]
+    lights = [_direct_light(options, timeline, i, sky_colour, frame_sky) for i in frames]
     stored = _read_timings(directory)
     for attempt in range(2):
         fresh = stored is None or attempt == 1
@@ -409,21 +444,28 @@ def measure_day(scene: Path, options: ReportOptions, out: Path, runner: JobRunne
 
 def measure_bake_day(bake: Bake | FrameSource, scene: Path, options: ReportOptions,
                      bake_options: BakeOptions, out: Path, runner: JobRunner | None, log: Log,
-                     sky_colour: str = SKY_COLOUR) -> dict:
-    """The report's day (:func:`report_timeline`) composed from a bake directory's stored
-    images (``bake``: its frame source serving the day, loaded by the caller after rendering
-    what was missing) as ``animate`` composes it, against direct renders of the exact sky +
-    sun of ``scene`` at the bake's own settings (``bake_options``: size, quality, sky; into
-    ``out/days/direct``, reused on a re-run), and the composing's wall seconds."""
-    timeline = report_timeline(options)
+                     sky_colour: str = SKY_COLOUR, timeline: Timeline | None = None,
+                     skies=None, sky: dict | None = None) -> dict:
+    """The report's day (``timeline``, default :func:`report_timeline`) composed from a bake
+    directory's stored images (``bake``: its frame source serving the day, loaded by the
+    caller after rendering what was missing) as ``animate`` composes it, against direct
+    renders of the same sky + sun of ``scene`` at the bake's own settings (``bake_options``:
+    size, quality, sky; into ``out/days/direct``, reused on a re-run), and the composing's
+    wall seconds.  ``skies``: each frame's own sky (a CIE type, a weather file's Perez
+    skies), None: the bake's own; ``sky``: the request's sky as given (``cloudiness``,
+    ``sky_model``, ``weather``), recorded in the day's ``request`` and said in ``sky``."""
+    timeline = report_timeline(options) if timeline is None else timeline
+    sky = dict(sky or {})
     frames = check_frames(timeline, options.check_frames)
     root = out / "days"
     o = dataclasses.replace(bake_options, out=root / "direct")
+    said = sky_words(sky, bake_options.sky)
     log(f"the day from {bake.path}: {len(frames)} checked frames rendered directly "
-        "(exact sky + sun)")
-    directs, direct_t = _direct_renders(scene, o, timeline, frames, runner, root, sky_colour)
-    compose = time_animate_compose(bake, timeline, sky_colour)
-    comps = compose_frames_like_animate(bake, timeline, frames, sky_colour)
+        f"({said} + sun)")
+    directs, direct_t = _direct_renders(scene, o, timeline, frames, runner, root, sky_colour,
+                                        sky.get("sky_model"))
+    compose = time_animate_compose(bake, timeline, sky_colour, skies)
+    comps = compose_frames_like_animate(bake, timeline, frames, sky_colour, skies)
     cases = []
     for n, i in enumerate(frames):
         case = {"frame": i, "time": timeline.times[i].isoformat(timespec="seconds"),
@@ -431,8 +473,13 @@ def measure_bake_day(bake: Bake | FrameSource, scene: Path, options: ReportOptio
                 "elevation": float(timeline.elevation[i])}
         cases.append(case | metrics_of("day", compare(comps[n], directs[n])))
     rel = [c["day_rel_rms"] for c in cases]
-    request = day_request(options)
-    return {"bake_dir": str(bake.path), "basis": frame_source(bake).name,
+    request = day_request(options) | {k: str(v) if k == "weather" else v
+                                      for k, v in sky.items()}
+    if sky.get("weather") is not None:  # the file's site and clock
+        request |= {"lat": timeline.latitude, "lon": timeline.longitude, "tz": timeline.tz,
+                    "place": timeline.place, "start": timeline.times[0],
+                    "end": timeline.times[-1], "step": timeline.step_minutes}
+    return {"bake_dir": str(bake.path), "basis": frame_source(bake).name, "sky": said,
             "request": {k: (v.isoformat() if isinstance(v, dt.datetime) else
                             str(v) if isinstance(v, dt.tzinfo) else v)
                         for k, v in request.items()},
@@ -442,6 +489,20 @@ def measure_bake_day(bake: Bake | FrameSource, scene: Path, options: ReportOptio
             "direct": {k: v for k, v in direct_t.items() if k != "keys"},
             "rel_rms": mean_finite(rel), "rel_rms_max": max(rel) if rel else None,
             "cases": cases, "rendered_now": int(direct_t["rendered_now"])}
+
+
+def sky_words(sky: dict, own: str) -> str:
+    """The request's sky in words: a weather file's Perez skies, a CIE type, or the bake's own
+    sky (``own``) at the cloudiness given (a number, or a CSV file of time,b)."""
+    if sky.get("weather") is not None:
+        return f"the Perez skies of {sky['weather']}"
+    name = sky.get("sky_model") or own
+    b = sky.get("cloudiness", 1.0)
+    try:
+        at = f"b = {float(b):g}"
+    except (TypeError, ValueError):
+        at = f"b of {b}"
+    return f"the exact sky {name} at {at}"
 
 
 def day_plot_rows(day: dict, best: str) -> list[dict]:

@@ -476,17 +476,21 @@ def bake_report_dir(bake_dir: Path) -> Path:
 
 def run_bake_report(bake, scene: Path, options: ReportOptions, bake_options: BakeOptions,
                     served: dict | None, sky_colour: str, runner: JobRunner | None = None,
-                    log: Log | None = None) -> dict:
+                    log: Log | None = None, *, timeline=None, skies=None,
+                    sky: dict | None = None) -> dict:
     """``povsky report BAKE``: the report's day composed from what the bake directory stores
     (``bake``, its frame source serving the day; ``served``: the timings of what was
     rendered into it first, None when it served the day as it was) against direct renders
     of its ``scene`` at its own settings (:func:`povsky.report.day.measure_bake_day`).
     Writes ``report.json``, ``report.md`` and ``day.csv`` into ``options.out`` (default
-    :func:`bake_report_dir`); returns the report (JSON-ready)."""
+    :func:`bake_report_dir`); returns the report (JSON-ready).  ``timeline``, ``skies``,
+    ``sky``: the request's day, each frame's own sky and the sky as given (cloudiness,
+    ``sky_model``, ``weather``; :func:`povsky.report.day.measure_bake_day`)."""
     out = Path(options.out or bake_report_dir(bake.path)).absolute()
     log = log or step_log(options.base.quiet)
     start = time.perf_counter()
-    day = measure_bake_day(bake, scene, options, bake_options, out, runner, log, sky_colour)
+    day = measure_bake_day(bake, scene, options, bake_options, out, runner, log, sky_colour,
+                           timeline, skies, sky)
     served_now = 0 if served is None else int(served.get("rendered", 0) or 0) + int(
         (served.get("sun") or {}).get("rendered", 0) or 0)
     report = json_ready({
@@ -513,8 +517,9 @@ def _bake_report_md(report: dict) -> str:
     lines = [f"# povsky report: {report['bake']}", "",
              f"The day of {r['date']} at {place}: {day['frames']} frames composed from the "
              f"bake's stored images ({day['basis']}) as `povsky animate` composes them, "
-             f"{len(day['checked'])} of them against direct renders of the exact sky + sun "
+             f"{len(day['checked'])} of them against direct renders of the same sky + sun "
              f"at the bake's settings ({report['size'][0]}x{report['size'][1]}).", "",
+             f"- sky: {day.get('sky', 'the exact sky')}",
              f"- relative RMS error: mean {_num(day['rel_rms'])}, max {_num(day['rel_rms_max'])}",
              f"- composing the day: {day['compose_seconds']:.2f} s "
              f"({day['compose_seconds_per_frame'] * 1e3:.2f} ms per frame)",
