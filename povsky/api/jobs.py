@@ -738,9 +738,9 @@ def report(scene: PathLike | None = None, *, render: bool = True,
         bake_dir or k != "sky_model")}
     with _progress.reporting(progress):
         if not bake_dir and sky:
-            raise ParameterError(next(iter(sky)), "is the sky of the day of a bake directory "
-                                 "(povsky report BAKE): the report of a scene measures its "
-                                 "own clear, partly cloudy and overcast skies")
+            raise ParameterError(next(iter(sky)), "applies to the day of a bake directory "
+                                 "only (povsky report BAKE): the report of a scene measures "
+                                 "its own clear, partly cloudy and overcast skies")
         options = _report_options(settings)
         if options.out is not None:
             _s.output_dir_for(options.out, "out", folder=True)

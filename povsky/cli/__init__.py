@@ -340,7 +340,8 @@ def view(bake_or_scene, **kwargs):
               type=click.Choice(["angle", "solid-angle"]),
               help="Weighting of the polynomial fit of L3 (angle: the paper's eq. 11).")
 @click.option("--sky-model", "sky_model", default="cie:12", show_default=True,
-              help="Sky model: cie:1 .. cie:15 (12 = the paper's clear sky).")
+              help="Sky model: cie:1 .. cie:15 (12 = the paper's clear sky); with a bake "
+                   "directory each frame's sky of the day, composed from the bake.")
 @click.option("--jobs", type=click.IntRange(1), default=None,
               help="povray processes in parallel (default: CPU count).")
 @click.option("--lights", default="keep", show_default=True,
@@ -370,6 +371,12 @@ def view(bake_or_scene, **kwargs):
               show_default=True,
               help="Frames of the planned day compared with direct renders (each one "
                    "direct render per quality).")
+@click.option("--cloudiness", default=None,
+              help="With a bake directory: the day's cloudiness b, a number or a CSV of "
+                   "time,b (as animate --cloudiness; default 1).")
+@click.option("--weather", default=None, metavar="FILE",
+              help="With a bake directory: the day's skies are the Perez skies of this "
+                   "EPW/TMY3/TMY2 file's hours (its site and clock unless --lat/--lon/--tz).")
 @click.option("--no-render", "no_render", is_flag=True,
               help="With a bake directory: render nothing into it; refuse, naming what it "
                    "lacks, when its images do not serve the day (by default what is missing "
