@@ -256,7 +256,9 @@ def test_type_checking_imports_are_not_counted():
 
 
 #: The one frame model (docs/design.md): what a key-time day composes is answered by its frame
-#: source (povsky/compose/keybake.py) through povsky/compose/frame.py, never by a type fork.
+#: source (povsky/compose/keybake.py) through povsky/compose/frame.py, never by a type fork;
+#: the view (povsky/view/) takes its layers and weights from there too (layer_roles,
+#: layer_weights: no weights assembled of its own, :func:`view_weight_assembly`).
 #: (compose/keyweights.py is the key-time day's weights table: its "basis" is the table's.)
 FRAME_MODEL = ("compose/frame.py", "compose/keybake.py", "compose/keyweights.py")
 KEYTIME_TYPES = {"KeyTimeBake", "KeyTimeLayer"}
@@ -281,14 +283,53 @@ def keytime_forks(source: str) -> list[str]:
     return found
 
 
-def test_compose_and_report_take_frames_from_the_one_frame_model():
+def test_compose_report_and_view_take_frames_from_the_one_frame_model():
     bad = []
-    for stage in ("compose", "report"):
+    for stage in ("compose", "report", "view"):
         for path in sorted((PACKAGE / stage).rglob("*.py")):
             rel = path.relative_to(PACKAGE).as_posix()
             if rel not in FRAME_MODEL:
                 bad += [f"povsky/{rel}:{hit}" for hit in keytime_forks(path.read_text())]
     assert not bad, "\n".join(bad)
+
+
+#: A bake's weight methods: the view takes weights from compose/frame.py's layer_weights
+#: and beam colours from its frame source, never from the bake itself.
+BAKE_WEIGHTS = {"weights", "colour_weights", "sun_weights", "frame_sky_weights",
+                "beam_colours"}
+
+
+def view_weight_assembly(source: str) -> list[str]:
+    """``line: what`` for each call of a bake's weight method (:data:`BAKE_WEIGHTS`) in
+    ``source``, but ``frame_source(...).beam_colours(...)`` (the frame model's)."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) \
+                and node.func.attr in BAKE_WEIGHTS:
+            on = node.func.value
+            if isinstance(on, ast.Call) and getattr(on.func, "id", None) == "frame_source":
+                continue
+            found.append(f"{node.lineno}: calls .{node.func.attr}()")
+    return found
+
+
+def test_the_view_takes_its_weights_from_the_frame_model():
+    bad = []
+    for path in sorted((PACKAGE / "view").rglob("*.py")):
+        rel = path.relative_to(PACKAGE).as_posix()
+        bad += [f"povsky/{rel}:{hit}" for hit in view_weight_assembly(path.read_text())]
+    assert not bad, "\n".join(bad)
+
+
+@pytest.mark.parametrize("source", [
+    "w = bake.colour_weights(suns, b, check=False)\n",
+    "sw = self.bake.sun_weights(suns, b, sky_colour)\n",
+    "c = bake.beam_colours(suns, b, sky_colour)\n",
+])
+def test_the_view_weights_checker_catches_an_assembly(source):
+    assert view_weight_assembly(source)
+    assert not view_weight_assembly("c = frame_source(bake).beam_colours(suns, b)\n"
+                                    "w, image_w = layer_weights(bake, suns, b)\n")
 
 
 @pytest.mark.parametrize("source", [

@@ -158,13 +158,15 @@ def _sky_fit_missing(bake, suns, b, skies) -> str | None:
 
 
 def serves(bake_dir, *, suns, b, skies=None, day: dict | None = None,
-           times=None) -> str | None:
+           times=None, basis: str = "auto") -> str | None:
     """None when what ``bake_dir`` stores composes the frames (``suns`` (F, 3) math frame,
     ``b`` a number or (F,), ``skies`` each frame's own sky or None: the bake's), else one
     line naming the directory and what is missing.  Nothing is rendered and no image is
     read, only the records.  ``day``: the request's day settings (unused here: the frames
     say what they need; :func:`ensure_served` plans that day); ``times``: the frames' local
-    times (the line names their date), None for sun positions."""
+    times (the line names their date), None for sun positions.  ``basis``: ``"auto"``
+    (whatever is stored serves) or ``"steerable"``: only the steerable basis serves (the view
+    composes it at any time; a key-time day serves its own frames only)."""
     del day
     path = Path(bake_dir)
     s = np.asarray(suns, dtype=float).reshape(-1, 3)
@@ -172,7 +174,7 @@ def serves(bake_dir, *, suns, b, skies=None, day: dict | None = None,
     days = _days(path)
     own_sky = _own_sky(record)
     own = skies is None or bool(np.all(skies.is_own(own_sky)))
-    if own and _keytime_day(days, s) is not None:
+    if basis == "auto" and own and _keytime_day(days, s) is not None:
         return None
     if _steerable(record):
         text = _steerable_missing(path, s, b, skies)
@@ -292,7 +294,7 @@ def _with_sun(bake, path: Path, s, b, what: str, render: bool, keytimes: bool):
 
 def ensure_served(bake_dir, *, suns, b, skies=None, day: dict | None = None, what: str,
                   render: bool = True, sky_colour: str = "none", with_sun: bool = True,
-                  times=None) -> tuple[Any, dict | None]:
+                  times=None, basis: str = "auto") -> tuple[Any, dict | None]:
     """``(frame source, timings or None)`` for frames ``suns``/``b`` (``skies``: each
     frame's own sky, None: the bake's; ``times``: the frames' local times, None for a sun
     position; ``day``: the request's day settings, with which one frame on a date no key-time
@@ -300,19 +302,22 @@ def ensure_served(bake_dir, *, suns, b, skies=None, day: dict | None = None, wha
     frames, else the steerable :class:`~povsky.bake.bakedir.Bake`.  What the directory lacks
     (:func:`serves`) is planned, said in one line and rendered into it first, then (with
     ``with_sun``) the frames' own sun images; ``render=False`` refuses instead, naming what
-    is missing (:class:`NotRenderedError`).  ``what`` names the frames in the steps said."""
+    is missing (:class:`NotRenderedError`).  ``what`` names the frames in the steps said.
+    ``basis`` ``"steerable"``: what the steerable basis lacks, though a key-time day serves
+    the frames (the view's page composes the steerable basis)."""
     path = Path(bake_dir)
     s = np.asarray(suns, dtype=float).reshape(-1, 3)
     timings = None
-    if (missing := serves(path, suns=s, b=b, skies=skies, times=times)) is not None:
+    if (missing := serves(path, suns=s, b=b, skies=skies, times=times, basis=basis)) is not None:
         if not render:
             raise NotRenderedError(missing)
         timings = _render_missing(path, s, b, skies, times, day, sky_colour)
-        if (still := serves(path, suns=s, b=b)) is not None:  # its sky fits as well as it can
+        if (still := serves(path, suns=s, b=b, basis=basis)) is not None:  # its sky fits as
+            # well as this order can
             raise PovskyError(still)
     record = _manifest(path)
     own = skies is None or bool(np.all(skies.is_own(_own_sky(record))))
-    keytimes = own and _keytime_day(_days(path), s) is not None
+    keytimes = basis == "auto" and own and _keytime_day(_days(path), s) is not None
     bake = _load(path, s, keytimes)
     if with_sun:
         bake, sun = _with_sun(bake, path, s, b, what, render, keytimes)

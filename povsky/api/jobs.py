@@ -563,7 +563,10 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
     "stopped_by"}``; without, it returns the started
     :class:`~povsky.view.server.ViewServer` (``.url``, ``.close()``).
     ``request``: the day (date, lat, lon, tz, cloudiness, place, ...) and, for a scene, the
-    bake's and plan's settings as for :func:`bake`."""
+    bake's and plan's settings as for :func:`bake`.  For a bake directory, ``sky_model``
+    ``"cie:N"`` is the page's sky at start (each frame that CIE general sky, as
+    :func:`still` with ``sky_model``; the page can switch): what the bake lacks to fit it
+    for the day is rendered first (one line), or with ``render=False`` refused naming it."""
     import threading
     import webbrowser
 
@@ -572,7 +575,7 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
     from povsky.bake.sun import extend_sun
     from povsky.view.extending import add_steerable, serve_day
     from povsky.view.renders import Extensions, SunRenders
-    from povsky.view.scene import ViewScene, serve_timeline
+    from povsky.view.scene import ViewScene, frame_skies, serve_timeline
     from povsky.view.server import ViewServer, exposure_warning
 
     check("port", isinstance(port, int) and 0 <= port <= 65535, "a port number 0-65535", port)
@@ -586,7 +589,11 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
     with _progress.reporting(progress):
         if source.suffix.lower() == ".pov":
             bake_dir = bake(source, **{**request, "basis": "steerable"}).directory
+            page_sky = None
         else:
+            page_sky = request.pop("sky_model", None)  # the page's sky, not the bake's
+            if page_sky is not None:
+                _frame_sky(page_sky)
             if set(request) - set(day):
                 extra = sorted(set(request) - set(day))[0]
                 raise ParameterError(extra, "bakes a scene: give the scene (.pov), not a bake "
@@ -597,6 +604,10 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
             add_steerable(bake_dir, lambda: serve_timeline(day_timeline, None, None),
                           render=render)
         scene = ViewScene(bake_dir, day_timeline)  # a missing or broken bake is said first
+        if page_sky is not None:  # the day in that sky: fitted, or rendered first
+            start = serve_timeline(day_timeline, None, None)
+            serve_day(scene.path, start, day, sky_model=page_sky, render=render)
+            scene.reload()
         with _progress.reporting(lambda event: None):  # the page's own steps need no notes
             day_timeline(step=60)  # the place and day checked before serving
 
@@ -604,15 +615,19 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
             extend_sun(scene.path, suns, [1.0] * len(suns), quiet=True)
 
         def extend_day(job):  # a day the bake does not serve: its missing images
-            date, b = job
+            date, b, *sky = job  # (date, b) or (date, b, "cie:N")
+            sky_model = sky[0] if sky else None
             serve_day(scene.path, serve_timeline(day_timeline, date, b),
-                      {**day, "date": date, "cloudiness": b})
+                      {**day, "date": date, "cloudiness": b}, sky_model=sky_model)
 
         writing = threading.Lock()  # one render into the bake at a time
         renders = SunRenders(render_sun if render else None, done=scene.reload, lock=writing)
         extensions = Extensions(extend_day if render else None, done=scene.reload, lock=writing)
         defaults = {k: day[k] for k in ("date", "place") if day.get(k) is not None}
         defaults["sky_colour"] = sky_colour
+        if page_sky is not None:
+            defaults["sky_model"] = (None if frame_skies(scene.bake, page_sky, 1) is None
+                                     else page_sky)
         try:
             defaults["cloudiness"] = float(day.get("cloudiness", 1.0))
         except (TypeError, ValueError):  # a CSV of time,b: the page starts clear

@@ -42,7 +42,8 @@ from povsky.compose.exactsky import ExactSkyLayer
 from povsky.compose.streams import chunked_weights
 
 __all__ = ["Extras", "FrameParts", "FrameSource", "SteerableFrames", "SunLayer", "composite",
-           "frame_source", "frame_weights", "layer_roles", "layer_weights"]
+           "frame_beam", "frame_source", "frame_weights", "layer_roles",
+           "layer_weights"]
 
 
 class SunLayer:
@@ -231,7 +232,7 @@ def frame_weights(bake: Bake, suns, b, lamps_gain=1.0, sky_colour: str = "none",
                                                               check=False), suns, b)
 
 
-def _frame_beam(suns, b, skies, beam):
+def frame_beam(suns, b, skies, beam):
     """Each frame's direct normal illuminance (klux) when a frame's own CIE sky is an overcast
     type (1-5: no beam, whatever b), else ``beam`` as given (None: gensky's ``b E_n``)."""
     if beam is not None or skies is None or skies.scales is not None \
@@ -274,7 +275,7 @@ class SteerableFrames:
             sky_fit, residual = residual, None
         basis, w = join_constant(bake, bake.load_basis(), w)
         layer = SunLayer.make(bake, suns, b, with_sun, sky_colour,
-                              _frame_beam(suns, b, skies, beam))
+                              frame_beam(suns, b, skies, beam))
         if layer is not None:
             basis, w = layer.join(basis, w)
         sky_layer = ExactSkyLayer.make(bake, suns, b, exact_sky,
@@ -322,19 +323,25 @@ def layer_roles(bake: Bake) -> list[str]:
 
 
 def layer_weights(bake: Bake, suns, b, *, lamps_gain: float = 1.0, sky_colour: str = "none",
-                  with_sun: bool = True, check: bool = True
+                  with_sun: bool = True, check: bool = True, skies=None, beam=None
                   ) -> tuple[np.ndarray, np.ndarray]:
     """``(weights, image weights)`` of frames ``suns``/``b`` without reading an image: the
     weights (F, K) or (F, 3, K) of every image in :func:`layer_roles`' order (the constant
     layer 1, the sun's keys 0 with the sun off, where a still leaves them out) and the sky
     images' alone (the exact sky's colour input).  ``check``: the plan's coverage check
-    (the view composes uncovered suns and says so)."""
+    (the view composes uncovered suns and says so).  ``skies``: each frame's own sky
+    (:meth:`~povsky.bake.bakedir.Bake.frame_sky_weights`; an overcast CIE type has no beam,
+    :func:`frame_beam`), ``beam``: each frame's direct normal illuminance, as for
+    :meth:`FrameSource.frame_parts`."""
     from povsky.sky.colour import check_sky_colour
 
     suns = np.asarray(suns, dtype=float).reshape(-1, 3)
-    if check:
+    rgb = check_sky_colour(sky_colour) != "none"
+    if skies is not None:
+        w, _ = bake.frame_sky_weights(suns, b, skies, lamps_gain, colour=rgb, check=check)
+    elif check:
         w, _ = frame_weights(bake, suns, b, lamps_gain, sky_colour)
-    elif check_sky_colour(sky_colour) != "none":
+    elif rgb:
         w, _ = bake.colour_weights(suns, b, lamps_gain=lamps_gain, check=False)
     else:
         w = bake.weights(suns, b, lamps_gain=lamps_gain, check=False)
@@ -343,7 +350,7 @@ def layer_weights(bake: Bake, suns, b, *, lamps_gain: float = 1.0, sky_colour: s
     if bake.constant is not None:
         w = np.concatenate([w, np.ones((*lead, 1))], axis=-1)
     if bake.sun is not None and bake.sun.get("indirect"):
-        sw = (bake.sun_weights(suns, b, sky_colour) if with_sun
-              else np.zeros((*lead, 2 * len(bake.sun["indirect"]))))
+        sw = (bake.sun_weights(suns, b, sky_colour, frame_beam(suns, b, skies, beam))
+              if with_sun else np.zeros((*lead, 2 * len(bake.sun["indirect"]))))
         w = np.concatenate([w, sw], axis=-1)
     return w, image_w

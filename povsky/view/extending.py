@@ -14,23 +14,41 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-__all__ = ["serve_day"]
+__all__ = ["add_steerable", "serve_day", "sky_served"]
 
 
-def serve_day(bake_dir: str | Path, timeline, day: dict[str, Any]) -> None:
+def serve_day(bake_dir: str | Path, timeline, day: dict[str, Any], *,
+              sky_model: str | None = None, render: bool = True) -> None:
     """Render into ``bake_dir`` what ``timeline``'s frames (one day) need of the sky that it
     lacks (said in one line first by :func:`~povsky.api.extend.ensure_served`).
 
-    ``day``: the request's day settings (place, date, cloudiness).  Planned in the
-    steerable sky basis.  The frames' direct sun is not rendered here: the page asks for the
-    time it rests on (:class:`povsky.view.renders.SunRenders`), as on any day."""
+    ``day``: the request's day settings (place, date, cloudiness); ``sky_model``
+    ``"cie:N"``: the frames' own sky (None: the bake's).  Planned in the steerable sky
+    basis, though a key-time day of that date is stored (the page composes the steerable
+    basis).  The frames' direct sun is not rendered here: the page asks for the time it
+    rests on (:class:`povsky.view.renders.SunRenders`), as on any day.  ``render`` False:
+    :class:`~povsky.api.extend.NotRenderedError` naming what is missing and the flag."""
     from povsky.api.extend import ensure_served
+    from povsky.sky.anysky import parse_frame_skies
 
     what = f"the view's {timeline.times[0].date().isoformat()}"
+    skies = None if sky_model is None else parse_frame_skies(sky_model, len(timeline.suns))
     # no times: planned in the steerable basis (the page composes that on the GPU at any
     # time of the day; a key-time day serves only its own frames)
-    ensure_served(bake_dir, suns=timeline.suns, b=timeline.b, day=day, what=what, render=True,
-                  with_sun=False, times=None)
+    ensure_served(bake_dir, suns=timeline.suns, b=timeline.b, day=day, what=what,
+                  render=render, with_sun=False, times=None, skies=skies, basis="steerable")
+
+
+def sky_served(path: Path, served, sky_model: str) -> dict:
+    """Whether the stored images fit the day's frames (``served``) in their own sky
+    ``sky_model`` within the plan's sky tolerance (:func:`povsky.api.extend.serves`)."""
+    from povsky.api.extend import serves
+    from povsky.sky.anysky import parse_frame_skies
+
+    missing = serves(path, suns=served.suns, b=served.b, basis="steerable",
+                     skies=parse_frame_skies(sky_model, len(served.suns)))
+    return {"served": missing is None, "error_estimate": None,
+            "missing": missing}
 
 
 def add_steerable(bake_dir: str | Path, timeline, *, render: bool) -> bool:

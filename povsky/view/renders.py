@@ -168,7 +168,8 @@ class SunRenders(RenderQueue):
 
 class Extensions(RenderQueue):
     """Renders what a day the bake does not serve needs, one day at a time:
-    ``render((date, b))``; keyed ``"DATE b=B"``."""
+    ``render((date, b))``, or ``render((date, b, sky_model))`` for a frame's own sky
+    (``"cie:N"``); keyed ``"DATE b=B"`` (and ``" cie:N"``)."""
 
     OFF = ("this server renders nothing (--no-render): bake the scene for this date "
            "(povsky bake SCENE.pov --date ...) and start the view again")
@@ -179,9 +180,11 @@ class Extensions(RenderQueue):
         super().__init__(render, done, lock=lock, name="povsky-view-extensions")
 
     @staticmethod
-    def key(date: str, b: float) -> str:
-        return f"{date} b={b:.2f}"
+    def key(date: str, b: float, sky_model: str | None = None) -> str:
+        return f"{date} b={b:.2f}" + ("" if sky_model is None else f" {sky_model}")
 
-    def request(self, date: str, b: float) -> dict:
-        """Queue the extension of the bake to ``date`` at cloudiness ``b``; its state."""
-        return self._queue(self.key(date, b), (date, float(b)))
+    def request(self, date: str, b: float, sky_model: str | None = None) -> dict:
+        """Queue the extension of the bake to ``date`` at cloudiness ``b`` (``sky_model``:
+        the frames' own sky, None the bake's); its state."""
+        job = (date, float(b)) if sky_model is None else (date, float(b), sky_model)
+        return self._queue(self.key(date, b, sky_model), job)

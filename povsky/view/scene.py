@@ -53,10 +53,11 @@ from povsky.compose.compositor import (
     sample_pixels,
 )
 from povsky.compose.exactsky import ExactSkyLayer, decode_escape
+from povsky.compose.frame import frame_beam, frame_source, layer_roles, layer_weights
 from povsky.daylight.frames import math_to_compass
 from povsky.daylight.photometry import beam_normal_illuminance
 from povsky.daylight.sunpath import find_directions
-from povsky.errors import PovskyError
+from povsky.errors import ParameterError, PovskyError
 from povsky.sky.colour import (
     XYZ_TO_RGB,
     check_sky_colour,
@@ -67,6 +68,7 @@ from povsky.sky.colour import (
 from povsky.sky.illuminance import horizontal_illuminance
 from povsky.sky.models import gradation
 from povsky.sky.scales import sky_scales
+from povsky.view.extending import sky_served
 
 __all__ = ["DirectImage", "ViewScene", "sampled_escape"]
 
@@ -155,20 +157,21 @@ class ViewScene:
     def reload(self) -> None:
         """(Re-)read the bake: every image checked as ``povsky still`` checks it."""
         bake = load_bake(self.path)
+        roles = layer_roles(bake)  # the still's order: KIND:KEY..., constant, sun-total/bare
         basis = bake.load_basis()
         rows = [basis]
-        names = [f"{im['kind']}:{im.get('key', k)}" for k, im in enumerate(bake.images)]
         constant = bake.load_constant()
         if constant is not None:
             rows.append(constant[None, :])
-            names.append("constant")
-        sun_basis = bake.load_sun_basis() if bake.sun is not None else np.zeros((0, basis.shape[1]),
-                                                                               np.float32)
-        n_keys = sun_basis.shape[0] // 2
-        # the still weighs key j's total by C w_j and its bare render by -C w_j: one layer
-        # T_j - B_j (the bounced light) does the same with half the texture reads
-        rows.append(sun_basis[:n_keys] - sun_basis[n_keys:])
-        names += [f"sun-bounced:{j}" for j in range(n_keys)]
+        n_keys = sum(r.startswith("sun-total:") for r in roles)
+        names = [r for r in roles if not r.startswith("sun-")]
+        if n_keys:
+            sun_basis = bake.load_sun_basis()
+            # the still weighs key j's total by C w_j and its bare render by -C w_j: one
+            # layer T_j - B_j (the bounced light) does the same with half the texture reads
+            rows.append(sun_basis[:n_keys] - sun_basis[n_keys:])
+            names += [f"sun-bounced:{r.split(':', 1)[1]}" for r in roles
+                      if r.startswith("sun-total:")]
         layers = np.ascontiguousarray(np.vstack(rows), dtype=np.float32)
         direction = tl2 = sample_escape = None
         escape = bake.load_escape()
@@ -265,7 +268,8 @@ class ViewScene:
         return got
 
     def _sky_samples(self, suns: np.ndarray, b: np.ndarray, exact_sky: bool,
-                     colour_weights: np.ndarray | None) -> np.ndarray | None:
+                     colour_weights: np.ndarray | None, skies=None,
+                     weights: np.ndarray | None = None) -> np.ndarray | None:
         """The exact seen sky's correction at the exposure's sample pixels, (F, S), as
         :meth:`~povsky.compose.exactsky.ExactSkyLayer.samples` (what ``povsky still``'s
         exposure adds), or None without it (off, no escape pass, no pixel seeing sky).
@@ -275,7 +279,8 @@ class ViewScene:
         sky pixels only (at 640x480 about 1 in 19 of them), to the same values."""
         if not exact_sky or self.sample_escape is None:
             return None
-        layer = ExactSkyLayer(self.bake, suns, b, self.sample_escape, colour_weights)
+        layer = ExactSkyLayer(self.bake, suns, b, self.sample_escape, colour_weights, skies,
+                              weights)
         if not layer.index.size:  # sky seen, but at none of the samples
             return np.zeros((suns.shape[0], sample_pixels(layer.n_pixels).size), np.float32)
         return layer.samples()
@@ -312,31 +317,31 @@ class ViewScene:
 
     def frames(self, timeline, *, lamps_gain: float = 1.0, with_sun: bool = True,
                exact_sky: bool = True, illuminance: bool = True,
-               sky_colour: str = "preetham") -> dict:
+               sky_colour: str = "preetham", sky_model: str | None = None) -> dict:
         """Every frame of ``timeline`` as the page composes it (see the module docstring),
         and the day's automatic exposure (``"day_exposure"``).  ``sky_colour``: ``"preetham"``
-        (weights and beam colour per channel, as ``povsky still``'s default) or ``"none"``."""
+        (weights and beam colour per channel, as ``povsky still``'s default) or ``"none"``.
+        ``sky_model`` ``"cie:N"``: each frame's sky is that CIE general sky, as ``povsky still
+        --sky-model`` composes it (its weights fitted to the bake's images; its exact seen sky
+        is not the shader's, ``own_sky`` false: :meth:`sky_image` gives it)."""
         rgb = check_sky_colour(sky_colour) != "none"
         with self.lock:
             bake = self.bake
             suns = np.asarray(timeline.suns, dtype=float).reshape(-1, 3)
             b = np.asarray(timeline.b, dtype=float)
             n = suns.shape[0]
-            if rgb:
-                w, _ = bake.colour_weights(suns, b, lamps_gain=lamps_gain, check=False)
-            else:
-                w = bake.weights(suns, b, lamps_gain=lamps_gain, check=False)
-            image_w = w
+            skies = frame_skies(bake, sky_model, n)
+            sun_on = with_sun and bake.sun is not None
+            w, image_w = layer_weights(bake, suns, b, lamps_gain=lamps_gain,
+                                       sky_colour=sky_colour, with_sun=sun_on, check=False,
+                                       skies=skies)
+            # the total's weight is the folded layer's (T_j - B_j); the bare ones' dropped
+            w = w[..., :self.n_basis + self.n_sun_keys]
             coverage = bake.coverage(suns, b) if bake.planned else None
             lead = w.shape[:-1]  # (F,) or (F, 3)
-            if self.has_constant:
-                w = np.concatenate([w, np.ones((*lead, 1))], axis=-1)
-            sun_on = with_sun and bake.sun is not None
-            colours = bake.beam_colours(suns, b, sky_colour) if sun_on else np.zeros(lead)
-            if self.n_sun_keys:
-                sw = (bake.sun_weights(suns, b, sky_colour) if sun_on
-                      else np.zeros((*lead, 2 * self.n_sun_keys)))
-                w = np.concatenate([w, sw[..., :self.n_sun_keys]], axis=-1)  # C w_j, T_j - B_j
+            colours = (frame_source(bake).beam_colours(suns, b, sky_colour,
+                                                       frame_beam(suns, b, skies, None))
+                       if sun_on else np.zeros(lead))
             lit = colours.max(axis=-1) > 0 if rgb else colours > 0
             direct = self.direct_for(suns) if sun_on else [(None, True)] * n
             samples = self._layer_samples(rgb)
@@ -345,9 +350,10 @@ class ViewScene:
                 if image_id is not None and lit[i]:
                     extra[i] = self._direct_rgb(image_id) @ (
                         np.asarray(colours[i], np.float32) * LUMA).astype(np.float32)
-            sky = self._sky_samples(suns, b, exact_sky, image_w if rgb else None)
+            sky = self._sky_samples(suns, b, exact_sky, image_w if rgb else None, skies,
+                                    image_w)
             clear, overcast = sky_scales(bake.spec, suns, b)
-            if sky is None:
+            if sky is None or skies is not None:  # a frame's own sky: not the shader's
                 fix = np.zeros(n, bool)
             elif rgb:
                 fix = (clear != 0) | ((not bake.spec.overcast_image) & (overcast != 0))
@@ -363,8 +369,9 @@ class ViewScene:
             version = self.version
         az, el = math_to_compass(suns)
         az, el = np.atleast_1d(az), np.atleast_1d(el)
-        e_n = beam_normal_illuminance(el, b, bake.spec.sky)
-        e_sky = (horizontal_illuminance(bake.spec.sky, suns, b, bake.spec.turbidity, rtol=1e-3)
+        seen = bake.spec.sky if skies is None else skies.sky(0)  # the frames' sky
+        e_n = beam_normal_illuminance(el, b, seen)
+        e_sky = (horizontal_illuminance(seen, suns, b, bake.spec.turbidity, rtol=1e-3)
                  if illuminance else np.full(n, np.nan))
         frames = []
         for i, t in enumerate(timeline.times):
@@ -390,7 +397,9 @@ class ViewScene:
                                         else round(float(e_sky[i]), 3)),
             })
         return {"frames": frames, "day_exposure": day, "version": version,
-                "sky_colour": "preetham" if rgb else "none"}
+                "sky_colour": "preetham" if rgb else "none",
+                "sky_model": None if skies is None else seen.name,
+                "own_sky": skies is None}
 
     def _chroma(self, suns: np.ndarray) -> np.ndarray:
         """Per sun (F, 2): Preetham's zenith chromaticity over ``F(0, theta_s)``, of x and of
@@ -403,18 +412,21 @@ class ViewScene:
 
     def day(self, *, date: str | None, cloudiness: float, lamps_gain: float = 1.0,
             with_sun: bool = True, exact_sky: bool = True, step: float = TABLE_STEP,
-            sky_colour: str = "preetham") -> dict:
+            sky_colour: str = "preetham", sky_model: str | None = None) -> dict:
         """The day's table: a frame every ``step`` minutes from sunrise to sunset (computed
         each call; the server caches them, :mod:`povsky.view.daytables`)."""
         sky_colour = check_sky_colour(sky_colour)
         timeline = self.timeline(date=date, cloudiness=cloudiness, step=step)
         st = timeline.sun_times
         out = self.frames(timeline, lamps_gain=lamps_gain, with_sun=with_sun,
-                          exact_sky=exact_sky, illuminance=True, sky_colour=sky_colour)
+                          exact_sky=exact_sky, illuminance=True, sky_colour=sky_colour,
+                          sky_model=sky_model)
         with self.lock:
             bake = self.bake
         served = serve_timeline(self.timeline, date, cloudiness)
         out |= _served(bake.coverage(served.suns, served.b) if bake.planned else None)
+        if out["served"] and not out["own_sky"]:  # a frame's own sky: does it fit the images?
+            out |= sky_served(self.path, served, sky_model)
         rise = st.sunrise or timeline.times[0]
         sset = st.sunset or timeline.times[-1]
         table = out | {"date": timeline.date.isoformat(), "place": timeline.place,
@@ -439,12 +451,61 @@ class ViewScene:
 
     def frame(self, *, date: str | None, time: str, cloudiness: float, lamps_gain: float = 1.0,
               with_sun: bool = True, exact_sky: bool = True, illuminance: bool = True,
-              sky_colour: str = "preetham") -> dict:
-        """One frame at local time ``HH:MM``: the one ``povsky still --time`` composes."""
+              sky_colour: str = "preetham", sky_model: str | None = None) -> dict:
+        """One frame at local time ``HH:MM``: the one ``povsky still --time`` composes
+        (``--sky-model`` ``sky_model``)."""
+        timeline = self._one(date, time, cloudiness)
+        out = self.frames(timeline, lamps_gain=lamps_gain, with_sun=with_sun,
+                          exact_sky=exact_sky, illuminance=illuminance, sky_colour=sky_colour,
+                          sky_model=sky_model)
+        return out["frames"][0] | {k: out[k] for k in ("version", "sky_colour", "sky_model",
+                                                       "own_sky")}
+
+    def _one(self, date: str | None, time: str, cloudiness: float):
+        """The timeline of the one frame at local time ``HH:MM``."""
         timeline = self.timeline(date=date, cloudiness=cloudiness, start=time, end=time,
                                  keep_night=True, start_option="--time", end_option="--time")
         if len(timeline) != 1:
             raise PovskyError(f"time {time!r}: expected one frame")
-        out = self.frames(timeline, lamps_gain=lamps_gain, with_sun=with_sun,
-                          exact_sky=exact_sky, illuminance=illuminance, sky_colour=sky_colour)
-        return out["frames"][0] | {"version": out["version"], "sky_colour": out["sky_colour"]}
+        return timeline
+
+    def sky_image(self, *, date: str | None, time: str, cloudiness: float,
+                  lamps_gain: float = 1.0, exact_sky: bool = True,
+                  sky_colour: str = "preetham", sky_model: str | None = None
+                  ) -> np.ndarray | None:
+        """The exact seen sky's correction of one frame whose sky is ``sky_model``, not the
+        bake's (H, W, 3) float32, as ``povsky still --sky-model`` adds it
+        (:class:`~povsky.compose.exactsky.ExactSkyLayer` with the frame's own sky; the
+        page's shader computes the bake's own sky only); None when there is none."""
+        timeline = self._one(date, time, cloudiness)
+        with self.lock:
+            bake = self.bake
+            suns = np.asarray(timeline.suns, dtype=float).reshape(-1, 3)
+            b = np.asarray(timeline.b, dtype=float)
+            skies = frame_skies(bake, sky_model, 1)
+            if skies is None or not exact_sky:
+                return None
+            _, image_w = layer_weights(bake, suns, b, lamps_gain=lamps_gain,
+                                       sky_colour=sky_colour, with_sun=False, check=False,
+                                       skies=skies)
+            rgb = check_sky_colour(sky_colour) != "none"
+            layer = ExactSkyLayer.make(bake, suns, b, True, image_w if rgb else None, skies,
+                                       image_w)
+            img = None if layer is None else layer.image(0)
+        return None if img is None else img.reshape(bake.height, bake.width, 3)
+
+
+def frame_skies(bake: Bake, sky_model: str | None, n: int):
+    """Each of ``n`` frames' own sky ``sky_model`` (``"cie:N"``,
+    :func:`povsky.sky.anysky.parse_frame_skies`), or None for the bake's own sky (None, or
+    the model the bake was rendered in: the same composite).  A bad model is a
+    :class:`~povsky.errors.ParameterError` of ``sky_model``."""
+    if sky_model is None:
+        return None
+    from povsky.sky.anysky import parse_frame_skies
+
+    try:
+        skies = parse_frame_skies(sky_model, n)
+    except PovskyError as exc:
+        raise ParameterError("sky_model", str(exc)) from None
+    return None if bool(np.all(skies.is_own(bake.spec.sky))) else skies

@@ -7,9 +7,14 @@ Routes (GET unless said; nothing else is served):
 * ``/api/info``: the bake's description (:meth:`ViewScene.info`) and the view's defaults.
 * ``/api/ping``: ``{"ok": true}`` and nothing else (the page's check, every 2 s, that the
   server still runs).
-* ``/api/day?date=&b=&lamps=&sun=&sky=&colour=``: the day's table (:meth:`ViewScene.day`;
-  ``colour``: ``preetham`` or ``none``, default the view's ``sky_colour``).
-* ``/api/frame?date=&time=HH:MM&b=&lamps=&sun=&sky=&colour=``: one frame, as ``povsky still``.
+* ``/api/day?date=&b=&lamps=&sun=&sky=&colour=&cie=``: the day's table (:meth:`ViewScene.day`;
+  ``colour``: ``preetham`` or ``none``, default the view's ``sky_colour``; ``cie``: ``1``-``15``,
+  each frame's sky that CIE general sky as ``povsky still --sky-model cie:N``, empty for the
+  bake's own, default the view's ``sky_model``; ``sky`` is the exact-sky flag).
+* ``/api/frame?date=&time=HH:MM&b=&lamps=&sun=&sky=&colour=&cie=``: one frame, as ``povsky
+  still``; a frame of another sky than the bake's names its exact seen sky image
+  (``sky_image``: ``/api/sky-image?`` the same query, :meth:`ViewScene.sky_image`, raw
+  float32; the page's shader computes the bake's own sky only).
 * ``POST /api/render?date=&time=``: queue the direct-sun render of that time
   (:class:`~povsky.view.renders.SunRenders`); ``GET`` the same URL: its state.  A render
   writes into the bake directory, so one asked for by another machine (the server bound
@@ -235,7 +240,18 @@ class ViewServer:
             return self._day(query)
         if path == "/api/frame":
             args = self._day_args(query)
-            return self._json(self.scene.frame(time=self._time(query), **args))
+            frame = self.scene.frame(time=self._time(query), **args)
+            if not frame["own_sky"] and args["exact_sky"]:
+                frame["sky_image"] = "/api/sky-image?" + split.query
+            return self._json(frame)
+        if path == "/api/sky-image":
+            args = self._day_args(query)
+            del args["with_sun"]
+            img = self.scene.sky_image(time=self._time(query), **args)
+            if img is None:
+                raise RefusedError(404, "this frame has no exact seen sky of its own (the "
+                                   "bake's sky, no escape pass, or no sky seen)")
+            return 200, "application/octet-stream", arrays.encode(img, "<f4")
         if path == "/api/render":
             return self._json(self._render(query, start=False))
         if path == "/api/extend":
@@ -281,7 +297,20 @@ class ViewServer:
                                       0, 1),
                 "lamps_gain": _number(query, "lamps", 1.0, 0, 1e6),
                 "with_sun": _flag(query, "sun"), "exact_sky": _flag(query, "sky"),
-                "sky_colour": self._colour(query)}
+                "sky_colour": self._colour(query), "sky_model": self._cie(query)}
+
+    def _cie(self, query: dict) -> str | None:
+        """``cie=N`` (1-15; ``cie:N`` too) as ``"cie:N"``; empty: the bake's own sky."""
+        raw = query.get("cie")
+        if raw is None:
+            return self.defaults.get("sky_model")
+        if raw == "":
+            return None
+        number = raw[4:] if raw.lower().startswith("cie:") else raw
+        if not (number.isdigit() and 1 <= int(number) <= 15):
+            raise RefusedError(400, f"cie={raw!r}: expected a CIE general sky type 1 to 15 "
+                               "(or empty: the bake's own sky)")
+        return f"cie:{int(number)}"
 
     def _colour(self, query: dict) -> str:
         raw = query.get("colour") or self.defaults.get("sky_colour", "preetham")
@@ -315,14 +344,15 @@ class ViewServer:
         """Queue (``start``) or tell the state of the extension of the bake to a day."""
         args = self._day_args(query)
         date = args["date"] or self.scene.timeline(step=60).date.isoformat()
-        key = self.extensions.key(date, args["cloudiness"])
+        key = self.extensions.key(date, args["cloudiness"], args["sky_model"])
         if not start:
             return self.extensions.status(key) | {"key": key}
         if self.extensions.enabled and not self._may_render(client):
             raise RefusedError(403, "renders asked for by other machines are refused: a render "
                                "writes into the bake directory (start povsky view with "
                                "--allow-remote-renders to let them)")
-        return self.extensions.request(date, args["cloudiness"]) | {"key": key}
+        return self.extensions.request(date, args["cloudiness"], args["sky_model"]) | {
+            "key": key}
 
     def _data(self, group: str, name: str) -> tuple[int, str, bytes]:
         scene = self.scene

@@ -95,6 +95,8 @@ uniform vec3 u_skyw[NSKY];
 uniform vec3 u_ovcw;
 uniform float u_exposure;
 uniform int u_height;
+uniform sampler2D u_skyimg;
+uniform int u_hasskyimg;
 out vec4 o_colour;
 
 const float PI = 3.14159265358979323846;
@@ -159,6 +161,9 @@ void main() {
       }
     }
   }
+  // a frame's own sky (povsky still --sky-model cie:N): its exact seen sky computed by the
+  // server (scene.py sky_image), not the bake's sky above
+  if (u_hasskyimg != 0) c += texelFetch(u_skyimg, p, 0).rgb;
 #if LINEAR
   o_colour = vec4(c * u_exposure, 1.0);  // a key row: linear, times its own exposure
 #else
@@ -285,6 +290,8 @@ export class Compositor {
     this.directTex = arrayTexture(gl, 1, gl.RGBA16F, gl.HALF_FLOAT, 1, 1, 1, one);
     this.dirTex = planeTexture(gl, 2, 1, 1, new Float32Array(3));
     this.tl2Tex = planeTexture(gl, 3, 1, 1, new Float32Array(3));
+    this.skyImgTex = planeTexture(gl, 5, 1, 1, new Float32Array(3));
+    this.skyImgKey = null; // the frame whose own exact seen sky skyImgTex holds
     // the key rows (precomposed): id -> {tex, inv}, least recently used first
     this.canPrecompose = !!gl.getExtension("EXT_color_buffer_float");
     this.keys = new Map();
@@ -410,13 +417,14 @@ export class Compositor {
     for (const name of ["u_layers", "u_w", "u_idx", "u_direct", "u_da", "u_db", "u_blend",
       "u_colour", "u_dir", "u_tl2", "u_sky", "u_clear", "u_sun", "u_cde", "u_mono", "u_nmono",
       "u_overcast", "u_ab", "u_chroma", "u_perez_x", "u_perez_y", "u_xyz2rgb", "u_sdir",
-      "u_skyw", "u_ovcw", "u_exposure", "u_curve", "u_height"]) {
+      "u_skyw", "u_ovcw", "u_exposure", "u_curve", "u_height", "u_skyimg", "u_hasskyimg"]) {
       u[name] = gl.getUniformLocation(prog, name);
     }
     gl.uniform1i(u.u_layers, 0);
     gl.uniform1i(u.u_direct, 1);
     gl.uniform1i(u.u_dir, 2);
     gl.uniform1i(u.u_tl2, 3);
+    if (u.u_skyimg) gl.uniform1i(u.u_skyimg, 5);
     gl.uniform1i(u.u_height, this.height);
     const entry = { prog, u, loc: gl.getAttribLocation(prog, "a_pos") };
     this.programs.set(key, entry);
@@ -451,6 +459,15 @@ export class Compositor {
   }
 
   hasDirect(id) { return this.directSlots.has(id); }
+
+  /** The exact seen sky of the frame `key` whose sky is its own (a CIE type, not the
+   * bake's): a Float32Array of H*W*3, added as it is (one frame at a time). */
+  setSkyImage(key, data) {
+    const gl = this.gl;
+    gl.deleteTexture(this.skyImgTex);
+    this.skyImgTex = planeTexture(gl, 5, this.width, this.height, data);
+    this.skyImgKey = key;
+  }
 
   /** Add a direct-sun image (Uint16Array, RGB); the texture array grows by doubling. */
   addDirect(id, data) {
@@ -542,6 +559,10 @@ export class Compositor {
     gl.bindTexture(gl.TEXTURE_2D, low ? this.lowDir : this.dirTex);
     gl.activeTexture(gl.TEXTURE3);
     gl.bindTexture(gl.TEXTURE_2D, low ? this.lowTl2 : this.tl2Tex);
+    const ownSky = !linear && !low && !!f.sky && f.sky_image != null
+      && f.sky_image === this.skyImgKey;
+    gl.activeTexture(gl.TEXTURE5);
+    gl.bindTexture(gl.TEXTURE_2D, this.skyImgTex);
     const [w, h] = low ? this.movingSize : [this.width, this.height];
     gl.viewport(0, 0, w, h);
     gl.uniform1i(u.u_height, h);
@@ -581,6 +602,7 @@ export class Compositor {
       gl.uniform1fv(u.u_perez_y, new Float32Array(sky.perez_y));
       gl.uniformMatrix3fv(u.u_xyz2rgb, false, this.xyz2rgb);
     }
+    if (u.u_hasskyimg) gl.uniform1i(u.u_hasskyimg, ownSky ? 1 : 0);
     gl.uniform1f(u.u_exposure, f.exposure);
     gl.uniform1i(u.u_curve, CURVES[f.curve] ?? 1);
     gl.drawArrays(gl.TRIANGLES, 0, 3);

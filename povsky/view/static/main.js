@@ -37,7 +37,7 @@ const PING_TIMEOUT_MS = 5000; // a ping not answered this long (twice running): 
 
 const state = {
   date: null, minute: 720, b: 1, lamps: 1, exposure: "auto", ev: 0, curve: "aces",
-  sun: true, sky: true, colour: "preetham", playing: false, speed: 60,
+  sun: true, sky: true, colour: "preetham", cie: "", playing: false, speed: 60,
 };
 let info = null;
 let comp = null;
@@ -87,12 +87,12 @@ function clock(minute) {
 
 function paramsKey() {
   return [state.date, state.b.toFixed(2), state.lamps.toFixed(2), state.sun, state.sky,
-    state.colour].join("|");
+    state.colour, state.cie].join("|");
 }
 
 function dayQuery() {
   return query({ date: state.date, b: state.b.toFixed(2), lamps: state.lamps.toFixed(2),
-    sun: state.sun ? 1 : 0, sky: state.sky ? 1 : 0, colour: state.colour });
+    sun: state.sun ? 1 : 0, sky: state.sky ? 1 : 0, colour: state.colour, cie: state.cie });
 }
 
 function showError(message, isGone = false) {
@@ -298,7 +298,8 @@ function draw(now) {
   }
   const frame = { weights: f.weights, colour: state.sun ? f.colour : 0, directA, directB,
     blend: mix, sun: f.sun, clear: f.clear, overcast: f.overcast, chroma: f.chroma,
-    sky_fix: f.sky_fix, exposure: exposureOf(f), curve: state.curve, sky: state.sky };
+    sky_fix: f.sky_fix, exposure: exposureOf(f), curve: state.curve, sky: state.sky,
+    sky_image: f.sky_image };
   const keys = f.interpolated && blending() ? keyRows(f.minute) : null;
   if (keys) {
     // the missing key rows, composed now only if they fit in motion.keyPixels (a key row
@@ -463,7 +464,8 @@ function readout(f) {
 
 /** The extension of the day shown (its date and cloudiness), or null. */
 function thisExtend() {
-  const same = extend && day && extend.date === day.date && extend.b.toFixed(2) === state.b.toFixed(2);
+  const same = extend && day && extend.date === day.date && extend.b.toFixed(2) === state.b.toFixed(2)
+    && extend.cie === state.cie;
   return same ? extend : null;
 }
 
@@ -565,6 +567,11 @@ async function settle() {
   if (key !== paramsKey() || minute !== state.minute) return;
   if (f.version !== info.version) await reloadInfo();
   await loadDirect(f.direct);
+  if (f.sky_image != null && comp.skyImgKey !== f.sky_image) {  // its own sky, exact
+    const img = await array(f.sky_image);
+    if (key !== paramsKey() || minute !== state.minute) return;
+    comp.setSkyImage(f.sky_image, img.data);
+  }
   if (key !== paramsKey() || minute !== state.minute) return;
   f.key = key;
   f.minute = minute;
@@ -604,19 +611,22 @@ async function requestRender(minute, time) {
 /** Render what the day (date, b) lacks into the bake (the server's queue); when done, the
  * day's table again.  A day already extended that still does not serve is not asked again. */
 async function requestExtend(date, b) {
-  const mine = () => state.date === date && state.b.toFixed(2) === b.toFixed(2);
-  if (!info.renders) { extend = { date, b, state: "off" }; dirty = true; return; }
-  if (extend && extend.date === date && extend.b === b && extend.state === "done") return;
-  const q = query({ date, b: b.toFixed(2) });
+  const cie = state.cie; // the frames' own sky (empty: the bake's)
+  const mine = () => state.date === date && state.b.toFixed(2) === b.toFixed(2)
+    && state.cie === cie;
+  if (!info.renders) { extend = { date, b, cie, state: "off" }; dirty = true; return; }
+  if (extend && extend.date === date && extend.b === b && extend.cie === cie
+    && extend.state === "done") return;
+  const q = query({ date, b: b.toFixed(2), cie });
   let st = await json(`/api/extend?${q}`, { method: "POST" });
   const already = st.state === "done";
-  extend = { date, b, ...st };
+  extend = { date, b, cie, ...st };
   dirty = true;
   while (st.state === "waiting" || st.state === "rendering") {
     await new Promise((r) => setTimeout(r, 2 * POLL_MS));
     if (!mine()) return; // the page moved on; the server finishes it (queued, cached)
     st = await json(`/api/extend?${q}`);
-    extend = { date, b, ...st };
+    extend = { date, b, cie, ...st };
     dirty = true;
   }
   if (st.state === "done" && mine() && !already) {
@@ -653,6 +663,7 @@ function syncControls() {
   $("sun").checked = state.sun;
   $("sky").checked = state.sky;
   $("colour").value = state.colour;
+  $("cie").value = state.cie;
   $("exposure").value = state.exposure;
   if (document.activeElement !== $("ev")) $("ev").value = String(state.ev);
   $("curve").value = state.curve;
@@ -682,6 +693,7 @@ function bindControls() {
   $("sun").addEventListener("change", (e) => setParams({ sun: e.target.checked }));
   $("sky").addEventListener("change", (e) => setParams({ sky: e.target.checked }));
   $("colour").addEventListener("change", (e) => setParams({ colour: e.target.value }));
+  $("cie").addEventListener("change", (e) => setParams({ cie: e.target.value }));
   $("exposure").addEventListener("change", (e) => setParams({ exposure: e.target.value }));
   // the EV box: applied while typed only when its text is a whole number ("-" or "1." read
   // "" and wait), never re-written while it has the focus
@@ -900,6 +912,7 @@ async function main() {
   state.date = d.date || null;
   state.b = d.cloudiness ?? 1;
   state.colour = d.sky_colour || "preetham";
+  state.cie = (d.sky_model || "").replace(/^cie:/i, "");
   try {
     comp = new Compositor($("canvas"), info.width, info.height, search.get("movescale"));
     zoom(info.width >= 320 ? "1" : "fit");
