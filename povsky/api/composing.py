@@ -110,11 +110,11 @@ def _report_day(options, sky: dict, place: dict):
     (:func:`povsky.report.day.report_timeline`) at its cloudiness; a weather file's day (its
     Perez skies, the file's site and clock unless ``place`` gives them) spread the same way
     between that site's sunrise and sunset; ``skies`` each frame's own sky or None."""
-    from povsky.api import settings as _s
+    from povsky.api.settings import check_sky_with_weather, day_timeline
     from povsky.compose.outputs import _frame_skies
     from povsky.report.day import day_request, day_span, report_timeline
 
-    _s.check_sky_with_weather(sky.get("sky_model"), sky.get("weather"))
+    check_sky_with_weather(sky.get("sky_model"), sky.get("weather"))
     frame_sky(sky.get("sky_model"))
     if not sky.keys() & {"cloudiness", "weather"}:
         tl = report_timeline(options)
@@ -122,12 +122,12 @@ def _report_day(options, sky: dict, place: dict):
         given = {k: v for k, v in place.items() if v is not None}
         if "cloudiness" in sky:
             given["cloudiness"] = sky["cloudiness"]  # refused with a weather file, naming both
-        probe = _s.day_timeline(date=options.day.date, weather=sky["weather"], step=60.0,
+        probe = day_timeline(date=options.day.date, weather=sky["weather"], step=60.0,
                                 **given)
-        tl = _s.day_timeline(date=options.day.date, weather=sky["weather"], **given,
+        tl = day_timeline(date=options.day.date, weather=sky["weather"], **given,
                              **day_span(probe, options.frames))
     else:
         r = day_request(options) | {"cloudiness": sky["cloudiness"]}
-        tl = _s.day_timeline(**r)
+        tl = day_timeline(**r)
     skies = _frame_skies(sky.get("sky_model"), len(tl)) if sky.get("sky_model") else None
     return tl, skies if skies is not None else getattr(tl, "skies", None)
