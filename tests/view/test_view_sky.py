@@ -126,3 +126,31 @@ def test_a_cie_sky_the_bake_cannot_fit_is_rendered_into_it_first(day_bake, tmp_p
     said = [e.message for e in events if getattr(e, "message", None)]
     print(said[:2])
     assert said and "rendering" in said[0], said[:3]  # one line first
+
+
+@pytest.mark.timeout(600)
+@pytest.mark.parametrize("sky", ["3", "12"])  # an overcast CIE type; the bake's own (CIE 12)
+def test_the_page_composes_the_still_of_a_cie_sky(day_bake, browser, tmp_path, sky):
+    """In a browser: the page's sky select at CIE N composes ``povsky still --sky-model
+    cie:N`` within 2/255 (the frame's own exact seen sky from the server)."""
+    from PIL import Image
+    from test_view_browser import _open, _show
+
+    bake = copy_bake(day_bake, tmp_path / "copy")
+    server = api.view(bake, wait=False, render=False, date=PLACE["date"])
+    try:
+        _open(browser, server.url)
+        shown = _show(browser, "15:00", b=0.5, cie=sky)
+    finally:
+        server.close()
+    pngs = {}
+    for name, model in (("cie", f"cie:{sky}"), ("own", None)):
+        out = tmp_path / f"{name}.png"
+        api.still(bake, time="15:00", cloudiness=0.5, output=out, render=False,
+                  **({} if model is None else {"sky_model": model}), **PLACE)
+        pngs[name] = np.asarray(Image.open(out).convert("RGB")).astype(int)
+    diff = np.abs(shown.astype(int) - pngs["cie"])
+    print(f"page vs still --sky-model cie:{sky}: max {diff.max()}/255, mean {diff.mean():.3f}")
+    assert diff.max() <= 2 and pngs["cie"].mean() > 10
+    if sky != "12":  # another sky is another image: the comparison tells them apart
+        assert np.abs(pngs["own"] - pngs["cie"]).max() > 2
