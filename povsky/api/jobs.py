@@ -571,9 +571,9 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
     import webbrowser
 
     from povsky import signals
+    from povsky.api.viewdays import add_steerable, serve_day, sky_served
     from povsky.bake.basis.choose import require_basis
     from povsky.bake.sun import extend_sun
-    from povsky.view.extending import add_steerable, serve_day
     from povsky.view.renders import Extensions, SunRenders
     from povsky.view.scene import ViewScene, frame_skies, serve_timeline
     from povsky.view.server import ViewServer, exposure_warning
@@ -603,7 +603,7 @@ def view(bake_or_scene: PathLike | None = None, *, host: str = "127.0.0.1", port
         if source.suffix.lower() != ".pov":  # key-time days alone: the steerable basis too
             add_steerable(bake_dir, lambda: serve_timeline(day_timeline, None, None),
                           render=render)
-        scene = ViewScene(bake_dir, day_timeline)  # a missing or broken bake is said first
+        scene = ViewScene(bake_dir, day_timeline, sky_served=sky_served)  # a broken bake: said
         if page_sky is not None:  # the day in that sky: fitted, or rendered first
             start = serve_timeline(day_timeline, None, None)
             serve_day(scene.path, start, day, sky_model=page_sky, render=render)

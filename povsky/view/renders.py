@@ -12,7 +12,7 @@ key).  One render at a time, in one worker thread; ``render(suns)`` (given by
 
 **Extensions** (:class:`Extensions`).  A date (or cloudiness) whose day the bake does not
 serve (a request-planned bake off its plan, a key-time bake without that day) gets what is
-missing rendered into the same bake (``render(payload)``, :func:`povsky.view.extending.serve_day`),
+missing rendered into the same bake (``render(payload)``, :func:`povsky.api.viewdays.serve_day`),
 queued the same way (one at a time, de-duplicated by ``"DATE b=B"``, the oldest waiting pushed
 out).  Both queues write into the bake directory, so they share one lock: a sun render and an
 extension never run at once.

@@ -68,7 +68,6 @@ from povsky.sky.colour import (
 from povsky.sky.illuminance import horizontal_illuminance
 from povsky.sky.models import gradation
 from povsky.sky.scales import sky_scales
-from povsky.view.extending import sky_served
 
 __all__ = ["DirectImage", "ViewScene", "sampled_escape"]
 
@@ -129,7 +128,7 @@ def _served(coverage: dict | None) -> dict:
 
 def serve_timeline(timeline: Callable[..., object], date: str | None, cloudiness: float):
     """The frames a day is served by: every :data:`SERVE_STEP` minutes, sunrise to sunset
-    (a day's video of the bake); what :func:`povsky.view.extending.serve_day` renders for."""
+    (a day's video of the bake); what :func:`povsky.api.viewdays.serve_day` renders for."""
     from povsky import progress
 
     with progress.reporting(lambda event: None):  # its notes (the hour grid) are not the view's
@@ -144,9 +143,14 @@ class ViewScene:
     view's place), so a time on the page is the same frame as ``povsky still --time``.
     """
 
-    def __init__(self, bake_dir: str | Path, timeline: Callable[..., object]) -> None:
+    def __init__(self, bake_dir: str | Path, timeline: Callable[..., object], *,
+                 sky_served: Callable[..., dict] | None = None) -> None:
+        """``sky_served(path, frames, sky_model) -> {"served", "error_estimate", "missing"}``:
+        whether the stored images fit a day's frames in their own sky (the job passes
+        :func:`povsky.api.viewdays.sky_served`; None: a frame's own sky is taken as served)."""
         self.path = Path(bake_dir).absolute()
         self.timeline = timeline
+        self.sky_served = sky_served
         self.lock = threading.RLock()
         self.version = 0
         self.generation = 0  # reloads (the day tables' cache key, :mod:`povsky.view.daytables`)
@@ -425,8 +429,8 @@ class ViewScene:
             bake = self.bake
         served = serve_timeline(self.timeline, date, cloudiness)
         out |= _served(bake.coverage(served.suns, served.b) if bake.planned else None)
-        if out["served"] and not out["own_sky"]:  # a frame's own sky: does it fit the images?
-            out |= sky_served(self.path, served, sky_model)
+        if out["served"] and not out["own_sky"] and self.sky_served is not None:
+            out |= self.sky_served(self.path, served, sky_model)  # a frame's own sky: fits?
         rise = st.sunrise or timeline.times[0]
         sset = st.sunset or timeline.times[-1]
         table = out | {"date": timeline.date.isoformat(), "place": timeline.place,
