@@ -165,7 +165,7 @@ def test_the_page_extends_a_june_bake_to_december_and_composes_the_still(june_ba
     assert still.mean() > 10
     diff = np.abs(page.astype(int) - still.astype(int)).mean()
     print(f"page vs still at {DECEMBER} 12:00: mean abs {diff:.3f}/255")
-    assert diff <= 2.0, diff
+    assert diff <= 2.0, (diff, st, page.mean(), still.mean())
 
 
 @pytest.mark.povray

@@ -188,13 +188,20 @@ async function reloadInfo() {
 
 async function loadDay() {
   let key = paramsKey();
-  const table = await json(`/api/day?${dayQuery()}`);
-  if (key !== paramsKey()) return;
-  // no date asked (povsky view without --date): the table's day (the server's default) is
-  // the page's, before the table is keyed (keyed by no date it never matched the page's)
-  if (!state.date) { state.date = table.date; key = paramsKey(); }
-  if (table.version !== info.version) await reloadInfo();
-  if (key !== paramsKey()) return;
+  let table;
+  // the table's weights are for the layers of the bake it was computed from: when the bake
+  // changed meanwhile (an extension or a sun render reloaded it between the table and the
+  // info), the layers loaded are newer than the table, so the table is fetched again
+  for (let tries = 0; ; tries++) {
+    table = await json(`/api/day?${dayQuery()}`);
+    if (key !== paramsKey()) return;
+    // no date asked (povsky view without --date): the table's day (the server's default) is
+    // the page's, before the table is keyed (keyed by no date it never matched the page's)
+    if (!state.date) { state.date = table.date; key = paramsKey(); }
+    if (table.version !== info.version) await reloadInfo();
+    if (key !== paramsKey()) return;
+    if (table.version === info.version || tries >= 10) break;
+  }
   day = table;
   dayKey = key;
   clearError();
