@@ -72,6 +72,9 @@ The changes
   warning (measured), so it must come first; the scene's own literal ``assumed_gamma N``
   statements are turned into comments.
 * ``cuts`` (sky domes, :mod:`povsky.pov.domes`) are removed like ``sky_sphere``.
+* the main file's ``#local`` statements outside every macro become ``#declare``: that is
+  what they mean in a main file, but the driver includes the copy, where a ``#local`` would
+  make a new identifier local to it (:mod:`povsky.pov.toplocals`).
 """
 
 from __future__ import annotations
@@ -92,6 +95,7 @@ from povsky.pov.fogsplit import fog_colour, glowless
 from povsky.pov.includes import resolve_include
 from povsky.pov.safepaths import is_safe
 from povsky.pov.tokenizer import eval_literal, tokenize
+from povsky.pov.toplocals import main_file_locals
 
 __all__ = ["Change", "Cut", "LAYERS", "Plan", "RewrittenScene", "block_key", "needs_constant_layer",
            "plan", "rewrite"]
@@ -138,7 +142,7 @@ def _keeps(layer: str, lights: str) -> dict[str, bool]:
 class Change:
     """One change the rewrite makes: a kind, where, and what (for ``povsky inspect``)."""
 
-    kind: str  # remove, lamp, emission, include, prologue, epilogue
+    kind: str  # remove, lamp, emission, include, prologue, epilogue, local
     file: Path
     line: int
     text: str
@@ -273,6 +277,11 @@ def plan(analysis: SceneAnalysis, lights: Lights, out_dir: Path | None = None, *
     p.changes.append(Change("prologue", analysis.main, line,
                             "insert global_settings { assumed_gamma 1 } first (POV-Ray keeps the "
                             "first assumed_gamma and ignores later ones)"))
+    for tok in main_file_locals(tokenize(data, analysis.main)):
+        p.add(main, _Edit(tok.start, tok.end, "#declare"))
+        p.changes.append(Change("local", analysis.main, tok.line,
+                                "#local -> #declare (what it means outside a macro of the main "
+                                "file; the driver includes the copy, see povsky.pov.toplocals)"))
     if not p.keeps["glow"]:
         p.add(main, _Edit(len(data), len(data), _EPILOGUE, order=9))
         p.changes.append(Change("epilogue", analysis.main, data.count(b"\n") + 1,
