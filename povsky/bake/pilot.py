@@ -26,6 +26,7 @@ from povsky.metrics import compare
 from povsky.pov.lights import Light, basis_light, overcast_light
 from povsky.pov.quality import get_quality
 from povsky.pov.runner import JobRunner
+from povsky.pov.screens import screen_hint
 from povsky.sky.fit import MAX_ORDER
 from povsky.sky.keysuns import select_key_suns
 from povsky.sky.scales import sky_scales
@@ -136,12 +137,16 @@ def judge_visibility(pctx: BakeContext, record: dict, timings: dict) -> dict:
     if relative < INVISIBLE:
         cameras = pctx.analysis.of_kind("camera")
         where = cameras[-1].where if cameras else str(pctx.scene)
+        why = ("Is the room closed (no window, or glass that blocks radiosity), or do its "
+               "surfaces only glow (diffuse 0, ambient or emission)?")
+        screen = screen_hint(pctx.analysis)
+        if screen is not None:
+            where, why = screen[0].where, screen[1]
         raise PovskyError(
             f"{where}: what this camera sees cannot see the sky at all: a {width}x{height} "
             f"probe lit by the overcast sky is black (sky visibility {relative:.2g}, "
-            f"below {INVISIBLE:g}), so every basis image would be black too. Is the room "
-            "closed (no window, or glass that blocks radiosity), or do its surfaces only glow "
-            "(diffuse 0, ambient or emission)? Nothing was rendered at full "
+            f"below {INVISIBLE:g}), so every basis image would be black too. {why} "
+            "Nothing was rendered at full "
             f"size; the probe's log: {pctx.directory / 'logs' / (record['key'] + '.log')}")
     if relative < VISIBILITY_WARN:
         out["note"] = (f"the scene barely sees the sky (visibility {relative:.2g} < "

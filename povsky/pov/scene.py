@@ -58,7 +58,7 @@ _INTERESTING_WORDS = (
     b"light_source", b"sky_sphere", b"background", b"radiosity", b"global_settings",
     b"camera", b"finish", b"media", b"fog", b"emission", b"ambient", b"looks_like",
     b"include", b"version", b"sphere", b"plane", b"disc", b"box", b"O_Cloud", b"fopen",
-    b"save_file",
+    b"save_file", b"Screen_",
 )
 #: Nested include files POV-Ray 3.7 takes (measured: the 32nd is "Too many nested include
 #: files", docs/pov-facts.md); deeper chains are refused before the Python scan recurses.
@@ -335,6 +335,14 @@ class _FileScan:
     def on_save_file(self, i: int, tok: Token) -> None:
         self.add_write(tok, "save_file", save_file_target(self.toks, i))
 
+    def on_screen(self, i: int, tok: Token) -> None:
+        """A call of screen.inc's ``Screen_Plane(...)``/``Screen_Object(...)``: something
+        fixed in front of the camera (named when the camera turns out to see no sky)."""
+        t = self.toks
+        if i + 1 < len(t) and t[i + 1].is_punct("(") and not (i and t[i - 1].is_directive("macro")):
+            self.an.find("screen", tok, f"{tok.text}(...) (screen.inc): fixed in front of the "
+                         "camera")
+
     # -- keyword handlers --
     def add_block(self, i: int, kind: str, **extra: object) -> Block | None:
         span = self.block_at(i)
@@ -580,6 +588,8 @@ _KEYWORDS: dict[str, Callable[[_FileScan, int, Token], None]] = {
     "emission": _FileScan.on_emission,
     "ambient": _FileScan.on_ambient,
     "save_file": _FileScan.on_save_file,
+    "Screen_Plane": _FileScan.on_screen,
+    "Screen_Object": _FileScan.on_screen,
     **{shape: _FileScan.on_shape for shape in SHAPES},
 }
 
