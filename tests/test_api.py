@@ -13,7 +13,7 @@ from click.testing import CliRunner
 from povsky import api
 from povsky.cli import main
 from povsky.cli.options import flag_of
-from povsky.errors import ParameterError, PovskyError
+from povsky.errors import ParameterError
 from povsky.resources import bundled_scene
 
 PLACE = {"date": "2026-06-21", "lat": 39.95, "lon": -75.19, "tz": "America/New_York"}
@@ -103,8 +103,8 @@ def test_one_call_bakes_and_composes_and_reports_progress(tmp_path, capsys):
                       **PLACE)
     assert (tmp_path / "s.png").stat().st_size > 0 and 200 < still["azimuth"] < 300
     assert day["basis"] == "keytimes" == day["plan"].basis  # the default for one clear day
-    with pytest.raises(PovskyError, match="key times"):  # per-pixel mixes: no weights table
-        api.weights(tmp_path / "interior.povsky", step=240, **PLACE)
+    table = api.weights(tmp_path / "interior.povsky", step=240, **PLACE)  # per key and tile
+    assert table["basis"] == "keytimes" and table["key_days"] and table["frames"]
     out = capsys.readouterr()
     assert out.out == "" and out.err == ""  # the library itself prints nothing
     # the command line draws the same job's events

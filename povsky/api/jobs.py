@@ -329,6 +329,8 @@ def weights(bake_dir: PathLike, *, lamps_gain: float = 1.0, sky_colour: str = "p
         bake_, _ = _served(bake_dir, tl.suns, tl.b, "this day", render, **served,
                            with_sun=False)
         if getattr(bake_, "weights_table", None) is not None:  # a key-time day's table
+            bake_.weights_table(tl, sky_colour=sky_colour, sky_model=sky_model,
+                                check_only=True)  # a request it cannot take: before renders
             bake_, _ = _served(bake_dir, tl.suns, tl.b, "this day", render, **served,
                                with_sun=True)  # weighs its frames' direct sun and overcast
     if (own_table := getattr(bake_, "weights_table", None)) is not None:  # a source's own

@@ -78,13 +78,16 @@ class KeyTimeBake:
         return beam_colours(s, bb, sky_colour, self.spec.sky)
 
     def weights_table(self, timeline, *, lamps_gain: float = 1.0,
-                      sky_colour: str | None = None, sky_model: str | None = None) -> dict:
+                      sky_colour: str | None = None, sky_model: str | None = None,
+                      check_only: bool = False) -> dict | None:
         """Its own weights table, per tile and key
-        (:func:`povsky.compose.keyweights.keytime_weights_table`; ``povsky weights``)."""
+        (:func:`povsky.compose.keyweights.keytime_weights_table`; ``povsky weights``);
+        ``check_only``: the request's refusals alone (before rendering for it), None."""
         from povsky.compose.keyweights import keytime_weights_table
 
         return keytime_weights_table(self, timeline, lamps_gain=lamps_gain,
-                                     sky_colour=sky_colour, sky_model=sky_model)
+                                     sky_colour=sky_colour, sky_model=sky_model,
+                                     check_only=check_only)
 
     def uncovered(self, suns) -> str | None:
         """One line about the first sun (F, 3) the key times cannot compose, or None."""

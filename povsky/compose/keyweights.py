@@ -185,14 +185,16 @@ def _fill(row: dict, day: dict, number: int, sun: np.ndarray, b: float, lamps_ga
 
 
 def keytime_weights_table(bake, timeline, *, lamps_gain: float = 1.0,
-                          sky_colour: str | None = None, sky_model: str | None = None) -> dict:
+                          sky_colour: str | None = None, sky_model: str | None = None,
+                          check_only: bool = False) -> dict | None:
     """Per frame of ``timeline``, how the key-time ``bake`` (a
     :class:`povsky.compose.keybake.KeyTimeBake`) composes it: the module's JSON form (its
     docstring).  Each calendar date's frames take the bake's day that serves them
     (:func:`povsky.bake.keyrecord.pick_day`); a frame it cannot compose as it is has
     ``served`` false and a ``note`` why.  ``sky_colour``: None for the bake's own; another
     is a ParameterError (the keys' weights were fitted in the bake's colour), as is a frame
-    sky of its own (``sky_model``, a weather file's day): the keys hold the bake's sky."""
+    sky of its own (``sky_model``, a weather file's day): the keys hold the bake's sky.
+    ``check_only``: only those refusals (before anything is rendered for the table), None."""
     if sky_model is not None:
         raise ParameterError("sky_model", f"{bake.path} holds key times of the bake's own sky: "
                              "a frame's own sky needs the steerable basis; leave {sky_model} "
@@ -210,6 +212,8 @@ def keytime_weights_table(bake, timeline, *, lamps_gain: float = 1.0,
         raise ParameterError("weather", f"{bake.path} holds key times of the bake's own sky: "
                              "a weather file's skies need the steerable basis; bake the scene "
                              "with --basis steerable", refs=("weather",))
+    if check_only:
+        return None
     suns = np.asarray(timeline.suns, dtype=float).reshape(-1, 3)
     table = weights_table(timeline, np.zeros((len(timeline), 0)), root=bake.path)
     for name in ("images", "columns"):

@@ -60,8 +60,9 @@ class _WholeSkyScene(ViewScene):
     """The table as it was computed before: the exact sky's correction over every sky pixel
     (:meth:`ExactSkyLayer.samples` of the layer ``povsky still`` builds), then sampled."""
 
-    def _sky_samples(self, suns, b, exact_sky, colour_weights):
-        layer = ExactSkyLayer.make(self.bake, suns, b, exact_sky, colour_weights)
+    def _sky_samples(self, suns, b, exact_sky, colour_weights, skies=None, weights=None):
+        layer = ExactSkyLayer.make(self.bake, suns, b, exact_sky, colour_weights, skies,
+                                   weights)
         return None if layer is None else layer.samples()
 
 
