@@ -109,15 +109,15 @@ def test_library_links_only_for_names_povray_cannot_take(tmp_path):
     assert os.path.samefile(tmp_path / "sdl" / "povsky_lib" / "1", odd2)
 
 
-def test_a_scene_that_parses_only_as_the_main_file_is_not_blamed_on_the_user(tmp_path):
+def test_a_scene_that_parses_only_as_the_main_file_bakes(tmp_path):
     """A top-level ``#local`` in a ``#while`` parses in the main file but not when the file
-    is #included (as povsky's renders include the copy): povsky says it is its limit."""
+    is #included (as povsky's renders include the copy): the rewrite writes it as
+    ``#declare`` (what it means in a main file), so the scene bakes."""
     scene = tmp_path / "loc.pov"
     scene.write_text("#version 3.7;\ncamera { location <0,1,-3> look_at 0 }\n"
                      "#declare i=0; #while(i<2) #local i=i+1; #end\n"
                      "sphere { 0, 1 pigment { rgb 1 } }\n")
     result = _povsky("bake", str(scene), "--size", "16x12", "--order", "1", "--full",
                      "--out", str(tmp_path / "b"), "--quiet")
-    assert result.returncode != 0 and "Traceback" not in result.stderr
-    assert "though the scene itself does" in result.stderr
-    assert "does not parse in POV-Ray itself" not in result.stderr
+    assert result.returncode == 0, result.stderr
+    assert "Traceback" not in result.stderr

@@ -28,8 +28,9 @@ from povsky.pov.scene import analyze
 
 SCENES = Path(__file__).resolve().parents[1] / "scenes"
 LIB = SCENES / "lib"
+# a scene named _*.pov is one povsky refuses on purpose (its sky cannot reach the camera)
 CORPUS = sorted(p.relative_to(SCENES).as_posix() for p in SCENES.glob("*/*.pov")
-                if p.parent.name != "fail")
+                if p.parent.name != "fail" and not p.name.startswith("_"))
 FAILING = sorted(p.relative_to(SCENES).as_posix() for p in (SCENES / "fail").glob("*.pov"))
 needs_povray = pytest.mark.skipif(shutil.which("povray") is None, reason="povray not installed")
 
