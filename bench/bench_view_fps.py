@@ -23,7 +23,7 @@ The machine is shared (2 cores, other agents' tests): numbers move with the load
 says its load average); compare within a run.
 Run: ``.venv/bin/python bench/bench_view_fps.py [--quick] [--sizes 320x240,640x480]
 [--ms 3000] [--runs 2] [--json out.json]``; ``--quick`` (the suite's smoke run): 96x72, one
-1-second run of each.
+half-second run of each, one browser (``--disable-gpu-compositing``).
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ import quick  # noqa: E402  (bench/quick.py: the shared --quick option)
 
 from povsky import api  # noqa: E402
 
-QUICK = {"sizes": "96x72", "ms": 1000, "runs": 1}
+QUICK = {"sizes": "96x72", "ms": 500, "runs": 1, "compositing": "software"}
 #: the page's goal (main.js motion.fpsGoal)
 GOAL = 24
 
