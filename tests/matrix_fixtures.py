@@ -48,6 +48,12 @@ def write_two_day_epw(path: Path) -> Path:
                             for h in range(1, 25)])
 
 
+def noon_still(bake: Path, out: Path, render: bool = True, **settings) -> dict:
+    """``povsky still`` of ``bake`` at 12:00, grey, PNG and EXR beside ``out``."""
+    return api.still(bake, output=out.with_suffix(".png"), exr=out.with_suffix(".exr"),
+                     time="12:00", sky_colour="none", render=render, **settings)
+
+
 def renders(bake: Path) -> int:
     """POV-Ray runs so far in a bake directory (one log each)."""
     return len(list((Path(bake) / "logs").glob("*.log")))

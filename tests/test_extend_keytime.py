@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 from matrix_fixtures import PLACE, TINY, renders, scene_copy, write_two_day_epw
+from matrix_fixtures import noon_still as _still
 
 from povsky import api
 from povsky.api.extend import NotRenderedError, serves
@@ -51,11 +52,6 @@ def _settings(keytime_bake, case: str) -> dict:
     if case == "weather":
         s["weather"] = str(keytime_bake["epw"])
     return s
-
-
-def _still(bake: Path, out: Path, render: bool = True, **settings) -> dict:
-    return api.still(bake, output=out.with_suffix(".png"), exr=out.with_suffix(".exr"),
-                     time="12:00", sky_colour="none", render=render, **settings)
 
 
 @pytest.mark.povray

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from matrix_fixtures import PLACE, TINY, renders, scene_copy
+from matrix_fixtures import noon_still as _still
 
 from povsky import api
 from povsky.api.extend import NotRenderedError
@@ -30,11 +31,6 @@ def steerable_bake(tmp_path_factory):
     root = tmp_path_factory.mktemp("extend-steerable")
     job = api.bake(scene_copy(root), **DAY, **TINY, basis="steerable")
     return Path(job.directory)
-
-
-def _still(bake: Path, out: Path, render: bool = True, **settings) -> dict:
-    return api.still(bake, output=out.with_suffix(".png"), exr=out.with_suffix(".exr"),
-                     time="12:00", sky_colour="none", render=render, **settings)
 
 
 @pytest.mark.povray

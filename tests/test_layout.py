@@ -264,23 +264,33 @@ FRAME_MODEL = ("compose/frame.py", "compose/keybake.py", "compose/keyweights.py"
 KEYTIME_TYPES = {"KeyTimeBake", "KeyTimeLayer"}
 
 
+def type_uses_and_comparisons(source: str, types: set[str], names: set[str], *,
+                              equality_only: bool = False) -> list[str]:
+    """``line: what`` for each use of one of ``types`` in ``source`` (a name, an attribute, an
+    import) and each comparison with a string in ``names`` (with ``equality_only`` only ==
+    and !=; else any comparison, a tuple, list or set side's strings included)."""
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Name) and node.id in types \
+                or isinstance(node, ast.Attribute) and node.attr in types:
+            found.append(f"{node.lineno}: names {getattr(node, 'id', None) or node.attr}")
+        elif isinstance(node, ast.ImportFrom):
+            found += [f"{node.lineno}: imports {a.name}" for a in node.names if a.name in types]
+        elif isinstance(node, ast.Compare) and not (equality_only and not any(
+                isinstance(op, ast.Eq | ast.NotEq) for op in node.ops)):
+            sides = [node.left, *node.comparators]
+            if not equality_only:
+                sides = [v for side in sides for v in (
+                    side.elts if isinstance(side, ast.Tuple | ast.List | ast.Set) else [side])]
+            found += [f"{node.lineno}: compares with {v.value!r}" for v in sides
+                      if isinstance(v, ast.Constant) and v.value in names]
+    return found
+
+
 def keytime_forks(source: str) -> list[str]:
     """``line: what`` for each use of the key-time bake's types (a name, an attribute, an
     import) and each comparison with ``"keytimes"`` (a fork on the basis) in ``source``."""
-    found = []
-    for node in ast.walk(ast.parse(source)):
-        if isinstance(node, ast.Name) and node.id in KEYTIME_TYPES \
-                or isinstance(node, ast.Attribute) and node.attr in KEYTIME_TYPES:
-            found.append(f"{node.lineno}: names {getattr(node, 'id', None) or node.attr}")
-        elif isinstance(node, ast.ImportFrom):
-            found += [f"{node.lineno}: imports {a.name}" for a in node.names
-                      if a.name in KEYTIME_TYPES]
-        elif isinstance(node, ast.Compare) and any(
-                isinstance(op, ast.Eq | ast.NotEq) for op in node.ops) and any(
-                isinstance(v, ast.Constant) and v.value == "keytimes"
-                for v in (node.left, *node.comparators)):
-            found.append(f"{node.lineno}: compares with 'keytimes'")
-    return found
+    return type_uses_and_comparisons(source, KEYTIME_TYPES, {"keytimes"}, equality_only=True)
 
 
 def test_compose_report_and_view_take_frames_from_the_one_frame_model():
@@ -358,22 +368,7 @@ def basis_forks(source: str) -> list[str]:
     """``line: what`` for each use of a basis's plan type (a name, an attribute, an import)
     and each comparison (==, !=, is, in) with the string ``"keytimes"`` or ``"steerable"``
     (a fork on the basis) in ``source``."""
-    found = []
-    for node in ast.walk(ast.parse(source)):
-        if isinstance(node, ast.Name) and node.id in PLAN_TYPES \
-                or isinstance(node, ast.Attribute) and node.attr in PLAN_TYPES:
-            found.append(f"{node.lineno}: names {getattr(node, 'id', None) or node.attr}")
-        elif isinstance(node, ast.ImportFrom):
-            found += [f"{node.lineno}: imports {a.name}" for a in node.names
-                      if a.name in PLAN_TYPES]
-        elif isinstance(node, ast.Compare):
-            sides = [node.left, *node.comparators]
-            values = [v.value for side in sides for v in (
-                side.elts if isinstance(side, ast.Tuple | ast.List | ast.Set) else [side])
-                if isinstance(v, ast.Constant)]
-            found += [f"{node.lineno}: compares with {v!r}" for v in values
-                      if v in BASIS_NAMES]
-    return found
+    return type_uses_and_comparisons(source, PLAN_TYPES, BASIS_NAMES)
 
 
 def test_the_bases_are_one_protocol_used_only_through_the_seam():
