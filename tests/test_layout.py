@@ -36,16 +36,22 @@ ALLOWED: dict[str, tuple[str, ...]] = {
     "povsky.metrics": BASE,
     "povsky.sky": BASE,
     "povsky.daylight": BASE,
-    "povsky.pov": (*BASE, "povsky.sky", "povsky.daylight"),
-    "povsky.bake": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.pov"),
-    "povsky.compose": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.bake.bakedir",
+    #: sensor points, work planes, their rays and the annual daylight metrics: pure
+    "povsky.sensors": (*BASE, "povsky.sky", "povsky.daylight"),
+    "povsky.pov": (*BASE, "povsky.sky", "povsky.daylight", "povsky.sensors"),
+    "povsky.bake": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.sensors",
+                    "povsky.pov"),
+    "povsky.compose": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.sensors",
+                       "povsky.bake.bakedir",
                        # the key times' record and weights: read side, numpy only
                        "povsky.bake.keyrecord", "povsky.bake.tileweights"),
-    "povsky.report": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.pov",
+    "povsky.report": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.sensors",
+                      "povsky.pov",
                       "povsky.bake", "povsky.compose"),
     "povsky.view": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.bake.bakedir",
                     "povsky.compose"),
-    "povsky.api": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.pov", "povsky.bake",
+    "povsky.api": (*BASE, *SHARED, "povsky.sky", "povsky.daylight", "povsky.sensors",
+                   "povsky.pov", "povsky.bake",
                    "povsky.compose", "povsky.report", "povsky.view"),
     #: the command line parses, calls one job of the public API, prints
     "povsky.cli": (*BASE, "povsky.api"),
@@ -54,6 +60,7 @@ ALLOWED: dict[str, tuple[str, ...]] = {
 NEVER_REACHES: dict[str, tuple[str, ...]] = {
     "povsky.sky": ("povsky.pov", "povsky.bake", "povsky.compose", "povsky.report"),
     "povsky.daylight": ("povsky.pov", "povsky.bake", "povsky.compose", "povsky.report"),
+    "povsky.sensors": ("povsky.pov", "povsky.bake", "povsky.compose", "povsky.report"),
     "povsky.pov": ("povsky.compose", "povsky.bake", "povsky.report"),
     "povsky.compose": ("povsky.pov",),
 }
@@ -205,7 +212,7 @@ def test_no_import_cycles():
 
 
 def test_every_stage_says_its_job_and_direction():
-    for stage in ("sky", "daylight", "pov", "bake", "compose", "report"):
+    for stage in ("sky", "daylight", "sensors", "pov", "bake", "compose", "report"):
         doc = ast.get_docstring(ast.parse((PACKAGE / stage / "__init__.py").read_text()))
         assert doc and "imports" in doc.lower(), f"povsky/{stage}/__init__.py: say its imports"
 
