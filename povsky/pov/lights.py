@@ -43,8 +43,10 @@ class SkyTerm:
 
     ``shape``: ``"poly"`` (``coefficients`` = monomial, lowest power first), ``"cie"`` (the CIE
     indicatrix, ``coefficients`` = (c, d, e)), ``"overcast"`` (``(1 + 2 u_z) / 3``, eq. 8;
-    no gradation, no direction) or ``"disc"`` (the sun's disc: ``weight`` inside the cone of
-    half-angle ``coefficients[0]`` degrees around ``direction``, 0 outside; no gradation).
+    no gradation, no direction), ``"disc"`` (the sun's disc: ``weight`` inside the cone of
+    half-angle ``coefficients[0]`` degrees around ``direction``, 0 outside; no gradation) or
+    ``"ground"`` (the ground glow: ``weight`` for every direction below the horizon,
+    ``u_z < 0``, and 0 above; the one term that is not zero below the horizon).
     """
 
     weight: float
@@ -74,7 +76,7 @@ class SkyTerm:
 
     def bound(self) -> float:
         """An upper bound of the term's radiance over the upper hemisphere."""
-        if self.shape in ("overcast", "disc"):
+        if self.shape in ("overcast", "disc", "ground"):
             return abs(self.weight)
         directional = np.max(np.abs(self._directional(_T_GRID)))
         return abs(self.weight) * sky_models.gradation_max(self._sky()) * float(directional)
@@ -83,6 +85,8 @@ class SkyTerm:
         """The term's radiance at unit directions ``u`` (..., 3), math frame (for tests)."""
         if self.shape == "overcast":
             return self.weight * sky_models.overcast_sky(u)
+        if self.shape == "ground":
+            return np.where(np.asarray(u)[..., 2] < 0, float(self.weight), 0.0)
         if self.shape == "disc":
             cos_r = np.cos(np.radians(self.coefficients[0]))
             inside = (u @ np.asarray(self.direction)) >= cos_r
@@ -161,7 +165,8 @@ class Light:
     a direct render below half float's largest value).
     """
 
-    kind: str  # sky | overcast | lamps | constant | direct | sun | sun-bare | sun-total | escape
+    # sky | overcast | ground | lamps | constant | direct | sun | sun-bare | sun-total | escape
+    kind: str
     terms: tuple[SkyTerm, ...]
     lamps: bool = False
     label: str = ""
@@ -241,6 +246,30 @@ def overcast_light() -> Light:
     return Light("overcast", (SkyTerm(1.0, "overcast"),), label="overcast sky")
 
 
+def ground_light() -> Light:
+    """The ground glow's layer: radiance 1 below the horizon, 0 above, rendered as its own
+    image (radiosity on, as the sky images).  A frame weights it ``rho_g E_h / pi``
+    (:func:`povsky.sky.groundglow.ground_weight`): exact, the glow being linear in the sky."""
+    return Light("ground", (ground_term(1.0),), label="ground glow below the horizon")
+
+
+def ground_term(weight: float) -> SkyTerm:
+    """The ground glow as a sky term: radiance ``weight`` below the horizon, 0 above."""
+    weight = float(weight)
+    if not np.isfinite(weight) or weight < 0:
+        raise ValueError(f"a ground glow's radiance is finite and >= 0, got {weight}")
+    return SkyTerm(weight, "ground")
+
+
+def with_ground(light: Light, weight: float) -> Light:
+    """``light`` plus a ground glow of radiance ``weight`` below the horizon (itself for 0):
+    a direct render of an hour with the same glow the composite gives it."""
+    if float(weight) == 0.0:
+        return light
+    label = f"{light.label} with a ground glow".strip()
+    return replace(light, terms=(*light.terms, ground_term(weight)), label=label)
+
+
 def constant_light() -> Light:
     """The constant layer: no light at all, sky black; the scene's fog and emitting media glow
     (its own copy, :data:`povsky.pov.rewrite.LAYERS`).  Weight 1 in every frame."""
@@ -261,7 +290,7 @@ def direct_light(sky: sky_models.CieSky, polynomial: SkyPolynomial | None, sun,
                  clear_scale: float, overcast_scale: float, lamps_gain: float = 0.0,
                  beam_colour: float = 0.0, style: SunStyle | None = None,
                  sky_colour: float | None = None, sun_rgb=None,
-                 sky_colour_share: float = 1.0) -> Light:
+                 sky_colour_share: float = 1.0, ground: float = 0.0) -> Light:
     """The sky for one sun: ``clear_scale * L2 * (P or L3)(u . s) + overcast_scale * (1+2u_z)/3``.
 
     ``polynomial=None`` gives the exact CIE sky (eq. 9); otherwise its approximation (eq. 11).
@@ -272,7 +301,13 @@ def direct_light(sky: sky_models.CieSky, polynomial: SkyPolynomial | None, sun,
     ``sky_colour``: a turbidity colours the clear sky (Preetham, :class:`Light`);
     ``sun_rgb``: the sun's colour of luminance 1 on its beam and disc.
     ``sky_colour_share``: the share w in [0, 1] of that colour (``1 + w (g - 1)``; 0: grey).
+    ``ground`` > 0: a ground glow of that radiance below the horizon (``rho_g E_h / pi``,
+    :func:`povsky.sky.groundglow.ground_weight`; 0: none, the keys as they always were).
     """
+    if float(ground) != 0.0:
+        return with_ground(direct_light(
+            sky, polynomial, sun, clear_scale, overcast_scale, lamps_gain, beam_colour, style,
+            sky_colour, sun_rgb, sky_colour_share), ground)
     terms = []
     if clear_scale != 0:
         if polynomial is None:

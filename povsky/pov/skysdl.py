@@ -5,7 +5,10 @@ values modulo 1 before the color_map (``docs/pov-facts.md``), so the function re
 radiance divided by an upper bound ``K`` of it, clamped into [0, 1], and the color_map ends at
 ``rgb K``. The
 directions of the math frame (x east, y north, z up) are mapped to the scene's axes with the
-bake's :class:`~povsky.daylight.frames.SceneFrame`; the sky is zero below the scene's horizon.
+bake's :class:`~povsky.daylight.frames.SceneFrame`; the sky is zero below the scene's horizon
+but for a ``ground`` term (the ground glow, :func:`~povsky.pov.lights.ground_light`): a
+constant radiance there, the ``select``'s below-horizon branch.  The bound ``K`` sums every
+term's bound, the ground's included, so the function stays in [0, 1] on both sides.
 
 The sun's disc is not sky but a far self-luminous sphere with ``no_radiosity``
 (:func:`disc_sdl`): as a sky term its radiance (4.7e4 times the beam's colour) was sampled by
@@ -70,8 +73,18 @@ def _directional_sdl(term: SkyTerm, frame: SceneFrame, index: int) -> tuple[str,
                 f" + {_num(e)}*pow({t}, 2))")
 
 
+def _below(light: Light, terms) -> str:
+    """The sky's radiance below the horizon (divided by ``light.scale``): the sum of its
+    ground terms, "0" without one (the SDL of every other light is unchanged)."""
+    weight = sum(t.weight for _, t in terms if t.shape == "ground") / light.scale
+    return "0" if weight == 0 else _num(weight)
+
+
 def _products(light: Light, frame: SceneFrame, terms, declarations: list[str]) -> str:
     products: list[str] = []
+    terms = [(i, t) for i, t in terms if t.shape != "ground"]  # below the horizon: _below
+    if not terms:
+        return "    0"
     for index, term in terms:
         declaration, directional = _directional_sdl(term, frame, index)
         if declaration:
@@ -224,9 +237,9 @@ def _coloured_sky_sdl(light: Light, frame: SceneFrame, terms) -> str:
              "{ (x*sx + y*sy + z*sz) / sqrt(x*x + y*y + z*z) }",
              _colour_sdl(light, frame)]
     for name, group in (("povsky_clear", clear), ("povsky_grey", grey)):
-        body = _products(light, frame, group, declarations) if group else "    0"
+        body = _products(light, frame, group, declarations)
         parts.append(f"#declare {name} = function(x, y, z) {{\n  select(povsky_up(x, y, z), "
-                     f"0, 0,\n{body}\n  )\n}}")
+                     f"{_below(light, group)}, 0,\n{body}\n  )\n}}")
     entries = []
     for c, channel in enumerate(("<3, 0, 0>", "<0, 3, 0>", "<0, 0, 3>")):
         k = 1.0001 * (clear_bound * float(bounds[c]) + grey_bound)
@@ -254,7 +267,7 @@ def sky_sphere_sdl(light: Light, frame: SceneFrame) -> str:
     scale = 1.0001 * sum(t.bound() for _, t in terms) / light.scale
     ux, uy, uz = frame.up
     body = fill("sky_sphere.inc", scale=repr(scale), top=repr(scale), up_x=_num(ux),
-                up_y=_num(uy), up_z=_num(uz), terms=products)
+                up_y=_num(uy), up_z=_num(uz), terms=products, below=_below(light, terms))
     return "\n".join([*declarations, body])
 
 
