@@ -20,6 +20,7 @@ from povsky.errors import PovskyError
 from povsky.pov.analysis import SceneAnalysis
 from povsky.pov.domes import DomeSearch, check_sky_reachable, find_domes
 from povsky.pov.filewrites import refusal, verdict
+from povsky.pov.groundcheck import find_ground
 from povsky.pov.rewrite import Lights, plan
 from povsky.pov.scenesun import (
     FAR_FACTOR,
@@ -135,6 +136,7 @@ def format_inspection(analysis: SceneAnalysis, lights: Lights, suns: SunSearch |
     out.append("")
     out.append(f"Up axis: {_fmt_vec(analysis.up)}, {analysis.up_source}")
     out.append(f"Camera: {analysis.handedness_source}")
+    out.append(f"Ground: {find_ground(analysis).line()}")
     version = f"{analysis.version:g}" if analysis.version is not None else "none (3.62 mode)"
     legacy = " (legacy ambient)" if analysis.legacy_ambient else ""
     out.append(f"#version: {version}{legacy}")
@@ -222,6 +224,7 @@ def inspection_json(analysis: SceneAnalysis, lights: Lights, suns: SunSearch | N
         "up_source": analysis.up_source,
         "handedness": analysis.handedness,
         "handedness_source": analysis.handedness_source,
+        "ground": find_ground(analysis).to_dict(),
         "version": analysis.version,
         "legacy_ambient": analysis.legacy_ambient,
         "assumed_gamma": analysis.assumed_gamma,
