@@ -76,12 +76,13 @@ class Room:
         """(P, 2) -> (P,) the distance from each point to the nearest outline edge."""
         return _edge_distance(np.asarray(ab, dtype=np.float64).reshape(-1, 2), self.outline)
 
-    def describe(self, up_name: str = "y") -> str:
+    def describe(self) -> str:
         """One line: the floor, ceiling and the outline's extent."""
+        up_name = _AXES[3 - sum(self.axes)]
         lo, hi = self.outline.min(axis=0), self.outline.max(axis=0)
         a, b = (_AXES[i] for i in self.axes)
-        ceiling = "open to the sky" if self.ceiling is None else f"{self.ceiling:g}"
-        return (f"floor {up_name} = {self.floor:g}, ceiling {ceiling}, outline {a} "
+        ceiling = "open to the sky" if self.ceiling is None else _num(self.ceiling)
+        return (f"floor {up_name} = {_num(self.floor)}, ceiling {ceiling}, outline {a} "
                 f"{lo[0]:.3f}..{hi[0]:.3f} by {b} {lo[1]:.3f}..{hi[1]:.3f}"
                 f"{'' if self.enclosed else ' (not enclosed: openings bridged)'}")
 
@@ -360,13 +361,19 @@ def probe_room(scene_main: Path, work_dir: Path, up: np.ndarray, *,
                 axes, bool(found.all()), where, round(seconds + more, 3))  # type: ignore[arg-type]
 
 
+def _num(value: float) -> str:
+    """A measured coordinate for a message: millimetres of a metre scene, no '-0'."""
+    return f"{round(value, 3) + 0.0:g}"
+
+
 def _height_error(where: str, height: float, floor: float, ceiling: float | None) -> PovskyError:
     top = ("it is open to the sky above the camera" if ceiling is None
-           else f"its ceiling at {ceiling:g}, {ceiling - floor:g} above the floor")
+           else f"its ceiling at {_num(ceiling)}, {_num(ceiling - floor)} above the floor")
     limit = ("a positive height" if ceiling is None
-             else f"a height between 0 and {ceiling - floor:g}")
+             else f"a height between 0 and {_num(ceiling - floor)}")
     return PovskyError(f"{where}: a work plane {height:g} above the floor is outside the "
-                       f"camera's room (its floor at {floor:g}, {top}); give --plane {limit}")
+                       f"camera's room (its floor at {_num(floor)}, {top}); give --plane "
+                       f"{limit}")
 
 
 # --------------------------------------------------------------------------------------------
@@ -406,7 +413,7 @@ def room_sensors(room: Room, up: Sequence[float] | np.ndarray, height: float, sp
         raise PovskyError(f"{room.scene or 'the scene'}: no work-plane point {spacing:g} apart "
                           f"fits inside the camera's room at least {margin:g} from its walls; "
                           "use a smaller spacing or --plane-rect")
-    source = (f"work plane {h:g} above the camera's room's floor ({name} = {room.floor:g}): "
+    source = (f"work plane {h:g} above the camera's room's floor ({name} = {_num(room.floor)}): "
               f"{int(keep.sum())} points {spacing:g} apart inside its outline {a} "
               f"{lo[0]:.3f}..{hi[0]:.3f} by {b} {lo[1]:.3f}..{hi[1]:.3f}")
     if keep.all():
