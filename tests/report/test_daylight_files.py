@@ -7,7 +7,6 @@ import datetime as dt
 import json
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -23,27 +22,14 @@ from povsky.report.daylightfiles import (
     write_points_csv,
     write_summary_json,
 )
+from povsky.sensors.points import SensorSet
 
 
-@dataclass(frozen=True)
-class _Sensors:
-    """A stand-in with SensorSet's attributes (povsky.sensors.points has not landed yet)."""
-
-    points: np.ndarray
-    normals: np.ndarray
-    source: str = "points.pts"
-    grid: tuple[int, int] | None = None
-    plane: object = None
-
-    def __len__(self) -> int:
-        return len(self.points)
-
-
-def _sensors(n: int) -> _Sensors:
+def _sensors(n: int) -> SensorSet:
     rng = np.random.default_rng(n)
     normals = rng.normal(size=(n, 3))
     normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    return _Sensors(rng.uniform(-10, 10, size=(n, 3)), normals)
+    return SensorSet(rng.uniform(-10, 10, size=(n, 3)), normals, "points.pts")
 
 
 def _listing(folder) -> set:

@@ -3,8 +3,6 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import pytest
 from PIL import Image
@@ -12,43 +10,18 @@ from PIL import Image
 from povsky.compose.falsecolor import band_index, falsecolor_lut
 from povsky.errors import ParameterError
 from povsky.report.daylightmaps import BANDS, MIN_CELL, NAN_COLOUR, plan_map
+from povsky.sensors.points import PlaneGrid, SensorSet
 
 
-@dataclass(frozen=True)
-class _Plane:
-    """A stand-in with PlaneGrid's attributes (povsky.sensors.points has not landed yet)."""
-
-    up: tuple[float, float, float]
-    height: float
-    axes: tuple[int, int]
-    rect: tuple[float, float, float, float]
-    spacing: float
-    shape: tuple[int, int]
-
-
-@dataclass(frozen=True)
-class _Sensors:
-    """A stand-in with SensorSet's attributes."""
-
-    points: np.ndarray
-    normals: np.ndarray
-    source: str
-    grid: tuple[int, int] | None = None
-    plane: _Plane | None = None
-
-    def __len__(self) -> int:
-        return len(self.points)
-
-
-def _plane(rows: int = 4, cols: int = 6, spacing: float = 0.5) -> _Sensors:
+def _plane(rows: int = 4, cols: int = 6, spacing: float = 0.5) -> SensorSet:
     """A y-up work plane at 0.8 over x in [0, cols*spacing], z in [1, 1 + rows*spacing]."""
     a = (np.arange(cols) + 0.5) * spacing
     b = 1.0 + (np.arange(rows) + 0.5) * spacing
     A, B = np.meshgrid(a, b)  # row-major: rows along b (z), cols along a (x)
     pts = np.column_stack([A.ravel(), np.full(A.size, 0.8), B.ravel()])
-    plane = _Plane((0.0, 1.0, 0.0), 0.8, (0, 2), (0.0, 1.0, cols * spacing,
+    plane = PlaneGrid((0.0, 1.0, 0.0), 0.8, (0, 2), (0.0, 1.0, cols * spacing,
                                                   1.0 + rows * spacing), spacing, (rows, cols))
-    return _Sensors(pts, np.tile([0.0, 1.0, 0.0], (A.size, 1)), "work plane", (rows, cols),
+    return SensorSet(pts, np.tile([0.0, 1.0, 0.0], (A.size, 1)), "work plane", (rows, cols),
                     plane)
 
 
@@ -128,7 +101,7 @@ def test_legend_title_and_ticks_are_drawn(tmp_path):
 
 def test_points_without_a_grid_are_dots_at_their_plan_position(tmp_path):
     pts = np.array([[0.0, 1.0, 0.0], [4.0, 1.2, 0.0], [0.0, 0.7, 3.0], [2.0, 1.0, 1.5]])
-    s = _Sensors(pts, np.tile([0.0, 1.0, 0.0], (4, 1)), "points.pts")
+    s = SensorSet(pts, np.tile([0.0, 1.0, 0.0], (4, 1)), "points.pts")
     values = np.array([50.0, 400.0, 2500.0, np.nan])
     info = plan_map(values, s, tmp_path / "pts.png", unit="lux", title="points",
                     vmin=10, vmax=10000)
