@@ -121,28 +121,39 @@ def _edge_distance(p: np.ndarray, poly: np.ndarray) -> np.ndarray:
     return np.sqrt(np.min(np.sum(d * d, axis=2), axis=1))
 
 
-def _frame(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit e1, e2 with e1 x e2 = d (the order POV-Ray's mesh_camera needs, measured)."""
-    helper = np.array([1.0, 0.0, 0.0]) if abs(d[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+def _frames(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit e1, e2 (N, 3) with e1 x e2 = d for unit rows d (the order POV-Ray's mesh_camera
+    needs, measured)."""
+    helper = np.zeros_like(d)
+    near_x = np.abs(d[:, 0]) >= 0.9
+    helper[~near_x, 0] = 1.0
+    helper[near_x, 1] = 1.0
     e1 = np.cross(helper, d)
-    e1 /= np.linalg.norm(e1)
+    e1 /= np.linalg.norm(e1, axis=1, keepdims=True)
     return e1, np.cross(d, e1)
+
+
+def _frame(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    e1, e2 = _frames(np.asarray(d, dtype=np.float64).reshape(1, 3))
+    return e1[0], e2[0]
 
 
 def mesh_sdl(name: str, origins: np.ndarray, directions: np.ndarray) -> str:
     """``#declare name = mesh2 {...}``: one tiny triangle per ray, centred on its origin, its
     normal along its direction (vertices at 0, 240, 120 degrees in the (e1, e2) plane)."""
-    verts, faces = [], []
-    angles = np.radians([0.0, 240.0, 120.0])
-    for k, (o, d) in enumerate(zip(origins, directions, strict=True)):
-        e1, e2 = _frame(d / np.linalg.norm(d))
-        for t in angles:
-            p = o + _TRIANGLE * (math.cos(t) * e1 + math.sin(t) * e2)
-            verts.append(f"<{p[0]:.9g},{p[1]:.9g},{p[2]:.9g}>")
-        faces.append(f"<{3 * k},{3 * k + 1},{3 * k + 2}>")
-    return (f"#declare {name} = mesh2 {{\n vertex_vectors {{ {len(verts)},\n"
-            + ",\n".join(verts) + f" }}\n face_indices {{ {len(faces)},\n"
-            + ",\n".join(faces) + " }\n}\n")
+    o = np.asarray(origins, dtype=np.float64).reshape(-1, 3)
+    d = np.asarray(directions, dtype=np.float64).reshape(-1, 3)
+    d = d / np.linalg.norm(d, axis=1, keepdims=True)
+    e1, e2 = _frames(d)
+    t = np.radians([0.0, 240.0, 120.0])
+    verts = (o[:, None, :] + _TRIANGLE * (np.cos(t)[None, :, None] * e1[:, None, :]
+                                          + np.sin(t)[None, :, None] * e2[:, None, :]))
+    verts = verts.reshape(-1, 3)
+    n = len(o)
+    vtext = ",\n".join(f"<{x:.9g},{y:.9g},{z:.9g}>" for x, y, z in verts.tolist())
+    ftext = ",\n".join(f"<{3 * k},{3 * k + 1},{3 * k + 2}>" for k in range(n))
+    return (f"#declare {name} = mesh2 {{\n vertex_vectors {{ {3 * n},\n{vtext} }}\n"
+            f" face_indices {{ {n},\n{ftext} }}\n}}\n")
 
 
 # --------------------------------------------------------------------------------------------
