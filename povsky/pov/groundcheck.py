@@ -11,11 +11,13 @@ transforms of the shape and the ``object``/``union``/``merge`` blocks around it)
 * a ``box`` or ``disc`` whose top is below every camera and which reaches at least
   :data:`REACH` times the camera's height above it in every horizontal direction from each
   camera: it hides the lower hemisphere to within ``atan(1 / REACH)`` (1.1 degrees) of the
-  horizon.  A room's floor slab is not a ground: the windows look past it.
+  horizon.  A room's floor slab is not a ground: the windows look past it;
+* a top-level ``height_field`` (POV-Ray's unit cube ``<0,0,0> <1,1,1>`` after its literal
+  transforms) that is such a box: its highest possible point below every camera.
 
 Shapes with transforms that are not literals, inside ``difference``/``intersection``, or
-placed only by a macro's argument are not counted (the glow is then added: say
-``--ground-reflectance 0`` to leave it out).  ``height_field`` is not yet read.
+placed only by a macro's argument, and declared height fields are not counted (the glow is
+then added: say ``--ground-reflectance 0`` to leave it out).
 """
 
 from __future__ import annotations
@@ -26,7 +28,8 @@ import numpy as np
 
 from povsky.pov.analysis import SceneAnalysis
 from povsky.pov.domes import _cameras, _files, _placements
-from povsky.pov.domeshape import affine, fmt_point
+from povsky.pov.domeshape import affine, fmt_point, read_part
+from povsky.pov.tokenizer import TokenKind
 
 __all__ = ["LEVEL", "REACH", "Ground", "find_ground"]
 
@@ -148,6 +151,34 @@ def _describe(kind: str, values) -> str:
     return f"disc of radius {values[2]:g}"
 
 
+def _height_fields(files) -> list[tuple]:
+    """(file, line, transforms) of every top-level ``height_field { }`` (not declared)."""
+    out = []
+    for f in files:
+        depth = 0
+        for i, tok in enumerate(f.t):
+            if tok.kind is TokenKind.PUNCT and tok.text in "{}":
+                depth += 1 if tok.text == "{" else -1
+            elif (depth == 0 and tok.kind is TokenKind.IDENT and tok.text == "height_field"
+                  and i + 1 in f.pairs and f.declared(i) is None):
+                part = read_part(f.t, f.pairs, i + 1, f.pairs[i + 1])
+                out.append((f.path, tok.line, part.transforms))
+    return out
+
+
+def _height_field_ground(files, up, points) -> tuple[str, int, str] | None:
+    unit = ((0.0, 0.0, 0.0), (1.0, 1.0, 1.0))
+    for path, line, transforms in _height_fields(files):
+        got = affine(transforms)
+        if got is None or abs(float(np.linalg.det(got[0]))) < 1e-12:
+            continue
+        why = _slab("box", unit, np.asarray(got[0], float), np.asarray(got[1], float), up,
+                    points)
+        if why is not None:
+            return path, line, why
+    return None
+
+
 def find_ground(analysis: SceneAnalysis, up=None) -> Ground:
     """The first of the scene's shapes (in scene order) that is a ground (module docstring),
     or ``Ground(None)``.  ``up``: the scene's up axis (default ``analysis.up``)."""
@@ -176,4 +207,9 @@ def find_ground(analysis: SceneAnalysis, up=None) -> Ground:
             return Ground(f"{analysis.rel(file)}:{line}", _describe(pl.shape.kind,
                                                                     pl.shape.values),
                           why.replace("the camera", cams.text), cams.text)
+    field = _height_field_ground(files, axis, points)
+    if field is not None:
+        file, line, why = field
+        return Ground(f"{analysis.rel(file)}:{line}", "height_field",
+                      why.replace("the camera", cams.text), cams.text)
     return Ground(None, cameras=cams.text)

@@ -27,6 +27,7 @@ def _ground(tmp_path: Path, body: str, camera: str = CAMERA):
     ("#declare G = box { <-1, -1, -1>, <1, 0, 1> }\nobject { G scale <1000, 1, 1000> }\n", 4),
     ("disc { <0, 0, 0>, y, 500 }\n", 3),
     ("union { plane { y, 0 } sphere { 0, 1 } translate 0.5*y }\n", 3),
+    ('height_field { png "t.png" translate <-0.5, -1, -0.5> scale <2000, 1, 2000> }\n', 3),
 ])
 def test_a_ground_of_its_own(tmp_path, body, line):
     g = _ground(tmp_path, body)
@@ -43,6 +44,9 @@ def test_a_ground_of_its_own(tmp_path, body, line):
     "disc { <0, 0, 0>, y, 10 }\n",  # too small
     "plane { y, 0 translate Height*y }\n",  # not a literal
     "difference { plane { y, 0 } sphere { 0, 1 } }\n",
+    'height_field { png "t.png" translate <-0.5, 0, -0.5> scale <2000, 2, 2000> }\n',  # hills
+    'height_field { png "t.png" translate <-0.5, -1, -0.5> scale <20, 1, 20> }\n',  # small
+    '#declare T = height_field { png "t.png" scale <9000, 1, 9000> translate -y }\n',
 ])
 def test_no_ground_of_its_own(tmp_path, body):
     g = _ground(tmp_path, "#declare Height = 1;\n" + body)
