@@ -172,6 +172,7 @@ def test_a_rectangle_smaller_than_the_spacing_is_one_cell():
        st.floats(0.01, 30), st.floats(0.01, 30), st.floats(0.2, 5))
 def test_grid_points_lie_in_the_rect_on_the_plane(up, height, a0, b0, w, d, spacing):
     rect = (a0, b0, a0 + w, b0 + d)
+    w, d = rect[2] - rect[0], rect[3] - rect[1]  # as the rectangle holds them (rounded)
     s = plane_grid(up, height, rect, spacing)
     rows, cols = s.grid
     assert len(s) == rows * cols == s.plane.shape[0] * s.plane.shape[1]
