@@ -3,3 +3,4 @@
 #version 3.7;
 #include "${scene}"
 #include "${light}"
+${camera}

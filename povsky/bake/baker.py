@@ -102,7 +102,8 @@ def _render_files(ctx: BakeContext, name: str, label: str, layer: str, light_ref
     ini = sdl / f"render_{name}.ini"
     scene_ref = ctx.layer_mains.get(layer, ctx.rewritten_main).relative_to(sdl).as_posix()
     atomic.write_text(wrapper, fill("wrapper.pov", description=label, layer=layer,
-                                    scene=scene_ref, light=light_ref))
+                                    scene=scene_ref, light=light_ref,
+                                    camera=ctx.camera_include(layer)))
     # povray runs in the layer's folder with relative, ASCII-safe names only (safepaths)
     library = library_links(sdl, [ctx.scene.resolve().parent,
                                   *map(Path.resolve, map(Path, ctx.options.library_paths))])

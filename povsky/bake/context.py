@@ -93,6 +93,9 @@ class BakeOptions:
     keep_dome: tuple[str, ...] = ()
     #: bake into a directory that holds a finished bake of another scene (--force)
     force: bool = False
+    #: an SDL file whose ``camera`` replaces the scene's in every render (the sensors of
+    #: ``povsky daylight``: :mod:`povsky.pov.sensorcam`); it is copied into the bake and keyed
+    camera: Path | None = None
 
     @property
     def direction_set(self) -> str:
@@ -177,6 +180,8 @@ class BakeContext:
     layer_mains: dict[str, Path] = field(default_factory=dict)
     #: this context's hold on the bake directory's lock (shared by its copies; see prepare)
     lock_hold: object | None = field(default=None, repr=False, compare=False)
+    #: sha256 of the camera that replaces the scene's (``BakeOptions.camera``), None without
+    camera_sha256: str | None = None
 
     @property
     def sdl_dir(self) -> Path:
@@ -218,6 +223,14 @@ class BakeContext:
             return "constant" if self.has_constant else "sky"
         return "sky"
 
+    def camera_include(self, layer: str) -> str:
+        """The wrapper's line that replaces the scene's camera (POV-Ray keeps the last camera
+        it parses), relative to ``layer``'s folder; empty without ``BakeOptions.camera``."""
+        if self.camera_sha256 is None:
+            return ""
+        name = CAMERA_FILE if layer == "sky" else f"../{CAMERA_FILE}"
+        return f'#include "{name}"'
+
     def layer_dir(self, layer: str) -> Path:
         """Where povray runs for ``layer``: ``sdl/`` for the sky copy, else its own folder."""
         return self.sdl_dir if layer == "sky" else self.sdl_dir / f"povsky_layer_{layer}"
@@ -254,6 +267,8 @@ class BakeContext:
         }
         if self.scene_suns is not None and self.scene_suns.sun is not None:
             data["scene_sun"] = self.options.scene_sun  # scenes without a sun keep their keys
+        if self.camera_sha256 is not None:
+            data["camera"] = self.camera_sha256  # bakes with the scene's camera keep their keys
         return hashlib.sha256(canonical_json(data).encode()).hexdigest()[:16]
 
     def image_path(self, key: str) -> Path:
@@ -272,6 +287,26 @@ class BakeContext:
         table = direction_table(options.direction_set, order)
         return replace(self, options=options, polynomial=self.polynomial_for(order, fit),
                        directions=np.zeros((0, 3)) if table is None else table)
+
+
+#: The copy of ``BakeOptions.camera`` in the bake's ``sdl/`` folder.
+CAMERA_FILE = "povsky_camera.inc"
+
+
+def _install_camera(options: BakeOptions, sdl_dir: Path) -> str | None:
+    """Copy ``options.camera`` into ``sdl_dir`` (atomically); its sha256, None without one."""
+    if options.camera is None:
+        return None
+    source = Path(options.camera)
+    try:
+        text = source.read_bytes()
+    except OSError as exc:
+        raise PovskyError(f"{source}: cannot read the camera file ({exc.strerror})") from None
+    target = sdl_dir / CAMERA_FILE
+    if source.resolve() != target.resolve():
+        sdl_dir.mkdir(parents=True, exist_ok=True)
+        atomic.write_bytes(target, text)
+    return hashlib.sha256(text).hexdigest()
 
 
 def prepare(scene: Path, options: BakeOptions) -> BakeContext:
@@ -323,7 +358,8 @@ def prepare(scene: Path, options: BakeOptions) -> BakeContext:
         copy = rewrite(domes.for_bake(analysis), directory / "sdl" / f"povsky_layer_{layer}",
                        options.lights, removed=removed, layer=layer, cuts=cuts)
         layers[layer] = Path(copy.main)
-    return BakeContext(scene=scene, options=options,
+    camera = _install_camera(options, directory / "sdl")
+    return BakeContext(scene=scene, options=options, camera_sha256=camera,
                        analysis=suns.for_bake(domes.for_bake(analysis), mode),
                        frame=frame, directory=directory, rewritten_main=Path(rewritten.main),
                        povray_version=povray_version(), sky=sky, polynomial=polynomial,
@@ -580,7 +616,8 @@ def options_record(ctx: BakeContext) -> dict:
             "lights": o.lights, "scene_sun": o.scene_sun, "up": ctx.frame.up.tolist(),
             "north": ctx.frame.north.tolist(),
             "library_paths": [str(p) for p in o.library_paths],
-            "keep_dome": list(o.keep_dome)}
+            "keep_dome": list(o.keep_dome)} | (
+                {"camera": CAMERA_FILE} if ctx.camera_sha256 is not None else {})
 
 
 def options_from_record(record: dict, directory: Path, **overrides) -> BakeOptions:
@@ -598,6 +635,8 @@ def options_from_record(record: dict, directory: Path, **overrides) -> BakeOptio
                   "north": ",".join(repr(float(v)) for v in record["north"]),
                   "library_paths": tuple(Path(p) for p in record["library_paths"]),
                   "keep_dome": tuple(str(v) for v in record.get("keep_dome", ()))}
+        if record.get("camera"):  # the bake's own copy (BakeOptions.camera)
+            fields["camera"] = directory / "sdl" / str(record["camera"])
     except (KeyError, TypeError, ValueError):
         raise PovskyError(f"{directory / MANIFEST}: no usable 'options' section (a bake from "
                           "an older povsky); bake the scene again to render sun images for "

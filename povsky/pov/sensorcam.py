@@ -18,7 +18,8 @@ an inline ``mesh2`` inside ``mesh_camera`` does not parse ("No triangles in tria
 **POV-Ray 3.7.0.10's row offset** (measured, ``tests/pov/test_sensorcam.py``): image row y
 takes the triangles of row y - 1 (row 0 repeats row 0's), so the last row's triangles are never
 rendered in an image of exactly rows x width pixels.  Every sensor image is therefore one row
-taller (:func:`hemisphere_size`, :func:`probe_layout`) and :func:`sensor_rows` drops row 0.
+taller (:mod:`povsky.sensors.layout`: ``hemisphere_size``, ``probe_layout``) and
+``sensor_rows`` drops row 0.
 
 Triangles are :data:`TRIANGLE` scene units across, written with 10 significant digits: smaller
 ones (1e-5 at 7 digits) gave wrong ray directions.  Ray origins sit :data:`OFFSET` along the
@@ -32,6 +33,7 @@ import io
 import numpy as np
 
 from povsky.errors import ParameterError
+from povsky.sensors.layout import hemisphere_size, probe_layout, probe_values, sensor_rows
 from povsky.sensors.rays import hemisphere_rays
 
 __all__ = ["MAX_SIDE_SENSORS", "OFFSET", "TRIANGLE", "hemisphere_camera_sdl",
@@ -45,8 +47,6 @@ DISC_RADIUS = 1e-3
 PROBE_HEIGHT = 2e-3
 #: The most sensors a hemisphere render holds (one image row each; povsky's image limit).
 MAX_SIDE_SENSORS = 16384
-#: The probe image's width (sensors fill it row by row).
-PROBE_WIDTH = 1024
 
 
 def _triangles(origins: np.ndarray, directions: np.ndarray) -> np.ndarray:
@@ -100,31 +100,6 @@ def hemisphere_camera_sdl(points, normals, n_rays: int) -> str:
     origins = np.repeat(p + OFFSET * n, n_rays, axis=0)
     return (f"// povsky: {len(p)} sensors x {n_rays} cosine-weighted rays (one row each)\n"
             + _mesh_camera(origins, dirs, "PovskySensorRays"))
-
-
-def hemisphere_size(count: int, n_rays: int) -> tuple[int, int]:
-    """(width, height) of the hemisphere image of ``count`` sensors: one row each, plus the
-    row POV-Ray's offset needs (module docstring)."""
-    return n_rays, count + 1
-
-
-def probe_layout(count: int) -> tuple[int, int]:
-    """(width, height) of the probe image of ``count`` sensors (row by row, plus the row
-    POV-Ray's offset needs)."""
-    width = min(count, PROBE_WIDTH)
-    return width, -(-count // width) + 1
-
-
-def sensor_rows(image: np.ndarray) -> np.ndarray:
-    """A sensor image (H, W, C) without its first row (module docstring): row i is then
-    sensor i's (hemisphere) or sensors i*W.. (probe)."""
-    return np.asarray(image)[1:]
-
-
-def probe_values(image: np.ndarray, count: int) -> np.ndarray:
-    """(count, C) the probe's pixel of each sensor."""
-    rows = sensor_rows(image)
-    return rows.reshape(-1, rows.shape[-1])[:count]
 
 
 def probe_camera_sdl(points, normals) -> str:
