@@ -17,11 +17,13 @@ d = -D ln(1 - value) (docs/roomprobe.md: measured to the half-float output's 5e-
    are the median drop and rise of the rays that hit (a chair below the camera or a lamp above
    it is a minority); no hit below: no room.
 3. Horizontal rays at ``rays`` azimuths from points straight above and below the camera at
-   several heights: near the ceiling (97, 93, 88 % of the room's height, above window heads),
-   then lower.  Each azimuth's wall is the farthest hit of the highest band that hits (glass
-   and open windows let rays through; furniture stands low).  Azimuths whose every ray escapes
-   are left out, so the outline bridges an opening in a straight line; when more than half
-   escape, there is no room.
+   12 heights in three bands (:data:`BANDS`): near the ceiling (88-98.5 % of the room's
+   height, above window heads and furniture), then lower.  Each azimuth's wall comes from the
+   highest band that hits: the distance of its highest ray that another of its rays agrees
+   with (:func:`_band_wall`; glass and open windows let rays through to what stands outside,
+   a hanging lamp stops the lower rays only).  Azimuths whose every ray escapes are left out,
+   so the outline bridges an opening in a straight line; when more than half escape, there
+   is no room.
 """
 
 from __future__ import annotations
@@ -45,7 +47,11 @@ __all__ = ["Room", "probe_room", "room_sensors"]
 
 #: Heights of the horizontal rays as fractions of the floor-to-ceiling height, in bands
 #: tried in order: the first band with a hit at an azimuth gives that azimuth's wall.
-BANDS: tuple[tuple[float, ...], ...] = ((0.97, 0.93, 0.88), (0.75, 0.6), (0.45, 0.3, 0.15, 0.05))
+BANDS: tuple[tuple[float, ...], ...] = ((0.985, 0.97, 0.95, 0.93, 0.9, 0.88), (0.75, 0.6),
+                                         (0.45, 0.3, 0.15, 0.05))
+#: A band's wall is the highest height's distance that this many heights (itself included)
+#: agree on.
+SUPPORT = 2
 #: The fans around straight down / up: rings of rays at these angles from the axis (degrees).
 FAN_ANGLES = (0.0, 8.0, 16.0, 24.0)
 FAN_RING = 8
@@ -280,6 +286,29 @@ def _fan(axis: np.ndarray) -> np.ndarray:
     return np.array(out)
 
 
+def _band_wall(part: np.ndarray, slack: float) -> np.ndarray:
+    """(heights top first, azimuths) distances (inf: escaped, nan: no reading) -> (azimuths,)
+    the band's wall: the distance of the highest height that another height of the band
+    agrees with (within 1 % + ``slack``).  Near the ceiling the highest rays pass above a
+    window head whose lower neighbours go out to whatever stands outside, and above a hanging
+    lamp that the lower ones hit; a thin thing at the highest height alone is outvoted.  No
+    agreement: the lower median of the hits; inf when none hits."""
+    n = len(part)
+    need = min(SUPPORT, n)
+    hit = np.isfinite(part)
+    d = np.where(hit, part, np.inf)
+    with np.errstate(invalid="ignore"):
+        close = np.abs(d[:, None, :] - d[None, :, :]) <= 0.01 * d[:, None, :] + slack
+    support = np.count_nonzero(close & hit[None, :, :], axis=1)  # itself included
+    agreed = hit & (support >= need)
+    first = np.argmax(agreed, axis=0)
+    top = np.where(agreed.any(axis=0), np.take_along_axis(d, first[None, :], axis=0)[0], np.inf)
+    ordered = np.sort(d, axis=0)
+    count = np.count_nonzero(hit, axis=0)
+    lower = np.take_along_axis(ordered, np.maximum(count - 1, 0)[None, :] // 2, axis=0)[0]
+    return np.where(np.isfinite(top), top, np.where(count > 0, lower, np.inf))
+
+
 def _no_room(where: str, camera: Sequence[float], why: str) -> PovskyError:
     cam = ", ".join(f"{c:g}" for c in camera)
     return PovskyError(
@@ -357,9 +386,8 @@ def probe_room(scene_main: Path, work_dir: Path, up: np.ndarray, *,
     for band in bands:
         part = dist[row:row + len(band)]
         row += len(band)
-        hit = np.isfinite(part)
-        best = np.max(np.where(hit, part, -np.inf), axis=0)
-        todo = ~np.isfinite(wall) & hit.any(axis=0)
+        best = _band_wall(part, 1e-3 * room_height)
+        todo = ~np.isfinite(wall) & np.isfinite(best)
         wall[todo] = best[todo]
     found = np.isfinite(wall)
     if np.count_nonzero(~found) > MAX_OPEN * rays:

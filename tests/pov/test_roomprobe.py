@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from povsky.errors import PovskyError
-from povsky.pov.roomprobe import Room, mesh_sdl, probe_room, room_sensors
+from povsky.pov.roomprobe import Room, _band_wall, mesh_sdl, probe_room, room_sensors
 
 ROOT = Path(__file__).resolve().parents[2]
 INTERIOR = ROOT / "scenes" / "interior.pov"
@@ -231,6 +231,22 @@ def test_mesh_triangles_point_along_their_rays(direction) -> None:
     assert np.allclose(v.mean(axis=0), o[0], atol=1e-8)
     n = np.cross(v[1] - v[0], v[2] - v[0])
     assert np.dot(n / np.linalg.norm(n), d) < -(1 - 1e-6)
+
+
+def test_band_wall_takes_the_highest_agreed_distance() -> None:
+    """Heights top first; columns: a plain wall; a window head below the two highest rays
+    (the rest go out to a block 5 away); a lamp in front of the four lower rays; a thin
+    cable at the highest ray only; every ray escaping; one hit with no agreement; no
+    reading at all (inside a solid) but two hits."""
+    inf, nan = np.inf, np.nan
+    part = np.array([[3.0, 3.0, 3.0, 2.0, inf, 4.0, nan],
+                     [3.0, 3.0, 3.0, 3.0, inf, inf, nan],
+                     [3.0, 5.0, 1.2, 3.0, inf, inf, nan],
+                     [3.0, 5.0, 1.2, 3.0, inf, inf, 2.5],
+                     [3.0, 5.0, 1.2, 3.0, inf, inf, 2.5],
+                     [3.0, 5.0, 1.2, 3.0, inf, inf, nan]])  # (heights, azimuths)
+    got = _band_wall(part, 0.003)
+    assert got.tolist() == [3.0, 3.0, 3.0, 3.0, inf, 4.0, 2.5]
 
 
 def test_room_sensors_refuses_a_bad_spacing() -> None:
