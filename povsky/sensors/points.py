@@ -248,6 +248,8 @@ def _unit_rows(n: np.ndarray) -> np.ndarray:
 _BLOCK = 1 << 20
 _BATCH = 8192
 _EMPTY_FIELD = re.compile(r"^\s*,|,\s*,|,\s*$")
+#: A line that is neither blank nor a comment: its text from the first non-space character.
+_DATA_LINE = re.compile(r"^[^\S\n]*([^#\s][^\n]*)", re.MULTILINE)
 
 
 def _sensor_lines(p: Path, handle: BinaryIO) -> Iterator[tuple[int, str]]:
@@ -275,14 +277,13 @@ def _sensor_lines(p: Path, handle: BinaryIO) -> Iterator[tuple[int, str]]:
                                   f"{MAX_LINE_CHARS:,} characters: not a points file; give "
                                   f"{_FORMAT}")
         text = _decode(p, done, data)
-        lines = text.split("\n")
-        if text.endswith("\n") or not text:
-            lines.pop()
-        for i, line in enumerate(lines):
-            fields = (line.split("#", 1)[0] if "#" in line else line).strip()
-            if fields:
-                yield done + i + 1, fields
-        done += len(lines)
+        number, at = done + 1, 0
+        for match in _DATA_LINE.finditer(text):  # blank and comment lines skipped in C
+            number += text.count("\n", at, match.start())
+            at = match.start()
+            fields = match.group(1)
+            yield number, (fields.split("#", 1)[0] if "#" in fields else fields).strip()
+        done += text.count("\n")
         if not block:
             return
 

@@ -88,6 +88,17 @@ def test_bad_lines_far_into_a_file_are_found_exactly(tmp_path):
             read_points(write(tmp_path, good + bad + good))
 
 
+def test_line_numbers_hold_across_blocks_of_comments_and_blank_lines(tmp_path):
+    """3 MB of comments, blank and space-only lines (several 1 MB blocks) before a bad line;
+    a line that starts with a no-break space is a sensor line, not a blank one."""
+    filler = "# a comment\n\n   \t\n" * 100_000
+    text = "\u00a01 2 3 0 1 0\n" + filler + "4 5 6 0 0 1 # desk\n" + filler + "7 8 9 0 1\n"
+    with pytest.raises(PovskyError, match=r"s.pts:600003: expected 6 numbers"):
+        read_points(write(tmp_path, text))
+    s = read_points(write(tmp_path, text.rsplit("7 8 9", 1)[0]))
+    assert s.points.tolist() == [[1, 2, 3], [4, 5, 6]]
+
+
 def test_random_bytes_are_refused_as_binary(tmp_path):
     data = np.random.default_rng(31).integers(0, 256, 3000, dtype=np.uint8).tobytes()
     with pytest.raises(PovskyError, match=r"s.pts:\d+: binary data"):
