@@ -353,8 +353,11 @@ def probe_room(scene_main: Path, work_dir: Path, up: np.ndarray, *,
     drop, rise = (dist * cos)[:len(down)], (dist * cos)[len(down):]
     cam_up = float(cam @ upv)
     if np.isnan(dist).all():
-        raise _no_room(where, camera, "the camera is inside a solid object, where POV-Ray's "
-                       "rays cannot measure distances")
+        cam_text = ", ".join(f"{c:g}" for c in camera)
+        raise PovskyError(f"{where}: the camera at <{cam_text}> is inside a solid object, "
+                          "where POV-Ray's rays cannot measure the room; move the camera into "
+                          "the room, or give the work plane's rectangle with --plane-rect "
+                          "a0,b0,a1,b1 (scene units)")
     if np.count_nonzero(np.isfinite(drop)) * 2 <= len(drop):
         raise _no_room(where, camera, "nothing below it")
     floor = cam_up - float(np.median(drop[np.isfinite(drop)]))

@@ -254,3 +254,23 @@ def test_room_sensors_refuses_a_bad_spacing() -> None:
 
     with pytest.raises(ParameterError, match="spacing"):
         room_sensors(_rect_room(0, 0, 5, 4), Y_UP, 0.8, 0.0)
+
+
+@pytest.mark.povray
+@pytest.mark.timeout(120)
+def test_a_camera_inside_a_solid_is_refused(tmp_path) -> None:
+    with pytest.raises(PovskyError) as err:
+        probe_room(ROOMS / "insolid.pov", tmp_path, Y_UP)
+    text = str(err.value)
+    assert "insolid.pov: the camera at <0, 1, 0> is inside a solid object" in text
+    assert "--plane-rect" in text
+
+
+@pytest.mark.povray
+@pytest.mark.timeout(120)
+def test_no_camera_statement_probes_from_the_origin(tmp_path) -> None:
+    room = probe_room(ROOMS / "nocamera.pov", tmp_path, Y_UP, rays=360)
+    assert room.camera == (0.0, 0.0, 0.0)
+    assert room.floor == pytest.approx(-1.3, abs=0.005)
+    assert room.ceiling == pytest.approx(1.3, abs=0.005)
+    _check_rectangle(room, -2.8, -1.8, 2.8, 1.8)
