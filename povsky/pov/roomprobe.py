@@ -8,7 +8,7 @@ scene's light-free copy (:func:`povsky.pov.rewrite.rewrite`, layer ``sky``: ever
 every ``emission 0``, ``ambient_light 0``, the scene's radiosity and sky removed) under
 ``background { rgb 1 }`` and ``fog { fog_type 1 distance D color rgb 1 }``.  An unlit black
 surface at distance d then reads 1 - exp(-d/D) and a ray that escapes reads 1, so
-d = -D ln(1 - value) (docs/roomprobe.md: measured to the half-float output's 5e-4).
+d = -D ln(1 - value) (docs/roomprobe.md: 16-bit linear PPM output, d to about 1e-5 relative).
 
 1. The camera's location: literal, or evaluated by POV-Ray (:func:`povsky.pov.sunprobe.run_probe`
    with :func:`~povsky.pov.sunprobe.camera_probe_sdl`); no camera statement: POV-Ray's default
@@ -29,6 +29,7 @@ d = -D ln(1 - value) (docs/roomprobe.md: measured to the half-float output's 5e-
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -230,14 +231,13 @@ def _render(scene: _Scene, origins: np.ndarray, directions: np.ndarray, distance
     """Hit distances of the rays (inf: escaped); and the render's wall time."""
     import time
 
-    from povsky.images import read_exr
     from povsky.pov import confine
     from povsky.pov.runner import povray_binary
     from povsky.pov.safepaths import library_links
 
     n = len(origins)
     wrapper = scene.out / f"{name}.pov"
-    image = scene.out / f"{name}.exr"
+    image = scene.out / f"{name}.ppm"
     wrapper.write_text(
         "// povsky: the room probe (povsky.pov.roomprobe): hit distances by fog\n"
         "#version 3.7;\n"
@@ -248,7 +248,8 @@ def _render(scene: _Scene, origins: np.ndarray, directions: np.ndarray, distance
         "background { rgb 1 }\n"
         f"fog {{ fog_type 1 distance {distance:.9g} color rgb 1 }}\n")
     image.unlink(missing_ok=True)
-    cmd = [povray_binary(), f"+I{wrapper.name}", f"+O{image.name}", "+FE", f"+W{width}",
+    cmd = [povray_binary(), f"+I{wrapper.name}", f"+O{image.name}", "+FP16", "File_Gamma=1.0",
+           f"+W{width}",
            f"+H{n // width + 1}", "-A", "-J", "-D", "-V", "-GA", "+WT1",
            *(f"+L{p}" for p in library_links(scene.out, scene.library_paths))]
     start = time.perf_counter()
@@ -262,15 +263,43 @@ def _render(scene: _Scene, origins: np.ndarray, directions: np.ndarray, distance
                           "work plane's rectangle with --plane-rect a0,b0,a1,b1 (scene units)")
     # POV-Ray 3.7.0.10's mesh_camera: image row y takes the triangles of row y - 1, so the
     # image has one row more and its first row is dropped (povsky.pov.sensorcam, measured)
-    value = read_exr(image, "the room probe's image")[1:].reshape(-1, 3)[:n].astype(np.float64)
+    value = _read_ppm(image, scene.where)[1:].reshape(-1, 3)[:n]
     v = np.clip(value.mean(axis=1), 0.0, 1.0)
     with np.errstate(divide="ignore"):
         d = -distance * np.log1p(-v)
-    d[v >= 1.0 - 2.0 ** -12] = np.inf  # the half-float output's last step below 1: escaped
+    d[v >= 1.0 - 1.5 / 65535.0] = np.inf  # within 1.5 steps of 1 in 16 bits: escaped
     # no fog at all: the ray starts inside a solid (POV-Ray applies fog only to rays outside
     # every non-hollow object, measured), e.g. a probe height inside a wall or a floor slab
     d[v <= 0.0] = np.nan
     return d, seconds
+
+
+_PPM_FIELD = re.compile(rb"(?:\s|#[^\n]*\n)*(\d+)")
+
+
+def _read_ppm(path: Path, where: str) -> np.ndarray:
+    """POV-Ray's 16-bit binary PPM (``+FP16``, linear with ``File_Gamma=1.0``) as (H, W, 3)
+    floats in 0..1 (16-bit linear: 1.5e-5 steps, finer than EXR's half floats)."""
+    data = path.read_bytes()
+    fields, pos = [], 2
+    while data[:2] == b"P6" and len(fields) < 3:
+        m = _PPM_FIELD.match(data, pos)
+        if m is None:
+            break
+        fields.append(int(m.group(1)))
+        pos = m.end()
+    if len(fields) < 3:
+        raise PovskyError(f"{where}: the room probe's image {path} is not a PPM file; "
+                          "run povsky again")
+    width, height, maxval = fields
+    dtype = ">u2" if maxval > 255 else "u1"
+    count = width * height * 3
+    pixels = np.frombuffer(data, dtype=dtype, count=count, offset=pos + 1) \
+        if len(data) >= pos + 1 + count * np.dtype(dtype).itemsize else None
+    if pixels is None:
+        raise PovskyError(f"{where}: the room probe's image {path} is truncated; "
+                          "run povsky again")
+    return pixels.reshape(height, width, 3).astype(np.float64) / maxval
 
 
 def _fan(axis: np.ndarray) -> np.ndarray:
@@ -347,7 +376,7 @@ def probe_room(scene_main: Path, work_dir: Path, up: np.ndarray, *,
     # 1. floor and ceiling
     down, upward = _fan(-upv), _fan(upv)
     dirs = np.vstack([down, upward])
-    dist, seconds = _render(scene, np.tile(cam, (len(dirs), 1)), dirs, 100.0 * scale,
+    dist, seconds = _render(scene, np.tile(cam, (len(dirs), 1)), dirs, 10.0 * scale,
                             len(down), "vertical", work)
     cos = np.abs(dirs @ upv)
     drop, rise = (dist * cos)[:len(down)], (dist * cos)[len(down):]
@@ -380,7 +409,7 @@ def probe_room(scene_main: Path, work_dir: Path, up: np.ndarray, *,
     origins = np.vstack([np.tile(cam + (floor + f * room_height - cam_up) * upv, (rays, 1))
                          for f in fractions])
     limit = 200.0 * max(scale, room_height)
-    dist, more = _render(scene, origins, np.tile(horiz, (len(fractions), 1)), limit / 4.0,
+    dist, more = _render(scene, origins, np.tile(horiz, (len(fractions), 1)), limit / 8.0,
                          rays, "walls", work)
     dist = dist.reshape(len(fractions), rays)
     dist[dist > limit] = np.inf
