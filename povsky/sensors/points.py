@@ -216,6 +216,7 @@ def read_points(path: str | Path) -> SensorSet:
     with handle:
         for number, fields in _sensor_lines(p, handle):
             if count == MAX_SENSORS:
+                _parse_batch(p, batch)  # a bad line before the limit is named first
                 raise PovskyError(f"{p}:{number}: more than {MAX_SENSORS:,} sensors, povsky's "
                                   "limit (each sensor is a row of hemisphere rays in one "
                                   "render); use fewer, coarser points")
@@ -306,27 +307,29 @@ def _decode(p: Path, done: int, data: bytes) -> str:
 
 
 def _parse_batch(p: Path, batch: list[tuple[int, str]]) -> np.ndarray:
-    """The (n, 6) numbers of ``batch``'s sensor lines, parsed at once; at the first bad line
-    the exact PovskyError of :func:`_sensor_line` / :func:`_unit_normal`."""
+    """The (n, 6) numbers of ``batch``'s sensor lines, parsed at once; if any is bad, the
+    PovskyError of the first bad line (:func:`_first_error`)."""
     tokens: list[str] = []
-    for number, fields in batch:
+    for _, fields in batch:
         parts = fields.replace(",", " ").split()
         if len(parts) != 6 or ("," in fields and _EMPTY_FIELD.search(fields)):
-            _sensor_line(p, number, fields)
+            raise _first_error(p, batch)
         tokens.extend(parts)
     try:
         values = np.array([float(t) for t in tokens]).reshape(-1, 6)
     except ValueError:
-        values = None
-    if values is None or not np.all(np.isfinite(values)):
-        for number, fields in batch:
-            _sensor_line(p, number, fields)
-        raise PovskyError(f"{p}: not a points file; give {_FORMAT}")  # not reached
-    zero = np.flatnonzero(np.all(values[:, 3:] == 0.0, axis=1))
-    if len(zero):
-        number = batch[int(zero[0])][0]
-        _unit_normal(p, number, tuple(values[zero[0], 3:].tolist()))
+        raise _first_error(p, batch) from None
+    if not np.all(np.isfinite(values)) or np.any(np.all(values[:, 3:] == 0.0, axis=1)):
+        raise _first_error(p, batch)
     return values
+
+
+def _first_error(p: Path, batch: list[tuple[int, str]]) -> PovskyError:
+    """The PovskyError of the first bad line of ``batch``, checked one line at a time."""
+    for number, fields in batch:
+        values = _sensor_line(p, number, fields)
+        _unit_normal(p, number, values[3:])
+    return PovskyError(f"{p}: not a points file; give {_FORMAT}")  # not reached
 
 
 def _sensor_line(p: Path, number: int, fields: str) -> tuple[float, ...]:

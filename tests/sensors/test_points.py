@@ -99,6 +99,18 @@ def test_line_numbers_hold_across_blocks_of_comments_and_blank_lines(tmp_path):
     assert s.points.tolist() == [[1, 2, 3], [4, 5, 6]]
 
 
+def test_the_first_bad_line_is_named(tmp_path):
+    """Of several bad lines in one batch, or before the sensor limit, the first."""
+    text = "1 2 3 0 0 0\n1 2 nan 0 1 0\n1 2 3\n"
+    with pytest.raises(PovskyError, match=r"s.pts:1: the normal"):
+        read_points(write(tmp_path, text))
+    with pytest.raises(PovskyError, match=r"s.pts:2: z is NaN"):
+        read_points(write(tmp_path, "1 2 3 0 1 0\n" + text[12:]))
+    lines = "1 2 3 0 1 0\n" * 99_990 + "1 2 3 0 1\n" + "1 2 3 0 1 0\n" * 20
+    with pytest.raises(PovskyError, match=r"s.pts:99991: expected 6 numbers"):
+        read_points(write(tmp_path, lines))
+
+
 def test_random_bytes_are_refused_as_binary(tmp_path):
     data = np.random.default_rng(31).integers(0, 256, 3000, dtype=np.uint8).tobytes()
     with pytest.raises(PovskyError, match=r"s.pts:\d+: binary data"):
