@@ -111,6 +111,9 @@ class SensorSet:
                 raise ParameterError("grid", f"expected (rows, cols) with rows * cols = "
                                      f"{len(points)} sensors; got {tuple(self.grid)}")
             object.__setattr__(self, "grid", (rows, cols))
+        if self.plane is not None and not isinstance(self.plane, PlaneGrid):
+            raise ParameterError("plane", f"expected a PlaneGrid or None; got "
+                                 f"{type(self.plane).__name__}")
         if self.plane is not None and self.grid != tuple(self.plane.shape):
             raise ParameterError("plane", f"expected the plane's shape to be the grid "
                                  f"{self.grid}; got {tuple(self.plane.shape)}")

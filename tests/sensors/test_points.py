@@ -294,6 +294,16 @@ def test_a_damaged_manifest_record_is_refused():
     (np.zeros((2, 3)), np.array([[0, 1, 0]] * 2), (3, 1), "rows * cols"),
 ])
 def test_a_sensor_set_checks_its_arrays(points, normals, grid, words):
-    with pytest.raises(ParameterError, match=None) as err:
+    with pytest.raises(ParameterError) as err:
         SensorSet(points, normals, "test", grid)
     assert words in str(err.value)
+
+
+def test_a_sensor_set_checks_its_plane():
+    points, normals = np.zeros((2, 3)), np.array([[0.0, 1.0, 0.0]] * 2)
+    plane = PlaneGrid((0.0, 1.0, 0.0), 0.0, (0, 2), (0.0, 0.0, 1.0, 1.0), 1.0, (2, 1))
+    assert SensorSet(points, normals, "t", (2, 1), plane).plane == plane
+    with pytest.raises(ParameterError, match="the plane's shape to be the grid None"):
+        SensorSet(points, normals, "t", None, plane)
+    with pytest.raises(ParameterError, match="expected a PlaneGrid or None; got dict"):
+        SensorSet(points, normals, "t", (2, 1), plane.to_json())
