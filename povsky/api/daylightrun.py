@@ -62,6 +62,7 @@ class DaylightResult:
     illuminance: np.ndarray | None = None  # (hours, sensors) lux, every hour of the year
     direct: np.ndarray | None = None  # (hours, sensors) lux, the beam alone
     df: np.ndarray | None = None  # (sensors,) %
+    sensors: object = None  # the SensorSet
 
     def line(self) -> str:
         s = self.summary
@@ -204,5 +205,5 @@ def run_year(scene: Path, out: Path, sensors, timeline, weather, base, *, rays: 
     summary["timings"]["total_seconds"] = round(_time.perf_counter() - start, 1)
     files = write_outputs(out, sensors, summary, columns, e_year, d_year)
     return DaylightResult(out=out, summary=summary, files=files, illuminance=e_year,
-                          direct=d_year, df=df)
+                          direct=d_year, df=df, sensors=sensors)
 

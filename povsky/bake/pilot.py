@@ -82,9 +82,12 @@ def pilot_size(size: tuple[int, int], scale: int = PILOT_SCALE) -> tuple[int, in
 
 
 def pilot_context(ctx: BakeContext, scale: int) -> BakeContext:
-    """The bake's context at the pilot's size and quality (same directory and SDL)."""
-    options = replace(ctx.options, size=pilot_size(ctx.options.size, scale),
-                      quality=get_quality(PILOT_QUALITY))
+    """The bake's context at the pilot's size and quality (same directory and SDL).  A bake
+    whose camera replaces the scene's (``BakeOptions.camera``: each pixel one ray of a sensor)
+    keeps its size: a smaller image would be other rays."""
+    size = ctx.options.size if ctx.camera_sha256 is not None else \
+        pilot_size(ctx.options.size, scale)
+    options = replace(ctx.options, size=size, quality=get_quality(PILOT_QUALITY))
     return replace(ctx, options=options)
 
 
