@@ -44,12 +44,12 @@ def interior(tmp_path_factory) -> Room:
 
 @pytest.fixture(scope="module")
 def lroom(tmp_path_factory) -> Room:
-    return _probe(tmp_path_factory, ROOMS / "lroom.pov", Y_UP)
+    return _probe(tmp_path_factory, ROOMS / "_lroom.pov", Y_UP)
 
 
 @pytest.fixture(scope="module")
 def zup(tmp_path_factory) -> Room:
-    return _probe(tmp_path_factory, ROOMS / "zup.pov", Z_UP)
+    return _probe(tmp_path_factory, ROOMS / "_zup.pov", Z_UP)
 
 
 def _check_rectangle(room: Room, a0: float, b0: float, a1: float, b1: float) -> None:
@@ -166,9 +166,9 @@ def test_a_height_outside_the_room_names_floor_and_ceiling(interior: Room, heigh
 @pytest.mark.povray
 @pytest.mark.timeout(120)
 def test_probe_height_above_the_ceiling_is_refused(tmp_path) -> None:
-    with pytest.raises(PovskyError, match=r"zup\.pov: a work plane 5 above the floor .*"
+    with pytest.raises(PovskyError, match=r"_zup\.pov: a work plane 5 above the floor .*"
                                           r"ceiling at 2\.6"):
-        probe_room(ROOMS / "zup.pov", tmp_path, Z_UP, height_above_floor=5.0)
+        probe_room(ROOMS / "_zup.pov", tmp_path, Z_UP, height_above_floor=5.0)
 
 
 @pytest.mark.povray
@@ -260,16 +260,16 @@ def test_room_sensors_refuses_a_bad_spacing() -> None:
 @pytest.mark.timeout(120)
 def test_a_camera_inside_a_solid_is_refused(tmp_path) -> None:
     with pytest.raises(PovskyError) as err:
-        probe_room(ROOMS / "insolid.pov", tmp_path, Y_UP)
+        probe_room(ROOMS / "_insolid.pov", tmp_path, Y_UP)
     text = str(err.value)
-    assert "insolid.pov: the camera at <0, 1, 0> is inside a solid object" in text
+    assert "_insolid.pov: the camera at <0, 1, 0> is inside a solid object" in text
     assert "--plane-rect" in text
 
 
 @pytest.mark.povray
 @pytest.mark.timeout(120)
 def test_no_camera_statement_probes_from_the_origin(tmp_path) -> None:
-    room = probe_room(ROOMS / "nocamera.pov", tmp_path, Y_UP, rays=360)
+    room = probe_room(ROOMS / "_nocamera.pov", tmp_path, Y_UP, rays=360)
     assert room.camera == (0.0, 0.0, 0.0)
     assert room.floor == pytest.approx(-1.3, abs=0.005)
     assert room.ceiling == pytest.approx(1.3, abs=0.005)

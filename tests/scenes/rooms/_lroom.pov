@@ -1,4 +1,6 @@
 // povsky test scene (tests/pov/test_roomprobe.py): an L-shaped room, y up, metres.
+// Named _*.pov: a room-probe fixture the corpus tests leave out (test_rewrite's sky check
+// needs a mean > 0.02 at recursion_limit 1; these rooms' small windows give 0.005-0.008).
 // Floor y = 0, ceiling y = 2.5; the L is x 0..6 by z 0..3 plus x 0..3 by z 3..6 (27 m2).
 // A glazed window in the east wall (x = 6, z 0.5..2.5, y 0.8..2.0, a transparent pane),
 // an office block outside it (x 9..10); an open window in the north wall (z = 6, x 0.5..2.5,

@@ -1,4 +1,6 @@
 // povsky test scene (tests/pov/test_roomprobe.py): a box room with z up, metres.
+// Named _*.pov: a room-probe fixture the corpus tests leave out (test_rewrite's sky check
+// needs a mean > 0.02 at recursion_limit 1; these rooms' small windows give 0.005-0.008).
 // Room x 0..4 by y 0..3, floor z = 0, ceiling z = 2.6, an open window in the y = 0 wall
 // (x 1..3, z 0.9..2.1); a computed, rotated camera (POV-Ray evaluates its location).
 #version 3.7;
