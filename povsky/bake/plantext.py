@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from povsky.pov.groundcheck import find_ground
+
 if TYPE_CHECKING:
     from povsky.bake.plan import Plan
 
@@ -27,6 +29,7 @@ def format_plan(plan: Plan) -> str:
     lines.append(f"  bake {plan.ctx.directory} at {w}x{h} {plan.ctx.options.quality.name}; "
                  f"sky {sky['model']} order {sky['order']} fit {sky['fit']}, directions "
                  f"{sky['directions']}, steering {sky['steering']}")
+    lines.append(f"  ground: {find_ground(plan.ctx.analysis).line()}")
     est = plan.estimate
     lines.append(f"images ({len(plan.images)}: {est['to_render']} to render, {est['reused']} "
                  "already rendered):")
