@@ -25,10 +25,12 @@ def accuracy_text(rays: int, quality: str, keys: tuple[int, int]) -> str:
     edge = {1024: "within 3 % of the view factor for openings a/h >= 0.5, 10 % at a/h = 0.25",
             4096: "within 0.5 % for a/h >= 0.5 and 2.3 % at a/h = 0.25"}.get(
         rays, f"about +-{100 * np.pi / rays:.1f} % of an opening's light per ray at its edge")
-    inter = {"draft": "the interreflected light 10-25 % low (draft's one bounce)",
-             "medium": "the interreflected light about 4 % low against final (one bounce "
-                       "fewer)", "final": "the interreflected light within 1-2 % (final)"}.get(
-        quality, f"the interreflected light at the {quality} preset")
+    inter = {"draft": "the interreflected light 16 % low on average against final (one "
+                      "bounce; 26 % RMS per sensor in a grey room)",
+             "medium": "the interreflected light 4 % low on average against final (two "
+                       "bounces; 7 % RMS per sensor in a grey room)",
+             "final": "the interreflected light within 0.2 % of a fourth bounce (a grey room)"
+             }.get(quality, f"the interreflected light at the {quality} preset")
     return (f"Sensors: {rays} cosine-weighted rays each ({edge}); radiosity {quality}: {inter}; "
             f"the sun's light off the room interpolated between {keys[0]} x {keys[1]} keys "
             "(the direct beam is exact per hour). To tighten: --rays 4096, --quality final, "
