@@ -24,7 +24,7 @@ import numpy as np
 
 from povsky import progress as _progress
 from povsky.api.daylightrun import DaylightResult, run_year
-from povsky.errors import ParameterError, check
+from povsky.errors import ParameterError, PovskyError, check
 from povsky.progress import Callback
 
 __all__ = ["DaylightResult", "daylight", "year_timeline"]
@@ -77,15 +77,46 @@ def _sensors(scene: Path, *, plane, plane_rect, spacing, points, up, options, ou
     analysis = analyze(scene, options.library_paths)
     up_vec = parse_axis(up, "--up") if up else np.asarray(analysis.up, dtype=float)
     frame = SceneFrame.make(up_vec, None, analysis.handedness)
-    if plane_rect is not None:
-        rect = parse_rect(plane_rect) if isinstance(plane_rect, str) else tuple(plane_rect)
-        return plane_grid(frame.up, height, rect, spacing,
-                          source=f"work plane at {height:g} over {rect}"), None
     from povsky.pov.roomprobe import probe_room, room_sensors
 
+    if plane_rect is not None:
+        try:
+            rect = parse_rect(plane_rect) if isinstance(plane_rect, str) else tuple(plane_rect)
+        except ParameterError as exc:  # the points module names it "rect"
+            raise ParameterError("plane_rect", exc.detail) from None
+        try:  # the camera's room, if it has one: the rectangle and height must meet it
+            room = probe_room(scene, out / "probe-room", frame.up,
+                              library_paths=options.library_paths)
+        except PovskyError:  # no room around the camera (outdoors): the rectangle places it
+            room = None
+        if room is not None:
+            _check_in_room(room, height, rect)
+        return plane_grid(frame.up, height, rect, spacing,
+                          source=f"work plane at {height:g} over {rect}"), room
     room = probe_room(scene, out / "probe-room", frame.up,
                       library_paths=options.library_paths)
     return room_sensors(room, frame.up, height, spacing), room
+
+
+def _check_in_room(room, height: float, rect) -> None:
+    """A ParameterError unless the plane at ``height`` (its coordinate along up) over ``rect``
+    meets the camera's room (between its floor and ceiling, overlapping its outline's
+    extent): a plane wholly outside it is a typo, not a plan."""
+    lo, hi = room.outline.min(axis=0), room.outline.max(axis=0)
+    a, b = ("xyz"[i] for i in room.axes)
+    extent = (f"the camera's room spans {a} {lo[0]:.3f}..{hi[0]:.3f} by {b} "
+              f"{lo[1]:.3f}..{hi[1]:.3f}, floor at {room.floor:.3f}"
+              + ("" if room.ceiling is None else f", ceiling at {room.ceiling:.3f}"))
+    if height <= room.floor or (room.ceiling is not None and height >= room.ceiling):
+        raise ParameterError("plane", f"{height:g} lies outside the camera's room ({extent}); "
+                             "give a height between its floor and ceiling",
+                             refs=("plane",))
+    a0, b0, a1, b1 = rect
+    if a1 <= lo[0] or a0 >= hi[0] or b1 <= lo[1] or b0 >= hi[1]:
+        raise ParameterError("plane_rect", f"{a0:g},{b0:g},{a1:g},{b1:g} lies entirely outside "
+                             f"the camera's room ({extent}); give a rectangle that overlaps "
+                             "it, or leave {plane_rect} out to cover the whole room",
+                             refs=("plane_rect",))
 
 
 def daylight(scene: PathLike, *, weather: PathLike, out: PathLike | None = None,
@@ -112,7 +143,8 @@ def daylight(scene: PathLike, *, weather: PathLike, out: PathLike | None = None,
     start = _time.perf_counter()
     scene = Path(scene)
     if not scene.is_file():
-        raise ParameterError("scene", f"{scene}: no such scene file")
+        what = "is a folder" if scene.is_dir() else "no such scene file"
+        raise PovskyError(f"{scene}: {what}; give the scene's .pov file")
     check("rays", isinstance(rays, int) and 16 <= rays <= 16384, "a whole number of rays "
           "per sensor from 16 to 16384", rays)
     check("spacing", isinstance(spacing, (int, float)) and np.isfinite(spacing) and spacing > 0,
@@ -125,6 +157,7 @@ def daylight(scene: PathLike, *, weather: PathLike, out: PathLike | None = None,
     if out.exists() and not out.is_dir():
         raise ParameterError("out", f"{out} is a file; give a folder")
     wx = read_weather_file(weather)
+    _check_irradiance(wx)
     with _progress.reporting(progress):
         base = bake_options(quality=quality, jobs=jobs, up=up, north=north,
                             library_paths=tuple(library_paths), lights="drop", order=2)
@@ -141,6 +174,20 @@ def daylight(scene: PathLike, *, weather: PathLike, out: PathLike | None = None,
                           udi_high=float(udi_high), hours=hours, room=room, start=start)
     _say(result.line())
     return result
+
+
+def _check_irradiance(wx) -> None:
+    """A ParameterError naming the weather file when none of its records has a valid direct
+    normal or diffuse horizontal irradiance (all missing, 9999): there is no year to compose."""
+    dni, dhi = (np.asarray(v, dtype=float) for v in (wx.dni, wx.dhi))
+    missing = [name for name, v in (("DNI", dni), ("DHI", dhi))
+               if not (np.isfinite(v) & (v >= 0) & (v < 9999)).any()]
+    if missing:
+        raise ParameterError("weather", f"{wx.path}: no record has a valid "
+                             f"{' or '.join(missing)} (the irradiance is missing, 9999, in all "
+                             f"{len(dni)} records); povsky daylight needs the direct normal and "
+                             "diffuse horizontal irradiance of every daylit hour: give a "
+                             "weather file that has them")
 
 
 def _say(text: str) -> None:

@@ -408,3 +408,91 @@ def report(scene, stability, **kwargs):
             == "bake" else f"{len(data['rows'])} settings")
     click.echo(f"{Path(data['out']) / 'report.md'}: {what}, "
                f"{data['renders']['rendered_total']} images rendered", err=True)
+
+
+def _sun_keys(ctx, param, value):
+    """``ROWSxCOLS`` -> (rows, cols); the library checks their range."""
+    if value is None:
+        return None
+    rows, sep, cols = value.lower().partition("x")
+    if not sep or not rows.strip().isdigit() or not cols.strip().isdigit():
+        raise click.BadParameter(f"expected ROWSxCOLS, e.g. 5x13; got {value!r}")
+    return int(rows), int(cols)
+
+
+@main.command()
+@click.argument("scene", type=click.Path(path_type=Path))
+@click.option("--weather", required=True, metavar="FILE",
+              help="The climate year: an EnergyPlus EPW or TMY3/TMY2 file (hourly direct "
+                   "normal and diffuse horizontal irradiance, the site and its standard time).")
+@click.option("--plane", type=FINITE, default=None, metavar="HEIGHT",
+              help="A horizontal work plane (e.g. 0.8 for desks, scene units): HEIGHT above "
+                   "the floor of the room the camera stands in, over that room's floor area "
+                   "(measured by a probe render); with --plane-rect, the plane's coordinate "
+                   "along the up axis.")
+@click.option("--plane-rect", "plane_rect", default=None, metavar="A0,B0,A1,B1",
+              help="The work plane's rectangle: two opposite corners in the two scene axes "
+                   "other than up (x,z for a y-up scene); needed outdoors.")
+@click.option("--spacing", type=FINITE, default=None,
+              help="Distance between the work plane's sensors, scene units (default 0.5).")
+@click.option("--points", type=click.Path(path_type=Path), default=None, metavar="FILE",
+              help="Sensor points instead of a plane: a Radiance .pts file, 'x y z nx ny nz' "
+                   "a line (position and the direction the sensor faces).")
+@click.option("--rays", type=int, default=None,
+              help="Rays per sensor's hemisphere, 16..16384 (default 1024; 4096 tightens "
+                   "small openings).")
+@click.option("--quality", default=None, type=click.Choice(["draft", "medium", "final"]),
+              help="Radiosity preset of the renders: how well light bounced off walls and "
+                   "ceiling is counted (default medium).")
+@click.option("--ground-reflectance", "ground_reflectance", type=_Finite(0, 1), default=None,
+              help="Reflectance of the ground glow below the horizon (default 0.2 when the "
+                   "scene has no ground of its own, off when it has; see `povsky inspect`).")
+@click.option("--sun-keys", "sun_keys", callback=_sun_keys, default=None, metavar="ROWSxCOLS",
+              help="Renders of the sun's light bounced off the room over the year's sun "
+                   "paths: declinations x hour angles (default 5x13; 7x19 is finer).")
+@click.option("--udi-high", "udi_high", type=click.Choice(["2000", "3000"]), default=None,
+              help="UDI's upper limit in lux (default 2000).")
+@click.option("--up", default=None, help="Scene up axis (default: the camera's sky).")
+@click.option("--north", default=None, help="Scene axis pointing north (default +z).")
+@click.option("--jobs", type=click.IntRange(1), default=None,
+              help="povray processes in parallel (default: CPU count).")
+@click.option("-L", "--library-path", "library_paths", multiple=True,
+              type=click.Path(path_type=Path), help="Extra include path (like +L).")
+@click.option("--out", type=click.Path(path_type=Path), default=None, metavar="DIR",
+              help="Output folder (default: SCENE.daylight beside the scene); nothing is "
+                   "written anywhere else.")
+@click.option("--hours", type=click.IntRange(1), default=None, metavar="N",
+              help="A quick look: compose only every N-th sunlit hour (the metrics then "
+                   "describe those hours).")
+@click.option("--quiet", is_flag=True, help="No progress bars or step lines.")
+@_fail_cleanly
+def daylight(scene, **kwargs):
+    """Daylighting of SCENE: illuminance where people work and its climate-based year.
+
+    Sensors are a work plane (--plane) or points (--points).  Their illuminance (lux) comes
+    from POV-Ray renders of the room from each sensor under a sky basis, the sun and a ground
+    glow; every daylit hour of the --weather year is then composed from them.  Written into
+    --out: daylight.json (the summary), report.html and report.md (a page for the client),
+    map-*.png (plan-view maps with a legend), points.csv (each sensor's metrics),
+    illuminance.ill and direct.ill (8760 hours x sensors, lux, as Radiance's .ill) and the
+    renders (bake/, probe/, probe-room/; a second run reuses them).
+
+    \b
+    Metrics (IES LM-83, occupied hours 08:00-18:00 local standard time):
+      DF     daylight factor: % of the outdoor horizontal illuminance under the CIE
+             overcast sky (mean, median, min, uniformity)
+      DA300  daylight autonomy: share of occupied hours with >= 300 lux
+      sDA    spatial DA (sDA300/50%): share of sensors with DA300 >= 50 %
+      ASE    annual sunlight exposure (ASE1000,250h): share of sensors receiving > 1000 lux
+             of direct sun for more than 250 occupied hours (blinds open)
+      UDI    useful daylight illuminance: share of hours < 100, 100..2000 (or 3000), above
+      cDA    continuous DA: partial credit below 300 lux
+    """
+    from povsky.api.daylight import daylight as run
+
+    display = _display(kwargs)
+    settings = given(kwargs)
+    if "udi_high" in settings:
+        settings["udi_high"] = float(settings["udi_high"])
+    result = run(scene, progress=display, **settings)
+    click.echo(result.line(), err=True)
