@@ -116,7 +116,7 @@ def _composed(sky_bake, sky: str, scales, exact_sky: bool = True) -> np.ndarray:
     from povsky.sky.models import parse_sky_model
 
     skies = FrameSkies((parse_sky_model(sky),), np.zeros(1, int), scales=np.array([scales]))
-    return sky_illuminance(sky_bake, SUN, skies, exact_sky=exact_sky)[0]
+    return sky_illuminance(sky_bake, SUN, skies, exact_sky=exact_sky, normals=NORMALS)[0]
 
 
 @pytest.fixture(scope="module")
@@ -203,8 +203,8 @@ def test_the_ground_image_of_a_vertical_sensor_is_half_a_unit_hemisphere(bake):
 
 @pytest.mark.povray
 @pytest.mark.timeout(120)
-@pytest.mark.xfail(strict=True, reason="the exact seen sky (povsky/compose/exactsky.py) reads "
-                   "rays within ~1.4 degrees above the horizon as below it: a vertical sensor "
-                   "under a uniform sky gets 0.4954 pi L, not 0.5 (0.4988 without it)")
 def test_the_exact_sky_keeps_a_vertical_sensors_horizon(uniform):
+    """The escape pass holds a direction to ~1/64, which put rays up to 1.4 deg above the
+    horizon below it (0.4954 pi L, not 0.5); the sensors' own ray directions, where the
+    escape agrees with them, keep the horizon (Bake.refine_escape)."""
     assert uniform[SIDE] == pytest.approx(0.5 * math.pi, rel=3e-3)

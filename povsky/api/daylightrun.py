@@ -152,7 +152,7 @@ def run_year(scene: Path, out: Path, sensors, timeline, weather, base, *, rays: 
     render_seconds = _time.perf_counter() - t_render
     t_compose = _time.perf_counter()
     _say(f"povsky daylight: composing {len(suns)} hours")
-    e_sky = sky_illuminance(sky_bake, suns, skies)
+    e_sky = sky_illuminance(sky_bake, suns, skies, normals=sensors.normals)
     bounced = np.zeros((len(suns), count))
     if grid is not None:
         bounced[sunny] = interpolate_keys(grid, key_values, suns[sunny])

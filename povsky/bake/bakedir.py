@@ -25,6 +25,11 @@ from povsky.bake.keyrecord import KEYTIMES_FILE
 from povsky.errors import PovskyError
 from povsky.images import read_exr, read_exr_header
 
+#: The escape pass's direction encoding, ``t (mid + half d)`` per channel (the read side's copy
+#: of povsky.pov.lights.ESCAPE_MID / ESCAPE_HALF: compose never imports POV-Ray's side).
+_ESCAPE_MID = 0.5
+_ESCAPE_HALF = 0.45
+
 __all__ = ["Bake", "load_bake", "KIND_ORDER", "holds", "read_checked_image"]
 
 #: Basis image kinds, in the order of the weight columns.
@@ -325,6 +330,30 @@ class Bake:
                                      f"escape image ({part})").reshape(-1, 3)
                 for part in ("direction", "throughput"))
         return self._escape
+
+    def refine_escape(self, known: np.ndarray, tolerance: float = 0.1) -> int:
+        """Replace the escape pass's decoded direction with ``known`` (P, 3, math frame)
+        where the two agree within ``tolerance``: a camera that knows its rays (the sensors'
+        hemispheres, :mod:`povsky.pov.sensorcam`) escapes along them unless a mirror or a
+        refraction turns them.  POV-Ray's function pigment holds the encoded direction to
+        about 1/64 (measured: up to 0.033 off), which put rays up to 1.4 deg above the
+        horizon below it.  Returns how many pixels were refined (cached for this bake)."""
+        escape = self.load_escape()
+        if escape is None:
+            return 0
+        direction, throughput = (np.asarray(a, dtype=np.float64) for a in escape)
+        known = np.asarray(known, dtype=np.float64).reshape(-1, 3)
+        if known.shape != direction.shape:
+            raise PovskyError(f"internal: {known.shape[0]} known rays for "
+                              f"{direction.shape[0]} escape pixels")
+        t = np.maximum(throughput, 1e-12)
+        decoded = (direction / t - _ESCAPE_MID) / _ESCAPE_HALF
+        norm = np.linalg.norm(decoded, axis=1, keepdims=True)
+        decoded = decoded / np.maximum(norm, 1e-12)
+        close = np.linalg.norm(decoded - known, axis=1) < tolerance
+        refined = np.where(close[:, None], t * (_ESCAPE_MID + _ESCAPE_HALF * known), direction)
+        self._escape = (refined.astype(np.float32), escape[1])
+        return int(close.sum())
 
     # -- the constant layer (povsky.bake.constant) ------------------------------------------
     @property

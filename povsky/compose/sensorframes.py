@@ -19,8 +19,9 @@ import numpy as np
 from povsky.bake.bakedir import Bake
 from povsky.compose.frame import SteerableFrames
 from povsky.sensors.layout import LUMA, row_luminance
+from povsky.sensors.rays import hemisphere_rays
 
-__all__ = ["LUX_PER_KCD", "image_illuminance", "sky_illuminance"]
+__all__ = ["LUX_PER_KCD", "image_illuminance", "ray_directions", "sky_illuminance"]
 
 #: pi x 1000: a row's mean luminance in kcd/m^2 to the sensor's illuminance in lux.
 LUX_PER_KCD = np.pi * 1000.0
@@ -32,16 +33,30 @@ def image_illuminance(image: np.ndarray, width: int, height: int) -> np.ndarray:
     return LUX_PER_KCD * row_luminance(np.asarray(image).reshape(1, -1), width, height)[0]
 
 
+def ray_directions(bake: Bake, normals: np.ndarray) -> np.ndarray:
+    """(P, 3) the math-frame direction of every pixel of the bake's hemisphere images (row 0,
+    POV-Ray's repeated row, is sensor 0's): what the sensors' camera shot."""
+    frame = bake.manifest.get("frame") or {}
+    east, north, up = (np.asarray(frame[k], dtype=float) for k in ("east", "north", "up"))
+    rays = hemisphere_rays(normals, bake.width)  # (S, N, 3) scene frame
+    rays = np.concatenate([rays[:1], rays], axis=0).reshape(-1, 3)
+    return np.stack([rays @ east, rays @ north, rays @ up], axis=-1)
+
+
 def sky_illuminance(bake: Bake, suns: np.ndarray, skies, *, exact_sky: bool = True,
-                    chunk: int = 32, progress: Callable[[int, int], None] | None = None
-                    ) -> np.ndarray:
+                    normals: np.ndarray | None = None, chunk: int = 32,
+                    progress: Callable[[int, int], None] | None = None) -> np.ndarray:
     """(F, S) lux: the sky of frames ``suns`` (F, 3) with their own ``skies`` (a
-    :class:`povsky.sky.anysky.FrameSkies`, e.g. a weather year's) at every sensor."""
+    :class:`povsky.sky.anysky.FrameSkies`, e.g. a weather year's) at every sensor.
+    ``normals`` (S, 3) the sensors' (scene frame): the exact seen sky then takes each ray's
+    own direction where it escapes unturned (:meth:`Bake.refine_escape`)."""
     suns = np.asarray(suns, dtype=float).reshape(-1, 3)
     f = len(suns)
     w_px, h_px = bake.width, bake.height
     if f == 0:
         return np.zeros((0, h_px - 1))
+    if exact_sky and normals is not None:
+        bake.refine_escape(ray_directions(bake, normals))
     parts = SteerableFrames(bake).frame_parts(suns, np.ones(f), skies=skies, with_sun=False,
                                              exact_sky=exact_sky)
     basis = np.asarray(parts.basis)
