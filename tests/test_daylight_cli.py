@@ -205,6 +205,18 @@ def test_an_outdoor_plane_with_a_rectangle_runs(place, weather):
     summary = json.loads((out / "daylight.json").read_text())
     assert summary["room"] is None
     _untouched(src, cwd)
-    if not summary["outdoor"]:
-        pytest.xfail("daylightrun's summary sets outdoor only for an open room, not for a "
-                     "plane placed by --plane-rect where no room was found")
+    assert summary["outdoor"] is True  # a rectangle where the camera has no room
+
+
+@pytest.mark.povray
+@pytest.mark.timeout(120)
+def test_plan_says_what_it_would_render_and_the_expected_error_and_renders_nothing(place,
+                                                                                   weather):
+    src, cwd, out = place
+    result = _run(src / "interior.pov", "--weather", weather, "--plane", 0.8, "--spacing", 1,
+                  "--plan", "--out", out)
+    assert result.exit_code == 0, result.output
+    assert "povsky daylight plan: 20 sensors x 1024 rays" in result.output
+    assert "5x13 sun keys" in result.output and "To tighten: --rays 4096" in result.output
+    assert sorted(p.name for p in out.iterdir()) == ["probe-room"]  # no bake, no outputs
+    _untouched(src, cwd)

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from povsky import progress as _progress
-from povsky.api.daylightrun import DaylightResult, run_year
+from povsky.api.daylightrun import DaylightResult, accuracy_text, plan_year, run_year
 from povsky.errors import ParameterError, PovskyError, check
 from povsky.progress import Callback
 
@@ -58,7 +58,8 @@ def year_timeline(weather, *, every_minutes: float = 60.0):
 
 
 def _sensors(scene: Path, *, plane, plane_rect, spacing, points, up, options, out: Path):
-    """The sensor set and, for a work plane found by the room probe, the room."""
+    """The sensor set, the camera's room (None: a points file, or none around the camera)
+    and whether the plane is outdoors (a rectangle where the camera has no room)."""
     from povsky.daylight.frames import SceneFrame, parse_axis
     from povsky.pov.scene import analyze
     from povsky.sensors.points import parse_rect, plane_grid, read_points
@@ -67,7 +68,7 @@ def _sensors(scene: Path, *, plane, plane_rect, spacing, points, up, options, ou
         if plane is not None or plane_rect is not None:
             raise ParameterError("points", "give a {points} file or a work {plane}, not both",
                                  refs=("points", "plane"))
-        return read_points(points), None
+        return read_points(points), None, False
     if plane is None:
         raise ParameterError("plane", "give the work plane's height ({plane} 0.8, scene "
                              "units above the floor) or a {points} file",
@@ -92,10 +93,10 @@ def _sensors(scene: Path, *, plane, plane_rect, spacing, points, up, options, ou
         if room is not None:
             _check_in_room(room, height, rect)
         return plane_grid(frame.up, height, rect, spacing,
-                          source=f"work plane at {height:g} over {rect}"), room
+                          source=f"work plane at {height:g} over {rect}"), room, room is None
     room = probe_room(scene, out / "probe-room", frame.up,
                       library_paths=options.library_paths)
-    return room_sensors(room, frame.up, height, spacing), room
+    return room_sensors(room, frame.up, height, spacing), room, False
 
 
 def _check_in_room(room, height: float, rect) -> None:
@@ -125,7 +126,7 @@ def daylight(scene: PathLike, *, weather: PathLike, out: PathLike | None = None,
              quality: str = DEFAULT_QUALITY, ground_reflectance: float | None = None,
              sun_keys: tuple[int, int] = DEFAULT_KEYS, udi_high: float = 2000.0,
              up: str | None = None, north: str | None = None, jobs: int | None = None,
-             library_paths=(), hours: int | None = None,
+             library_paths=(), hours: int | None = None, plan: bool = False,
              progress: Callback | None = None) -> DaylightResult:
     """Bake what the weather year needs at the sensors, compose every hour and write the
     daylight factor, the annual metrics, maps, the points CSV, the hourly ``.ill``, a JSON
@@ -137,7 +138,8 @@ def daylight(scene: PathLike, *, weather: PathLike, out: PathLike | None = None,
     ``quality`` the radiosity preset, ``ground_reflectance`` the ground glow (default 0.2 when
     the scene has no ground, none when it has), ``sun_keys`` (rows, columns) of the sun's keys,
     ``udi_high`` 2000 or 3000 lux.  ``hours``: only every n-th sunlit hour (a quick look; the
-    metrics then describe those hours)."""
+    metrics then describe those hours).  ``plan``: say what would be rendered and the
+    expected sensor error, render nothing (the room probe aside)."""
     from povsky.api.settings import bake_options, read_weather_file
 
     start = _time.perf_counter()
@@ -163,17 +165,21 @@ def daylight(scene: PathLike, *, weather: PathLike, out: PathLike | None = None,
                             library_paths=tuple(library_paths), lights="drop", order=2)
         out.mkdir(parents=True, exist_ok=True)
         _say(f"povsky daylight: {scene} with {weather}")
-        sensors, room = _sensors(scene, plane=plane, plane_rect=plane_rect, spacing=spacing,
-                                 points=points, up=up, options=base, out=out)
+        sensors, room, outdoor = _sensors(scene, plane=plane, plane_rect=plane_rect,
+                                          spacing=spacing, points=points, up=up,
+                                          options=base, out=out)
         if room is not None:
             _say(f"povsky daylight: the camera's room: {room.describe()}")
         _say(f"povsky daylight: {len(sensors)} sensors ({sensors.source}), {rays} rays each")
+        _say(f"povsky daylight: {accuracy_text(rays, base.quality.name, (rows, cols))}")
         timeline = year_timeline(wx)
-        result = run_year(scene, out, sensors, timeline, wx, base, rays=rays,
-                          ground_reflectance=ground_reflectance, sun_keys=(rows, cols),
-                          udi_high=float(udi_high), hours=hours, room=room, start=start)
-    _say(result.line())
-    return result
+        if plan:
+            return plan_year(scene, out, sensors, timeline, base, rays=rays,
+                             sun_keys=(rows, cols), hours=hours, room=room, outdoor=outdoor)
+        return run_year(scene, out, sensors, timeline, wx, base, rays=rays,
+                        ground_reflectance=ground_reflectance, sun_keys=(rows, cols),
+                        udi_high=float(udi_high), hours=hours, room=room, outdoor=outdoor,
+                        start=start)
 
 
 def _check_irradiance(wx) -> None:

@@ -12,7 +12,7 @@ import numpy as np
 from povsky import progress as _progress
 from povsky.errors import PovskyError
 
-__all__ = ["DaylightResult", "accuracy_text", "daylight_factor", "run_year"]
+__all__ = ["DaylightResult", "accuracy_text", "daylight_factor", "plan_year", "run_year"]
 
 #: 100 x the unobstructed horizontal illuminance of the overcast sky of zenith luminance 1
 #: (eq. 8: the integral of (1 + 2 cos t) / 3 cos t over the hemisphere is 7 pi / 9).
@@ -68,6 +68,13 @@ class DaylightResult:
 
     def line(self) -> str:
         s = self.summary
+        if "plan" in s:
+            p = s["plan"]
+            return (f"povsky daylight plan: {p['sensors']} sensors x {p['rays']} rays; "
+                    f"{p['radiosity_renders']} radiosity renders of {p['image']} pixels "
+                    f"(sky basis, overcast, ground, {p['sun_keys']} sun keys), "
+                    f"{p['probe_frames']} probe frames (radiosity off), escape pass; "
+                    f"{p['hours']} sunlit hours composed. {s['accuracy']}")
         t = s["timings"]
         a = s["annual"]
         return (f"povsky daylight: {s['sensors']['count']} sensors, "
@@ -91,9 +98,34 @@ def _say(text: str) -> None:
     _progress.message(text)
 
 
+def plan_year(scene: Path, out: Path, sensors, timeline, base, *, rays: int,
+              sun_keys: tuple[int, int], hours: int | None, room, outdoor: bool):
+    """What :func:`run_year` would render, without rendering (``povsky daylight --plan``)."""
+    from povsky.pov.groundcheck import find_ground
+    from povsky.pov.scene import analyze
+    from povsky.sensors.layout import hemisphere_size
+
+    beam = np.asarray(timeline.beam, dtype=float).reshape(-1)
+    chosen = np.arange(len(beam))[:: max(1, int(hours or 1))]
+    ground = find_ground(analyze(scene, base.library_paths))
+    sky_images = 6 + 1  # order 2, the paper's six directions, and the overcast image
+    keys = sun_keys[0] * sun_keys[1]
+    w, h = hemisphere_size(len(sensors), rays)
+    summary = {"plan": {"sensors": len(sensors), "source": sensors.source, "rays": rays,
+                        "image": f"{w}x{h}", "sky_images": sky_images,
+                        "ground_glow": not ground.found, "sun_keys": f"{sun_keys[0]}x"
+                        f"{sun_keys[1]}", "radiosity_renders": sky_images + keys
+                        + int(not ground.found), "probe_frames": int((beam[chosen] > 0).sum()),
+                        "hours": int(len(chosen)), "out": str(out)},
+               "room": room.describe() if room is not None else None, "outdoor": outdoor,
+               "ground": ground.line(),
+               "accuracy": accuracy_text(rays, base.quality.name, sun_keys)}
+    return DaylightResult(out=out, summary=summary, sensors=sensors)
+
+
 def run_year(scene: Path, out: Path, sensors, timeline, weather, base, *, rays: int,
              ground_reflectance: float | None, sun_keys: tuple[int, int], udi_high: float,
-             hours: int | None, room, start: float):
+             hours: int | None, room, outdoor: bool, start: float):
     """Render, compose, measure and write; the :class:`~povsky.api.daylight.DaylightResult`."""
     from povsky.bake.bakedir import load_bake
     from povsky.bake.sensorbake import (
@@ -187,7 +219,7 @@ def run_year(scene: Path, out: Path, sensors, timeline, weather, base, *, rays: 
                     "spacing": getattr(sensors.plane, "spacing", None),
                     "height": getattr(sensors.plane, "height", None)},
         "room": room.describe() if room is not None else None,
-        "outdoor": bool(room is not None and not room.enclosed),
+        "outdoor": bool(outdoor),
         "ground_reflectance": rho,
         "ground": ground.line(),
         "daylight_factor": m.daylight_factor_stats(df),

@@ -464,6 +464,8 @@ def _sun_keys(ctx, param, value):
 @click.option("--hours", type=click.IntRange(1), default=None, metavar="N",
               help="A quick look: compose only every N-th sunlit hour (the metrics then "
                    "describe those hours).")
+@click.option("--plan", is_flag=True, help="Say what would be rendered and the expected sensor "
+              "error, then stop (renders nothing but the room probe).")
 @click.option("--quiet", is_flag=True, help="No progress bars or step lines.")
 @_fail_cleanly
 def daylight(scene, **kwargs):
