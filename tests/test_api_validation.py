@@ -50,6 +50,9 @@ BAD: dict[str, list] = {
     "sky": [1], "host": [127001], "port": [-1, 70000, "80", 8.5],
     "partly_cloudy": [2, "x"], "frames": [0, 4.5], "check_frames": [0], "suns": [[180, 30]],
     "qualities": [["draft"]], "orders": [[1.5], 3], "table": [3, [], {"frames": 3}],
+    "plane": ["desk", NAN], "plane_rect": ["1,2,3", (0, 0, 1, math.inf)], "spacing": [0, -1],
+    "points": [7], "rays": [3, 20000, 64.5], "ground_reflectance": [-0.1, 2],
+    "sun_keys": ["5x13", (5,)], "udi_high": [2500, True], "hours": [0, 1.5], "plan": ["yes"],
 }
 #: A sun position (render, still) is "AZ,EL"; the plan's ``sun`` is a flag.
 SUN_POSITION = ["north", [180], (180, 100)]
@@ -98,7 +101,9 @@ def _base(call: str, scene: Path, tmp: Path) -> dict:
             "animate": {"scene_or_bake": scene, "output": tmp / "d.mp4"},
             "view": {"bake_or_scene": scene, "wait": False},
             "report": {"scene": scene, "out": tmp / "rep"},
-            "stability": {"target": scene, "out": tmp / "st"}}[call]
+            "stability": {"target": scene, "out": tmp / "st"},
+            "daylight": {"scene": scene, "weather": tmp / "none.epw", "plane": 0.8,
+                         "out": tmp / "dl"}}[call]
 
 
 def _call(call: str, arguments: dict):
@@ -130,8 +135,8 @@ def test_every_parameter_of_every_call_has_wrong_values():
         for name in _parameters(call):
             assert name in BAD or name == "sun", (call, name)
             assert name in KINDS, (call, name)
-    assert set(CALLS) == {"animate", "bake", "basis", "inspect", "plan", "render", "report",
-                          "stability", "still", "view", "weights", "weights_csv"}
+    assert set(CALLS) == {"animate", "bake", "basis", "daylight", "inspect", "plan", "render",
+                          "report", "stability", "still", "view", "weights", "weights_csv"}
 
 
 @pytest.mark.parametrize("basis", ["keytimes", "steerable", "auto"])

@@ -15,6 +15,7 @@ raise :class:`povsky.errors.ParameterError` naming the parameter; every other fa
 :class:`povsky.errors.PovskyError` with a message that says what to do.
 """
 
+from povsky.api.daylight import DaylightResult, daylight
 from povsky.api.jobs import (
     BakeJob,
     Inspection,
@@ -36,7 +37,7 @@ from povsky.api.settings import BAKE, DAY, DEFAULT_PLACE, MAX_ORDER, PLAN
 from povsky.errors import ParameterError, PovskyError
 from povsky.progress import Event
 
-__all__ = ["BAKE", "DAY", "DEFAULT_PLACE", "MAX_ORDER", "PLAN", "BakeJob", "Event",
-           "Inspection", "ParameterError", "PovskyError", "RenderResult", "animate", "bake",
-           "basis", "inspect", "plan", "render", "report", "stability", "still", "view", "weights",
-           "weights_csv"]
+__all__ = ["BAKE", "DAY", "DEFAULT_PLACE", "MAX_ORDER", "PLAN", "BakeJob", "DaylightResult",
+           "Event", "Inspection", "ParameterError", "PovskyError", "RenderResult", "animate",
+           "bake", "basis", "daylight", "inspect", "plan", "render", "report", "stability",
+           "still", "view", "weights", "weights_csv"]

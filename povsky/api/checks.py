@@ -188,6 +188,32 @@ def _orders(name: str, value: object) -> None:
                              f"{value!r}")
 
 
+def _rect(name: str, value: object) -> None:
+    """A work plane's rectangle: ``"a0,b0,a1,b1"`` or four finite numbers."""
+    items = str(value).split(",") if isinstance(value, str) else value
+    try:
+        numbers = [float(v) for v in items]  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        numbers = []
+    if len(numbers) != 4 or not all(math.isfinite(v) for v in numbers):
+        raise ParameterError(name, f"expected a rectangle 'a0,b0,a1,b1' (four numbers, scene "
+                             f"units); got {value!r}")
+
+
+def _key_grid(name: str, value: object) -> None:
+    """The sun keys' (rows, columns): two whole numbers."""
+    ok = (isinstance(value, (tuple, list)) and len(value) == 2
+          and all(isinstance(v, int) and not isinstance(v, bool) for v in value))
+    if not ok:
+        raise ParameterError(name, f"expected (rows, columns), two whole numbers such as "
+                             f"(5, 13); got {value!r}")
+
+
+def _udi_high(name: str, value: object) -> None:
+    if isinstance(value, bool) or value not in (2000, 3000):
+        raise ParameterError(name, f"expected 2000 or 3000 (lux); got {value!r}")
+
+
 #: What each parameter of a public call takes (None is accepted where it is the default).
 KINDS: dict[str, Callable[[str, object], None]] = {
     # the scene or the bake directory, and what is written
@@ -224,6 +250,11 @@ KINDS: dict[str, Callable[[str, object], None]] = {
     "partly_cloudy": _number(0, 1), "frames": _number(1, whole=True),
     "check_frames": _number(1, whole=True), "suns": _text, "qualities": _text,
     "orders": _orders, "table": _table,
+    # daylighting (povsky.api.daylight)
+    "plane": _number(), "plane_rect": _rect, "spacing": _number(0, open_low=True),
+    "points": _path, "rays": _number(16, 16384, whole=True),
+    "ground_reflectance": _number(0, 1), "sun_keys": _key_grid, "udi_high": _udi_high,
+    "hours": _number(1, whole=True), "plan": _flag,
 }
 
 #: Parameters whose sun is ``"AZ,EL"``; the plan's ``sun`` is a flag (with the sun or not).

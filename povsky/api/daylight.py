@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from povsky import progress as _progress
+from povsky.api.checks import checked
 from povsky.api.daylightrun import DaylightResult, accuracy_text, plan_year, run_year
 from povsky.errors import ParameterError, PovskyError, check
 from povsky.progress import Callback
@@ -120,6 +121,7 @@ def _check_in_room(room, height: float, rect) -> None:
                              refs=("plane_rect",))
 
 
+@checked
 def daylight(scene: PathLike, *, weather: PathLike, out: PathLike | None = None,
              plane: float | None = None, plane_rect=None, spacing: float = DEFAULT_SPACING,
              points: PathLike | None = None, rays: int = DEFAULT_RAYS,
