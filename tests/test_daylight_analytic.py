@@ -187,10 +187,10 @@ def test_a_vertical_surface_gets_half_the_sky_and_the_ground_glow(bake, uniform,
     total, direct = annual_illuminance(sky, np.zeros(1), zeros, zeros, ground, weight)
     e = total[0] / 1000.0
     assert np.all(direct == 0.0)
-    assert e[SIDE] == pytest.approx(0.5 * math.pi * (1.0 + rho), rel=0.015)
+    assert e[SIDE] == pytest.approx(0.5 * math.pi * (1.0 + rho), rel=3e-3)
     assert e[UP] == pytest.approx(math.pi, rel=1e-3)  # a horizontal sensor: the sky alone
     if rho == 0.2:
-        assert e[SIDE] == pytest.approx(1.885, abs=0.03)
+        assert e[SIDE] == pytest.approx(1.885, abs=0.005)
 
 
 @pytest.mark.povray
