@@ -17,6 +17,8 @@ __all__ = ["DaylightResult", "accuracy_text", "daylight_factor", "plan_year", "r
 #: 100 x the unobstructed horizontal illuminance of the overcast sky of zenith luminance 1
 #: (eq. 8: the integral of (1 + 2 cos t) / 3 cos t over the hemisphere is 7 pi / 9).
 _OVERCAST_HORIZONTAL = 7.0 * np.pi / 9.0
+#: A sensor whose daylight factor is below this (%) sees almost no sky: said (inside a sofa?).
+DARK_DF = 0.01
 
 
 def accuracy_text(rays: int, quality: str, keys: tuple[int, int]) -> str:
@@ -191,6 +193,12 @@ def run_year(scene: Path, out: Path, sensors, timeline, weather, base, *, rays: 
     g_w = ground_weight(diffuse, beam, suns, rho) if rho > 0 else None
     e, e_direct = annual_illuminance(e_sky, beam, probe, bounced, ground_unit, g_w)
     df = daylight_factor(sky_bake, ground_unit, rho)
+    dark = np.nonzero(df < DARK_DF)[0]
+    if dark.size:
+        where = ", ".join("({:.2f}, {:.2f}, {:.2f})".format(*sensors.points[k]) for k in dark[:3])
+        _say(f"povsky daylight: note: {dark.size} of {count} sensors see almost no sky (DF "
+             f"below {DARK_DF:g} %), e.g. at {where}: inside or under furniture? They count "
+             "in the metrics as they are")
     # the year's hours (8760): night hours are dark; LM-83's occupied hours 08-18 standard
     index = _hour_index(times)
     e_year = np.zeros((8760, count))
@@ -216,6 +224,7 @@ def run_year(scene: Path, out: Path, sensors, timeline, weather, base, *, rays: 
                     "sunlit_hours": int(len(suns)), "occupied_hours": int(occupied.sum()),
                     "year_hours": 8760},
         "sensors": {"count": count, "source": sensors.source, "rays": rays,
+                    "dark": int(dark.size),
                     "spacing": getattr(sensors.plane, "spacing", None),
                     "height": getattr(sensors.plane, "height", None)},
         "room": room.describe() if room is not None else None,

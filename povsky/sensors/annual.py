@@ -13,12 +13,14 @@ Each hour f, at every sensor (lux)::
 ``B_f`` is the hour's direct normal illuminance (klux).  ``E_direct = B_f P_f`` alone is what
 IES LM-83's ASE counts (direct sun, no interreflection, no sky).
 
-The keys (:func:`key_grid`) sit on a regular grid over the year's sun: the solar declination
-delta (rows) and the hour angle H as a share u = H / H0(delta) of the half-day (columns,
-H0 the sunset hour angle), so every key is above the horizon and a day's path runs along a
-row.  :func:`interpolate_keys` is bilinear on that grid, clamped at its edges.  The keys'
-response changes slowly with the sun (each sensor integrates the whole sunlit scene it sees);
-the beam, which does not, is the probe's per hour.
+The keys (:func:`key_grid`) sit on rows of the solar declination delta, each row a day's
+path from the morning's low sun through noon to the evening's, placed by the hour angle H as a
+share u = H / H0(delta) of the half-day (H0 the sunset hour angle) and crowded where the sun
+is low.  :func:`interpolate_keys` is linear along the two rows around a frame's declination,
+then between them, clamped at the grid's edges.  The keys' response changes slowly with a high
+sun (each sensor integrates the whole sunlit room it sees) and fast with a low one (a patch of
+sun through a window moves as 1 / sin^2 of the elevation); the beam, which changes fastest,
+is the probe's per hour.
 """
 
 from __future__ import annotations
@@ -37,6 +39,8 @@ __all__ = ["KeyGrid", "annual_illuminance", "declination_hour_angle", "interpola
 EDGE = 0.96
 #: The lowest key elevation (deg): a key below it is lifted to it along its row.
 MIN_KEY_ELEVATION = 1.0
+#: How the keys crowd at low elevations along a row (1: evenly in elevation).
+KEY_POWER = 1.5
 
 
 def declination_hour_angle(suns: np.ndarray, latitude: float) -> tuple[np.ndarray, np.ndarray]:
@@ -70,8 +74,9 @@ def _half_day(delta: np.ndarray, latitude: float) -> np.ndarray:
 
 @dataclass(frozen=True)
 class KeyGrid:
-    """The sun keys: ``deltas`` (rows, rad) x ``shares`` (columns, u = H / H0), their suns
-    (rows, cols, 3) in the math frame, at ``latitude``."""
+    """The sun keys: ``deltas`` (rows, rad) and, per row, ``shares`` (rows, cols) of the
+    half-day u = H / H0 (increasing along a row), their suns (rows, cols, 3) in the math frame,
+    at ``latitude``."""
 
     latitude: float
     deltas: np.ndarray
@@ -80,7 +85,7 @@ class KeyGrid:
 
     @property
     def shape(self) -> tuple[int, int]:
-        return len(self.deltas), len(self.shares)
+        return self.shares.shape
 
     def coordinates(self, suns: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(delta, u) of frames' suns (F, 3): where they sit on the grid."""
@@ -91,13 +96,40 @@ class KeyGrid:
 
     def to_json(self) -> dict:
         return {"latitude": self.latitude, "deltas_deg": np.degrees(self.deltas).tolist(),
-                "shares": self.shares.tolist()}
+                "shares": self.shares.tolist(),
+                "elevations_deg": np.degrees(np.arcsin(np.clip(self.suns[..., 2], -1, 1))
+                                             ).round(2).tolist()}
+
+
+def _elevation(delta, h, latitude: float) -> np.ndarray:
+    phi = np.radians(latitude)
+    return np.arcsin(np.clip(np.sin(phi) * np.sin(delta)
+                             + np.cos(phi) * np.cos(delta) * np.cos(h), -1.0, 1.0))
+
+
+def _row_shares(delta: float, latitude: float, cols: int) -> np.ndarray:
+    """The half-day shares of one row's keys: even steps of ``(1 - |t|)^KEY_POWER`` between
+    the noon sun and the sun at u = EDGE, so the keys crowd where the sun is low (a patch of
+    sun through a window moves as 1 / sin^2(elevation): measured, the bounced light of low
+    suns is the hard part, docs/daylighting.md)."""
+    h0 = float(_half_day(np.array(delta), latitude))
+    if h0 <= 0:
+        return np.linspace(-EDGE, EDGE, cols)
+    phi = np.radians(latitude)
+    top = float(_elevation(delta, 0.0, latitude))
+    low = max(float(_elevation(delta, EDGE * h0, latitude)), np.radians(MIN_KEY_ELEVATION))
+    t = np.linspace(-1.0, 1.0, cols)
+    e = low + (top - low) * (1.0 - np.abs(t)) ** KEY_POWER
+    c = (np.sin(e) - np.sin(phi) * np.sin(delta)) / max(np.cos(phi) * np.cos(delta), 1e-9)
+    u = np.sign(t) * np.arccos(np.clip(c, -1.0, 1.0)) / h0
+    return np.maximum.accumulate(np.clip(u, -EDGE, EDGE))
 
 
 def key_grid(suns: np.ndarray, latitude: float, rows: int = 5, cols: int = 13) -> KeyGrid:
     """The key grid over frames' suns (F, 3): ``rows`` declinations evenly over their range,
-    ``cols`` shares of the half-day evenly over [-EDGE, EDGE]; keys below
-    :data:`MIN_KEY_ELEVATION` are moved up their row's path to it."""
+    ``cols`` keys a row from the low sun of the morning (u = -EDGE) through noon to the
+    evening's, crowded at low elevations (:func:`_row_shares`); a key below
+    :data:`MIN_KEY_ELEVATION` is moved up its row's path to it."""
     if rows < 1 or cols < 2:
         raise ParameterError("sun_keys", f"at least 1 x 2 keys; got {rows} x {cols}")
     s = np.asarray(suns, dtype=float).reshape(-1, 3)
@@ -107,43 +139,51 @@ def key_grid(suns: np.ndarray, latitude: float, rows: int = 5, cols: int = 13) -
     lo, hi = float(delta.min()), float(delta.max())
     deltas = np.array([0.5 * (lo + hi)]) if rows == 1 or hi - lo < 1e-6 else \
         np.linspace(lo, hi, rows)
-    shares = np.linspace(-EDGE, EDGE, cols)
+    shares = np.stack([_row_shares(d, latitude, cols) for d in deltas])
     h0 = _half_day(deltas, latitude)[:, None]
-    grid = sun_from_declination(deltas[:, None], shares[None, :] * h0, latitude)
-    low = grid[..., 2] < np.sin(np.radians(MIN_KEY_ELEVATION))
+    grid = sun_from_declination(deltas[:, None], shares * h0, latitude)
+    low = grid[..., 2] < np.sin(np.radians(MIN_KEY_ELEVATION)) - 1e-12
     if np.any(low):  # lift along the row: the hour angle where the elevation is the minimum
         phi = np.radians(latitude)
         d = np.broadcast_to(deltas[:, None], grid.shape[:2])
         c = (np.sin(np.radians(MIN_KEY_ELEVATION)) - np.sin(phi) * np.sin(d)) / \
             np.maximum(np.cos(phi) * np.cos(d), 1e-9)
-        h_min = np.arccos(np.clip(c, -1.0, 1.0)) * np.sign(shares)[None, :]
+        h_min = np.arccos(np.clip(c, -1.0, 1.0)) * np.sign(shares)
         grid = np.where(low[..., None], sun_from_declination(d, h_min, latitude), grid)
     grid /= np.linalg.norm(grid, axis=-1, keepdims=True)
     return KeyGrid(float(latitude), deltas, shares, grid)
 
 
+def _along_rows(grid: KeyGrid, v: np.ndarray, row: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Each frame's value on row ``row[f]`` at share ``u[f]``: linear between the row's two
+    keys around it, clamped at its ends, (F, S)."""
+    out = np.empty((len(u), v.shape[-1]))
+    for r in np.unique(row):
+        pick = np.nonzero(row == r)[0]
+        axis = grid.shares[r]
+        x = np.clip(u[pick], axis[0], axis[-1])
+        j = np.clip(np.searchsorted(axis, x) - 1, 0, len(axis) - 2)
+        span = axis[j + 1] - axis[j]
+        b = np.where(span > 0, (x - axis[j]) / np.where(span > 0, span, 1.0), 0.0)[:, None]
+        out[pick] = (1 - b) * v[r, j] + b * v[r, j + 1]
+    return out
+
+
 def interpolate_keys(grid: KeyGrid, values: np.ndarray, suns: np.ndarray) -> np.ndarray:
-    """Bilinear interpolation of per-key values (rows, cols, S) at frames' suns (F, 3) ->
-    (F, S), clamped to the grid's edges."""
+    """Per-key values (rows, cols, S) at frames' suns (F, 3) -> (F, S): linear along the two
+    rows around the frame's declination (each at the frame's share of its half-day), then
+    linear between them; clamped to the grid's edges."""
     v = np.asarray(values, dtype=float)
     rows, cols = grid.shape
     if v.shape[:2] != (rows, cols):
         raise ParameterError("keys", f"expected {rows} x {cols} key values; got {v.shape[:2]}")
     delta, u = grid.coordinates(suns)
-
-    def position(x, axis):
-        if len(axis) == 1:
-            return np.zeros(len(x), int), np.zeros(len(x))
-        x = np.clip(x, axis[0], axis[-1])
-        i = np.clip(np.searchsorted(axis, x) - 1, 0, len(axis) - 2)
-        return i, (x - axis[i]) / (axis[i + 1] - axis[i])
-
-    i, a = position(delta, grid.deltas)
-    j, b = position(u, grid.shares)
-    i1 = np.minimum(i + 1, rows - 1)
-    a, b = a[:, None], b[:, None]
-    return ((1 - a) * (1 - b) * v[i, j] + (1 - a) * b * v[i, j + 1]
-            + a * (1 - b) * v[i1, j] + a * b * v[i1, j + 1])
+    if rows == 1:
+        return _along_rows(grid, v, np.zeros(len(u), int), u)
+    d = np.clip(delta, grid.deltas[0], grid.deltas[-1])
+    i = np.clip(np.searchsorted(grid.deltas, d) - 1, 0, rows - 2)
+    a = ((d - grid.deltas[i]) / (grid.deltas[i + 1] - grid.deltas[i]))[:, None]
+    return (1 - a) * _along_rows(grid, v, i, u) + a * _along_rows(grid, v, i + 1, u)
 
 
 def annual_illuminance(sky: np.ndarray, beam: np.ndarray, probe: np.ndarray,
