@@ -70,12 +70,21 @@ def sky_illuminance(bake: Bake, suns: np.ndarray, skies, *, exact_sky: bool = Tr
             out = weights @ (rows @ LUMA)
     else:
         out = np.zeros((f, h_px - 1))
-    if parts.extras:
-        for first in range(0, f, chunk):
+    for layer in parts.extras.layers:
+        if hasattr(layer, "delta") and hasattr(layer, "index"):
+            # the exact seen sky: per frame at its sky pixels only, summed into their rows
+            rows_of = np.asarray(layer.index) // w_px
+            for i in range(f):
+                delta = layer.delta(i)
+                if delta is not None:
+                    out[i] += (np.bincount(rows_of, weights=np.asarray(delta) @ LUMA,
+                                           minlength=h_px) / w_px)[1:]
+                if progress is not None and (i + 1) % chunk == 0:
+                    progress(i + 1, f)
+            continue
+        for first in range(0, f, chunk):  # any other per-frame layer: whole images
             m = min(chunk, f - first)
-            extra = parts.extras.extra(first, m)
+            extra = layer.extra(first, m)
             if extra is not None:
                 out[first:first + m] += row_luminance(extra, w_px, h_px)
-            if progress is not None:
-                progress(first + m, f)
     return LUX_PER_KCD * out
