@@ -217,6 +217,6 @@ def test_plan_says_what_it_would_render_and_the_expected_error_and_renders_nothi
                   "--plan", "--out", out)
     assert result.exit_code == 0, result.output
     assert "povsky daylight plan: 20 sensors x 1024 rays" in result.output
-    assert "5x13 sun keys" in result.output and "To tighten: --rays 4096" in result.output
+    assert "7x25 sun keys" in result.output and "To tighten: --rays 4096" in result.output
     assert sorted(p.name for p in out.iterdir()) == ["probe-room"]  # no bake, no outputs
     _untouched(src, cwd)

@@ -36,7 +36,7 @@ def accuracy_text(rays: int, quality: str, keys: tuple[int, int]) -> str:
     return (f"Sensors: {rays} cosine-weighted rays each ({edge}); radiosity {quality}: {inter}; "
             f"the sun's light off the room interpolated between {keys[0]} x {keys[1]} keys "
             "(the direct beam is exact per hour). To tighten: --rays 4096, --quality final, "
-            "--sun-keys 7x19.")
+            "--sun-keys 9x33.")
 
 
 def daylight_factor(sky_bake, ground: np.ndarray | None, rho: float) -> np.ndarray:

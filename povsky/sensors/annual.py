@@ -16,11 +16,11 @@ IES LM-83's ASE counts (direct sun, no interreflection, no sky).
 The keys (:func:`key_grid`) sit on rows of the solar declination delta, each row a day's
 path from the morning's low sun through noon to the evening's, placed by the hour angle H as a
 share u = H / H0(delta) of the half-day (H0 the sunset hour angle) and crowded where the sun
-is low.  :func:`interpolate_keys` is linear along the two rows around a frame's declination,
-then between them, clamped at the grid's edges.  The keys' response changes slowly with a high
-sun (each sensor integrates the whole sunlit room it sees) and fast with a low one (a patch of
-sun through a window moves as 1 / sin^2 of the elevation); the beam, which changes fastest,
-is the probe's per hour.
+is low (even steps of log elevation).  :func:`interpolate_keys` is linear along the two rows
+around a frame's declination, then between them, clamped at the grid's edges.  The keys'
+response changes slowly with a high sun (each sensor integrates the whole sunlit room it
+sees) and fast with a low one (a patch of sun through a window moves as 1 / sin^2 of the
+elevation); the beam, which changes fastest, is the probe's per hour.
 """
 
 from __future__ import annotations
@@ -39,8 +39,6 @@ __all__ = ["KeyGrid", "annual_illuminance", "declination_hour_angle", "interpola
 EDGE = 0.96
 #: The lowest key elevation (deg): a key below it is lifted to it along its row.
 MIN_KEY_ELEVATION = 1.0
-#: How the keys crowd at low elevations along a row (1: evenly in elevation).
-KEY_POWER = 1.5
 
 
 def declination_hour_angle(suns: np.ndarray, latitude: float) -> tuple[np.ndarray, np.ndarray]:
@@ -108,18 +106,21 @@ def _elevation(delta, h, latitude: float) -> np.ndarray:
 
 
 def _row_shares(delta: float, latitude: float, cols: int) -> np.ndarray:
-    """The half-day shares of one row's keys: even steps of ``(1 - |t|)^KEY_POWER`` between
-    the noon sun and the sun at u = EDGE, so the keys crowd where the sun is low (a patch of
-    sun through a window moves as 1 / sin^2(elevation): measured, the bounced light of low
-    suns is the hard part, docs/daylighting.md)."""
+    """The half-day shares of one row's keys: from the sun at u = -EDGE through noon to
+    u = +EDGE, their elevations in even steps of log(elevation), so the keys crowd where the
+    sun is low.  A patch of sun through a window moves as 1 / sin^2(elevation) while the beam
+    grows about as the elevation: the bounced light's error between keys goes as their
+    elevation step over the elevation (measured on the bundled interior: keys even in hour
+    angle missed a low sun's patch on the wall beside the sensors; docs/daylight-metrics.md)."""
     h0 = float(_half_day(np.array(delta), latitude))
     if h0 <= 0:
         return np.linspace(-EDGE, EDGE, cols)
     phi = np.radians(latitude)
     top = float(_elevation(delta, 0.0, latitude))
     low = max(float(_elevation(delta, EDGE * h0, latitude)), np.radians(MIN_KEY_ELEVATION))
+    low = min(low, 0.5 * top) if top > 0 else low
     t = np.linspace(-1.0, 1.0, cols)
-    e = low + (top - low) * (1.0 - np.abs(t)) ** KEY_POWER
+    e = np.exp(np.log(low) + (np.log(max(top, low)) - np.log(low)) * (1.0 - np.abs(t)))
     c = (np.sin(e) - np.sin(phi) * np.sin(delta)) / max(np.cos(phi) * np.cos(delta), 1e-9)
     u = np.sign(t) * np.arccos(np.clip(c, -1.0, 1.0)) / h0
     return np.maximum.accumulate(np.clip(u, -EDGE, EDGE))
