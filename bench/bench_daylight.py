@@ -86,7 +86,7 @@ def main() -> None:
     parser.add_argument("--spacing", type=float, default=0.2)
     parser.add_argument("--rays", type=int, default=1024)
     parser.add_argument("--quality", default="medium")
-    parser.add_argument("--keys", default="7x25")
+    parser.add_argument("--keys", default="11x19")
     parser.add_argument("--hours", type=int, default=None, help="every n-th sunlit hour")
     parser.add_argument("--check", type=int, default=24)
     parser.add_argument("--out", type=Path, default=None)

@@ -145,12 +145,12 @@ def test_an_outdoor_plane_without_a_rectangle_says_there_is_no_room(place, weath
 
 
 @pytest.mark.parametrize(("args", "words"), [
-    (["--plane", "0.8", "--spacing", "0"], ["--spacing", "positive"]),
-    (["--plane", "0.8", "--rays", "3"], ["--rays", "16 to 16384", "3"]),
+    (["--plane", "0.8", "--spacing", "0"], ["--spacing", "> 0", "0.0"]),
+    (["--plane", "0.8", "--rays", "3"], ["--rays", "[16, 16384]", "3"]),
     (["--plane", "0.8", "--udi-high", "2500"], ["--udi-high", "2500", "2000", "3000"]),
     (["--plane", "0.8", "--sun-keys", "0x0"], ["--sun-keys", "0x0", "1x2"]),
     (["--plane", "0.8", "--sun-keys", "five"], ["--sun-keys", "ROWSxCOLS"]),
-    (["--plane", "0.8", "--plane-rect", "1,2,3"], ["--plane-rect", "A0,B0,A1,B1"]),
+    (["--plane", "0.8", "--plane-rect", "1,2,3"], ["--plane-rect", "a0,b0,a1,b1", "1,2,3"]),
     ([], ["--plane", "--points"]),
 ], ids=["spacing-0", "rays-3", "udi-2500", "keys-0x0", "keys-text", "rect-3", "no-sensors"])
 def test_bad_options_are_one_line_naming_the_option(place, weather, args, words):
@@ -217,6 +217,6 @@ def test_plan_says_what_it_would_render_and_the_expected_error_and_renders_nothi
                   "--plan", "--out", out)
     assert result.exit_code == 0, result.output
     assert "povsky daylight plan: 20 sensors x 1024 rays" in result.output
-    assert "7x25 sun keys" in result.output and "To tighten: --rays 4096" in result.output
+    assert "11x19 sun keys" in result.output and "To tighten: --rays 4096" in result.output
     assert sorted(p.name for p in out.iterdir()) == ["probe-room"]  # no bake, no outputs
     _untouched(src, cwd)

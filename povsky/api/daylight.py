@@ -36,7 +36,7 @@ PathLike = str | os.PathLike
 DEFAULT_RAYS = 1024
 DEFAULT_QUALITY = "medium"
 DEFAULT_SPACING = 0.5
-DEFAULT_KEYS = (7, 25)
+DEFAULT_KEYS = (11, 19)
 
 
 def year_timeline(weather, *, every_minutes: float = 60.0):

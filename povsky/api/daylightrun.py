@@ -36,7 +36,7 @@ def accuracy_text(rays: int, quality: str, keys: tuple[int, int]) -> str:
     return (f"Sensors: {rays} cosine-weighted rays each ({edge}); radiosity {quality}: {inter}; "
             f"the sun's light off the room interpolated between {keys[0]} x {keys[1]} keys "
             "(the direct beam is exact per hour). To tighten: --rays 4096, --quality final, "
-            "--sun-keys 9x33.")
+            "--sun-keys 13x25.")
 
 
 def daylight_factor(sky_bake, ground: np.ndarray | None, rho: float) -> np.ndarray:
@@ -176,9 +176,9 @@ def run_year(scene: Path, out: Path, sensors, timeline, weather, base, *, rays: 
     key_values = None
     if grid is not None:
         _say(f"povsky daylight: {grid.shape[0]} x {grid.shape[1]} sun keys")
-        imgs = render_sun_keys(scene, bakes, grid.suns.reshape(-1, 3))
-        key_values = np.stack([image_illuminance(img, sky_bake.width, sky_bake.height) / np.pi
-                               for img in imgs]).reshape(*grid.shape, count)
+        # lux per klux of beam: pi x 1000 x the row's luminance per unit sun, over pi
+        key_values = 1000.0 * render_sun_keys(scene, bakes, grid.suns.reshape(-1, 3)
+                                              ).reshape(*grid.shape, count)
     probe = np.zeros((len(suns), count))
     if sunny.any():
         _say(f"povsky daylight: the sun on every sensor at {int(sunny.sum())} sunlit hours")

@@ -31,7 +31,13 @@ from povsky.bake.execute import bake
 from povsky.pov.lights import Light, ground_light, sun_light
 from povsky.pov.runner import JobRunner
 from povsky.pov.sensorcam import hemisphere_camera_sdl, probe_camera_sdl
-from povsky.sensors.layout import hemisphere_size, probe_layout, probe_values
+from povsky.sensors.layout import (
+    LUMA,
+    hemisphere_size,
+    probe_layout,
+    probe_values,
+    row_luminance,
+)
 from povsky.sensors.points import SensorSet
 
 __all__ = ["SensorBakes", "hemisphere_options", "probe_options", "render_ground",
@@ -116,12 +122,16 @@ def render_ground(scene: Path, bakes: SensorBakes, runner: JobRunner | None = No
 
 
 def render_sun_keys(scene: Path, bakes: SensorBakes, suns: np.ndarray,
-                    runner: JobRunner | None = None) -> list[np.ndarray]:
-    """The sun-total image (H, W, 3) at each key sun (K, 3), math frame, unit beam."""
+                    runner: JobRunner | None = None) -> np.ndarray:
+    """(K, S) each sensor's mean luminance in the sun-total render (radiosity on, no disc,
+    unit beam) at each key sun (K, 3), math frame: the images are read one at a time and
+    reduced to their rows (175 keys of 500 sensors x 1024 rays are 1.1 GB as images)."""
     lights = [sun_light(s, kind="sun-total", label="sun key") for s in
               np.asarray(suns, dtype=float).reshape(-1, 3)]
     records = _render(scene, bakes.hemisphere, lights, runner, "sun keys")
-    return [_read(bakes.hemisphere_dir, r) for r in records]
+    width, height = bakes.hemisphere.size
+    return np.stack([row_luminance(_read(bakes.hemisphere_dir, r).reshape(1, -1), width,
+                                   height)[0] for r in records])
 
 
 def render_probes(scene: Path, bakes: SensorBakes, suns: np.ndarray, count: int,
@@ -133,6 +143,4 @@ def render_probes(scene: Path, bakes: SensorBakes, suns: np.ndarray, count: int,
         return np.zeros((0, count))
     lights = [sun_light(s, kind="sun-bare") for s in suns]
     records = _render(scene, bakes.probe, lights, runner, "sun probes", frames_per_process)
-    from povsky.sensors.layout import LUMA
-
     return np.stack([probe_values(_read(bakes.probe_dir, r), count) @ LUMA for r in records])

@@ -450,7 +450,7 @@ def _sun_keys(ctx, param, value):
 @click.option("--sun-keys", "sun_keys", callback=_sun_keys, default=None, metavar="ROWSxCOLS",
               help="Renders of the sun's light bounced off the room over the year's sun "
                    "paths: declinations x keys along each day, crowded at low sun (default "
-                   "7x25; 9x33 is finer).")
+                   "11x19; 13x25 is finer).")
 @click.option("--udi-high", "udi_high", type=click.Choice(["2000", "3000"]), default=None,
               help="UDI's upper limit in lux (default 2000).")
 @click.option("--up", default=None, help="Scene up axis (default: the camera's sky).")

@@ -118,7 +118,7 @@ def _row_shares(delta: float, latitude: float, cols: int) -> np.ndarray:
     phi = np.radians(latitude)
     top = float(_elevation(delta, 0.0, latitude))
     low = max(float(_elevation(delta, EDGE * h0, latitude)), np.radians(MIN_KEY_ELEVATION))
-    low = min(low, 0.5 * top) if top > 0 else low
+    low = max(min(low, 0.5 * top), np.radians(MIN_KEY_ELEVATION))  # no key to lift
     t = np.linspace(-1.0, 1.0, cols)
     e = np.exp(np.log(low) + (np.log(max(top, low)) - np.log(low)) * (1.0 - np.abs(t)))
     c = (np.sin(e) - np.sin(phi) * np.sin(delta)) / max(np.cos(phi) * np.cos(delta), 1e-9)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from povsky.errors import ParameterError
@@ -67,6 +67,7 @@ def test_keys_crowd_where_the_sun_is_low():
 
 @settings(max_examples=25, deadline=None)
 @given(latitudes, st.floats(-2, 2), st.floats(-2, 2), st.floats(-1, 1))
+@example(65.0, 0.0, 1.0, 0.0)  # winter rows whose noon sun is low: no key may need lifting
 def test_interpolation_is_exact_for_what_is_linear_in_declination_and_share(lat, a, b, c):
     suns = _year_suns(lat)
     grid = key_grid(suns, lat, 5, 13)
