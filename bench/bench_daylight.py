@@ -9,7 +9,7 @@ probe, exact in both).  Per checked hour: the relative RMS over the sensors of c
 direct, over the direct's RMS.  The direct year is priced as the checked hours' wall seconds
 per hour (rendered two at a time, as the bake's renders run) times the year's sunlit hours.
 Memory: the peak resident size of this process and of its largest povray child.  Prints JSON
-and a table.  ``--quick``: 2 m spacing, 64 rays, draft, every 400th hour, 2 x 3 keys, 2 checked.
+and a table.  ``--quick``: 2 m spacing, 32 rays, draft, every 1000th hour, 2 x 2 keys, 1 checked.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ sys.path.insert(0, str(REPO / "bench"))
 from quick import parse_args  # noqa: E402
 
 from povsky.api.daylight import daylight, year_timeline  # noqa: E402
-from povsky.api.daylightrun import _hour_index  # noqa: E402
+from povsky.api.daylightrun import year_hour_index  # noqa: E402
 from povsky.api.settings import read_weather_file  # noqa: E402
 from povsky.bake.baker import ensure_images  # noqa: E402
 from povsky.bake.context import prepare  # noqa: E402
@@ -90,8 +90,8 @@ def main() -> None:
     parser.add_argument("--hours", type=int, default=None, help="every n-th sunlit hour")
     parser.add_argument("--check", type=int, default=24)
     parser.add_argument("--out", type=Path, default=None)
-    args = parse_args(parser, dict(spacing=2.0, rays=64, quality="draft", keys="2x3",
-                                   hours=400, check=2))
+    args = parse_args(parser, dict(spacing=2.0, rays=32, quality="draft", keys="2x2",
+                                   hours=1000, check=1))
     weather = args.weather or tmy3()
     out = args.out or Path(tempfile.mkdtemp(prefix="povsky-bench-daylight-"))
     rows, cols = (int(v) for v in args.keys.lower().split("x"))
@@ -112,7 +112,7 @@ def main() -> None:
     base = bake_options(quality=args.quality, lights="drop", order=2)
     direct, seconds, direct_wall = direct_hours(args.scene, out, result, timeline, picks,
                                                 args.rays, base)
-    composed = result.illuminance[_hour_index([timeline.times[i] for i in picks])]
+    composed = result.illuminance[year_hour_index([timeline.times[i] for i in picks])]
     rms = np.sqrt(np.mean((composed - direct) ** 2, axis=1)) / \
         np.maximum(np.sqrt(np.mean(direct ** 2, axis=1)), 1e-9)
     per_hour = direct_wall / max(len(picks), 1)

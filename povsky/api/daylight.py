@@ -32,7 +32,7 @@ __all__ = ["DaylightResult", "daylight", "year_timeline"]
 
 PathLike = str | os.PathLike
 
-#: The defaults the accuracy statement is measured for (docs/daylighting.md).
+#: The defaults the accuracy statement is measured for (docs/daylight-metrics.md).
 DEFAULT_RAYS = 1024
 DEFAULT_QUALITY = "medium"
 DEFAULT_SPACING = 0.5

@@ -12,7 +12,8 @@ import numpy as np
 from povsky import progress as _progress
 from povsky.errors import PovskyError
 
-__all__ = ["DaylightResult", "accuracy_text", "daylight_factor", "plan_year", "run_year"]
+__all__ = ["DaylightResult", "accuracy_text", "daylight_factor", "plan_year", "run_year",
+           "year_hour_index"]
 
 #: 100 x the unobstructed horizontal illuminance of the overcast sky of zenith luminance 1
 #: (eq. 8: the integral of (1 + 2 cos t) / 3 cos t over the hemisphere is 7 pi / 9).
@@ -87,7 +88,7 @@ class DaylightResult:
                 f"compose {t['compose_seconds']:.1f} s) -> {self.out}")
 
 
-def _hour_index(times) -> np.ndarray:
+def year_hour_index(times) -> np.ndarray:
     """Each time's hour of the (non-leap) year, 0..8759, from its standard local time."""
     out = np.empty(len(times), dtype=int)
     for i, t in enumerate(times):
@@ -200,7 +201,7 @@ def run_year(scene: Path, out: Path, sensors, timeline, weather, base, *, rays: 
              f"below {DARK_DF:g} %), e.g. at {where}: inside or under furniture? They count "
              "in the metrics as they are")
     # the year's hours (8760): night hours are dark; LM-83's occupied hours 08-18 standard
-    index = _hour_index(times)
+    index = year_hour_index(times)
     e_year = np.zeros((8760, count))
     d_year = np.zeros((8760, count))
     e_year[index], d_year[index] = e, e_direct
@@ -209,7 +210,7 @@ def run_year(scene: Path, out: Path, sensors, timeline, weather, base, *, rays: 
     if hours:  # a quick look: only the composed hours count (night hours stay)
         composed = np.zeros(8760, bool)
         composed[index] = True
-        night = ~np.isin(np.arange(8760), _hour_index(timeline.times))
+        night = ~np.isin(np.arange(8760), year_hour_index(timeline.times))
         occupied &= composed | night
     compose_seconds = _time.perf_counter() - t_compose
     da = m.daylight_autonomy(e_year, occupied)

@@ -82,7 +82,7 @@ def test_a_light_job_fills_the_slot_a_heavy_one_leaves(tmp_path):
     slot (backfilling in order) rather than waiting for it."""
     spec = [("heavy1", 1.0), ("heavy2", 1.0), ("heavy3", 1.0)] + [
         (f"light{i}", 0.25) for i in range(4)]
-    results = list(_runner(tmp_path, 2, sleep=0.6).run(_jobs(tmp_path, spec)))
+    results = list(_runner(tmp_path, 2, sleep=2.0).run(_jobs(tmp_path, spec)))
     assert all(r.ok for r in results)
     spans = _intervals(tmp_path)
     third = spans["heavy3"]
