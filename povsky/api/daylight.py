@@ -24,7 +24,7 @@ import numpy as np
 
 from povsky import progress as _progress
 from povsky.api.checks import checked
-from povsky.api.daylightrun import DaylightResult, accuracy_text, plan_year, run_year
+from povsky.api.daylightrun import DaylightResult, _say, accuracy_text, plan_year, run_year
 from povsky.errors import ParameterError, PovskyError, check
 from povsky.progress import Callback
 
@@ -196,7 +196,3 @@ def _check_irradiance(wx) -> None:
                              f"{len(dni)} records); povsky daylight needs the direct normal and "
                              "diffuse horizontal irradiance of every daylit hour: give a "
                              "weather file that has them")
-
-
-def _say(text: str) -> None:
-    _progress.message(text)

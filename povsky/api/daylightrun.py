@@ -133,12 +133,11 @@ def run_year(scene: Path, out: Path, sensors, timeline, weather, base, *, rays: 
     from povsky.bake.bakedir import load_bake
     from povsky.bake.sensorbake import (
         bake_sky,
-        render_ground,
+        render_hemisphere_layers,
         render_probes,
-        render_sun_keys,
         sensor_bakes,
     )
-    from povsky.compose.sensorframes import image_illuminance, sky_illuminance
+    from povsky.compose.sensorframes import LUX_PER_KCD, sky_illuminance
     from povsky.pov.groundcheck import find_ground
     from povsky.pov.scene import analyze
     from povsky.report.daylightrun import write_outputs
@@ -169,17 +168,15 @@ def run_year(scene: Path, out: Path, sensors, timeline, weather, base, *, rays: 
     else:
         rho = check_reflectance(ground_reflectance)
     _say(f"povsky daylight: {ground.line()}" + (f"; ground glow {rho:g}" if rho else ""))
-    ground_unit = None
-    if rho > 0:
-        ground_unit = image_illuminance(render_ground(scene, bakes), sky_bake.width,
-                                        sky_bake.height)
     grid = key_grid(suns[sunny], timeline.latitude, *sun_keys) if sunny.any() else None
-    key_values = None
+    key_suns = grid.suns.reshape(-1, 3) if grid is not None else np.zeros((0, 3))
     if grid is not None:
         _say(f"povsky daylight: {grid.shape[0]} x {grid.shape[1]} sun keys")
-        # lux per klux of beam: pi x 1000 x the row's luminance per unit sun, over pi
-        key_values = 1000.0 * render_sun_keys(scene, bakes, grid.suns.reshape(-1, 3)
-                                              ).reshape(*grid.shape, count)
+    ground_rows, key_rows = render_hemisphere_layers(scene, bakes, key_suns, rho > 0)
+    # lux per kcd/m^2 of ground radiance: pi x 1000 x the row's luminance
+    ground_unit = None if ground_rows is None else LUX_PER_KCD * ground_rows
+    # lux per klux of beam: pi x 1000 x the row's luminance per unit sun, over pi
+    key_values = None if grid is None else 1000.0 * key_rows.reshape(*grid.shape, count)
     probe = np.zeros((len(suns), count))
     if sunny.any():
         _say(f"povsky daylight: the sun on every sensor at {int(sunny.sum())} sunlit hours")

@@ -41,6 +41,7 @@ from povsky.sensors.layout import (
 from povsky.sensors.points import SensorSet
 
 __all__ = ["SensorBakes", "hemisphere_options", "probe_options", "render_ground",
+           "render_hemisphere_layers",
            "render_probes", "render_sun_keys", "sensor_bakes"]
 
 
@@ -114,6 +115,27 @@ def bake_sky(scene: Path, bakes: SensorBakes, runner: JobRunner | None = None):
     return bake(scene, bakes.hemisphere, runner)
 
 
+def render_hemisphere_layers(scene: Path, bakes: SensorBakes, suns: np.ndarray,
+                             ground: bool, runner: JobRunner | None = None
+                             ) -> tuple[np.ndarray | None, np.ndarray]:
+    """The ground glow (radiance 1 below the horizon, when ``ground``) and the sun-total
+    renders (radiosity on, no disc, unit beam) at each key sun (K, 3, math frame) of the
+    hemisphere bake, in one preparation of the scene and one pass over the job slots; each
+    sensor's mean luminance in each: ((S,) or None, (K, S)).  The images are read one at a time
+    and reduced to their rows (175 keys of 500 sensors x 1024 rays are 1.1 GB as images)."""
+    keys = [sun_light(s, kind="sun-total", label="sun key") for s in
+            np.asarray(suns, dtype=float).reshape(-1, 3)]
+    if not keys and not ground:
+        return None, np.zeros((0, bakes.hemisphere.size[1] - 1))
+    records = _render(scene, bakes.hemisphere, [ground_light()] * bool(ground) + keys, runner,
+                      "ground glow and sun keys" if ground else "sun keys")
+    width, height = bakes.hemisphere.size
+    rows = [row_luminance(_read(bakes.hemisphere_dir, r).reshape(1, -1), width, height)[0]
+            for r in records]
+    key_rows = np.stack(rows[int(bool(ground)):]) if keys else np.zeros((0, height - 1))
+    return (rows[0] if ground else None), key_rows
+
+
 def render_ground(scene: Path, bakes: SensorBakes, runner: JobRunner | None = None
                   ) -> np.ndarray:
     """The ground glow's image (radiance 1 below the horizon), (H, W, 3)."""
@@ -123,15 +145,9 @@ def render_ground(scene: Path, bakes: SensorBakes, runner: JobRunner | None = No
 
 def render_sun_keys(scene: Path, bakes: SensorBakes, suns: np.ndarray,
                     runner: JobRunner | None = None) -> np.ndarray:
-    """(K, S) each sensor's mean luminance in the sun-total render (radiosity on, no disc,
-    unit beam) at each key sun (K, 3), math frame: the images are read one at a time and
-    reduced to their rows (175 keys of 500 sensors x 1024 rays are 1.1 GB as images)."""
-    lights = [sun_light(s, kind="sun-total", label="sun key") for s in
-              np.asarray(suns, dtype=float).reshape(-1, 3)]
-    records = _render(scene, bakes.hemisphere, lights, runner, "sun keys")
-    width, height = bakes.hemisphere.size
-    return np.stack([row_luminance(_read(bakes.hemisphere_dir, r).reshape(1, -1), width,
-                                   height)[0] for r in records])
+    """(K, S) each sensor's mean luminance in the sun-total render at each key sun
+    (:func:`render_hemisphere_layers` without the ground)."""
+    return render_hemisphere_layers(scene, bakes, suns, False, runner)[1]
 
 
 def render_probes(scene: Path, bakes: SensorBakes, suns: np.ndarray, count: int,
